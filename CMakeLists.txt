@@ -1,0 +1,42 @@
+cmake_minimum_required(VERSION 3.22)
+project(demogym VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+
+option(DEMOGYM_BUILD_TESTS "Build the test suite" ON)
+
+# Debian's packages: libbullet-dev (float64 build), libeigen3-dev,
+# libprotobuf-dev + protobuf-compiler, libzmq3-dev + cppzmq-dev,
+# libgtest-dev, libbenchmark-dev.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(BULLET REQUIRED IMPORTED_TARGET bullet-float64)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(Protobuf REQUIRED)
+find_package(cppzmq REQUIRED)
+find_package(Threads REQUIRED)
+find_package(benchmark REQUIRED)
+
+# Our own code builds with warnings on and must build without any.
+function(demogym_target_defaults target)
+  target_compile_options(${target} PRIVATE -Wall -Wextra)
+  target_include_directories(${target} PUBLIC ${PROJECT_SOURCE_DIR})
+endfunction()
+
+add_subdirectory(proto)
+add_subdirectory(envs)
+add_subdirectory(server)
+add_subdirectory(clients/cpp)
+add_subdirectory(bench)
+
+if(DEMOGYM_BUILD_TESTS)
+  find_package(GTest REQUIRED)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

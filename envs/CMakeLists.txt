@@ -1,0 +1,14 @@
+add_library(demogym_envs STATIC
+  common/status.cc
+  common/options.cc
+  common/spaces.cc
+  common/random.cc
+  common/noise.cc
+  common/bullet_world.cc
+  common/env.cc
+  common/registry.cc
+  cartpole_reference.cc
+  cartpole.cc
+  register_envs.cc)
+demogym_target_defaults(demogym_envs)
+target_link_libraries(demogym_envs PUBLIC Eigen3::Eigen PkgConfig::BULLET)

@@ -1,0 +1,158 @@
+// The environment contract shared by every demogym env (SPEC §3).
+//
+// `Env` implements the Gymnasium semantics once: seeding, the start state,
+// sensor noise, the actuator disturbance, clipping, truncation at
+// `max_episode_steps`, and the success predicate over the final window.
+// A concrete env supplies the plant through a handful of hooks (set/read the
+// true state, advance one control period, observe, reward, termination,
+// success, start distribution) and stays one small file.
+#ifndef DEMOGYM_ENVS_COMMON_ENV_H_
+#define DEMOGYM_ENVS_COMMON_ENV_H_
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "envs/common/noise.h"
+#include "envs/common/options.h"
+#include "envs/common/random.h"
+#include "envs/common/spaces.h"
+
+namespace demogym {
+
+struct EnvSpec {
+  std::string id;
+  std::string description;
+  std::string source;  // seed equation the env implements
+  BoxSpace observation_space;
+  BoxSpace action_space;
+  double dt = 0.0;  // control period [s]
+  int max_episode_steps = 0;
+  int state_dim = 0;
+  std::vector<std::string> state_names;
+  std::vector<OptionSpec> options;
+  std::vector<std::string> teachers;
+  std::vector<std::string> tasks;
+};
+
+// What a step or reset reports besides the observation.
+struct StepInfo {
+  bool action_clipped = false;
+  bool has_success = false;  // final step of an episode
+  bool success = false;
+  bool autoreset = false;  // set by vector handles (NEXT_STEP autoreset)
+  uint64_t episode_seed = 0;
+  int elapsed_steps = 0;
+  Eigen::VectorXd state;           // true (noise-free) state after the step
+  Eigen::VectorXd applied_action;  // clipped action + disturbance
+};
+
+// Options every env understands (appended to each env's own list).
+std::vector<OptionSpec> CommonOptionSpecs(int max_episode_steps, double physics_dt);
+
+class Env {
+ public:
+  virtual ~Env() = default;
+  Env(const Env&) = delete;
+  Env& operator=(const Env&) = delete;
+
+  const EnvSpec& spec() const { return spec_; }
+  int obs_dim() const { return spec_.observation_space.dim(); }
+  int act_dim() const { return spec_.action_space.dim(); }
+
+  // Starts an episode with `episode_seed`. `initial_state` (length
+  // state_dim) overrides the start distribution and the `initial_states`
+  // option. Writes the (noisy) first observation.
+  void Reset(uint64_t episode_seed, const Eigen::VectorXd* initial_state,
+             Eigen::Ref<Eigen::VectorXd> obs, StepInfo* info);
+
+  // Applies `action` for one control period. Throws InvalidArgument on a
+  // wrong length or a non-finite entry, FailedPrecondition before Reset or
+  // after the episode ended; the env is unchanged when it throws.
+  void Step(const Eigen::Ref<const Eigen::VectorXd>& action, Eigen::Ref<Eigen::VectorXd> obs,
+            double* reward, bool* terminated, bool* truncated, StepInfo* info);
+
+  // Same checks as Step without stepping (used by servers to validate a
+  // whole batch before touching any env).
+  void CheckAction(const Eigen::Ref<const Eigen::VectorXd>& action) const;
+
+  bool has_reset() const { return has_reset_; }
+  bool episode_over() const { return episode_over_; }
+  int elapsed_steps() const { return elapsed_steps_; }
+  uint64_t episode_seed() const { return episode_seed_; }
+  // Number of episodes started so far (indexes the `initial_states` option).
+  int episodes_started() const { return episodes_started_; }
+  const Eigen::VectorXd& state() const { return state_; }
+
+ protected:
+  // `spec` must carry the options declared by the env (CommonOptionSpecs
+  // included); `options` are the user's. Reads the common options.
+  Env(EnvSpec spec, const Options& options);
+
+  // ---- plant hooks ----
+  // Puts the plant into the full state `state` (length state_dim).
+  virtual void SetPlantState(const Eigen::Ref<const Eigen::VectorXd>& state) = 0;
+  // Advances the plant one control period with `action` held constant.
+  virtual void AdvancePlant(const Eigen::Ref<const Eigen::VectorXd>& action) = 0;
+  // Current full state of the plant.
+  virtual void ReadPlantState(Eigen::Ref<Eigen::VectorXd> state) const = 0;
+  // Noise-free observation of `state` (e.g. wrapped angles).
+  virtual void Observe(const Eigen::Ref<const Eigen::VectorXd>& state,
+                       Eigen::Ref<Eigen::VectorXd> obs) const = 0;
+  // Called after noise has been added to `obs` (e.g. to re-wrap angles).
+  virtual void PostprocessObservation(Eigen::Ref<Eigen::VectorXd> obs) const { (void)obs; }
+  virtual double Reward(const Eigen::Ref<const Eigen::VectorXd>& state,
+                        const Eigen::Ref<const Eigen::VectorXd>& action) const = 0;
+  virtual bool IsTerminal(const Eigen::Ref<const Eigen::VectorXd>& state) const {
+    (void)state;
+    return false;
+  }
+  // Success predicate over the true states of the final window, one row per
+  // control step (at most success_window_steps() rows).
+  virtual bool IsSuccess(const Eigen::Ref<const Eigen::MatrixXd>& window) const = 0;
+  // Draws a start state from the task's start distribution.
+  virtual Eigen::VectorXd SampleInitialState(Rng* rng) const = 0;
+  // Called at the start of every episode after the start state is set.
+  virtual void OnEpisodeStart(Rng* task_rng) { (void)task_rng; }
+
+  // Reading helpers for derived constructors.
+  const OptionReader& options() const { return reader_; }
+  EnvSpec& mutable_spec() { return spec_; }
+  double physics_dt() const { return physics_dt_; }
+  int substeps() const { return substeps_; }
+  void set_success_window_steps(int steps);
+
+ private:
+  void WriteObservation(Eigen::Ref<Eigen::VectorXd> obs);
+  bool EvaluateSuccess() const;
+
+  EnvSpec spec_;
+  Options options_;
+  OptionReader reader_;
+  double physics_dt_ = 0.001;
+  int substeps_ = 1;
+
+  SensorNoise sensor_noise_;
+  ActuatorDisturbance actuator_noise_;
+  Eigen::MatrixXd initial_states_;  // rows from the `initial_states` option
+
+  Rng initial_rng_;
+  Rng task_rng_;
+  Eigen::VectorXd state_;
+  Eigen::VectorXd action_buffer_;
+  Eigen::MatrixXd window_;  // ring buffer of true states
+  int window_steps_ = 1;
+  int window_count_ = 0;
+  int window_next_ = 0;
+  uint64_t episode_seed_ = 0;
+  int elapsed_steps_ = 0;
+  int episodes_started_ = 0;
+  bool has_reset_ = false;
+  bool episode_over_ = false;
+};
+
+}  // namespace demogym
+
+#endif  // DEMOGYM_ENVS_COMMON_ENV_H_

@@ -1,0 +1,17 @@
+// The built-in envs: one registration line each.
+#include "envs/cartpole.h"
+#include "envs/common/registry.h"
+
+namespace demogym {
+
+const EnvRegistry& BuiltinEnvs() {
+  static const EnvRegistry* registry = [] {
+    auto* r = new EnvRegistry();
+    r->Add("CartPoleSwingUp-v0", &MakeCartPoleSwingUp);
+    r->Add("CartPoleSwingUpHome-v0", &MakeCartPoleSwingUpHome);
+    return r;
+  }();
+  return *registry;
+}
+
+}  // namespace demogym

@@ -1,0 +1,13 @@
+add_library(demogym_proto STATIC demogym.proto)
+protobuf_generate(
+  TARGET demogym_proto
+  LANGUAGE cpp
+  IMPORT_DIRS ${PROJECT_SOURCE_DIR}
+  PROTOC_OUT_DIR ${PROJECT_BINARY_DIR})
+target_include_directories(demogym_proto SYSTEM PUBLIC ${PROJECT_BINARY_DIR})
+target_link_libraries(demogym_proto PUBLIC protobuf::libprotobuf)
+
+# Wire <-> C++ conversions shared by the server and the clients.
+add_library(demogym_wire STATIC wire.cc)
+demogym_target_defaults(demogym_wire)
+target_link_libraries(demogym_wire PUBLIC demogym_proto demogym_envs)

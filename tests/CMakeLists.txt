@@ -1,0 +1,4 @@
+include(GoogleTest)
+add_subdirectory(envs)
+add_subdirectory(server)
+add_subdirectory(clients)

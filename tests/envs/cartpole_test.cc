@@ -1,0 +1,329 @@
+// The Bullet cart-pole against the analytic model of seed 001 eq. (4.1), and
+// the Gymnasium contract of both cart-pole tasks.
+#include "envs/cartpole.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <vector>
+
+#include "envs/cartpole_reference.h"
+#include "envs/common/registry.h"
+#include "envs/common/status.h"
+
+namespace demogym {
+namespace {
+
+struct Case {
+  const char* name;
+  Eigen::Vector4d start;  // [x, xdot, theta, thetadot]
+  double force;
+};
+
+std::vector<Case> PhysicsCases() {
+  return {
+      {"hanging with a push", Eigen::Vector4d(0, 0, M_PI, 2.0), 0.0},
+      {"small tilt from upright", Eigen::Vector4d(0, 0, 0.2, 0), 0.0},
+      {"large angular velocity", Eigen::Vector4d(0, 0, M_PI, 9.0), 0.0},
+      {"moving cart", Eigen::Vector4d(0.5, 2.0, M_PI - 0.5, 0), 0.0},
+      {"constant +5 N", Eigen::Vector4d(0, 0, M_PI, 0), 5.0},
+      {"constant -5 N", Eigen::Vector4d(0, 0, 2.0, -1.0), -5.0},
+  };
+}
+
+// Runs the Bullet env for `seconds` with a constant force; returns the state.
+Eigen::Vector4d RunBullet(const Case& c, double physics_dt, double seconds) {
+  CartPoleEnv env(CartPoleEnv::Task::kSwingUp,
+                  {{"physics_dt", physics_dt}, {"angle_wrap", std::string("none")}});
+  Eigen::VectorXd obs(4), start = c.start;
+  StepInfo info;
+  env.Reset(0, &start, obs, &info);
+  double reward;
+  bool terminated, truncated;
+  const Eigen::VectorXd action = Eigen::VectorXd::Constant(1, c.force);
+  const int steps = static_cast<int>(std::lround(seconds / env.spec().dt));
+  for (int i = 0; i < steps; ++i) env.Step(action, obs, &reward, &terminated, &truncated, &info);
+  return env.state();
+}
+
+// RK4 on eq. (4.1) with a fine step.
+Eigen::Vector4d RunReference(const Case& c, double seconds) {
+  CartPoleParams p;
+  Eigen::Vector4d s = c.start;
+  const double h = 1e-4;
+  const int steps = static_cast<int>(std::lround(seconds / h));
+  for (int i = 0; i < steps; ++i) s = CartPoleRk4Step(p, s, c.force, h);
+  return s;
+}
+
+TEST(CartPolePhysicsTest, BulletAgreesWithEquation41AndConvergesFirstOrder) {
+  for (const Case& c : PhysicsCases()) {
+    SCOPED_TRACE(c.name);
+    const Eigen::Vector4d ref = RunReference(c, 2.0);
+    const Eigen::Vector4d coarse = RunBullet(c, 1e-3, 2.0);
+    const Eigen::Vector4d fine = RunBullet(c, 5e-4, 2.0);
+    const double err_theta = std::abs(coarse[2] - ref[2]);
+    const double err_x = std::abs(coarse[0] - ref[0]);
+    EXPECT_LE(err_theta, 0.03) << "theta: bullet " << coarse[2] << " reference " << ref[2];
+    EXPECT_LE(err_x, 0.01) << "x: bullet " << coarse[0] << " reference " << ref[0];
+    // a first-order integrator of the same equations halves its error
+    for (int k : {0, 2}) {
+      const double e1 = std::abs(coarse[k] - ref[k]);
+      const double e2 = std::abs(fine[k] - ref[k]);
+      if (e1 > 1e-4) {
+        EXPECT_GE(e1 / e2, 1.8) << "component " << k << ": " << e1 << " -> " << e2;
+      }
+    }
+    std::printf("%-26s |dtheta| %.2e  |dx| %.2e  (halved dt: %.2e, %.2e)\n", c.name, err_theta,
+                err_x, std::abs(fine[2] - ref[2]), std::abs(fine[0] - ref[0]));
+  }
+}
+
+TEST(CartPolePhysicsTest, EnergyIsConservedWithoutForce) {
+  CartPoleEnv env(CartPoleEnv::Task::kSwingUp, {{"angle_wrap", std::string("none")}});
+  CartPoleParams p;
+  const double hanging = p.pole_mass * p.gravity * p.com();  // shifts E to 0 at rest hanging
+  Eigen::VectorXd obs(4), start = Eigen::Vector4d(0, 0.3, M_PI - 1.2, 0.5);
+  StepInfo info;
+  env.Reset(0, &start, obs, &info);
+  const double e0 = CartPoleEnergy(p, env.state()) + hanging;
+  double worst = 0, reward;
+  bool terminated, truncated;
+  const Eigen::VectorXd zero = Eigen::VectorXd::Zero(1);
+  for (int i = 0; i < 1000; ++i) {
+    env.Step(zero, obs, &reward, &terminated, &truncated, &info);
+    worst = std::max(worst, std::abs(CartPoleEnergy(p, env.state()) + hanging - e0));
+  }
+  EXPECT_LE(worst / e0, 0.02) << "energy " << e0 << " J drifted by " << worst << " J";
+  std::printf("energy drift over 10 s: %.3f %%\n", 100 * worst / e0);
+}
+
+TEST(CartPoleEnvTest, SameSeedSameBytesDifferentSeedDifferent) {
+  const Options noisy = {{"sensor_noise_deg", 1.0}, {"actuator_noise_power", 0.1}};
+  auto run = [&](uint64_t seed) {
+    std::unique_ptr<Env> env = BuiltinEnvs().Make("CartPoleSwingUp-v0", noisy);
+    std::vector<double> bytes;
+    Eigen::VectorXd obs(4);
+    StepInfo info;
+    env->Reset(seed, nullptr, obs, &info);
+    double reward;
+    bool terminated, truncated;
+    for (int i = 0; i < 1000; ++i) {
+      const Eigen::VectorXd action = Eigen::VectorXd::Constant(1, 3.0 * std::sin(0.01 * i));
+      env->Step(action, obs, &reward, &terminated, &truncated, &info);
+      bytes.insert(bytes.end(), obs.data(), obs.data() + 4);
+    }
+    return bytes;
+  };
+  const std::vector<double> a = run(7), b = run(7), c = run(8);
+  ASSERT_EQ(a.size(), b.size());
+  EXPECT_EQ(0, std::memcmp(a.data(), b.data(), a.size() * sizeof(double)));
+  EXPECT_NE(0, std::memcmp(a.data(), c.data(), a.size() * sizeof(double)));
+}
+
+TEST(CartPoleEnvTest, SpacesAndOptions) {
+  const EnvSpec* spec = BuiltinEnvs().FindSpec("CartPoleSwingUp-v0");
+  ASSERT_NE(spec, nullptr);
+  EXPECT_EQ(spec->observation_space.dim(), 4);
+  EXPECT_EQ(spec->action_space.dim(), 1);
+  EXPECT_DOUBLE_EQ(spec->action_space.high[0], 20.0);
+  EXPECT_DOUBLE_EQ(spec->observation_space.high[2], 2 * M_PI);
+  EXPECT_DOUBLE_EQ(spec->dt, 0.01);
+  EXPECT_EQ(spec->max_episode_steps, 3000);
+  EXPECT_EQ(BuiltinEnvs().FindSpec("CartPoleSwingUpHome-v0")->max_episode_steps, 4000);
+
+  std::unique_ptr<Env> pi =
+      BuiltinEnvs().Make("CartPoleSwingUp-v0", {{"angle_wrap", std::string("pi")}});
+  EXPECT_DOUBLE_EQ(pi->spec().observation_space.low[2], -M_PI);
+  Eigen::VectorXd obs(4), start = Eigen::Vector4d(0, 0, 1.5 * M_PI, 0);
+  pi->Reset(0, &start, obs, nullptr);
+  EXPECT_NEAR(obs[2], -0.5 * M_PI, 1e-12);
+  std::unique_ptr<Env> two_pi = BuiltinEnvs().Make("CartPoleSwingUp-v0", {});
+  start << 0, 0, -0.25, 0;
+  two_pi->Reset(0, &start, obs, nullptr);
+  EXPECT_NEAR(obs[2], 2 * M_PI - 0.25, 1e-12);
+  EXPECT_TRUE(two_pi->spec().observation_space.Contains(obs));
+
+  auto expect_invalid = [](const Options& options, const char* fragment) {
+    try {
+      BuiltinEnvs().Make("CartPoleSwingUp-v0", options);
+      ADD_FAILURE() << "no error for " << fragment;
+    } catch (const Error& e) {
+      EXPECT_EQ(e.code(), ErrorCode::kInvalidArgument);
+      EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
+    }
+  };
+  expect_invalid({{"no_such_option", 1.0}}, "unknown option 'no_such_option'");
+  expect_invalid({{"physics_dt", 0.003}}, "physics_dt");
+  expect_invalid({{"angle_wrap", std::string("degrees")}}, "two_pi | pi | none");
+  expect_invalid({{"cart_mass", std::string("heavy")}}, "takes a number");
+  expect_invalid({{"sensor_noise_std", std::vector<double>{1, 2}}}, "needs 4 values");
+  expect_invalid({{"initial_states", std::vector<double>{1, 2, 3}}}, "multiple of 4");
+  try {
+    BuiltinEnvs().Make("NoSuchEnv-v9", {});
+    ADD_FAILURE() << "unknown env accepted";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::kNotFound);
+  }
+}
+
+TEST(CartPoleEnvTest, ClippingReportedAndApplied) {
+  std::unique_ptr<Env> env = BuiltinEnvs().Make("CartPoleSwingUp-v0", {});
+  Eigen::VectorXd obs(4), start = Eigen::Vector4d(0, 0, M_PI, 0);
+  StepInfo info;
+  double reward;
+  bool terminated, truncated;
+  env->Reset(0, &start, obs, &info);
+  env->Step(Eigen::VectorXd::Constant(1, 50.0), obs, &reward, &terminated, &truncated, &info);
+  EXPECT_TRUE(info.action_clipped);
+  EXPECT_DOUBLE_EQ(info.applied_action[0], 20.0);
+  const double x_clipped = obs[0];
+
+  std::unique_ptr<Env> twin = BuiltinEnvs().Make("CartPoleSwingUp-v0", {});
+  twin->Reset(0, &start, obs, &info);
+  twin->Step(Eigen::VectorXd::Constant(1, 20.0), obs, &reward, &terminated, &truncated, &info);
+  EXPECT_FALSE(info.action_clipped);
+  EXPECT_DOUBLE_EQ(obs[0], x_clipped);
+}
+
+TEST(CartPoleEnvTest, BadActionsAndStepBeforeResetLeaveStateAlone) {
+  std::unique_ptr<Env> env = BuiltinEnvs().Make("CartPoleSwingUp-v0", {});
+  Eigen::VectorXd obs(4);
+  double reward;
+  bool terminated, truncated;
+  StepInfo info;
+  try {
+    env->Step(Eigen::VectorXd::Zero(1), obs, &reward, &terminated, &truncated, &info);
+    ADD_FAILURE() << "step before reset accepted";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::kFailedPrecondition);
+  }
+  env->Reset(3, nullptr, obs, &info);
+  const Eigen::VectorXd before = env->state();
+  for (double bad : {std::nan(""), static_cast<double>(INFINITY)}) {
+    EXPECT_THROW(
+        env->Step(Eigen::VectorXd::Constant(1, bad), obs, &reward, &terminated, &truncated, &info),
+        Error);
+  }
+  EXPECT_THROW(env->Step(Eigen::VectorXd::Zero(2), obs, &reward, &terminated, &truncated, &info),
+               Error);
+  EXPECT_EQ(env->state(), before);
+  EXPECT_EQ(env->elapsed_steps(), 0);
+}
+
+TEST(CartPoleEnvTest, HomeTerminatesPastTheTrack) {
+  std::unique_ptr<Env> env = BuiltinEnvs().Make("CartPoleSwingUpHome-v0", {});
+  Eigen::VectorXd obs(4), start = Eigen::Vector4d(2.3, 2.0, M_PI, 0);
+  StepInfo info;
+  double reward;
+  bool terminated = false, truncated = false;
+  env->Reset(0, &start, obs, &info);
+  int steps = 0;
+  while (!terminated && steps < 100) {
+    env->Step(Eigen::VectorXd::Zero(1), obs, &reward, &terminated, &truncated, &info);
+    ++steps;
+  }
+  EXPECT_TRUE(terminated);
+  EXPECT_FALSE(truncated);
+  EXPECT_GT(std::abs(env->state()[0]), 2.4);
+  EXPECT_TRUE(info.has_success);
+  EXPECT_FALSE(info.success);
+  EXPECT_LE(steps, 6);  // 0.1 m at 2 m/s is 5 control steps
+  EXPECT_THROW(env->Step(Eigen::VectorXd::Zero(1), obs, &reward, &terminated, &truncated, &info),
+               Error);
+}
+
+TEST(CartPoleEnvTest, TruncatesAtMaxEpisodeSteps) {
+  std::unique_ptr<Env> env = BuiltinEnvs().Make("CartPoleSwingUp-v0", {{"max_episode_steps", 5.0}});
+  Eigen::VectorXd obs(4);
+  StepInfo info;
+  double reward;
+  bool terminated, truncated;
+  env->Reset(1, nullptr, obs, &info);
+  for (int i = 1; i <= 5; ++i) {
+    env->Step(Eigen::VectorXd::Zero(1), obs, &reward, &terminated, &truncated, &info);
+    EXPECT_FALSE(terminated);
+    EXPECT_EQ(truncated, i == 5) << "step " << i;
+    EXPECT_EQ(info.has_success, i == 5);
+  }
+}
+
+// Exposes the success predicate to hand-made windows.
+class CartPoleProbe : public CartPoleEnv {
+ public:
+  using CartPoleEnv::CartPoleEnv;
+  using CartPoleEnv::IsSuccess;
+};
+
+TEST(CartPoleEnvTest, SuccessPredicateOnHandMadeTrajectories) {
+  CartPoleProbe swing(CartPoleEnv::Task::kSwingUp, {});
+  CartPoleProbe home(CartPoleEnv::Task::kSwingUpHome, {});
+  Eigen::MatrixXd window = Eigen::MatrixXd::Zero(1000, 4);  // [x, xdot, theta, thetadot]
+  // balanced upright with a small wobble, near 2 pi
+  for (int i = 0; i < 1000; ++i) {
+    window(i, 2) = 2 * M_PI + 0.05 * std::sin(0.1 * i);
+    window(i, 3) = 0.5 * std::cos(0.1 * i);
+  }
+  EXPECT_TRUE(swing.IsSuccess(window));
+  EXPECT_TRUE(home.IsSuccess(window));
+  // the cart parked one metre out: fine for SwingUp, a failure for Home
+  window.col(0).setConstant(1.0);
+  EXPECT_TRUE(swing.IsSuccess(window));
+  EXPECT_FALSE(home.IsSuccess(window));
+  // spinning over the top: mean(cos - 1) far from 0
+  for (int i = 0; i < 1000; ++i) {
+    window(i, 2) = 0.05 * i;
+    window(i, 3) = 5.0;
+  }
+  EXPECT_FALSE(swing.IsSuccess(window));
+  // hanging at rest
+  window.col(2).setConstant(M_PI);
+  window.col(3).setZero();
+  EXPECT_FALSE(swing.IsSuccess(window));
+
+  // through the env: exactly upright at rest stays there and succeeds
+  std::unique_ptr<Env> env = BuiltinEnvs().Make(
+      "CartPoleSwingUp-v0", {{"max_episode_steps", 200.0}, {"success_window_s", 1.0}});
+  Eigen::VectorXd obs(4), start = Eigen::Vector4d::Zero();
+  StepInfo info;
+  double reward;
+  bool terminated = false, truncated = false;
+  env->Reset(0, &start, obs, &info);
+  while (!truncated)
+    env->Step(Eigen::VectorXd::Zero(1), obs, &reward, &terminated, &truncated, &info);
+  EXPECT_TRUE(info.has_success);
+  EXPECT_TRUE(info.success);
+  EXPECT_DOUBLE_EQ(reward, 1.0);
+}
+
+TEST(CartPoleEnvTest, InitialStatesOptionAndStartDistribution) {
+  std::unique_ptr<Env> env = BuiltinEnvs().Make(
+      "CartPoleSwingUp-v0", {{"initial_states", std::vector<double>{0, 0, 1.0, 0, 0, 0, 2.0, 0}}});
+  Eigen::VectorXd obs(4);
+  env->Reset(0, nullptr, obs, nullptr);
+  EXPECT_DOUBLE_EQ(obs[2], 1.0);
+  env->Reset(0, nullptr, obs, nullptr);
+  EXPECT_DOUBLE_EQ(obs[2], 2.0);
+  env->Reset(0, nullptr, obs, nullptr);
+  EXPECT_DOUBLE_EQ(obs[2], 1.0);
+
+  // random starts [r3, r4, pi + r1, r2], r ~ N(0, 1)
+  std::unique_ptr<Env> random =
+      BuiltinEnvs().Make("CartPoleSwingUp-v0", {{"angle_wrap", std::string("none")}});
+  Eigen::Vector4d sum = Eigen::Vector4d::Zero(), sum_sq = Eigen::Vector4d::Zero();
+  const int n = 2000;
+  for (int i = 0; i < n; ++i) {
+    random->Reset(i, nullptr, obs, nullptr);
+    const Eigen::Vector4d d = obs - Eigen::Vector4d(0, 0, M_PI, 0);
+    sum += d;
+    sum_sq += d.cwiseProduct(d);
+  }
+  for (int k = 0; k < 4; ++k) {
+    EXPECT_NEAR(sum[k] / n, 0.0, 0.1) << k;
+    EXPECT_NEAR(sum_sq[k] / n, 1.0, 0.1) << k;
+  }
+}
+
+}  // namespace
+}  // namespace demogym
