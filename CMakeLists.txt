@@ -31,6 +31,7 @@ endfunction()
 
 add_subdirectory(proto)
 add_subdirectory(envs)
+add_subdirectory(teachers)
 add_subdirectory(server)
 add_subdirectory(clients/cpp)
 add_subdirectory(bench)

@@ -172,6 +172,14 @@ Eigen::VectorXd CartPoleEnv::SampleInitialState(Rng* rng) const {
   return Eigen::Vector4d(s * r3, s * r4, M_PI + s * r1, s * r2);
 }
 
+Eigen::VectorXd CartPoleEnv::FixedInitialState() const { return Eigen::Vector4d(0, 0, M_PI, 0); }
+
+std::vector<Eigen::VectorXd> CartPoleEnv::ExecutionGrid() const {
+  std::vector<Eigen::VectorXd> grid;
+  for (int k = 0; k < 36; ++k) grid.push_back(Eigen::Vector4d(0, 0, k * M_PI / 18, 0));
+  return grid;
+}
+
 std::unique_ptr<Env> MakeCartPoleSwingUp(const Options& options) {
   return std::make_unique<CartPoleEnv>(CartPoleEnv::Task::kSwingUp, options);
 }

@@ -42,6 +42,10 @@ class CartPoleEnv : public Env {
   CartPoleEnv(Task task, const Options& options);
 
   const CartPoleParams& params() const { return params_; }
+  // [x, xdot, theta, thetadot] = [0, 0, pi, 0]: hanging at rest.
+  Eigen::VectorXd FixedInitialState() const override;
+  // theta0 = k * 10 deg, k = 0..35, other states 0 (SPEC §8).
+  std::vector<Eigen::VectorXd> ExecutionGrid() const override;
 
  protected:
   void SetPlantState(const Eigen::Ref<const Eigen::VectorXd>& state) override;

@@ -1,4 +1,5 @@
 include(GoogleTest)
 add_subdirectory(envs)
+add_subdirectory(teachers)
 add_subdirectory(server)
 add_subdirectory(clients)

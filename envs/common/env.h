@@ -85,6 +85,13 @@ class Env {
   // Number of episodes started so far (indexes the `initial_states` option).
   int episodes_started() const { return episodes_started_; }
   const Eigen::VectorXd& state() const { return state_; }
+  // Length of the final window the success predicate looks at [steps].
+  int success_window_steps() const { return window_steps_; }
+
+  // The task's nominal start (init mode "fixed"), e.g. hanging at rest.
+  virtual Eigen::VectorXd FixedInitialState() const = 0;
+  // The execution grid of SPEC §8 ("grid36"): the start state of each episode.
+  virtual std::vector<Eigen::VectorXd> ExecutionGrid() const = 0;
 
  protected:
   // `spec` must carry the options declared by the env (CommonOptionSpecs

@@ -1,0 +1,10 @@
+add_library(demogym_teachers STATIC
+  common/lqr.cc
+  common/teacher.cc
+  common/rollout.cc
+  common/evaluation.cc
+  bangbang_pd.cc
+  energy_lqr.cc
+  register_teachers.cc)
+demogym_target_defaults(demogym_teachers)
+target_link_libraries(demogym_teachers PUBLIC demogym_envs Threads::Threads)

@@ -1,0 +1,64 @@
+// The execution protocol (SPEC §8): run a controller from a set of start
+// states and score the task's success predicate.
+//   grid36         36 episodes from the env's execution grid (cart-pole:
+//                  theta0 = k * 10 deg, other states 0), episode k seeded
+//                  seed + k (fresh sensor-noise seeds).
+//   random:N,SEED  N episodes from the task's start distribution, episode k
+//                  seeded SEED + k.
+#ifndef DEMOGYM_TEACHERS_COMMON_EVALUATION_H_
+#define DEMOGYM_TEACHERS_COMMON_EVALUATION_H_
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "envs/common/env.h"
+#include "teachers/common/rollout.h"
+#include "teachers/common/teacher.h"
+
+namespace demogym {
+
+struct ExecutionProtocol {
+  std::string text;  // as given
+  bool grid = true;
+  int episodes = 36;  // random only
+  uint64_t seed = 0;  // random only
+};
+
+// Parses "grid36" or "random:N,SEED"; InvalidArgument names the forms.
+ExecutionProtocol ParseExecutionProtocol(const std::string& text);
+
+struct EpisodeOutcome {
+  int index = 0;
+  uint64_t seed = 0;
+  Eigen::VectorXd initial_state;
+  bool success = false;
+  bool terminated = false;
+  int steps = 0;
+  double total_reward = 0;
+  Eigen::VectorXd final_window_mean;  // mean true state over the success window
+  Trajectory trajectory;              // kept only when asked
+};
+
+struct EvaluationResult {
+  std::vector<EpisodeOutcome> outcomes;
+  int successes = 0;
+  double success_rate = 0;
+};
+
+using EnvMaker = std::function<std::unique_ptr<Env>()>;
+using ControllerMaker = std::function<std::unique_ptr<Controller>(const Env& env)>;
+
+// Runs the protocol on `threads` threads (each with its own env and
+// controller); the result does not depend on the thread count.
+EvaluationResult RunExecutionProtocol(const EnvMaker& make_env,
+                                      const ControllerMaker& make_controller,
+                                      const ExecutionProtocol& protocol, uint64_t seed, int threads,
+                                      bool keep_trajectories = false);
+
+}  // namespace demogym
+
+#endif  // DEMOGYM_TEACHERS_COMMON_EVALUATION_H_

@@ -1,0 +1,18 @@
+// The built-in teachers: one registration line each.
+#include "teachers/bangbang_pd.h"
+#include "teachers/common/teacher.h"
+#include "teachers/energy_lqr.h"
+
+namespace demogym {
+
+const TeacherRegistry& BuiltinTeachers() {
+  static const TeacherRegistry* registry = [] {
+    auto* r = new TeacherRegistry();
+    r->Add(BangBangPdSpec(), &MakeBangBangPd);
+    r->Add(EnergyLqrSpec(), &MakeEnergyLqr);
+    return r;
+  }();
+  return *registry;
+}
+
+}  // namespace demogym
