@@ -1,5 +1,6 @@
 include(GoogleTest)
 add_subdirectory(envs)
 add_subdirectory(teachers)
+add_subdirectory(learners)
 add_subdirectory(server)
 add_subdirectory(clients)

@@ -1,0 +1,342 @@
+#include "learners/dataset.h"
+
+#include <fcntl.h>
+#include <hdf5.h>
+#include <stdio.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+
+#include "envs/common/status.h"
+
+namespace demogym {
+namespace fs = std::filesystem;
+namespace {
+
+constexpr const char* kMinariVersion = "0.5.1";
+using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+// hid_t owner that closes with the right H5*close.
+class H5Handle {
+ public:
+  H5Handle(hid_t id, herr_t (*close)(hid_t), const std::string& what) : id_(id), close_(close) {
+    if (id_ < 0) throw Internal("HDF5 failed to " + what);
+  }
+  ~H5Handle() {
+    if (id_ >= 0) close_(id_);
+  }
+  H5Handle(const H5Handle&) = delete;
+  H5Handle& operator=(const H5Handle&) = delete;
+  hid_t get() const { return id_; }
+
+ private:
+  hid_t id_;
+  herr_t (*close_)(hid_t);
+};
+
+void Check(herr_t status, const std::string& what) {
+  if (status < 0) throw Internal("HDF5 failed to " + what);
+}
+
+hid_t BoolType() {
+  // h5py's representation of numpy bool
+  hid_t t = H5Tenum_create(H5T_NATIVE_INT8);
+  int8_t v = 0;
+  H5Tenum_insert(t, "FALSE", &v);
+  v = 1;
+  H5Tenum_insert(t, "TRUE", &v);
+  return t;
+}
+
+void WriteMatrix(hid_t group, const char* name, const Eigen::MatrixXd& m, bool as_vector) {
+  const RowMatrix rows = m;
+  hsize_t dims[2] = {static_cast<hsize_t>(m.rows()), static_cast<hsize_t>(m.cols())};
+  H5Handle space(H5Screate_simple(as_vector ? 1 : 2, dims, nullptr), H5Sclose,
+                 std::string("describe ") + name);
+  H5Handle set(
+      H5Dcreate2(group, name, H5T_IEEE_F64LE, space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+      H5Dclose, std::string("create ") + name);
+  if (m.size() > 0) {
+    Check(H5Dwrite(set.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, rows.data()),
+          std::string("write ") + name);
+  }
+}
+
+void WriteFlags(hid_t group, const char* name, const std::vector<uint8_t>& flags) {
+  hsize_t dims[1] = {flags.size()};
+  H5Handle type(BoolType(), H5Tclose, "make the bool type");
+  H5Handle space(H5Screate_simple(1, dims, nullptr), H5Sclose, std::string("describe ") + name);
+  H5Handle set(
+      H5Dcreate2(group, name, type.get(), space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+      H5Dclose, std::string("create ") + name);
+  std::vector<int8_t> values(flags.begin(), flags.end());
+  if (!values.empty()) {
+    Check(H5Dwrite(set.get(), type.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()),
+          std::string("write ") + name);
+  }
+}
+
+void WriteScalarAttribute(hid_t object, const char* name, hid_t type, const void* value) {
+  H5Handle space(H5Screate(H5S_SCALAR), H5Sclose, "describe an attribute");
+  H5Handle attr(H5Acreate2(object, name, type, space.get(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose,
+                std::string("create attribute ") + name);
+  Check(H5Awrite(attr.get(), type, value), std::string("write attribute ") + name);
+}
+
+void WriteVectorAttribute(hid_t object, const char* name, const Eigen::VectorXd& v) {
+  hsize_t dims[1] = {static_cast<hsize_t>(v.size())};
+  H5Handle space(H5Screate_simple(1, dims, nullptr), H5Sclose, "describe an attribute");
+  H5Handle attr(H5Acreate2(object, name, H5T_IEEE_F64LE, space.get(), H5P_DEFAULT, H5P_DEFAULT),
+                H5Aclose, std::string("create attribute ") + name);
+  Check(H5Awrite(attr.get(), H5T_NATIVE_DOUBLE, v.data()), std::string("write attribute ") + name);
+}
+
+Eigen::MatrixXd ReadMatrix(hid_t group, const std::string& name, int cols_if_vector) {
+  H5Handle set(H5Dopen2(group, name.c_str(), H5P_DEFAULT), H5Dclose, "open " + name);
+  H5Handle space(H5Dget_space(set.get()), H5Sclose, "read the shape of " + name);
+  hsize_t dims[2] = {0, 1};
+  const int rank = H5Sget_simple_extent_ndims(space.get());
+  if (rank < 1 || rank > 2) throw InvalidArgument(name + " must be a 1-D or 2-D array");
+  H5Sget_simple_extent_dims(space.get(), dims, nullptr);
+  const hsize_t cols = rank == 1 ? static_cast<hsize_t>(cols_if_vector) : dims[1];
+  const hsize_t rows = rank == 1 ? dims[0] / cols : dims[0];
+  RowMatrix m(rows, cols);
+  if (m.size() > 0) {
+    Check(H5Dread(set.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, m.data()),
+          "read " + name);
+  }
+  return m;
+}
+
+std::vector<uint8_t> ReadFlags(hid_t group, const std::string& name) {
+  H5Handle set(H5Dopen2(group, name.c_str(), H5P_DEFAULT), H5Dclose, "open " + name);
+  H5Handle space(H5Dget_space(set.get()), H5Sclose, "read the shape of " + name);
+  hsize_t n = 0;
+  H5Sget_simple_extent_dims(space.get(), &n, nullptr);
+  std::vector<int8_t> values(n);
+  if (n > 0) {
+    Check(H5Dread(set.get(), H5T_NATIVE_INT8, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()),
+          "read " + name);
+  }
+  return std::vector<uint8_t>(values.begin(), values.end());
+}
+
+nlohmann::json SpaceJson(const BoxSpace& s) { return s.ToMinariJson(); }
+
+BoxSpace SpaceFromJson(const nlohmann::json& text) {
+  const nlohmann::json j = nlohmann::json::parse(text.get<std::string>());
+  const int n = j.at("shape").at(0).get<int>();
+  BoxSpace s;
+  s.low.resize(n);
+  s.high.resize(n);
+  auto number = [](const nlohmann::json& v) {
+    if (v.is_string()) {
+      const std::string t = v.get<std::string>();
+      return t == "-inf" ? -std::numeric_limits<double>::infinity()
+                         : std::numeric_limits<double>::infinity();
+    }
+    return v.get<double>();
+  };
+  for (int i = 0; i < n; ++i) {
+    s.low[i] = number(j.at("low").at(i));
+    s.high[i] = number(j.at("high").at(i));
+  }
+  return s;
+}
+
+void WriteHdf5(const fs::path& file, const Dataset& d) {
+  H5Handle f(H5Fcreate(file.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose,
+             "create " + file.string());
+  for (size_t i = 0; i < d.episodes.size(); ++i) {
+    const Trajectory& t = d.episodes[i];
+    const std::string name = "episode_" + std::to_string(i);
+    H5Handle g(H5Gcreate2(f.get(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose,
+               "create group " + name);
+    WriteMatrix(g.get(), "observations", t.observations, false);
+    WriteMatrix(g.get(), "actions", t.actions, false);
+    WriteMatrix(g.get(), "rewards", t.rewards, true);
+    WriteFlags(g.get(), "terminations", t.terminations);
+    WriteFlags(g.get(), "truncations", t.truncations);
+    H5Handle infos(H5Gcreate2(g.get(), "infos", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose,
+                   "create group infos");
+    WriteMatrix(infos.get(), "teacher_action", t.controller_actions, false);
+    const int64_t id = static_cast<int64_t>(i), steps = t.steps();
+    WriteScalarAttribute(g.get(), "id", H5T_NATIVE_INT64, &id);
+    WriteScalarAttribute(g.get(), "total_steps", H5T_NATIVE_INT64, &steps);
+    if (t.seed <= static_cast<uint64_t>(std::numeric_limits<int64_t>::max())) {
+      const int64_t seed = static_cast<int64_t>(t.seed);
+      WriteScalarAttribute(g.get(), "seed", H5T_NATIVE_INT64, &seed);
+    } else {
+      WriteScalarAttribute(g.get(), "seed", H5T_NATIVE_UINT64, &t.seed);
+    }
+    WriteVectorAttribute(g.get(), "initial_state", t.initial_state);
+    const int8_t success = t.success;
+    WriteScalarAttribute(g.get(), "success", H5T_NATIVE_INT8, &success);
+  }
+  Check(H5Fflush(f.get(), H5F_SCOPE_GLOBAL), "flush " + file.string());
+}
+
+void SyncFile(const fs::path& path) {
+  FILE* f = fopen(path.c_str(), "rb");
+  if (f != nullptr) {
+    fsync(fileno(f));
+    fclose(f);
+  }
+}
+
+}  // namespace
+
+int Dataset::total_steps() const {
+  int n = 0;
+  for (const Trajectory& t : episodes) n += t.steps();
+  return n;
+}
+
+void WriteDataset(const std::string& dir, const Dataset& d) {
+  // the target's parent must exist and be writable
+  const fs::path target = fs::absolute(fs::path(dir)).lexically_normal();
+  const fs::path parent = target.parent_path();
+  std::error_code ec;
+  if (!fs::is_directory(parent, ec)) {
+    throw InvalidArgument("cannot write dataset " + target.string() + ": directory " +
+                          parent.string() + " does not exist; create it first");
+  }
+  if (access(parent.c_str(), W_OK) != 0) {
+    throw InvalidArgument("cannot write dataset " + target.string() + ": directory " +
+                          parent.string() + " is not writable; choose another --out");
+  }
+  if (fs::exists(target) && !fs::is_directory(target)) {
+    throw InvalidArgument("cannot write dataset " + target.string() +
+                          ": a file of that name exists and is not a dataset directory");
+  }
+
+  // stale temp directories of crashed writers are removed
+  for (const fs::directory_entry& e : fs::directory_iterator(parent, ec)) {
+    const std::string name = e.path().filename().string();
+    if (name.rfind(target.filename().string() + ".partial-", 0) == 0) fs::remove_all(e.path(), ec);
+  }
+
+  // write everything into a sibling temp directory
+  const fs::path temp = parent / (target.filename().string() + ".partial-" +
+                                  std::to_string(static_cast<long>(getpid())));
+  fs::remove_all(temp, ec);
+  if (!fs::create_directories(temp / "data", ec) || ec) {
+    throw InvalidArgument("cannot write dataset " + target.string() + ": could not create " +
+                          (temp / "data").string() + " (" + ec.message() +
+                          "); choose another --out");
+  }
+  try {
+    WriteHdf5(temp / "data" / "main_data.hdf5", d);
+    nlohmann::json meta;
+    meta["dataset_id"] = d.dataset_id;
+    meta["total_episodes"] = d.episodes.size();
+    meta["total_steps"] = d.total_steps();
+    meta["data_format"] = "hdf5";
+    meta["observation_space"] = SpaceJson(d.observation_space);
+    meta["action_space"] = SpaceJson(d.action_space);
+    meta["minari_version"] = kMinariVersion;
+    meta["author"] = "demogym";
+    meta["algorithm_name"] = d.provenance.value("teacher", std::string("teacher"));
+    meta["demogym"] = d.provenance;
+    meta["demogym"]["env_id"] = d.env_id;
+    std::ofstream out(temp / "data" / "metadata.json");
+    out << meta.dump(2) << "\n";
+    out.close();
+    if (!out) throw Internal("could not write " + (temp / "data" / "metadata.json").string());
+    SyncFile(temp / "data" / "main_data.hdf5");
+    SyncFile(temp / "data" / "metadata.json");
+  } catch (...) {
+    fs::remove_all(temp, ec);
+    throw;
+  }
+
+  // swap it in: one atomic exchange with the old dataset, or a rename
+  if (fs::exists(target)) {
+    if (renameat2(AT_FDCWD, temp.c_str(), AT_FDCWD, target.c_str(), RENAME_EXCHANGE) != 0) {
+      fs::remove_all(temp, ec);
+      throw Internal("could not replace " + target.string() + " atomically");
+    }
+    fs::remove_all(temp, ec);  // now holds the old dataset
+  } else {
+    fs::rename(temp, target);
+  }
+}
+
+Dataset ReadDataset(const std::string& dir) {
+  const fs::path data = fs::path(dir) / "data";
+  if (!fs::is_directory(dir)) {
+    throw NotFound("dataset directory " + dir + " does not exist (demogym collect writes one)");
+  }
+  if (!fs::exists(data / "metadata.json") || !fs::exists(data / "main_data.hdf5")) {
+    throw InvalidArgument(dir +
+                          " is not a Minari-layout dataset: expected data/metadata.json "
+                          "and data/main_data.hdf5");
+  }
+  Dataset d;
+  nlohmann::json meta;
+  try {
+    std::ifstream in(data / "metadata.json");
+    meta = nlohmann::json::parse(in);
+    d.dataset_id = meta.at("dataset_id").get<std::string>();
+    d.observation_space = SpaceFromJson(meta.at("observation_space"));
+    d.action_space = SpaceFromJson(meta.at("action_space"));
+    if (meta.contains("demogym")) {
+      d.provenance = meta["demogym"];
+      d.env_id = d.provenance.value("env_id", std::string());
+    }
+  } catch (const nlohmann::json::exception& e) {
+    throw InvalidArgument((data / "metadata.json").string() +
+                          " is not valid Minari metadata: " + e.what());
+  }
+  const int episodes = meta.value("total_episodes", 0);
+  const int obs_dim = d.observation_space.dim(), act_dim = d.action_space.dim();
+  H5Handle f(H5Fopen((data / "main_data.hdf5").c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose,
+             "open " + (data / "main_data.hdf5").string());
+  for (int i = 0; i < episodes; ++i) {
+    const std::string name = "episode_" + std::to_string(i);
+    if (H5Lexists(f.get(), name.c_str(), H5P_DEFAULT) <= 0) {
+      throw InvalidArgument(dir + ": metadata lists " + std::to_string(episodes) +
+                            " episodes but " + name + " is missing");
+    }
+    H5Handle g(H5Gopen2(f.get(), name.c_str(), H5P_DEFAULT), H5Gclose, "open " + name);
+    Trajectory t;
+    t.observations = ReadMatrix(g.get(), "observations", obs_dim);
+    t.actions = ReadMatrix(g.get(), "actions", act_dim);
+    t.rewards = ReadMatrix(g.get(), "rewards", 1).col(0);
+    t.terminations = ReadFlags(g.get(), "terminations");
+    t.truncations = ReadFlags(g.get(), "truncations");
+    if (H5Lexists(g.get(), "infos", H5P_DEFAULT) > 0) {
+      H5Handle infos(H5Gopen2(g.get(), "infos", H5P_DEFAULT), H5Gclose, "open infos");
+      if (H5Lexists(infos.get(), "teacher_action", H5P_DEFAULT) > 0) {
+        t.controller_actions = ReadMatrix(infos.get(), "teacher_action", act_dim);
+      }
+    }
+    if (H5Aexists(g.get(), "seed") > 0) {
+      H5Handle a(H5Aopen(g.get(), "seed", H5P_DEFAULT), H5Aclose, "open attribute seed");
+      Check(H5Aread(a.get(), H5T_NATIVE_UINT64, &t.seed), "read attribute seed");
+    }
+    if (H5Aexists(g.get(), "initial_state") > 0) {
+      H5Handle a(H5Aopen(g.get(), "initial_state", H5P_DEFAULT), H5Aclose, "open initial_state");
+      H5Handle space(H5Aget_space(a.get()), H5Sclose, "read initial_state");
+      hsize_t n = 0;
+      H5Sget_simple_extent_dims(space.get(), &n, nullptr);
+      t.initial_state.resize(n);
+      Check(H5Aread(a.get(), H5T_NATIVE_DOUBLE, t.initial_state.data()), "read initial_state");
+    }
+    if (t.observations.rows() != t.actions.rows() + 1 || t.observations.cols() != obs_dim ||
+        t.actions.cols() != act_dim) {
+      throw InvalidArgument(
+          dir + ": " + name + " has observations " + std::to_string(t.observations.rows()) + "x" +
+          std::to_string(t.observations.cols()) + " and actions " +
+          std::to_string(t.actions.rows()) + "x" + std::to_string(t.actions.cols()) +
+          "; expected (T+1) x obs_dim and T x act_dim");
+    }
+    d.episodes.push_back(std::move(t));
+  }
+  return d;
+}
+
+}  // namespace demogym
