@@ -3,7 +3,7 @@ protobuf_generate(
   TARGET demogym_proto
   LANGUAGE cpp
   IMPORT_DIRS ${PROJECT_SOURCE_DIR}
-  PROTOC_OUT_DIR ${PROJECT_BINARY_DIR})
+  PROTOC_OUT_DIR ${PROJECT_BINARY_DIR}/proto)
 target_include_directories(demogym_proto SYSTEM PUBLIC ${PROJECT_BINARY_DIR})
 target_link_libraries(demogym_proto PUBLIC protobuf::libprotobuf)
 

@@ -1,27 +1,23 @@
 #include "envs/common/bullet_world.h"
 
 #include <BulletDynamics/Featherstone/btMultiBody.h>
-#include <BulletDynamics/Featherstone/btMultiBodyConstraintSolver.h>
-#include <BulletDynamics/Featherstone/btMultiBodyDynamicsWorld.h>
-#include <btBulletDynamicsCommon.h>
 
 #include "envs/common/status.h"
 
 namespace demogym {
 
-BulletWorld::BulletWorld(double gravity)
-    : collision_config_(std::make_unique<btDefaultCollisionConfiguration>()),
-      dispatcher_(std::make_unique<btCollisionDispatcher>(collision_config_.get())),
-      broadphase_(std::make_unique<btDbvtBroadphase>()),
-      solver_(std::make_unique<btMultiBodyConstraintSolver>()),
-      world_(std::make_unique<btMultiBodyDynamicsWorld>(dispatcher_.get(), broadphase_.get(),
-                                                        solver_.get(), collision_config_.get())) {
-  world_->setGravity(btVector3(0, 0, -gravity));
-}
+// Bullet's work arrays for the articulated-body algorithm, kept across steps.
+struct BulletWorld::Scratch {
+  btAlignedObjectArray<btScalar> r;
+  btAlignedObjectArray<btVector3> v;
+  btAlignedObjectArray<btMatrix3x3> m;
+  btAlignedObjectArray<btQuaternion> q;
+};
 
-BulletWorld::~BulletWorld() {
-  if (body_ != nullptr) world_->removeMultiBody(body_.get());
-}
+BulletWorld::BulletWorld(double gravity)
+    : gravity_(gravity), scratch_(std::make_unique<Scratch>()) {}
+
+BulletWorld::~BulletWorld() = default;
 
 btMultiBody* BulletWorld::AddMultiBody(std::unique_ptr<btMultiBody> body) {
   if (body_ != nullptr) throw Internal("BulletWorld holds one multibody");
@@ -33,7 +29,6 @@ btMultiBody* BulletWorld::AddMultiBody(std::unique_ptr<btMultiBody> body) {
   body_->setCanSleep(false);
   body_->setHasSelfCollision(false);
   body_->setUseGyroTerm(true);
-  world_->addMultiBody(body_.get());
   return body_.get();
 }
 
@@ -44,10 +39,7 @@ void BulletWorld::SetJointState(const Eigen::Ref<const Eigen::VectorXd>& q,
     body_->setJointVel(i, qdot[i]);
   }
   body_->clearForcesAndTorques();
-  // update link transforms from the new coordinates
-  btAlignedObjectArray<btQuaternion> scratch_q;
-  btAlignedObjectArray<btVector3> scratch_m;
-  body_->forwardKinematics(scratch_q, scratch_m);
+  body_->forwardKinematics(scratch_->q, scratch_->v);
 }
 
 void BulletWorld::GetJointState(Eigen::Ref<Eigen::VectorXd> q,
@@ -59,11 +51,16 @@ void BulletWorld::GetJointState(Eigen::Ref<Eigen::VectorXd> q,
 }
 
 void BulletWorld::Step(const Eigen::Ref<const Eigen::VectorXd>& tau, double h) {
-  // forces are applied afresh every internal step; gravity is added by the
-  // world; maxSubSteps = 0 makes stepSimulation take exactly one step of h
+  // forces: gravity on every link plus the joint forces, applied afresh
   body_->clearForcesAndTorques();
-  for (int i = 0; i < body_->getNumLinks(); ++i) body_->addJointTorque(i, tau[i]);
-  world_->stepSimulation(h, 0, h);
+  for (int i = 0; i < body_->getNumLinks(); ++i) {
+    body_->addLinkForce(i, btVector3(0, 0, -gravity_ * body_->getLinkMass(i)));
+    body_->addJointTorque(i, tau[i]);
+  }
+  // forward dynamics and velocity update, then positions with the new velocities
+  body_->computeAccelerationsArticulatedBodyAlgorithmMultiDof(h, scratch_->r, scratch_->v,
+                                                              scratch_->m, false, false, false);
+  body_->stepPositionsMultiDof(h);
 }
 
 }  // namespace demogym

@@ -1,19 +1,24 @@
-// A Bullet Featherstone world holding one fixed-base btMultiBody, set up as
-// SPEC §3 asks: gravity along -z, link damping off, no sleeping, no
-// collision shapes (the plants here have none), and generalised forces
-// applied by the env before each internal step.
+// The Bullet side of an env: one fixed-base Featherstone btMultiBody, set up
+// as SPEC §3 asks (link damping off, no velocity clamp, never asleep) and
+// stepped with Bullet's articulated-body algorithm.
+//
+// Each internal step of length h: clear forces, add gravity m_i g (along -z)
+// on every link and the joint forces/torques tau, let
+// btMultiBody::computeAccelerationsArticulatedBodyAlgorithmMultiDof solve the
+// forward dynamics and update the joint velocities, then
+// btMultiBody::stepPositionsMultiDof advance the joint positions with the new
+// velocities (semi-implicit Euler). This is exactly the unconstrained path of
+// btMultiBodyDynamicsWorld::stepSimulation (solveExternalForces, then
+// integrateTransforms) without the collision pipeline the plants here do not
+// use, which costs a third of the step and 3 ms per world to build.
 #ifndef DEMOGYM_ENVS_COMMON_BULLET_WORLD_H_
 #define DEMOGYM_ENVS_COMMON_BULLET_WORLD_H_
 
 #include <Eigen/Core>
 #include <memory>
+#include <vector>
 
-class btBroadphaseInterface;
-class btCollisionDispatcher;
-class btDefaultCollisionConfiguration;
 class btMultiBody;
-class btMultiBodyConstraintSolver;
-class btMultiBodyDynamicsWorld;
 
 namespace demogym {
 
@@ -25,8 +30,8 @@ class BulletWorld {
   BulletWorld(const BulletWorld&) = delete;
   BulletWorld& operator=(const BulletWorld&) = delete;
 
-  // Takes ownership of a finalized multibody (finalizeMultiDof() called),
-  // zeroes its default damping and velocity clamps, and adds it to the world.
+  // Takes ownership of a finalized multibody (finalizeMultiDof() called) and
+  // zeroes its default damping and velocity clamps.
   btMultiBody* AddMultiBody(std::unique_ptr<btMultiBody> body);
   btMultiBody* body() const { return body_.get(); }
 
@@ -39,12 +44,10 @@ class BulletWorld {
   void Step(const Eigen::Ref<const Eigen::VectorXd>& tau, double h);
 
  private:
-  std::unique_ptr<btDefaultCollisionConfiguration> collision_config_;
-  std::unique_ptr<btCollisionDispatcher> dispatcher_;
-  std::unique_ptr<btBroadphaseInterface> broadphase_;
-  std::unique_ptr<btMultiBodyConstraintSolver> solver_;
-  std::unique_ptr<btMultiBodyDynamicsWorld> world_;
+  struct Scratch;
+  double gravity_;
   std::unique_ptr<btMultiBody> body_;
+  std::unique_ptr<Scratch> scratch_;
 };
 
 }  // namespace demogym
