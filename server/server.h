@@ -21,13 +21,13 @@ namespace demogym {
 
 struct ServerConfig {
   std::string bind = "tcp://127.0.0.1:5555";
-  int threads = 0;  // 0: one worker per core
+  int threads = 0;                            // 0: one worker per core
   std::size_t max_message_bytes = 64u << 20;  // --max-message-bytes
-  int max_envs_per_client = 4096;  // --max-envs-per-client
-  int max_batch = 4096;  // --max-batch (num_envs of one handle)
-  int max_clients = 256;  // --max-clients
-  double idle_expiry_s = 0.0;  // --idle-expiry-s, 0 = never
-  bool log = true;  // a line per client connect and per error (stderr)
+  int max_envs_per_client = 4096;             // --max-envs-per-client
+  int max_batch = 4096;                       // --max-batch (num_envs of one handle)
+  int max_clients = 256;                      // --max-clients
+  double idle_expiry_s = 0.0;                 // --idle-expiry-s, 0 = never
+  bool log = true;                            // a line per client connect and per error (stderr)
 };
 
 class Server {
@@ -44,8 +44,7 @@ class Server {
   std::string endpoint() const;
   // Asks the threads to stop and joins them. Idempotent.
   void Stop();
-  // Blocks until Stop() is called from another thread or a signal handler
-  // requested shutdown (see RequestShutdown).
+  // Blocks until Stop() is called from another thread.
   void Wait();
   const ServerConfig& config() const;
 

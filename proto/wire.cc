@@ -1,0 +1,237 @@
+#include "proto/wire.h"
+
+#include <algorithm>
+#include <string>
+#include <vector>
+
+namespace demogym {
+namespace {
+
+// copies a vector into a repeated double field, reusing its capacity
+void AssignDoubles(const Eigen::VectorXd& values, google::protobuf::RepeatedField<double>* out) {
+  const int n = static_cast<int>(values.size());
+  out->Resize(n, 0.0);
+  std::copy(values.data(), values.data() + n, out->mutable_data());
+}
+
+Eigen::VectorXd VectorFromWire(const google::protobuf::RepeatedField<double>& values) {
+  Eigen::VectorXd out(values.size());
+  std::copy(values.begin(), values.end(), out.data());
+  return out;
+}
+
+void AssignStrings(const std::vector<std::string>& values,
+                   google::protobuf::RepeatedPtrField<std::string>* out) {
+  out->Clear();
+  for (const std::string& value : values) out->Add()->assign(value);
+}
+
+std::vector<std::string> StringsFromWire(
+    const google::protobuf::RepeatedPtrField<std::string>& values) {
+  return std::vector<std::string>(values.begin(), values.end());
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------- options
+
+OptionValue OptionValueFromWire(const v1::OptionValue& value) {
+  switch (value.kind_case()) {
+    case v1::OptionValue::kNumber:
+      return value.number();
+    case v1::OptionValue::kText:
+      return value.text();
+    case v1::OptionValue::kList:
+      return std::vector<double>(value.list().values().begin(), value.list().values().end());
+    case v1::OptionValue::kFlag:
+      return value.flag();
+    case v1::OptionValue::KIND_NOT_SET:
+      break;
+  }
+  throw InvalidArgument("option value is not set: give one of number, text, list or flag");
+}
+
+void OptionValueToWire(const OptionValue& value, v1::OptionValue* out) {
+  out->Clear();
+  if (const double* number = std::get_if<double>(&value)) {
+    out->set_number(*number);
+  } else if (const std::string* text = std::get_if<std::string>(&value)) {
+    out->set_text(*text);
+  } else if (const auto* list = std::get_if<std::vector<double>>(&value)) {
+    auto* values = out->mutable_list()->mutable_values();
+    values->Reserve(static_cast<int>(list->size()));
+    for (double v : *list) values->Add(v);
+  } else if (const bool* flag = std::get_if<bool>(&value)) {
+    out->set_flag(*flag);
+  }
+}
+
+Options OptionsFromWire(const google::protobuf::Map<std::string, v1::OptionValue>& options) {
+  Options out;
+  for (const auto& [name, value] : options) {
+    if (value.kind_case() == v1::OptionValue::KIND_NOT_SET) {
+      throw InvalidArgument("option '" + name +
+                            "' has no value: give one of number, text, list or flag");
+    }
+    out.emplace(name, OptionValueFromWire(value));
+  }
+  return out;
+}
+
+void OptionsToWire(const Options& options,
+                   google::protobuf::Map<std::string, v1::OptionValue>* out) {
+  out->clear();
+  for (const auto& [name, value] : options) OptionValueToWire(value, &(*out)[name]);
+}
+
+// ---------------------------------------------------------------- specs
+
+void SpaceToWire(const BoxSpace& space, v1::Space* out) {
+  out->Clear();
+  out->set_type("Box");
+  out->set_dtype("float64");
+  out->add_shape(static_cast<uint32_t>(space.dim()));
+  AssignDoubles(space.low, out->mutable_low());
+  AssignDoubles(space.high, out->mutable_high());
+  AssignStrings(space.names, out->mutable_names());
+  AssignStrings(space.units, out->mutable_units());
+}
+
+BoxSpace SpaceFromWire(const v1::Space& space) {
+  // only flat float64 boxes exist in protocol v1
+  if (!space.type().empty() && space.type() != "Box") {
+    throw InvalidArgument("space type '" + space.type() + "' is not supported; expected Box");
+  }
+  if (!space.dtype().empty() && space.dtype() != "float64") {
+    throw InvalidArgument("space dtype '" + space.dtype() + "' is not supported; expected float64");
+  }
+  if (space.low_size() != space.high_size()) {
+    throw InvalidArgument("space has " + std::to_string(space.low_size()) + " low and " +
+                          std::to_string(space.high_size()) + " high bounds");
+  }
+  if (space.shape_size() > 1 ||
+      (space.shape_size() == 1 && static_cast<int>(space.shape(0)) != space.low_size())) {
+    throw InvalidArgument("space shape does not match its " + std::to_string(space.low_size()) +
+                          " bounds");
+  }
+  BoxSpace out;
+  out.low = VectorFromWire(space.low());
+  out.high = VectorFromWire(space.high());
+  out.names = StringsFromWire(space.names());
+  out.units = StringsFromWire(space.units());
+  return out;
+}
+
+void EnvSpecToWire(const EnvSpec& spec, v1::EnvSpec* out) {
+  out->Clear();
+  out->set_id(spec.id);
+  out->set_description(spec.description);
+  SpaceToWire(spec.observation_space, out->mutable_observation_space());
+  SpaceToWire(spec.action_space, out->mutable_action_space());
+  out->set_dt(spec.dt);
+  out->set_max_episode_steps(static_cast<uint32_t>(std::max(spec.max_episode_steps, 0)));
+  AssignStrings(spec.teachers, out->mutable_teachers());
+  AssignStrings(spec.tasks, out->mutable_tasks());
+  for (const OptionSpec& option : spec.options) {
+    v1::OptionSpec* o = out->add_options();
+    o->set_name(option.name);
+    OptionValueToWire(option.default_value, o->mutable_default_value());
+    o->set_description(option.description);
+  }
+  out->set_state_dim(static_cast<uint32_t>(std::max(spec.state_dim, 0)));
+  AssignStrings(spec.state_names, out->mutable_state_names());
+  out->set_source(spec.source);
+}
+
+EnvSpec EnvSpecFromWire(const v1::EnvSpec& spec) {
+  EnvSpec out;
+  out.id = spec.id();
+  out.description = spec.description();
+  out.source = spec.source();
+  out.observation_space = SpaceFromWire(spec.observation_space());
+  out.action_space = SpaceFromWire(spec.action_space());
+  out.dt = spec.dt();
+  out.max_episode_steps = static_cast<int>(spec.max_episode_steps());
+  out.state_dim = static_cast<int>(spec.state_dim());
+  out.state_names = StringsFromWire(spec.state_names());
+  for (const v1::OptionSpec& option : spec.options()) {
+    OptionSpec o;
+    o.name = option.name();
+    o.default_value = OptionValueFromWire(option.default_value());
+    o.description = option.description();
+    out.options.push_back(std::move(o));
+  }
+  out.teachers = StringsFromWire(spec.teachers());
+  out.tasks = StringsFromWire(spec.tasks());
+  return out;
+}
+
+// ---------------------------------------------------------------- infos
+
+void InfoToWire(const StepInfo& info, v1::Info* out) {
+  // every field is written, so a reused message needs no Clear()
+  out->set_action_clipped(info.action_clipped);
+  out->set_has_success(info.has_success);
+  out->set_success(info.success);
+  out->set_autoreset(info.autoreset);
+  out->set_episode_seed(info.episode_seed);
+  out->set_elapsed_steps(static_cast<uint32_t>(std::max(info.elapsed_steps, 0)));
+  AssignDoubles(info.state, out->mutable_state());
+  AssignDoubles(info.applied_action, out->mutable_applied_action());
+}
+
+StepInfo InfoFromWire(const v1::Info& info) {
+  StepInfo out;
+  out.action_clipped = info.action_clipped();
+  out.has_success = info.has_success();
+  out.success = info.success();
+  out.autoreset = info.autoreset();
+  out.episode_seed = info.episode_seed();
+  out.elapsed_steps = static_cast<int>(info.elapsed_steps());
+  out.state = VectorFromWire(info.state());
+  out.applied_action = VectorFromWire(info.applied_action());
+  return out;
+}
+
+// ---------------------------------------------------------------- errors
+
+v1::Error::Code ErrorCodeToWire(ErrorCode code) {
+  switch (code) {
+    case ErrorCode::kOk:
+      return v1::Error::OK;
+    case ErrorCode::kInvalidArgument:
+      return v1::Error::INVALID_ARGUMENT;
+    case ErrorCode::kNotFound:
+      return v1::Error::NOT_FOUND;
+    case ErrorCode::kResourceExhausted:
+      return v1::Error::RESOURCE_EXHAUSTED;
+    case ErrorCode::kFailedPrecondition:
+      return v1::Error::FAILED_PRECONDITION;
+    case ErrorCode::kInternal:
+      return v1::Error::INTERNAL;
+  }
+  return v1::Error::INTERNAL;
+}
+
+ErrorCode ErrorCodeFromWire(v1::Error::Code code) {
+  switch (code) {
+    case v1::Error::OK:
+      return ErrorCode::kOk;
+    case v1::Error::INVALID_ARGUMENT:
+      return ErrorCode::kInvalidArgument;
+    case v1::Error::NOT_FOUND:
+      return ErrorCode::kNotFound;
+    case v1::Error::RESOURCE_EXHAUSTED:
+      return ErrorCode::kResourceExhausted;
+    case v1::Error::FAILED_PRECONDITION:
+      return ErrorCode::kFailedPrecondition;
+    case v1::Error::INTERNAL:
+      return ErrorCode::kInternal;
+    default:
+      break;
+  }
+  // codes from a newer protocol read as INTERNAL
+  return ErrorCode::kInternal;
+}
+
+}  // namespace demogym

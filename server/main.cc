@@ -1,0 +1,162 @@
+// demogym-server: serves the built-in envs over ZeroMQ (SPEC §2).
+//
+//   demogym-server [--bind E] [--threads N] [--max-message-bytes B]
+//                  [--max-envs-per-client N] [--max-batch N] [--max-clients N]
+//                  [--idle-expiry-s S] [--quiet] [--help]
+//
+// Exit status: 0 after SIGINT/SIGTERM, 2 on bad usage, 1 if it cannot start.
+#include <pthread.h>
+
+#include <cerrno>
+#include <chrono>
+#include <climits>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+#include <thread>
+
+#include "envs/common/registry.h"
+#include "envs/common/status.h"
+#include "server/server.h"
+
+namespace {
+
+volatile std::sig_atomic_t g_stop = 0;
+
+void OnSignal(int) { g_stop = 1; }
+
+const char kUsage[] =
+    "usage: demogym-server [flags]\n"
+    "\n"
+    "Serves the demogym environments over ZeroMQ (ROUTER socket, protocol v1).\n"
+    "\n"
+    "flags:\n"
+    "  --bind E                 endpoint to bind (default tcp://127.0.0.1:5555,\n"
+    "                           loopback only)\n"
+    "  --threads N              env worker threads, 0 = one per core (default 0)\n"
+    "  --max-message-bytes B    largest request accepted (default 67108864)\n"
+    "  --max-envs-per-client N  envs one client may hold (default 4096)\n"
+    "  --max-batch N            num_envs of one handle (default 4096)\n"
+    "  --max-clients N          clients holding envs at once (default 256)\n"
+    "  --idle-expiry-s S        close the handles of clients idle this long,\n"
+    "                           0 = never (default 0)\n"
+    "  --quiet                  no log lines on stderr\n"
+    "  --help                   this text\n";
+
+[[noreturn]] void UsageError(const std::string& message) {
+  std::fprintf(stderr, "demogym-server: %s (see demogym-server --help)\n", message.c_str());
+  std::exit(2);
+}
+
+long long ParseInteger(const std::string& flag, const std::string& text, long long lo,
+                       long long hi) {
+  char* end = nullptr;
+  errno = 0;
+  const long long value = std::strtoll(text.c_str(), &end, 10);
+  if (text.empty() || *end != '\0' || errno != 0 || value < lo || value > hi) {
+    UsageError(flag + " needs a whole number in [" + std::to_string(lo) + ", " +
+               std::to_string(hi) + "], got '" + text + "'");
+  }
+  return value;
+}
+
+double ParseSeconds(const std::string& flag, const std::string& text) {
+  char* end = nullptr;
+  const double value = std::strtod(text.c_str(), &end);
+  if (text.empty() || *end != '\0' || !std::isfinite(value) || value < 0) {
+    UsageError(flag + " needs a number of seconds >= 0, got '" + text + "'");
+  }
+  return value;
+}
+
+demogym::ServerConfig ParseFlags(int argc, char** argv) {
+  // "--flag value" or "--flag=value"
+  demogym::ServerConfig config;
+  for (int i = 1; i < argc; ++i) {
+    std::string flag = argv[i];
+    std::string value;
+    bool has_value = false;
+    const size_t eq = flag.find('=');
+    if (flag.rfind("--", 0) == 0 && eq != std::string::npos) {
+      value = flag.substr(eq + 1);
+      flag = flag.substr(0, eq);
+      has_value = true;
+    }
+    if (flag == "--help" || flag == "-h") {
+      std::fputs(kUsage, stdout);
+      std::exit(0);
+    }
+    if (flag == "--quiet") {
+      if (has_value) UsageError("--quiet takes no value");
+      config.log = false;
+      continue;
+    }
+    const bool known = flag == "--bind" || flag == "--threads" || flag == "--max-message-bytes" ||
+                       flag == "--max-envs-per-client" || flag == "--max-batch" ||
+                       flag == "--max-clients" || flag == "--idle-expiry-s";
+    if (!known) UsageError("unknown flag '" + flag + "'");
+    if (!has_value) {
+      if (i + 1 >= argc) UsageError(flag + " needs a value");
+      value = argv[++i];
+    }
+    if (flag == "--bind") {
+      if (value.empty()) UsageError("--bind needs an endpoint such as tcp://127.0.0.1:5555");
+      config.bind = value;
+    } else if (flag == "--threads") {
+      config.threads = static_cast<int>(ParseInteger(flag, value, 0, 1024));
+    } else if (flag == "--max-message-bytes") {
+      config.max_message_bytes = static_cast<std::size_t>(ParseInteger(flag, value, 1, 1LL << 40));
+    } else if (flag == "--max-envs-per-client") {
+      config.max_envs_per_client = static_cast<int>(ParseInteger(flag, value, 1, INT_MAX));
+    } else if (flag == "--max-batch") {
+      config.max_batch = static_cast<int>(ParseInteger(flag, value, 1, INT_MAX));
+    } else if (flag == "--max-clients") {
+      config.max_clients = static_cast<int>(ParseInteger(flag, value, 1, INT_MAX));
+    } else if (flag == "--idle-expiry-s") {
+      config.idle_expiry_s = ParseSeconds(flag, value);
+    }
+  }
+  return config;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const demogym::ServerConfig config = ParseFlags(argc, argv);
+
+  // the server's threads inherit a mask without SIGINT/SIGTERM, so the
+  // signals reach this thread only and never interrupt a ZeroMQ call there
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGINT);
+  sigaddset(&signals, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+  struct sigaction action {};
+  action.sa_handler = OnSignal;
+  sigemptyset(&action.sa_mask);
+  sigaction(SIGINT, &action, nullptr);
+  sigaction(SIGTERM, &action, nullptr);
+  std::signal(SIGPIPE, SIG_IGN);
+
+  demogym::Server server(config, demogym::BuiltinEnvs());
+  try {
+    server.Start();
+  } catch (const demogym::Error& e) {
+    // a malformed --bind is bad usage; a port in use is a failure
+    std::fprintf(stderr, "demogym-server: %s\n", e.what());
+    return e.code() == demogym::ErrorCode::kInvalidArgument ? 2 : 1;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "demogym-server: %s\n", e.what());
+    return 1;
+  }
+  pthread_sigmask(SIG_UNBLOCK, &signals, nullptr);
+  std::fprintf(stderr, "demogym-server listening on %s\n", server.endpoint().c_str());
+
+  // the handler sets a flag; this loop notices it
+  while (!g_stop) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  if (config.log) std::fputs("demogym-server: shutting down\n", stderr);
+  server.Stop();
+  return 0;
+}

@@ -1,0 +1,107 @@
+// Work items the server's front end hands to the threads that own the envs.
+//
+// A handle's envs are split into contiguous shards; each shard lives on one
+// worker and is only ever touched by that worker's thread. The front end
+// passes a `Job*` (an 8-byte message over an inproc PAIR socket) and gets the
+// same pointer back when the job is done; inputs are read from, and outputs
+// written into, buffers the front end owns and does not touch meanwhile.
+#ifndef DEMOGYM_SERVER_WORKER_H_
+#define DEMOGYM_SERVER_WORKER_H_
+
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <thread>
+#include <unordered_map>
+#include <vector>
+#include <zmq.hpp>
+
+#include "envs/common/env.h"
+#include "envs/common/random.h"
+#include "envs/common/registry.h"
+#include "envs/common/status.h"
+#include "proto/demogym.pb.h"
+
+namespace demogym {
+namespace server_internal {
+
+// Envs [begin, begin + envs.size()) of one handle.
+struct Shard {
+  int begin = 0;
+  std::vector<std::unique_ptr<Env>> envs;
+  std::vector<Rng> seed_streams;  // env i: Rng(seed + i, kEpisodeSeeds)
+  std::vector<StepInfo> infos;    // reused across steps
+};
+
+enum class JobKind { kMake, kReset, kStep, kClose };
+
+struct Job {
+  JobKind kind = JobKind::kStep;
+  int worker = 0;
+  void* owner = nullptr;   // front end's Op (Make) or Handle (Reset, Step); Close: none
+  Shard* shard = nullptr;  // target; a Make job creates it
+
+  // Make: envs [begin, begin + count) with the seed streams of `seed`.
+  const EnvRegistry* registry = nullptr;
+  const std::string* env_id = nullptr;
+  const Options* options = nullptr;
+  std::unique_ptr<Env> first_env;  // already made env for index `begin`
+  uint64_t seed = 0;
+  int begin = 0;
+  int count = 0;
+
+  // Reset: the request (validated by the front end).
+  const v1::Reset* reset = nullptr;
+  // Step: this shard's actions (count x act_dim).
+  const double* actions = nullptr;
+  bool autoreset = false;  // vector handles: NEXT_STEP autoreset
+
+  // Outputs, already offset to this shard's first env.
+  double* obs = nullptr;
+  double* rewards = nullptr;
+  bool* terminated = nullptr;
+  bool* truncated = nullptr;
+  v1::Info** infos = nullptr;
+
+  // Hand-over flag: stored (release) by the sender right before the pointer
+  // goes out and loaded (acquire) by the receiver right after it arrives.
+  // ZeroMQ already orders the two threads; this states it in C++ terms (and
+  // lets ThreadSanitizer see it).
+  std::atomic<int> handoff{0};
+
+  // Result.
+  ErrorCode code = ErrorCode::kOk;
+  std::string message;
+  bool episode_over = false;  // of the shard's first env, after the job
+};
+
+// The shards one worker owns; only that worker's thread touches it.
+struct WorkerState {
+  std::unordered_map<Shard*, std::unique_ptr<Shard>> shards;
+};
+
+// Runs `job` on the calling thread (the owner of `state`). Never throws; a
+// failure is reported in job->code and job->message.
+void RunJob(Job* job, WorkerState* state);
+
+// A worker thread serving jobs from an inproc PAIR socket bound at
+// `endpoint` by the front end. Ends when the context is shut down and then
+// frees the envs it owns.
+class WorkerThread {
+ public:
+  WorkerThread(zmq::context_t* context, std::string endpoint);
+  ~WorkerThread();  // joins; the context must have been shut down
+  WorkerThread(const WorkerThread&) = delete;
+  WorkerThread& operator=(const WorkerThread&) = delete;
+
+ private:
+  void Run(zmq::context_t* context, const std::string& endpoint);
+
+  std::thread thread_;
+};
+
+}  // namespace server_internal
+}  // namespace demogym
+
+#endif  // DEMOGYM_SERVER_WORKER_H_
