@@ -1,0 +1,12 @@
+# Benchmarks of SPEC §10, reported as ratios against a baseline measured in
+# the same run (`demogym bench`).
+find_package(nlohmann_json 3 REQUIRED)
+
+add_library(demogym_bench STATIC
+  bench.cc
+  step_latency.cc
+  batch_throughput.cc)
+demogym_target_defaults(demogym_bench)
+target_link_libraries(demogym_bench PUBLIC
+  demogym_client demogym_server demogym_envs nlohmann_json::nlohmann_json
+  Threads::Threads)

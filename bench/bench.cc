@@ -1,0 +1,75 @@
+#include "bench/bench.h"
+
+#include <algorithm>
+#include <iomanip>
+#include <sstream>
+
+#include "envs/common/status.h"
+
+namespace demogym {
+namespace bench {
+
+const std::vector<BenchEntry>& BenchEntries() {
+  // one line per benchmark; later issues add demonstration speed, training
+  // and evaluation here
+  static const std::vector<BenchEntry>* const entries = new std::vector<BenchEntry>{
+      {"step_latency",
+       "single-env Step round trip / raw ZeroMQ ping-pong of the same "
+       "payload",
+       RunStepLatency},
+      {"batch_throughput",
+       "env-steps/s of 256 envs through the server / the same envs "
+       "in-process",
+       RunBatchThroughput},
+  };
+  return *entries;
+}
+
+std::vector<std::pair<std::string, BenchResult>> RunBenchmarks(
+    const BenchContext& context, const std::vector<std::string>& names) {
+  // check the names first so that a typo fails before any work
+  const std::vector<BenchEntry>& entries = BenchEntries();
+  for (const std::string& name : names) {
+    const bool known = std::any_of(entries.begin(), entries.end(),
+                                   [&](const BenchEntry& entry) { return entry.name == name; });
+    if (!known) {
+      std::string list;
+      for (const BenchEntry& entry : entries) list += " " + entry.name;
+      throw NotFound("unknown benchmark '" + name + "'; known:" + list);
+    }
+  }
+  std::vector<std::pair<std::string, BenchResult>> results;
+  for (const BenchEntry& entry : entries) {
+    if (!names.empty() && std::find(names.begin(), names.end(), entry.name) == names.end()) {
+      continue;
+    }
+    Progress(context, "running " + entry.name + " (" + entry.description + ")");
+    results.emplace_back(entry.name, entry.run(context));
+  }
+  return results;
+}
+
+double Median(std::vector<double> values) {
+  if (values.empty()) return 0.0;
+  const std::size_t mid = values.size() / 2;
+  std::nth_element(values.begin(), values.begin() + mid, values.end());
+  const double upper = values[mid];
+  if (values.size() % 2 == 1) return upper;
+  const double lower = *std::max_element(values.begin(), values.begin() + mid);
+  return 0.5 * (lower + upper);
+}
+
+void Progress(const BenchContext& context, const std::string& line) {
+  if (context.progress != nullptr) {
+    *context.progress << "bench: " << line << std::endl;
+  }
+}
+
+std::string FormatFixed(double value, int digits) {
+  std::ostringstream out;
+  out << std::fixed << std::setprecision(digits) << value;
+  return out.str();
+}
+
+}  // namespace bench
+}  // namespace demogym

@@ -1,0 +1,61 @@
+// Benchmarks of SPEC §10. Each entry measures demogym against a baseline
+// taken in the same run and reports the ratio, so the numbers compare across
+// machines. An entry is one function in its own file plus one line in
+// BenchEntries() (bench/bench.cc).
+#ifndef DEMOGYM_BENCH_BENCH_H_
+#define DEMOGYM_BENCH_BENCH_H_
+
+#include <functional>
+#include <nlohmann/json.hpp>
+#include <ostream>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace demogym {
+namespace bench {
+
+struct BenchContext {
+  std::string endpoint;              // the server under test
+  bool quick = false;                // a shorter run (less stable numbers)
+  std::ostream* progress = nullptr;  // progress lines (stderr), may be null
+};
+
+struct BenchResult {
+  nlohmann::json json;               // the entry's object in the `bench --json` output
+  std::vector<std::string> summary;  // human-readable lines
+};
+
+struct BenchEntry {
+  std::string name;  // key in the JSON output, e.g. "step_latency"
+  std::string description;
+  std::function<BenchResult(const BenchContext&)> run;
+};
+
+// Every benchmark, in report order.
+const std::vector<BenchEntry>& BenchEntries();
+
+// Runs the entries named in `names` (all when empty) in report order and
+// returns (name, result) pairs. Throws NotFound on an unknown name.
+std::vector<std::pair<std::string, BenchResult>> RunBenchmarks(
+    const BenchContext& context, const std::vector<std::string>& names = {});
+
+// ---- entries ----
+// Single-env Step round trip ÷ raw ZeroMQ DEALER<->ROUTER ping-pong of the
+// same payload sizes over the same transport.
+BenchResult RunStepLatency(const BenchContext& context);
+// Env-steps/s with 256 envs in one vector handle ÷ the same envs stepped
+// in-process on as many threads as the server has workers.
+BenchResult RunBatchThroughput(const BenchContext& context);
+
+// ---- helpers shared by entries ----
+double Median(std::vector<double> values);
+// Writes "bench: <line>" to the progress stream, if any.
+void Progress(const BenchContext& context, const std::string& line);
+// Fixed-point rendering with `digits` decimals.
+std::string FormatFixed(double value, int digits);
+
+}  // namespace bench
+}  // namespace demogym
+
+#endif  // DEMOGYM_BENCH_BENCH_H_

@@ -1,0 +1,17 @@
+# C++ client library and the `demogym` CLI (SPEC §2, §9).
+find_package(nlohmann_json 3 REQUIRED)
+
+add_library(demogym_client STATIC client.cc)
+demogym_target_defaults(demogym_client)
+target_link_libraries(demogym_client PUBLIC demogym_wire cppzmq)
+
+add_executable(demogym
+  cli/main.cc
+  cli/args.cc
+  cli/json_format.cc
+  cli/cmd_envs.cc
+  cli/cmd_rollout.cc
+  cli/cmd_bench.cc)
+demogym_target_defaults(demogym)
+target_link_libraries(demogym PRIVATE
+  demogym_client demogym_server demogym_bench nlohmann_json::nlohmann_json)

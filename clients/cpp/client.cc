@@ -1,0 +1,364 @@
+#include "clients/cpp/client.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <sstream>
+#include <utility>
+#include <zmq.hpp>
+#include <zmq_addon.hpp>
+
+#include "proto/wire.h"
+
+namespace demogym {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// Destructors close their handle with at most this timeout, so that a
+// vanished server delays the exit by little.
+constexpr double kDestructorCloseTimeoutS = 1.0;
+
+std::string FormatSeconds(double seconds) {
+  std::ostringstream out;
+  out << seconds;
+  return out.str();
+}
+
+// Throws Internal unless the reply carries the expected body.
+void ExpectBody(const v1::Reply& reply, v1::Reply::BodyCase body, const char* what) {
+  if (reply.body_case() != body) {
+    throw Internal(std::string("the server answered a ") + what +
+                   " request with a different reply; is the endpoint a "
+                   "demogym-server of protocol version 1?");
+  }
+}
+
+void PackRow(const Eigen::Ref<const Eigen::VectorXd>& row,
+             google::protobuf::RepeatedField<double>* out) {
+  for (Eigen::Index i = 0; i < row.size(); ++i) out->Add(row[i]);
+}
+
+// Copies a packed row-major (rows x cols) array into a matrix.
+Eigen::MatrixXd UnpackMatrix(const google::protobuf::RepeatedField<double>& data, int rows,
+                             int cols, const char* what) {
+  if (data.size() != rows * cols) {
+    std::ostringstream message;
+    message << "the server sent " << data.size() << " " << what << " values, expected " << rows
+            << " x " << cols;
+    throw Internal(message.str());
+  }
+  Eigen::MatrixXd out(rows, cols);
+  for (int r = 0; r < rows; ++r) {
+    for (int c = 0; c < cols; ++c) out(r, c) = data.Get(r * cols + c);
+  }
+  return out;
+}
+
+std::vector<StepInfo> UnpackInfos(const google::protobuf::RepeatedPtrField<v1::Info>& infos,
+                                  int count) {
+  std::vector<StepInfo> out;
+  out.reserve(count);
+  for (const v1::Info& info : infos) out.push_back(InfoFromWire(info));
+  // Older or leaner servers may omit infos; keep one per env regardless.
+  out.resize(count);
+  return out;
+}
+
+}  // namespace
+
+// The DEALER socket and its context, kept out of the header.
+class Client::Socket {
+ public:
+  explicit Socket(const std::string& endpoint)
+      : context_(1), socket_(context_, zmq::socket_type::dealer) {
+    socket_.set(zmq::sockopt::linger, 0);
+    socket_.connect(endpoint);
+  }
+  zmq::context_t context_;
+  zmq::socket_t socket_;
+};
+
+Client::Client(std::string endpoint, ClientConfig config)
+    : endpoint_(std::move(endpoint)), config_(config) {
+  if (!(config_.timeout_s > 0.0)) {
+    throw InvalidArgument("client timeout must be > 0 s, got " + FormatSeconds(config_.timeout_s));
+  }
+  try {
+    socket_ = std::make_unique<Socket>(endpoint_);
+  } catch (const zmq::error_t& e) {
+    throw InvalidArgument("cannot connect to '" + endpoint_ + "': " + e.what() +
+                          "; use an endpoint like tcp://127.0.0.1:5555");
+  }
+}
+
+Client::~Client() = default;
+
+v1::Reply Client::Call(v1::Request request) { return Call(std::move(request), config_.timeout_s); }
+
+v1::Reply Client::Call(v1::Request request, double timeout_s) {
+  // send one frame with a fresh request id
+  const uint64_t request_id = next_request_id_++;
+  request.set_request_id(request_id);
+  if (!request.SerializeToString(&send_buffer_)) {
+    throw Internal("cannot serialize the request");
+  }
+  zmq::socket_t& socket = socket_->socket_;
+  const Clock::time_point deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                                        std::chrono::duration<double>(timeout_s));
+  const auto timeout_error = [&] {
+    return TimeoutError("no reply from " + endpoint_ + " within " + FormatSeconds(timeout_s) +
+                        " s; is demogym-server running?");
+  };
+  // waits until the socket is ready for `events` or the deadline passes
+  const auto wait_for = [&](short events) {
+    const auto remaining =
+        std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now());
+    if (remaining.count() < 0) return false;
+    zmq::pollitem_t items[] = {{socket.handle(), 0, events, 0}};
+    zmq::poll(items, 1, remaining + std::chrono::milliseconds(1));
+    return (items[0].revents & events) != 0;
+  };
+
+  // send without blocking: a full queue to a dead peer is a timeout too
+  while (!socket.send(zmq::buffer(send_buffer_), zmq::send_flags::dontwait)) {
+    if (!wait_for(ZMQ_POLLOUT)) throw timeout_error();
+  }
+
+  // wait for the reply with our id; replies to earlier, timed-out requests
+  // may still arrive and are dropped
+  std::vector<zmq::message_t> frames;
+  while (true) {
+    const auto remaining =
+        std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now());
+    if (remaining.count() < 0) throw timeout_error();
+    // a blocking receive with a timeout is cheaper than poll + receive
+    const int64_t wait_ms = std::min<int64_t>(remaining.count() + 1, 1 << 30);
+    socket.set(zmq::sockopt::rcvtimeo, static_cast<int>(wait_ms));
+    frames.clear();
+    if (!zmq::recv_multipart(socket, std::back_inserter(frames))) {
+      continue;
+    }
+    if (frames.empty()) continue;
+    // the payload is the last frame (a REQ-style empty delimiter may precede)
+    const zmq::message_t& payload = frames.back();
+    v1::Reply reply;
+    if (!reply.ParseFromArray(payload.data(), static_cast<int>(payload.size()))) {
+      throw Internal("malformed reply from " + endpoint_ + "; is the endpoint a demogym-server?");
+    }
+    if (reply.request_id() != request_id) continue;
+    if (reply.has_error() && reply.error().code() != v1::Error::OK) {
+      throw Error(ErrorCodeFromWire(reply.error().code()), reply.error().message());
+    }
+    return reply;
+  }
+}
+
+std::string Client::Ping() {
+  v1::Request request;
+  request.mutable_ping();
+  v1::Reply reply = Call(std::move(request));
+  ExpectBody(reply, v1::Reply::kPong, "Ping");
+  return reply.pong().server();
+}
+
+EnvList Client::ListEnvs() {
+  v1::Request request;
+  request.mutable_list_envs();
+  v1::Reply reply = Call(std::move(request));
+  ExpectBody(reply, v1::Reply::kListEnvs, "ListEnvs");
+  EnvList out;
+  for (const v1::EnvSpec& spec : reply.list_envs().envs()) {
+    out.envs.push_back(EnvSpecFromWire(spec));
+  }
+  out.limits = reply.list_envs().limits();
+  return out;
+}
+
+MadeHandle Client::Make(const std::string& env_id, const Options& options, int num_envs,
+                        uint64_t seed) {
+  if (num_envs < 1) {
+    throw InvalidArgument("num_envs must be >= 1, got " + std::to_string(num_envs));
+  }
+  v1::Request request;
+  v1::Make* make = request.mutable_make();
+  make->set_env_id(env_id);
+  OptionsToWire(options, make->mutable_options());
+  make->set_num_envs(static_cast<uint32_t>(num_envs));
+  make->set_seed(seed);
+  v1::Reply reply = Call(std::move(request));
+  ExpectBody(reply, v1::Reply::kMake, "Make");
+  MadeHandle out;
+  out.handle = reply.make().handle();
+  out.num_envs = reply.make().num_envs() == 0 ? 1 : static_cast<int>(reply.make().num_envs());
+  out.spec = EnvSpecFromWire(reply.make().spec());
+  return out;
+}
+
+void Client::CloseHandle(uint64_t handle, double timeout_s) {
+  v1::Request request;
+  request.mutable_close()->set_handle(handle);
+  v1::Reply reply = Call(std::move(request), timeout_s > 0.0 ? timeout_s : config_.timeout_s);
+  ExpectBody(reply, v1::Reply::kClose, "Close");
+}
+
+// ------------------------------------------------------------- RemoteEnv
+
+RemoteEnv::RemoteEnv(Client* client, const std::string& env_id, const Options& options,
+                     uint64_t seed)
+    : client_(client) {
+  MadeHandle made = client_->Make(env_id, options, 1, seed);
+  spec_ = std::move(made.spec);
+  handle_ = made.handle;
+  open_ = true;
+}
+
+RemoteEnv::~RemoteEnv() {
+  if (!open_) return;
+  open_ = false;
+  try {
+    client_->CloseHandle(handle_, std::min(kDestructorCloseTimeoutS, client_->timeout_s()));
+  } catch (...) {
+    // the server may be gone; the handle expires there
+  }
+}
+
+RemoteEnv::ResetResult RemoteEnv::Reset(std::optional<uint64_t> seed,
+                                        const std::optional<Eigen::VectorXd>& initial_state) {
+  // one Reset message for the single env
+  v1::Request request;
+  v1::Reset* reset = request.mutable_reset();
+  reset->set_handle(handle_);
+  if (seed.has_value()) reset->add_seeds(*seed);
+  if (initial_state.has_value()) {
+    PackRow(*initial_state, reset->add_initial_states()->mutable_values());
+  }
+  v1::Reply reply = client_->Call(std::move(request));
+  ExpectBody(reply, v1::Reply::kReset, "Reset");
+
+  ResetResult out;
+  const v1::ResetReply& body = reply.reset();
+  out.obs = UnpackMatrix(body.obs(), 1, obs_dim(), "observation").row(0);
+  std::vector<StepInfo> infos = UnpackInfos(body.infos(), 1);
+  out.info = std::move(infos[0]);
+  return out;
+}
+
+RemoteEnv::StepResult RemoteEnv::Step(const Eigen::Ref<const Eigen::VectorXd>& action) {
+  // one Step message; the server validates the action
+  v1::Request request;
+  v1::Step* step = request.mutable_step();
+  step->set_handle(handle_);
+  PackRow(action, step->mutable_actions());
+  v1::Reply reply = client_->Call(std::move(request));
+  ExpectBody(reply, v1::Reply::kStep, "Step");
+
+  const v1::StepReply& body = reply.step();
+  if (body.rewards_size() != 1 || body.terminated_size() != 1 || body.truncated_size() != 1) {
+    throw Internal("the server sent a Step reply for " + std::to_string(body.rewards_size()) +
+                   " envs to a single-env handle");
+  }
+  StepResult out;
+  out.obs = UnpackMatrix(body.obs(), 1, obs_dim(), "observation").row(0);
+  out.reward = body.rewards(0);
+  out.terminated = body.terminated(0);
+  out.truncated = body.truncated(0);
+  std::vector<StepInfo> infos = UnpackInfos(body.infos(), 1);
+  out.info = std::move(infos[0]);
+  return out;
+}
+
+void RemoteEnv::Close() {
+  if (!open_) return;
+  open_ = false;
+  client_->CloseHandle(handle_);
+}
+
+// ------------------------------------------------------- RemoteVectorEnv
+
+RemoteVectorEnv::RemoteVectorEnv(Client* client, const std::string& env_id, int num_envs,
+                                 const Options& options, uint64_t seed)
+    : client_(client) {
+  MadeHandle made = client_->Make(env_id, options, num_envs, seed);
+  spec_ = std::move(made.spec);
+  handle_ = made.handle;
+  num_envs_ = made.num_envs;
+  open_ = true;
+}
+
+RemoteVectorEnv::~RemoteVectorEnv() {
+  if (!open_) return;
+  open_ = false;
+  try {
+    client_->CloseHandle(handle_, std::min(kDestructorCloseTimeoutS, client_->timeout_s()));
+  } catch (...) {
+    // the server may be gone; the handle expires there
+  }
+}
+
+RemoteVectorEnv::ResetResult RemoteVectorEnv::Reset(
+    const std::vector<uint64_t>& seeds, const std::vector<Eigen::VectorXd>& initial_states) {
+  // one Reset message for all envs
+  v1::Request request;
+  v1::Reset* reset = request.mutable_reset();
+  reset->set_handle(handle_);
+  for (uint64_t seed : seeds) reset->add_seeds(seed);
+  for (const Eigen::VectorXd& state : initial_states) {
+    PackRow(state, reset->add_initial_states()->mutable_values());
+  }
+  v1::Reply reply = client_->Call(std::move(request));
+  ExpectBody(reply, v1::Reply::kReset, "Reset");
+
+  ResetResult out;
+  out.obs = UnpackMatrix(reply.reset().obs(), num_envs_, obs_dim(), "observation");
+  out.infos = UnpackInfos(reply.reset().infos(), num_envs_);
+  return out;
+}
+
+RemoteVectorEnv::StepResult RemoteVectorEnv::Step(
+    const Eigen::Ref<const Eigen::MatrixXd>& actions) {
+  if (actions.rows() != num_envs_) {
+    throw InvalidArgument("actions has " + std::to_string(actions.rows()) +
+                          " rows, expected num_envs = " + std::to_string(num_envs_));
+  }
+  // pack row-major (env by env) into one Step message
+  v1::Request request;
+  v1::Step* step = request.mutable_step();
+  step->set_handle(handle_);
+  google::protobuf::RepeatedField<double>* packed = step->mutable_actions();
+  packed->Reserve(static_cast<int>(actions.size()));
+  for (Eigen::Index r = 0; r < actions.rows(); ++r) {
+    for (Eigen::Index c = 0; c < actions.cols(); ++c) {
+      packed->AddAlreadyReserved(actions(r, c));
+    }
+  }
+  v1::Reply reply = client_->Call(std::move(request));
+  ExpectBody(reply, v1::Reply::kStep, "Step");
+
+  const v1::StepReply& body = reply.step();
+  if (body.rewards_size() != num_envs_ || body.terminated_size() != num_envs_ ||
+      body.truncated_size() != num_envs_) {
+    throw Internal("the server sent a Step reply for " + std::to_string(body.rewards_size()) +
+                   " envs, expected " + std::to_string(num_envs_));
+  }
+  StepResult out;
+  out.obs = UnpackMatrix(body.obs(), num_envs_, obs_dim(), "observation");
+  out.rewards.resize(num_envs_);
+  out.terminated.resize(num_envs_);
+  out.truncated.resize(num_envs_);
+  for (int i = 0; i < num_envs_; ++i) {
+    out.rewards[i] = body.rewards(i);
+    out.terminated[i] = body.terminated(i);
+    out.truncated[i] = body.truncated(i);
+  }
+  out.infos = UnpackInfos(body.infos(), num_envs_);
+  return out;
+}
+
+void RemoteVectorEnv::Close() {
+  if (!open_) return;
+  open_ = false;
+  client_->CloseHandle(handle_);
+}
+
+}  // namespace demogym

@@ -1,0 +1,182 @@
+// C++ client of demogym-server (SPEC §2).
+//
+// `Client` owns one DEALER socket connected to the server and turns each
+// request into exactly one round trip with a receive timeout. `RemoteEnv`
+// and `RemoteVectorEnv` wrap a server-side handle with a Gymnasium-like
+// interface. None of these classes is thread-safe; use one Client per thread.
+//
+//   demogym::Client client("tcp://127.0.0.1:5555");
+//   demogym::RemoteEnv env(&client, "CartPoleSwingUp-v0");
+//   demogym::RemoteEnv::ResetResult first = env.Reset(7);
+//   demogym::RemoteEnv::StepResult next = env.Step(Eigen::VectorXd::Zero(1));
+#ifndef DEMOGYM_CLIENTS_CPP_CLIENT_H_
+#define DEMOGYM_CLIENTS_CPP_CLIENT_H_
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "envs/common/env.h"
+#include "envs/common/options.h"
+#include "envs/common/status.h"
+#include "proto/demogym.pb.h"
+
+namespace demogym {
+
+// Thrown when the server does not answer within the client's timeout. It is
+// a demogym::Error (code INTERNAL) so that one catch handles every failure.
+class TimeoutError : public Error {
+ public:
+  explicit TimeoutError(const std::string& message) : Error(ErrorCode::kInternal, message) {}
+};
+
+struct ClientConfig {
+  double timeout_s = 30.0;  // receive timeout of one round trip
+};
+
+// What `ListEnvs` returns.
+struct EnvList {
+  std::vector<EnvSpec> envs;
+  v1::Limits limits;
+};
+
+// What `Make` returns: the server-side handle and the env's spec.
+struct MadeHandle {
+  uint64_t handle = 0;
+  int num_envs = 0;
+  EnvSpec spec;
+};
+
+class Client {
+ public:
+  // Connects (lazily, as ZeroMQ does) to `endpoint`, e.g.
+  // "tcp://127.0.0.1:5555". Never blocks.
+  explicit Client(std::string endpoint, ClientConfig config = ClientConfig());
+  ~Client();
+  Client(const Client&) = delete;
+  Client& operator=(const Client&) = delete;
+
+  // One round trip. Sets a fresh request_id, waits at most the configured
+  // timeout (TimeoutError otherwise) and throws demogym::Error with the
+  // server's code and message when the reply carries an error.
+  v1::Reply Call(v1::Request request);
+  // As Call with an explicit timeout for this call only.
+  v1::Reply Call(v1::Request request, double timeout_s);
+
+  // Server identification ("demogym-server <version>").
+  std::string Ping();
+  EnvList ListEnvs();
+  MadeHandle Make(const std::string& env_id, const Options& options, int num_envs, uint64_t seed);
+  // Releases a handle. `timeout_s` <= 0 uses the configured timeout.
+  void CloseHandle(uint64_t handle, double timeout_s = 0.0);
+
+  const std::string& endpoint() const { return endpoint_; }
+  double timeout_s() const { return config_.timeout_s; }
+
+ private:
+  class Socket;
+
+  std::string endpoint_;
+  ClientConfig config_;
+  std::unique_ptr<Socket> socket_;
+  uint64_t next_request_id_ = 1;
+  std::string send_buffer_;
+};
+
+// A single env behind one server handle.
+class RemoteEnv {
+ public:
+  struct ResetResult {
+    Eigen::VectorXd obs;
+    StepInfo info;
+  };
+  struct StepResult {
+    Eigen::VectorXd obs;
+    double reward = 0.0;
+    bool terminated = false;
+    bool truncated = false;
+    StepInfo info;
+  };
+
+  // Makes `env_id` on the server. `client` must outlive this object.
+  RemoteEnv(Client* client, const std::string& env_id, const Options& options = Options(),
+            uint64_t seed = 0);
+  // Closes the handle (errors are ignored).
+  ~RemoteEnv();
+  RemoteEnv(const RemoteEnv&) = delete;
+  RemoteEnv& operator=(const RemoteEnv&) = delete;
+
+  // Starts an episode. Without a seed the env continues its own seed
+  // stream; `initial_state` (length state_dim) overrides the start
+  // distribution.
+  ResetResult Reset(std::optional<uint64_t> seed = std::nullopt,
+                    const std::optional<Eigen::VectorXd>& initial_state = std::nullopt);
+  StepResult Step(const Eigen::Ref<const Eigen::VectorXd>& action);
+  // Releases the server handle. Idempotent.
+  void Close();
+
+  const EnvSpec& spec() const { return spec_; }
+  uint64_t handle() const { return handle_; }
+  int obs_dim() const { return spec_.observation_space.dim(); }
+  int act_dim() const { return spec_.action_space.dim(); }
+
+ private:
+  Client* client_;
+  EnvSpec spec_;
+  uint64_t handle_ = 0;
+  bool open_ = false;
+};
+
+// num_envs envs of one id behind one server handle; each Reset/Step is one
+// message for all envs. The server autoresets in Gymnasium's NEXT_STEP mode:
+// the step after an env terminated or truncated resets it (info.autoreset)
+// and ignores its action.
+class RemoteVectorEnv {
+ public:
+  struct ResetResult {
+    Eigen::MatrixXd obs;  // num_envs x obs_dim
+    std::vector<StepInfo> infos;
+  };
+  struct StepResult {
+    Eigen::MatrixXd obs;  // num_envs x obs_dim
+    Eigen::VectorXd rewards;
+    std::vector<bool> terminated;
+    std::vector<bool> truncated;
+    std::vector<StepInfo> infos;
+  };
+
+  // Makes `num_envs` envs; env i starts its seed stream at seed + i.
+  RemoteVectorEnv(Client* client, const std::string& env_id, int num_envs,
+                  const Options& options = Options(), uint64_t seed = 0);
+  ~RemoteVectorEnv();
+  RemoteVectorEnv(const RemoteVectorEnv&) = delete;
+  RemoteVectorEnv& operator=(const RemoteVectorEnv&) = delete;
+
+  // `seeds`: empty (continue each env's stream), one (env i gets seed + i)
+  // or num_envs. `initial_states`: empty, one for all, or num_envs.
+  ResetResult Reset(const std::vector<uint64_t>& seeds = {},
+                    const std::vector<Eigen::VectorXd>& initial_states = {});
+  // `actions` is num_envs x act_dim; one Step message for all envs.
+  StepResult Step(const Eigen::Ref<const Eigen::MatrixXd>& actions);
+  void Close();
+
+  const EnvSpec& spec() const { return spec_; }
+  uint64_t handle() const { return handle_; }
+  int num_envs() const { return num_envs_; }
+  int obs_dim() const { return spec_.observation_space.dim(); }
+  int act_dim() const { return spec_.action_space.dim(); }
+
+ private:
+  Client* client_;
+  EnvSpec spec_;
+  uint64_t handle_ = 0;
+  int num_envs_ = 0;
+  bool open_ = false;
+};
+
+}  // namespace demogym
+
+#endif  // DEMOGYM_CLIENTS_CPP_CLIENT_H_
