@@ -1,0 +1,253 @@
+#include "learners/policy_file.h"
+
+#include <unistd.h>
+
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <memory>
+#include <sstream>
+
+#include "envs/common/status.h"
+
+namespace demogym {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+constexpr const char* kFormat = "demogym-mlp-policy";
+constexpr int kVersion = 1;
+
+json Numbers(const Eigen::Ref<const Eigen::VectorXd>& v) {
+  return std::vector<double>(v.data(), v.data() + v.size());
+}
+
+json ScalingToJson(const Scaling& s) {
+  return {{"kind", ScalingKindName(s.kind)},
+          {"offset", Numbers(s.offset)},
+          {"scale", Numbers(s.scale)}};
+}
+
+void CheckLayouts(const Policy& policy, const std::string& source) {
+  if (policy.observation_layout.size() != static_cast<size_t>(policy.net.num_inputs())) {
+    throw InvalidArgument(source + ": 'observation_layout' has " +
+                          std::to_string(policy.observation_layout.size()) +
+                          " names but the network has " + std::to_string(policy.net.num_inputs()) +
+                          " inputs; name every input");
+  }
+  if (policy.action_layout.size() != static_cast<size_t>(policy.net.num_outputs())) {
+    throw InvalidArgument(source + ": 'action_layout' has " +
+                          std::to_string(policy.action_layout.size()) +
+                          " names but the network has " + std::to_string(policy.net.num_outputs()) +
+                          " outputs; name every output");
+  }
+}
+
+// Readers that name the field in every error.
+class Reader {
+ public:
+  explicit Reader(std::string source) : source_(std::move(source)) {}
+
+  [[noreturn]] void Fail(const std::string& field, const std::string& what) const {
+    throw InvalidArgument(source_ + ": field '" + field + "' " + what);
+  }
+
+  const json& Field(const json& obj, const std::string& name, const std::string& path) const {
+    const auto it = obj.find(name);
+    if (it == obj.end()) Fail(path, "is missing");
+    return *it;
+  }
+
+  std::string String(const json& v, const std::string& field) const {
+    if (!v.is_string()) Fail(field, "must be a string, got " + std::string(v.type_name()));
+    return v.get<std::string>();
+  }
+
+  std::vector<std::string> Strings(const json& v, const std::string& field) const {
+    if (!v.is_array()) Fail(field, "must be an array of strings");
+    std::vector<std::string> out;
+    for (size_t i = 0; i < v.size(); ++i) {
+      if (!v[i].is_string()) Fail(field, "entry " + std::to_string(i) + " is not a string");
+      out.push_back(v[i].get<std::string>());
+    }
+    return out;
+  }
+
+  std::vector<int> Ints(const json& v, const std::string& field) const {
+    if (!v.is_array()) Fail(field, "must be an array of integers");
+    std::vector<int> out;
+    for (size_t i = 0; i < v.size(); ++i) {
+      if (!v[i].is_number_integer() || v[i].get<int64_t>() < std::numeric_limits<int>::min() ||
+          v[i].get<int64_t>() > std::numeric_limits<int>::max()) {
+        Fail(field, "entry " + std::to_string(i) + " is not an integer");
+      }
+      out.push_back(static_cast<int>(v[i].get<int64_t>()));
+    }
+    return out;
+  }
+
+  Eigen::VectorXd Doubles(const json& v, const std::string& field, int expected) const {
+    if (!v.is_array()) Fail(field, "must be an array of numbers");
+    if (static_cast<int>(v.size()) != expected) {
+      Fail(field,
+           "has " + std::to_string(v.size()) + " entries, expected " + std::to_string(expected));
+    }
+    Eigen::VectorXd out(expected);
+    for (int i = 0; i < expected; ++i) {
+      if (!v[i].is_number()) Fail(field, "entry " + std::to_string(i) + " is not a number");
+      out[i] = v[i].get<double>();
+      if (!std::isfinite(out[i])) Fail(field, "entry " + std::to_string(i) + " is not finite");
+    }
+    return out;
+  }
+
+  Scaling ScalingField(const json& obj, const std::string& name, int dim) const {
+    const json& v = Field(obj, name, name);
+    if (!v.is_object()) Fail(name, "must be an object with kind, offset and scale");
+    Scaling s = Scaling::Identity(dim);
+    const std::string kind = String(Field(v, "kind", name + ".kind"), name + ".kind");
+    try {
+      s.kind = ParseScalingKind(kind);
+    } catch (const Error& e) {
+      Fail(name + ".kind", std::string("is invalid: ") + e.what());
+    }
+    // identity scalings may omit offset and scale
+    if (s.kind != ScalingKind::kNone || v.contains("offset") || v.contains("scale")) {
+      s.offset = Doubles(Field(v, "offset", name + ".offset"), name + ".offset", dim);
+      s.scale = Doubles(Field(v, "scale", name + ".scale"), name + ".scale", dim);
+    }
+    for (int i = 0; i < dim; ++i) {
+      if (s.scale[i] == 0.0) Fail(name + ".scale", "entry " + std::to_string(i) + " is 0");
+    }
+    return s;
+  }
+
+ private:
+  std::string source_;
+};
+
+}  // namespace
+
+json PolicyToJson(const Policy& policy) {
+  if (policy.env_id.empty()) throw InvalidArgument("policy: env_id must not be empty");
+  CheckLayouts(policy, "policy");
+  std::vector<std::string> activations;
+  for (Activation a : policy.net.activations()) activations.push_back(ActivationName(a));
+  json j;
+  j["format"] = kFormat;
+  j["version"] = kVersion;
+  j["env_id"] = policy.env_id;
+  j["observation_layout"] = policy.observation_layout;
+  j["action_layout"] = policy.action_layout;
+  j["layer_sizes"] = policy.net.layer_sizes();
+  j["activations"] = activations;
+  j["weights"] = Numbers(policy.net.weights());
+  j["input_scaling"] = ScalingToJson(policy.net.input_scaling());
+  j["output_scaling"] = ScalingToJson(policy.net.output_scaling());
+  if (!policy.training.is_null() && !policy.training.is_object()) {
+    throw InvalidArgument("policy: training must be a JSON object (provenance), got " +
+                          std::string(policy.training.type_name()));
+  }
+  j["training"] = policy.training.is_null() ? json::object() : policy.training;
+  return j;
+}
+
+Policy PolicyFromJson(const json& j, const std::string& source) {
+  const Reader r(source);
+  if (!j.is_object()) throw InvalidArgument(source + ": a policy file must hold a JSON object");
+  const std::string format = r.String(r.Field(j, "format", "format"), "format");
+  if (format != kFormat) {
+    r.Fail("format", "is '" + format + "', expected '" + kFormat + "'");
+  }
+  const json& version = r.Field(j, "version", "version");
+  if (!version.is_number_integer() || version.get<int64_t>() != kVersion) {
+    r.Fail("version",
+           "is " + version.dump() + "; this build reads version " + std::to_string(kVersion));
+  }
+  const std::vector<int> sizes = r.Ints(r.Field(j, "layer_sizes", "layer_sizes"), "layer_sizes");
+  std::vector<Activation> activations;
+  {
+    const std::vector<std::string> names =
+        r.Strings(r.Field(j, "activations", "activations"), "activations");
+    for (const std::string& n : names) {
+      try {
+        activations.push_back(ParseActivation(n));
+      } catch (const Error& e) {
+        r.Fail("activations", std::string("is invalid: ") + e.what());
+      }
+    }
+  }
+  std::unique_ptr<Mlp> net;
+  try {
+    net = std::make_unique<Mlp>(sizes, activations);
+  } catch (const Error& e) {
+    r.Fail("layer_sizes", std::string("and 'activations' do not make a network: ") + e.what());
+  }
+  net->set_weights(r.Doubles(r.Field(j, "weights", "weights"), "weights", net->num_weights()));
+  net->set_input_scaling(r.ScalingField(j, "input_scaling", net->num_inputs()));
+  net->set_output_scaling(r.ScalingField(j, "output_scaling", net->num_outputs()));
+
+  Policy policy(std::move(*net));
+  policy.env_id = r.String(r.Field(j, "env_id", "env_id"), "env_id");
+  if (policy.env_id.empty()) r.Fail("env_id", "is empty");
+  policy.observation_layout =
+      r.Strings(r.Field(j, "observation_layout", "observation_layout"), "observation_layout");
+  policy.action_layout = r.Strings(r.Field(j, "action_layout", "action_layout"), "action_layout");
+  CheckLayouts(policy, source);
+  if (j.contains("training")) {
+    if (!j["training"].is_object()) r.Fail("training", "must be an object");
+    policy.training = j["training"];
+  }
+  return policy;
+}
+
+void SavePolicy(const std::string& path, const Policy& policy) {
+  const std::string text = PolicyToJson(policy).dump(2) + "\n";
+  // write a sibling temp file, then rename it over the target
+  const std::string temp = path + ".tmp." + std::to_string(getpid());
+  FILE* f = std::fopen(temp.c_str(), "wb");
+  if (f == nullptr) {
+    throw InvalidArgument("cannot write policy file '" + path + "': " + std::strerror(errno) +
+                          " (does its directory exist and is it writable?)");
+  }
+  const bool written = std::fwrite(text.data(), 1, text.size(), f) == text.size() &&
+                       std::fflush(f) == 0 && fsync(fileno(f)) == 0;
+  const bool closed = std::fclose(f) == 0;
+  if (!written || !closed) {
+    std::remove(temp.c_str());
+    throw InvalidArgument("cannot write policy file '" + path + "': " + std::strerror(errno));
+  }
+  if (std::rename(temp.c_str(), path.c_str()) != 0) {
+    const std::string reason = std::strerror(errno);
+    std::remove(temp.c_str());
+    throw InvalidArgument("cannot write policy file '" + path + "': " + reason);
+  }
+}
+
+Policy LoadPolicy(const std::string& path) {
+  std::error_code ec;
+  if (!fs::exists(path, ec)) {
+    throw NotFound("policy file '" + path + "' does not exist; train one with `demogym train`");
+  }
+  if (fs::is_directory(path, ec)) {
+    throw InvalidArgument("policy file '" + path + "' is a directory, not a JSON file");
+  }
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InvalidArgument("cannot read policy file '" + path + "'");
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  json j;
+  try {
+    j = json::parse(buffer.str());
+  } catch (const json::parse_error& e) {
+    throw InvalidArgument("policy file '" + path + "' is not valid JSON: " + e.what());
+  }
+  return PolicyFromJson(j, "policy file '" + path + "'");
+}
+
+}  // namespace demogym

@@ -1,0 +1,53 @@
+// Policy files (SPEC §7): a trained Mlp with the env it controls, as JSON
+//   {"format": "demogym-mlp-policy", "version": 1,
+//    "env_id": "CartPoleSwingUp-v0",
+//    "observation_layout": ["x", "xdot", ...],   // one name per network input
+//    "action_layout": ["force"],                 // one name per network output
+//    "layer_sizes": [4, 5, 1],
+//    "activations": ["tansig", "purelin"],
+//    "weights": [...],       // flat, layout as documented in learners/mlp.h
+//    "input_scaling":  {"kind": "mapminmax", "offset": [...], "scale": [...]},
+//    "output_scaling": {"kind": "mapminmax", "offset": [...], "scale": [...]},
+//    "training": {...}}      // free-form provenance object
+// Scalings are y = (x − offset) ⊙ scale (see Scaling). Doubles are written in
+// nlohmann's shortest round-trip form, so a saved policy loads bit-exactly.
+#ifndef DEMOGYM_LEARNERS_POLICY_FILE_H_
+#define DEMOGYM_LEARNERS_POLICY_FILE_H_
+
+#include <nlohmann/json.hpp>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "learners/mlp.h"
+
+namespace demogym {
+
+struct Policy {
+  explicit Policy(Mlp net_in) : net(std::move(net_in)) {}
+
+  Mlp net;
+  std::string env_id;
+  std::vector<std::string> observation_layout;  // size net.num_inputs()
+  std::vector<std::string> action_layout;       // size net.num_outputs()
+  nlohmann::json training = nlohmann::json::object();
+};
+
+// The policy as a JSON document; throws InvalidArgument when the layouts do
+// not match the network's sizes or env_id is empty.
+nlohmann::json PolicyToJson(const Policy& policy);
+// Parses a policy document; throws InvalidArgument naming the bad field.
+// `source` (e.g. the path) prefixes error messages.
+Policy PolicyFromJson(const nlohmann::json& json, const std::string& source = "policy");
+
+// Writes the policy to `path` atomically (a sibling temp file, then rename).
+// Throws InvalidArgument when the file cannot be written (message names the
+// path) or the policy is inconsistent.
+void SavePolicy(const std::string& path, const Policy& policy);
+// Reads a policy file. Throws NotFound for a missing file, InvalidArgument for
+// bad JSON, missing fields, wrong sizes or non-finite numbers.
+Policy LoadPolicy(const std::string& path);
+
+}  // namespace demogym
+
+#endif  // DEMOGYM_LEARNERS_POLICY_FILE_H_
