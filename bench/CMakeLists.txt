@@ -5,8 +5,9 @@ find_package(nlohmann_json 3 REQUIRED)
 add_library(demogym_bench STATIC
   bench.cc
   step_latency.cc
-  batch_throughput.cc)
+  batch_throughput.cc
+  demonstration_speed.cc)
 demogym_target_defaults(demogym_bench)
 target_link_libraries(demogym_bench PUBLIC
-  demogym_client demogym_server demogym_envs nlohmann_json::nlohmann_json
+  demogym_client demogym_server demogym_envs demogym_teachers nlohmann_json::nlohmann_json
   Threads::Threads)

@@ -10,8 +10,7 @@ namespace demogym {
 namespace bench {
 
 const std::vector<BenchEntry>& BenchEntries() {
-  // one line per benchmark; later issues add demonstration speed, training
-  // and evaluation here
+  // one line per benchmark
   static const std::vector<BenchEntry>* const entries = new std::vector<BenchEntry>{
       {"step_latency",
        "single-env Step round trip / raw ZeroMQ ping-pong of the same "
@@ -21,6 +20,9 @@ const std::vector<BenchEntry>& BenchEntries() {
        "env-steps/s of 256 envs through the server / the same envs "
        "in-process",
        RunBatchThroughput},
+      {"demonstration_speed",
+       "simulated seconds of teacher demonstrations per wall second per core",
+       RunDemonstrationSpeed},
   };
   return *entries;
 }

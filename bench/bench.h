@@ -47,6 +47,9 @@ BenchResult RunStepLatency(const BenchContext& context);
 // Env-steps/s with 256 envs in one vector handle ÷ the same envs stepped
 // in-process on as many threads as the server has workers.
 BenchResult RunBatchThroughput(const BenchContext& context);
+// Simulated seconds of demonstrations per wall second per core through the
+// server's Demonstrate call, beside the same episodes run in-process.
+BenchResult RunDemonstrationSpeed(const BenchContext& context);
 
 // ---- helpers shared by entries ----
 double Median(std::vector<double> values);

@@ -178,6 +178,7 @@ void InfoToWire(const StepInfo& info, v1::Info* out) {
   out->set_elapsed_steps(static_cast<uint32_t>(std::max(info.elapsed_steps, 0)));
   AssignDoubles(info.state, out->mutable_state());
   AssignDoubles(info.applied_action, out->mutable_applied_action());
+  AssignDoubles(info.teacher_action, out->mutable_teacher_action());
 }
 
 StepInfo InfoFromWire(const v1::Info& info) {
@@ -190,7 +191,66 @@ StepInfo InfoFromWire(const v1::Info& info) {
   out.elapsed_steps = static_cast<int>(info.elapsed_steps());
   out.state = VectorFromWire(info.state());
   out.applied_action = VectorFromWire(info.applied_action());
+  out.teacher_action = VectorFromWire(info.teacher_action());
   return out;
+}
+
+// ---------------------------------------------------------------- episodes
+
+namespace {
+
+void AssignRows(const Eigen::MatrixXd& m, google::protobuf::RepeatedField<double>* out) {
+  out->Resize(static_cast<int>(m.size()), 0.0);
+  Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+      out->mutable_data(), m.rows(), m.cols()) = m;
+}
+
+Eigen::MatrixXd RowsFromWire(const google::protobuf::RepeatedField<double>& values, int rows,
+                             int cols, const char* name) {
+  if (values.size() != static_cast<int64_t>(rows) * cols) {
+    throw InvalidArgument(std::string("episode field '") + name + "' holds " +
+                          std::to_string(values.size()) + " values, expected " +
+                          std::to_string(rows) + " x " + std::to_string(cols));
+  }
+  return Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+      values.data(), rows, cols);
+}
+
+}  // namespace
+
+void TrajectoryToWire(const Trajectory& t, v1::Episode* out) {
+  out->set_seed(t.seed);
+  AssignDoubles(t.initial_state, out->mutable_initial_state());
+  out->set_steps(static_cast<uint32_t>(t.steps()));
+  AssignRows(t.observations, out->mutable_observations());
+  AssignRows(t.actions, out->mutable_actions());
+  AssignRows(t.controller_actions, out->mutable_teacher_actions());
+  AssignDoubles(t.rewards, out->mutable_rewards());
+  out->mutable_terminations()->Assign(t.terminations.begin(), t.terminations.end());
+  out->mutable_truncations()->Assign(t.truncations.begin(), t.truncations.end());
+  out->set_success(t.success);
+  AssignRows(t.states, out->mutable_states());
+}
+
+Trajectory TrajectoryFromWire(const v1::Episode& e, int obs_dim, int act_dim, int state_dim) {
+  const int steps = static_cast<int>(e.steps());
+  Trajectory t;
+  t.seed = e.seed();
+  t.initial_state = VectorFromWire(e.initial_state());
+  t.observations = RowsFromWire(e.observations(), steps + 1, obs_dim, "observations");
+  t.actions = RowsFromWire(e.actions(), steps, act_dim, "actions");
+  t.controller_actions = RowsFromWire(e.teacher_actions(), steps + 1, act_dim, "teacher_actions");
+  t.rewards = RowsFromWire(e.rewards(), steps, 1, "rewards").col(0);
+  if (e.terminations_size() != steps || e.truncations_size() != steps) {
+    throw InvalidArgument("episode flags hold " + std::to_string(e.terminations_size()) + " and " +
+                          std::to_string(e.truncations_size()) + " values, expected " +
+                          std::to_string(steps));
+  }
+  t.terminations.assign(e.terminations().begin(), e.terminations().end());
+  t.truncations.assign(e.truncations().begin(), e.truncations().end());
+  t.success = e.success();
+  if (e.states_size() > 0) t.states = RowsFromWire(e.states(), steps + 1, state_dim, "states");
+  return t;
 }
 
 // ---------------------------------------------------------------- errors

@@ -8,6 +8,7 @@
 #include "envs/common/env.h"
 #include "envs/common/options.h"
 #include "envs/common/status.h"
+#include "envs/common/trajectory.h"
 #include "proto/demogym.pb.h"
 
 namespace demogym {
@@ -28,6 +29,11 @@ EnvSpec EnvSpecFromWire(const v1::EnvSpec& spec);
 // Step information.
 void InfoToWire(const StepInfo& info, v1::Info* out);
 StepInfo InfoFromWire(const v1::Info& info);
+
+// Recorded episodes (matrices row-major on the wire). FromWire throws
+// InvalidArgument when the array lengths do not fit the dimensions.
+void TrajectoryToWire(const Trajectory& t, v1::Episode* out);
+Trajectory TrajectoryFromWire(const v1::Episode& e, int obs_dim, int act_dim, int state_dim);
 
 // Errors.
 v1::Error::Code ErrorCodeToWire(ErrorCode code);

@@ -40,6 +40,7 @@ const char kUsage[] =
     "  --max-envs-per-client N  envs one client may hold (default 4096)\n"
     "  --max-batch N            num_envs of one handle (default 4096)\n"
     "  --max-clients N          clients holding envs at once (default 256)\n"
+    "  --max-episodes N         episodes of one Demonstrate/Evaluate (default 256)\n"
     "  --idle-expiry-s S        close the handles of clients idle this long,\n"
     "                           0 = never (default 0)\n"
     "  --quiet                  no log lines on stderr\n"
@@ -95,7 +96,8 @@ demogym::ServerConfig ParseFlags(int argc, char** argv) {
     }
     const bool known = flag == "--bind" || flag == "--threads" || flag == "--max-message-bytes" ||
                        flag == "--max-envs-per-client" || flag == "--max-batch" ||
-                       flag == "--max-clients" || flag == "--idle-expiry-s";
+                       flag == "--max-clients" || flag == "--idle-expiry-s" ||
+                       flag == "--max-episodes";
     if (!known) UsageError("unknown flag '" + flag + "'");
     if (!has_value) {
       if (i + 1 >= argc) UsageError(flag + " needs a value");
@@ -114,6 +116,8 @@ demogym::ServerConfig ParseFlags(int argc, char** argv) {
       config.max_batch = static_cast<int>(ParseInteger(flag, value, 1, INT_MAX));
     } else if (flag == "--max-clients") {
       config.max_clients = static_cast<int>(ParseInteger(flag, value, 1, INT_MAX));
+    } else if (flag == "--max-episodes") {
+      config.max_episodes = static_cast<int>(ParseInteger(flag, value, 1, 1000000));
     } else if (flag == "--idle-expiry-s") {
       config.idle_expiry_s = ParseSeconds(flag, value);
     }

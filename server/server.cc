@@ -25,11 +25,15 @@
 #include "envs/common/status.h"
 #include "proto/demogym.pb.h"
 #include "proto/wire.h"
+#include "server/batch.h"
 #include "server/worker.h"
 
 namespace demogym {
 namespace {
 
+using server_internal::BatchContext;
+using server_internal::BatchJob;
+using server_internal::BatchRunner;
 using server_internal::Job;
 using server_internal::JobKind;
 using server_internal::RunJob;
@@ -46,6 +50,8 @@ constexpr size_t kMaxQueuedPerHandle = 64;
 constexpr double kForgetIdleClientS = 60.0;
 // Expired handles remembered for the "expired" message.
 constexpr size_t kMaxExpiredRecords = 65536;
+// Demonstrate/Evaluate requests waiting for the batch thread.
+constexpr size_t kMaxQueuedBatchJobs = 16;
 // Messages read from the ROUTER before the worker results are looked at.
 constexpr int kMaxMessagesPerPoll = 64;
 
@@ -94,6 +100,10 @@ const char* BodyName(v1::Request::BodyCase body) {
       return "Step";
     case v1::Request::kClose:
       return "Close";
+    case v1::Request::kDemonstrate:
+      return "Demonstrate";
+    case v1::Request::kEvaluate:
+      return "Evaluate";
     case v1::Request::BODY_NOT_SET:
       return "(no body)";
     default:
@@ -120,8 +130,8 @@ uint64_t PeekRequestId(const zmq::message_t& payload) {
 
 class Server::Impl {
  public:
-  Impl(ServerConfig config, const EnvRegistry& registry)
-      : config_(std::move(config)), registry_(registry) {}
+  Impl(ServerConfig config, const EnvRegistry& registry, const TeacherRegistry& teachers)
+      : config_(std::move(config)), registry_(registry), teachers_(teachers) {}
   ~Impl() { Stop(); }
 
   void Start();
@@ -144,6 +154,7 @@ class Server::Impl {
     uint64_t new_handle = 0;
     int num_envs = 0;
     Options options;
+    Options teacher_options;
     EnvSpec spec;
     std::vector<std::unique_ptr<Job>> jobs;
     int pending = 0;
@@ -202,6 +213,9 @@ class Server::Impl {
   static Job* JobPtr(const std::unique_ptr<Job>& job) { return job.get(); }
   void DrainCompleted();
   void OnJobDone(Job* job);
+  void SubmitBatch(std::unique_ptr<Op> op);
+  void OnBatchDone(std::unique_ptr<BatchJob> job);
+  void SpecToWire(const EnvSpec& spec, v1::EnvSpec* out) const;
   void Housekeeping(Clock::time_point now);
 
   // requests
@@ -225,6 +239,7 @@ class Server::Impl {
 
   const ServerConfig config_;
   const EnvRegistry& registry_;
+  const TeacherRegistry& teachers_;
   int threads_ = 1;
 
   mutable std::mutex mutex_;
@@ -240,6 +255,9 @@ class Server::Impl {
   // is the front end thread itself (no hop for the envs placed there)
   std::vector<std::unique_ptr<zmq::socket_t>> worker_sockets_;
   std::vector<std::unique_ptr<WorkerThread>> worker_threads_;
+  // Demonstrate/Evaluate run on the batch thread; finished jobs come back here
+  std::unique_ptr<zmq::socket_t> batch_socket_;
+  std::unique_ptr<BatchRunner> batch_runner_;
   WorkerState inline_state_;
   std::vector<int64_t> worker_load_;  // envs per worker
   std::thread front_end_;
@@ -321,6 +339,19 @@ void Server::Impl::Start() {
     worker_sockets_[k] = std::move(socket);
     worker_threads_.push_back(std::make_unique<WorkerThread>(&context_, endpoint));
   }
+  const std::string batch_endpoint =
+      "inproc://demogym-batch-" + std::to_string(reinterpret_cast<uintptr_t>(this));
+  batch_socket_ = std::make_unique<zmq::socket_t>(context_, zmq::socket_type::pair);
+  batch_socket_->set(zmq::sockopt::linger, 0);
+  batch_socket_->set(zmq::sockopt::rcvhwm, 0);
+  batch_socket_->bind(batch_endpoint);
+  BatchContext batch;
+  batch.envs = &registry_;
+  batch.teachers = &teachers_;
+  batch.threads = threads_;
+  batch.max_episodes = config_.max_episodes;
+  batch.max_reply_bytes = config_.max_message_bytes;
+  batch_runner_ = std::make_unique<BatchRunner>(&context_, batch_endpoint, batch);
   front_end_ = std::thread(&Impl::FrontEndLoop, this);
 }
 
@@ -333,6 +364,7 @@ void Server::Impl::Stop() {
   }
   context_.shutdown();
   if (front_end_.joinable()) front_end_.join();
+  batch_runner_.reset();  // cancels a running job and joins
   worker_threads_.clear();
   handles_.clear();
   pending_makes_.clear();
@@ -341,6 +373,7 @@ void Server::Impl::Stop() {
   inline_state_.shards.clear();
   router_.reset();
   worker_sockets_.clear();
+  batch_socket_.reset();
   context_.close();
   stopped_cv_.notify_all();
 }
@@ -365,6 +398,8 @@ void Server::Impl::FrontEndLoop() {
   for (int k = 1; k < threads_; ++k) {
     items.push_back({worker_sockets_[k]->handle(), 0, ZMQ_POLLIN, 0});
   }
+  const size_t batch_item = items.size();
+  items.push_back({batch_socket_->handle(), 0, ZMQ_POLLIN, 0});
   const double period_s =
       config_.idle_expiry_s > 0 ? std::clamp(config_.idle_expiry_s / 4, 0.01, 1.0) : 1.0;
   const auto period =
@@ -384,6 +419,13 @@ void Server::Impl::FrontEndLoop() {
           job->handoff.load(std::memory_order_acquire);
           OnJobDone(job);
           DrainCompleted();
+        }
+      }
+      if (items[batch_item].revents & ZMQ_POLLIN) {
+        BatchJob* job = nullptr;
+        while (batch_socket_->recv(zmq::mutable_buffer(&job, sizeof(job)),
+                                   zmq::recv_flags::dontwait)) {
+          OnBatchDone(std::unique_ptr<BatchJob>(job));
         }
       }
       if (items[0].revents & ZMQ_POLLIN) {
@@ -414,6 +456,7 @@ void Server::Impl::FrontEndLoop() {
   }
   router_.reset();
   worker_sockets_.clear();
+  batch_socket_.reset();
   std::lock_guard<std::mutex> lock(mutex_);
   front_end_done_ = true;
   stopped_cv_.notify_all();
@@ -514,17 +557,19 @@ void Server::Impl::ProcessOp(std::unique_ptr<Op> op) {
         }
         return;
       }
+      case v1::Request::kDemonstrate:
+      case v1::Request::kEvaluate:
+        SubmitBatch(std::move(op));
+        return;
       case v1::Request::BODY_NOT_SET:
         throw InvalidArgument(
             "request has no body; set one of ping, list_envs, make, reset, "
-            "step, close (protocol version 1)");
-      default:
-        break;
+            "step, close, demonstrate, evaluate (protocol version 1)");
     }
     throw InvalidArgument("request body (field " +
                           std::to_string(static_cast<int>(op->request.body_case())) +
-                          ") is not served by this server yet; it serves ping, list_envs, "
-                          "make, reset, step and close");
+                          ") is not served by this server; it serves ping, list_envs, make, "
+                          "reset, step, close, demonstrate and evaluate");
   } catch (const zmq::error_t&) {
     throw;
   } catch (const Error& e) {
@@ -575,6 +620,38 @@ void Server::Impl::OnJobDone(Job* job) {
   }
 }
 
+void Server::Impl::SubmitBatch(std::unique_ptr<Op> op) {
+  auto job = std::make_unique<BatchJob>();
+  job->client = op->client;
+  job->delimiter = op->delimiter;
+  job->request = op->request;
+  if (!batch_runner_->Submit(std::move(job), kMaxQueuedBatchJobs)) {
+    ReplyError(*op, ErrorCode::kResourceExhausted,
+               std::to_string(kMaxQueuedBatchJobs) +
+                   " Demonstrate/Evaluate jobs are already waiting; retry when one has "
+                   "finished");
+  }
+}
+
+void Server::Impl::OnBatchDone(std::unique_ptr<BatchJob> job) {
+  if (job->code != ErrorCode::kOk) {
+    Log(std::string("error ") + ErrorCodeName(job->code) + " on " +
+        BodyName(job->request.body_case()) + " (request_id " +
+        std::to_string(job->request.request_id()) + ") from client " + Hex(job->client) + ": " +
+        job->message);
+  }
+  zmq::message_t identity(job->client.data(), job->client.size());
+  router_->send(identity, zmq::send_flags::sndmore);
+  if (job->delimiter) router_->send(zmq::message_t(), zmq::send_flags::sndmore);
+  router_->send(zmq::message_t(job->reply.data(), job->reply.size()), zmq::send_flags::none);
+}
+
+void Server::Impl::SpecToWire(const EnvSpec& spec, v1::EnvSpec* out) const {
+  EnvSpecToWire(spec, out);
+  out->clear_teachers();
+  for (const std::string& t : teachers_.TeachersFor(spec.id)) out->add_teachers(t);
+}
+
 void Server::Impl::Housekeeping(Clock::time_point now) {
   // close the handles of idle clients; forget idle clients without handles
   if (config_.idle_expiry_s > 0) {
@@ -622,7 +699,7 @@ void Server::Impl::HandleListEnvs(const Op& op) {
   v1::Reply reply;
   reply.set_request_id(op.request.request_id());
   v1::ListEnvsReply* out = reply.mutable_list_envs();
-  for (const EnvSpec& spec : registry_.specs()) EnvSpecToWire(spec, out->add_envs());
+  for (const EnvSpec& spec : registry_.specs()) SpecToWire(spec, out->add_envs());
   v1::Limits* limits = out->mutable_limits();
   limits->set_max_message_bytes(config_.max_message_bytes);
   limits->set_max_envs_per_client(static_cast<uint32_t>(config_.max_envs_per_client));
@@ -630,6 +707,7 @@ void Server::Impl::HandleListEnvs(const Op& op) {
   limits->set_max_clients(static_cast<uint32_t>(config_.max_clients));
   limits->set_threads(static_cast<uint32_t>(threads_));
   limits->set_idle_expiry_s(config_.idle_expiry_s);
+  limits->set_max_episodes(static_cast<uint32_t>(config_.max_episodes));
   SendReply(op, reply);
 }
 
@@ -669,13 +747,14 @@ void Server::Impl::BeginMake(std::unique_ptr<Op>* op_ptr) {
                             std::to_string(config_.max_envs_per_client) +
                             " (--max-envs-per-client); Close handles you no longer need");
   }
-  if (!make.label_with_teacher().empty() || !make.teacher_options().empty()) {
-    throw InvalidArgument(
-        "label_with_teacher is not served by this server yet; make the "
-        "handle without it");
-  }
   op.options = OptionsFromWire(make.options());
   std::unique_ptr<Env> first = registry_.Make(make.env_id(), op.options);
+  op.teacher_options = OptionsFromWire(make.teacher_options());
+  if (!make.label_with_teacher().empty()) {
+    teachers_.Make(make.label_with_teacher(), *first, op.teacher_options);  // validates
+  } else if (!op.teacher_options.empty()) {
+    throw InvalidArgument("teacher_options given without label_with_teacher");
+  }
   op.spec = first->spec();
   op.num_envs = static_cast<int>(n);
 
@@ -693,6 +772,9 @@ void Server::Impl::BeginMake(std::unique_ptr<Op>* op_ptr) {
     job->registry = &registry_;
     job->env_id = &make.env_id();
     job->options = &op.options;
+    job->teachers = &teachers_;
+    job->teacher_id = &make.label_with_teacher();
+    job->teacher_options = &op.teacher_options;
     job->seed = make.seed();
     job->begin = static_cast<int>(s * n / shards);
     job->count = static_cast<int>((s + 1) * n / shards) - job->begin;
@@ -752,7 +834,7 @@ void Server::Impl::FinishMake(Op* raw) {
   v1::MakeReply* out = reply.mutable_make();
   out->set_handle(h->id);
   out->set_num_envs(static_cast<uint32_t>(h->num_envs));
-  EnvSpecToWire(h->spec, out->mutable_spec());
+  SpecToWire(h->spec, out->mutable_spec());
   handles_.emplace(h->id, std::move(h));
   SendReply(*op, reply);
 }
@@ -988,8 +1070,8 @@ void Server::Impl::ReplyError(const Op& op, ErrorCode code, const std::string& m
 
 // ---------------------------------------------------------------- Server
 
-Server::Server(ServerConfig config, const EnvRegistry& registry)
-    : impl_(std::make_unique<Impl>(std::move(config), registry)) {}
+Server::Server(ServerConfig config, const EnvRegistry& registry, const TeacherRegistry& teachers)
+    : impl_(std::make_unique<Impl>(std::move(config), registry, teachers)) {}
 
 Server::~Server() = default;
 

@@ -6,7 +6,8 @@
 // belongs to exactly one worker thread, so env state is touched by one
 // thread only and needs no locks. A vector handle's envs are split into
 // contiguous shards over the workers; a Step scatters the shard actions and
-// gathers the shard results into one reply.
+// gathers the shard results into one reply. Demonstrate and Evaluate run
+// whole episodes on a batch thread of their own (server/batch.h).
 #ifndef DEMOGYM_SERVER_SERVER_H_
 #define DEMOGYM_SERVER_SERVER_H_
 
@@ -16,6 +17,7 @@
 #include <string>
 
 #include "envs/common/registry.h"
+#include "teachers/common/teacher.h"
 
 namespace demogym {
 
@@ -27,12 +29,14 @@ struct ServerConfig {
   int max_batch = 4096;                       // --max-batch (num_envs of one handle)
   int max_clients = 256;                      // --max-clients
   double idle_expiry_s = 0.0;                 // --idle-expiry-s, 0 = never
+  int max_episodes = 256;                     // --max-episodes: of one Demonstrate/Evaluate
   bool log = true;                            // a line per client connect and per error (stderr)
 };
 
 class Server {
  public:
-  Server(ServerConfig config, const EnvRegistry& registry);
+  Server(ServerConfig config, const EnvRegistry& registry,
+         const TeacherRegistry& teachers = BuiltinTeachers());
   ~Server();  // stops and joins
   Server(const Server&) = delete;
   Server& operator=(const Server&) = delete;

@@ -31,8 +31,24 @@ void RunMake(Job* job, WorkerState* state) {
                                      Stream::kEpisodeSeeds);
   }
   shard->infos.resize(job->count);
+  if (job->teacher_id != nullptr && !job->teacher_id->empty()) {
+    for (const std::unique_ptr<Env>& env : shard->envs) {
+      shard->labelers.push_back(job->teachers->Make(*job->teacher_id, *env, *job->teacher_options));
+    }
+  }
   job->shard = shard.get();
   state->shards.emplace(shard.get(), std::move(shard));
+}
+
+// the labelling teacher's action for env j's observation (episode starts
+// reset the teacher)
+void Label(Shard* shard, size_t j, const Eigen::Ref<const Eigen::VectorXd>& obs, bool new_episode,
+           StepInfo* info) {
+  if (shard->labelers.empty()) return;
+  Controller& teacher = *shard->labelers[j];
+  if (new_episode) teacher.Reset(info->episode_seed);
+  info->teacher_action.resize(shard->envs[j]->act_dim());
+  teacher.Act(obs, info->teacher_action);
 }
 
 // resets every env of the shard: seeds and start states as in the request
@@ -65,6 +81,7 @@ void RunReset(Job* job) {
     Eigen::Map<Eigen::VectorXd> obs(job->obs + j * obs_dim, obs_dim);
     shard.envs[j]->Reset(seed, start_ptr, obs, &info);
     info.autoreset = false;
+    Label(&shard, j, obs, true, &info);
     InfoToWire(info, job->infos[j]);
   }
 }
@@ -85,9 +102,11 @@ void RunStep(Job* job) {
       job->rewards[j] = 0.0;
       job->terminated[j] = false;
       job->truncated[j] = false;
+      Label(&shard, j, obs, true, &info);
     } else {
       Eigen::Map<const Eigen::VectorXd> action(job->actions + j * act_dim, act_dim);
       env.Step(action, obs, &job->rewards[j], &job->terminated[j], &job->truncated[j], &info);
+      Label(&shard, j, obs, false, &info);
     }
     InfoToWire(info, job->infos[j]);
   }

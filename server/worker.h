@@ -22,6 +22,7 @@
 #include "envs/common/registry.h"
 #include "envs/common/status.h"
 #include "proto/demogym.pb.h"
+#include "teachers/common/teacher.h"
 
 namespace demogym {
 namespace server_internal {
@@ -32,6 +33,8 @@ struct Shard {
   std::vector<std::unique_ptr<Env>> envs;
   std::vector<Rng> seed_streams;  // env i: Rng(seed + i, kEpisodeSeeds)
   std::vector<StepInfo> infos;    // reused across steps
+  // with Make.label_with_teacher: one teacher per env labels every observation
+  std::vector<std::unique_ptr<Controller>> labelers;
 };
 
 enum class JobKind { kMake, kReset, kStep, kClose };
@@ -46,7 +49,10 @@ struct Job {
   const EnvRegistry* registry = nullptr;
   const std::string* env_id = nullptr;
   const Options* options = nullptr;
-  std::unique_ptr<Env> first_env;  // already made env for index `begin`
+  std::unique_ptr<Env> first_env;             // already made env for index `begin`
+  const TeacherRegistry* teachers = nullptr;  // with a labelling teacher:
+  const std::string* teacher_id = nullptr;    // empty: no labels
+  const Options* teacher_options = nullptr;
   uint64_t seed = 0;
   int begin = 0;
   int count = 0;

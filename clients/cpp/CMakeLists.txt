@@ -1,7 +1,7 @@
 # C++ client library and the `demogym` CLI (SPEC §2, §9).
 find_package(nlohmann_json 3 REQUIRED)
 
-add_library(demogym_client STATIC client.cc)
+add_library(demogym_client STATIC client.cc demonstrations.cc)
 demogym_target_defaults(demogym_client)
 target_link_libraries(demogym_client PUBLIC demogym_wire cppzmq)
 
@@ -11,7 +11,8 @@ add_executable(demogym
   cli/json_format.cc
   cli/cmd_envs.cc
   cli/cmd_rollout.cc
-  cli/cmd_bench.cc)
+  cli/cmd_bench.cc
+  cli/cmd_collect.cc)
 demogym_target_defaults(demogym)
 target_link_libraries(demogym PRIVATE
-  demogym_client demogym_server demogym_bench nlohmann_json::nlohmann_json)
+  demogym_client demogym_server demogym_bench demogym_learners nlohmann_json::nlohmann_json)

@@ -47,6 +47,7 @@ struct StepInfo {
   int elapsed_steps = 0;
   Eigen::VectorXd state;           // true (noise-free) state after the step
   Eigen::VectorXd applied_action;  // clipped action + disturbance
+  Eigen::VectorXd teacher_action;  // set by servers labelling with a teacher
 };
 
 // Options every env understands (appended to each env's own list).

@@ -1,7 +1,6 @@
 #include "teachers/common/evaluation.h"
 
 #include <algorithm>
-#include <atomic>
 #include <exception>
 #include <thread>
 
@@ -39,46 +38,26 @@ ExecutionProtocol ParseExecutionProtocol(const std::string& text) {
                         "'; use grid36 or random:N,SEED (e.g. random:100,7)");
 }
 
-EvaluationResult RunExecutionProtocol(const EnvMaker& make_env,
-                                      const ControllerMaker& make_controller,
-                                      const ExecutionProtocol& protocol, uint64_t seed, int threads,
-                                      bool keep_trajectories) {
-  // the episodes: start state (or none) and seed each
-  std::unique_ptr<Env> probe = make_env();
-  std::vector<Eigen::VectorXd> starts;
-  std::vector<uint64_t> seeds;
-  if (protocol.grid) {
-    starts = probe->ExecutionGrid();
-    for (size_t k = 0; k < starts.size(); ++k) seeds.push_back(seed + k);
-  } else {
-    for (int k = 0; k < protocol.episodes; ++k) seeds.push_back(protocol.seed + k);
-  }
-  const int n = static_cast<int>(seeds.size());
-  EvaluationResult result;
-  result.outcomes.resize(n);
-
-  // episodes are independent: hand them out to the threads
+std::vector<Trajectory> RunEpisodes(const EnvMaker& make_env,
+                                    const ControllerMaker& make_controller,
+                                    const std::vector<EpisodeStart>& starts, int threads,
+                                    const std::atomic<bool>* cancel) {
+  const int n = static_cast<int>(starts.size());
+  std::vector<Trajectory> out(n);
+  // episodes are independent: hand them out to the threads in order
   std::atomic<int> next{0};
-  std::exception_ptr failure;
   std::atomic<bool> failed{false};
-  auto work = [&](std::unique_ptr<Env> env) {
+  std::exception_ptr failure;
+  auto work = [&] {
     try {
-      if (env == nullptr) env = make_env();
+      std::unique_ptr<Env> env = make_env();
       std::unique_ptr<Controller> controller = make_controller(*env);
       for (int k = next++; k < n && !failed; k = next++) {
-        const Eigen::VectorXd* start = protocol.grid ? &starts[k] : nullptr;
-        Trajectory t = RunEpisode(env.get(), controller.get(), seeds[k], start);
-        EpisodeOutcome& o = result.outcomes[k];
-        o.index = k;
-        o.seed = seeds[k];
-        o.initial_state = t.initial_state;
-        o.success = t.success;
-        o.terminated = !t.terminations.empty() && t.terminations.back();
-        o.steps = t.steps();
-        o.total_reward = t.rewards.sum();
-        const int w = std::min<int>(env->success_window_steps(), t.steps());
-        o.final_window_mean = t.states.bottomRows(std::max(w, 1)).colwise().mean().transpose();
-        if (keep_trajectories) o.trajectory = std::move(t);
+        if (cancel != nullptr && cancel->load()) {
+          throw FailedPrecondition("the job was cancelled (server shutting down)");
+        }
+        const EpisodeStart& s = starts[k];
+        out[k] = RunEpisode(env.get(), controller.get(), s.seed, s.has_state ? &s.state : nullptr);
       }
     } catch (...) {
       if (!failed.exchange(true)) failure = std::current_exception();
@@ -86,13 +65,49 @@ EvaluationResult RunExecutionProtocol(const EnvMaker& make_env,
   };
   const int workers = std::max(1, std::min(threads, n));
   std::vector<std::thread> pool;
-  for (int i = 1; i < workers; ++i) pool.emplace_back(work, nullptr);
-  work(std::move(probe));
+  for (int i = 1; i < workers; ++i) pool.emplace_back(work);
+  work();
   for (std::thread& t : pool) t.join();
   if (failure) std::rethrow_exception(failure);
+  return out;
+}
 
-  for (const EpisodeOutcome& o : result.outcomes) result.successes += o.success;
-  result.success_rate = n > 0 ? static_cast<double>(result.successes) / n : 0.0;
+EvaluationResult RunExecutionProtocol(const EnvMaker& make_env,
+                                      const ControllerMaker& make_controller,
+                                      const ExecutionProtocol& protocol, uint64_t seed, int threads,
+                                      bool keep_trajectories, const std::atomic<bool>* cancel) {
+  // the episodes: grid starts seeded seed + k, or random starts seeded SEED + k
+  std::vector<EpisodeStart> starts;
+  if (protocol.grid) {
+    const std::vector<Eigen::VectorXd> grid = make_env()->ExecutionGrid();
+    for (size_t k = 0; k < grid.size(); ++k) starts.push_back({seed + k, true, grid[k]});
+  } else {
+    for (int k = 0; k < protocol.episodes; ++k) starts.push_back({protocol.seed + k, false, {}});
+  }
+  std::vector<Trajectory> trajectories =
+      RunEpisodes(make_env, make_controller, starts, threads, cancel);
+
+  // outcomes
+  const int window = make_env()->success_window_steps();
+  EvaluationResult result;
+  result.outcomes.resize(starts.size());
+  for (size_t k = 0; k < starts.size(); ++k) {
+    Trajectory& t = trajectories[k];
+    EpisodeOutcome& o = result.outcomes[k];
+    o.index = static_cast<int>(k);
+    o.seed = starts[k].seed;
+    o.initial_state = t.initial_state;
+    o.success = t.success;
+    o.terminated = !t.terminations.empty() && t.terminations.back();
+    o.steps = t.steps();
+    o.total_reward = t.rewards.sum();
+    const int w = std::max(1, std::min(window, t.steps()));
+    o.final_window_mean = t.states.bottomRows(w).colwise().mean().transpose();
+    if (keep_trajectories) o.trajectory = std::move(t);
+    result.successes += o.success;
+  }
+  result.success_rate =
+      starts.empty() ? 0.0 : static_cast<double>(result.successes) / starts.size();
   return result;
 }
 

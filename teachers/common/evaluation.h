@@ -9,6 +9,7 @@
 #define DEMOGYM_TEACHERS_COMMON_EVALUATION_H_
 
 #include <Eigen/Core>
+#include <atomic>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -52,12 +53,28 @@ struct EvaluationResult {
 using EnvMaker = std::function<std::unique_ptr<Env>()>;
 using ControllerMaker = std::function<std::unique_ptr<Controller>(const Env& env)>;
 
-// Runs the protocol on `threads` threads (each with its own env and
-// controller); the result does not depend on the thread count.
+// Where one episode starts: its seed and, optionally, an explicit state.
+struct EpisodeStart {
+  uint64_t seed = 0;
+  bool has_state = false;
+  Eigen::VectorXd state;
+};
+
+// Runs independent episodes on `threads` threads, each with its own env and
+// controller; episode k's trajectory does not depend on the thread count.
+// Stops early with FailedPrecondition when `cancel` becomes true.
+std::vector<Trajectory> RunEpisodes(const EnvMaker& make_env,
+                                    const ControllerMaker& make_controller,
+                                    const std::vector<EpisodeStart>& starts, int threads,
+                                    const std::atomic<bool>* cancel = nullptr);
+
+// Runs the protocol on `threads` threads; the result does not depend on the
+// thread count.
 EvaluationResult RunExecutionProtocol(const EnvMaker& make_env,
                                       const ControllerMaker& make_controller,
                                       const ExecutionProtocol& protocol, uint64_t seed, int threads,
-                                      bool keep_trajectories = false);
+                                      bool keep_trajectories = false,
+                                      const std::atomic<bool>* cancel = nullptr);
 
 }  // namespace demogym
 

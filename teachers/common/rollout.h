@@ -11,23 +11,10 @@
 #include <vector>
 
 #include "envs/common/env.h"
+#include "envs/common/trajectory.h"
 #include "teachers/common/teacher.h"
 
 namespace demogym {
-
-struct Trajectory {
-  uint64_t seed = 0;
-  Eigen::VectorXd initial_state;
-  Eigen::MatrixXd observations;        // (T+1) x obs_dim
-  Eigen::MatrixXd actions;             // T x act_dim, applied
-  Eigen::MatrixXd controller_actions;  // (T+1) x act_dim, controller output per observation
-  Eigen::VectorXd rewards;             // T
-  std::vector<uint8_t> terminations;   // T
-  std::vector<uint8_t> truncations;    // T
-  Eigen::MatrixXd states;              // (T+1) x state_dim, true states
-  bool success = false;
-  int steps() const { return static_cast<int>(rewards.size()); }
-};
 
 // Resets `env` with `seed` (and `initial_state` if given) and runs
 // `controller` until the episode terminates or is truncated. The env's own

@@ -11,48 +11,13 @@
 #include <sstream>
 #include <string>
 
+#include "envs/cartpole_reference.h"
+#include "tests/clients/cli_runner.h"
+
 namespace demogym {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
-
-struct CliResult {
-  int exit_code = -1;
-  std::string out;
-  std::string err;
-};
-
-std::string ReadFile(const std::string& path) {
-  std::ifstream file(path);
-  std::stringstream text;
-  text << file.rdbuf();
-  return text.str();
-}
-
-std::string TempPath(const std::string& name) {
-  const char* dir = std::getenv("TMPDIR");
-  return std::string(dir != nullptr ? dir : "/tmp") + "/demogym_cli_test_" +
-         std::to_string(getpid()) + "_" + name;
-}
-
-// Runs `demogym ARGS` and captures stdout, stderr and the exit status.
-CliResult RunCli(const std::string& args) {
-  const std::string err_path = TempPath("stderr");
-  const std::string command = std::string(DEMOGYM_CLI_PATH) + " " + args + " 2>" + err_path;
-  CliResult result;
-  FILE* pipe = popen(command.c_str(), "r");
-  if (pipe == nullptr) return result;
-  char buffer[4096];
-  std::size_t n = 0;
-  while ((n = fread(buffer, 1, sizeof(buffer), pipe)) > 0) {
-    result.out.append(buffer, n);
-  }
-  const int status = pclose(pipe);
-  result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  result.err = ReadFile(err_path);
-  std::remove(err_path.c_str());
-  return result;
-}
 
 TEST(CliTest, EnvsJsonListsBothEnvs) {
   const CliResult result = RunCli("envs --json");
@@ -106,6 +71,26 @@ TEST(CliTest, RolloutJsonHangingPendulum) {
   for (const nlohmann::json& action : json["actions"]) {
     EXPECT_EQ(action, nlohmann::json::array({0.0}));
   }
+}
+
+TEST(CliTest, RolloutMatchesTheSeedEquations) {
+  // the CLI's trajectory against RK4 on seed 001 eq. (4.1), every 10 ms
+  const CliResult result = RunCli(
+      "rollout CartPoleSwingUp-v0 --initial-state 0,0,3.0,0 "
+      "--constant-action 0 --steps 200 --json");
+  ASSERT_EQ(result.exit_code, 0) << result.err;
+  const nlohmann::json json = nlohmann::json::parse(result.out);
+  CartPoleParams p;
+  Eigen::Vector4d s(0, 0, 3.0, 0);
+  double worst_theta = 0, worst_x = 0;
+  for (int t = 1; t <= 200; ++t) {
+    for (int k = 0; k < 100; ++k) s = CartPoleRk4Step(p, s, 0.0, 1e-4);
+    const nlohmann::json& obs = json["observations"][t];
+    worst_x = std::max(worst_x, std::abs(obs[0].get<double>() - s[0]));
+    worst_theta = std::max(worst_theta, std::abs(obs[2].get<double>() - s[2]));
+  }
+  EXPECT_LE(worst_theta, 0.03);
+  EXPECT_LE(worst_x, 0.01);
 }
 
 TEST(CliTest, RolloutHumanOutput) {

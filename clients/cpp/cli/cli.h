@@ -128,10 +128,20 @@ const Command* FindCommand(const std::string& name);
 int RunEnvs(const std::vector<std::string>& argv);
 int RunRollout(const std::vector<std::string>& argv);
 int RunBench(const std::vector<std::string>& argv);
+int RunCollect(const std::vector<std::string>& argv);
+int RunEvaluate(const std::vector<std::string>& argv);
+
+// Env options from --option name=value and the noise shortcuts
+// (--sensor-noise-deg, --actuator-noise-power, --actuator-noise-hold);
+// teacher options from --teacher-option name=value.
+Options EnvOptionsFromFlags(const Args& args);
+Options TeacherOptionsFromFlags(const Args& args);
 
 extern const char kEnvsUsage[];
 extern const char kRolloutUsage[];
 extern const char kBenchUsage[];
+extern const char kCollectUsage[];
+extern const char kEvaluateUsage[];
 
 }  // namespace cli
 }  // namespace demogym

@@ -79,13 +79,13 @@ Eigen::MatrixXd ReadActionsCsv(const std::string& path, int act_dim) {
 
 std::string Cell(double value) {
   std::ostringstream out;
-  out << std::setw(11) << std::setprecision(5) << value;
+  out << " " << std::setw(11) << std::setprecision(5) << value;
   return out.str();
 }
 
 std::string Cell(const std::string& text) {
   std::ostringstream out;
-  out << std::setw(11) << text.substr(0, 11);
+  out << " " << std::setw(11) << text.substr(0, 11);
   return out.str();
 }
 

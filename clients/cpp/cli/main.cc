@@ -91,6 +91,8 @@ const std::vector<Command>& Commands() {
   static const std::vector<Command>* const commands = new std::vector<Command>{
       {"envs", "list environments, spaces, options, teachers, tasks", kEnvsUsage, RunEnvs},
       {"rollout", "run one episode with given actions", kRolloutUsage, RunRollout},
+      {"collect", "teacher demonstrations into a Minari-layout dataset", kCollectUsage, RunCollect},
+      {"evaluate", "score a teacher with grid36 or random:N,SEED", kEvaluateUsage, RunEvaluate},
       {"bench", "benchmarks as ratios against same-run baselines", kBenchUsage, RunBench},
   };
   return *commands;

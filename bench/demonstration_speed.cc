@@ -1,0 +1,75 @@
+// Demonstration speed (SPEC §10): simulated seconds of teacher
+// demonstrations per wall second per core, through the server's Demonstrate
+// call, and the same episodes run in-process on the same threads as the
+// baseline. Target: >= 500 simulated s per wall s per core.
+#include <chrono>
+#include <thread>
+
+#include "bench/bench.h"
+#include "clients/cpp/client.h"
+#include "clients/cpp/demonstrations.h"
+#include "envs/common/registry.h"
+#include "teachers/common/evaluation.h"
+
+namespace demogym {
+namespace bench {
+
+BenchResult RunDemonstrationSpeed(const BenchContext& context) {
+  // seed 001 experiment e1's job: bangbang-pd, 1 deg sensor noise, 0.1 N^2
+  const int threads = std::max(1u, std::thread::hardware_concurrency());
+  const double duration_s = context.quick ? 20.0 : 50.0;
+  DemonstrationJob job;
+  job.env_id = "CartPoleSwingUp-v0";
+  job.options = {{"sensor_noise_deg", 1.0}, {"actuator_noise_power", 0.1}};
+  job.teacher_id = "bangbang-pd";
+  job.episodes = 4 * threads;
+  job.duration_s = duration_s;
+  job.episodes_per_request = job.episodes;
+  job.progress = false;
+
+  // through the server
+  Client client(context.endpoint);
+  Progress(context, "demonstration_speed: " + std::to_string(job.episodes) + " x " +
+                        FormatFixed(duration_s, 0) + " s demonstrations through the server");
+  CollectDemonstrations(&client, job);  // warm-up
+  const auto t0 = std::chrono::steady_clock::now();
+  CollectDemonstrations(&client, job);
+  const double server_wall =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+
+  // the same episodes in-process
+  Options options = job.options;
+  options["max_episode_steps"] = duration_s / 0.01;
+  std::vector<EpisodeStart> starts;
+  for (int k = 0; k < job.episodes; ++k) {
+    starts.push_back({static_cast<uint64_t>(k), true, Eigen::Vector4d(0, 0, M_PI, 0)});
+  }
+  const auto t1 = std::chrono::steady_clock::now();
+  RunEpisodes([&] { return BuiltinEnvs().Make(job.env_id, options); },
+              [&](const Env& env) { return BuiltinTeachers().Make(job.teacher_id, env, {}); },
+              starts, threads);
+  const double local_wall =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
+
+  const double simulated = job.episodes * duration_s;
+  const double server_speed = simulated / server_wall / threads;
+  const double local_speed = simulated / local_wall / threads;
+  BenchResult result;
+  result.json = {{"server_sim_s_per_wall_s_per_core", server_speed},
+                 {"inprocess_sim_s_per_wall_s_per_core", local_speed},
+                 {"ratio", server_speed / local_speed},
+                 {"target", ">=500 sim s per wall s per core"},
+                 {"episodes", job.episodes},
+                 {"duration_s", duration_s},
+                 {"cores", threads}};
+  result.summary.push_back("demonstration speed: " + FormatFixed(server_speed, 0) +
+                           " simulated s per wall s per core through the server, " +
+                           FormatFixed(local_speed, 0) + " in-process, ratio " +
+                           FormatFixed(server_speed / local_speed, 2) + " (target >= 500; " +
+                           std::to_string(job.episodes) + " x " + FormatFixed(duration_s, 0) +
+                           " s, " + std::to_string(threads) + " cores)");
+  return result;
+}
+
+}  // namespace bench
+}  // namespace demogym

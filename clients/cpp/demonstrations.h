@@ -1,0 +1,59 @@
+// Client side of Demonstrate and Evaluate (SPEC §2, §6, §8): a
+// demonstration job split into requests the server accepts, with progress
+// on stderr, and the server-side execution protocol.
+#ifndef DEMOGYM_CLIENTS_CPP_DEMONSTRATIONS_H_
+#define DEMOGYM_CLIENTS_CPP_DEMONSTRATIONS_H_
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "clients/cpp/client.h"
+#include "envs/common/env.h"
+#include "envs/common/options.h"
+#include "envs/common/trajectory.h"
+#include "proto/demogym.pb.h"
+
+namespace demogym {
+
+struct DemonstrationJob {
+  std::string env_id;
+  Options options;  // env options (noise levels, ...)
+  std::string teacher_id;
+  Options teacher_options;
+  int episodes = 1;
+  uint64_t seed = 0;                            // episode k is seeded seed + k
+  std::string init = "fixed";                   // fixed | random | explicit
+  std::vector<Eigen::VectorXd> initial_states;  // explicit: one, or one per episode
+  double duration_s = 50.0;
+  int episodes_per_request = 0;  // 0: chosen from the server's limits
+  bool progress = true;          // a line per request on stderr
+};
+
+struct Demonstrations {
+  EnvSpec spec;
+  std::vector<Trajectory> episodes;
+};
+
+// Runs the job in as many Demonstrate requests as the server's limits need.
+// Bad jobs fail before the first request (InvalidArgument) or with the
+// server's error.
+Demonstrations CollectDemonstrations(Client* client, const DemonstrationJob& job);
+
+struct EvaluationJob {
+  std::string env_id;
+  Options options;
+  std::string teacher_id;
+  Options teacher_options;
+  std::string protocol = "grid36";
+  uint64_t seed = 1000000;  // fresh sensor-noise seeds, apart from collect's
+  double duration_s = 0;    // 0: the env's default episode length
+  bool return_trajectories = false;
+};
+
+v1::EvaluateReply EvaluateOnServer(Client* client, const EvaluationJob& job);
+
+}  // namespace demogym
+
+#endif  // DEMOGYM_CLIENTS_CPP_DEMONSTRATIONS_H_
