@@ -2,8 +2,10 @@ add_library(demogym_learners STATIC
   dataset.cc
   levenberg_marquardt.cc
   mlp.cc
-  policy_file.cc)
+  policy_file.cc
+  policy_wire.cc
+  behavioural_cloning.cc)
 demogym_target_defaults(demogym_learners)
 target_include_directories(demogym_learners SYSTEM PUBLIC ${HDF5_C_INCLUDE_DIRS})
-target_link_libraries(demogym_learners PUBLIC demogym_teachers nlohmann_json::nlohmann_json
+target_link_libraries(demogym_learners PUBLIC demogym_teachers demogym_proto nlohmann_json::nlohmann_json
   Eigen3::Eigen Threads::Threads ${HDF5_C_LIBRARIES})

@@ -5,7 +5,7 @@ add_library(demogym_server STATIC
   batch.cc)
 demogym_target_defaults(demogym_server)
 target_link_libraries(demogym_server PUBLIC
-  demogym_wire demogym_envs demogym_teachers cppzmq Threads::Threads)
+  demogym_wire demogym_envs demogym_teachers demogym_learners cppzmq Threads::Threads)
 
 add_executable(demogym-server main.cc)
 demogym_target_defaults(demogym-server)

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <utility>
 
+#include "learners/policy_wire.h"
 #include "proto/wire.h"
 #include "teachers/common/evaluation.h"
 
@@ -161,11 +162,22 @@ void RunEvaluate(const v1::Evaluate& request, const BatchContext& c, v1::Evaluat
   // validate: env, options, controller, protocol, duration
   Options options = JobOptions(request.options(), "Evaluate");
   std::unique_ptr<Env> probe = ProbeEnv(c, request.env_id(), options);
-  if (request.controller_case() != v1::Evaluate::kTeacherId) {
-    throw InvalidArgument("Evaluate needs a controller: set teacher_id");
-  }
   const Options teacher_options = OptionsFromWire(request.teacher_options());
-  c.teachers->Make(request.teacher_id(), *probe, teacher_options);
+  ControllerMaker make_controller;
+  if (request.controller_case() == v1::Evaluate::kTeacherId) {
+    c.teachers->Make(request.teacher_id(), *probe, teacher_options);  // validates
+    make_controller = [&](const Env& env) {
+      return c.teachers->Make(request.teacher_id(), env, teacher_options);
+    };
+  } else if (request.controller_case() == v1::Evaluate::kPolicy) {
+    const Policy policy = PolicyFromWire(request.policy());
+    PolicyController check(policy, probe->spec());  // validates against the env
+    make_controller = [policy](const Env& env) {
+      return std::make_unique<PolicyController>(policy, env.spec());
+    };
+  } else {
+    throw InvalidArgument("Evaluate needs a controller: set teacher_id or policy");
+  }
   const ExecutionProtocol protocol =
       ParseExecutionProtocol(request.protocol().empty() ? "grid36" : request.protocol());
   if (!protocol.grid && protocol.episodes > c.max_episodes) {
@@ -178,9 +190,8 @@ void RunEvaluate(const v1::Evaluate& request, const BatchContext& c, v1::Evaluat
 
   // run the protocol
   const EvaluationResult result = RunExecutionProtocol(
-      [&] { return c.envs->Make(request.env_id(), options); },
-      [&](const Env& env) { return c.teachers->Make(request.teacher_id(), env, teacher_options); },
-      protocol, request.seed(), c.threads, request.return_trajectories(), c.cancel);
+      [&] { return c.envs->Make(request.env_id(), options); }, make_controller, protocol,
+      request.seed(), c.threads, request.return_trajectories(), c.cancel);
   out->set_protocol(protocol.text);
   out->set_episodes(static_cast<uint32_t>(result.outcomes.size()));
   out->set_successes(static_cast<uint32_t>(result.successes));

@@ -1,9 +1,9 @@
 # C++ client library and the `demogym` CLI (SPEC §2, §9).
 find_package(nlohmann_json 3 REQUIRED)
 
-add_library(demogym_client STATIC client.cc demonstrations.cc)
+add_library(demogym_client STATIC client.cc demonstrations.cc experiments.cc)
 demogym_target_defaults(demogym_client)
-target_link_libraries(demogym_client PUBLIC demogym_wire cppzmq)
+target_link_libraries(demogym_client PUBLIC demogym_wire demogym_learners cppzmq)
 
 add_executable(demogym
   cli/main.cc
@@ -12,7 +12,8 @@ add_executable(demogym
   cli/cmd_envs.cc
   cli/cmd_rollout.cc
   cli/cmd_bench.cc
-  cli/cmd_collect.cc)
+  cli/cmd_collect.cc
+  cli/cmd_train.cc)
 demogym_target_defaults(demogym)
 target_link_libraries(demogym PRIVATE
   demogym_client demogym_server demogym_bench demogym_learners nlohmann_json::nlohmann_json)

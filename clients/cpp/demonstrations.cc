@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "learners/policy_wire.h"
 #include "proto/wire.h"
 
 namespace demogym {
@@ -106,7 +107,11 @@ v1::EvaluateReply EvaluateOnServer(Client* client, const EvaluationJob& job) {
   v1::Evaluate* e = request.mutable_evaluate();
   e->set_env_id(job.env_id);
   OptionsToWire(job.options, e->mutable_options());
-  e->set_teacher_id(job.teacher_id);
+  if (job.policy != nullptr) {
+    PolicyToWire(*job.policy, e->mutable_policy());
+  } else {
+    e->set_teacher_id(job.teacher_id);
+  }
   OptionsToWire(job.teacher_options, e->mutable_teacher_options());
   e->set_protocol(job.protocol);
   e->set_seed(job.seed);

@@ -6,6 +6,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -13,6 +14,7 @@
 #include "envs/common/env.h"
 #include "envs/common/options.h"
 #include "envs/common/trajectory.h"
+#include "learners/policy_file.h"
 #include "proto/demogym.pb.h"
 
 namespace demogym {
@@ -44,7 +46,8 @@ Demonstrations CollectDemonstrations(Client* client, const DemonstrationJob& job
 struct EvaluationJob {
   std::string env_id;
   Options options;
-  std::string teacher_id;
+  std::shared_ptr<const Policy> policy;  // the controller: a policy, or else
+  std::string teacher_id;                // a teacher
   Options teacher_options;
   std::string protocol = "grid36";
   uint64_t seed = 1000000;  // fresh sensor-noise seeds, apart from collect's

@@ -130,6 +130,8 @@ int RunRollout(const std::vector<std::string>& argv);
 int RunBench(const std::vector<std::string>& argv);
 int RunCollect(const std::vector<std::string>& argv);
 int RunEvaluate(const std::vector<std::string>& argv);
+int RunTrain(const std::vector<std::string>& argv);
+int RunExperimentCommand(const std::vector<std::string>& argv);
 
 // Env options from --option name=value and the noise shortcuts
 // (--sensor-noise-deg, --actuator-noise-power, --actuator-noise-hold);
@@ -142,6 +144,8 @@ extern const char kRolloutUsage[];
 extern const char kBenchUsage[];
 extern const char kCollectUsage[];
 extern const char kEvaluateUsage[];
+extern const char kTrainUsage[];
+extern const char kExperimentUsage[];
 
 }  // namespace cli
 }  // namespace demogym

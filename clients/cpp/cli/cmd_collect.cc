@@ -8,6 +8,7 @@
 #include "clients/cpp/cli/cli.h"
 #include "clients/cpp/demonstrations.h"
 #include "learners/dataset.h"
+#include "learners/policy_file.h"
 
 namespace demogym {
 namespace cli {
@@ -154,7 +155,8 @@ int RunCollect(const std::vector<std::string>& argv) {
 }
 
 const char kEvaluateUsage[] =
-    "usage: demogym evaluate ENV --teacher T [--protocol grid36|random:N,SEED]\n"
+    "usage: demogym evaluate ENV (--policy POLICY.json | --teacher T)\n"
+    "           [--protocol grid36|random:N,SEED]\n"
     "           [--duration S] [--sensor-noise-deg X] [--seed S]\n"
     "           [--option name=value ...] [--teacher-option name=value ...]\n"
     "           [--endpoint E] [--json]\n"
@@ -167,7 +169,7 @@ const char kEvaluateUsage[] =
 
 int RunEvaluate(const std::vector<std::string>& argv) {
   std::vector<FlagSpec> flags = CommonFlags();
-  for (const char* name : {"teacher", "protocol", "duration", "sensor-noise-deg", "seed",
+  for (const char* name : {"teacher", "policy", "protocol", "duration", "sensor-noise-deg", "seed",
                            "actuator-noise-power", "actuator-noise-hold"}) {
     flags.push_back({name, true, false});
   }
@@ -175,10 +177,17 @@ int RunEvaluate(const std::vector<std::string>& argv) {
   flags.push_back({"teacher-option", true, true});
   const Args args(argv, flags);
   if (args.positional().size() != 1) throw UsageError("evaluate takes one ENV");
-  if (!args.Has("teacher")) throw UsageError("--teacher is required (policies come later)");
+  if (args.Has("teacher") == args.Has("policy")) {
+    throw UsageError("give one controller: --policy POLICY.json or --teacher T");
+  }
   EvaluationJob job;
   job.env_id = args.positional()[0];
-  job.teacher_id = *args.Get("teacher");
+  if (args.Has("policy")) {
+    job.policy = std::make_shared<const Policy>(LoadPolicy(*args.Get("policy")));
+  } else {
+    job.teacher_id = *args.Get("teacher");
+  }
+  const std::string controller = args.Has("policy") ? *args.Get("policy") : job.teacher_id;
   job.protocol = args.Get("protocol").value_or("grid36");
   job.seed = args.GetUint64("seed", 1000000);
   job.duration_s = args.GetDouble("duration", 0.0);
@@ -216,8 +225,8 @@ int RunEvaluate(const std::vector<std::string>& argv) {
       std::cout << "  " << (o.success() ? "success" : (o.terminated() ? "terminated" : "fail"))
                 << "\n";
     }
-    std::cout << job.teacher_id << " on " << job.env_id << ", " << r.protocol() << ": "
-              << r.successes() << "/" << r.episodes() << " successes (" << std::setprecision(3)
+    std::cout << controller << " on " << job.env_id << ", " << r.protocol() << ": " << r.successes()
+              << "/" << r.episodes() << " successes (" << std::setprecision(3)
               << 100.0 * r.success_rate() << " %)\n";
   }
   return 0;

@@ -92,7 +92,11 @@ const std::vector<Command>& Commands() {
       {"envs", "list environments, spaces, options, teachers, tasks", kEnvsUsage, RunEnvs},
       {"rollout", "run one episode with given actions", kRolloutUsage, RunRollout},
       {"collect", "teacher demonstrations into a Minari-layout dataset", kCollectUsage, RunCollect},
-      {"evaluate", "score a teacher with grid36 or random:N,SEED", kEvaluateUsage, RunEvaluate},
+      {"train", "behavioural cloning of a dataset into a policy (LM)", kTrainUsage, RunTrain},
+      {"evaluate", "score a policy or teacher with grid36 or random:N,SEED", kEvaluateUsage,
+       RunEvaluate},
+      {"experiment", "a seed experiment: collect, train, evaluate", kExperimentUsage,
+       RunExperimentCommand},
       {"bench", "benchmarks as ratios against same-run baselines", kBenchUsage, RunBench},
   };
   return *commands;

@@ -1,0 +1,256 @@
+#include "clients/cpp/experiments.h"
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include "clients/cpp/demonstrations.h"
+#include "learners/behavioural_cloning.h"
+#include "learners/dataset.h"
+#include "learners/policy_file.h"
+
+namespace demogym {
+namespace {
+
+nlohmann::json OutcomesToJson(const v1::EvaluateReply& r) {
+  nlohmann::json out = nlohmann::json::array();
+  for (const v1::EpisodeOutcome& o : r.outcomes()) {
+    out.push_back(
+        {{"index", o.index()},
+         {"seed", o.seed()},
+         {"initial_state", std::vector<double>(o.initial_state().begin(), o.initial_state().end())},
+         {"success", o.success()},
+         {"terminated", o.terminated()},
+         {"steps", o.steps()},
+         {"final_window_mean",
+          std::vector<double>(o.final_window_mean().begin(), o.final_window_mean().end())}});
+  }
+  return out;
+}
+
+std::string Fraction(const v1::EvaluateReply& r) {
+  return std::to_string(r.successes()) + "/" + std::to_string(r.episodes());
+}
+
+}  // namespace
+
+const std::vector<ExperimentSpec>& SeedExperiments() {
+  // SPEC §8, seed 001 tables 5.2 and 5.3
+  static const std::vector<ExperimentSpec>* const specs = [] {
+    auto* v = new std::vector<ExperimentSpec>();
+    const std::vector<std::string> t1_inputs = {"theta", "theta_dot"};
+    v->push_back({"cartpole-t1-e1",
+                  "CartPoleSwingUp-v0",
+                  "bangbang-pd",
+                  5,
+                  50,
+                  "fixed",
+                  1.0,
+                  0.1,
+                  1.0,
+                  {5},
+                  t1_inputs,
+                  500,
+                  "36/36",
+                  0});
+    v->push_back({"cartpole-t1-e2",
+                  "CartPoleSwingUp-v0",
+                  "bangbang-pd",
+                  5,
+                  50,
+                  "fixed",
+                  3.0,
+                  0.9,
+                  1.0,
+                  {5},
+                  t1_inputs,
+                  500,
+                  "36/36",
+                  0});
+    v->push_back({"cartpole-t1-e3",
+                  "CartPoleSwingUp-v0",
+                  "bangbang-pd",
+                  2,
+                  50,
+                  "fixed",
+                  1.0,
+                  0.1,
+                  1.0,
+                  {5},
+                  t1_inputs,
+                  500,
+                  "36/36",
+                  0});
+    v->push_back({"cartpole-t2-fixed5",
+                  "CartPoleSwingUpHome-v0",
+                  "energy-lqr",
+                  5,
+                  50,
+                  "fixed",
+                  0.1,
+                  0.05,
+                  1.0,
+                  {5},
+                  {},
+                  500,
+                  "low (fails)",
+                  0});
+    v->push_back({"cartpole-t2-rand5",
+                  "CartPoleSwingUpHome-v0",
+                  "energy-lqr",
+                  5,
+                  50,
+                  "random",
+                  0.1,
+                  0.05,
+                  1.0,
+                  {5},
+                  {},
+                  500,
+                  "~2/36",
+                  0});
+    v->push_back({"cartpole-t2-rand10",
+                  "CartPoleSwingUpHome-v0",
+                  "energy-lqr",
+                  10,
+                  50,
+                  "random",
+                  0.1,
+                  0.05,
+                  1.0,
+                  {5},
+                  {},
+                  500,
+                  "36/36",
+                  46});
+    return v;
+  }();
+  return *specs;
+}
+
+const ExperimentSpec& FindExperiment(const std::string& name) {
+  std::string known;
+  for (const ExperimentSpec& s : SeedExperiments()) {
+    if (s.name == name) return s;
+    known += (known.empty() ? "" : ", ") + s.name;
+  }
+  throw NotFound("unknown experiment '" + name + "'; experiments: " + known);
+}
+
+nlohmann::json RunExperiment(Client* client, const ExperimentSpec& spec,
+                             const ExperimentOverrides& overrides, const std::string& out_dir) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  fs::create_directories(out_dir, ec);
+  if (ec) throw InvalidArgument("cannot create " + out_dir + ": " + ec.message());
+  const Options noise = {{"sensor_noise_deg", spec.sensor_noise_deg},
+                         {"actuator_noise_power", spec.actuator_noise_power},
+                         {"actuator_noise_hold_s", spec.actuator_noise_hold_s}};
+
+  // 1. demonstrations
+  DemonstrationJob job;
+  job.env_id = spec.env_id;
+  job.options = noise;
+  job.teacher_id = spec.teacher;
+  job.episodes = spec.demos;
+  job.seed = overrides.seed;
+  job.init = spec.init;
+  job.duration_s = spec.demo_duration_s;
+  job.progress = overrides.progress;
+  Demonstrations demos = CollectDemonstrations(client, job);
+  Dataset dataset;
+  dataset.dataset_id = "demogym/" + spec.name + "-v0";
+  dataset.env_id = spec.env_id;
+  dataset.observation_space = demos.spec.observation_space;
+  dataset.action_space = demos.spec.action_space;
+  dataset.provenance = {{"env_id", spec.env_id},
+                        {"experiment", spec.name},
+                        {"teacher", spec.teacher},
+                        {"env_options",
+                         {{"sensor_noise_deg", spec.sensor_noise_deg},
+                          {"actuator_noise_power", spec.actuator_noise_power},
+                          {"actuator_noise_hold_s", spec.actuator_noise_hold_s}}},
+                        {"episodes", spec.demos},
+                        {"seed", overrides.seed},
+                        {"init", spec.init},
+                        {"duration_s", spec.demo_duration_s},
+                        {"dt", demos.spec.dt},
+                        {"observation_names", demos.spec.observation_space.names},
+                        {"action_names", demos.spec.action_space.names},
+                        {"state_names", demos.spec.state_names}};
+  dataset.episodes = std::move(demos.episodes);
+  WriteDataset((fs::path(out_dir) / "dataset").string(), dataset);
+
+  // 2. behavioural cloning
+  BcOptions bc;
+  bc.hidden = spec.hidden;
+  bc.inputs = spec.inputs;
+  bc.epochs = overrides.epochs > 0 ? overrides.epochs : spec.epochs;
+  bc.goal = spec.actuator_noise_power;
+  bc.seed = overrides.seed;
+  bc.restarts = spec.restarts;
+  if (overrides.progress) {
+    bc.on_epoch = [](int epoch, double mse, double, double mu, double) {
+      if (epoch % 50 == 0)
+        std::fprintf(stderr, "train: epoch %d mse %.6g mu %.3g\n", epoch, mse, mu);
+    };
+  }
+  BcResult trained = TrainBehaviouralCloning(dataset, bc);
+  SavePolicy((fs::path(out_dir) / "policy.json").string(), trained.policy);
+  if (overrides.progress) {
+    std::fprintf(stderr, "train: %d samples, %d epochs, mse %.6g (%s), %.2f s\n", trained.samples,
+                 trained.training.epochs, trained.training.mse_final,
+                 trained.training.stop_reason.c_str(), trained.train_seconds);
+  }
+
+  // 3. execution: sensor noise at the demonstration level, fresh seeds, no disturbance
+  auto policy = std::make_shared<const Policy>(trained.policy);
+  nlohmann::json evaluations = nlohmann::json::object();
+  nlohmann::json row = {
+      {"experiment", spec.name},
+      {"teacher", spec.teacher},
+      {"demos", std::to_string(spec.demos) + " x " +
+                    std::to_string(static_cast<int>(spec.demo_duration_s)) + " s"},
+      {"init", spec.init},
+      {"sensor_noise_deg", spec.sensor_noise_deg},
+      {"actuator_noise_power", spec.actuator_noise_power},
+      {"hidden", spec.hidden},
+      {"seed_result", spec.seed_result},
+      {"final_mse", trained.training.mse_final},
+      {"epochs", trained.training.epochs},
+      {"stop_reason", trained.training.stop_reason},
+      {"train_seconds", trained.train_seconds},
+      {"restarts", spec.restarts},
+      {"train_seconds_per_restart", trained.train_seconds / spec.restarts},
+      {"samples", trained.samples}};
+  if (spec.seed_train_seconds > 0) row["seed_train_seconds"] = spec.seed_train_seconds;
+  for (const std::string& protocol : overrides.protocols) {
+    EvaluationJob eval;
+    eval.env_id = spec.env_id;
+    eval.options = {{"sensor_noise_deg", spec.sensor_noise_deg}};
+    eval.policy = policy;
+    eval.protocol = protocol;
+    const v1::EvaluateReply r = EvaluateOnServer(client, eval);
+    evaluations[protocol] = {{"episodes", r.episodes()},
+                             {"successes", r.successes()},
+                             {"success_rate", r.success_rate()},
+                             {"per_episode", OutcomesToJson(r)}};
+    row[protocol] = Fraction(r);
+    if (overrides.progress)
+      std::fprintf(stderr, "evaluate %s: %s\n", protocol.c_str(), Fraction(r).c_str());
+  }
+  nlohmann::json results = {{"experiment", spec.name},
+                            {"env_id", spec.env_id},
+                            {"row", row},
+                            {"evaluations", evaluations},
+                            {"training",
+                             {{"mse_history", trained.training.mse},
+                              {"mu_history", trained.training.mu},
+                              {"stop_reason", trained.training.stop_reason}}},
+                            {"files", {{"dataset", "dataset"}, {"policy", "policy.json"}}}};
+  std::ofstream out(fs::path(out_dir) / "results.json");
+  out << results.dump(1) << "\n";
+  return results;
+}
+
+}  // namespace demogym

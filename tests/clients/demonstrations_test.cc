@@ -1,0 +1,112 @@
+// Client-side Demonstrate/Evaluate against a real server, and server-side
+// evaluation of a policy against stepping the same policy through RemoteEnv.
+#include "clients/cpp/demonstrations.h"
+
+#include <gtest/gtest.h>
+
+#include "envs/common/registry.h"
+#include "learners/behavioural_cloning.h"
+#include "learners/policy_wire.h"
+#include "server/server.h"
+
+namespace demogym {
+namespace {
+
+class DemonstrationsTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    ServerConfig config;
+    config.bind = "tcp://127.0.0.1:*";
+    config.threads = 2;
+    config.log = false;
+    config.max_episodes = 3;  // forces the client to split jobs
+    server_ = std::make_unique<Server>(config, BuiltinEnvs());
+    server_->Start();
+    client_ = std::make_unique<Client>(server_->endpoint());
+  }
+  std::unique_ptr<Server> server_;
+  std::unique_ptr<Client> client_;
+};
+
+TEST_F(DemonstrationsTest, SplitJobsEqualOneJob) {
+  DemonstrationJob job;
+  job.env_id = "CartPoleSwingUp-v0";
+  job.options = {{"sensor_noise_deg", 1.0}, {"actuator_noise_power", 0.1}};
+  job.teacher_id = "bangbang-pd";
+  job.episodes = 7;
+  job.duration_s = 1.0;
+  job.init = "random";
+  job.progress = false;
+  const Demonstrations split = CollectDemonstrations(client_.get(), job);  // 3 + 3 + 1
+  ASSERT_EQ(split.episodes.size(), 7u);
+  job.episodes_per_request = 1;
+  const Demonstrations single = CollectDemonstrations(client_.get(), job);
+  for (int k = 0; k < 7; ++k) {
+    EXPECT_EQ(split.episodes[k].seed, static_cast<uint64_t>(k));
+    EXPECT_EQ(split.episodes[k].observations, single.episodes[k].observations);
+    EXPECT_EQ(split.episodes[k].actions, single.episodes[k].actions);
+  }
+  job.episodes_per_request = 4;  // over the server's --max-episodes
+  EXPECT_THROW(CollectDemonstrations(client_.get(), job), Error);
+}
+
+TEST_F(DemonstrationsTest, ServerSideEvaluationEqualsSteppingThroughRemoteEnv) {
+  // a small policy from two short demonstrations
+  DemonstrationJob job;
+  job.env_id = "CartPoleSwingUp-v0";
+  job.options = {{"sensor_noise_deg", 1.0}, {"actuator_noise_power", 0.1}};
+  job.teacher_id = "bangbang-pd";
+  job.episodes = 2;
+  job.duration_s = 5.0;
+  job.progress = false;
+  Demonstrations demos = CollectDemonstrations(client_.get(), job);
+  Dataset dataset;
+  dataset.env_id = job.env_id;
+  dataset.observation_space = demos.spec.observation_space;
+  dataset.action_space = demos.spec.action_space;
+  dataset.provenance = {{"observation_names", demos.spec.observation_space.names},
+                        {"action_names", demos.spec.action_space.names}};
+  dataset.episodes = std::move(demos.episodes);
+  BcOptions bc;
+  bc.epochs = 10;
+  const auto policy = std::make_shared<const Policy>(TrainBehaviouralCloning(dataset, bc).policy);
+
+  // server-side
+  EvaluationJob eval;
+  eval.env_id = job.env_id;
+  eval.options = {{"sensor_noise_deg", 1.0}};
+  eval.policy = policy;
+  eval.protocol = "random:3,11";
+  eval.duration_s = 4.0;
+  const v1::EvaluateReply remote = EvaluateOnServer(client_.get(), eval);
+  ASSERT_EQ(remote.episodes(), 3u);
+
+  // the same episodes stepped one by one through RemoteEnv
+  for (int k = 0; k < 3; ++k) {
+    RemoteEnv env(client_.get(), job.env_id,
+                  {{"sensor_noise_deg", 1.0}, {"max_episode_steps", 400.0}});
+    PolicyController controller(*policy, env.spec());
+    RemoteEnv::ResetResult first = env.Reset(11 + k);
+    const v1::EpisodeOutcome& o = remote.outcomes(k);
+    EXPECT_EQ(std::vector<double>(first.info.state.data(), first.info.state.data() + 4),
+              std::vector<double>(o.initial_state().begin(), o.initial_state().end()));
+    Eigen::VectorXd obs = first.obs, action(1);
+    int steps = 0;
+    RemoteEnv::StepResult r;
+    Eigen::MatrixXd states(400, 4);
+    do {
+      controller.Act(obs, action);
+      r = env.Step(action);
+      obs = r.obs;
+      states.row(steps++) = r.info.state.transpose();
+    } while (!r.terminated && !r.truncated);
+    EXPECT_EQ(steps, static_cast<int>(o.steps()));
+    EXPECT_EQ(r.info.success, o.success());
+    const Eigen::VectorXd mean =
+        states.topRows(steps).bottomRows(std::min(steps, 1000)).colwise().mean();
+    for (int i = 0; i < 4; ++i) EXPECT_DOUBLE_EQ(mean[i], o.final_window_mean(i)) << k << " " << i;
+  }
+}
+
+}  // namespace
+}  // namespace demogym
