@@ -5,6 +5,7 @@
 #include <optional>
 
 #include "envs/common/status.h"
+#include "learners/features.h"
 
 namespace demogym {
 
@@ -13,35 +14,33 @@ BcResult TrainBehaviouralCloning(const Dataset& dataset, const BcOptions& option
   const std::vector<std::string> names =
       dataset.provenance.value("observation_names", std::vector<std::string>());
   std::vector<std::string> inputs = options.inputs.empty() ? names : options.inputs;
-  std::vector<int> columns;
-  for (const std::string& input : inputs) {
-    const auto it = std::find(names.begin(), names.end(), input);
-    if (it == names.end()) {
-      std::string known;
-      for (const std::string& n : names) known += (known.empty() ? "" : ", ") + n;
-      throw InvalidArgument("input '" + input +
-                            "' is not an observation component of the "
-                            "dataset (" +
-                            known + ")");
-    }
-    columns.push_back(static_cast<int>(it - names.begin()));
-  }
-  if (columns.empty()) throw InvalidArgument("the dataset names no observation components");
+  const ObservationFeatures features(inputs, names);
+  if (features.size() == 0) throw InvalidArgument("the dataset names no observation components");
   for (int h : options.hidden) {
     if (h < 1) throw InvalidArgument("hidden layer sizes must be >= 1, got " + std::to_string(h));
   }
   if (dataset.total_steps() == 0) throw InvalidArgument("the dataset holds no steps to learn from");
 
-  // samples as columns: observation t -> applied action t
-  const int n_in = static_cast<int>(columns.size());
+  // samples as columns: observation t -> applied (or teacher) action t
+  if (options.target != "applied" && options.target != "teacher") {
+    throw InvalidArgument("target must be applied or teacher, got '" + options.target + "'");
+  }
+  const bool teacher_targets = options.target == "teacher";
+  for (const Trajectory& t : dataset.episodes) {
+    if (teacher_targets && t.controller_actions.rows() != t.steps() + 1) {
+      throw InvalidArgument("target teacher needs infos/teacher_action in every episode");
+    }
+  }
+  const int n_in = features.size();
   const int n_out = dataset.action_space.dim();
   const int n = dataset.total_steps();
   Eigen::MatrixXd x(n_in, n), y(n_out, n);
   int col = 0;
   for (const Trajectory& t : dataset.episodes) {
     for (int s = 0; s < t.steps(); ++s, ++col) {
-      for (int i = 0; i < n_in; ++i) x(i, col) = t.observations(s, columns[i]);
-      y.col(col) = t.actions.row(s).transpose();
+      features.Compute(t.observations.row(s).transpose(), x.col(col));
+      y.col(col) =
+          teacher_targets ? t.controller_actions.row(s).transpose() : t.actions.row(s).transpose();
     }
   }
 
@@ -101,6 +100,7 @@ BcResult TrainBehaviouralCloning(const Dataset& dataset, const BcOptions& option
                      {"hidden", options.hidden},
                      {"epochs", training.epochs},
                      {"goal", options.goal},
+                     {"target", options.target},
                      {"seed", options.seed},
                      {"restarts", options.restarts},
                      {"best_restart", best_restart},

@@ -18,7 +18,10 @@ namespace demogym {
 
 struct BcOptions {
   std::vector<int> hidden = {5};    // hidden layer sizes (tansig); output purelin
-  std::vector<std::string> inputs;  // observation components; empty = all
+  std::vector<std::string> inputs;  // observation features; empty = all components
+  // what the net imitates: "applied" (the recorded actuator values, teacher
+  // output + disturbance, as seed 001) or "teacher" (the teacher's own output)
+  std::string target = "applied";
   int epochs = 500;
   double goal = 0.0;  // training MSE in the action's units (seed 001: the noise power)
   uint64_t seed = 0;  // initial weights of restart r: Nguyen-Widrow with seed + r

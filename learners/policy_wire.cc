@@ -21,12 +21,6 @@ Scaling ScalingFromWire(const v1::Scaling& s, int dim, const std::string& what) 
   return out;
 }
 
-std::string Join(const std::vector<std::string>& names) {
-  std::string out;
-  for (const std::string& n : names) out += (out.empty() ? "" : ", ") + n;
-  return out;
-}
-
 }  // namespace
 
 void PolicyToWire(const Policy& policy, v1::Mlp* out) {
@@ -60,36 +54,29 @@ Policy PolicyFromWire(const v1::Mlp& mlp) {
   return policy;
 }
 
-PolicyController::PolicyController(Policy policy, const EnvSpec& env) : policy_(std::move(policy)) {
+PolicyController::PolicyController(Policy policy, const EnvSpec& env)
+    : policy_(std::move(policy)),
+      features_(policy_.observation_layout, env.observation_space.names) {
   if (!policy_.env_id.empty() && policy_.env_id != env.id) {
     throw InvalidArgument("the policy was trained on " + policy_.env_id + ", not " + env.id +
                           "; evaluate it on " + policy_.env_id);
   }
-  const std::vector<std::string>& names = env.observation_space.names;
-  for (const std::string& input : policy_.observation_layout) {
-    const auto it = std::find(names.begin(), names.end(), input);
-    if (it == names.end()) {
-      throw InvalidArgument("policy input '" + input + "' is not a component of " + env.id +
-                            "'s observation (" + Join(names) + ")");
-    }
-    inputs_.push_back(static_cast<int>(it - names.begin()));
-  }
-  if (static_cast<int>(inputs_.size()) != policy_.net.num_inputs()) {
+  if (features_.size() != policy_.net.num_inputs()) {
     throw InvalidArgument("policy input size " + std::to_string(policy_.net.num_inputs()) +
                           " differs from its observation layout (" +
-                          std::to_string(inputs_.size()) + " names)");
+                          std::to_string(features_.size()) + " names)");
   }
   if (policy_.net.num_outputs() != env.action_space.dim()) {
     throw InvalidArgument("policy output size " + std::to_string(policy_.net.num_outputs()) +
                           " differs from " + env.id + "'s action size " +
                           std::to_string(env.action_space.dim()));
   }
-  x_.resize(inputs_.size());
+  x_.resize(features_.size());
 }
 
 void PolicyController::Act(const Eigen::Ref<const Eigen::VectorXd>& obs,
                            Eigen::Ref<Eigen::VectorXd> action) {
-  for (size_t i = 0; i < inputs_.size(); ++i) x_[i] = obs[inputs_[i]];
+  features_.Compute(obs, x_);
   action = policy_.net.Predict(x_);
 }
 

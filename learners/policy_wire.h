@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "envs/common/env.h"
+#include "learners/features.h"
 #include "learners/policy_file.h"
 #include "proto/demogym.pb.h"
 #include "teachers/common/teacher.h"
@@ -17,8 +18,9 @@ void PolicyToWire(const Policy& policy, v1::Mlp* out);
 // non-finite numbers.
 Policy PolicyFromWire(const v1::Mlp& mlp);
 
-// Runs a policy on an env's observations: picks the components named in
-// observation_layout, applies the net with its scalings.
+// Runs a policy on an env's observations: computes the features named in
+// observation_layout (components, or sin/cos of one), applies the net with
+// its scalings.
 class PolicyController : public Controller {
  public:
   // Throws InvalidArgument when the policy was trained for another env, an
@@ -30,7 +32,7 @@ class PolicyController : public Controller {
 
  private:
   Policy policy_;
-  std::vector<int> inputs_;
+  ObservationFeatures features_;
   Eigen::VectorXd x_;
 };
 

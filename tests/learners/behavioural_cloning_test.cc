@@ -59,6 +59,32 @@ TEST(BehaviouralCloningTest, FitsTheDemonstratedActions) {
   EXPECT_EQ(again.policy.net.weights(), r.policy.net.weights());
 }
 
+TEST(BehaviouralCloningTest, TeacherTargetsAndSineCosineFeatures) {
+  const Dataset d = TeacherDataset(5);
+  BcOptions bc;
+  bc.inputs = {"sin(theta)", "cos(theta)", "theta_dot"};
+  bc.target = "teacher";
+  bc.epochs = 30;
+  const BcResult r = TrainBehaviouralCloning(d, bc);
+  EXPECT_EQ(r.policy.net.num_inputs(), 3);
+  // the features are computed from the observation
+  const EnvSpec& spec = BuiltinEnvs().FindSpec("CartPoleSwingUp-v0")[0];
+  PolicyController controller(r.policy, spec);
+  Eigen::VectorXd obs = Eigen::Vector4d(0, 0, 0.3, -0.7), action(1);
+  controller.Act(obs, action);
+  EXPECT_EQ(action[0],
+            r.policy.net.Predict(Eigen::Vector3d(std::sin(0.3), std::cos(0.3), -0.7))[0]);
+  // imitating the teacher's clean output fits it better than the noisy applied values do
+  BcOptions applied = bc;
+  applied.target = "applied";
+  EXPECT_LT(r.training.mse_final, TrainBehaviouralCloning(d, applied).training.mse_final);
+  bc.target = "oracle";
+  EXPECT_THROW(TrainBehaviouralCloning(d, bc), Error);
+  bc.target = "teacher";
+  bc.inputs = {"tan(theta)"};
+  EXPECT_THROW(TrainBehaviouralCloning(d, bc), Error);
+}
+
 TEST(BehaviouralCloningTest, BadInputIsRejected) {
   const Dataset d = TeacherDataset(1);
   BcOptions bc;

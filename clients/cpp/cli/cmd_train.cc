@@ -41,7 +41,7 @@ std::vector<std::string> SplitNames(const std::string& text) {
 const char kTrainUsage[] =
     "usage: demogym train DIR --hidden H[,H2] --epochs E --out POLICY.json [--goal G]\n"
     "           [--seed S] [--inputs NAME,NAME] [--validation F] [--weight-decay D]\n"
-    "           [--restarts K] [--json]\n"
+    "           [--restarts K] [--target applied|teacher] [--json]\n"
     "\n"
     "Behavioural cloning of the dataset in DIR (demogym collect writes one): the\n"
     "observations (or the components named by --inputs) -> the applied actions, an\n"
@@ -54,7 +54,7 @@ const char kTrainUsage[] =
 int RunTrain(const std::vector<std::string>& argv) {
   std::vector<FlagSpec> flags = CommonFlags();
   for (const char* name : {"hidden", "epochs", "goal", "seed", "out", "inputs", "validation",
-                           "weight-decay", "restarts"}) {
+                           "weight-decay", "restarts", "target"}) {
     flags.push_back({name, true, false});
   }
   const Args args(argv, flags);
@@ -71,6 +71,10 @@ int RunTrain(const std::vector<std::string>& argv) {
   bc.validation_fraction = args.GetDouble("validation", 0.0);
   bc.weight_decay = args.GetDouble("weight-decay", 0.0);
   bc.restarts = static_cast<int>(args.GetInt("restarts", 1));
+  bc.target = args.Get("target").value_or("applied");
+  if (bc.target != "applied" && bc.target != "teacher") {
+    throw UsageError("--target must be applied or teacher");
+  }
   if (bc.restarts < 1) throw UsageError("--restarts must be at least 1");
   if (args.Has("inputs")) bc.inputs = SplitNames(*args.Get("inputs"));
   bc.on_epoch = [](int epoch, double mse, double val_mse, double mu, double grad) {
