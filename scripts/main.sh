@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # The main job: install what is missing, build, then with an embedded server
-# list the environments and run one short cart-pole rollout.
+# list the environments and run seed 001's first experiment end to end
+# (cartpole-t1-e1: demonstrations -> behavioural cloning -> grid36 and
+# random:100,7), writing its dataset, policy and results under out/.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 bash "$root/scripts/setup.sh"
@@ -8,8 +10,7 @@ cd "$root"
 mkdir -p out
 build/bin/demogym envs
 echo
-echo "One cart-pole rollout: released from theta = 3.0 rad (near hanging), no force, 2 s:"
-build/bin/demogym rollout CartPoleSwingUp-v0 --initial-state 0,0,3.0,0 --constant-action 0 --steps 200
-build/bin/demogym rollout CartPoleSwingUp-v0 --initial-state 0,0,3.0,0 --constant-action 0 \
-  --steps 200 --json > out/rollout.json
-echo "trajectory written to out/rollout.json"
+echo "Seed 001 experiment cartpole-t1-e1 (5 demonstrations of bangbang-pd, 1 deg sensor noise,"
+echo "0.1 N^2 actuator disturbance; a 2-5-1 MLP trained by Levenberg-Marquardt):"
+build/bin/demogym experiment cartpole-t1-e1 --out out/cartpole-t1-e1
+echo "dataset, policy and results: out/cartpole-t1-e1/{dataset,policy.json,results.json}"
