@@ -34,97 +34,39 @@ std::string Fraction(const v1::EvaluateReply& r) {
 
 }  // namespace
 
+namespace {
+
+// one row of SPEC §8's table; one tansig hidden layer of 5, 500 epochs
+ExperimentSpec Row(const char* name, int teacher, int demos, const char* init,
+                   double sensor_noise_deg, double actuator_noise_power, const char* seed_result,
+                   double seed_train_seconds = 0) {
+  ExperimentSpec s;
+  s.name = name;
+  s.env_id = teacher == 1 ? "CartPoleSwingUp-v0" : "CartPoleSwingUpHome-v0";
+  s.teacher = teacher == 1 ? "bangbang-pd" : "energy-lqr";
+  s.demos = demos;
+  s.init = init;
+  s.sensor_noise_deg = sensor_noise_deg;
+  s.actuator_noise_power = actuator_noise_power;
+  // teacher 1's nets see (theta, thetadot), teacher 2's the whole observation
+  if (teacher == 1) s.inputs = {"theta", "theta_dot"};
+  s.seed_result = seed_result;
+  s.seed_train_seconds = seed_train_seconds;
+  return s;
+}
+
+}  // namespace
+
 const std::vector<ExperimentSpec>& SeedExperiments() {
   // SPEC §8, seed 001 tables 5.2 and 5.3
-  static const std::vector<ExperimentSpec>* const specs = [] {
-    auto* v = new std::vector<ExperimentSpec>();
-    const std::vector<std::string> t1_inputs = {"theta", "theta_dot"};
-    v->push_back({"cartpole-t1-e1",
-                  "CartPoleSwingUp-v0",
-                  "bangbang-pd",
-                  5,
-                  50,
-                  "fixed",
-                  1.0,
-                  0.1,
-                  1.0,
-                  {5},
-                  t1_inputs,
-                  500,
-                  "36/36",
-                  0});
-    v->push_back({"cartpole-t1-e2",
-                  "CartPoleSwingUp-v0",
-                  "bangbang-pd",
-                  5,
-                  50,
-                  "fixed",
-                  3.0,
-                  0.9,
-                  1.0,
-                  {5},
-                  t1_inputs,
-                  500,
-                  "36/36",
-                  0});
-    v->push_back({"cartpole-t1-e3",
-                  "CartPoleSwingUp-v0",
-                  "bangbang-pd",
-                  2,
-                  50,
-                  "fixed",
-                  1.0,
-                  0.1,
-                  1.0,
-                  {5},
-                  t1_inputs,
-                  500,
-                  "36/36",
-                  0});
-    v->push_back({"cartpole-t2-fixed5",
-                  "CartPoleSwingUpHome-v0",
-                  "energy-lqr",
-                  5,
-                  50,
-                  "fixed",
-                  0.1,
-                  0.05,
-                  1.0,
-                  {5},
-                  {},
-                  500,
-                  "low (fails)",
-                  0});
-    v->push_back({"cartpole-t2-rand5",
-                  "CartPoleSwingUpHome-v0",
-                  "energy-lqr",
-                  5,
-                  50,
-                  "random",
-                  0.1,
-                  0.05,
-                  1.0,
-                  {5},
-                  {},
-                  500,
-                  "~2/36",
-                  0});
-    v->push_back({"cartpole-t2-rand10",
-                  "CartPoleSwingUpHome-v0",
-                  "energy-lqr",
-                  10,
-                  50,
-                  "random",
-                  0.1,
-                  0.05,
-                  1.0,
-                  {5},
-                  {},
-                  500,
-                  "36/36",
-                  46});
-    return v;
-  }();
+  static const std::vector<ExperimentSpec>* const specs = new std::vector<ExperimentSpec>{
+      Row("cartpole-t1-e1", 1, 5, "fixed", 1.0, 0.1, "36/36"),
+      Row("cartpole-t1-e2", 1, 5, "fixed", 3.0, 0.9, "36/36"),
+      Row("cartpole-t1-e3", 1, 2, "fixed", 1.0, 0.1, "36/36"),
+      Row("cartpole-t2-fixed5", 2, 5, "fixed", 0.1, 0.05, "low (fails)"),
+      Row("cartpole-t2-rand5", 2, 5, "random", 0.1, 0.05, "~2/36"),
+      Row("cartpole-t2-rand10", 2, 10, "random", 0.1, 0.05, "36/36", 46),
+  };
   return *specs;
 }
 

@@ -143,12 +143,13 @@ int RunExperimentCommand(const std::vector<std::string>& argv) {
     j["out"] = out;
     std::cout << j.dump() << std::endl;
   } else {
-    std::cout << "| experiment | seed 001 | grid36 | random:100,7 | final MSE | train s |\n"
-              << "| " << spec.name << " | " << spec.seed_result << " | " << row.value("grid36", "-")
-              << " | " << row.value("random:100,7", "-") << " | " << std::setprecision(4)
-              << row["final_mse"].get<double>() << " | " << std::setprecision(3)
-              << row["train_seconds"].get<double>() << " |\n"
-              << "results in " << out << "/results.json\n";
+    std::cout
+        << "| experiment | seed 001 | grid36 | random:100,7 | final MSE | train s per restart |\n"
+        << "| " << spec.name << " | " << spec.seed_result << " | " << row.value("grid36", "-")
+        << " | " << row.value("random:100,7", "-") << " | " << std::setprecision(4)
+        << row["final_mse"].get<double>() << " | " << std::setprecision(3)
+        << row["train_seconds"].get<double>() << " |\n"
+        << "results in " << out << "/results.json\n";
   }
   return 0;
 }
