@@ -6,8 +6,10 @@ add_library(demogym_bench STATIC
   bench.cc
   step_latency.cc
   batch_throughput.cc
-  demonstration_speed.cc)
+  demonstration_speed.cc
+  training.cc)
 demogym_target_defaults(demogym_bench)
 target_link_libraries(demogym_bench PUBLIC
-  demogym_client demogym_server demogym_envs demogym_teachers nlohmann_json::nlohmann_json
+  demogym_client demogym_server demogym_envs demogym_teachers demogym_learners nlohmann_json::nlohmann_json
   Threads::Threads)
+target_compile_definitions(demogym_bench PRIVATE DEMOGYM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -23,6 +23,9 @@ const std::vector<BenchEntry>& BenchEntries() {
       {"demonstration_speed",
        "simulated seconds of teacher demonstrations per wall second per core",
        RunDemonstrationSpeed},
+      {"training",
+       "LM on cartpole-t2-rand10's data / scikit-learn MLPRegressor (lbfgs) to the same MSE",
+       RunTraining},
   };
   return *entries;
 }

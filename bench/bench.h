@@ -50,6 +50,9 @@ BenchResult RunBatchThroughput(const BenchContext& context);
 // Simulated seconds of demonstrations per wall second per core through the
 // server's Demonstrate call, beside the same episodes run in-process.
 BenchResult RunDemonstrationSpeed(const BenchContext& context);
+// Levenberg-Marquardt on cartpole-t2-rand10's data beside scikit-learn's
+// MLPRegressor (lbfgs) trained to the same training MSE.
+BenchResult RunTraining(const BenchContext& context);
 
 // ---- helpers shared by entries ----
 double Median(std::vector<double> values);

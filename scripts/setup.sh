@@ -12,7 +12,7 @@ packages=(
   libprotobuf-dev protobuf-compiler
   libgtest-dev libgmock-dev libbenchmark-dev
   nlohmann-json3-dev libhdf5-dev
-  python3-pytest python3-numpy python3-h5py
+  python3-pytest python3-numpy python3-h5py python3-sklearn
 )
 
 missing=()
