@@ -2,7 +2,7 @@
 # The main job: install what is missing, build, then with an embedded server
 # list the environments and run seed 001's first experiment end to end
 # (cartpole-t1-e1: demonstrations -> behavioural cloning -> grid36 and
-# random:100,7), writing its dataset, policy and results under out/.
+# random:100,7), writing its dataset, policy, results and pictures under out/.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 bash "$root/scripts/setup.sh"
@@ -13,4 +13,8 @@ echo
 echo "Seed 001 experiment cartpole-t1-e1 (5 demonstrations of bangbang-pd, 1 deg sensor noise,"
 echo "0.1 N^2 actuator disturbance; a 2-5-1 MLP trained by Levenberg-Marquardt):"
 build/bin/demogym experiment cartpole-t1-e1 --out out/cartpole-t1-e1
-echo "dataset, policy and results: out/cartpole-t1-e1/{dataset,policy.json,results.json}"
+echo
+echo "Pictures (seed 001 figs 5.5-5.10) of the run:"
+DEMOGYM_SERVER="$root/build/bin/demogym-server" PYTHONPATH="$root/clients/python" \
+  /usr/bin/python3 -m demogym.report out/cartpole-t1-e1
+echo "dataset, policy, results and pictures: out/cartpole-t1-e1/ (index.md links them)"

@@ -1,0 +1,31 @@
+"""demogym's Python client: Gymnasium-shaped remote envs, Minari-layout
+datasets and C++-trained MLP policies, over demogym-server's ZeroMQ +
+Protobuf protocol (SPEC §2).
+
+    import demogym
+    env = demogym.make("CartPoleSwingUp-v0", sensor_noise_deg=1)
+    obs, info = env.reset(seed=123)
+    obs, reward, terminated, truncated, info = env.step([0.0])
+    env.close()
+
+Without an endpoint, an embedded demogym-server ($DEMOGYM_SERVER, else
+<repo>/build/bin/demogym-server) is started on a free loopback port.
+"""
+from demogym.client import Client, EnvSpec, Limits, list_envs
+from demogym.datasets import Dataset, Episode, collect, load_dataset, write_dataset
+from demogym.envs import RemoteEnv, RemoteVectorEnv, make, make_vec
+from demogym.errors import (DemogymError, FailedPreconditionError, InternalError,
+                            InvalidArgumentError, NotFoundError, ResourceExhaustedError,
+                            ServerUnavailableError)
+from demogym.policies import MlpPolicy, evaluate, evaluate_remote
+from demogym.spaces import HAVE_GYMNASIUM, Box
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "Box", "Client", "Dataset", "DemogymError", "EnvSpec", "Episode", "FailedPreconditionError",
+    "HAVE_GYMNASIUM", "InternalError", "InvalidArgumentError", "Limits", "MlpPolicy",
+    "NotFoundError", "RemoteEnv", "RemoteVectorEnv", "ResourceExhaustedError",
+    "ServerUnavailableError", "collect", "evaluate", "evaluate_remote", "list_envs",
+    "load_dataset", "make", "make_vec", "write_dataset",
+]

@@ -1,0 +1,393 @@
+"""Demonstrations: `collect` (the server's Demonstrate call) and
+`load_dataset` / `Dataset.save` (Minari's on-disk layout, SPEC §6)."""
+from __future__ import annotations
+
+import ctypes
+import dataclasses
+import json
+import math
+import os
+import pathlib
+import shutil
+import sys
+import time
+from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
+
+import h5py
+import numpy as np
+
+from demogym._proto import pb
+from demogym.client import DEFAULT_TIMEOUT_S, Client, EnvSpec, options_to_wire, spec_from_wire
+from demogym.errors import InvalidArgumentError, NotFoundError
+from demogym.features import compute_features, parse_features
+from demogym.spaces import box_from_minari, box_to_minari
+
+MINARI_VERSION = "0.5.1"  # the layout version learners/dataset.cc writes
+PathLike = Union[str, os.PathLike]
+
+
+@dataclasses.dataclass
+class Episode:
+    """One demonstration. T steps: observations (T+1, obs_dim) noisy,
+    actions (T, act_dim) applied (teacher + disturbance, clipped),
+    teacher_actions (T+1, act_dim) the clean teacher output at every
+    observation, rewards/terminations/truncations (T,). `states` (T+1,
+    state_dim) are the true states; only a collected (not a loaded) dataset
+    has them."""
+    observations: np.ndarray
+    actions: np.ndarray
+    rewards: np.ndarray
+    terminations: np.ndarray
+    truncations: np.ndarray
+    teacher_actions: np.ndarray
+    seed: int
+    initial_state: np.ndarray
+    success: Optional[bool] = None
+    states: Optional[np.ndarray] = None
+    id: int = 0
+
+    @property
+    def steps(self) -> int:
+        return int(self.actions.shape[0])
+
+
+def episode_from_wire(e: Any, obs_dim: int, act_dim: int, state_dim: int, index: int) -> Episode:
+    t = int(e.steps)
+    states = np.array(e.states, dtype=np.float64)
+    return Episode(
+        observations=np.array(e.observations, dtype=np.float64).reshape(t + 1, obs_dim),
+        actions=np.array(e.actions, dtype=np.float64).reshape(t, act_dim),
+        rewards=np.array(e.rewards, dtype=np.float64),
+        terminations=np.array(e.terminations, dtype=bool),
+        truncations=np.array(e.truncations, dtype=bool),
+        teacher_actions=np.array(e.teacher_actions, dtype=np.float64).reshape(t + 1, act_dim),
+        seed=int(e.seed), initial_state=np.array(e.initial_state, dtype=np.float64),
+        success=bool(e.success),
+        states=states.reshape(t + 1, state_dim) if states.size else None, id=index)
+
+
+@dataclasses.dataclass
+class Dataset:
+    """A Minari-layout dataset in memory. `metadata` is the content of
+    data/metadata.json (with the 'demogym' provenance: env options, teacher,
+    observation_names, ...)."""
+    dataset_id: str
+    env_id: str
+    observation_space: Any
+    action_space: Any
+    metadata: Dict[str, Any]
+    episodes: List[Episode]
+
+    @property
+    def total_episodes(self) -> int:
+        return len(self.episodes)
+
+    @property
+    def total_steps(self) -> int:
+        return sum(e.steps for e in self.episodes)
+
+    @property
+    def observation_names(self) -> List[str]:
+        return list(self.metadata.get("demogym", {}).get("observation_names", []))
+
+    @property
+    def action_names(self) -> List[str]:
+        return list(self.metadata.get("demogym", {}).get("action_names", []))
+
+    def __len__(self) -> int:
+        return len(self.episodes)
+
+    def __iter__(self) -> Any:
+        return iter(self.episodes)
+
+    def __getitem__(self, i: int) -> Episode:
+        return self.episodes[i]
+
+    def to_transitions(self, inputs: Optional[Sequence[str]] = None,
+                       target: str = "applied") -> Tuple[np.ndarray, np.ndarray]:
+        """(obs (N, d), acts (N, act_dim)) for behavioural cloning: rows
+        0..T-1 of every episode's observations with the actions taken there
+        (target 'applied', as seed 001 trains) or the teacher's clean actions
+        ('teacher'). `inputs` picks named features (components or
+        'sin(c)'/'cos(c)'); None keeps the whole observation."""
+        if target not in ("applied", "teacher"):
+            raise ValueError(f"target must be 'applied' or 'teacher', got {target!r}")
+        obs_dim = int(self.observation_space.shape[0])
+        act_dim = int(self.action_space.shape[0])
+        if not self.episodes:
+            return np.zeros((0, obs_dim if inputs is None else len(inputs))), \
+                np.zeros((0, act_dim))
+        obs = np.concatenate([e.observations[:e.steps] for e in self.episodes])
+        acts = np.concatenate([(e.actions if target == "applied" else
+                                e.teacher_actions[:e.steps]) for e in self.episodes])
+        if inputs is not None:
+            obs = compute_features(obs, parse_features(inputs, self.observation_names))
+        return obs, acts
+
+    def save(self, path: PathLike) -> None:
+        """Writes the Minari layout to `path` atomically (learners/dataset.cc)."""
+        write_dataset(path, self)
+
+
+# ---------------------------------------------------------------- collect
+
+def _default_dataset_id(env_id: str, teacher: str) -> str:
+    """"CartPoleSwingUp-v0" + "bangbang-pd" -> "demogym/cartpoleswingup-bangbang-pd-v0"."""
+    cut = env_id.rfind("-v")
+    name = env_id[:cut] if cut >= 0 else env_id
+    return f"demogym/{name.lower()}-{teacher}-v0"
+
+
+def _env_options(sensor_noise_deg: float, actuator_noise_power: float,
+                 actuator_noise_hold_s: float, options: Mapping[str, Any]) -> Dict[str, Any]:
+    """The env options of a job, as the CLI's flags give them (unset noise
+    flags are left out)."""
+    out = dict(options)
+    for name, value, default in (("sensor_noise_deg", sensor_noise_deg, 0.0),
+                                 ("actuator_noise_power", actuator_noise_power, 0.0),
+                                 ("actuator_noise_hold_s", actuator_noise_hold_s, 1.0)):
+        if value != default:
+            if name in out:
+                raise ValueError(f"{name} given both as an argument and as an option")
+            out[name] = float(value)
+    return out
+
+
+def collect(env_id: str, teacher: str, episodes: int, out: Optional[PathLike] = None,
+            seed: int = 0, init: str = "fixed", duration_s: float = 50.0,
+            sensor_noise_deg: float = 0.0, actuator_noise_power: float = 0.0,
+            actuator_noise_hold_s: float = 1.0, endpoint: Optional[str] = None,
+            timeout_s: float = DEFAULT_TIMEOUT_S,
+            teacher_options: Optional[Mapping[str, Any]] = None,
+            initial_states: Optional[Any] = None, dataset_id: Optional[str] = None,
+            episodes_per_request: int = 0, progress: bool = True, **options: Any) -> Dataset:
+    """Runs `teacher` server-side for `episodes` demonstrations (the
+    Demonstrate call, split into requests within the server's limits, progress
+    on stderr) and returns them as a Dataset; with `out`, also writes it there
+    in Minari's layout, exactly as `demogym collect --out` does.
+
+    Episode k is seeded seed + k. init: 'fixed' (the task's nominal start),
+    'random' (its start distribution) or 'explicit' (`initial_states`: one
+    state, or one per episode)."""
+    if isinstance(episodes, bool) or not isinstance(episodes, (int, np.integer)) or \
+            not 1 <= episodes <= 100000:
+        raise ValueError(f"episodes must be an int in 1..100000, got {episodes!r}")
+    if not (duration_s > 0 and math.isfinite(duration_s)):
+        raise ValueError(f"duration_s must be a positive number of seconds, got {duration_s}")
+    modes = {"fixed": pb.Demonstrate.INIT_FIXED, "random": pb.Demonstrate.INIT_RANDOM,
+             "explicit": pb.Demonstrate.INIT_EXPLICIT}
+    if init not in modes:
+        raise ValueError(f"init must be fixed, random or explicit, got {init!r}")
+    states: Optional[np.ndarray] = None
+    if init == "explicit":
+        states = np.atleast_2d(np.asarray(initial_states, dtype=np.float64))
+        if states.shape[0] not in (1, episodes):
+            raise ValueError("init 'explicit' needs one initial state or one per episode")
+    elif initial_states is not None:
+        raise ValueError("initial_states are only read with init='explicit'")
+    env_options = _env_options(sensor_noise_deg, actuator_noise_power, actuator_noise_hold_s,
+                               options)
+
+    with Client(endpoint, timeout_s) as client:
+        specs, limits = client.list_envs()
+        if env_id not in specs:
+            raise NotFoundError(f"unknown env id '{env_id}'; known envs: {', '.join(specs)}")
+        spec0 = specs[env_id]
+        # episodes per request: within --max-episodes and the message size
+        values_per_step = spec0.obs_dim + 2.0 * spec0.act_dim + 1 + spec0.state_dim + 0.25
+        episode_bytes = 8.0 * values_per_step * math.ceil(duration_s / spec0.dt)
+        chunk = int(episodes_per_request)
+        if chunk <= 0:
+            by_size = int(0.5 * limits.max_message_bytes / episode_bytes)
+            chunk = min(max(by_size, 1), limits.max_episodes, max(2 * max(1, limits.threads), 4))
+        chunk = max(1, min(chunk, limits.max_episodes))
+
+        spec: Optional[EnvSpec] = None
+        result: List[Episode] = []
+        start = time.monotonic()
+        for first in range(0, episodes, chunk):
+            n = min(chunk, episodes - first)
+            d = pb.Demonstrate(env_id=env_id, teacher_id=teacher, episodes=n, seed=seed,
+                               init_mode=modes[init], duration_s=duration_s,
+                               first_episode=first)
+            options_to_wire(env_options, d.options)
+            options_to_wire(teacher_options, d.teacher_options)
+            if states is not None:
+                rows = states if states.shape[0] == 1 else states[first:first + n]
+                d.initial_states.extend(pb.State(values=r.tolist()) for r in rows)
+            reply = client.call("demonstrate", d,
+                                timeout_s=client.timeout_s + n * duration_s / 100.0)
+            if spec is None:
+                spec = spec_from_wire(reply.spec)
+            for e in reply.episodes:
+                result.append(episode_from_wire(e, spec.obs_dim, spec.act_dim, spec.state_dim,
+                                                len(result)))
+            if progress:
+                print(f"demonstrate: {len(result)}/{episodes} episodes "
+                      f"({time.monotonic() - start:.1f} s)", file=sys.stderr, flush=True)
+    assert spec is not None
+    provenance = {
+        "env_id": env_id, "env_options": env_options, "teacher": teacher,
+        "teacher_options": dict(teacher_options or {}), "episodes": episodes, "seed": seed,
+        "init": init, "duration_s": float(duration_s), "dt": spec.dt,
+        "observation_names": spec.observation_names, "action_names": spec.action_names,
+        "state_names": spec.state_names}
+    dataset = Dataset(dataset_id=dataset_id or _default_dataset_id(env_id, teacher),
+                      env_id=env_id, observation_space=spec.observation_space,
+                      action_space=spec.action_space, metadata={}, episodes=result)
+    dataset.metadata = _metadata(dataset, provenance)
+    if out is not None:
+        write_dataset(out, dataset)
+    return dataset
+
+
+def _metadata(d: Dataset, provenance: Mapping[str, Any]) -> Dict[str, Any]:
+    """metadata.json as learners/dataset.cc writes it."""
+    prov = dict(provenance)
+    prov["env_id"] = d.env_id
+    return {
+        "dataset_id": d.dataset_id, "total_episodes": d.total_episodes,
+        "total_steps": d.total_steps, "data_format": "hdf5",
+        "observation_space": box_to_minari(d.observation_space),
+        "action_space": box_to_minari(d.action_space), "minari_version": MINARI_VERSION,
+        "author": "demogym", "algorithm_name": prov.get("teacher", "teacher"), "demogym": prov}
+
+
+# ---------------------------------------------------------------- on disk
+
+def _json_value(v: Any) -> Any:
+    if isinstance(v, np.ndarray):
+        return v.tolist()
+    if isinstance(v, (np.floating, np.integer, np.bool_)):
+        return v.item()
+    raise TypeError(f"{type(v).__name__} is not JSON serializable")
+
+
+def _write_hdf5(file: pathlib.Path, d: Dataset) -> None:
+    with h5py.File(file, "w") as f:
+        for i, e in enumerate(d.episodes):
+            g = f.create_group(f"episode_{i}")
+            g.create_dataset("observations", data=np.asarray(e.observations, dtype=np.float64))
+            g.create_dataset("actions", data=np.asarray(e.actions, dtype=np.float64))
+            g.create_dataset("rewards", data=np.asarray(e.rewards, dtype=np.float64))
+            g.create_dataset("terminations", data=np.asarray(e.terminations, dtype=bool))
+            g.create_dataset("truncations", data=np.asarray(e.truncations, dtype=bool))
+            infos = g.create_group("infos")
+            infos.create_dataset("teacher_action",
+                                 data=np.asarray(e.teacher_actions, dtype=np.float64))
+            g.attrs["id"] = np.int64(i)
+            g.attrs["total_steps"] = np.int64(e.steps)
+            g.attrs["seed"] = np.int64(e.seed) if e.seed < 2**63 else np.uint64(e.seed)
+            g.attrs["initial_state"] = np.asarray(e.initial_state, dtype=np.float64)
+            g.attrs["success"] = np.int8(bool(e.success))
+
+
+def _fsync(path: pathlib.Path) -> None:
+    with open(path, "rb") as f:
+        os.fsync(f.fileno())
+
+
+def _exchange(a: pathlib.Path, b: pathlib.Path) -> bool:
+    """renameat2(RENAME_EXCHANGE): swaps two paths atomically (Linux)."""
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        renameat2 = libc.renameat2
+    except (OSError, AttributeError):
+        return False
+    at_fdcwd, rename_exchange = -100, 2
+    return renameat2(at_fdcwd, os.fsencode(a), at_fdcwd, os.fsencode(b), rename_exchange) == 0
+
+
+def write_dataset(path: PathLike, d: Dataset) -> None:
+    """Writes `d` as DIR/data/main_data.hdf5 + metadata.json, atomically: a
+    sibling temp directory swapped in, so a crash leaves the previous complete
+    dataset or none."""
+    target = pathlib.Path(os.path.abspath(path))
+    parent = target.parent
+    if not parent.is_dir():
+        raise InvalidArgumentError(f"cannot write dataset {target}: directory {parent} does not "
+                                   "exist; create it first")
+    if target.exists() and not target.is_dir():
+        raise InvalidArgumentError(f"cannot write dataset {target}: a file of that name exists "
+                                   "and is not a dataset directory")
+    for stale in parent.glob(target.name + ".partial-*"):
+        shutil.rmtree(stale, ignore_errors=True)
+    temp = parent / f"{target.name}.partial-{os.getpid()}"
+    shutil.rmtree(temp, ignore_errors=True)
+    (temp / "data").mkdir(parents=True)
+    try:
+        metadata = dict(d.metadata) if d.metadata else _metadata(d, {"env_id": d.env_id})
+        metadata["total_episodes"] = d.total_episodes
+        metadata["total_steps"] = d.total_steps
+        _write_hdf5(temp / "data" / "main_data.hdf5", d)
+        with open(temp / "data" / "metadata.json", "w") as f:
+            f.write(json.dumps(metadata, indent=2, sort_keys=True, default=_json_value) + "\n")
+        _fsync(temp / "data" / "main_data.hdf5")
+        _fsync(temp / "data" / "metadata.json")
+    except BaseException:
+        shutil.rmtree(temp, ignore_errors=True)
+        raise
+    if target.exists():
+        if not _exchange(temp, target):
+            # no renameat2: move the old one aside, then the new one in
+            old = parent / f"{target.name}.partial-{os.getpid()}-old"
+            os.rename(target, old)
+            os.rename(temp, target)
+            temp = old
+        shutil.rmtree(temp, ignore_errors=True)  # now holds the old dataset
+    else:
+        os.rename(temp, target)
+
+
+def load_dataset(path: PathLike) -> Dataset:
+    """Reads a Minari-layout dataset (as `demogym collect` writes it)."""
+    root = pathlib.Path(path)
+    data = root / "data"
+    if not root.is_dir():
+        raise NotFoundError(f"dataset directory {root} does not exist (demogym collect writes one)")
+    if not (data / "metadata.json").is_file() or not (data / "main_data.hdf5").is_file():
+        raise InvalidArgumentError(f"{root} is not a Minari-layout dataset: expected "
+                                   "data/metadata.json and data/main_data.hdf5")
+    try:
+        metadata = json.loads((data / "metadata.json").read_text())
+        observation_space = box_from_minari(metadata["observation_space"])
+        action_space = box_from_minari(metadata["action_space"])
+        dataset_id = str(metadata["dataset_id"])
+    except (ValueError, KeyError, TypeError) as e:
+        raise InvalidArgumentError(f"{data / 'metadata.json'} is not valid Minari metadata: "
+                                   f"{e}") from e
+    obs_dim, act_dim = int(observation_space.shape[0]), int(action_space.shape[0])
+    episodes: List[Episode] = []
+    with h5py.File(data / "main_data.hdf5", "r") as f:
+        count = int(metadata.get("total_episodes", len(f.keys())))
+        for i in range(count):
+            name = f"episode_{i}"
+            if name not in f:
+                raise InvalidArgumentError(f"{root}: metadata lists {count} episodes but {name} "
+                                           "is missing")
+            g = f[name]
+            obs = np.asarray(g["observations"][()], dtype=np.float64).reshape(-1, obs_dim)
+            acts = np.asarray(g["actions"][()], dtype=np.float64).reshape(-1, act_dim)
+            if obs.shape[0] != acts.shape[0] + 1:
+                raise InvalidArgumentError(
+                    f"{root}: {name} has observations {obs.shape} and actions {acts.shape}; "
+                    "expected (T+1) x obs_dim and T x act_dim")
+            if "infos" in g and "teacher_action" in g["infos"]:
+                teacher = np.asarray(g["infos"]["teacher_action"][()],
+                                     dtype=np.float64).reshape(-1, act_dim)
+            else:
+                teacher = np.full((obs.shape[0], act_dim), np.nan)
+            attrs = g.attrs
+            episodes.append(Episode(
+                observations=obs, actions=acts,
+                rewards=np.asarray(g["rewards"][()], dtype=np.float64).ravel(),
+                terminations=np.asarray(g["terminations"][()], dtype=bool),
+                truncations=np.asarray(g["truncations"][()], dtype=bool),
+                teacher_actions=teacher,
+                seed=int(attrs["seed"]) if "seed" in attrs else 0,
+                initial_state=np.asarray(attrs.get("initial_state", []), dtype=np.float64),
+                success=bool(attrs["success"]) if "success" in attrs else None,
+                id=int(attrs.get("id", i))))
+    env_id = str(metadata.get("demogym", {}).get("env_id", ""))
+    return Dataset(dataset_id=dataset_id, env_id=env_id, observation_space=observation_space,
+                   action_space=action_space, metadata=metadata, episodes=episodes)

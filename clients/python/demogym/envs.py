@@ -1,0 +1,386 @@
+"""Gymnasium-shaped remote envs: `make` (one env) and `make_vec` (a vector
+env in NEXT_STEP autoreset mode, one Step message per call)."""
+from __future__ import annotations
+
+from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
+
+import numpy as np
+
+from demogym._proto import pb
+from demogym.client import DEFAULT_TIMEOUT_S, Client, EnvSpec, info_from_wire, \
+    options_to_wire, spec_from_wire
+from demogym.errors import DemogymError
+from demogym.spaces import HAVE_GYMNASIUM, batch_box, gymnasium
+
+# Close on a vanished server delays by at most this much.
+_CLOSE_TIMEOUT_S = 1.0
+
+if HAVE_GYMNASIUM:  # pragma: no cover - depends on the system
+    _EnvBase: Any = gymnasium.Env
+    try:
+        from gymnasium.vector import VectorEnv as _VectorEnvBase
+    except ImportError:
+        _VectorEnvBase = object
+    try:
+        from gymnasium.vector import AutoresetMode
+        NEXT_STEP: Any = AutoresetMode.NEXT_STEP
+    except ImportError:
+        NEXT_STEP = "next_step"
+else:
+    NEXT_STEP = "next_step"
+
+    class _EnvBase:  # the parts of gymnasium.Env that RemoteEnv relies on
+        metadata: Dict[str, Any] = {"render_modes": []}
+        render_mode: Optional[str] = None
+        spec: Any = None
+        _np_random: Optional[np.random.Generator] = None
+
+        def reset(self, *, seed: Optional[int] = None,
+                  options: Optional[Dict[str, Any]] = None) -> Any:
+            if seed is not None:
+                self._np_random = np.random.default_rng(seed)
+            return None
+
+        @property
+        def np_random(self) -> np.random.Generator:
+            if self._np_random is None:
+                self._np_random = np.random.default_rng()
+            return self._np_random
+
+        @property
+        def unwrapped(self) -> "_EnvBase":
+            return self
+
+        def render(self) -> None:
+            return None
+
+        def close(self) -> None:
+            pass
+
+        def __enter__(self) -> Any:
+            return self
+
+        def __exit__(self, *exc: Any) -> bool:
+            self.close()
+            return False
+
+    _VectorEnvBase = object
+
+
+def _check_seed(seed: Any) -> Optional[int]:
+    if seed is None:
+        return None
+    if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValueError(f"seed must be a non-negative int or None, got {seed!r}")
+    return int(seed)
+
+
+def _make(client: Client, env_id: str, num_envs: int, seed: int,
+          options: Mapping[str, Any], label_with_teacher: Optional[str],
+          teacher_options: Optional[Mapping[str, Any]]) -> Tuple[int, EnvSpec]:
+    make = pb.Make(env_id=env_id, num_envs=num_envs, seed=_check_seed(seed) or 0,
+                   label_with_teacher=label_with_teacher or "")
+    options_to_wire(options, make.options)
+    options_to_wire(teacher_options, make.teacher_options)
+    reply = client.call("make", make)
+    return int(reply.handle), spec_from_wire(reply.spec)
+
+
+def _initial_states(options: Optional[Mapping[str, Any]], num_envs: int,
+                    state_dim: int) -> Tuple[List[Any], Dict[str, Any]]:
+    """Reset options: 'initial_state' (one state for every env) or
+    'initial_states' (one per env); the rest goes to the server."""
+    rest = dict(options or {})
+    states: List[Any] = []
+    if "initial_state" in rest and "initial_states" in rest:
+        raise ValueError("give reset option 'initial_state' or 'initial_states', not both")
+    if "initial_state" in rest:
+        s = np.asarray(rest.pop("initial_state"), dtype=np.float64)
+        if s.shape != (state_dim,):
+            raise ValueError(f"reset option 'initial_state' needs {state_dim} values, got shape "
+                             f"{s.shape}")
+        states = [pb.State(values=s.tolist())]
+    elif "initial_states" in rest:
+        s = np.asarray(rest.pop("initial_states"), dtype=np.float64)
+        if s.shape != (num_envs, state_dim):
+            raise ValueError(f"reset option 'initial_states' needs shape ({num_envs}, "
+                             f"{state_dim}), got {s.shape}")
+        states = [pb.State(values=row.tolist()) for row in s]
+    return states, rest
+
+
+class _Remote:
+    """A handle on the server, closed once."""
+
+    client: Client
+    handle: int
+    num_envs: int
+    _spec: EnvSpec
+
+    def _open(self, env_id: str, num_envs: int, endpoint: Optional[str], seed: int,
+              timeout_s: float, label_with_teacher: Optional[str],
+              teacher_options: Optional[Mapping[str, Any]], options: Mapping[str, Any]) -> None:
+        self.client = Client(endpoint, timeout_s)
+        self.handle = 0
+        try:
+            self.handle, self._spec = _make(self.client, env_id, num_envs, seed, options,
+                                            label_with_teacher, teacher_options)
+        except BaseException:
+            self.client.close()
+            raise
+        self.num_envs = num_envs
+        self.options = dict(options)
+
+    def _close(self) -> None:
+        client = getattr(self, "client", None)
+        if client is None or client.closed:
+            return
+        try:
+            if self.handle and client.server_alive():
+                client.call("close", pb.Close(handle=self.handle), timeout_s=_CLOSE_TIMEOUT_S)
+        except DemogymError:
+            pass  # the server is gone or forgot the handle: nothing to free
+        finally:
+            client.close()
+
+    @property
+    def closed(self) -> bool:
+        client = getattr(self, "client", None)
+        return client is None or client.closed
+
+    def _reset_request(self, seeds: List[int], options: Optional[Mapping[str, Any]]) -> Any:
+        states, rest = _initial_states(options, self.num_envs, self._spec.state_dim)
+        reset = pb.Reset(handle=self.handle, seeds=seeds, initial_states=states)
+        options_to_wire(rest, reset.options)
+        return self.client.call("reset", reset)
+
+    def _actions(self, action: Any) -> np.ndarray:
+        """The actions as a flat float64 array, shape-checked."""
+        m, n = self._spec.act_dim, self.num_envs
+        a = np.asarray(action, dtype=np.float64)
+        expected = (m,) if self._is_single else (n, m)
+        # a scalar for a 1-D action, or (n,) for a batch of 1-D actions
+        ok = a.shape == expected or (m == 1 and a.shape == expected[:-1])
+        if not ok:
+            raise ValueError(f"{self._spec.id}: action of shape {a.shape}, expected "
+                             f"{expected} ({', '.join(self._spec.action_names)})")
+        return a.ravel()
+
+    _is_single = True
+
+    def __del__(self) -> None:
+        try:
+            self._close()
+        except Exception:
+            pass
+
+
+class RemoteEnv(_Remote, _EnvBase):
+    """One env on a demogym-server with Gymnasium's API.
+
+    reset(seed=None, options=None) -> (obs, info); options may hold
+    'initial_state' (the full state, EnvSpec.state_names). step(action) ->
+    (obs, reward, terminated, truncated, info). Observations are float64
+    arrays; info has action_clipped, episode_seed, elapsed_steps, state (true,
+    noise-free), success (final step only), applied_action, teacher_action
+    (with label_with_teacher)."""
+
+    def __init__(self, env_id: str, endpoint: Optional[str] = None, seed: int = 0,
+                 timeout_s: float = DEFAULT_TIMEOUT_S, label_with_teacher: Optional[str] = None,
+                 teacher_options: Optional[Mapping[str, Any]] = None, **options: Any) -> None:
+        self._open(env_id, 1, endpoint, seed, timeout_s, label_with_teacher, teacher_options,
+                   options)
+        spec = self._spec
+        self.spec = spec
+        self.env_id = spec.id
+        self.dt = spec.dt
+        self.max_episode_steps = spec.max_episode_steps
+        self.observation_space = spec.observation_space
+        self.action_space = spec.action_space
+        self.metadata = {"render_modes": [], "render_fps": 1.0 / spec.dt, "dt": spec.dt,
+                         "env_id": spec.id}
+        self.render_mode = None
+
+    @property
+    def endpoint(self) -> str:
+        return self.client.endpoint
+
+    def reset(self, *, seed: Optional[int] = None,
+              options: Optional[Dict[str, Any]] = None) -> Tuple[np.ndarray, Dict[str, Any]]:
+        seed = _check_seed(seed)
+        super().reset(seed=seed)  # seeds self.np_random as gymnasium does
+        reply = self._reset_request([] if seed is None else [seed], options)
+        obs = np.array(reply.obs, dtype=np.float64)
+        return obs, info_from_wire(reply.infos[0]) if len(reply.infos) else {}
+
+    def step(self, action: Any) -> Tuple[np.ndarray, float, bool, bool, Dict[str, Any]]:
+        actions = self._actions(action)
+        reply = self.client.call("step", pb.Step(handle=self.handle, actions=actions.tolist()))
+        obs = np.array(reply.obs, dtype=np.float64)
+        info = info_from_wire(reply.infos[0]) if len(reply.infos) else {}
+        return (obs, float(reply.rewards[0]), bool(reply.terminated[0]),
+                bool(reply.truncated[0]), info)
+
+    def close(self) -> None:
+        """Frees the server-side env; idempotent."""
+        self._close()
+
+    def __repr__(self) -> str:
+        return f"RemoteEnv<{self._spec.id}>"
+
+
+def _batch_infos(infos: Sequence[Dict[str, Any]]) -> Dict[str, Any]:
+    """Gymnasium's vector info layout: key -> array over envs, '_key' -> mask."""
+    n = len(infos)
+    out: Dict[str, Any] = {}
+    keys: List[str] = []
+    for info in infos:
+        keys.extend(k for k in info if k not in keys)
+    for key in keys:
+        mask = np.array([key in info for info in infos], dtype=bool)
+        sample = next(info[key] for info in infos if key in info)
+        if isinstance(sample, np.ndarray):
+            values = np.zeros((n,) + sample.shape, dtype=sample.dtype)
+            for i, info in enumerate(infos):
+                if key in info and info[key].shape == sample.shape:
+                    values[i] = info[key]
+            out[key] = values
+        else:
+            values = [info.get(key, type(sample)()) for info in infos]
+            dtype = bool if isinstance(sample, bool) else \
+                np.uint64 if key == "episode_seed" else np.int64  # seeds are 64-bit unsigned
+            out[key] = np.array(values, dtype=dtype)
+        out["_" + key] = mask
+    return out
+
+
+class RemoteVectorEnv(_Remote, _VectorEnvBase):
+    """num_envs envs of one handle, stepped by one Step message per call, in
+    Gymnasium's NEXT_STEP autoreset mode: the step after an env's episode
+    ended resets it (reward 0, terminated = truncated = False, info
+    'autoreset' True) and ignores its action."""
+
+    _is_single = False
+
+    def __init__(self, env_id: str, num_envs: int, endpoint: Optional[str] = None,
+                 seed: int = 0, timeout_s: float = DEFAULT_TIMEOUT_S,
+                 label_with_teacher: Optional[str] = None,
+                 teacher_options: Optional[Mapping[str, Any]] = None, **options: Any) -> None:
+        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or \
+                num_envs < 1:
+            raise ValueError(f"num_envs must be an int >= 1, got {num_envs!r}")
+        self._open(env_id, int(num_envs), endpoint, seed, timeout_s, label_with_teacher,
+                   teacher_options, options)
+        spec = self._spec
+        self.spec = spec
+        self.env_id = spec.id
+        self.dt = spec.dt
+        self.max_episode_steps = spec.max_episode_steps
+        self.single_observation_space = spec.observation_space
+        self.single_action_space = spec.action_space
+        self.observation_space = batch_box(spec.observation_space, self.num_envs)
+        self.action_space = batch_box(spec.action_space, self.num_envs)
+        self.metadata = {"render_modes": [], "render_fps": 1.0 / spec.dt, "dt": spec.dt,
+                         "env_id": spec.id, "autoreset_mode": NEXT_STEP}
+        self.render_mode = None
+        # the server autoresets handles of num_envs > 1; with one env we do
+        self._episode_over = False
+
+    @property
+    def endpoint(self) -> str:
+        return self.client.endpoint
+
+    @property
+    def closed(self) -> bool:  # type: ignore[override]
+        return _Remote.closed.fget(self)  # type: ignore[attr-defined]
+
+    @closed.setter
+    def closed(self, value: bool) -> None:  # gymnasium's VectorEnv assigns it
+        pass
+
+    def reset(self, *, seed: Union[int, Sequence[int], None] = None,
+              options: Optional[Dict[str, Any]] = None) -> Tuple[np.ndarray, Dict[str, Any]]:
+        """seed: None (each env continues its seed stream), an int s (env i
+        gets s + i) or one seed per env. options: 'initial_state' (one state
+        for every env) or 'initial_states' (num_envs x state_dim)."""
+        if seed is None:
+            seeds: List[int] = []
+        elif isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
+            seeds = [_check_seed(seed)]  # type: ignore[list-item]
+        else:
+            seeds = [_check_seed(s) for s in seed]  # type: ignore[misc]
+            if len(seeds) != self.num_envs:
+                raise ValueError(f"reset needs one seed or {self.num_envs} seeds, got "
+                                 f"{len(seeds)}")
+        if seeds:
+            self._np_random = np.random.default_rng(seeds[0])
+        reply = self._reset_request(seeds, options)
+        self._episode_over = False
+        obs = np.array(reply.obs, dtype=np.float64).reshape(self.num_envs, self._spec.obs_dim)
+        return obs, _batch_infos([info_from_wire(i) for i in reply.infos])
+
+    def step(self, actions: Any) -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray,
+                                          Dict[str, Any]]:
+        flat = self._actions(actions)
+        n, d = self.num_envs, self._spec.obs_dim
+        if n == 1 and self._episode_over:
+            # NEXT_STEP autoreset of a one-env handle: a seedless Reset draws
+            # the next episode seed from the env's stream, as the server does
+            reply = self.client.call("reset", pb.Reset(handle=self.handle))
+            self._episode_over = False
+            infos = [info_from_wire(i) for i in reply.infos]
+            for info in infos:
+                info["autoreset"] = True
+            return (np.array(reply.obs, dtype=np.float64).reshape(n, d), np.zeros(n),
+                    np.zeros(n, dtype=bool), np.zeros(n, dtype=bool), _batch_infos(infos))
+        reply = self.client.call("step", pb.Step(handle=self.handle, actions=flat.tolist()))
+        obs = np.array(reply.obs, dtype=np.float64).reshape(n, d)
+        terminated = np.array(reply.terminated, dtype=bool)
+        truncated = np.array(reply.truncated, dtype=bool)
+        if n == 1:
+            self._episode_over = bool(terminated[0] or truncated[0])
+        return (obs, np.array(reply.rewards, dtype=np.float64), terminated, truncated,
+                _batch_infos([info_from_wire(i) for i in reply.infos]))
+
+    def close(self, **kwargs: Any) -> None:
+        """Frees the server-side envs; idempotent."""
+        self._close()
+
+    @property
+    def unwrapped(self) -> "RemoteVectorEnv":
+        return self
+
+    @property
+    def np_random(self) -> np.random.Generator:
+        if getattr(self, "_np_random", None) is None:
+            self._np_random = np.random.default_rng()
+        return self._np_random
+
+    def __enter__(self) -> "RemoteVectorEnv":
+        return self
+
+    def __exit__(self, *exc: Any) -> bool:
+        self.close()
+        return False
+
+    def __repr__(self) -> str:
+        return f"RemoteVectorEnv<{self._spec.id}, num_envs={self.num_envs}>"
+
+
+def make(env_id: str, endpoint: Optional[str] = None, seed: int = 0,
+         timeout_s: float = DEFAULT_TIMEOUT_S, **options: Any) -> RemoteEnv:
+    """One remote env. Without `endpoint`, the process's embedded
+    demogym-server is used (started on a free loopback port if needed).
+    `seed` starts the env's episode-seed stream (resets without a seed draw
+    from it); `options` are env options (sensor_noise_deg=1,
+    max_episode_steps=..., ...). `label_with_teacher='T'` (and
+    `teacher_options`) adds the teacher's action to every info."""
+    return RemoteEnv(env_id, endpoint=endpoint, seed=seed, timeout_s=timeout_s, **options)
+
+
+def make_vec(env_id: str, num_envs: int, endpoint: Optional[str] = None, seed: int = 0,
+             timeout_s: float = DEFAULT_TIMEOUT_S, **options: Any) -> RemoteVectorEnv:
+    """`num_envs` envs in one vector handle (env i's seed stream starts at
+    seed + i), NEXT_STEP autoreset."""
+    return RemoteVectorEnv(env_id, num_envs, endpoint=endpoint, seed=seed, timeout_s=timeout_s,
+                           **options)

@@ -1,0 +1,172 @@
+"""The embedded demogym-server: one process per Python process, started on a
+free loopback port when an env or job is made without an endpoint, shared by
+all of them, and stopped when the last one is closed or at interpreter exit."""
+from __future__ import annotations
+
+import atexit
+import collections
+import ctypes
+import os
+import pathlib
+import selectors
+import signal
+import subprocess
+import threading
+import time
+from typing import Deque, List, Optional
+
+from demogym._proto import REPO_ROOT
+from demogym.errors import ServerUnavailableError
+
+_PR_SET_PDEATHSIG = 1
+
+
+def server_binary() -> pathlib.Path:
+    """$DEMOGYM_SERVER, else <repo>/build/bin/demogym-server."""
+    explicit = os.environ.get("DEMOGYM_SERVER")
+    candidates = [pathlib.Path(explicit)] if explicit else []
+    candidates.append(REPO_ROOT / "build" / "bin" / "demogym-server")
+    for path in candidates:
+        if path.is_file() and os.access(path, os.X_OK):
+            return path
+    raise ServerUnavailableError(
+        "no demogym-server binary to start an embedded server: looked at "
+        f"$DEMOGYM_SERVER ({explicit or 'unset'}) and {candidates[-1]}; build it with "
+        "`bash scripts/setup.sh`, set DEMOGYM_SERVER, or pass endpoint='tcp://HOST:PORT'")
+
+
+def _die_with_parent() -> None:  # pragma: no cover - runs in the child
+    # the server gets SIGTERM if this Python process dies without cleaning up
+    try:
+        ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
+    except (OSError, AttributeError):
+        pass
+
+
+class EmbeddedServer:
+    """A demogym-server child process bound to tcp://127.0.0.1:<free port>."""
+
+    def __init__(self, binary: pathlib.Path, timeout_s: float = 30.0,
+                 extra_args: Optional[List[str]] = None) -> None:
+        self.binary = binary
+        self.log: Deque[str] = collections.deque(maxlen=50)
+        args = [str(binary), "--bind", "tcp://127.0.0.1:*", "--quiet"] + (extra_args or [])
+        # PR_SET_PDEATHSIG fires when the forking *thread* ends: only ask for
+        # it from the main thread, which lives as long as the process
+        main_thread = threading.current_thread() is threading.main_thread()
+        self.process = subprocess.Popen(
+            args, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+            start_new_session=True, preexec_fn=_die_with_parent if main_thread else None)
+        try:
+            self.endpoint = self._wait_listening(timeout_s)
+        except BaseException:
+            self.stop()
+            raise
+        # keep draining stderr so that the server never blocks on a full pipe
+        self._drain = threading.Thread(target=self._drain_stderr, daemon=True)
+        self._drain.start()
+
+    def _wait_listening(self, timeout_s: float) -> str:
+        assert self.process.stderr is not None
+        stream = self.process.stderr
+        deadline = time.monotonic() + timeout_s
+        buffer = b""
+        with selectors.DefaultSelector() as selector:
+            selector.register(stream, selectors.EVENT_READ)
+            while True:
+                remaining = deadline - time.monotonic()
+                if remaining <= 0:
+                    raise ServerUnavailableError(
+                        f"{self.binary} did not report its endpoint within {timeout_s} s")
+                if not selector.select(remaining):
+                    continue
+                chunk = os.read(stream.fileno(), 4096)
+                if not chunk:
+                    self.process.wait(timeout=5)
+                    said = " ".join(list(self.log) + [buffer.decode(errors="replace")]).strip()
+                    raise ServerUnavailableError(
+                        f"{self.binary} exited with status {self.process.returncode} before "
+                        f"listening: {said or '(no message)'}")
+                buffer += chunk
+                while b"\n" in buffer:
+                    line, buffer = buffer.split(b"\n", 1)
+                    text = line.decode(errors="replace")
+                    self.log.append(text)
+                    marker = "listening on "
+                    if marker in text:
+                        return text.split(marker, 1)[1].strip()
+
+    def _drain_stderr(self) -> None:
+        stream = self.process.stderr
+        assert stream is not None
+        try:
+            for line in stream:
+                self.log.append(line.decode(errors="replace").rstrip())
+        except (OSError, ValueError):
+            pass
+
+    def alive(self) -> bool:
+        return self.process.poll() is None
+
+    def stop(self, timeout_s: float = 5.0) -> None:
+        """SIGTERM, wait, SIGKILL if it does not go."""
+        if self.process.poll() is None:
+            self.process.terminate()
+            try:
+                self.process.wait(timeout=timeout_s)
+            except subprocess.TimeoutExpired:
+                self.process.kill()
+                self.process.wait()
+        if self.process.stderr is not None:
+            try:
+                self.process.stderr.close()
+            except OSError:
+                pass
+
+
+_lock = threading.Lock()
+_server: Optional[EmbeddedServer] = None
+_users = 0
+
+
+def acquire(timeout_s: float = 30.0) -> str:
+    """The shared embedded server's endpoint, starting it if needed; pair
+    every call with release()."""
+    global _server, _users
+    with _lock:
+        if _server is not None and not _server.alive():
+            _server.stop()
+            _server = None
+        if _server is None:
+            _server = EmbeddedServer(server_binary(), timeout_s)
+        _users += 1
+        return _server.endpoint
+
+
+def release() -> None:
+    """Drops one user; the last one stops the server."""
+    global _server, _users
+    with _lock:
+        _users = max(0, _users - 1)
+        if _users == 0 and _server is not None:
+            _server.stop()
+            _server = None
+
+
+def running() -> bool:
+    """Whether the shared embedded server is up."""
+    with _lock:
+        return _server is not None and _server.alive()
+
+
+def shutdown() -> None:
+    """Stops the shared server whatever its users (atexit)."""
+    global _server, _users
+    with _lock:
+        if _server is not None:
+            _server.stop()
+        _server = None
+        _users = 0
+
+
+atexit.register(shutdown)

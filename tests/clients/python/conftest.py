@@ -1,0 +1,58 @@
+"""Fixtures of the Python client tests: the package on sys.path, the built
+binaries (DEMOGYM_BIN_DIR, set by ctest, else <repo>/build/bin), one
+demogym-server for the whole session, and runners for the C++ CLI and for
+Python subprocesses."""
+import os
+import pathlib
+import subprocess
+import sys
+from typing import Callable, Dict, Iterator
+
+import pytest
+
+REPO = pathlib.Path(__file__).resolve().parents[3]
+BIN = pathlib.Path(os.environ.get("DEMOGYM_BIN_DIR", REPO / "build" / "bin"))
+sys.path.insert(0, str(REPO / "clients" / "python"))
+# the embedded server of the tests is the one under test
+os.environ.setdefault("DEMOGYM_SERVER", str(BIN / "demogym-server"))
+
+from demogym.server import EmbeddedServer  # noqa: E402
+
+
+@pytest.fixture(scope="session")
+def bin_dir() -> pathlib.Path:
+    return BIN
+
+
+@pytest.fixture(scope="session")
+def endpoint() -> Iterator[str]:
+    """One demogym-server on a free loopback port for the session."""
+    server = EmbeddedServer(BIN / "demogym-server", timeout_s=30)
+    try:
+        yield server.endpoint
+    finally:
+        server.stop()
+
+
+@pytest.fixture(scope="session")
+def cli() -> Callable[..., subprocess.CompletedProcess]:
+    """cli("collect", ...) runs the C++ CLI, failing the test on a non-zero exit."""
+    def run(*args: str, timeout: float = 120) -> subprocess.CompletedProcess:
+        result = subprocess.run([str(BIN / "demogym"), *map(str, args)], capture_output=True,
+                                text=True, timeout=timeout)
+        assert result.returncode == 0, f"demogym {' '.join(map(str, args))}: {result.stderr}"
+        return result
+    return run
+
+
+@pytest.fixture(scope="session")
+def run_python() -> Callable[..., subprocess.CompletedProcess]:
+    """run_python(code, env={...}) runs /usr/bin/python3 -c code with the package importable."""
+    def run(code: str, env: Dict[str, str] | None = None,
+            timeout: float = 60) -> subprocess.CompletedProcess:
+        full = dict(os.environ)
+        full["PYTHONPATH"] = str(REPO / "clients" / "python")
+        full.update(env or {})
+        return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                              timeout=timeout, env=full)
+    return run

@@ -1,0 +1,47 @@
+#!/usr/bin/python3
+"""demogym.report renders every picture of a tiny experiment run."""
+import os
+import pathlib
+import struct
+import subprocess
+
+import pytest
+
+from demogym import report
+
+BIN = pathlib.Path(os.environ.get("DEMOGYM_BIN_DIR",
+                                  pathlib.Path(__file__).resolve().parents[3] / "build" / "bin"))
+
+
+def png_size(path: pathlib.Path):
+    data = path.read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n", f"{path} is not a PNG"
+    width, height = struct.unpack(">II", data[16:24])
+    return width, height, len(data)
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory) -> pathlib.Path:
+    out = tmp_path_factory.mktemp("run") / "t1-e3"
+    subprocess.run([str(BIN / "demogym"), "experiment", "cartpole-t1-e3", "--epochs", "5",
+                    "--out", str(out)], check=True, capture_output=True, timeout=300)
+    return out
+
+
+def test_every_picture_is_rendered(run_dir):
+    paths = report.render(run_dir)
+    names = {p.name for p in paths}
+    assert names == set(report.FIGURES) | {"index.md"}
+    for name, (w_in, h_in) in report.FIGURES.items():
+        width, height, size = png_size(run_dir / name)
+        assert (width, height) == (w_in * report.DPI, h_in * report.DPI), name
+        assert size > 10_000, f"{name} looks empty ({size} bytes)"
+    index = (run_dir / "index.md").read_text()
+    assert "| cartpole-t1-e3 |" in index
+    for name in report.FIGURES:
+        assert f"]({name})" in index
+
+
+def test_missing_run_is_a_usage_error(tmp_path, capsys):
+    assert report.main([str(tmp_path)]) == 2
+    assert "no results.json" in capsys.readouterr().err
