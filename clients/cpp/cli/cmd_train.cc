@@ -148,7 +148,7 @@ int RunExperimentCommand(const std::vector<std::string>& argv) {
         << "| " << spec.name << " | " << spec.seed_result << " | " << row.value("grid36", "-")
         << " | " << row.value("random:100,7", "-") << " | " << std::setprecision(4)
         << row["final_mse"].get<double>() << " | " << std::setprecision(3)
-        << row["train_seconds"].get<double>() << " |\n"
+        << row["train_seconds_per_restart"].get<double>() << " |\n"
         << "results in " << out << "/results.json\n";
   }
   return 0;
