@@ -97,6 +97,13 @@ Client::~Client() = default;
 v1::Reply Client::Call(v1::Request request) { return Call(std::move(request), config_.timeout_s); }
 
 v1::Reply Client::Call(v1::Request request, double timeout_s) {
+  v1::Reply reply;
+  CallInto(&request, &reply, timeout_s);
+  return reply;
+}
+
+void Client::CallInto(v1::Request* request_ptr, v1::Reply* reply, double timeout_s) {
+  v1::Request& request = *request_ptr;
   // send one frame with a fresh request id
   const uint64_t request_id = next_request_id_++;
   request.set_request_id(request_id);
@@ -142,15 +149,15 @@ v1::Reply Client::Call(v1::Request request, double timeout_s) {
     if (frames.empty()) continue;
     // the payload is the last frame (a REQ-style empty delimiter may precede)
     const zmq::message_t& payload = frames.back();
-    v1::Reply reply;
-    if (!reply.ParseFromArray(payload.data(), static_cast<int>(payload.size()))) {
+    // parsing into a reused message keeps its sub-messages' memory
+    if (!reply->ParseFromArray(payload.data(), static_cast<int>(payload.size()))) {
       throw Internal("malformed reply from " + endpoint_ + "; is the endpoint a demogym-server?");
     }
-    if (reply.request_id() != request_id) continue;
-    if (reply.has_error() && reply.error().code() != v1::Error::OK) {
-      throw Error(ErrorCodeFromWire(reply.error().code()), reply.error().message());
+    if (reply->request_id() != request_id) continue;
+    if (reply->has_error() && reply->error().code() != v1::Error::OK) {
+      throw Error(ErrorCodeFromWire(reply->error().code()), reply->error().message());
     }
-    return reply;
+    return;
   }
 }
 
@@ -250,10 +257,10 @@ RemoteEnv::StepResult RemoteEnv::Step(const Eigen::Ref<const Eigen::VectorXd>& a
   v1::Step* step = request.mutable_step();
   step->set_handle(handle_);
   PackRow(action, step->mutable_actions());
-  v1::Reply reply = client_->Call(std::move(request));
-  ExpectBody(reply, v1::Reply::kStep, "Step");
+  client_->CallInto(&request, &step_reply_, client_->timeout_s());
+  ExpectBody(step_reply_, v1::Reply::kStep, "Step");
 
-  const v1::StepReply& body = reply.step();
+  const v1::StepReply& body = step_reply_.step();
   if (body.rewards_size() != 1 || body.terminated_size() != 1 || body.truncated_size() != 1) {
     throw Internal("the server sent a Step reply for " + std::to_string(body.rewards_size()) +
                    " envs to a single-env handle");
@@ -332,10 +339,10 @@ RemoteVectorEnv::StepResult RemoteVectorEnv::Step(
       packed->AddAlreadyReserved(actions(r, c));
     }
   }
-  v1::Reply reply = client_->Call(std::move(request));
-  ExpectBody(reply, v1::Reply::kStep, "Step");
+  client_->CallInto(&request, &step_reply_, client_->timeout_s());
+  ExpectBody(step_reply_, v1::Reply::kStep, "Step");
 
-  const v1::StepReply& body = reply.step();
+  const v1::StepReply& body = step_reply_.step();
   if (body.rewards_size() != num_envs_ || body.terminated_size() != num_envs_ ||
       body.truncated_size() != num_envs_) {
     throw Internal("the server sent a Step reply for " + std::to_string(body.rewards_size()) +

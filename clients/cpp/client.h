@@ -65,6 +65,9 @@ class Client {
   v1::Reply Call(v1::Request request);
   // As Call with an explicit timeout for this call only.
   v1::Reply Call(v1::Request request, double timeout_s);
+  // As Call, parsing into `*reply` (a message reused across calls keeps its
+  // memory, which matters for big vector Step replies).
+  void CallInto(v1::Request* request, v1::Reply* reply, double timeout_s);
 
   // Server identification ("demogym-server <version>").
   std::string Ping();
@@ -128,6 +131,7 @@ class RemoteEnv {
   EnvSpec spec_;
   uint64_t handle_ = 0;
   bool open_ = false;
+  v1::Reply step_reply_;  // reused by Step
 };
 
 // num_envs envs of one id behind one server handle; each Reset/Step is one
@@ -175,6 +179,7 @@ class RemoteVectorEnv {
   uint64_t handle_ = 0;
   int num_envs_ = 0;
   bool open_ = false;
+  v1::Reply step_reply_;  // reused by Step
 };
 
 }  // namespace demogym
