@@ -9,6 +9,8 @@ add_library(demogym_envs STATIC
   common/registry.cc
   cartpole_reference.cc
   cartpole.cc
+  furuta_reference.cc
+  furuta.cc
   register_envs.cc)
 demogym_target_defaults(demogym_envs)
 target_link_libraries(demogym_envs PUBLIC Eigen3::Eigen PkgConfig::BULLET)

@@ -1,6 +1,7 @@
 // The built-in envs: one registration line each.
 #include "envs/cartpole.h"
 #include "envs/common/registry.h"
+#include "envs/furuta.h"
 
 namespace demogym {
 
@@ -9,6 +10,7 @@ const EnvRegistry& BuiltinEnvs() {
     auto* r = new EnvRegistry();
     r->Add("CartPoleSwingUp-v0", &MakeCartPoleSwingUp);
     r->Add("CartPoleSwingUpHome-v0", &MakeCartPoleSwingUpHome);
+    r->Add("FurutaSwingUp-v0", &MakeFurutaSwingUp);
     return r;
   }();
   return *registry;

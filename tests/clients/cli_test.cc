@@ -29,12 +29,13 @@ TEST(CliTest, EnvsJsonListsBothEnvs) {
   bool home = false;
   for (const nlohmann::json& env : json["envs"]) {
     const std::string id = env["id"];
+    EXPECT_FALSE(env["options"].empty()) << id;
+    if (id != "CartPoleSwingUp-v0" && id != "CartPoleSwingUpHome-v0") continue;
     swing_up = swing_up || id == "CartPoleSwingUp-v0";
     home = home || id == "CartPoleSwingUpHome-v0";
     EXPECT_EQ(env["observation_space"]["shape"], nlohmann::json::array({4}));
     EXPECT_EQ(env["action_space"]["high"], nlohmann::json::array({20.0}));
     EXPECT_EQ(env["observation_space"]["names"].size(), 4u);
-    EXPECT_FALSE(env["options"].empty());
   }
   EXPECT_TRUE(swing_up);
   EXPECT_TRUE(home);

@@ -1,5 +1,6 @@
 add_executable(envs_test
   cartpole_test.cc
+  furuta_test.cc
   common/noise_test.cc
   common/options_test.cc)
 demogym_target_defaults(envs_test)

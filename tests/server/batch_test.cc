@@ -266,8 +266,15 @@ TEST_F(BatchServerTest, DemonstrateAndEvaluateOverTheWire) {
   list.mutable_list_envs();
   reply = Call(list);
   for (const v1::EnvSpec& spec : reply.list_envs().envs()) {
-    ASSERT_EQ(spec.teachers_size(), 1) << spec.id();
-    EXPECT_EQ(spec.teachers(0), spec.id() == "CartPoleSwingUp-v0" ? "bangbang-pd" : "energy-lqr");
+    const std::vector<std::string> expected = BuiltinTeachers().TeachersFor(spec.id());
+    EXPECT_EQ(std::vector<std::string>(spec.teachers().begin(), spec.teachers().end()), expected)
+        << spec.id();
+    if (spec.id() == "CartPoleSwingUp-v0") {
+      EXPECT_EQ(expected, std::vector<std::string>{"bangbang-pd"});
+    }
+    if (spec.id() == "CartPoleSwingUpHome-v0") {
+      EXPECT_EQ(expected, std::vector<std::string>{"energy-lqr"});
+    }
   }
   EXPECT_EQ(reply.list_envs().limits().max_episodes(), 256u);
 }

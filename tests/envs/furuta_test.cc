@@ -1,0 +1,358 @@
+// The Bullet Furuta pendulum against the seed 000 Lagrangian model
+// (furuta_reference.h), and the Gymnasium contract of FurutaSwingUp-v0.
+#include "envs/furuta.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <vector>
+
+#include "envs/common/registry.h"
+#include "envs/common/status.h"
+#include "envs/furuta_reference.h"
+
+namespace demogym {
+namespace {
+
+struct Case {
+  const char* name;
+  Eigen::Vector4d start;  // [alpha, alphadot, beta, betadot]
+  double torque;
+};
+
+std::vector<Case> PhysicsCases() {
+  return {
+      {"spinning arm", Eigen::Vector4d(0, 6.0, M_PI - 0.3, 0), 0.0},
+      {"large pendulum velocity", Eigen::Vector4d(0, 0, M_PI, 12.0), 0.0},
+      {"hanging with a push", Eigen::Vector4d(0, 1.0, M_PI, 3.0), 0.0},
+      {"near upright", Eigen::Vector4d(0, 0, 0.1, 0), 0.0},
+      {"constant +0.05 N m", Eigen::Vector4d(0, 0, M_PI, 0), 0.05},
+      {"constant -0.05 N m", Eigen::Vector4d(0.5, -1.0, 2.0, -1.0), -0.05},
+  };
+}
+
+Eigen::Vector4d RunBullet(const Case& c, double physics_dt, double seconds,
+                          const Options& extra = {}) {
+  Options options = extra;
+  options["physics_dt"] = physics_dt;
+  FurutaEnv env(options);
+  Eigen::VectorXd obs(4), start = c.start;
+  StepInfo info;
+  env.Reset(0, &start, obs, &info);
+  double reward;
+  bool terminated, truncated;
+  const Eigen::VectorXd action = Eigen::VectorXd::Constant(1, c.torque);
+  const int steps = static_cast<int>(std::lround(seconds / env.spec().dt));
+  for (int i = 0; i < steps; ++i) env.Step(action, obs, &reward, &terminated, &truncated, &info);
+  return env.state();  // true state, beta unwrapped
+}
+
+Eigen::Vector4d RunReference(const Case& c, double seconds, const FurutaParams& p = {}) {
+  Eigen::Vector4d s = c.start;
+  const double h = 1e-4;
+  const int steps = static_cast<int>(std::lround(seconds / h));
+  for (int i = 0; i < steps; ++i) s = FurutaRk4Step(p, s, c.torque, h);
+  return s;
+}
+
+TEST(FurutaPhysicsTest, ConstantsOfEquations22To25) {
+  const FurutaParams p;
+  EXPECT_NEAR(p.a(), 9.6725e-3, 1e-9);
+  EXPECT_NEAR(p.b(), 3.46112e-3, 1e-9);
+  EXPECT_NEAR(p.c(), 4.0508e-3, 1e-9);
+  EXPECT_NEAR(p.d(), 0.1938456, 1e-9);
+}
+
+// With Bullet's own first-order step and one internal step as long as the
+// control period, the velocity change over that step is h times Bullet's
+// forward-dynamics acceleration at the start state, so the mass matrix, Coriolis/centrifugal,
+// gravity and friction terms of the two models can be compared directly.
+TEST(FurutaPhysicsTest, BulletAccelerationsEqualTheLagrangianModel) {
+  const FurutaParams p;
+  const double h = 0.02;
+  for (const Case& c : PhysicsCases()) {
+    SCOPED_TRACE(c.name);
+    const Eigen::Vector4d bullet =
+        RunBullet(c, h, h, {{"integrator", std::string("semi_implicit_euler")}});
+    const Eigen::Vector4d ref = FurutaDerivative(p, c.start, c.torque);
+    const double alpha_ddot = (bullet[1] - c.start[1]) / h;
+    const double beta_ddot = (bullet[3] - c.start[3]) / h;
+    EXPECT_NEAR(alpha_ddot, ref[1], 1e-8 * (1 + std::abs(ref[1])));
+    EXPECT_NEAR(beta_ddot, ref[3], 1e-8 * (1 + std::abs(ref[3])));
+  }
+}
+
+TEST(FurutaPhysicsTest, BulletAgreesWithTheReferenceAndConvergesFirstOrder) {
+  for (const Case& c : PhysicsCases()) {
+    SCOPED_TRACE(c.name);
+    const Eigen::Vector4d ref = RunReference(c, 2.0);
+    const Eigen::Vector4d coarse = RunBullet(c, 1e-3, 2.0);
+    const Eigen::Vector4d fine = RunBullet(c, 5e-4, 2.0);
+    const double err_alpha = std::abs(coarse[0] - ref[0]);
+    const double err_beta = std::abs(coarse[2] - ref[2]);
+    EXPECT_LE(err_alpha, 0.03) << "alpha: bullet " << coarse[0] << " reference " << ref[0];
+    EXPECT_LE(err_beta, 0.03) << "beta: bullet " << coarse[2] << " reference " << ref[2];
+    // the integrator converges to the same equations: the error shrinks at
+    // least 1.8x when the step halves (Heun: about 4x; checked down to 1e-6,
+    // well above rounding, although the target only asks it above 1e-4)
+    for (int k : {0, 2}) {
+      const double e1 = std::abs(coarse[k] - ref[k]);
+      const double e2 = std::abs(fine[k] - ref[k]);
+      if (e1 > 1e-6) {
+        EXPECT_GE(e1 / e2, 1.8) << "component " << k << ": " << e1 << " -> " << e2;
+      }
+    }
+    std::printf("%-24s |dalpha| %.2e  |dbeta| %.2e  (halved dt: %.2e, %.2e)\n", c.name, err_alpha,
+                err_beta, std::abs(fine[0] - ref[0]), std::abs(fine[2] - ref[2]));
+  }
+}
+
+// Bullet's own semi-implicit Euler step, for the record (no target): first
+// order, and too coarse at 1 ms for this fast pendulum; see furuta.h.
+TEST(FurutaPhysicsTest, BulletsOwnStepForTheRecord) {
+  const Options native = {{"integrator", std::string("semi_implicit_euler")}};
+  for (const Case& c : PhysicsCases()) {
+    const Eigen::Vector4d ref = RunReference(c, 2.0);
+    const Eigen::Vector4d coarse = RunBullet(c, 1e-3, 2.0, native);
+    const Eigen::Vector4d fine = RunBullet(c, 5e-4, 2.0, native);
+    for (int k : {0, 2}) {
+      const double e1 = std::abs(coarse[k] - ref[k]);
+      if (e1 > 1e-4) {
+        EXPECT_GE(e1 / std::abs(fine[k] - ref[k]), 1.8) << c.name << " " << k;
+      }
+    }
+    std::printf("semi-implicit Euler %-24s |dalpha| %.2e  |dbeta| %.2e  (halved dt: %.2e, %.2e)\n",
+                c.name, std::abs(coarse[0] - ref[0]), std::abs(coarse[2] - ref[2]),
+                std::abs(fine[0] - ref[0]), std::abs(fine[2] - ref[2]));
+  }
+}
+
+TEST(FurutaPhysicsTest, EnergyIsConservedWithoutTorqueAndFriction) {
+  const Options frictionless = {{"arm_friction", 0.0}, {"pendulum_friction", 0.0}};
+  FurutaEnv env(frictionless);
+  FurutaParams p;
+  p.arm_friction = p.pendulum_friction = 0;
+  const double hanging = p.d();  // shifts E to 0 at rest hanging
+  Eigen::VectorXd obs(4), start = Eigen::Vector4d(0, 2.0, M_PI - 1.2, 1.0);
+  StepInfo info;
+  env.Reset(0, &start, obs, &info);
+  const double e0 = FurutaEnergy(p, env.state()) + hanging;
+  double worst = 0, reward;
+  bool terminated, truncated;
+  const Eigen::VectorXd zero = Eigen::VectorXd::Zero(1);
+  for (int i = 0; i < 500; ++i) {
+    env.Step(zero, obs, &reward, &terminated, &truncated, &info);
+    worst = std::max(worst, std::abs(FurutaEnergy(p, env.state()) + hanging - e0));
+  }
+  EXPECT_GT(e0, 0.1);
+  EXPECT_LE(worst / e0, 0.02) << "energy " << e0 << " J drifted by " << worst << " J";
+  std::printf("energy %.4f J, drift over 10 s: %.3f %%\n", e0, 100 * worst / e0);
+
+  // with friction the energy only falls
+  FurutaEnv damped(Options{});
+  damped.Reset(0, &start, obs, &info);
+  double last = FurutaEnergy(FurutaParams(), damped.state());
+  for (int i = 0; i < 100; ++i) {
+    damped.Step(zero, obs, &reward, &terminated, &truncated, &info);
+    const double e = FurutaEnergy(FurutaParams(), damped.state());
+    EXPECT_LE(e, last + 1e-4);
+    last = e;
+  }
+}
+
+TEST(FurutaEnvTest, SameSeedSameBytesDifferentSeedDifferent) {
+  const Options noisy = {{"sensor_noise_deg", 1.0}, {"actuator_noise_power", 1e-4}};
+  auto run = [&](uint64_t seed) {
+    std::unique_ptr<Env> env = BuiltinEnvs().Make("FurutaSwingUp-v0", noisy);
+    std::vector<double> bytes;
+    Eigen::VectorXd obs(4);
+    StepInfo info;
+    env->Reset(seed, nullptr, obs, &info);
+    double reward;
+    bool terminated, truncated;
+    for (int i = 0; i < 300; ++i) {
+      const Eigen::VectorXd action = Eigen::VectorXd::Constant(1, 0.05 * std::sin(0.05 * i));
+      env->Step(action, obs, &reward, &terminated, &truncated, &info);
+      bytes.insert(bytes.end(), obs.data(), obs.data() + 4);
+    }
+    return bytes;
+  };
+  const std::vector<double> a = run(7), b = run(7), c = run(8);
+  ASSERT_EQ(a.size(), b.size());
+  EXPECT_EQ(0, std::memcmp(a.data(), b.data(), a.size() * sizeof(double)));
+  EXPECT_NE(0, std::memcmp(a.data(), c.data(), a.size() * sizeof(double)));
+}
+
+TEST(FurutaEnvTest, SpacesAndOptions) {
+  const EnvSpec* spec = BuiltinEnvs().FindSpec("FurutaSwingUp-v0");
+  ASSERT_NE(spec, nullptr);
+  EXPECT_EQ(spec->observation_space.dim(), 4);
+  EXPECT_EQ(spec->action_space.dim(), 1);
+  EXPECT_DOUBLE_EQ(spec->action_space.high[0], 0.5);
+  EXPECT_DOUBLE_EQ(spec->action_space.low[0], -0.5);
+  EXPECT_DOUBLE_EQ(spec->observation_space.low[2], -M_PI);
+  EXPECT_DOUBLE_EQ(spec->observation_space.high[2], M_PI);
+  EXPECT_TRUE(std::isinf(spec->observation_space.high[0]));  // alpha is not wrapped
+  EXPECT_DOUBLE_EQ(spec->dt, 0.02);
+  EXPECT_EQ(spec->max_episode_steps, 1000);
+
+  std::unique_ptr<Env> env = BuiltinEnvs().Make("FurutaSwingUp-v0", {{"T_max", 0.1}});
+  EXPECT_DOUBLE_EQ(env->spec().action_space.high[0], 0.1);
+  EXPECT_EQ(env->success_window_steps(), 250);  // 5 s
+
+  auto expect_invalid = [](const Options& options, const char* fragment) {
+    try {
+      BuiltinEnvs().Make("FurutaSwingUp-v0", options);
+      ADD_FAILURE() << "no error for " << fragment;
+    } catch (const Error& e) {
+      EXPECT_EQ(e.code(), ErrorCode::kInvalidArgument);
+      EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
+    }
+  };
+  expect_invalid({{"T_max", -0.1}}, "option 'T_max'");
+  expect_invalid({{"T_max", 0.0}}, "option 'T_max'");
+  expect_invalid({{"no_such_option", 1.0}}, "unknown option 'no_such_option'");
+  expect_invalid({{"arm_friction", -1.0}}, "option 'arm_friction'");
+  expect_invalid({{"tip_mass", std::string("heavy")}}, "takes a number");
+  expect_invalid({{"physics_dt", 0.003}}, "physics_dt");
+  expect_invalid({{"initial_states", std::vector<double>{1, 2, 3}}}, "multiple of 4");
+}
+
+TEST(FurutaEnvTest, BetaIsWrappedAlphaIsNot) {
+  EXPECT_NEAR(FurutaEnv::WrapPi(1.5 * M_PI), -0.5 * M_PI, 1e-12);
+  EXPECT_NEAR(FurutaEnv::WrapPi(-1.5 * M_PI), 0.5 * M_PI, 1e-12);
+  EXPECT_DOUBLE_EQ(FurutaEnv::WrapPi(M_PI), M_PI);
+  EXPECT_DOUBLE_EQ(FurutaEnv::WrapPi(-M_PI), M_PI);
+  EXPECT_NEAR(FurutaEnv::WrapPi(4 * M_PI + 0.25), 0.25, 1e-12);
+
+  std::unique_ptr<Env> env = BuiltinEnvs().Make("FurutaSwingUp-v0", {});
+  Eigen::VectorXd obs(4), start = Eigen::Vector4d(7.0, 0, 1.5 * M_PI, 0);
+  env->Reset(0, &start, obs, nullptr);
+  EXPECT_NEAR(obs[2], -0.5 * M_PI, 1e-12);
+  EXPECT_DOUBLE_EQ(obs[0], 7.0);
+  EXPECT_TRUE(env->spec().observation_space.Contains(obs));
+
+  // a spinning pendulum stays inside (-pi, pi] while its true angle grows
+  start << 0, 0, M_PI, 25.0;
+  env->Reset(0, &start, obs, nullptr);
+  double reward;
+  bool terminated, truncated;
+  StepInfo info;
+  for (int i = 0; i < 50; ++i) {
+    env->Step(Eigen::VectorXd::Zero(1), obs, &reward, &terminated, &truncated, &info);
+    EXPECT_TRUE(obs[2] > -M_PI && obs[2] <= M_PI) << obs[2];
+    EXPECT_FALSE(terminated);
+    EXPECT_NEAR(reward, std::cos(obs[2]), 1e-12);
+  }
+  EXPECT_GT(env->state()[2], 3 * M_PI);
+}
+
+TEST(FurutaEnvTest, OverLimitTorqueIsClipped) {
+  std::unique_ptr<Env> env = BuiltinEnvs().Make("FurutaSwingUp-v0", {});
+  Eigen::VectorXd obs(4), start = Eigen::Vector4d(0, 0, M_PI, 0);
+  StepInfo info;
+  double reward;
+  bool terminated, truncated;
+  env->Reset(0, &start, obs, &info);
+  env->Step(Eigen::VectorXd::Constant(1, -3.0), obs, &reward, &terminated, &truncated, &info);
+  EXPECT_TRUE(info.action_clipped);
+  EXPECT_DOUBLE_EQ(info.applied_action[0], -0.5);
+  const Eigen::VectorXd clipped = obs;
+
+  std::unique_ptr<Env> twin = BuiltinEnvs().Make("FurutaSwingUp-v0", {});
+  twin->Reset(0, &start, obs, &info);
+  twin->Step(Eigen::VectorXd::Constant(1, -0.5), obs, &reward, &terminated, &truncated, &info);
+  EXPECT_FALSE(info.action_clipped);
+  EXPECT_EQ(obs, clipped);
+  EXPECT_LT(obs[1], 0);  // the arm turned the way it was pushed
+}
+
+// Exposes the success predicate to hand-made windows.
+class FurutaProbe : public FurutaEnv {
+ public:
+  using FurutaEnv::FurutaEnv;
+  using FurutaEnv::IsSuccess;
+};
+
+TEST(FurutaEnvTest, SuccessPredicateOnHandMadeWindows) {
+  FurutaProbe env(Options{});
+  Eigen::MatrixXd window = Eigen::MatrixXd::Zero(250, 4);  // [alpha, alphadot, beta, betadot]
+  // balanced upright (true angle 2 pi, one turn over) while the arm spins
+  for (int i = 0; i < 250; ++i) {
+    window(i, 0) = 0.1 * i;
+    window(i, 1) = 5.0;
+    window(i, 2) = 2 * M_PI + 0.05 * std::sin(0.2 * i);
+    window(i, 3) = 0.5 * std::cos(0.2 * i);
+  }
+  EXPECT_TRUE(env.IsSuccess(window));
+  // hanging at rest
+  window.col(2).setConstant(M_PI);
+  window.col(3).setZero();
+  EXPECT_FALSE(env.IsSuccess(window));
+  // leaning 0.15 rad
+  window.col(2).setConstant(0.15);
+  EXPECT_FALSE(env.IsSuccess(window));
+  // upright but drifting over: |mean betadot| > 0.2
+  window.col(2).setConstant(0.02);
+  window.col(3).setConstant(0.3);
+  EXPECT_FALSE(env.IsSuccess(window));
+
+  // through the env: exactly upright at rest stays there and succeeds
+  std::unique_ptr<Env> run = BuiltinEnvs().Make(
+      "FurutaSwingUp-v0", {{"max_episode_steps", 100.0}, {"success_window_s", 1.0}});
+  Eigen::VectorXd obs(4), start = Eigen::Vector4d::Zero();
+  StepInfo info;
+  double reward;
+  bool terminated = false, truncated = false;
+  run->Reset(0, &start, obs, &info);
+  while (!truncated)
+    run->Step(Eigen::VectorXd::Zero(1), obs, &reward, &terminated, &truncated, &info);
+  EXPECT_FALSE(terminated);
+  EXPECT_TRUE(info.has_success);
+  EXPECT_TRUE(info.success);
+  EXPECT_DOUBLE_EQ(reward, 1.0);
+  // hanging at rest fails
+  start = run->FixedInitialState();
+  run->Reset(0, &start, obs, &info);
+  truncated = false;
+  while (!truncated)
+    run->Step(Eigen::VectorXd::Zero(1), obs, &reward, &terminated, &truncated, &info);
+  EXPECT_TRUE(info.has_success);
+  EXPECT_FALSE(info.success);
+}
+
+TEST(FurutaEnvTest, GridFixedAndRandomStarts) {
+  std::unique_ptr<Env> env = BuiltinEnvs().Make("FurutaSwingUp-v0", {});
+  EXPECT_EQ(env->FixedInitialState(), Eigen::Vector4d(0, 0, M_PI, 0));
+  const std::vector<Eigen::VectorXd> grid = env->ExecutionGrid();
+  ASSERT_EQ(grid.size(), 36u);
+  for (int k = 0; k < 36; ++k) {
+    EXPECT_NEAR(grid[k][2], k * 10.0 * M_PI / 180.0, 1e-12) << k;
+    EXPECT_EQ(grid[k][0], 0.0);
+    EXPECT_EQ(grid[k][1], 0.0);
+    EXPECT_EQ(grid[k][3], 0.0);
+  }
+
+  // random starts [0, r1, U(-pi, pi), r2], r ~ N(0, 0.1^2)
+  Eigen::VectorXd obs(4);
+  double sum_beta = 0, sum_beta_sq = 0, sum_w = 0, sum_w_sq = 0;
+  const int n = 2000;
+  for (int i = 0; i < n; ++i) {
+    env->Reset(i, nullptr, obs, nullptr);
+    EXPECT_EQ(obs[0], 0.0);
+    EXPECT_TRUE(obs[2] > -M_PI && obs[2] <= M_PI);
+    sum_beta += obs[2];
+    sum_beta_sq += obs[2] * obs[2];
+    sum_w += obs[1] + obs[3];
+    sum_w_sq += obs[1] * obs[1] + obs[3] * obs[3];
+  }
+  EXPECT_NEAR(sum_beta / n, 0.0, 0.15);
+  EXPECT_NEAR(sum_beta_sq / n, M_PI * M_PI / 3, 0.2);  // variance of U(-pi, pi)
+  EXPECT_NEAR(sum_w / (2 * n), 0.0, 0.01);
+  EXPECT_NEAR(sum_w_sq / (2 * n), 0.01, 0.002);
+}
+
+}  // namespace
+}  // namespace demogym
