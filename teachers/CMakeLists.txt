@@ -5,6 +5,7 @@ add_library(demogym_teachers STATIC
   common/evaluation.cc
   bangbang_pd.cc
   energy_lqr.cc
+  furuta_energy_lqr.cc
   register_teachers.cc)
 demogym_target_defaults(demogym_teachers)
 target_link_libraries(demogym_teachers PUBLIC demogym_envs Threads::Threads)

@@ -2,6 +2,7 @@
 #include "teachers/bangbang_pd.h"
 #include "teachers/common/teacher.h"
 #include "teachers/energy_lqr.h"
+#include "teachers/furuta_energy_lqr.h"
 
 namespace demogym {
 
@@ -10,6 +11,7 @@ const TeacherRegistry& BuiltinTeachers() {
     auto* r = new TeacherRegistry();
     r->Add(BangBangPdSpec(), &MakeBangBangPd);
     r->Add(EnergyLqrSpec(), &MakeEnergyLqr);
+    r->Add(FurutaEnergyLqrSpec(), &MakeFurutaEnergyLqr);
     return r;
   }();
   return *registry;

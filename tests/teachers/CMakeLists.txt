@@ -2,7 +2,8 @@ add_executable(teachers_test
   common/lqr_test.cc
   common/evaluation_test.cc
   bangbang_pd_test.cc
-  energy_lqr_test.cc)
+  energy_lqr_test.cc
+  furuta_energy_lqr_test.cc)
 demogym_target_defaults(teachers_test)
 target_link_libraries(teachers_test PRIVATE demogym_teachers GTest::gtest_main)
 gtest_discover_tests(teachers_test)
