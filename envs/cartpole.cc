@@ -5,6 +5,8 @@
 #include <cmath>
 #include <limits>
 
+#include "envs/common/angles.h"
+
 namespace demogym {
 namespace {
 
@@ -117,16 +119,10 @@ void CartPoleEnv::ReadPlantState(Eigen::Ref<Eigen::VectorXd> state) const {
 
 double CartPoleEnv::WrapAngle(double theta) const {
   switch (wrap_) {
-    case AngleWrap::kTwoPi: {
-      double a = std::fmod(theta, 2 * M_PI);
-      if (a < 0) a += 2 * M_PI;
-      return a >= 2 * M_PI ? 0.0 : a;
-    }
-    case AngleWrap::kPi: {
-      double a = std::fmod(theta + M_PI, 2 * M_PI);
-      if (a <= 0) a += 2 * M_PI;
-      return a - M_PI;
-    }
+    case AngleWrap::kTwoPi:
+      return WrapTwoPi(theta);
+    case AngleWrap::kPi:
+      return WrapPi(theta);
     case AngleWrap::kNone:
       break;
   }

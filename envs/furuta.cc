@@ -6,6 +6,8 @@
 #include <cmath>
 #include <limits>
 
+#include "envs/common/angles.h"
+
 namespace demogym {
 namespace {
 
@@ -102,12 +104,6 @@ FurutaEnv::FurutaEnv(const Options& options) : Env(MakeSpec(), options) {
   q_ = Eigen::VectorXd::Zero(2);
   qdot_ = Eigen::VectorXd::Zero(2);
   tau_ = Eigen::VectorXd::Zero(2);
-}
-
-double FurutaEnv::WrapPi(double beta) {
-  double a = std::fmod(beta + M_PI, 2 * M_PI);
-  if (a <= 0) a += 2 * M_PI;
-  return a - M_PI;
 }
 
 void FurutaEnv::SetPlantState(const Eigen::Ref<const Eigen::VectorXd>& state) {

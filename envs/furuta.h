@@ -92,9 +92,6 @@ class FurutaEnv : public Env {
   // beta0 = k * 10 deg, k = 0..35, other states 0 (SPEC §8).
   std::vector<Eigen::VectorXd> ExecutionGrid() const override;
 
-  // beta wrapped to (-pi, pi].
-  static double WrapPi(double beta);
-
  protected:
   void SetPlantState(const Eigen::Ref<const Eigen::VectorXd>& state) override;
   void AdvancePlant(const Eigen::Ref<const Eigen::VectorXd>& action) override;

@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "envs/common/angles.h"
+
 namespace demogym {
 namespace {
 
@@ -13,8 +15,7 @@ class BangBangPd : public Controller {
   void Act(const Eigen::Ref<const Eigen::VectorXd>& obs,
            Eigen::Ref<Eigen::VectorXd> action) override {
     const double theta_dot = obs[3];
-    double phi = std::fmod(obs[2], 2 * M_PI);
-    if (phi < 0) phi += 2 * M_PI;
+    const double phi = WrapTwoPi(obs[2]);
     const double window = M_PI / 18;
     if (std::abs(phi - window) <= window) {
       action[0] = -kp_ * (0 - phi) - kd_ * (0 - theta_dot);

@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "envs/cartpole.h"
+#include "envs/common/angles.h"
 #include "envs/common/status.h"
 #include "teachers/common/lqr.h"
 
@@ -30,8 +31,7 @@ class EnergyLqr : public Controller {
            Eigen::Ref<Eigen::VectorXd> action) override {
     // observation [x, xdot, theta, thetadot]; theta into [0, 2 pi)
     const double x = obs[0], x_dot = obs[1], theta_dot = obs[3];
-    double theta = std::fmod(obs[2], 2 * M_PI);
-    if (theta < 0) theta += 2 * M_PI;
+    const double theta = WrapTwoPi(obs[2]);
     const double energy = 0.5 * inertia_ * theta_dot * theta_dot + e_ref_ * std::cos(theta);
     const double e_err = energy - e_ref_;
 

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "envs/common/angles.h"
 #include "envs/common/status.h"
 #include "envs/furuta.h"
 #include "teachers/common/lqr.h"
@@ -29,8 +30,7 @@ class FurutaEnergyLqr : public Controller {
   void Act(const Eigen::Ref<const Eigen::VectorXd>& obs,
            Eigen::Ref<Eigen::VectorXd> action) override {
     const double a = p_.a(), b = p_.b(), c = p_.c(), d = p_.d();
-    const double alpha = obs[0], alpha_dot = obs[1], beta = FurutaEnv::WrapPi(obs[2]),
-                 beta_dot = obs[3];
+    const double alpha = obs[0], alpha_dot = obs[1], beta = WrapPi(obs[2]), beta_dot = obs[3];
     const double sb = std::sin(beta), cb = std::cos(beta);
     const double energy = 0.5 * b * beta_dot * beta_dot + d * (cb - 1);
 

@@ -9,6 +9,8 @@
 #include <cstring>
 #include <vector>
 
+#include "envs/common/angles.h"
+#include "envs/common/angles.h"
 #include "envs/common/registry.h"
 #include "envs/common/status.h"
 #include "envs/furuta_reference.h"
@@ -221,11 +223,11 @@ TEST(FurutaEnvTest, SpacesAndOptions) {
 }
 
 TEST(FurutaEnvTest, BetaIsWrappedAlphaIsNot) {
-  EXPECT_NEAR(FurutaEnv::WrapPi(1.5 * M_PI), -0.5 * M_PI, 1e-12);
-  EXPECT_NEAR(FurutaEnv::WrapPi(-1.5 * M_PI), 0.5 * M_PI, 1e-12);
-  EXPECT_DOUBLE_EQ(FurutaEnv::WrapPi(M_PI), M_PI);
-  EXPECT_DOUBLE_EQ(FurutaEnv::WrapPi(-M_PI), M_PI);
-  EXPECT_NEAR(FurutaEnv::WrapPi(4 * M_PI + 0.25), 0.25, 1e-12);
+  EXPECT_NEAR(WrapPi(1.5 * M_PI), -0.5 * M_PI, 1e-12);
+  EXPECT_NEAR(WrapPi(-1.5 * M_PI), 0.5 * M_PI, 1e-12);
+  EXPECT_DOUBLE_EQ(WrapPi(M_PI), M_PI);
+  EXPECT_DOUBLE_EQ(WrapPi(-M_PI), M_PI);
+  EXPECT_NEAR(WrapPi(4 * M_PI + 0.25), 0.25, 1e-12);
 
   std::unique_ptr<Env> env = BuiltinEnvs().Make("FurutaSwingUp-v0", {});
   Eigen::VectorXd obs(4), start = Eigen::Vector4d(7.0, 0, 1.5 * M_PI, 0);
