@@ -141,6 +141,9 @@ void EnvSpecToWire(const EnvSpec& spec, v1::EnvSpec* out) {
   out->set_state_dim(static_cast<uint32_t>(std::max(spec.state_dim, 0)));
   AssignStrings(spec.state_names, out->mutable_state_names());
   out->set_source(spec.source);
+  for (const Eigen::VectorXd& state : spec.execution_grid) {
+    out->add_execution_grid()->mutable_values()->Assign(state.data(), state.data() + state.size());
+  }
 }
 
 EnvSpec EnvSpecFromWire(const v1::EnvSpec& spec) {
@@ -163,6 +166,10 @@ EnvSpec EnvSpecFromWire(const v1::EnvSpec& spec) {
   }
   out.teachers = StringsFromWire(spec.teachers());
   out.tasks = StringsFromWire(spec.tasks());
+  for (const v1::State& state : spec.execution_grid()) {
+    out.execution_grid.push_back(
+        Eigen::Map<const Eigen::VectorXd>(state.values().data(), state.values_size()));
+  }
   return out;
 }
 

@@ -55,6 +55,37 @@ ExperimentSpec Row(const char* name, int teacher, int demos, const char* init,
   return s;
 }
 
+// Issue 6: imitation of furuta-energy-lqr. Seed 000 identifies the Furuta
+// pendulum but has no imitation experiment, so the recipe follows seed 001:
+// 10 demonstrations from random starts (beta0 ~ U(-pi, pi), rates ~ N(0,
+// 0.1^2)), 30 s each, 1 deg sensor noise, an actuator disturbance of std
+// 0.02 N m held 1 s (power 4e-4 N^2 m^2, about 10 % of the teacher's RMS
+// torque of 0.19 N m over such demonstrations), goal = that power. Choices
+// (docs/decisions.md): 10 tansig units (5 reach 0-28/36); the arm angle and
+// rates as they are and beta as sin/cos (beta wraps at hanging, where the
+// swing law is smooth in sin/cos); the net imitates the teacher's own
+// output, which the dataset records beside the applied torque (imitating
+// the applied torque, as seed 001, gives 25-28/36: the held disturbance is
+// correlated with the state and biases the catch gain).
+ExperimentSpec FurutaBc() {
+  ExperimentSpec s;
+  s.name = "furuta-bc";
+  s.env_id = "FurutaSwingUp-v0";
+  s.teacher = "furuta-energy-lqr";
+  s.demos = 10;
+  s.demo_duration_s = 30;
+  s.init = "random";
+  s.sensor_noise_deg = 1.0;
+  s.actuator_noise_power = 4e-4;
+  s.hidden = {10};
+  s.inputs = {"alpha", "alpha_dot", "sin(beta)", "cos(beta)", "beta_dot"};
+  s.target = "teacher";
+  s.source = "issue 6 (seed 000 system, seed 001 recipe)";
+  s.seed_result = "";
+  s.target_result = ">= 30/36";
+  return s;
+}
+
 }  // namespace
 
 const std::vector<ExperimentSpec>& SeedExperiments() {
@@ -66,6 +97,7 @@ const std::vector<ExperimentSpec>& SeedExperiments() {
       Row("cartpole-t2-fixed5", 2, 5, "fixed", 0.1, 0.05, "low (fails)"),
       Row("cartpole-t2-rand5", 2, 5, "random", 0.1, 0.05, "~2/36"),
       Row("cartpole-t2-rand10", 2, 10, "random", 0.1, 0.05, "36/36", 46),
+      FurutaBc(),
   };
   return *specs;
 }
@@ -85,9 +117,10 @@ nlohmann::json RunExperiment(Client* client, const ExperimentSpec& spec,
   std::error_code ec;
   fs::create_directories(out_dir, ec);
   if (ec) throw InvalidArgument("cannot create " + out_dir + ": " + ec.message());
-  const Options noise = {{"sensor_noise_deg", spec.sensor_noise_deg},
-                         {"actuator_noise_power", spec.actuator_noise_power},
-                         {"actuator_noise_hold_s", spec.actuator_noise_hold_s}};
+  Options noise = spec.env_options;
+  noise["sensor_noise_deg"] = spec.sensor_noise_deg;
+  noise["actuator_noise_power"] = spec.actuator_noise_power;
+  noise["actuator_noise_hold_s"] = spec.actuator_noise_hold_s;
 
   // 1. demonstrations
   DemonstrationJob job;
@@ -128,7 +161,8 @@ nlohmann::json RunExperiment(Client* client, const ExperimentSpec& spec,
   bc.hidden = spec.hidden;
   bc.inputs = spec.inputs;
   bc.epochs = overrides.epochs > 0 ? overrides.epochs : spec.epochs;
-  bc.goal = spec.actuator_noise_power;
+  bc.target = spec.target;
+  bc.goal = spec.goal >= 0 ? spec.goal : spec.actuator_noise_power;
   bc.seed = overrides.seed;
   bc.restarts = spec.restarts;
   if (overrides.progress) {
@@ -157,7 +191,12 @@ nlohmann::json RunExperiment(Client* client, const ExperimentSpec& spec,
       {"sensor_noise_deg", spec.sensor_noise_deg},
       {"actuator_noise_power", spec.actuator_noise_power},
       {"hidden", spec.hidden},
+      {"source", spec.source},
       {"seed_result", spec.seed_result},
+      {"target_result", spec.target_result},
+      {"target", spec.target},
+      {"inputs", spec.inputs},
+      {"goal", bc.goal},
       {"final_mse", trained.training.mse_final},
       {"epochs", trained.training.epochs},
       {"stop_reason", trained.training.stop_reason},
@@ -169,7 +208,8 @@ nlohmann::json RunExperiment(Client* client, const ExperimentSpec& spec,
   for (const std::string& protocol : overrides.protocols) {
     EvaluationJob eval;
     eval.env_id = spec.env_id;
-    eval.options = {{"sensor_noise_deg", spec.sensor_noise_deg}};
+    eval.options = spec.env_options;
+    eval.options["sensor_noise_deg"] = spec.sensor_noise_deg;
     eval.policy = policy;
     eval.protocol = protocol;
     const v1::EvaluateReply r = EvaluateOnServer(client, eval);

@@ -2,7 +2,8 @@
 // noise and starts, train an MLP by behavioural cloning (one tansig hidden
 // layer, purelin output, Levenberg-Marquardt, 500 epochs, goal = actuator
 // noise power), and score it on grid36 and random:100,7 beside the seed's
-// own result.
+// own result. The same pipeline runs the imitation experiments the issues
+// add for the other envs (furuta-bc).
 #ifndef DEMOGYM_CLIENTS_CPP_EXPERIMENTS_H_
 #define DEMOGYM_CLIENTS_CPP_EXPERIMENTS_H_
 
@@ -25,9 +26,14 @@ struct ExperimentSpec {
   double actuator_noise_power = 0;
   double actuator_noise_hold_s = 1.0;
   std::vector<int> hidden = {5};
+  Options env_options;               // env options for collection and execution
   std::vector<std::string> inputs;  // empty = the whole observation
+  std::string target = "applied";   // what the net imitates (BcOptions::target)
   int epochs = 500;
-  std::string seed_result;        // seed 001's table entry
+  double goal = -1;               // training MSE goal; < 0: the actuator noise power (seed 001)
+  std::string source = "seed 001";  // where the experiment and its result come from
+  std::string seed_result;        // the source's result ("" = none)
+  std::string target_result;      // the issue's target, e.g. ">= 30/36" ("" = the seed's)
   double seed_train_seconds = 0;  // seed 001's MATLAB training time, 0 = not given
   int restarts = 5;               // best of 5 trainings by training MSE (docs/decisions.md)
 };

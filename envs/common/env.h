@@ -35,6 +35,9 @@ struct EnvSpec {
   std::vector<OptionSpec> options;
   std::vector<std::string> teachers;
   std::vector<std::string> tasks;
+  // the start states of grid36 (Env::ExecutionGrid), filled by the registry
+  // so that clients can run the protocol themselves
+  std::vector<Eigen::VectorXd> execution_grid;
 };
 
 // What a step or reset reports besides the observation.
@@ -93,6 +96,9 @@ class Env {
   virtual Eigen::VectorXd FixedInitialState() const = 0;
   // The execution grid of SPEC §8 ("grid36"): the start state of each episode.
   virtual std::vector<Eigen::VectorXd> ExecutionGrid() const = 0;
+  // Copies ExecutionGrid() into spec().execution_grid (the registry calls it
+  // after making an env, when the options are known).
+  void PublishExecutionGrid() { spec_.execution_grid = ExecutionGrid(); }
 
  protected:
   // `spec` must carry the options declared by the env (CommonOptionSpecs

@@ -111,7 +111,7 @@ const char kExperimentUsage[] =
     "table row beside the seed's result. Writes DIR/dataset, DIR/policy.json and\n"
     "DIR/results.json (default DIR: out/NAME). Experiments: cartpole-t1-e1,\n"
     "cartpole-t1-e2, cartpole-t1-e3, cartpole-t2-fixed5, cartpole-t2-rand5,\n"
-    "cartpole-t2-rand10 (SPEC §8).\n";
+    "cartpole-t2-rand10 (SPEC §8), furuta-bc (issue 6); --list describes them.\n";
 
 int RunExperimentCommand(const std::vector<std::string>& argv) {
   std::vector<FlagSpec> flags = CommonFlags();
@@ -122,8 +122,9 @@ int RunExperimentCommand(const std::vector<std::string>& argv) {
     for (const ExperimentSpec& s : SeedExperiments()) {
       std::cout << s.name << "  " << s.env_id << " " << s.teacher << ", " << s.demos << " x "
                 << s.demo_duration_s << " s " << s.init << ", noise " << s.sensor_noise_deg
-                << " deg / " << s.actuator_noise_power << " N^2, seed 001: " << s.seed_result
-                << "\n";
+                << " deg / " << s.actuator_noise_power << " (action unit)^2, " << s.source
+                << ": " << (s.seed_result.empty() ? "-" : s.seed_result)
+                << (s.target_result.empty() ? "" : ", target " + s.target_result) << "\n";
     }
     return 0;
   }
@@ -144,8 +145,11 @@ int RunExperimentCommand(const std::vector<std::string>& argv) {
     std::cout << j.dump() << std::endl;
   } else {
     std::cout
-        << "| experiment | seed 001 | grid36 | random:100,7 | final MSE | train s per restart |\n"
-        << "| " << spec.name << " | " << spec.seed_result << " | " << row.value("grid36", "-")
+        << "| experiment | seed result | target | grid36 | random:100,7 | final MSE | train s per "
+           "restart |\n"
+        << "| " << spec.name << " | " << (spec.seed_result.empty() ? "-" : spec.seed_result)
+        << " | " << (spec.target_result.empty() ? "-" : spec.target_result) << " | "
+        << row.value("grid36", "-")
         << " | " << row.value("random:100,7", "-") << " | " << std::setprecision(4)
         << row["final_mse"].get<double>() << " | " << std::setprecision(3)
         << row["train_seconds_per_restart"].get<double>() << " |\n"

@@ -87,6 +87,8 @@ class EnvSpec:
     state_dim: int
     state_names: List[str]
     source: str
+    # grid36's start states (SPEC §8) for the options the env was made with
+    execution_grid: List[np.ndarray] = dataclasses.field(default_factory=list)
 
     @property
     def obs_dim(self) -> int:
@@ -117,7 +119,8 @@ def spec_from_wire(spec: Any) -> EnvSpec:
         teachers=list(spec.teachers), tasks=list(spec.tasks),
         options={o.name: option_from_wire(o.default_value) for o in spec.options},
         option_descriptions={o.name: o.description for o in spec.options},
-        state_dim=int(spec.state_dim), state_names=list(spec.state_names), source=spec.source)
+        state_dim=int(spec.state_dim), state_names=list(spec.state_names), source=spec.source,
+        execution_grid=[np.array(s.values, dtype=np.float64) for s in spec.execution_grid])
 
 
 @dataclasses.dataclass

@@ -13,7 +13,7 @@ import numpy as np
 from demogym._proto import pb
 from demogym.client import DEFAULT_TIMEOUT_S, Client, EnvSpec, options_to_wire
 from demogym.datasets import episode_from_wire
-from demogym.envs import RemoteVectorEnv
+from demogym.envs import RemoteEnv, RemoteVectorEnv
 from demogym.features import compute_features, parse_features
 
 POLICY_FORMAT = "demogym-mlp-policy"
@@ -283,17 +283,11 @@ class MlpPolicy:
 # ---------------------------------------------------------------- evaluation
 
 def _grid36(spec: EnvSpec) -> List[np.ndarray]:
-    """The env's execution grid (the server's Env::ExecutionGrid)."""
-    if spec.id.startswith("CartPole") and "theta" in spec.state_names:
-        i = spec.state_names.index("theta")
-        grid = []
-        for k in range(36):
-            s = np.zeros(spec.state_dim)
-            s[i] = k * math.pi / 18  # as envs/cartpole.cc
-            grid.append(s)
-        return grid
-    raise NotImplementedError(f"client-side grid36 is not known for {spec.id}; use "
-                              "evaluate_remote")
+    """The env's execution grid (the server's Env::ExecutionGrid, sent in the spec)."""
+    if not spec.execution_grid:
+        raise NotImplementedError(f"the server sent no execution grid for {spec.id}; use "
+                                  "evaluate_remote")
+    return [np.array(s, dtype=np.float64) for s in spec.execution_grid]
 
 
 def _parse_protocol(protocol: str) -> Optional[tuple]:
@@ -346,6 +340,11 @@ def evaluate(policy: Union[MlpPolicy, Callable[[np.ndarray], Any]], env_id: str,
     env_options = _env_options(sensor_noise_deg, options)
     with Client(endpoint, timeout_s) as client:
         spec = client.env_spec(env_id)
+        if parsed is None and env_options:
+            # the grid may depend on the options: take it from an env made with them
+            with RemoteEnv(env_id, endpoint=client.endpoint, timeout_s=timeout_s,
+                           **env_options) as probe:
+                spec = probe.spec
         if duration_s is not None:
             if not (duration_s > 0 and math.isfinite(duration_s)):
                 raise ValueError(f"duration_s must be a positive number of seconds, got "
