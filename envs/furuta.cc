@@ -7,11 +7,14 @@
 #include <limits>
 
 #include "envs/common/angles.h"
+#include "envs/common/status.h"
 
 namespace demogym {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
+// default motor torque limit [N m] (see furuta.h)
+constexpr double kDefaultTorqueLimit = 0.3;
 
 EnvSpec MakeSpec() {
   EnvSpec spec;
@@ -27,8 +30,8 @@ EnvSpec MakeSpec() {
   spec.observation_space.high = Eigen::Vector4d(kInf, kInf, M_PI, kInf);
   spec.observation_space.names = spec.state_names;
   spec.observation_space.units = {"rad", "rad/s", "rad", "rad/s"};
-  spec.action_space.low = Eigen::VectorXd::Constant(1, -0.5);
-  spec.action_space.high = Eigen::VectorXd::Constant(1, 0.5);
+  spec.action_space.low = Eigen::VectorXd::Constant(1, -kDefaultTorqueLimit);
+  spec.action_space.high = Eigen::VectorXd::Constant(1, kDefaultTorqueLimit);
   spec.action_space.names = {"torque"};
   spec.action_space.units = {"N m"};
   spec.tasks = {"swing-up-balance"};
@@ -42,9 +45,10 @@ EnvSpec MakeSpec() {
       {"gravity", 9.81, "gravitational acceleration g [m/s^2] (Table 1)"},
       {"arm_friction", 0.003, "arm viscous friction b1 [N m s/rad] (Table 1)"},
       {"pendulum_friction", 0.00088, "pendulum viscous friction b2 [N m s/rad] (Table 1)"},
-      {"T_max", 0.5,
-       "motor torque limit [N m]; actions are clipped to +-T_max (seed motor: 77.1 mN m "
-       "continuous; the default is provisional, see issue 6)"},
+      {"T_max", kDefaultTorqueLimit,
+       "motor torque limit [N m], > 0; actions are clipped to +-T_max. Default 0.3: the "
+       "furuta-energy-lqr swing-up meets grid36 >= 35/36 from 0.275 up (0.3 with margin), "
+       "3.9x the seed motor's 77.1 mN m continuous rating (too weak for the swing-up)"},
       {"start_velocity_std", 0.1,
        "std [rad/s] of alphadot0 and betadot0 in the random start [0, r1, U(-pi, pi), r2]"},
       {"success_window_s", 5.0, "success is judged over this final window [s]"},
@@ -71,7 +75,13 @@ FurutaEnv::FurutaEnv(const Options& options) : Env(MakeSpec(), options) {
   params_.gravity = o.GetNumberIn("gravity", 0, 1e3);
   params_.arm_friction = o.GetNumberIn("arm_friction", 0, 1e3);
   params_.pendulum_friction = o.GetNumberIn("pendulum_friction", 0, 1e3);
-  torque_limit_ = o.GetNumberIn("T_max", 1e-9, 1e6);
+  torque_limit_ = o.GetNumber("T_max");
+  if (!(torque_limit_ > 0 && torque_limit_ <= 1e6)) {
+    throw InvalidArgument(
+        "option 'T_max' of FurutaSwingUp-v0 must be a positive torque limit in "
+        "(0, 1e6] N m (default 0.3), got " +
+        FormatOptionValue(torque_limit_));
+  }
   start_velocity_std_ = o.GetNumberIn("start_velocity_std", 0, 1e3);
   heun_ = o.GetChoice("integrator", {"heun", "semi_implicit_euler"}) == "heun";
 

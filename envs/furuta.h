@@ -55,10 +55,13 @@
 //              sensor noise if asked (beta re-wrapped after noise).
 // Action:      motor torque T in [-T_max, T_max] on the arm joint [N m];
 //              outside values are clipped (info action_clipped). T_max
-//              defaults to 0.5 N m (SPEC §4.2's upper bound) for now; the
-//              teacher issue (issue 6, deliverable 2) sets the smallest value
-//              at which its swing-up works, beside the seed motor's 77.1 mN m
-//              continuous rating.
+//              (option, > 0) defaults to 0.3 N m: the furuta-energy-lqr
+//              swing-up meets its target (grid36 >= 35/36, 0 and 1 deg
+//              noise, Bullet and the RK4 reference) from 0.275 N m up, and
+//              0.3 leaves a margin (teachers/furuta_energy_lqr.h has the
+//              table; 0.2 N m gives 7/36). That is 3.9x the seed motor's
+//              77.1 mN m continuous rating, at which the swing-ups tried
+//              never reach the top (SPEC §4.2).
 // Start state: [0, r1, beta0, r2] with beta0 ~ U(-pi, pi) and r ~ N(0,
 //              start_velocity_std^2), start_velocity_std = 0.1 rad/s (issue
 //              6's random starts, "other states small"); `initial_states`
@@ -106,7 +109,7 @@ class FurutaEnv : public Env {
 
  private:
   FurutaParams params_;
-  double torque_limit_ = 0.5;
+  double torque_limit_ = 0.3;
   double start_velocity_std_ = 0.1;
   bool heun_ = true;
   std::unique_ptr<BulletWorld> world_;

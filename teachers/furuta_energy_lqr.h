@@ -50,8 +50,8 @@
 // so the smallest T_max that meets the target (>= 35/36) in every case tried
 // is 0.275 N m (0.25 meets it in Bullet but misses on the reference model
 // with one noise seed); 0.3 N m, 3.9x the seed motor's 77.1 mN m continuous
-// rating, is the recommended default. The tests check 0.3 and the env's
-// current default 0.5.
+// rating, is the env's default T_max. The tests check 0.3 (the default) and
+// 0.5 (SPEC §4.2's upper bound).
 #ifndef DEMOGYM_TEACHERS_FURUTA_ENERGY_LQR_H_
 #define DEMOGYM_TEACHERS_FURUTA_ENERGY_LQR_H_
 

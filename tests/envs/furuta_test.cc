@@ -10,7 +10,6 @@
 #include <vector>
 
 #include "envs/common/angles.h"
-#include "envs/common/angles.h"
 #include "envs/common/registry.h"
 #include "envs/common/status.h"
 #include "envs/furuta_reference.h"
@@ -192,8 +191,8 @@ TEST(FurutaEnvTest, SpacesAndOptions) {
   ASSERT_NE(spec, nullptr);
   EXPECT_EQ(spec->observation_space.dim(), 4);
   EXPECT_EQ(spec->action_space.dim(), 1);
-  EXPECT_DOUBLE_EQ(spec->action_space.high[0], 0.5);
-  EXPECT_DOUBLE_EQ(spec->action_space.low[0], -0.5);
+  EXPECT_DOUBLE_EQ(spec->action_space.high[0], 0.3);  // default T_max (furuta.h)
+  EXPECT_DOUBLE_EQ(spec->action_space.low[0], -0.3);
   EXPECT_DOUBLE_EQ(spec->observation_space.low[2], -M_PI);
   EXPECT_DOUBLE_EQ(spec->observation_space.high[2], M_PI);
   EXPECT_TRUE(std::isinf(spec->observation_space.high[0]));  // alpha is not wrapped
@@ -202,6 +201,11 @@ TEST(FurutaEnvTest, SpacesAndOptions) {
 
   std::unique_ptr<Env> env = BuiltinEnvs().Make("FurutaSwingUp-v0", {{"T_max", 0.1}});
   EXPECT_DOUBLE_EQ(env->spec().action_space.high[0], 0.1);
+  EXPECT_DOUBLE_EQ(env->spec().action_space.low[0], -0.1);
+  EXPECT_DOUBLE_EQ(static_cast<FurutaEnv*>(env.get())->torque_limit(), 0.1);
+  EXPECT_DOUBLE_EQ(
+      static_cast<FurutaEnv*>(BuiltinEnvs().Make("FurutaSwingUp-v0", {}).get())->torque_limit(),
+      0.3);
   EXPECT_EQ(env->success_window_steps(), 250);  // 5 s
 
   auto expect_invalid = [](const Options& options, const char* fragment) {
@@ -214,6 +218,7 @@ TEST(FurutaEnvTest, SpacesAndOptions) {
     }
   };
   expect_invalid({{"T_max", -0.1}}, "option 'T_max'");
+  expect_invalid({{"T_max", -0.1}}, "must be a positive torque limit");
   expect_invalid({{"T_max", 0.0}}, "option 'T_max'");
   expect_invalid({{"no_such_option", 1.0}}, "unknown option 'no_such_option'");
   expect_invalid({{"arm_friction", -1.0}}, "option 'arm_friction'");
@@ -260,15 +265,24 @@ TEST(FurutaEnvTest, OverLimitTorqueIsClipped) {
   env->Reset(0, &start, obs, &info);
   env->Step(Eigen::VectorXd::Constant(1, -3.0), obs, &reward, &terminated, &truncated, &info);
   EXPECT_TRUE(info.action_clipped);
-  EXPECT_DOUBLE_EQ(info.applied_action[0], -0.5);
+  EXPECT_DOUBLE_EQ(info.applied_action[0], -0.3);  // the default T_max
   const Eigen::VectorXd clipped = obs;
 
   std::unique_ptr<Env> twin = BuiltinEnvs().Make("FurutaSwingUp-v0", {});
   twin->Reset(0, &start, obs, &info);
-  twin->Step(Eigen::VectorXd::Constant(1, -0.5), obs, &reward, &terminated, &truncated, &info);
+  twin->Step(Eigen::VectorXd::Constant(1, -0.3), obs, &reward, &terminated, &truncated, &info);
   EXPECT_FALSE(info.action_clipped);
   EXPECT_EQ(obs, clipped);
   EXPECT_LT(obs[1], 0);  // the arm turned the way it was pushed
+
+  // a larger limit clips at its own value
+  std::unique_ptr<Env> strong = BuiltinEnvs().Make("FurutaSwingUp-v0", {{"T_max", 0.5}});
+  strong->Reset(0, &start, obs, &info);
+  strong->Step(Eigen::VectorXd::Constant(1, -0.4), obs, &reward, &terminated, &truncated, &info);
+  EXPECT_FALSE(info.action_clipped);
+  strong->Step(Eigen::VectorXd::Constant(1, -3.0), obs, &reward, &terminated, &truncated, &info);
+  EXPECT_TRUE(info.action_clipped);
+  EXPECT_DOUBLE_EQ(info.applied_action[0], -0.5);
 }
 
 // Exposes the success predicate to hand-made windows.

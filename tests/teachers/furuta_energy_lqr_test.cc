@@ -37,7 +37,8 @@ TEST(FurutaEnergyLqrTest, CatchGainIsStabilisingAndDocumented) {
   // the teacher's default options give this gain: T = -K s in the catch
   std::unique_ptr<Env> env = BuiltinEnvs().Make("FurutaSwingUp-v0", {});
   std::unique_ptr<Controller> t = BuiltinTeachers().Make("furuta-energy-lqr", *env, {});
-  const Eigen::Vector4d s(0.05, -0.1, 0.03, 0.2);
+  const Eigen::Vector4d s(0.05, -0.1, 0.02, 0.2);
+  ASSERT_LT(std::abs(K.dot(s.transpose())), 0.3);  // inside the default T_max
   Eigen::VectorXd action(1);
   t->Act(Eigen::VectorXd(s), action);
   EXPECT_NEAR(action[0], -K.dot(s.transpose()), 1e-9);
@@ -77,8 +78,8 @@ TEST(FurutaEnergyLqrTest, HandComputedActions) {
   // catch: T = -K s, K = [-0.316228, -0.293553, 6.84976, 0.480532]
   EXPECT_NEAR(Act(t.get(), 0.1, 0.2, 0.01, 0.02), 0.0316228 + 0.0587106 - 0.0684976 - 0.00961064,
               1e-5);
-  // clipped at T_max = 0.5
-  EXPECT_NEAR(Act(t.get(), 0, 0, 0.3, 0), -0.5, 1e-12);
+  // clipped at the default T_max = 0.3
+  EXPECT_NEAR(Act(t.get(), 0, 0, 0.3, 0), -0.3, 1e-12);
   // far from upright: swing, u = sat_60(-60 (E - 0.35) betadot cos(beta)
   // - 4 alphadot - 5 alpha), T from the EOM. Hanging at rest: the kick,
   // w = +1, u = 60 (2d + 0.35), T = (a - c^2 / b) u.
@@ -95,7 +96,7 @@ TEST(FurutaEnergyLqrTest, HandComputedActions) {
         (c * cb * u + b * sb * cb * ald * ald + d * sb - p.pendulum_friction * bed) / b;
     const double torque = (a + b * sb * sb) * u - c * cb * bdd + p.arm_friction * ald +
                           2 * b * sb * cb * ald * bed + c * sb * bed * bed;
-    return std::clamp(torque, -0.5, 0.5);
+    return std::clamp(torque, -0.3, 0.3);
   };
   // lower half, unsaturated u: beta = 2.5, alpha = alphadot = 0.1, betadot = 1
   {
@@ -105,7 +106,7 @@ TEST(FurutaEnergyLqrTest, HandComputedActions) {
     const double torque = (a + b * sb * sb - c * c * cb * cb / b) * u -
                           c * cb * (b * sb * cb * 0.01 + d * sb - p.pendulum_friction) / b +
                           p.arm_friction * 0.1 + 2 * b * sb * cb * 0.1 + c * sb;
-    ASSERT_LT(std::abs(torque), 0.5);
+    ASSERT_LT(std::abs(torque), 0.3);
     EXPECT_NEAR(Act(t.get(), 0.1, 0.1, 2.5, 1.0), torque, 1e-9);
     EXPECT_NEAR(expected(0.1, 0.1, 2.5, 1.0), torque, 1e-9);
   }
@@ -128,15 +129,16 @@ TEST(FurutaEnergyLqrTest, SwingsUpFromHangingAndBalances) {
 }
 
 TEST(FurutaEnergyLqrTest, Grid36WithAndWithoutSensorNoise) {
-  // the env's default T_max and the smallest value documented as meeting the target
-  for (double t_max : {0.5, 0.3}) {
+  // the env's default T_max (0.3, not set here) and SPEC 4.2's upper bound 0.5
+  for (double t_max : {0.3, 0.5}) {
     for (double noise : {0.0, 1.0}) {
       SCOPED_TRACE(t_max);
       SCOPED_TRACE(noise);
       const EvaluationResult r = RunExecutionProtocol(
           [&] {
-            return BuiltinEnvs().Make("FurutaSwingUp-v0",
-                                      {{"sensor_noise_deg", noise}, {"T_max", t_max}});
+            Options o = {{"sensor_noise_deg", noise}};
+            if (t_max != 0.3) o["T_max"] = t_max;
+            return BuiltinEnvs().Make("FurutaSwingUp-v0", o);
           },
           [](const Env& env) { return BuiltinTeachers().Make("furuta-energy-lqr", env, {}); },
           ParseExecutionProtocol("grid36"), 1000, 2);
