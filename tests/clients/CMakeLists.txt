@@ -10,3 +10,10 @@ add_dependencies(client_test demogym)
 target_compile_definitions(client_test PRIVATE
   DEMOGYM_CLI_PATH="$<TARGET_FILE:demogym>")
 gtest_discover_tests(client_test)
+
+# FurutaSwingUp-v0 and furuta-energy-lqr through a real server
+add_executable(furuta_remote_test furuta_remote_test.cc)
+demogym_target_defaults(furuta_remote_test)
+target_link_libraries(furuta_remote_test PRIVATE
+  demogym_client demogym_server demogym_learners GTest::gtest_main)
+gtest_discover_tests(furuta_remote_test)
