@@ -11,6 +11,8 @@ add_library(demogym_envs STATIC
   cartpole.cc
   furuta_reference.cc
   furuta.cc
+  muscle_pneumatics.cc
+  muscle_arm.cc
   register_envs.cc)
 demogym_target_defaults(demogym_envs)
 target_link_libraries(demogym_envs PUBLIC Eigen3::Eigen PkgConfig::BULLET)

@@ -2,6 +2,7 @@
 #include "envs/cartpole.h"
 #include "envs/common/registry.h"
 #include "envs/furuta.h"
+#include "envs/muscle_arm.h"
 
 namespace demogym {
 
@@ -11,6 +12,7 @@ const EnvRegistry& BuiltinEnvs() {
     r->Add("CartPoleSwingUp-v0", &MakeCartPoleSwingUp);
     r->Add("CartPoleSwingUpHome-v0", &MakeCartPoleSwingUpHome);
     r->Add("FurutaSwingUp-v0", &MakeFurutaSwingUp);
+    r->Add("MuscleArmReach-v0", &MakeMuscleArmReach);
     return r;
   }();
   return *registry;

@@ -1,6 +1,7 @@
 add_executable(envs_test
   cartpole_test.cc
   furuta_test.cc
+  muscle_arm_test.cc
   common/noise_test.cc
   common/options_test.cc)
 demogym_target_defaults(envs_test)
