@@ -6,6 +6,8 @@ add_library(demogym_teachers STATIC
   bangbang_pd.cc
   energy_lqr.cc
   furuta_energy_lqr.cc
+  muscle_pid.cc
+  muscle_mlprs.cc
   register_teachers.cc)
 demogym_target_defaults(demogym_teachers)
 target_link_libraries(demogym_teachers PUBLIC demogym_envs Threads::Threads)

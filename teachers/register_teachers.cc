@@ -3,6 +3,8 @@
 #include "teachers/common/teacher.h"
 #include "teachers/energy_lqr.h"
 #include "teachers/furuta_energy_lqr.h"
+#include "teachers/muscle_mlprs.h"
+#include "teachers/muscle_pid.h"
 
 namespace demogym {
 
@@ -12,6 +14,8 @@ const TeacherRegistry& BuiltinTeachers() {
     r->Add(BangBangPdSpec(), &MakeBangBangPd);
     r->Add(EnergyLqrSpec(), &MakeEnergyLqr);
     r->Add(FurutaEnergyLqrSpec(), &MakeFurutaEnergyLqr);
+    r->Add(MusclePidSpec(), &MakeMusclePid);
+    r->Add(MuscleMlprsSpec(), &MakeMuscleMlprs);
     return r;
   }();
   return *registry;
