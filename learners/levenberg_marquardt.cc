@@ -450,4 +450,95 @@ LmResult TrainLevenbergMarquardt(Mlp* net, const Eigen::Ref<const Eigen::MatrixX
   return Train(net, train, &val, options);
 }
 
+LmResult TrainLevenbergMarquardtResiduals(Eigen::VectorXd* weights,
+                                          const ResidualFunction& residuals,
+                                          const LmOptions& options) {
+  if (weights == nullptr || weights->size() == 0) {
+    throw InvalidArgument("TrainLevenbergMarquardtResiduals needs a non-empty weight vector");
+  }
+  if (!residuals) throw InvalidArgument("TrainLevenbergMarquardtResiduals: no residual function");
+  CheckOptions(options);
+  if (options.validation_fraction != 0.0) {
+    throw InvalidArgument("TrainLevenbergMarquardtResiduals has no validation split; "
+                          "set validation_fraction = 0");
+  }
+  const Eigen::Index p = weights->size();
+  const double d = options.weight_decay;
+  Eigen::VectorXd e, e2, g, dw, trial;
+  Eigen::MatrixXd jac, jtj, damped;
+  residuals(*weights, &e, &jac);
+  const Eigen::Index m = e.size();
+  if (m == 0) throw InvalidArgument("the residual function returned no residuals");
+  if (jac.rows() != m || jac.cols() != p) {
+    throw InvalidArgument("the residual function returned a " + std::to_string(jac.rows()) + " x " +
+                          std::to_string(jac.cols()) + " Jacobian for " + std::to_string(m) +
+                          " residuals and " + std::to_string(p) + " weights");
+  }
+  if (!e.allFinite() || !jac.allFinite()) {
+    throw InvalidArgument("the residuals or their Jacobian are not finite at the initial weights");
+  }
+  LmResult result;
+  result.num_train = static_cast<int>(m);
+  double perf = e.squaredNorm() + d * weights->squaredNorm();
+  double mse = e.squaredNorm() / static_cast<double>(m);
+  double mu = options.mu;
+  Eigen::LLT<Eigen::MatrixXd, Eigen::Lower> llt(p);
+  for (int epoch = 0;; ++epoch) {
+    if (epoch > 0) residuals(*weights, &e, &jac);
+    jtj.noalias() = jac.transpose() * jac;
+    g.noalias() = jac.transpose() * e;
+    if (d > 0.0) g.noalias() += d * *weights;
+    const double grad_norm = g.norm();
+    result.mse.push_back(mse);
+    result.mu.push_back(mu);
+    result.grad_norm.push_back(grad_norm);
+    if (options.on_epoch) {
+      options.on_epoch(epoch, mse, std::numeric_limits<double>::quiet_NaN(), mu, grad_norm);
+    }
+    if (mse <= options.goal) {
+      result.stop_reason = "goal";
+    } else if (epoch >= options.epochs) {
+      result.stop_reason = "epochs";
+    } else if (grad_norm < options.min_grad) {
+      result.stop_reason = "min_grad";
+    } else if (mu > options.mu_max) {
+      result.stop_reason = "mu_max";
+    }
+    if (!result.stop_reason.empty()) break;
+
+    // (JᵀJ + (D + μ)I) Δw = −(Jᵀe + D w), retried with μ·μ_inc until it pays
+    int failed = 0;
+    while (mu <= options.mu_max) {
+      damped = jtj;
+      damped.diagonal().array() += d + mu;
+      llt.compute(damped);
+      if (llt.info() == Eigen::Success) {
+        dw.noalias() = llt.solve(g);
+        trial = *weights - dw;
+        if (trial.allFinite()) {
+          residuals(trial, &e2, nullptr);
+          const double perf2 = e2.allFinite() && e2.size() == m
+                                   ? e2.squaredNorm() + d * trial.squaredNorm()
+                                   : std::numeric_limits<double>::infinity();
+          if (perf2 < perf) {
+            *weights = trial;
+            perf = perf2;
+            mse = e2.squaredNorm() / static_cast<double>(m);
+            mu = std::max(mu * options.mu_dec, kMuMin);
+            break;
+          }
+        }
+      }
+      mu *= options.mu_inc;
+      ++failed;
+    }
+    result.failed_tries.push_back(failed);
+    result.epochs = epoch + 1;
+  }
+  result.best_epoch = result.epochs;
+  result.mse_final = mse;
+  result.val_mse_final = std::numeric_limits<double>::quiet_NaN();
+  return result;
+}
+
 }  // namespace demogym

@@ -108,6 +108,27 @@ LmResult TrainLevenbergMarquardt(Mlp* net, const Eigen::Ref<const Eigen::MatrixX
                                  const Eigen::Ref<const Eigen::MatrixXd>& validation_targets,
                                  const LmOptions& options);
 
+
+// Levenberg–Marquardt on any residual vector e(w) ∈ R^M of flat parameters
+// w ∈ R^P, for models the Mlp path cannot express (recurrent predictors of
+// NNARMAX/NNOE, LNU/QNU; learners/sysid/). Same step, μ schedule, weight
+// decay and stopping checks as above ("goal" compares mse = ‖e‖²/M in the
+// residuals' own units; no validation split, so no "max_fail"):
+//   (JᵀJ + (D + μ)I) Δw = −(Jᵀe + D w),  J = ∂e/∂w (M x P),
+// accepted iff ‖e(w + Δw)‖² + D‖w + Δw‖² < ‖e(w)‖² + D‖w‖².
+// The callback fills *residuals (M) and, when `jacobian` is not null,
+// *jacobian (M x P); it is called with jacobian == nullptr for trial steps.
+using ResidualFunction = std::function<void(const Eigen::VectorXd& weights,
+                                            Eigen::VectorXd* residuals, Eigen::MatrixXd* jacobian)>;
+
+// Trains *weights in place. options.validation_fraction must be 0 and
+// options.num_threads / max_cache_bytes are ignored (the callback owns the
+// work). Throws InvalidArgument for bad options, an empty weight vector or a
+// callback whose output sizes are inconsistent or not finite at the start.
+LmResult TrainLevenbergMarquardtResiduals(Eigen::VectorXd* weights,
+                                          const ResidualFunction& residuals,
+                                          const LmOptions& options);
+
 }  // namespace demogym
 
 #endif  // DEMOGYM_LEARNERS_LEVENBERG_MARQUARDT_H_
