@@ -10,3 +10,4 @@ demogym_target_defaults(demogym_learners)
 target_include_directories(demogym_learners SYSTEM PUBLIC ${HDF5_C_INCLUDE_DIRS})
 target_link_libraries(demogym_learners PUBLIC demogym_teachers demogym_proto nlohmann_json::nlohmann_json
   Eigen3::Eigen Threads::Threads ${HDF5_C_LIBRARIES})
+add_subdirectory(sysid)

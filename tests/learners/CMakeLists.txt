@@ -7,3 +7,4 @@ add_executable(learners_test
 demogym_target_defaults(learners_test)
 target_link_libraries(learners_test PRIVATE demogym_learners GTest::gtest_main)
 gtest_discover_tests(learners_test)
+add_subdirectory(sysid)

@@ -1,0 +1,222 @@
+#include "learners/sysid/model_file.h"
+
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <vector>
+
+#include "envs/common/status.h"
+
+namespace demogym {
+namespace sysid {
+namespace {
+
+using nlohmann::json;
+constexpr const char* kFormat = "demogym-sysid-model";
+constexpr int kVersion = 1;
+
+json Numbers(const Eigen::Ref<const Eigen::VectorXd>& v) {
+  return std::vector<double>(v.data(), v.data() + v.size());
+}
+
+json ScalingJson(const Scaling& s) {
+  return {{"kind", ScalingKindName(s.kind)}, {"offset", Numbers(s.offset)}, {"scale", Numbers(s.scale)}};
+}
+
+class Reader {
+ public:
+  explicit Reader(std::string source) : source_(std::move(source)) {}
+  [[noreturn]] void Fail(const std::string& field, const std::string& what) const {
+    throw InvalidArgument(source_ + ": field '" + field + "' " + what);
+  }
+  const json& Field(const json& obj, const std::string& name, const std::string& path) const {
+    if (!obj.is_object() || !obj.contains(name)) Fail(path, "is missing");
+    return obj[name];
+  }
+  int Int(const json& v, const std::string& path) const {
+    if (!v.is_number_integer()) Fail(path, "must be an integer");
+    return v.get<int>();
+  }
+  std::string String(const json& v, const std::string& path) const {
+    if (!v.is_string()) Fail(path, "must be a string");
+    return v.get<std::string>();
+  }
+  Eigen::VectorXd Vector(const json& v, const std::string& path) const {
+    if (!v.is_array()) Fail(path, "must be an array of numbers");
+    Eigen::VectorXd out(v.size());
+    for (size_t i = 0; i < v.size(); ++i) {
+      if (!v[i].is_number()) Fail(path, "must be an array of numbers");
+      out(i) = v[i].get<double>();
+    }
+    if (!out.allFinite()) Fail(path, "must hold finite numbers");
+    return out;
+  }
+  std::vector<std::string> Strings(const json& v, const std::string& path) const {
+    if (!v.is_array()) Fail(path, "must be an array of strings");
+    std::vector<std::string> out;
+    for (const json& s : v) out.push_back(String(s, path));
+    return out;
+  }
+  Scaling ScalingField(const json& obj, const std::string& name) const {
+    const json& s = Field(obj, name, name);
+    Scaling out;
+    try {
+      out.kind = ParseScalingKind(String(Field(s, "kind", name + ".kind"), name + ".kind"));
+    } catch (const Error& e) {
+      Fail(name + ".kind", e.what());
+    }
+    out.offset = Vector(Field(s, "offset", name + ".offset"), name + ".offset");
+    out.scale = Vector(Field(s, "scale", name + ".scale"), name + ".scale");
+    return out;
+  }
+
+ private:
+  std::string source_;
+};
+
+}  // namespace
+
+json ModelToJson(const SysidModel& model, const json& training) {
+  json j;
+  j["format"] = kFormat;
+  j["version"] = kVersion;
+  j["model"] = ModelName(model.type());
+  j["unit"] = UnitKindName(model.type().unit);
+  j["structure"] = StructureName(model.type().structure);
+  const ModelOrders& o = model.orders();
+  j["orders"] = {{"na", o.na}, {"nb", o.nb}, {"nk", o.nk}, {"nc", o.nc}};
+  j["hidden"] = model.hidden();
+  j["inputs"] = model.input_names;
+  j["outputs"] = model.output_names;
+  j["num_inputs"] = model.num_inputs();
+  j["num_outputs"] = model.num_outputs();
+  j["input_scaling"] = ScalingJson(model.input_scaling());
+  j["output_scaling"] = ScalingJson(model.output_scaling());
+  json nets = json::array();
+  for (const MisoUnit& u : model.units()) {
+    json n = {{"num_regressors", u.num_regressors()}, {"weights", Numbers(u.weights())}};
+    if (u.kind() == UnitKind::kMlp) {
+      n["layer_sizes"] = u.mlp().layer_sizes();
+      std::vector<std::string> act;
+      for (Activation a : u.mlp().activations()) act.push_back(ActivationName(a));
+      n["activations"] = act;
+    }
+    nets.push_back(n);
+  }
+  for (const ElmanNetwork& e : model.elman()) {
+    nets.push_back({{"num_regressors", e.num_regressors()},
+                    {"hidden", e.hidden()},
+                    {"weights", Numbers(e.weights())}});
+  }
+  j["networks"] = nets;
+  j["training"] = training;
+  return j;
+}
+
+SysidModel ModelFromJson(const json& j, const std::string& source, json* training) {
+  const Reader r(source);
+  if (!j.is_object()) throw InvalidArgument(source + " is not a JSON object");
+  if (r.String(r.Field(j, "format", "format"), "format") != kFormat) {
+    r.Fail("format", std::string("must be \"") + kFormat + "\" (is this a policy file?)");
+  }
+  if (r.Int(r.Field(j, "version", "version"), "version") != kVersion) {
+    r.Fail("version", "must be " + std::to_string(kVersion));
+  }
+  ModelType type;
+  try {
+    type.unit = ParseUnitKind(r.String(r.Field(j, "unit", "unit"), "unit"));
+    type.structure = ParseStructure(r.String(r.Field(j, "structure", "structure"), "structure"));
+  } catch (const Error& e) {
+    throw InvalidArgument(source + ": " + e.what());
+  }
+  const json& oj = r.Field(j, "orders", "orders");
+  ModelOrders o;
+  o.na = r.Int(r.Field(oj, "na", "orders.na"), "orders.na");
+  o.nb = r.Int(r.Field(oj, "nb", "orders.nb"), "orders.nb");
+  o.nk = r.Int(r.Field(oj, "nk", "orders.nk"), "orders.nk");
+  o.nc = r.Int(r.Field(oj, "nc", "orders.nc"), "orders.nc");
+  std::vector<int> hidden;
+  const json& hj = r.Field(j, "hidden", "hidden");
+  if (!hj.is_array()) r.Fail("hidden", "must be an array of layer sizes");
+  for (const json& h : hj) hidden.push_back(r.Int(h, "hidden"));
+  const int m = r.Int(r.Field(j, "num_inputs", "num_inputs"), "num_inputs");
+  const int p = r.Int(r.Field(j, "num_outputs", "num_outputs"), "num_outputs");
+  if (m < 0 || p < 1) r.Fail("num_outputs", "must be >= 1 (and num_inputs >= 0)");
+  try {
+    SysidModel model(type, o, m, p, hidden);
+    model.input_names = r.Strings(r.Field(j, "inputs", "inputs"), "inputs");
+    model.output_names = r.Strings(r.Field(j, "outputs", "outputs"), "outputs");
+    model.set_scalings(r.ScalingField(j, "input_scaling"), r.ScalingField(j, "output_scaling"));
+    const json& nets = r.Field(j, "networks", "networks");
+    if (!nets.is_array() || static_cast<int>(nets.size()) != p) {
+      r.Fail("networks", "must list one network per output (" + std::to_string(p) + ")");
+    }
+    for (int i = 0; i < p; ++i) {
+      const std::string path = "networks[" + std::to_string(i) + "].weights";
+      const Eigen::VectorXd w = r.Vector(r.Field(nets[i], "weights", path), path);
+      if (type.unit == UnitKind::kElman) {
+        (*model.mutable_elman())[i].set_weights(w);
+      } else {
+        (*model.mutable_units())[i].set_weights(w);
+      }
+    }
+    if (training != nullptr) *training = j.value("training", json::object());
+    return model;
+  } catch (const Error& e) {
+    const std::string what = e.what();
+    if (what.rfind(source, 0) == 0) throw;
+    throw InvalidArgument(source + ": " + what);
+  }
+}
+
+void SaveModel(const std::string& path, const SysidModel& model, const json& training) {
+  const std::string text = ModelToJson(model, training).dump(2) + "\n";
+  const std::string temp = path + ".tmp." + std::to_string(getpid());
+  FILE* f = std::fopen(temp.c_str(), "wb");
+  if (f == nullptr) {
+    throw InvalidArgument("cannot write model file '" + path + "': " + std::strerror(errno) +
+                          " (does its directory exist and is it writable?)");
+  }
+  const bool written = std::fwrite(text.data(), 1, text.size(), f) == text.size() &&
+                       std::fflush(f) == 0 && fsync(fileno(f)) == 0;
+  const bool closed = std::fclose(f) == 0;
+  if (!written || !closed) {
+    std::remove(temp.c_str());
+    throw InvalidArgument("cannot write model file '" + path + "': " + std::strerror(errno));
+  }
+  if (std::rename(temp.c_str(), path.c_str()) != 0) {
+    const std::string reason = std::strerror(errno);
+    std::remove(temp.c_str());
+    throw InvalidArgument("cannot write model file '" + path + "': " + reason);
+  }
+}
+
+SysidModel LoadModel(const std::string& path, json* training) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (!fs::exists(path, ec)) {
+    throw NotFound("model file '" + path + "' does not exist; fit one with `demogym sysid fit`");
+  }
+  if (fs::is_directory(path, ec)) {
+    throw InvalidArgument("model file '" + path + "' is a directory, not a JSON file");
+  }
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InvalidArgument("cannot read model file '" + path + "'");
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  json j;
+  try {
+    j = json::parse(buffer.str());
+  } catch (const json::parse_error& e) {
+    throw InvalidArgument("model file '" + path + "' is not valid JSON: " + e.what());
+  }
+  return ModelFromJson(j, "model file '" + path + "'", training);
+}
+
+}  // namespace sysid
+}  // namespace demogym
