@@ -459,8 +459,9 @@ LmResult TrainLevenbergMarquardtResiduals(Eigen::VectorXd* weights,
   if (!residuals) throw InvalidArgument("TrainLevenbergMarquardtResiduals: no residual function");
   CheckOptions(options);
   if (options.validation_fraction != 0.0) {
-    throw InvalidArgument("TrainLevenbergMarquardtResiduals has no validation split; "
-                          "set validation_fraction = 0");
+    throw InvalidArgument(
+        "TrainLevenbergMarquardtResiduals has no validation split; "
+        "set validation_fraction = 0");
   }
   const Eigen::Index p = weights->size();
   const double d = options.weight_decay;

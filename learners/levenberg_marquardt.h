@@ -108,7 +108,6 @@ LmResult TrainLevenbergMarquardt(Mlp* net, const Eigen::Ref<const Eigen::MatrixX
                                  const Eigen::Ref<const Eigen::MatrixXd>& validation_targets,
                                  const LmOptions& options);
 
-
 // Levenberg–Marquardt on any residual vector e(w) ∈ R^M of flat parameters
 // w ∈ R^P, for models the Mlp path cannot express (recurrent predictors of
 // NNARMAX/NNOE, LNU/QNU; learners/sysid/). Same step, μ schedule, weight

@@ -70,8 +70,7 @@ double ElmanNetwork::Step(const Eigen::Ref<const Eigen::VectorXd>& phi,
 
 double ElmanNetwork::Gradient(const std::vector<Eigen::MatrixXd>& phis,
                               const std::vector<Eigen::VectorXd>& targets,
-                              const std::vector<int>& first_used,
-                              Eigen::VectorXd* gradient) const {
+                              const std::vector<int>& first_used, Eigen::VectorXd* gradient) const {
   if (phis.size() != targets.size() || phis.size() != first_used.size() || phis.empty()) {
     throw InvalidArgument("Elman gradient: give regressors, targets and first_used per sequence");
   }

@@ -80,8 +80,7 @@ class Runner {
 
   // One-step run: *yhat, residuals *eps (0 before t0) and Elman states
   // (*states)[i] (H x N, zero before t0).
-  void OneStep(Eigen::MatrixXd* yhat, Eigen::MatrixXd* eps,
-               std::vector<Eigen::MatrixXd>* states) {
+  void OneStep(Eigen::MatrixXd* yhat, Eigen::MatrixXd* eps, std::vector<Eigen::MatrixXd>* states) {
     const int n = s_.size();
     *yhat = s_.y;
     eps->setZero(p_, n);
@@ -218,7 +217,8 @@ class RecurrentProblem {
         if (t < start) continue;
         e->segment(r, p) = yh - q.y.col(t);
         if (jac != nullptr) {
-          jac->middleRows(r, p) = gt_.middleCols(static_cast<Eigen::Index>(t - t0) * p, p).transpose();
+          jac->middleRows(r, p) =
+              gt_.middleCols(static_cast<Eigen::Index>(t - t0) * p, p).transpose();
         }
         r += p;
       }
@@ -418,7 +418,8 @@ SysidModel::SysidModel(ModelType type, ModelOrders orders, int num_inputs, int n
       }
       elman_.emplace_back(n, hidden_[0]);
     } else {
-      units_.emplace_back(type_.unit, n, type_.unit == UnitKind::kMlp ? hidden_ : std::vector<int>{});
+      units_.emplace_back(type_.unit, n,
+                          type_.unit == UnitKind::kMlp ? hidden_ : std::vector<int>{});
     }
   }
 }
@@ -525,9 +526,9 @@ SysidModel FitModel(const std::vector<IoSequence>& data, const SysidOptions& opt
   if (options.type.unit == UnitKind::kLnu || options.type.unit == UnitKind::kQnu) hidden.clear();
   SysidModel model(options.type, options.orders, m, p, hidden);
   // zero mean, unit variance (seed 000)
-  model.set_scalings(m > 0 ? FitScaling(ScalingKind::kZScore, Concatenate(data, true))
-                           : Scaling::Identity(0),
-                     FitScaling(ScalingKind::kZScore, Concatenate(data, false)));
+  model.set_scalings(
+      m > 0 ? FitScaling(ScalingKind::kZScore, Concatenate(data, true)) : Scaling::Identity(0),
+      FitScaling(ScalingKind::kZScore, Concatenate(data, false)));
   std::vector<IoSequence> scaled;
   for (const IoSequence& q : data) scaled.push_back(model.Scale(q));
   if (report != nullptr) {

@@ -92,7 +92,7 @@ class SysidModel {
   const Scaling& output_scaling() const { return output_scaling_; }
   void set_scalings(Scaling input, Scaling output);
 
-  std::vector<std::string> input_names;   // optional, for the model file
+  std::vector<std::string> input_names;  // optional, for the model file
   std::vector<std::string> output_names;
 
   // Predictions in raw units (n_y x N) for one sequence; columns t < t0 are
@@ -139,7 +139,7 @@ struct SysidOptions {
   int skip = 0;                   // first samples of every sequence out of the criterion
   uint64_t seed = 0;              // initial weights of output i use seed + i
   bool truncated_jacobian = false;
-  double goal = 0.0;      // MSE goal in scaled units (LM and traingdx)
+  double goal = 0.0;       // MSE goal in scaled units (LM and traingdx)
   double min_grad = 1e-7;  // LM
   GdxOptions gdx;          // Elman; its epochs and goal are taken from above
   // Progress: stage ("arx y0", "recurrent", "elman y1", ...), epoch, mse.

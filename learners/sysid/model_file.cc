@@ -25,7 +25,9 @@ json Numbers(const Eigen::Ref<const Eigen::VectorXd>& v) {
 }
 
 json ScalingJson(const Scaling& s) {
-  return {{"kind", ScalingKindName(s.kind)}, {"offset", Numbers(s.offset)}, {"scale", Numbers(s.scale)}};
+  return {{"kind", ScalingKindName(s.kind)},
+          {"offset", Numbers(s.offset)},
+          {"scale", Numbers(s.scale)}};
 }
 
 class Reader {

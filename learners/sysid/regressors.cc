@@ -57,11 +57,10 @@ void ValidateSequences(const std::vector<IoSequence>& sequences, const ModelOrde
     }
     if (q.size() <= t0) {
       throw InvalidArgument(name + " has " + std::to_string(q.size()) +
-                            " samples but the lags (na = " + std::to_string(orders.na) +
-                            ", nb = " + std::to_string(orders.nb) + ", nk = " +
-                            std::to_string(orders.nk) + ", nc = " + std::to_string(orders.nc) +
-                            ") need more than " + std::to_string(t0) +
-                            "; use smaller lags or longer data");
+                            " samples but the lags (na = " + std::to_string(orders.na) + ", nb = " +
+                            std::to_string(orders.nb) + ", nk = " + std::to_string(orders.nk) +
+                            ", nc = " + std::to_string(orders.nc) + ") need more than " +
+                            std::to_string(t0) + "; use smaller lags or longer data");
     }
     if (skip >= q.size()) {
       throw InvalidArgument("skip = " + std::to_string(skip) + " leaves no sample of " + name +

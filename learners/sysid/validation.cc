@@ -25,8 +25,7 @@ double Correlation(const Eigen::VectorXd& a, const Eigen::VectorXd& b, int tau, 
 }
 
 CorrelationTest Run(const std::string& name, int input, const Eigen::VectorXd& a,
-                    const Eigen::VectorXd& b, int lag_lo, int lag_hi, double band,
-                    int shift = 0) {
+                    const Eigen::VectorXd& b, int lag_lo, int lag_hi, double band, int shift = 0) {
   CorrelationTest test;
   test.name = name;
   test.input = input;
@@ -113,8 +112,9 @@ CorrelationReport CorrelationTests(const Eigen::Ref<const Eigen::VectorXd>& resi
     throw InvalidArgument("max_outside_fraction must be in [0, 1)");
   }
   if (n <= lag + 1) {
-    throw InvalidArgument("correlation tests over " + std::to_string(lag) + " lags need more than " +
-                          std::to_string(lag + 1) + " residuals, got " + std::to_string(n));
+    throw InvalidArgument("correlation tests over " + std::to_string(lag) +
+                          " lags need more than " + std::to_string(lag + 1) + " residuals, got " +
+                          std::to_string(n));
   }
   if (inputs.cols() != n) {
     throw InvalidArgument("the inputs have " + std::to_string(inputs.cols()) +

@@ -26,9 +26,9 @@ SysidOptions Options(const std::string& model, int na, int nb, int nc = 0,
 
 TEST(ValidationTest, OneStepIsKStepWithKOne) {
   const IoSequence est = Armax(500, 1, 0.5, 0.3), val = Armax(200, 2, 0.5, 0.3);
-  for (const SysidOptions& o :
-       {Options("nnarx", 2, 2, 0, {3}), Options("nnarmax", 2, 2, 1, {3}), Options("nnarmax", 2, 2, 1),
-        Options("elman", 2, 2, 0, {3}), Options("qnu", 1, 1), Options("lnu-oe", 2, 2)}) {
+  for (const SysidOptions& o : {Options("nnarx", 2, 2, 0, {3}), Options("nnarmax", 2, 2, 1, {3}),
+                                Options("nnarmax", 2, 2, 1), Options("elman", 2, 2, 0, {3}),
+                                Options("qnu", 1, 1), Options("lnu-oe", 2, 2)}) {
     const SysidModel m = FitModel({est}, o);
     const Eigen::MatrixXd one = PredictOneStep(m, val);
     const Eigen::MatrixXd k1 = PredictKStep(m, val, 1);
@@ -37,8 +37,7 @@ TEST(ValidationTest, OneStepIsKStepWithKOne) {
     EXPECT_LT((PredictKStep(m, val, val.size()) - Simulate(m, val)).cwiseAbs().maxCoeff(), 1e-12)
         << ModelName(o.type);
     // initial conditions are the measurements
-    EXPECT_EQ(one.leftCols(m.orders().first_sample()),
-              val.y.leftCols(m.orders().first_sample()));
+    EXPECT_EQ(one.leftCols(m.orders().first_sample()), val.y.leftCols(m.orders().first_sample()));
     // a 10-step prediction is worse than the one-step one on noisy data. Not
     // checked for the MLP NNARMAX: on this validation record its residual
     // recursion ε(t) = y(t) − g(φ, ε(t−1)) locks onto a second fixed point
@@ -70,8 +69,8 @@ TEST(ValidationTest, MetricsAgainstHandValues) {
   EXPECT_DOUBLE_EQ(m.r2(0), 1.0 - 1.0 / 5.0);  // Σ(y − ȳ)² = 5
   EXPECT_DOUBLE_EQ(m.sse(1), 0.5);
   EXPECT_DOUBLE_EQ(m.r2(1), 1.0 - 0.5 / 1.0);
-  EXPECT_TRUE(std::isnan(ComputeMetrics(Eigen::MatrixXd::Ones(1, 3), yh.topRows(1).leftCols(3))
-                             .r2(0)));
+  EXPECT_TRUE(
+      std::isnan(ComputeMetrics(Eigen::MatrixXd::Ones(1, 3), yh.topRows(1).leftCols(3)).r2(0)));
   EXPECT_THROW(ComputeMetrics(y, yh.leftCols(3)), Error);
 }
 
