@@ -132,6 +132,7 @@ int RunCollect(const std::vector<std::string>& argv);
 int RunEvaluate(const std::vector<std::string>& argv);
 int RunTrain(const std::vector<std::string>& argv);
 int RunExperimentCommand(const std::vector<std::string>& argv);
+int RunSysid(const std::vector<std::string>& argv);
 
 // Env options from --option name=value and the noise shortcuts
 // (--sensor-noise-deg, --actuator-noise-power, --actuator-noise-hold);
@@ -146,6 +147,7 @@ extern const char kCollectUsage[];
 extern const char kEvaluateUsage[];
 extern const char kTrainUsage[];
 extern const char kExperimentUsage[];
+extern const char kSysidUsage[];
 
 }  // namespace cli
 }  // namespace demogym

@@ -97,6 +97,8 @@ const std::vector<Command>& Commands() {
        RunEvaluate},
       {"experiment", "a seed experiment: collect, train, evaluate", kExperimentUsage,
        RunExperimentCommand},
+      {"sysid", "identification: fit and validate NNARX/NNARMAX/NNOE/LNU/QNU/Elman", kSysidUsage,
+       RunSysid},
       {"bench", "benchmarks as ratios against same-run baselines", kBenchUsage, RunBench},
   };
   return *commands;
