@@ -356,5 +356,36 @@ TEST(LevenbergMarquardtTest, DISABLED_Timing50kSamples500Epochs) {
               r.epochs, tries, s, r.mse_final, r.stop_reason.c_str());
 }
 
+// The residual interface: y = a·exp(b·t) fitted from (1, 0) to (2, −0.5).
+TEST(LevenbergMarquardtResidualsTest, FitsANonlinearCurveAndChecksSizes) {
+  Eigen::VectorXd t = Eigen::VectorXd::LinSpaced(20, 0.0, 2.0);
+  const Eigen::VectorXd y = 2.0 * (-0.5 * t.array()).exp();
+  auto residuals = [&](const Eigen::VectorXd& w, Eigen::VectorXd* e, Eigen::MatrixXd* j) {
+    const Eigen::ArrayXd ex = (w(1) * t.array()).exp();
+    *e = w(0) * ex.matrix() - y;
+    if (j != nullptr) {
+      j->resize(t.size(), 2);
+      j->col(0) = ex.matrix();
+      j->col(1) = (w(0) * t.array() * ex).matrix();
+    }
+  };
+  Eigen::VectorXd w(2);
+  w << 1.0, 0.0;
+  LmOptions o;
+  o.epochs = 100;
+  const LmResult r = TrainLevenbergMarquardtResiduals(&w, residuals, o);
+  EXPECT_NEAR(w(0), 2.0, 1e-9);
+  EXPECT_NEAR(w(1), -0.5, 1e-9);
+  EXPECT_EQ(r.stop_reason, "min_grad");
+  for (size_t e = 1; e < r.mse.size(); ++e) EXPECT_LE(r.mse[e], r.mse[e - 1]);
+  auto bad = [](const Eigen::VectorXd&, Eigen::VectorXd* e, Eigen::MatrixXd* j) {
+    *e = Eigen::VectorXd::Zero(3);
+    if (j != nullptr) *j = Eigen::MatrixXd::Zero(3, 5);
+  };
+  EXPECT_THROW(TrainLevenbergMarquardtResiduals(&w, bad, o), Error);
+  o.validation_fraction = 0.2;
+  EXPECT_THROW(TrainLevenbergMarquardtResiduals(&w, residuals, o), Error);
+}
+
 }  // namespace
 }  // namespace demogym
