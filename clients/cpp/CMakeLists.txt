@@ -5,6 +5,11 @@ add_library(demogym_client STATIC client.cc demonstrations.cc experiments.cc)
 demogym_target_defaults(demogym_client)
 target_link_libraries(demogym_client PUBLIC demogym_wire demogym_learners cppzmq)
 
+# the identification experiments of issue 8 (`demogym experiment sysid-...`)
+add_library(demogym_sysid_experiments STATIC sysid_experiments.cc)
+demogym_target_defaults(demogym_sysid_experiments)
+target_link_libraries(demogym_sysid_experiments PUBLIC demogym_client demogym_sysid)
+
 add_executable(demogym
   cli/main.cc
   cli/args.cc
@@ -14,8 +19,9 @@ add_executable(demogym
   cli/cmd_bench.cc
   cli/cmd_collect.cc
   cli/cmd_train.cc
-  cli/cmd_sysid.cc)
+  cli/cmd_sysid.cc
+  cli/cmd_sysid_experiment.cc)
 demogym_target_defaults(demogym)
 target_link_libraries(demogym PRIVATE
-  demogym_client demogym_server demogym_bench demogym_learners demogym_sysid
-  nlohmann_json::nlohmann_json)
+  demogym_client demogym_sysid_experiments demogym_server demogym_bench demogym_learners
+  demogym_sysid nlohmann_json::nlohmann_json)

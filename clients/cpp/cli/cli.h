@@ -9,6 +9,7 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <ostream>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -133,6 +134,14 @@ int RunEvaluate(const std::vector<std::string>& argv);
 int RunTrain(const std::vector<std::string>& argv);
 int RunExperimentCommand(const std::vector<std::string>& argv);
 int RunSysid(const std::vector<std::string>& argv);
+
+// The identification experiments inside `demogym experiment`
+// (cmd_sysid_experiment.cc): their extra flags, the name test, the --list
+// lines and the run on arguments parsed with those flags.
+std::vector<FlagSpec> SysidExperimentFlags();
+bool IsSysidExperiment(const std::string& name);
+void ListSysidExperiments(std::ostream& out);
+int RunSysidExperimentCommand(const Args& args);
 
 // Env options from --option name=value and the noise shortcuts
 // (--sensor-noise-deg, --actuator-noise-power, --actuator-noise-hold);

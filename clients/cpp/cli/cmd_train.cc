@@ -103,7 +103,7 @@ int RunTrain(const std::vector<std::string>& argv) {
 }
 
 const char kExperimentUsage[] =
-    "usage: demogym experiment NAME [--out DIR] [--seed S] [--epochs E] [--json]\n"
+    "usage: demogym experiment NAME [--out DIR] [--seed S] [--epochs E] [--quick] [--json]\n"
     "       demogym experiment --list\n"
     "\n"
     "Runs a seed experiment end to end: collect the demonstrations, train by\n"
@@ -111,12 +111,17 @@ const char kExperimentUsage[] =
     "table row beside the seed's result. Writes DIR/dataset, DIR/policy.json and\n"
     "DIR/results.json (default DIR: out/NAME). Experiments: cartpole-t1-e1,\n"
     "cartpole-t1-e2, cartpole-t1-e3, cartpole-t2-fixed5, cartpole-t2-rand5,\n"
-    "cartpole-t2-rand10 (SPEC §8), furuta-bc (issue 6); --list describes them.\n";
+    "cartpole-t2-rand10 (SPEC §8), furuta-bc (issue 6); --list describes them.\n"
+    "Identification (issue 8): sysid-furuta-nnarmax, sysid-muscle, sysid-mlp-vs-elman\n"
+    "collect identification data, fit and validate the seeds' models and write\n"
+    "DIR/dataset, DIR/<model>.json, DIR/predictions.json, DIR/results.json\n"
+    "(--quick: the tests' short version).\n";
 
 int RunExperimentCommand(const std::vector<std::string>& argv) {
   std::vector<FlagSpec> flags = CommonFlags();
   for (const char* name : {"out", "seed", "epochs"}) flags.push_back({name, true, false});
   flags.push_back({"list", false, false});
+  for (const FlagSpec& f : SysidExperimentFlags()) flags.push_back(f);
   const Args args(argv, flags);
   if (args.Has("list")) {
     for (const ExperimentSpec& s : SeedExperiments()) {
@@ -126,9 +131,12 @@ int RunExperimentCommand(const std::vector<std::string>& argv) {
                 << ": " << (s.seed_result.empty() ? "-" : s.seed_result)
                 << (s.target_result.empty() ? "" : ", target " + s.target_result) << "\n";
     }
+    ListSysidExperiments(std::cout);
     return 0;
   }
   if (args.positional().size() != 1) throw UsageError("experiment takes one NAME (or --list)");
+  if (IsSysidExperiment(args.positional()[0])) return RunSysidExperimentCommand(args);
+  if (args.Has("quick")) throw UsageError("--quick is for the sysid-* experiments");
   const ExperimentSpec& spec = FindExperiment(args.positional()[0]);
   ExperimentOverrides overrides;
   overrides.seed = args.GetUint64("seed", 0);
