@@ -2,6 +2,7 @@
 find_package(nlohmann_json 3 REQUIRED)
 
 add_executable(client_test client_test.cc cli_test.cc cli_collect_test.cc cli_sysid_test.cc
+  cli_sysid_experiment_test.cc
   demonstrations_test.cc)
 demogym_target_defaults(client_test)
 target_link_libraries(client_test PRIVATE

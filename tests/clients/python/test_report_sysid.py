@@ -1,0 +1,49 @@
+#!/usr/bin/python3
+"""demogym.report renders the pictures of an identification run (issue 8)."""
+import json
+import pathlib
+import struct
+import subprocess
+
+import pytest
+
+from demogym import report
+
+
+def png_size(path: pathlib.Path):
+    data = path.read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n", f"{path} is not a PNG"
+    width, height = struct.unpack(">II", data[16:24])
+    return width, height, len(data)
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory, bin_dir) -> pathlib.Path:
+    out = tmp_path_factory.mktemp("run") / "sysid-mlp-vs-elman"
+    subprocess.run([str(bin_dir / "demogym"), "experiment", "sysid-mlp-vs-elman", "--quick",
+                    "--out", str(out)], check=True, capture_output=True, timeout=120)
+    return out
+
+
+def test_every_sysid_picture_is_rendered(run_dir: pathlib.Path) -> None:
+    results = json.loads((run_dir / "results.json").read_text())
+    paths = report.render(run_dir)
+    names = {p.name for p in paths}
+    expected = set(report.sysid_figure_names(results))
+    assert names == expected | {"index.md"}
+    assert {"predictions_mlp.png", "predictions_elman.png", "kstep.png",
+            "correlation_mlp.png", "correlation_elman.png"} == expected
+    for name in expected:
+        width, height, size = png_size(run_dir / name)
+        assert width >= 700 and height >= 300, name
+        assert size > 10_000, f"{name} looks empty ({size} bytes)"
+    index = (run_dir / "index.md").read_text()
+    assert "| MLP | correlation test | Unbiased |" in index
+    for name in expected:
+        assert f"]({name})" in index
+
+
+def test_report_main_prints_the_paths(run_dir: pathlib.Path, capsys) -> None:
+    assert report.main([str(run_dir)]) == 0
+    printed = capsys.readouterr().out.split()
+    assert str(run_dir / "kstep.png") in printed
