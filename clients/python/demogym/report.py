@@ -16,6 +16,10 @@ policy.json, results.json). Renders, as PNG (matplotlib, Agg):
 - training_mse.png: the training MSE per epoch with the goal.
 - forces.png: demonstrated vs approximated actuator force (fig. 5.5).
 - index.md: the results row and links to the pictures.
+
+Identification runs (`demogym experiment sysid-...`, results.json "kind":
+"sysid") get predictions_<model>.png, kstep.png and correlation_<model>.png
+instead (render_sysid below).
 """
 from __future__ import annotations
 
