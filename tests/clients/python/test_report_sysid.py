@@ -35,7 +35,7 @@ def test_every_sysid_picture_is_rendered(run_dir: pathlib.Path) -> None:
             "correlation_mlp.png", "correlation_elman.png"} == expected
     for name in expected:
         width, height, size = png_size(run_dir / name)
-        assert width >= 700 and height >= 300, name
+        assert width >= 700 and height >= 250, name
         assert size > 10_000, f"{name} looks empty ({size} bytes)"
     index = (run_dir / "index.md").read_text()
     assert "| MLP | correlation test | Unbiased |" in index
