@@ -13,6 +13,7 @@ import pytest
 REPO = pathlib.Path(__file__).resolve().parents[3]
 BIN = pathlib.Path(os.environ.get("DEMOGYM_BIN_DIR", REPO / "build" / "bin"))
 sys.path.insert(0, str(REPO / "clients" / "python"))
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))  # outcomes.py
 # the embedded server of the tests is the one under test
 os.environ.setdefault("DEMOGYM_SERVER", str(BIN / "demogym-server"))
 

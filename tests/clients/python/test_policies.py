@@ -8,10 +8,10 @@ import pytest
 
 import demogym
 from demogym.policies import Scaling
+from outcomes import assert_same_outcomes
 
 ENV = "CartPoleSwingUp-v0"
 NAMES = ["x", "x_dot", "theta", "theta_dot"]
-EXACT = ("index", "seed", "initial_state", "success", "terminated", "steps")
 
 
 @pytest.fixture(scope="module")
@@ -37,16 +37,6 @@ def random_policy(seed=1):
         Scaling("zscore", rng.normal(size=4), rng.uniform(0.5, 2.0, size=4)),
         Scaling("mapminmax", np.array([0.3]), np.array([0.2])), ENV,
         ["sin(theta)", "cos(theta)", "theta_dot", "x_dot"], ["force"])
-
-
-def assert_same_outcomes(a, b, tol=1e-9):
-    assert a["episodes"] == b["episodes"] and a["successes"] == b["successes"]
-    assert a["success_rate"] == pytest.approx(b["success_rate"])
-    for x, y in zip(a["per_episode"], b["per_episode"], strict=True):
-        for key in EXACT:
-            assert x[key] == y[key], (x["index"], key)
-        assert x["total_reward"] == pytest.approx(y["total_reward"], rel=tol, abs=tol)
-        assert np.allclose(x["final_window_mean"], y["final_window_mean"], rtol=tol, atol=tol)
 
 
 def test_outputs_equal_the_cpp_network(endpoint):
