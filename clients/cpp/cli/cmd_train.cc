@@ -111,7 +111,8 @@ const char kExperimentUsage[] =
     "table row beside the seed's result. Writes DIR/dataset, DIR/policy.json and\n"
     "DIR/results.json (default DIR: out/NAME). Experiments: cartpole-t1-e1,\n"
     "cartpole-t1-e2, cartpole-t1-e3, cartpole-t2-fixed5, cartpole-t2-rand5,\n"
-    "cartpole-t2-rand10 (SPEC §8), furuta-bc (issue 6); --list describes them.\n";
+    "cartpole-t2-rand10 (SPEC §8), furuta-bc (issue 6), muscle-bc (issue 7);\n"
+    "--list describes them.\n";
 
 int RunExperimentCommand(const std::vector<std::string>& argv) {
   std::vector<FlagSpec> flags = CommonFlags();
