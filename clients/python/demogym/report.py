@@ -16,6 +16,12 @@ policy.json, results.json). Renders, as PNG (matplotlib, Agg):
 - training_mse.png: the training MSE per epoch with the goal.
 - forces.png: demonstrated vs approximated actuator force (fig. 5.5).
 - index.md: the results row and links to the pictures.
+
+MuscleArmReach-v0 has its own set (the cart-pole maps and polar plot assume
+a pendulum angle): see the "Muscle arm" block below. RUN_DIR may also be a
+dataset directory (`demogym collect MuscleArmReach-v0 --teacher muscle-mlprs
+--episodes 1 --out DIR`): then the report draws the PWM signature of its
+first episode (pwm_signature.png: u, p1, p2 and theta against time).
 """
 from __future__ import annotations
 
@@ -174,6 +180,8 @@ def plot_forces(path: pathlib.Path, obs: np.ndarray, applied: np.ndarray, policy
 def render(run_dir: pathlib.Path, endpoint: Optional[str] = None) -> List[pathlib.Path]:
     """Renders every picture of RUN_DIR and its index.md; returns the paths."""
     results = json.loads((run_dir / "results.json").read_text())
+    if results.get("env_id") in MUSCLE_ENVS:
+        return render_muscle(run_dir, results, endpoint)
     dataset = load_dataset(run_dir / "dataset")
     policy = MlpPolicy.load(run_dir / "policy.json").bind(dataset.observation_names)
     provenance = dataset.metadata.get("demogym", {})
@@ -222,12 +230,323 @@ def render(run_dir: pathlib.Path, endpoint: Optional[str] = None) -> List[pathli
     return paths + [run_dir / "index.md"]
 
 
+# ---------------------------------------------------------------- Muscle arm (issue 7)
+# MuscleArmReach-v0: state [theta, theta_dot, p1, p2, theta_ref] (rad, rad/s,
+# bar gauge, bar gauge, rad), one PWM input u in [-1, 1]. The cart-pole maps
+# and the polar plot above assume a pendulum angle, so a muscle run gets its
+# own pictures; a muscle dataset (no results.json) gets the PWM signature.
+
+MUSCLE_ENVS = {"MuscleArmReach-v0"}
+MUSCLE_FIGURES = {  # name: (width, height) in inches, as FIGURES
+    "io_maps.png": (12, 5),
+    "execution.png": (12, 5),
+    "success_targets.png": (8, 4),
+    "training_mse.png": (7, 4),
+    "controls.png": (10, 4),
+    "pwm_signature.png": (10, 8),
+}
+PWM_FIGURES = {"pwm_signature.png": (10, 8)}
+MUSCLE_ERROR_RANGE_DEG = 60.0  # e = theta_ref - theta shown in the maps
+MUSCLE_RATE_RANGE = 2.0  # rad/s shown in the maps
+
+
+def _corr(a: np.ndarray, b: np.ndarray) -> float:
+    a = np.asarray(a, dtype=float) - np.mean(a)
+    b = np.asarray(b, dtype=float) - np.mean(b)
+    den = math.sqrt(float(np.dot(a, a)) * float(np.dot(b, b)))
+    return float(np.dot(a, b) / den) if den > 0 else float("nan")
+
+
+def pwm_statistics(u: np.ndarray, obs: np.ndarray) -> Dict[str, float]:
+    """How far theta follows u, seed 003's PWM signature in numbers: the
+    correlation of theta with u at the same sample, the best correlation of
+    theta with u k samples earlier and that k, and the correlation of theta
+    with the pressure difference p1 - p2 (which the PWM integrates from u).
+    u: (T,) applied inputs, obs: (T+1, 5); theta(t + 1) answers u(t)."""
+    u = np.asarray(u, dtype=float).reshape(-1)
+    theta, dp = obs[1:, 0], obs[1:, 2] - obs[1:, 3]
+    lags = range(0, max(1, min(30, len(u) // 3)))
+    by_lag = [_corr(theta[k:], u[:len(u) - k]) for k in lags]
+    best = int(np.nanargmax(np.abs(by_lag))) if by_lag else 0
+    return {"corr_theta_u": _corr(theta, u), "corr_theta_u_best": by_lag[best] if by_lag else 0,
+            "best_lag_steps": float(best), "corr_theta_dp": _corr(theta, dp)}
+
+
+def plot_pwm_signature(path: pathlib.Path, obs: np.ndarray, u: np.ndarray, dt: float,
+                       title: str, show_target: bool = True) -> Dict[str, float]:
+    """u, p1, p2 and theta (with theta_ref) of one run against time, stacked
+    (seed 003 figs. 11/13: the output lags and does not follow the input in
+    proportion). obs (T+1, 5) as the env's observation, u (T,) applied.
+    show_target draws theta_ref (not for an open-loop excitation). Returns
+    pwm_statistics, which the title quotes."""
+    u = np.asarray(u, dtype=float).reshape(-1)
+    t = np.arange(obs.shape[0]) * dt
+    stats = pwm_statistics(u, obs)
+    fig, axes = plt.subplots(3, 1, figsize=PWM_FIGURES[path.name], dpi=DPI, sharex=True)
+    axes[0].step(t[:-1], u, where="post", lw=0.9, color="k")
+    axes[0].set_ylim(-1.1, 1.1)
+    axes[0].set_ylabel("u (PWM duty)")
+    axes[0].set_title(f"{title}\ncorr(θ, u) = {stats['corr_theta_u']:.2f}, best over lags "
+                      f"{stats['corr_theta_u_best']:.2f} at {stats['best_lag_steps'] * dt:.1f} s; "
+                      f"corr(θ, p1 − p2) = {stats['corr_theta_dp']:.2f}", fontsize=10)
+    axes[1].plot(t, obs[:, 2], lw=0.9, label="p1 (muscle 1, θ ↑)")
+    axes[1].plot(t, obs[:, 3], lw=0.9, label="p2 (muscle 2, θ ↓)")
+    axes[1].set_ylabel("pressure [bar gauge]")
+    axes[1].legend(loc="upper right", fontsize=8)
+    axes[2].plot(t, np.degrees(obs[:, 0]), lw=0.9, label="θ")
+    if show_target:
+        axes[2].plot(t, np.degrees(obs[:, 4]), lw=0.8, ls="--", color="gray", label="θ_ref")
+    axes[2].set_ylabel("angle [deg]")
+    axes[2].set_xlabel("time [s]")
+    axes[2].legend(loc="upper right", fontsize=8)
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=DPI)
+    plt.close(fig)
+    return stats
+
+
+def render_dataset(data_dir: pathlib.Path) -> List[pathlib.Path]:
+    """A muscle dataset directory (demogym collect --out DIR): the PWM
+    signature of its first episode and an index.md. Raises ValueError for a
+    dataset of another env."""
+    dataset = load_dataset(data_dir)
+    provenance = dataset.metadata.get("demogym", {})
+    env_id = provenance.get("env_id") or dataset.env_id
+    if env_id not in MUSCLE_ENVS:
+        raise ValueError(f"{data_dir}: a dataset of {env_id}; the report draws datasets of "
+                         f"{', '.join(sorted(MUSCLE_ENVS))} only (experiments: results.json)")
+    dt = float(provenance.get("dt", 0.1))
+    first = dataset.episodes[0]
+    teacher = provenance.get("teacher", "?")
+    noise = provenance.get("env_options", {}).get("sensor_noise_deg", 0)
+    path = data_dir / "pwm_signature.png"
+    stats = plot_pwm_signature(path, first.observations, first.actions[:, 0], dt,
+                               f"{env_id}, {teacher}, episode 0 (seed {first.seed}), "
+                               f"sensor noise {noise}°", show_target=teacher != "muscle-mlprs")
+    caption = "PWM signature: u, p1, p2 and θ against time (seed 003 figs. 11/13)"
+    lines = [f"# {dataset.dataset_id}", "",
+             f"{dataset.total_episodes} episode(s), {dataset.total_steps} steps, teacher "
+             f"{teacher}; episode 0: corr(θ, u) = {stats['corr_theta_u']:.3f}, best over lags "
+             f"{stats['corr_theta_u_best']:.3f} at {stats['best_lag_steps'] * dt:.1f} s, "
+             f"corr(θ, p1 − p2) = {stats['corr_theta_dp']:.3f}.", "",
+             f"## {caption}", "", f"![{caption}]({path.name})", ""]
+    (data_dir / "index.md").write_text("\n".join(lines))
+    return [path, data_dir / "index.md"]
+
+
+def muscle_teacher_actions(client: Client, env_id: str, teacher: str,
+                           states: np.ndarray) -> np.ndarray:
+    """The teacher's action at each state right after a reset (its internal
+    state fresh: muscle-pid's integral is 0), from the server, no noise."""
+    out: List[float] = []
+    chunk = 2048  # within the server's default --max-batch
+    for first in range(0, len(states), chunk):
+        part = states[first:first + chunk]
+        make = pb.Make(env_id=env_id, num_envs=len(part), seed=0, label_with_teacher=teacher)
+        handle = client.call("make", make).handle
+        try:
+            reset = pb.Reset(handle=handle)
+            for s in part:
+                reset.initial_states.add().values.extend([float(x) for x in s])
+            reply = client.call("reset", reset)
+            out += [info.teacher_action[0] for info in reply.infos]
+        finally:
+            client.call("close", pb.Close(handle=handle))
+    return np.array(out)
+
+
+def _muscle_map_states(errors: np.ndarray, rates: np.ndarray, p0: float) -> np.ndarray:
+    """States [theta, theta_dot, p0, p0, 0] with theta = -e (theta_ref = 0)."""
+    ee, ww = np.meshgrid(errors, rates)
+    n = ee.size
+    return np.stack([-ee.ravel(), ww.ravel(), np.full(n, p0), np.full(n, p0), np.zeros(n)],
+                    axis=1)
+
+
+def plot_muscle_maps(path: pathlib.Path, errors: np.ndarray, rates: np.ndarray,
+                     teacher: np.ndarray, network: np.ndarray, demos: Sequence[np.ndarray],
+                     p0: float) -> None:
+    fig, axes = plt.subplots(1, 2, figsize=MUSCLE_FIGURES[path.name], dpi=DPI, sharey=True)
+    for ax, values, title in ((axes[0], teacher, "teacher (integral 0)"),
+                              (axes[1], network, "network")):
+        mesh = ax.pcolormesh(np.degrees(errors), rates, np.clip(values, -1, 1), cmap="coolwarm",
+                             vmin=-1, vmax=1, shading="auto")
+        ax.contour(np.degrees(errors), rates, values, levels=[0.0], colors="k", linewidths=0.8)
+        for obs in demos:
+            ax.plot(np.degrees(obs[:, 4] - obs[:, 0]), obs[:, 1], ".", ms=0.8, color="k",
+                    alpha=0.4)
+        ax.set_xlim(-MUSCLE_ERROR_RANGE_DEG, MUSCLE_ERROR_RANGE_DEG)
+        ax.set_ylim(-MUSCLE_RATE_RANGE, MUSCLE_RATE_RANGE)
+        ax.set_xlabel("error θ_ref − θ [deg]")
+        ax.set_title(f"u of the {title}, θ_ref = 0, p1 = p2 = {p0:g} bar", fontsize=10)
+    axes[0].set_ylabel("angular velocity θ̇ [rad/s]")
+    fig.colorbar(mesh, ax=axes, label="u (PWM duty); black: u = 0")
+    fig.savefig(path, dpi=DPI)
+    plt.close(fig)
+
+
+def plot_muscle_execution(path: pathlib.Path, episodes: List[Dict[str, Any]], dt: float,
+                          window_s: float) -> None:
+    fig, axes = plt.subplots(1, 2, figsize=MUSCLE_FIGURES[path.name], dpi=DPI)
+    for e in episodes:
+        states = e["trajectory"].states
+        t = np.arange(states.shape[0]) * dt
+        color = "tab:green" if e["success"] else "tab:red"
+        axes[0].plot(t, np.degrees(states[:, 0]), lw=0.6, color=color, alpha=0.7)
+        axes[1].plot(t, np.degrees(states[:, 0] - states[:, 4]), lw=0.6, color=color, alpha=0.7)
+    end = max((e["trajectory"].states.shape[0] - 1) * dt for e in episodes) if episodes else 0
+    for ax in axes:
+        ax.axvspan(max(0.0, end - window_s), end, color="gray", alpha=0.15, lw=0)
+        ax.set_xlabel("time [s]")
+        ax.grid(alpha=0.3)
+    axes[0].set_ylabel("θ [deg]")
+    axes[1].set_ylabel("θ − θ_ref [deg]")
+    axes[1].set_ylim(-5, 5)
+    axes[1].axhline(1, color="k", ls="--", lw=0.6)
+    axes[1].axhline(-1, color="k", ls="--", lw=0.6)
+    ok = sum(e["success"] for e in episodes)
+    axes[0].set_title(f"execution on the {len(episodes)} grid targets: {ok}/{len(episodes)} "
+                      "successful (green)", fontsize=10)
+    axes[1].set_title("error (±1°; shaded: the success window)", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=DPI)
+    plt.close(fig)
+
+
+def plot_success_targets(path: pathlib.Path, episodes: List[Dict[str, Any]]) -> None:
+    """|mean(theta - theta_ref)| over the final window by target, coloured by success."""
+    fig, ax = plt.subplots(figsize=MUSCLE_FIGURES[path.name], dpi=DPI)
+    targets = [math.degrees(e["initial_state"][4]) for e in episodes]
+    errors = [abs(math.degrees(e["final_window_mean"][0] - e["final_window_mean"][4]))
+              for e in episodes]
+    width = 0.8 * (max(targets) - min(targets)) / max(1, len(targets) - 1) if targets else 1
+    ax.bar(targets, np.minimum(errors, 5.0), width=width,
+           color=["tab:green" if e["success"] else "tab:red" for e in episodes])
+    ax.axhline(1.0, color="k", ls="--", lw=0.8, label="success bound 1°")
+    ax.set_ylim(0, 5)
+    ax.set_xlabel("target θ_ref [deg]")
+    ax.set_ylabel("|mean(θ − θ_ref)| final 2 s [deg]")
+    ax.set_title("success by target (green: success; bars clipped at 5°)", fontsize=10)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=DPI)
+    plt.close(fig)
+
+
+def plot_controls(path: pathlib.Path, episode: Any, policy: MlpPolicy, dt: float) -> None:
+    obs = episode.observations
+    approx = np.asarray(policy.act(obs[:-1]))[:, 0]
+    t = np.arange(episode.steps) * dt
+    fig, ax = plt.subplots(figsize=MUSCLE_FIGURES[path.name], dpi=DPI)
+    ax.step(t, episode.actions[:, 0], where="post", lw=0.8, label="applied u (teacher + "
+            "disturbance)")
+    ax.step(t, episode.teacher_actions[:-1, 0], where="post", lw=0.8, label="teacher u")
+    ax.step(t, approx, where="post", lw=0.8, label="network")
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("u (PWM duty)")
+    ax.set_title("control of demonstration 1 and its network approximation", fontsize=10)
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=DPI)
+    plt.close(fig)
+
+
+def plot_muscle_training(path: pathlib.Path, mse: Sequence[float], goal: Optional[float]) -> None:
+    fig, ax = plt.subplots(figsize=MUSCLE_FIGURES[path.name], dpi=DPI)
+    ax.semilogy(np.arange(len(mse)), mse, label="training MSE")
+    if goal:
+        ax.axhline(goal, color="k", ls="--", lw=0.8, label=f"goal {goal:g}")
+    ax.set_xlabel("epoch")
+    ax.set_ylabel("MSE [u²]")
+    ax.set_title("Levenberg–Marquardt training")
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=DPI)
+    plt.close(fig)
+
+
+def render_muscle(run_dir: pathlib.Path, results: Dict[str, Any],
+                  endpoint: Optional[str] = None) -> List[pathlib.Path]:
+    """The pictures of a MuscleArmReach-v0 experiment run (MUSCLE_FIGURES) and index.md."""
+    dataset = load_dataset(run_dir / "dataset")
+    policy = MlpPolicy.load(run_dir / "policy.json").bind(dataset.observation_names)
+    provenance = dataset.metadata.get("demogym", {})
+    env_id = results["env_id"]
+    teacher = provenance.get("teacher") or results["row"]["teacher"]
+    options = provenance.get("env_options", {})
+    noise = float(options.get("sensor_noise_deg", 0.0))
+    dt = float(provenance.get("dt", 0.1))
+    errors = np.radians(np.linspace(-MUSCLE_ERROR_RANGE_DEG, MUSCLE_ERROR_RANGE_DEG, 121))
+    rates = np.linspace(-MUSCLE_RATE_RANGE, MUSCLE_RATE_RANGE, 81)
+    first = dataset.episodes[0]
+    p0 = float(first.initial_state[2])  # the start pressure of the demonstrations
+    states = _muscle_map_states(errors, rates, p0)
+    with Client(endpoint) as client:
+        teacher_values = muscle_teacher_actions(client, env_id, teacher, states)
+        window_s = float(client.env_spec(env_id).options.get("success_window_s", 2.0))
+        execution = evaluate_remote(policy, env_id, protocol="grid36", sensor_noise_deg=noise,
+                                    endpoint=client.endpoint, return_trajectories=True)
+    shape = (len(rates), len(errors))
+    paths = [run_dir / name for name in MUSCLE_FIGURES]
+    plot_muscle_maps(paths[0], errors, rates, teacher_values.reshape(shape),
+                     np.asarray(policy.act(states))[:, 0].reshape(shape),
+                     [e.observations for e in dataset.episodes], p0)
+    plot_muscle_execution(paths[1], execution["per_episode"], dt, window_s)
+    plot_success_targets(paths[2], execution["per_episode"])
+    plot_muscle_training(paths[3], results["training"]["mse_history"],
+                         results["row"].get("goal", options.get("actuator_noise_power")))
+    plot_controls(paths[4], first, policy, dt)
+    stats = plot_pwm_signature(paths[5], first.observations, first.actions[:, 0], dt,
+                               f"demonstration 1 ({teacher}, sensor noise {noise}°)")
+
+    row = results["row"]
+    columns = ["experiment", "teacher", "demos", "sensor_noise_deg", "actuator_noise_power",
+               "hidden", "target", "target_result", "grid36", "random:100,7", "final_mse",
+               "train_seconds"]
+    lines = [f"# {results['experiment']}", "",
+             "| " + " | ".join(columns) + " |", "|" + " --- |" * len(columns),
+             "| " + " | ".join(str(row.get(c, "–")) for c in columns) + " |", "",
+             f"Inputs: {', '.join(row.get('inputs') or ['the whole observation'])}. The "
+             f"report's grid36 run (server-side, the execution seeds): "
+             f"{execution['successes']}/{execution['episodes']}.", ""]
+    captions = {
+        "io_maps.png": "u of the teacher (at a reset: integral 0) and of the network over "
+                       "(θ_ref − θ, θ̇), demonstrations on top",
+        "execution.png": "grid36 execution of the network: θ and θ − θ_ref against time",
+        "success_targets.png": "Final-window error and success by target",
+        "training_mse.png": "Training MSE per epoch",
+        "controls.png": "Applied, teacher and network u on demonstration 1",
+        "pwm_signature.png": f"Demonstration 1: u, p1, p2 and θ against time (corr(θ, u) = "
+                             f"{stats['corr_theta_u']:.2f}, corr(θ, p1 − p2) = "
+                             f"{stats['corr_theta_dp']:.2f})",
+    }
+    for p in paths:
+        lines += [f"## {captions[p.name]}", "", f"![{captions[p.name]}]({p.name})", ""]
+    (run_dir / "index.md").write_text("\n".join(lines))
+    return paths + [run_dir / "index.md"]
+
+
 def main(argv: Optional[Sequence[str]] = None) -> int:
     parser = argparse.ArgumentParser(prog="python3 -m demogym.report", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("run_dir", type=pathlib.Path, help="what demogym experiment --out wrote")
+    parser.add_argument("run_dir", type=pathlib.Path,
+                        help="what demogym experiment --out wrote, or a MuscleArmReach-v0 "
+                             "dataset (demogym collect --out)")
     parser.add_argument("--endpoint", default=None, help="server (default: an embedded one)")
     args = parser.parse_args(argv)
+    if not (args.run_dir / "results.json").exists() and \
+            (args.run_dir / "data" / "metadata.json").exists():
+        try:
+            paths = render_dataset(args.run_dir)
+        except ValueError as e:
+            print(f"demogym.report: {e}", file=sys.stderr)
+            return 2
+        for path in paths:
+            print(path)
+        return 0
     if not (args.run_dir / "results.json").exists():
         print(f"demogym.report: {args.run_dir} has no results.json; run "
               "`demogym experiment NAME --out DIR` first", file=sys.stderr)
