@@ -56,3 +56,12 @@ def run_python() -> Callable[..., subprocess.CompletedProcess]:
         return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                               timeout=timeout, env=full)
     return run
+
+
+@pytest.fixture(scope="session")
+def muscle_bc_run(tmp_path_factory, cli) -> pathlib.Path:
+    """A short muscle-bc experiment (30 LM epochs instead of 500; about 3 s):
+    its DIR/dataset, policy.json and results.json."""
+    out = tmp_path_factory.mktemp("muscle") / "muscle-bc"
+    cli("experiment", "muscle-bc", "--epochs", 30, "--out", out, timeout=300)
+    return out
