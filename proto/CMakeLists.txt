@@ -8,6 +8,6 @@ target_include_directories(demogym_proto SYSTEM PUBLIC ${PROJECT_BINARY_DIR})
 target_link_libraries(demogym_proto PUBLIC protobuf::libprotobuf)
 
 # Wire <-> C++ conversions shared by the server and the clients.
-add_library(demogym_wire STATIC wire.cc)
+add_library(demogym_wire STATIC wire.cc curve_keys.cc)
 demogym_target_defaults(demogym_wire)
-target_link_libraries(demogym_wire PUBLIC demogym_proto demogym_envs)
+target_link_libraries(demogym_wire PUBLIC demogym_proto demogym_envs cppzmq)
