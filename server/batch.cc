@@ -238,6 +238,31 @@ bool BatchRunner::Submit(std::unique_ptr<BatchJob> job, std::size_t max_queued) 
   return true;
 }
 
+void RunBatchJob(BatchJob* job, const BatchContext& context) {
+  v1::Reply reply;
+  reply.set_request_id(job->request.request_id());
+  try {
+    if (job->request.has_demonstrate()) {
+      RunDemonstrate(job->request.demonstrate(), context, reply.mutable_demonstrate());
+    } else {
+      RunEvaluate(job->request.evaluate(), context, reply.mutable_evaluate());
+    }
+  } catch (const Error& e) {
+    job->code = e.code();
+    job->message = e.what();
+  } catch (const std::exception& e) {
+    job->code = ErrorCode::kInternal;
+    job->message = std::string("internal error in a batch job: ") + e.what();
+  }
+  if (job->code != ErrorCode::kOk) {
+    reply.Clear();
+    reply.set_request_id(job->request.request_id());
+    reply.mutable_error()->set_code(ErrorCodeToWire(job->code));
+    reply.mutable_error()->set_message(job->message);
+  }
+  job->reply = reply.SerializeAsString();
+}
+
 void BatchRunner::Run(zmq::context_t* context, const std::string& done_endpoint) {
   // take jobs in order, answer each with a serialized reply
   try {
@@ -254,28 +279,7 @@ void BatchRunner::Run(zmq::context_t* context, const std::string& done_endpoint)
         job = std::move(queue_.front());
         queue_.pop_front();
       }
-      v1::Reply reply;
-      reply.set_request_id(job->request.request_id());
-      try {
-        if (job->request.has_demonstrate()) {
-          RunDemonstrate(job->request.demonstrate(), batch_, reply.mutable_demonstrate());
-        } else {
-          RunEvaluate(job->request.evaluate(), batch_, reply.mutable_evaluate());
-        }
-      } catch (const Error& e) {
-        job->code = e.code();
-        job->message = e.what();
-      } catch (const std::exception& e) {
-        job->code = ErrorCode::kInternal;
-        job->message = std::string("internal error in a batch job: ") + e.what();
-      }
-      if (job->code != ErrorCode::kOk) {
-        reply.Clear();
-        reply.set_request_id(job->request.request_id());
-        reply.mutable_error()->set_code(ErrorCodeToWire(job->code));
-        reply.mutable_error()->set_message(job->message);
-      }
-      job->reply = reply.SerializeAsString();
+      RunBatchJob(job.get(), batch_);
       BatchJob* raw = job.get();
       done.send(zmq::const_buffer(&raw, sizeof(raw)), zmq::send_flags::none);
       job.release();  // the front end owns it now

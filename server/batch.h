@@ -47,6 +47,10 @@ struct BatchJob {
   std::string message;
 };
 
+// Runs `job` on the calling thread: job->reply gets the serialized reply
+// (an error reply for a bad request, with job->code and job->message set).
+void RunBatchJob(BatchJob* job, const BatchContext& context);
+
 // The batch thread. Finished jobs come back as BatchJob* (ownership passes
 // back) over an inproc PAIR connected to `done_endpoint`, bound by the
 // front end before the runner is made.

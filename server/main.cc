@@ -2,7 +2,8 @@
 //
 //   demogym-server [--bind E] [--threads N] [--max-message-bytes B]
 //                  [--max-envs-per-client N] [--max-batch N] [--max-clients N]
-//                  [--idle-expiry-s S] [--quiet] [--help]
+//                  [--idle-expiry-s S] [--curve-secret-key FILE --allow-keys FILE]
+//                  [--insecure] [--quiet] [--help]
 //
 // Exit status: 0 after SIGINT/SIGTERM, 2 on bad usage, 1 if it cannot start.
 #include <pthread.h>
@@ -34,15 +35,23 @@ const char kUsage[] =
     "\n"
     "flags:\n"
     "  --bind E                 endpoint to bind (default tcp://127.0.0.1:5555,\n"
-    "                           loopback only)\n"
+    "                           loopback only); another address needs CURVE\n"
+    "                           or --insecure\n"
     "  --threads N              env worker threads, 0 = one per core (default 0)\n"
     "  --max-message-bytes B    largest request accepted (default 67108864)\n"
     "  --max-envs-per-client N  envs one client may hold (default 4096)\n"
     "  --max-batch N            num_envs of one handle (default 4096)\n"
     "  --max-clients N          clients holding envs at once (default 256)\n"
     "  --max-episodes N         episodes of one Demonstrate/Evaluate (default 256)\n"
-    "  --idle-expiry-s S        close the handles of clients idle this long,\n"
+    "  --idle-expiry-s S        close handles idle this long and free their envs,\n"
     "                           0 = never (default 0)\n"
+    "  --curve-secret-key FILE  turn on CurveZMQ with this secret key (a file from\n"
+    "                           `demogym keygen --out PREFIX`: PREFIX.key); clients\n"
+    "                           pass PREFIX.key.pub as --curve-server-key\n"
+    "  --allow-keys FILE        with --curve-secret-key: the client public keys\n"
+    "                           admitted, one Z85 key per line ('#' comments);\n"
+    "                           others get no reply and are logged\n"
+    "  --insecure               allow a non-loopback --bind without CURVE\n"
     "  --quiet                  no log lines on stderr\n"
     "  --help                   this text\n";
 
@@ -89,15 +98,17 @@ demogym::ServerConfig ParseFlags(int argc, char** argv) {
       std::fputs(kUsage, stdout);
       std::exit(0);
     }
-    if (flag == "--quiet") {
-      if (has_value) UsageError("--quiet takes no value");
-      config.log = false;
+    if (flag == "--quiet" || flag == "--insecure") {
+      if (has_value) UsageError(flag + " takes no value");
+      if (flag == "--quiet") config.log = false;
+      if (flag == "--insecure") config.insecure = true;
       continue;
     }
     const bool known = flag == "--bind" || flag == "--threads" || flag == "--max-message-bytes" ||
                        flag == "--max-envs-per-client" || flag == "--max-batch" ||
                        flag == "--max-clients" || flag == "--idle-expiry-s" ||
-                       flag == "--max-episodes";
+                       flag == "--max-episodes" || flag == "--curve-secret-key" ||
+                       flag == "--allow-keys";
     if (!known) UsageError("unknown flag '" + flag + "'");
     if (!has_value) {
       if (i + 1 >= argc) UsageError(flag + " needs a value");
@@ -118,6 +129,12 @@ demogym::ServerConfig ParseFlags(int argc, char** argv) {
       config.max_clients = static_cast<int>(ParseInteger(flag, value, 1, INT_MAX));
     } else if (flag == "--max-episodes") {
       config.max_episodes = static_cast<int>(ParseInteger(flag, value, 1, 1000000));
+    } else if (flag == "--curve-secret-key") {
+      if (value.empty()) UsageError("--curve-secret-key needs a key file");
+      config.curve_secret_key_file = value;
+    } else if (flag == "--allow-keys") {
+      if (value.empty()) UsageError("--allow-keys needs a file of client public keys");
+      config.allow_keys_file = value;
     } else if (flag == "--idle-expiry-s") {
       config.idle_expiry_s = ParseSeconds(flag, value);
     }

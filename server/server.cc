@@ -7,6 +7,7 @@
 #include <cmath>
 #include <condition_variable>
 #include <cstdio>
+#include <cstring>
 #include <ctime>
 #include <deque>
 #include <exception>
@@ -23,6 +24,7 @@
 #include <zmq_addon.hpp>
 
 #include "envs/common/status.h"
+#include "proto/curve_keys.h"
 #include "proto/demogym.pb.h"
 #include "proto/wire.h"
 #include "server/batch.h"
@@ -48,8 +50,6 @@ constexpr uint32_t kProtocolVersion = 1;
 constexpr size_t kMaxQueuedPerHandle = 64;
 // A client without handles is forgotten after this long without a request.
 constexpr double kForgetIdleClientS = 60.0;
-// Expired handles remembered for the "expired" message.
-constexpr size_t kMaxExpiredRecords = 65536;
 // Demonstrate/Evaluate requests waiting for the batch thread.
 constexpr size_t kMaxQueuedBatchJobs = 16;
 // Messages read from the ROUTER before the worker results are looked at.
@@ -126,6 +126,25 @@ uint64_t PeekRequestId(const zmq::message_t& payload) {
   return 0;
 }
 
+// True for endpoints only this machine can reach: ipc://, inproc:// and tcp://
+// on a loopback address (127.x.x.x, localhost, ::1, the "lo" interface).
+bool IsLoopbackEndpoint(const std::string& endpoint) {
+  if (endpoint.rfind("ipc://", 0) == 0 || endpoint.rfind("inproc://", 0) == 0) return true;
+  if (endpoint.rfind("tcp://", 0) != 0) return false;
+  std::string host = endpoint.substr(6);
+  const size_t colon = host.rfind(':');
+  if (colon == std::string::npos) return false;
+  host.resize(colon);
+  if (host.size() >= 2 && host.front() == '[' && host.back() == ']') {
+    host = host.substr(1, host.size() - 2);
+  }
+  return host.rfind("127.", 0) == 0 || host == "localhost" || host == "::1" || host == "lo";
+}
+
+std::string FrameText(const zmq::message_t& frame) {
+  return std::string(static_cast<const char*>(frame.data()), frame.size());
+}
+
 }  // namespace
 
 class Server::Impl {
@@ -135,6 +154,8 @@ class Server::Impl {
   ~Impl() { Stop(); }
 
   void Start();
+  void StartDirect();
+  std::vector<std::string> HandleDirect(const std::string& client, const std::string& frame);
   void Stop();
   void Wait();
   std::string endpoint() const {
@@ -142,13 +163,22 @@ class Server::Impl {
     return endpoint_;
   }
   const ServerConfig& config() const { return config_; }
+  std::string curve_public_key() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return curve_public_key_;
+  }
 
  private:
   // One request being served: its envelope and the decoded message.
+  // Where a request's reply is remembered for duplicates (same request_id).
+  enum class CacheIn { kNone, kClient, kHandle };
+
   struct Op {
     std::string client;      // identity bytes
     bool delimiter = false;  // REQ envelope: echo the empty frame
     bool decoded = false;
+    CacheIn cache = CacheIn::kNone;
+    uint64_t cache_handle = 0;  // with CacheIn::kHandle
     v1::Request request;
     // Make in progress
     uint64_t new_handle = 0;
@@ -170,7 +200,8 @@ class Server::Impl {
     int act_dim = 0;
     std::vector<Job> jobs;  // one per shard (worker, shard, begin, count)
     bool reset_done = false;
-    bool episode_over = false;  // single-env handles: the env's episode ended
+    bool episode_over = false;    // single-env handles: the env's episode ended
+    Clock::time_point last_used;  // the last request on it (idle expiry)
     // the request being served (jobs in flight) and those waiting behind it
     std::unique_ptr<Op> current;
     int pending = 0;
@@ -180,6 +211,10 @@ class Server::Impl {
     v1::Reply reset_reply;
     std::vector<v1::Info*> step_infos;  // the infos of step_reply
     std::vector<v1::Info*> reset_infos;
+    // the last Reset/Step reply (bytes shared with the sent message, not
+    // copied) and its request_id: a retried request is answered from it
+    uint64_t last_request_id = 0;
+    zmq::message_t last_reply;
   };
 
   struct Client {
@@ -187,12 +222,23 @@ class Server::Impl {
     int64_t envs = 0;  // in its handles and in Makes in flight
     int pending_makes = 0;
     Clock::time_point last_seen;
+    // the last reply of a handle-less request (Make, Close, Demonstrate,
+    // Evaluate) and the request_ids of those still being served
+    uint64_t last_request_id = 0;
+    zmq::message_t last_reply;
+    std::set<uint64_t> in_flight;
     bool holds_envs() const { return !handles.empty() || pending_makes > 0; }
   };
 
   struct Expired {
     std::string owner;
   };
+
+  // CURVE: the ZAP handler's thread admits the allowed client keys; the
+  // ROUTER's monitor reports failed handshakes to the front end for the log
+  void SetUpCurve();
+  void ZapLoop(std::unique_ptr<zmq::socket_t> socket);
+  void OnMonitorEvents();
 
   // front end
   void FrontEndLoop();
@@ -234,6 +280,11 @@ class Server::Impl {
 
   // replies and logging
   void SendReply(const Op& op, const v1::Reply& reply);
+  // keeps a copy (shared bytes) of the reply to `op` in its cache
+  void Remember(const Op& op, zmq::message_t* body);
+  // answers a duplicate request from a cache; true if it was one
+  bool AnswerDuplicate(const Op& op);
+  void SendFrames(const std::string& client, bool delimiter, zmq::message_t* body);
   void ReplyError(const Op& op, ErrorCode code, const std::string& message);
   void Log(const std::string& line) const;
 
@@ -261,6 +312,14 @@ class Server::Impl {
   WorkerState inline_state_;
   std::vector<int64_t> worker_load_;  // envs per worker
   std::thread front_end_;
+  // StartDirect(): replies are collected here instead of sent
+  bool direct_ = false;
+  BatchContext direct_batch_;
+  std::vector<std::string> direct_replies_;
+  std::string curve_public_key_;
+  std::set<std::string> allowed_keys_;
+  std::thread zap_thread_;
+  std::unique_ptr<zmq::socket_t> monitor_;
 
   // front end tables (front end thread only)
   std::unordered_map<std::string, Client> clients_;
@@ -292,12 +351,30 @@ void Server::Impl::Start() {
   if (!(config_.idle_expiry_s >= 0.0) || !std::isfinite(config_.idle_expiry_s)) {
     throw InvalidArgument("--idle-expiry-s must be a finite number >= 0 (0: never)");
   }
+  const bool curve = !config_.curve_secret_key_file.empty();
+  if (curve != !config_.allow_keys_file.empty()) {
+    throw InvalidArgument(
+        "--curve-secret-key FILE and --allow-keys FILE go together: the server's secret key "
+        "and the list of client public keys it admits");
+  }
+  if (!curve && !config_.insecure && !IsLoopbackEndpoint(config_.bind)) {
+    throw InvalidArgument(
+        "refusing to bind " + config_.bind +
+        " without CURVE: anyone who can reach it could use the server. Turn on CURVE with "
+        "--curve-secret-key FILE --allow-keys FILE (keys from `demogym keygen --out PREFIX`), "
+        "bind a loopback address such as tcp://127.0.0.1:5555, or pass --insecure to serve "
+        "it unauthenticated anyway");
+  }
   threads_ = config_.threads > 0
                  ? config_.threads
                  : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
 
   router_ = std::make_unique<zmq::socket_t>(context_, zmq::socket_type::router);
   router_->set(zmq::sockopt::linger, 0);
+  if (curve) SetUpCurve();
+  // a client that reopens its socket (Lazy Pirate retry) keeps its routing
+  // id, and with it its handles: the new connection takes the id over
+  router_->set(zmq::sockopt::router_handover, 1);
   // Oversized requests: libzmq's ZMQ_MAXMSGSIZE drops the connection without
   // a word, so the hard cap sits well above --max-message-bytes and only
   // guards memory; anything between the two is read and answered with
@@ -355,6 +432,150 @@ void Server::Impl::Start() {
   front_end_ = std::thread(&Impl::FrontEndLoop, this);
 }
 
+void Server::Impl::StartDirect() {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (started_) throw FailedPrecondition("the server has already been started");
+    started_ = true;
+  }
+  direct_ = true;
+  threads_ = 1;  // worker 0 only: this thread
+  worker_load_.assign(1, 0);
+  worker_sockets_.resize(1);
+  direct_batch_.envs = &registry_;
+  direct_batch_.teachers = &teachers_;
+  direct_batch_.threads = 1;
+  direct_batch_.max_episodes = config_.max_episodes;
+  direct_batch_.max_reply_bytes = config_.max_message_bytes;
+}
+
+std::vector<std::string> Server::Impl::HandleDirect(const std::string& client,
+                                                    const std::string& frame) {
+  if (!direct_) throw FailedPrecondition("HandleDirect needs StartDirect()");
+  std::vector<zmq::message_t> frames;
+  frames.emplace_back(client.data(), client.size());
+  frames.emplace_back(frame.data(), frame.size());
+  direct_replies_.clear();
+  OnMessage(&frames);
+  DrainCompleted();
+  return std::move(direct_replies_);
+}
+
+void Server::Impl::SetUpCurve() {
+  // keys first (clear errors), then the ZAP handler, which must be bound
+  // before the ROUTER accepts its first connection
+  if (!CurveAvailable()) {
+    throw FailedPrecondition("this libzmq has no CURVE support (it needs libsodium)");
+  }
+  const std::string secret =
+      ReadCurveKeyFile(config_.curve_secret_key_file, "server secret key (--curve-secret-key)");
+  const std::set<std::string> allowed = ReadAllowList(config_.allow_keys_file);
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    curve_public_key_ = CurvePublicKey(secret);
+    allowed_keys_ = allowed;
+  }
+  auto zap = std::make_unique<zmq::socket_t>(context_, zmq::socket_type::rep);
+  zap->set(zmq::sockopt::linger, 0);
+  try {
+    zap->bind("inproc://zeromq.zap.01");
+  } catch (const zmq::error_t& e) {
+    throw FailedPrecondition(std::string("cannot bind the ZAP handler: ") + e.what());
+  }
+  zap_thread_ = std::thread(&Impl::ZapLoop, this, std::move(zap));
+  router_->set(zmq::sockopt::curve_server, true);
+  router_->set(zmq::sockopt::curve_secretkey, secret);
+  router_->set(zmq::sockopt::zap_domain, "demogym");
+
+  const std::string monitor_endpoint =
+      "inproc://demogym-monitor-" + std::to_string(reinterpret_cast<uintptr_t>(this));
+  if (zmq_socket_monitor(router_->handle(), monitor_endpoint.c_str(),
+                         ZMQ_EVENT_HANDSHAKE_FAILED_NO_DETAIL |
+                             ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL |
+                             ZMQ_EVENT_HANDSHAKE_FAILED_AUTH) != 0) {
+    throw Internal(std::string("cannot monitor the ROUTER: ") + zmq_strerror(zmq_errno()));
+  }
+  monitor_ = std::make_unique<zmq::socket_t>(context_, zmq::socket_type::pair);
+  monitor_->set(zmq::sockopt::linger, 0);
+  monitor_->connect(monitor_endpoint);
+  Log("CURVE on: server public key " + curve_public_key_ + ", " + std::to_string(allowed.size()) +
+      " allowed client key(s) from " + config_.allow_keys_file);
+}
+
+void Server::Impl::ZapLoop(std::unique_ptr<zmq::socket_t> socket) {
+  // ZAP 1.0 (RFC 27): version, request id, domain, address, routing id,
+  // mechanism, credentials -> version, request id, status, text, user, metadata
+  std::vector<zmq::message_t> frames;
+  for (;;) {
+    frames.clear();
+    try {
+      if (!zmq::recv_multipart(*socket, std::back_inserter(frames))) continue;
+    } catch (const zmq::error_t& e) {
+      if (e.num() == EINTR) continue;
+      if (e.num() != ETERM) Log(std::string("ZAP handler stops: ") + e.what());
+      break;
+    }
+    std::string status = "400";
+    std::string text = "not allowed";
+    std::string user;
+    const std::string address = frames.size() > 3 ? FrameText(frames[3]) : "?";
+    const std::string mechanism = frames.size() > 5 ? FrameText(frames[5]) : "?";
+    if (frames.size() >= 7 && FrameText(frames[0]) == "1.0" && mechanism == "CURVE" &&
+        frames[6].size() == 32) {
+      char key[41] = {};
+      zmq_z85_encode(key, static_cast<const uint8_t*>(frames[6].data()), 32);
+      if (allowed_keys_.count(key) > 0) {
+        status = "200";
+        text = "OK";
+        user = key;
+      } else {
+        Log("refused a CURVE client from " + address + ": its public key " + key +
+            " is not on the allow list (--allow-keys " + config_.allow_keys_file + ")");
+      }
+    } else {
+      Log("refused a client from " + address + ": mechanism " + mechanism +
+          " (this server only admits CURVE clients with an allowed key)");
+    }
+    try {
+      const std::string request_id = frames.size() > 1 ? FrameText(frames[1]) : "";
+      std::vector<zmq::const_buffer> reply = {zmq::str_buffer("1.0"), zmq::buffer(request_id),
+                                              zmq::buffer(status),    zmq::buffer(text),
+                                              zmq::buffer(user),      zmq::const_buffer()};
+      zmq::send_multipart(*socket, reply);
+    } catch (const zmq::error_t& e) {
+      if (e.num() == ETERM) break;
+      Log(std::string("ZAP handler could not answer: ") + e.what());
+    }
+  }
+  socket.reset();
+}
+
+void Server::Impl::OnMonitorEvents() {
+  // frame 1: uint16 event, uint32 value; frame 2: the peer's address
+  std::vector<zmq::message_t> frames;
+  while (zmq::recv_multipart(*monitor_, std::back_inserter(frames), zmq::recv_flags::dontwait)) {
+    if (frames.size() >= 2 && frames[0].size() >= 6) {
+      uint16_t event = 0;
+      uint32_t value = 0;
+      std::memcpy(&event, frames[0].data(), sizeof(event));
+      std::memcpy(&value, static_cast<const char*>(frames[0].data()) + 2, sizeof(value));
+      const std::string address = FrameText(frames[1]);
+      if (event == ZMQ_EVENT_HANDSHAKE_FAILED_AUTH) {
+        Log("refused a connection on " + address + ": the ZAP handler refused its key (status " +
+            std::to_string(value) + ")");
+      } else {
+        char code[16];
+        std::snprintf(code, sizeof(code), "0x%x", value);
+        Log("refused a connection on " + address + ": the CURVE handshake failed (" +
+            (event == ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL ? "protocol error " : "error ") + code +
+            "): a client without CURVE or with the wrong server key; clients need "
+            "--curve-server-key and --curve-secret-key");
+      }
+    }
+    frames.clear();
+  }
+}
+
 void Server::Impl::Stop() {
   // wake every blocking call with ETERM, join, then free what is left
   {
@@ -364,6 +585,8 @@ void Server::Impl::Stop() {
   }
   context_.shutdown();
   if (front_end_.joinable()) front_end_.join();
+  if (zap_thread_.joinable()) zap_thread_.join();
+  monitor_.reset();
   batch_runner_.reset();  // cancels a running job and joins
   worker_threads_.clear();
   handles_.clear();
@@ -400,6 +623,8 @@ void Server::Impl::FrontEndLoop() {
   }
   const size_t batch_item = items.size();
   items.push_back({batch_socket_->handle(), 0, ZMQ_POLLIN, 0});
+  const size_t monitor_item = items.size();
+  if (monitor_ != nullptr) items.push_back({monitor_->handle(), 0, ZMQ_POLLIN, 0});
   const double period_s =
       config_.idle_expiry_s > 0 ? std::clamp(config_.idle_expiry_s / 4, 0.01, 1.0) : 1.0;
   const auto period =
@@ -428,6 +653,7 @@ void Server::Impl::FrontEndLoop() {
           OnBatchDone(std::unique_ptr<BatchJob>(job));
         }
       }
+      if (monitor_ != nullptr && (items[monitor_item].revents & ZMQ_POLLIN)) OnMonitorEvents();
       if (items[0].revents & ZMQ_POLLIN) {
         for (int n = 0; n < kMaxMessagesPerPoll; ++n) {
           frames.clear();
@@ -457,6 +683,7 @@ void Server::Impl::FrontEndLoop() {
   router_.reset();
   worker_sockets_.clear();
   batch_socket_.reset();
+  monitor_.reset();
   std::lock_guard<std::mutex> lock(mutex_);
   front_end_done_ = true;
   stopped_cv_.notify_all();
@@ -520,6 +747,7 @@ void Server::Impl::OnMessage(std::vector<zmq::message_t>* frames) {
 void Server::Impl::ProcessOp(std::unique_ptr<Op> op) {
   // answers every error itself; only a ZeroMQ failure escapes
   try {
+    if (AnswerDuplicate(*op)) return;
     switch (op->request.body_case()) {
       case v1::Request::kPing:
         HandlePing(*op);
@@ -528,6 +756,7 @@ void Server::Impl::ProcessOp(std::unique_ptr<Op> op) {
         HandleListEnvs(*op);
         return;
       case v1::Request::kMake:
+        op->cache = CacheIn::kClient;
         BeginMake(&op);
         return;
       case v1::Request::kReset:
@@ -538,6 +767,7 @@ void Server::Impl::ProcessOp(std::unique_ptr<Op> op) {
                             : r.has_step() ? r.step().handle()
                                            : r.close().handle();
         Handle& h = LookupHandle(op->client, id);
+        h.last_used = Clock::now();
         if (h.current != nullptr) {
           // one request per handle at a time; later ones wait in order
           if (h.queue.size() >= kMaxQueuedPerHandle) {
@@ -548,6 +778,17 @@ void Server::Impl::ProcessOp(std::unique_ptr<Op> op) {
           h.queue.push_back(std::move(op));
           return;
         }
+        if (r.request_id() != 0 && r.request_id() == h.last_request_id) {
+          // a retry of the last request on this handle: the same reply again
+          Log("request_id " + std::to_string(r.request_id()) + " on handle " + std::to_string(id) +
+              " from client " + Hex(op->client) + " is a retry; answered from the reply cache");
+          zmq::message_t copy;
+          copy.copy(h.last_reply);
+          SendFrames(op->client, op->delimiter, &copy);
+          return;
+        }
+        op->cache = r.has_close() ? CacheIn::kClient : CacheIn::kHandle;
+        op->cache_handle = id;
         if (r.has_reset()) {
           BeginReset(&h, &op);
         } else if (r.has_step()) {
@@ -559,6 +800,7 @@ void Server::Impl::ProcessOp(std::unique_ptr<Op> op) {
       }
       case v1::Request::kDemonstrate:
       case v1::Request::kEvaluate:
+        op->cache = CacheIn::kClient;
         SubmitBatch(std::move(op));
         return;
       case v1::Request::BODY_NOT_SET:
@@ -625,7 +867,15 @@ void Server::Impl::SubmitBatch(std::unique_ptr<Op> op) {
   job->client = op->client;
   job->delimiter = op->delimiter;
   job->request = op->request;
-  if (!batch_runner_->Submit(std::move(job), kMaxQueuedBatchJobs)) {
+  const uint64_t request_id = op->request.request_id();
+  if (direct_) {
+    RunBatchJob(job.get(), direct_batch_);
+    OnBatchDone(std::move(job));
+    return;
+  }
+  if (batch_runner_->Submit(std::move(job), kMaxQueuedBatchJobs)) {
+    if (request_id != 0) clients_[op->client].in_flight.insert(request_id);
+  } else {
     ReplyError(*op, ErrorCode::kResourceExhausted,
                std::to_string(kMaxQueuedBatchJobs) +
                    " Demonstrate/Evaluate jobs are already waiting; retry when one has "
@@ -640,10 +890,19 @@ void Server::Impl::OnBatchDone(std::unique_ptr<BatchJob> job) {
         std::to_string(job->request.request_id()) + ") from client " + Hex(job->client) + ": " +
         job->message);
   }
-  zmq::message_t identity(job->client.data(), job->client.size());
-  router_->send(identity, zmq::send_flags::sndmore);
-  if (job->delimiter) router_->send(zmq::message_t(), zmq::send_flags::sndmore);
-  router_->send(zmq::message_t(job->reply.data(), job->reply.size()), zmq::send_flags::none);
+  // the reply bytes move into the message (no copy of a large reply)
+  auto* bytes = new std::string(std::move(job->reply));
+  zmq::message_t body(
+      bytes->data(), bytes->size(),
+      [](void*, void* hint) { delete static_cast<std::string*>(hint); }, bytes);
+  const uint64_t request_id = job->request.request_id();
+  const auto client = clients_.find(job->client);
+  if (request_id != 0 && client != clients_.end()) {
+    client->second.in_flight.erase(request_id);
+    client->second.last_request_id = request_id;
+    client->second.last_reply.copy(body);
+  }
+  SendFrames(job->client, job->delimiter, &body);
 }
 
 void Server::Impl::SpecToWire(const EnvSpec& spec, v1::EnvSpec* out) const {
@@ -653,26 +912,34 @@ void Server::Impl::SpecToWire(const EnvSpec& spec, v1::EnvSpec* out) const {
 }
 
 void Server::Impl::Housekeeping(Clock::time_point now) {
-  // close the handles of idle clients; forget idle clients without handles
+  // close idle handles (their envs are freed by their workers, a tombstone
+  // remembers them for the "expired" message); forget idle clients without
+  // handles
   if (config_.idle_expiry_s > 0) {
-    for (auto& [key, client] : clients_) {
-      const double idle = std::chrono::duration<double>(now - client.last_seen).count();
-      if (idle <= config_.idle_expiry_s || client.handles.empty()) continue;
-      const std::vector<uint64_t> ids(client.handles.begin(), client.handles.end());
-      for (uint64_t id : ids) {
-        Handle* h = handles_.at(id).get();
-        if (h->current != nullptr) continue;  // busy: not idle
-        Log("handle " + std::to_string(id) + " of client " + Hex(key) + " expired after " +
-            FormatNumber(idle) + " s idle (--idle-expiry-s " + FormatNumber(config_.idle_expiry_s) +
-            ")");
-        expired_[id] = Expired{key};
-        expired_order_.push_back(id);
-        while (expired_order_.size() > kMaxExpiredRecords) {
-          expired_.erase(expired_order_.front());
-          expired_order_.pop_front();
-        }
-        ReleaseHandle(h);  // its queue is empty: it is not busy
+    std::vector<uint64_t> idle_ids;
+    for (const auto& [id, h] : handles_) {
+      const double idle = std::chrono::duration<double>(now - h->last_used).count();
+      if (idle > config_.idle_expiry_s && h->current == nullptr) idle_ids.push_back(id);
+    }
+    // oldest first, so that the tombstones forgotten first are the oldest
+    std::sort(idle_ids.begin(), idle_ids.end(), [this](uint64_t a, uint64_t b) {
+      const Handle& x = *handles_.at(a);
+      const Handle& y = *handles_.at(b);
+      return x.last_used != y.last_used ? x.last_used < y.last_used : a < b;
+    });
+    for (uint64_t id : idle_ids) {
+      Handle* h = handles_.at(id).get();
+      const double idle = std::chrono::duration<double>(now - h->last_used).count();
+      Log("handle " + std::to_string(id) + " of client " + Hex(h->owner) + " expired after " +
+          FormatNumber(idle) + " s idle (--idle-expiry-s " + FormatNumber(config_.idle_expiry_s) +
+          ")");
+      expired_[id] = Expired{h->owner};
+      expired_order_.push_back(id);
+      while (expired_order_.size() > config_.expired_tombstones) {
+        expired_.erase(expired_order_.front());
+        expired_order_.pop_front();
       }
+      ReleaseHandle(h);  // its queue is empty: it is not busy
     }
   }
   for (auto it = clients_.begin(); it != clients_.end();) {
@@ -784,6 +1051,7 @@ void Server::Impl::BeginMake(std::unique_ptr<Op>* op_ptr) {
   }
   client.envs += n;
   ++client.pending_makes;
+  if (op.request.request_id() != 0) client.in_flight.insert(op.request.request_id());
   op.new_handle = next_handle_++;
   op.pending = shards;
   Op* raw = op_ptr->get();
@@ -814,6 +1082,7 @@ void Server::Impl::FinishMake(Op* raw) {
   auto h = std::make_unique<Handle>();
   h->id = op->new_handle;
   h->owner = op->client;
+  h->last_used = Clock::now();
   h->spec = op->spec;
   h->num_envs = op->num_envs;
   h->obs_dim = h->spec.observation_space.dim();
@@ -1050,11 +1319,64 @@ void Server::Impl::SendDetachedClose(int worker, Shard* shard) {
 void Server::Impl::SendReply(const Op& op, const v1::Reply& reply) {
   zmq::message_t body(reply.ByteSizeLong());
   reply.SerializeWithCachedSizesToArray(static_cast<uint8_t*>(body.data()));
-  zmq::message_t identity(op.client.data(), op.client.size());
+  Remember(op, &body);
+  if (op.decoded && config_.drop_reply_for_testing && config_.drop_reply_for_testing(op.request)) {
+    Log("test hook: dropped the reply to request_id " + std::to_string(op.request.request_id()));
+    return;
+  }
+  SendFrames(op.client, op.delimiter, &body);
+}
+
+void Server::Impl::SendFrames(const std::string& client, bool delimiter, zmq::message_t* body) {
+  if (direct_) {
+    direct_replies_.emplace_back(static_cast<const char*>(body->data()), body->size());
+    return;
+  }
+  zmq::message_t identity(client.data(), client.size());
   // a vanished client's reply is dropped by the ROUTER
   router_->send(identity, zmq::send_flags::sndmore);
-  if (op.delimiter) router_->send(zmq::message_t(), zmq::send_flags::sndmore);
-  router_->send(body, zmq::send_flags::none);
+  if (delimiter) router_->send(zmq::message_t(), zmq::send_flags::sndmore);
+  router_->send(*body, zmq::send_flags::none);
+}
+
+void Server::Impl::Remember(const Op& op, zmq::message_t* body) {
+  // zmq_msg_copy shares the bytes (reference counted) instead of copying them
+  const uint64_t request_id = op.request.request_id();
+  if (request_id == 0 || op.cache == CacheIn::kNone) return;
+  if (op.cache == CacheIn::kHandle) {
+    const auto it = handles_.find(op.cache_handle);
+    if (it == handles_.end()) return;
+    it->second->last_request_id = request_id;
+    it->second->last_reply.copy(*body);
+    return;
+  }
+  const auto it = clients_.find(op.client);
+  if (it == clients_.end()) return;
+  it->second.in_flight.erase(request_id);
+  it->second.last_request_id = request_id;
+  it->second.last_reply.copy(*body);
+}
+
+bool Server::Impl::AnswerDuplicate(const Op& op) {
+  // handle-less requests; Reset/Step are checked against their handle's cache
+  const uint64_t request_id = op.request.request_id();
+  if (request_id == 0) return false;
+  const auto it = clients_.find(op.client);
+  if (it == clients_.end()) return false;
+  Client& client = it->second;
+  if (client.in_flight.count(request_id) > 0) {
+    // still being served: its reply goes to this client when it is ready
+    Log("request_id " + std::to_string(request_id) + " from client " + Hex(op.client) +
+        " is a retry of a request still being served; its reply will answer both");
+    return true;
+  }
+  if (client.last_request_id != request_id) return false;
+  Log("request_id " + std::to_string(request_id) + " from client " + Hex(op.client) +
+      " is a retry; answered from the reply cache");
+  zmq::message_t copy;
+  copy.copy(client.last_reply);
+  SendFrames(op.client, op.delimiter, &copy);
+  return true;
 }
 
 void Server::Impl::ReplyError(const Op& op, ErrorCode code, const std::string& message) {
@@ -1076,9 +1398,14 @@ Server::Server(ServerConfig config, const EnvRegistry& registry, const TeacherRe
 Server::~Server() = default;
 
 void Server::Start() { impl_->Start(); }
+void Server::StartDirect() { impl_->StartDirect(); }
+std::vector<std::string> Server::HandleDirect(const std::string& client, const std::string& frame) {
+  return impl_->HandleDirect(client, frame);
+}
 std::string Server::endpoint() const { return impl_->endpoint(); }
 void Server::Stop() { impl_->Stop(); }
 void Server::Wait() { impl_->Wait(); }
 const ServerConfig& Server::config() const { return impl_->config(); }
+std::string Server::curve_public_key() const { return impl_->curve_public_key(); }
 
 }  // namespace demogym

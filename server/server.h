@@ -13,16 +13,26 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "envs/common/registry.h"
+#include "proto/demogym.pb.h"
 #include "teachers/common/teacher.h"
 
 namespace demogym {
 
 struct ServerConfig {
+  // A non-loopback bind needs CURVE (or `insecure`); Start refuses it otherwise.
   std::string bind = "tcp://127.0.0.1:5555";
+  // Remote mode (SPEC §2): CurveZMQ with the secret key of this file
+  // (`demogym keygen`) and a ZAP handler that admits only the client public
+  // keys listed in `allow_keys_file`; both or neither.
+  std::string curve_secret_key_file;          // --curve-secret-key FILE
+  std::string allow_keys_file;                // --allow-keys FILE
+  bool insecure = false;                      // --insecure: serve a non-loopback bind without CURVE
   int threads = 0;                            // 0: one worker per core
   std::size_t max_message_bytes = 64u << 20;  // --max-message-bytes
   int max_envs_per_client = 4096;             // --max-envs-per-client
@@ -30,7 +40,14 @@ struct ServerConfig {
   int max_clients = 256;                      // --max-clients
   double idle_expiry_s = 0.0;                 // --idle-expiry-s, 0 = never
   int max_episodes = 256;                     // --max-episodes: of one Demonstrate/Evaluate
-  bool log = true;                            // a line per client connect and per error (stderr)
+  // expired handle ids remembered (oldest forgotten first) so that they
+  // answer NOT_FOUND "expired" rather than "never made or closed"
+  std::size_t expired_tombstones = 65536;
+  bool log = true;  // a line per client connect and per error (stderr)
+  // Tests only: called with each decoded request before its reply is sent;
+  // returning true drops the reply (it is still kept in the reply cache), as
+  // if the network had lost it.
+  std::function<bool(const v1::Request&)> drop_reply_for_testing;
 };
 
 class Server {
@@ -42,15 +59,26 @@ class Server {
   Server& operator=(const Server&) = delete;
 
   // Binds and starts the front end and worker threads. Throws Error on a
-  // bad endpoint or a port in use.
+  // bad endpoint, a port in use, a non-loopback bind without CURVE (unless
+  // insecure) or unreadable key files.
   void Start();
   // The bound endpoint (ZMQ_LAST_ENDPOINT), e.g. "tcp://127.0.0.1:41234".
   std::string endpoint() const;
+  // Fuzzing and tests: instead of Start(), serve without sockets or
+  // threads. HandleDirect() decodes and dispatches one request frame from
+  // client `client` (identity bytes) on the calling thread, with the envs on
+  // that thread too and Demonstrate/Evaluate run at once, and returns the
+  // serialized replies it produced (usually one). Not thread-safe.
+  void StartDirect();
+  std::vector<std::string> HandleDirect(const std::string& client, const std::string& frame);
   // Asks the threads to stop and joins them. Idempotent.
   void Stop();
   // Blocks until Stop() is called from another thread.
   void Wait();
   const ServerConfig& config() const;
+  // With CURVE: the server's public key (Z85) that clients pass as
+  // --curve-server-key; empty otherwise.
+  std::string curve_public_key() const;
 
  private:
   class Impl;

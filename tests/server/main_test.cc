@@ -112,5 +112,17 @@ TEST(ServerMainTest, BadFlagsExit2) {
   }
 }
 
+TEST(ServerMainTest, RemoteBindWithoutCurveIsRefused) {
+  for (const std::string& bind : {"tcp://0.0.0.0:0", "tcp://*:0"}) {
+    Process p = Spawn({"--bind", bind});
+    const int code = WaitExit(p.pid);
+    const std::string log = ReadUntil(p.stderr_fd, "--insecure");
+    EXPECT_EQ(code, 2) << bind;
+    EXPECT_NE(log.find("refusing to bind " + bind + " without CURVE"), std::string::npos) << log;
+    EXPECT_NE(log.find("--curve-secret-key"), std::string::npos) << log;
+    close(p.stderr_fd);
+  }
+}
+
 }  // namespace
 }  // namespace demogym

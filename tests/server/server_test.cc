@@ -3,10 +3,12 @@
 #include "server/server.h"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <limits>
 #include <memory>
@@ -576,6 +578,48 @@ TEST_F(ServerTest, IdleHandlesExpire) {
   ExpectOk(client->Call(Reset(fresh)));
 }
 
+// ---------------------------------------------------------------- retries
+
+TEST_F(ServerTest, DuplicateStepIsAnsweredFromTheCacheAndAppliedOnce) {
+  auto client = Connect();
+  const uint64_t h = MakeHandle(client.get(), 1, 5);
+  ExpectOk(client->Call(Reset(h, {5})));
+  v1::Request step = Step(h, {2.0});
+  step.set_request_id(500);
+  const v1::Reply first = client->Call(step);
+  const v1::Reply again = client->Call(step);  // a Lazy Pirate retry
+  ExpectOk(again);
+  EXPECT_EQ(again.SerializeAsString(), first.SerializeAsString());
+  EXPECT_EQ(again.step().infos(0).elapsed_steps(), 1u);
+  const v1::Reply next = client->Call(Step(h, {2.0}));
+  EXPECT_EQ(next.step().infos(0).elapsed_steps(), 2u) << "the duplicate stepped the env";
+}
+
+TEST_F(ServerTest, DuplicateMakeAndCloseAreAnsweredFromTheCache) {
+  auto client = Connect();
+  v1::Request make = Make(kEnv, 2, 0);
+  make.set_request_id(600);
+  const v1::Reply made = client->Call(make);
+  ExpectOk(made);
+  const v1::Reply again = client->Call(make);
+  EXPECT_EQ(again.make().handle(), made.make().handle()) << "the duplicate made a handle";
+  v1::Request close = Close(made.make().handle());
+  close.set_request_id(601);
+  ExpectOk(client->Call(close));
+  ExpectOk(client->Call(close));  // not NOT_FOUND: the same CloseReply
+  // a new Close (new id) of the closed handle is NOT_FOUND
+  ExpectError(client->Call(Close(made.make().handle())), v1::Error::NOT_FOUND);
+}
+
+TEST_F(ServerTest, DuplicateErrorIsAnsweredTheSame) {
+  auto client = Connect();
+  const uint64_t h = MakeHandle(client.get(), 1, 0);
+  v1::Request step = Step(h, {0.0});
+  step.set_request_id(700);
+  ExpectError(client->Call(step), v1::Error::FAILED_PRECONDITION, "Reset");
+  ExpectError(client->Call(step), v1::Error::FAILED_PRECONDITION, "Reset");
+}
+
 // ---------------------------------------------------------------- bad input
 
 TEST_F(ServerTest, GarbageBytesAreInvalidArgument) {
@@ -777,6 +821,93 @@ TEST_F(ServerTest, TooManyClientsIsResourceExhausted) {
   ExpectOk(first->Call(Close(h)));
   MakeHandle(third.get(), 1, 0);
   ExpectError(first->Call(Make(kEnv, 1, 0)), v1::Error::RESOURCE_EXHAUSTED, "--max-clients");
+}
+
+// ---------------------------------------------------------------- expiry and memory
+
+TEST_F(ServerTest, AnIdleHandleExpiresWhileItsClientUsesAnother) {
+  ServerConfig config;
+  config.idle_expiry_s = 0.3;
+  StartServer(config);
+  auto client = Connect();
+  const uint64_t idle = MakeHandle(client.get(), 1, 0);
+  const uint64_t busy = MakeHandle(client.get(), 1, 0);
+  ExpectOk(client->Call(Reset(busy)));
+  for (int i = 0; i < 12; ++i) {
+    ExpectOk(client->Call(Step(busy, {0.0})));
+    std::this_thread::sleep_for(milliseconds(70));
+  }
+  ExpectError(client->Call(Reset(idle)), v1::Error::NOT_FOUND, "expired after");
+  ExpectError(client->Call(Reset(idle)), v1::Error::NOT_FOUND, "--idle-expiry-s");
+  ExpectOk(client->Call(Step(busy, {0.0})));
+}
+
+TEST_F(ServerTest, ExpiredTombstonesAreBounded) {
+  ServerConfig config;
+  config.idle_expiry_s = 0.05;
+  config.expired_tombstones = 2;
+  StartServer(config);
+  auto client = Connect();
+  std::vector<uint64_t> ids;
+  for (int i = 0; i < 3; ++i) ids.push_back(MakeHandle(client.get(), 1, 0));
+  std::this_thread::sleep_for(milliseconds(400));
+  // the oldest tombstone is gone; the two newest still say "expired"
+  ExpectError(client->Call(Reset(ids[0])), v1::Error::NOT_FOUND, "never made or has been closed");
+  ExpectError(client->Call(Reset(ids[1])), v1::Error::NOT_FOUND, "expired");
+  ExpectError(client->Call(Reset(ids[2])), v1::Error::NOT_FOUND, "expired");
+}
+
+// Resident set size of this process [bytes] (/proc/self/statm).
+double ResidentBytes() {
+  std::FILE* f = std::fopen("/proc/self/statm", "r");
+  if (f == nullptr) return 0.0;
+  long pages_total = 0;
+  long pages_resident = 0;
+  const int n = std::fscanf(f, "%ld %ld", &pages_total, &pages_resident);
+  std::fclose(f);
+  return n == 2 ? static_cast<double>(pages_resident) * sysconf(_SC_PAGESIZE) : 0.0;
+}
+
+// Memory stays flat across 10,000 Make/Close cycles: after a warm-up of
+// 1,000 cycles (allocator pools, protobuf arenas) the RSS may grow by at most
+// 4 MiB, i.e. less than 420 bytes per cycle, while one leaked env would be
+// tens of kilobytes per cycle.
+TEST_F(ServerTest, MemoryStaysFlatAcrossMakeCloseCycles) {
+  StartServer();
+  auto client = Connect();
+  const auto cycle = [&] {
+    const v1::Reply made = client->Call(Make(kEnv, 2, 0));
+    ASSERT_EQ(made.error().code(), v1::Error::OK) << made.error().message();
+    const v1::Reply closed = client->Call(Close(made.make().handle()));
+    ASSERT_EQ(closed.error().code(), v1::Error::OK) << closed.error().message();
+  };
+  for (int i = 0; i < 1000; ++i) cycle();
+  const double before = ResidentBytes();
+  for (int i = 0; i < 10000; ++i) cycle();
+  const double after = ResidentBytes();
+  ASSERT_GT(before, 0.0);
+  std::printf("RSS %.1f MiB before, %.1f MiB after 10000 make/close cycles (%+.1f KiB)\n",
+              before / 1048576.0, after / 1048576.0, (after - before) / 1024.0);
+  EXPECT_LT(after - before, 4.0 * 1048576.0);
+  ExpectServing(client.get());
+}
+
+// Expired handles free their envs too: 20 rounds of 50 handles that expire.
+TEST_F(ServerTest, MemoryStaysFlatAcrossExpiringHandles) {
+  ServerConfig config;
+  config.idle_expiry_s = 0.02;
+  StartServer(config);
+  auto client = Connect();
+  double after_warm_up = 0.0;
+  for (int round = 0; round < 20; ++round) {
+    for (int i = 0; i < 50; ++i) MakeHandle(client.get(), 2, 0);
+    std::this_thread::sleep_for(milliseconds(80));
+    if (round == 4) after_warm_up = ResidentBytes();
+  }
+  const double after = ResidentBytes();
+  std::printf("RSS %.1f MiB after 5 rounds, %.1f MiB after 20 (%+.1f KiB)\n",
+              after_warm_up / 1048576.0, after / 1048576.0, (after - after_warm_up) / 1024.0);
+  EXPECT_LT(after - after_warm_up, 4.0 * 1048576.0);
 }
 
 }  // namespace
