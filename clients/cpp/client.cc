@@ -3,11 +3,13 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <random>
 #include <sstream>
 #include <utility>
 #include <zmq.hpp>
 #include <zmq_addon.hpp>
 
+#include "proto/curve_keys.h"
 #include "proto/wire.h"
 
 namespace demogym {
@@ -67,25 +69,84 @@ std::vector<StepInfo> UnpackInfos(const google::protobuf::RepeatedPtrField<v1::I
 
 }  // namespace
 
-// The DEALER socket and its context, kept out of the header.
+// The context and the DEALER socket, kept out of the header. The socket is
+// closed and made again by each Lazy Pirate retry, with the same routing id
+// so that the server still knows the client (and its handles).
 class Client::Socket {
  public:
-  explicit Socket(const std::string& endpoint)
-      : context_(1), socket_(context_, zmq::socket_type::dealer) {
-    socket_.set(zmq::sockopt::linger, 0);
-    socket_.connect(endpoint);
+  Socket(const std::string& endpoint, std::string routing_id, const ClientConfig& config)
+      : context_(1), endpoint_(endpoint), routing_id_(std::move(routing_id)) {
+    if (!config.curve_server_key.empty()) {
+      curve_server_key_ = config.curve_server_key;
+      curve_secret_key_ = config.curve_secret_key;
+      curve_public_key_ = CurvePublicKey(curve_secret_key_);
+    }
+    Open();
   }
+  void Open() {
+    socket_.reset();  // closes the old one first (linger 0: its queue is dropped)
+    socket_ = std::make_unique<zmq::socket_t>(context_, zmq::socket_type::dealer);
+    socket_->set(zmq::sockopt::linger, 0);
+    socket_->set(zmq::sockopt::routing_id, routing_id_);
+    if (!curve_server_key_.empty()) {
+      socket_->set(zmq::sockopt::curve_serverkey, curve_server_key_);
+      socket_->set(zmq::sockopt::curve_publickey, curve_public_key_);
+      socket_->set(zmq::sockopt::curve_secretkey, curve_secret_key_);
+    }
+    socket_->connect(endpoint_);
+  }
+  zmq::socket_t& get() { return *socket_; }
+
+ private:
   zmq::context_t context_;
-  zmq::socket_t socket_;
+  std::string endpoint_;
+  std::string routing_id_;
+  std::string curve_server_key_;  // empty: no CURVE
+  std::string curve_public_key_;
+  std::string curve_secret_key_;
+  std::unique_ptr<zmq::socket_t> socket_;
 };
+
+namespace {
+
+// A routing id unique to this Client: "dg" and 16 random hex digits.
+std::string NewRoutingId() {
+  std::random_device device;
+  std::mt19937_64 bits((static_cast<uint64_t>(device()) << 32) ^ device() ^
+                       static_cast<uint64_t>(Clock::now().time_since_epoch().count()));
+  static const char kDigits[] = "0123456789abcdef";
+  std::string id = "dg";
+  uint64_t value = bits();
+  for (int i = 0; i < 16; ++i, value >>= 4) id.push_back(kDigits[value & 15]);
+  return id;
+}
+
+}  // namespace
 
 Client::Client(std::string endpoint, ClientConfig config)
     : endpoint_(std::move(endpoint)), config_(config) {
   if (!(config_.timeout_s > 0.0)) {
     throw InvalidArgument("client timeout must be > 0 s, got " + FormatSeconds(config_.timeout_s));
   }
+  if (config_.max_tries < 1) {
+    throw InvalidArgument("client max_tries must be >= 1, got " +
+                          std::to_string(config_.max_tries));
+  }
+  if (config_.curve_server_key.empty() != config_.curve_secret_key.empty()) {
+    throw InvalidArgument(
+        "CURVE needs both the server's public key and this client's secret key "
+        "(--curve-server-key FILE --curve-secret-key FILE)");
+  }
+  if (!config_.curve_server_key.empty()) {
+    if (!CurveAvailable()) {
+      throw FailedPrecondition("this libzmq has no CURVE support (it needs libsodium)");
+    }
+    if (!IsZ85Key(config_.curve_server_key) || !IsZ85Key(config_.curve_secret_key)) {
+      throw InvalidArgument("CURVE keys are 40-character Z85 strings (files from demogym keygen)");
+    }
+  }
   try {
-    socket_ = std::make_unique<Socket>(endpoint_);
+    socket_ = std::make_unique<Socket>(endpoint_, NewRoutingId(), config_);
   } catch (const zmq::error_t& e) {
     throw InvalidArgument("cannot connect to '" + endpoint_ + "': " + e.what() +
                           "; use an endpoint like tcp://127.0.0.1:5555");
@@ -102,21 +163,33 @@ v1::Reply Client::Call(v1::Request request, double timeout_s) {
   return reply;
 }
 
-void Client::CallInto(v1::Request* request_ptr, v1::Reply* reply, double timeout_s) {
+void Client::CallInto(v1::Request* request_ptr, v1::Reply* reply, double timeout_s, int max_tries) {
+  // Lazy Pirate: try, and after a timeout reopen the socket and resend the
+  // same bytes (same request_id: the server answers a retry from its reply
+  // cache instead of running the request again)
   v1::Request& request = *request_ptr;
-  // send one frame with a fresh request id
   const uint64_t request_id = next_request_id_++;
   request.set_request_id(request_id);
   if (!request.SerializeToString(&send_buffer_)) {
     throw Internal("cannot serialize the request");
   }
-  zmq::socket_t& socket = socket_->socket_;
+  const int tries = max_tries > 0 ? max_tries : config_.max_tries;
+  for (int attempt = 1;; ++attempt) {
+    if (TryOnce(request_id, reply, timeout_s)) return;
+    if (attempt >= tries) {
+      throw TimeoutError("no reply from " + endpoint_ + " within " + FormatSeconds(timeout_s) +
+                         " s, " + std::to_string(tries) + (tries == 1 ? " try" : " tries") +
+                         "; is demogym-server running? (raise the client timeout, "
+                         "--timeout, if requests are slow)");
+    }
+    socket_->Open();
+  }
+}
+
+bool Client::TryOnce(uint64_t request_id, v1::Reply* reply, double timeout_s) {
+  zmq::socket_t& socket = socket_->get();
   const Clock::time_point deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(
                                                         std::chrono::duration<double>(timeout_s));
-  const auto timeout_error = [&] {
-    return TimeoutError("no reply from " + endpoint_ + " within " + FormatSeconds(timeout_s) +
-                        " s; is demogym-server running?");
-  };
   // waits until the socket is ready for `events` or the deadline passes
   const auto wait_for = [&](short events) {
     const auto remaining =
@@ -129,7 +202,7 @@ void Client::CallInto(v1::Request* request_ptr, v1::Reply* reply, double timeout
 
   // send without blocking: a full queue to a dead peer is a timeout too
   while (!socket.send(zmq::buffer(send_buffer_), zmq::send_flags::dontwait)) {
-    if (!wait_for(ZMQ_POLLOUT)) throw timeout_error();
+    if (!wait_for(ZMQ_POLLOUT)) return false;
   }
 
   // wait for the reply with our id; replies to earlier, timed-out requests
@@ -138,7 +211,7 @@ void Client::CallInto(v1::Request* request_ptr, v1::Reply* reply, double timeout
   while (true) {
     const auto remaining =
         std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now());
-    if (remaining.count() < 0) throw timeout_error();
+    if (remaining.count() < 0) return false;
     // a blocking receive with a timeout is cheaper than poll + receive
     const int64_t wait_ms = std::min<int64_t>(remaining.count() + 1, 1 << 30);
     socket.set(zmq::sockopt::rcvtimeo, static_cast<int>(wait_ms));
@@ -157,7 +230,7 @@ void Client::CallInto(v1::Request* request_ptr, v1::Reply* reply, double timeout
     if (reply->has_error() && reply->error().code() != v1::Error::OK) {
       throw Error(ErrorCodeFromWire(reply->error().code()), reply->error().message());
     }
-    return;
+    return true;
   }
 }
 
@@ -202,10 +275,11 @@ MadeHandle Client::Make(const std::string& env_id, const Options& options, int n
   return out;
 }
 
-void Client::CloseHandle(uint64_t handle, double timeout_s) {
+void Client::CloseHandle(uint64_t handle, double timeout_s, int max_tries) {
   v1::Request request;
   request.mutable_close()->set_handle(handle);
-  v1::Reply reply = Call(std::move(request), timeout_s > 0.0 ? timeout_s : config_.timeout_s);
+  v1::Reply reply;
+  CallInto(&request, &reply, timeout_s > 0.0 ? timeout_s : config_.timeout_s, max_tries);
   ExpectBody(reply, v1::Reply::kClose, "Close");
 }
 
@@ -224,7 +298,7 @@ RemoteEnv::~RemoteEnv() {
   if (!open_) return;
   open_ = false;
   try {
-    client_->CloseHandle(handle_, std::min(kDestructorCloseTimeoutS, client_->timeout_s()));
+    client_->CloseHandle(handle_, std::min(kDestructorCloseTimeoutS, client_->timeout_s()), 1);
   } catch (...) {
     // the server may be gone; the handle expires there
   }
@@ -297,7 +371,7 @@ RemoteVectorEnv::~RemoteVectorEnv() {
   if (!open_) return;
   open_ = false;
   try {
-    client_->CloseHandle(handle_, std::min(kDestructorCloseTimeoutS, client_->timeout_s()));
+    client_->CloseHandle(handle_, std::min(kDestructorCloseTimeoutS, client_->timeout_s()), 1);
   } catch (...) {
     // the server may be gone; the handle expires there
   }

@@ -1,7 +1,7 @@
 // C++ client of demogym-server (SPEC §2).
 //
 // `Client` owns one DEALER socket connected to the server and turns each
-// request into exactly one round trip with a receive timeout. `RemoteEnv`
+// request into one round trip with a timeout, retried Lazy Pirate style. `RemoteEnv`
 // and `RemoteVectorEnv` wrap a server-side handle with a Gymnasium-like
 // interface. None of these classes is thread-safe; use one Client per thread.
 //
@@ -33,8 +33,22 @@ class TimeoutError : public Error {
   explicit TimeoutError(const std::string& message) : Error(ErrorCode::kInternal, message) {}
 };
 
+// Requests are retried the Lazy Pirate way (ZeroMQ guide, ch. 4): when no
+// reply comes within `timeout_s`, the socket is closed and reopened and the
+// same request (same request_id) is sent again, up to `max_tries` times in
+// all; then TimeoutError. The server answers a retry from its reply cache, so
+// a retried Step is applied once. Long requests (Demonstrate, Evaluate) pass
+// a longer timeout of their own.
 struct ClientConfig {
-  double timeout_s = 30.0;  // receive timeout of one round trip
+  double timeout_s = 2.5;  // wait for the reply of one try (CLI --timeout)
+  int max_tries = 3;       // tries of one request (CLI --tries)
+  // CurveZMQ (a server started with --curve-secret-key): the server's public
+  // key and this client's secret key, Z85 (40 characters) each; both or
+  // neither. The client's public key, derived from the secret one, must be on
+  // the server's --allow-keys list. CLI: --curve-server-key FILE
+  // --curve-secret-key FILE (files from `demogym keygen`).
+  std::string curve_server_key;
+  std::string curve_secret_key;
 };
 
 // What `ListEnvs` returns.
@@ -60,27 +74,32 @@ class Client {
   Client& operator=(const Client&) = delete;
 
   // One round trip. Sets a fresh request_id, waits at most the configured
-  // timeout (TimeoutError otherwise) and throws demogym::Error with the
+  // timeout per try, max_tries tries (TimeoutError after that) and throws demogym::Error with the
   // server's code and message when the reply carries an error.
   v1::Reply Call(v1::Request request);
   // As Call with an explicit timeout for this call only.
   v1::Reply Call(v1::Request request, double timeout_s);
   // As Call, parsing into `*reply` (a message reused across calls keeps its
   // memory, which matters for big vector Step replies).
-  void CallInto(v1::Request* request, v1::Reply* reply, double timeout_s);
+  // `max_tries` <= 0 uses the configured number.
+  void CallInto(v1::Request* request, v1::Reply* reply, double timeout_s, int max_tries = 0);
 
   // Server identification ("demogym-server <version>").
   std::string Ping();
   EnvList ListEnvs();
   MadeHandle Make(const std::string& env_id, const Options& options, int num_envs, uint64_t seed);
-  // Releases a handle. `timeout_s` <= 0 uses the configured timeout.
-  void CloseHandle(uint64_t handle, double timeout_s = 0.0);
+  // Releases a handle. `timeout_s` <= 0 uses the configured timeout,
+  // `max_tries` <= 0 the configured tries.
+  void CloseHandle(uint64_t handle, double timeout_s = 0.0, int max_tries = 0);
 
   const std::string& endpoint() const { return endpoint_; }
   double timeout_s() const { return config_.timeout_s; }
 
  private:
   class Socket;
+  // One try: sends send_buffer_ and waits for the reply to `request_id`;
+  // false after `timeout_s` without it.
+  bool TryOnce(uint64_t request_id, v1::Reply* reply, double timeout_s);
 
   std::string endpoint_;
   ClientConfig config_;

@@ -1,7 +1,8 @@
 # C++ client and CLI tests against a real server on tcp://127.0.0.1:*.
 find_package(nlohmann_json 3 REQUIRED)
 
-add_executable(client_test client_test.cc cli_test.cc cli_collect_test.cc demonstrations_test.cc)
+add_executable(client_test client_test.cc cli_test.cc cli_collect_test.cc demonstrations_test.cc
+  retry_test.cc)
 demogym_target_defaults(client_test)
 target_link_libraries(client_test PRIVATE
   demogym_client demogym_server demogym_learners nlohmann_json::nlohmann_json GTest::gtest_main)

@@ -257,6 +257,7 @@ TEST(ClientTimeoutTest, LateReplyOfATimedOutCallIsDropped) {
 
   ClientConfig config;
   config.timeout_s = 0.1;
+  config.max_tries = 1;  // no retry: the second request is a new one
   Client client(endpoint, config);
   EXPECT_THROW(client.Ping(), TimeoutError);
   // the late reply to the first Ping arrives while we wait for the second

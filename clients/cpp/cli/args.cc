@@ -6,6 +6,7 @@
 #include <utility>
 
 #include "clients/cpp/cli/cli.h"
+#include "proto/curve_keys.h"
 
 namespace demogym {
 namespace cli {
@@ -48,6 +49,9 @@ std::vector<FlagSpec> CommonFlags() {
   return {
       {"endpoint", true, false},
       {"timeout", true, false},
+      {"tries", true, false},
+      {"curve-server-key", true, false},
+      {"curve-secret-key", true, false},
       {"json", false, false},
       {"help", false, false},
   };
@@ -223,6 +227,25 @@ Session::Session(const Args& args) {
   if (!(config.timeout_s > 0.0)) {
     throw UsageError("--timeout: must be > 0 seconds");
   }
+  const int64_t tries = args.GetInt("tries", config.max_tries);
+  if (tries < 1 || tries > 1000) throw UsageError("--tries: must be a whole number in [1, 1000]");
+  config.max_tries = static_cast<int>(tries);
+  const std::optional<std::string> server_key = args.Get("curve-server-key");
+  const std::optional<std::string> secret_key = args.Get("curve-secret-key");
+  if (server_key.has_value() != secret_key.has_value()) {
+    throw UsageError(
+        "--curve-server-key FILE (the server's .key.pub) and --curve-secret-key FILE (this "
+        "client's .key) go together");
+  }
+  if (server_key.has_value()) {
+    if (!args.Has("endpoint")) {
+      throw UsageError(
+          "--curve-server-key/--curve-secret-key need --endpoint (the embedded "
+          "server is loopback-only and has no CURVE)");
+    }
+    config.curve_server_key = ReadCurveKeyFile(*server_key, "server public key");
+    config.curve_secret_key = ReadCurveKeyFile(*secret_key, "client secret key");
+  }
   const std::optional<std::string> endpoint = args.Get("endpoint");
   if (endpoint.has_value()) {
     if (endpoint->find("://") == std::string::npos) {
@@ -239,6 +262,7 @@ Session::Session(const Args& args) {
     server_->Start();
     endpoint_ = server_->endpoint();
   }
+  client_config_ = config;
   client_ = std::make_unique<Client>(endpoint_, config);
 }
 

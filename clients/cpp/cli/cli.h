@@ -42,7 +42,8 @@ struct FlagSpec {
   bool repeatable = false;
 };
 
-// The flags every subcommand takes: --endpoint, --timeout, --json, --help.
+// The flags every subcommand takes: --endpoint, --timeout, --tries,
+// --curve-server-key, --curve-secret-key, --json, --help.
 std::vector<FlagSpec> CommonFlags();
 
 // Parsed arguments of one subcommand: `--flag value`, `--flag=value`,
@@ -90,12 +91,14 @@ class Session {
   Session& operator=(const Session&) = delete;
 
   Client& client() { return *client_; }
+  const ClientConfig& client_config() const { return client_config_; }
   const std::string& endpoint() const { return endpoint_; }
   bool embedded() const { return server_ != nullptr; }
 
  private:
   std::unique_ptr<Server> server_;  // declared first: outlives the client
   std::string endpoint_;
+  ClientConfig client_config_;
   std::unique_ptr<Client> client_;
 };
 
@@ -132,6 +135,7 @@ int RunCollect(const std::vector<std::string>& argv);
 int RunEvaluate(const std::vector<std::string>& argv);
 int RunTrain(const std::vector<std::string>& argv);
 int RunExperimentCommand(const std::vector<std::string>& argv);
+int RunKeygen(const std::vector<std::string>& argv);
 
 // Env options from --option name=value and the noise shortcuts
 // (--sensor-noise-deg, --actuator-noise-power, --actuator-noise-hold);
@@ -146,6 +150,7 @@ extern const char kCollectUsage[];
 extern const char kEvaluateUsage[];
 extern const char kTrainUsage[];
 extern const char kExperimentUsage[];
+extern const char kKeygenUsage[];
 
 }  // namespace cli
 }  // namespace demogym

@@ -65,7 +65,13 @@ extern const char kEnvsUsage[] =
     "max_episode_steps, options with defaults, teachers and tasks.\n"
     "  --json       one JSON object {\"envs\": [...], \"limits\": {...}}\n"
     "  --endpoint   a running demogym-server (default: an embedded server)\n"
-    "  --timeout    seconds to wait for a reply (default 30)\n";
+    "  --timeout    seconds to wait for the reply of one try (default 2.5)\n"
+    "  --tries      tries of a request before giving up; each retry reopens the\n"
+    "               socket and resends the same request (default 3)\n"
+    "  --curve-server-key FILE, --curve-secret-key FILE\n"
+    "               CurveZMQ to a server started with --curve-secret-key: the\n"
+    "               server's .key.pub and this client's .key (demogym keygen);\n"
+    "               every command takes them, with --endpoint\n";
 
 int RunEnvs(const std::vector<std::string>& argv) {
   const Args args(argv, CommonFlags());

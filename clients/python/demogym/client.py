@@ -18,7 +18,8 @@ from demogym.errors import InternalError, InvalidArgumentError, ServerUnavailabl
     error_from_server
 from demogym.spaces import box
 
-DEFAULT_TIMEOUT_S = 30.0
+DEFAULT_TIMEOUT_S = 2.5  # per try
+DEFAULT_TRIES = 3
 
 
 # ---------------------------------------------------------------- options
@@ -153,6 +154,36 @@ def info_from_wire(info: Any) -> Dict[str, Any]:
 
 # ---------------------------------------------------------------- client
 
+def _read_key_file(path: str, what: str) -> bytes:
+    """The Z85 key of a `demogym keygen` file: the first non-comment line."""
+    try:
+        with open(path, "r", encoding="ascii") as f:
+            lines = [ln.strip() for ln in f if ln.strip() and not ln.lstrip().startswith("#")]
+    except OSError as e:
+        raise InvalidArgumentError(f"cannot read the {what} file '{path}': {e}") from e
+    if not lines or len(lines[0]) != 40:
+        raise InvalidArgumentError(
+            f"'{path}' holds no 40-character Z85 {what}; write one with "
+            "`demogym keygen --out PREFIX`")
+    return lines[0].encode("ascii")
+
+
+def _load_curve(server_key: Optional[str], secret_key: Optional[str]) -> Any:
+    """(server public, client public, client secret) or None without CURVE."""
+    if server_key is None and secret_key is None:
+        return None
+    if server_key is None or secret_key is None:
+        raise InvalidArgumentError(
+            "CURVE needs both curve_server_key (the server's .key.pub file) and "
+            "curve_secret_key (this client's .key file)")
+    if not zmq.has("curve"):
+        raise InvalidArgumentError("this pyzmq/libzmq has no CURVE support")
+    server_public = _read_key_file(server_key, "server public key")
+    secret = _read_key_file(secret_key, "client secret key")
+    public = zmq.curve_public(secret)
+    return server_public, public, secret
+
+
 _CODE_NAMES = {v: k for k, v in pb.Error.Code.items()}
 
 
@@ -160,31 +191,59 @@ class Client:
     """One DEALER socket to one server. Every call has a deadline: a server
     that does not answer raises ServerUnavailableError, never hangs.
 
+    Calls are retried the Lazy Pirate way (ZeroMQ guide, ch. 4): after
+    `timeout_s` without a reply the socket is closed and reopened (same
+    routing id) and the same request, with the same request_id, is sent
+    again, `tries` times in all. The server answers a retry from its reply
+    cache, so a retried Step is applied once.
+
     Without `endpoint`, the process's embedded server is used (started if
     needed, released by close()). Not thread-safe: one Client per thread."""
 
     def __init__(self, endpoint: Optional[str] = None,
-                 timeout_s: float = DEFAULT_TIMEOUT_S) -> None:
+                 timeout_s: float = DEFAULT_TIMEOUT_S, tries: int = DEFAULT_TRIES,
+                 curve_server_key: Optional[str] = None,
+                 curve_secret_key: Optional[str] = None) -> None:
         if not (timeout_s > 0):
             raise InvalidArgumentError(f"timeout_s must be > 0, got {timeout_s}")
+        if int(tries) < 1:
+            raise InvalidArgumentError(f"tries must be >= 1, got {tries}")
         self.timeout_s = float(timeout_s)
+        self.tries = int(tries)
+        self._curve = _load_curve(curve_server_key, curve_secret_key)
         self._embedded = endpoint is None
-        self.endpoint = _server.acquire(timeout_s) if endpoint is None else endpoint
+        self.endpoint = _server.acquire(max(timeout_s, 30.0)) if endpoint is None else endpoint
         self._ids = itertools.count(1)
-        self._socket: Optional[zmq.Socket] = zmq.Context.instance().socket(zmq.DEALER)
-        self._socket.setsockopt(zmq.LINGER, 0)
-        self._poll_out = zmq.Poller()
-        self._poll_out.register(self._socket, zmq.POLLOUT)
-        self._poll_in = zmq.Poller()
-        self._poll_in.register(self._socket, zmq.POLLIN)
+        self._routing_id = b"dg" + os.urandom(8).hex().encode()
+        self._socket: Optional[zmq.Socket] = None
         self._pid = os.getpid()
         try:
-            self._socket.connect(self.endpoint)
+            self._open()
         except zmq.ZMQError as e:
             self.close()
             raise InvalidArgumentError(
                 f"cannot connect to '{self.endpoint}': {e}; use an endpoint like "
                 "tcp://127.0.0.1:5555") from e
+
+    def _open(self) -> None:
+        """(Re)opens the DEALER socket with this client's routing id."""
+        if self._socket is not None:
+            self._socket.close(linger=0)
+            self._socket = None
+        socket = zmq.Context.instance().socket(zmq.DEALER)
+        socket.setsockopt(zmq.LINGER, 0)
+        socket.setsockopt(zmq.ROUTING_ID, self._routing_id)
+        if self._curve is not None:
+            server_public, public, secret = self._curve
+            socket.curve_serverkey = server_public
+            socket.curve_publickey = public
+            socket.curve_secretkey = secret
+        self._socket = socket
+        self._poll_out = zmq.Poller()
+        self._poll_out.register(socket, zmq.POLLOUT)
+        self._poll_in = zmq.Poller()
+        self._poll_in.register(socket, zmq.POLLIN)
+        socket.connect(self.endpoint)
 
     @property
     def closed(self) -> bool:
@@ -208,7 +267,8 @@ class Client:
     def __exit__(self, *exc: Any) -> None:
         self.close()
 
-    def call(self, body: str, message: Any, timeout_s: Optional[float] = None) -> Any:
+    def call(self, body: str, message: Any, timeout_s: Optional[float] = None,
+             tries: Optional[int] = None) -> Any:
         """Sends Request{`body`: message} and returns the reply's matching
         field (Pong for ping); server errors raise DemogymError subclasses."""
         if self._socket is None:
@@ -216,17 +276,36 @@ class Client:
         if os.getpid() != self._pid:
             raise InvalidArgumentError("a demogym client cannot be used after fork; make a new one")
         timeout = self.timeout_s if timeout_s is None else float(timeout_s)
+        tries = self.tries if tries is None else max(1, int(tries))
         request = pb.Request(request_id=next(self._ids))
         getattr(request, body).CopyFrom(message)
         payload = request.SerializeToString()
+        for attempt in range(1, tries + 1):
+            reply = self._try_once(payload, request.request_id, timeout)
+            if reply is not None:
+                break
+            if attempt == tries:
+                raise ServerUnavailableError(
+                    f"no reply from {self.endpoint} within {timeout:g} s, {tries} "
+                    f"{'try' if tries == 1 else 'tries'}; is demogym-server running there? "
+                    "(raise timeout_s if requests are slow)")
+            self._open()  # Lazy Pirate: a fresh socket, the same request
+        if reply.HasField("error") and reply.error.code != pb.Error.OK:
+            raise error_from_server(_CODE_NAMES.get(reply.error.code, "INTERNAL"),
+                                    reply.error.message)
+        expected = "pong" if body == "ping" else body
+        if reply.WhichOneof("body") != expected:
+            raise InternalError(
+                f"the server answered a {body} request with "
+                f"{reply.WhichOneof('body') or 'nothing'}; is {self.endpoint} a "
+                "demogym-server of protocol version 1?")
+        return getattr(reply, expected)
+
+    def _try_once(self, payload: bytes, request_id: int, timeout: float) -> Any:
+        """Sends `payload` once; the reply to `request_id`, or None after
+        `timeout` seconds."""
         deadline = time.monotonic() + timeout
         socket = self._socket
-
-        def unavailable() -> ServerUnavailableError:
-            return ServerUnavailableError(
-                f"no reply from {self.endpoint} within {timeout:g} s; is demogym-server "
-                "running there?")
-
         while True:
             try:
                 socket.send(payload, zmq.NOBLOCK)
@@ -234,11 +313,11 @@ class Client:
             except zmq.Again:
                 remaining = deadline - time.monotonic()
                 if remaining <= 0 or not self._poll_out.poll(remaining * 1000 + 1):
-                    raise unavailable() from None
+                    return None
         while True:
             remaining = deadline - time.monotonic()
             if remaining <= 0 or not self._poll_in.poll(remaining * 1000 + 1):
-                raise unavailable()
+                return None
             frames = socket.recv_multipart(zmq.NOBLOCK)
             if not frames:
                 continue
@@ -248,18 +327,9 @@ class Client:
             except Exception as e:  # google.protobuf.message.DecodeError
                 raise InternalError(
                     f"malformed reply from {self.endpoint}; is it a demogym-server?") from e
-            if reply.request_id != request.request_id:
+            if reply.request_id != request_id:
                 continue  # a late reply to an earlier, timed-out request
-            if reply.HasField("error") and reply.error.code != pb.Error.OK:
-                raise error_from_server(_CODE_NAMES.get(reply.error.code, "INTERNAL"),
-                                        reply.error.message)
-            expected = "pong" if body == "ping" else body
-            if reply.WhichOneof("body") != expected:
-                raise InternalError(
-                    f"the server answered a {body} request with "
-                    f"{reply.WhichOneof('body') or 'nothing'}; is {self.endpoint} a "
-                    "demogym-server of protocol version 1?")
-            return getattr(reply, expected)
+            return reply
 
     # convenience calls
 

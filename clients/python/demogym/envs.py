@@ -137,7 +137,8 @@ class _Remote:
             return
         try:
             if self.handle and client.server_alive():
-                client.call("close", pb.Close(handle=self.handle), timeout_s=_CLOSE_TIMEOUT_S)
+                client.call("close", pb.Close(handle=self.handle), timeout_s=_CLOSE_TIMEOUT_S,
+                            tries=1)
         except DemogymError:
             pass  # the server is gone or forgot the handle: nothing to free
         finally:
