@@ -13,7 +13,8 @@ add_executable(demogym
   cli/cmd_rollout.cc
   cli/cmd_bench.cc
   cli/cmd_collect.cc
-  cli/cmd_train.cc)
+  cli/cmd_train.cc
+  cli/cmd_keygen.cc)
 demogym_target_defaults(demogym)
 target_link_libraries(demogym PRIVATE
   demogym_client demogym_server demogym_bench demogym_learners nlohmann_json::nlohmann_json)

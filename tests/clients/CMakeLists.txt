@@ -2,7 +2,7 @@
 find_package(nlohmann_json 3 REQUIRED)
 
 add_executable(client_test client_test.cc cli_test.cc cli_collect_test.cc demonstrations_test.cc
-  retry_test.cc)
+  retry_test.cc security_test.cc)
 demogym_target_defaults(client_test)
 target_link_libraries(client_test PRIVATE
   demogym_client demogym_server demogym_learners nlohmann_json::nlohmann_json GTest::gtest_main)

@@ -98,6 +98,7 @@ const std::vector<Command>& Commands() {
       {"experiment", "a seed experiment: collect, train, evaluate", kExperimentUsage,
        RunExperimentCommand},
       {"bench", "benchmarks as ratios against same-run baselines", kBenchUsage, RunBench},
+      {"keygen", "a CurveZMQ key pair for remote mode", kKeygenUsage, RunKeygen},
   };
   return *commands;
 }
