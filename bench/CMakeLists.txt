@@ -7,7 +7,8 @@ add_library(demogym_bench STATIC
   step_latency.cc
   batch_throughput.cc
   demonstration_speed.cc
-  training.cc)
+  training.cc
+  load.cc)
 demogym_target_defaults(demogym_bench)
 target_link_libraries(demogym_bench PUBLIC
   demogym_client demogym_server demogym_envs demogym_teachers demogym_learners nlohmann_json::nlohmann_json

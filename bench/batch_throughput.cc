@@ -172,7 +172,7 @@ BenchResult RunBatchThroughput(const BenchContext& context) {
   const int rounds = context.quick ? 4 : 10;
 
   // the server side: one vector handle; its worker count sets ours
-  Client client(context.endpoint);
+  Client client(context.endpoint, context.client);
   const EnvList list = client.ListEnvs();
   int threads = static_cast<int>(list.limits.threads());
   if (threads <= 0) {

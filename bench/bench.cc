@@ -26,6 +26,8 @@ const std::vector<BenchEntry>& BenchEntries() {
       {"training",
        "LM on cartpole-t2-rand10's data / scikit-learn MLPRegressor (lbfgs) to the same MSE",
        RunTraining},
+      {"load", "32 concurrent clients stepping their own vector envs: errors, p50/p99 latency",
+       RunLoad},
   };
   return *entries;
 }

@@ -12,6 +12,8 @@
 #include <utility>
 #include <vector>
 
+#include "clients/cpp/client.h"
+
 namespace demogym {
 namespace bench {
 
@@ -19,6 +21,7 @@ struct BenchContext {
   std::string endpoint;              // the server under test
   bool quick = false;                // a shorter run (less stable numbers)
   std::ostream* progress = nullptr;  // progress lines (stderr), may be null
+  ClientConfig client;               // timeouts, CURVE keys of the entries' clients
 };
 
 struct BenchResult {
@@ -53,6 +56,10 @@ BenchResult RunDemonstrationSpeed(const BenchContext& context);
 // Levenberg-Marquardt on cartpole-t2-rand10's data beside scikit-learn's
 // MLPRegressor (lbfgs) trained to the same training MSE.
 BenchResult RunTraining(const BenchContext& context);
+
+// 32 clients, each stepping its own 4-env vector handle for 10 s (2 s
+// quick): errors (0 expected), Step p50/p99, and p50 ÷ one client's p50.
+BenchResult RunLoad(const BenchContext& context);
 
 // ---- helpers shared by entries ----
 double Median(std::vector<double> values);

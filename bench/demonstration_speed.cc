@@ -28,7 +28,7 @@ BenchResult RunDemonstrationSpeed(const BenchContext& context) {
   job.progress = false;
 
   // through the server
-  Client client(context.endpoint);
+  Client client(context.endpoint, context.client);
   Progress(context, "demonstration_speed: " + std::to_string(job.episodes) + " x " +
                         FormatFixed(duration_s, 0) + " s demonstrations through the server");
   CollectDemonstrations(&client, job);  // warm-up

@@ -104,7 +104,7 @@ BenchResult RunStepLatency(const BenchContext& context) {
   const int per_round = context.quick ? 250 : 1000;
 
   // the server side: one single-env handle
-  Client client(context.endpoint);
+  Client client(context.endpoint, context.client);
   RemoteEnv env(&client, kEnvId);
   env.Reset(0);
 

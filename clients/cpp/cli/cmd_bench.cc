@@ -20,6 +20,9 @@ extern const char kBenchUsage[] =
     "                    of the same payload (target <= 1.5)\n"
     "  batch_throughput  env-steps/s of 256 envs through the server / the\n"
     "                    same envs in-process (target >= 0.8)\n"
+    "  load              32 clients each stepping its own 4-env vector handle\n"
+    "                    for 10 s (2 s with --quick): errors (target 0), Step\n"
+    "                    p50/p99, p50 / one client's p50 in the same run\n"
     "  --only NAME       run only this benchmark (repeatable)\n";
 
 int RunBench(const std::vector<std::string>& argv) {
@@ -44,6 +47,7 @@ int RunBench(const std::vector<std::string>& argv) {
   context.endpoint = session.endpoint();
   context.quick = args.Has("quick");
   context.progress = &std::cerr;
+  context.client = session.client_config();
   bench::Progress(context, std::string("server ") + (session.embedded() ? "embedded at " : "at ") +
                                session.endpoint() + ", " +
                                std::to_string(std::thread::hardware_concurrency()) +
