@@ -1,9 +1,18 @@
 #include "clients/cpp/demonstrations.h"
 
+#include <google/protobuf/io/coded_stream.h>
+#include <google/protobuf/io/zero_copy_stream_impl_lite.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <map>
+#include <sstream>
 
 #include "learners/policy_wire.h"
 #include "proto/wire.h"
@@ -25,7 +34,116 @@ double CallTimeout(const Client& client, int episodes, double duration_s) {
   return client.timeout_s() + episodes * duration_s / 100.0;
 }
 
+namespace fs = std::filesystem;
+
+std::string Serialize(const google::protobuf::Message& message) {
+  // deterministic: map fields (options) in key order, so that fingerprints
+  // of the same job compare equal
+  std::string bytes;
+  google::protobuf::io::StringOutputStream stream(&bytes);
+  google::protobuf::io::CodedOutputStream coded(&stream);
+  coded.SetSerializationDeterministic(true);
+  message.SerializeToCodedStream(&coded);
+  coded.Trim();
+  return bytes;
+}
+
+// Writes `bytes` to `path` atomically: a temporary file beside it, fsync,
+// rename.
+void WriteFileAtomically(const fs::path& path, const std::string& bytes) {
+  const fs::path temp = path.string() + ".tmp-" + std::to_string(::getpid());
+  std::FILE* f = std::fopen(temp.c_str(), "wb");
+  if (f == nullptr) throw Internal("cannot write the journal file " + temp.string());
+  const bool ok = std::fwrite(bytes.data(), 1, bytes.size(), f) == bytes.size() &&
+                  std::fflush(f) == 0 && ::fsync(::fileno(f)) == 0;
+  if (std::fclose(f) != 0 || !ok) {
+    fs::remove(temp);
+    throw Internal("cannot write the journal file " + temp.string() + " (disk full?)");
+  }
+  fs::rename(temp, path);
+}
+
+std::string ReadFile(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+std::string ChunkName(int first) {
+  char name[32];
+  std::snprintf(name, sizeof(name), "episodes-%08d.pb", first);
+  return name;
+}
+
+// Episodes [0, k) of the journal in `dir` for the job `fingerprint`, as
+// DemonstrateReply messages in order; a journal of another job is removed.
+// A fresh journal: the directory (its parent must exist) and job.pb.
+void StartJournal(const fs::path& dir, const std::string& fingerprint) {
+  std::error_code error;
+  fs::remove_all(dir, error);
+  const fs::path parent = dir.has_parent_path() ? dir.parent_path() : fs::path(".");
+  if (!fs::is_directory(parent, error)) {
+    throw InvalidArgument("the directory " + parent.string() +
+                          " of the dataset does not exist; create it or choose another --out");
+  }
+  if (!fs::create_directory(dir, error) && error) {
+    throw InvalidArgument("cannot create the collection journal " + dir.string() + ": " +
+                          error.message());
+  }
+  WriteFileAtomically(dir / "job.pb", fingerprint);
+}
+
+std::vector<v1::DemonstrateReply> LoadJournal(const fs::path& dir, const std::string& fingerprint,
+                                              bool progress) {
+  std::vector<v1::DemonstrateReply> chunks;
+  std::error_code error;
+  if (!fs::exists(dir / "job.pb", error)) {
+    StartJournal(dir, fingerprint);
+    return chunks;
+  }
+  if (ReadFile(dir / "job.pb") != fingerprint) {
+    if (progress) {
+      std::fprintf(stderr, "demonstrate: %s is the journal of another job; starting over\n",
+                   dir.c_str());
+    }
+    StartJournal(dir, fingerprint);
+    return chunks;
+  }
+  // the complete requests, from episode 0 on without a gap
+  std::map<int, fs::path> files;
+  for (const fs::directory_entry& entry : fs::directory_iterator(dir)) {
+    const std::string name = entry.path().filename().string();
+    int first = 0;
+    if (name.size() == 20 && std::sscanf(name.c_str(), "episodes-%8d.pb", &first) == 1) {
+      files[first] = entry.path();
+    } else if (name.find(".tmp-") != std::string::npos) {
+      fs::remove(entry.path(), error);  // an interrupted write
+    }
+  }
+  int next = 0;
+  for (const auto& [first, path] : files) {
+    v1::DemonstrateReply chunk;
+    if (first != next || !chunk.ParseFromString(ReadFile(path)) ||
+        chunk.first_episode() != static_cast<uint32_t>(first) || chunk.episodes_size() == 0) {
+      break;
+    }
+    next += chunk.episodes_size();
+    chunks.push_back(std::move(chunk));
+  }
+  return chunks;
+}
+
 }  // namespace
+
+std::string JournalDirFor(const std::string& out_dir) {
+  fs::path path = fs::path(out_dir).lexically_normal();
+  if (path.filename().empty()) path = path.parent_path();
+  return path.string() + ".journal";
+}
+
+void RemoveJournal(const std::string& journal_dir) {
+  std::error_code error;
+  fs::remove_all(journal_dir, error);
+}
 
 Demonstrations CollectDemonstrations(Client* client, const DemonstrationJob& job) {
   // check the job before the first request
@@ -63,10 +181,8 @@ Demonstrations CollectDemonstrations(Client* client, const DemonstrationJob& job
   }
   chunk = std::max(1, chunk);
 
-  Demonstrations out;
-  const auto start = std::chrono::steady_clock::now();
-  for (int first = 0; first < job.episodes; first += chunk) {
-    const int n = std::min(chunk, job.episodes - first);
+  // the request of episodes [first, first + n)
+  const auto make_request = [&](int first, int n) {
     v1::Request request;
     v1::Demonstrate* d = request.mutable_demonstrate();
     d->set_env_id(job.env_id);
@@ -85,13 +201,43 @@ Demonstrations CollectDemonstrations(Client* client, const DemonstrationJob& job
     }
     d->set_duration_s(job.duration_s);
     d->set_first_episode(static_cast<uint32_t>(first));
-    const v1::Reply reply = client->Call(request, CallTimeout(*client, n, job.duration_s));
-    const v1::DemonstrateReply& r = reply.demonstrate();
+    return request;
+  };
+
+  Demonstrations out;
+  const auto add_episodes = [&out](const v1::DemonstrateReply& r) {
     if (out.episodes.empty()) out.spec = EnvSpecFromWire(r.spec());
     for (const v1::Episode& e : r.episodes()) {
       out.episodes.push_back(TrajectoryFromWire(e, out.spec.observation_space.dim(),
                                                 out.spec.action_space.dim(), out.spec.state_dim));
     }
+  };
+  int resume_at = 0;
+  const fs::path journal = job.journal_dir;
+  if (!job.journal_dir.empty()) {
+    // the fingerprint: the whole job as one request (all episodes, all starts)
+    v1::Request whole = make_request(0, job.episodes);
+    const std::string fingerprint = Serialize(whole);
+    for (const v1::DemonstrateReply& chunk : LoadJournal(journal, fingerprint, job.progress)) {
+      add_episodes(chunk);
+    }
+    resume_at = std::min(static_cast<int>(out.episodes.size()), job.episodes);
+    if (resume_at > 0 && job.progress) {
+      std::fprintf(stderr, "demonstrate: resuming after %d/%d complete episodes (journal %s)\n",
+                   resume_at, job.episodes, journal.c_str());
+    }
+  }
+
+  const auto start = std::chrono::steady_clock::now();
+  for (int first = resume_at; first < job.episodes; first += chunk) {
+    const int n = std::min(chunk, job.episodes - first);
+    const v1::Request request = make_request(first, n);
+    const v1::Reply reply = client->Call(request, CallTimeout(*client, n, job.duration_s));
+    const v1::DemonstrateReply& r = reply.demonstrate();
+    if (!job.journal_dir.empty()) {
+      WriteFileAtomically(journal / ChunkName(first), Serialize(r));
+    }
+    add_episodes(r);
     if (job.progress) {
       const double wall =
           std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

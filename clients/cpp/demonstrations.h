@@ -31,7 +31,19 @@ struct DemonstrationJob {
   double duration_s = 50.0;
   int episodes_per_request = 0;  // 0: chosen from the server's limits
   bool progress = true;          // a line per request on stderr
+  // Resumable jobs: with a directory, every answered request's episodes are
+  // written there (atomically, one file per request, beside job.pb, the
+  // job's fingerprint) and a job started again with the same fingerprint
+  // resumes after the last complete request; a different job's journal is
+  // discarded. The caller removes it (RemoveJournal) once the dataset is
+  // written.
+  std::string journal_dir;
 };
+
+// The journal directory of a dataset written to `out_dir`: "<out_dir>.journal".
+std::string JournalDirFor(const std::string& out_dir);
+// Removes a journal directory; a missing one is fine.
+void RemoveJournal(const std::string& journal_dir);
 
 struct Demonstrations {
   EnvSpec spec;

@@ -68,7 +68,10 @@ const char kCollectUsage[] =
     "\n"
     "Runs the teacher server-side and writes a Minari-layout dataset to DIR\n"
     "(DIR/data/main_data.hdf5 + metadata.json), atomically: a crash leaves the\n"
-    "previous dataset or none.\n"
+    "previous dataset or none. Resumable: each answered request's episodes go\n"
+    "to the journal DIR.journal/ first; a job interrupted and started again with\n"
+    "the same arguments resumes after the last complete request and ends with\n"
+    "the same dataset (the journal is removed once the dataset is written).\n"
     "  --episodes N      number of demonstrations (1..100000; split into requests\n"
     "                    within the server's --max-episodes)\n"
     "  --seed S          episode k is seeded S + k (default 0)\n"
@@ -110,6 +113,7 @@ int RunCollect(const std::vector<std::string>& argv) {
   job.teacher_options = TeacherOptionsFromFlags(args);
   job.episodes_per_request = static_cast<int>(args.GetInt("episodes-per-request", 0));
   const std::string out_dir = *args.Get("out");
+  job.journal_dir = JournalDirFor(out_dir);
 
   // collect, then write the dataset in one atomic step
   Session session(args);
@@ -134,6 +138,7 @@ int RunCollect(const std::vector<std::string>& argv) {
                         {"state_names", demos.spec.state_names}};
   dataset.episodes = std::move(demos.episodes);
   WriteDataset(out_dir, dataset);
+  RemoveJournal(job.journal_dir);
 
   int successes = 0;
   for (const Trajectory& t : dataset.episodes) successes += t.success;
