@@ -113,7 +113,7 @@ TEST(ServerMainTest, BadFlagsExit2) {
 }
 
 TEST(ServerMainTest, RemoteBindWithoutCurveIsRefused) {
-  for (const std::string& bind : {"tcp://0.0.0.0:0", "tcp://*:0"}) {
+  for (const std::string bind : {"tcp://0.0.0.0:0", "tcp://*:0"}) {
     Process p = Spawn({"--bind", bind});
     const int code = WaitExit(p.pid);
     const std::string log = ReadUntil(p.stderr_fd, "--insecure");
