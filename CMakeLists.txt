@@ -11,6 +11,24 @@ endif()
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 
 option(DEMOGYM_BUILD_TESTS "Build the test suite" ON)
+# A separate build dir each (scripts/ci_checks.sh): build-asan, build-fuzz.
+option(DEMOGYM_SANITIZE "Build with AddressSanitizer + UBSan, halting on the first error" OFF)
+option(DEMOGYM_FUZZ "Build the libFuzzer target tests/fuzz (needs clang)" OFF)
+
+if(DEMOGYM_SANITIZE OR DEMOGYM_FUZZ)
+  set(demogym_sanitizers -fsanitize=address,undefined -fno-omit-frame-pointer
+                         -fno-sanitize-recover=all)
+  add_compile_options(${demogym_sanitizers})
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(DEMOGYM_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "DEMOGYM_FUZZ needs clang (libFuzzer): configure with "
+                        "CC=clang CXX=clang++ cmake -S . -B build-fuzz -DDEMOGYM_FUZZ=ON")
+  endif()
+  # coverage instrumentation everywhere; the fuzz target links libFuzzer
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
 
 # Debian's packages: libbullet-dev (float64 build), libeigen3-dev,
 # libprotobuf-dev + protobuf-compiler, libzmq3-dev + cppzmq-dev,
@@ -43,4 +61,8 @@ if(DEMOGYM_BUILD_TESTS)
   find_package(GTest REQUIRED)
   enable_testing()
   add_subdirectory(tests)
+endif()
+if(DEMOGYM_FUZZ)
+  enable_testing()
+  add_subdirectory(tests/fuzz)
 endif()
