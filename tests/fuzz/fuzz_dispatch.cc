@@ -14,6 +14,8 @@
 // the options physics_dt, dt and max_episode_steps are dropped (a valid but
 // tiny physics_dt would make one Step take minutes); everything else reaches
 // the server as the fuzzer wrote it.
+#include <google/protobuf/stubs/logging.h>
+
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -29,6 +31,10 @@ namespace {
 
 demogym::Server* TheServer() {
   static demogym::Server* const server = [] {
+    // protobuf logs every string field with invalid UTF-8 it refuses; the
+    // server answers those with INVALID_ARGUMENT, the log only slows us down
+    google::protobuf::SetLogHandler(
+        [](google::protobuf::LogLevel, const char*, int, const std::string&) {});
     demogym::ServerConfig config;
     config.log = false;
     config.max_message_bytes = 1 << 16;
