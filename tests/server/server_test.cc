@@ -19,6 +19,18 @@
 #include <zmq.hpp>
 #include <zmq_addon.hpp>
 
+#if defined(__SANITIZE_ADDRESS__)
+#define DEMOGYM_TEST_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define DEMOGYM_TEST_ASAN 1
+#endif
+#endif
+#ifdef DEMOGYM_TEST_ASAN
+// from <sanitizer/allocator_interface.h>, which GCC does not install
+extern "C" size_t __sanitizer_get_current_allocated_bytes(void);
+#endif
+
 #include "envs/common/random.h"
 #include "envs/common/registry.h"
 #include "envs/common/status.h"
@@ -857,8 +869,13 @@ TEST_F(ServerTest, ExpiredTombstonesAreBounded) {
   ExpectError(client->Call(Reset(ids[2])), v1::Error::NOT_FOUND, "expired");
 }
 
-// Resident set size of this process [bytes] (/proc/self/statm).
+// Memory in use by this process [bytes]: the resident set size
+// (/proc/self/statm), or under AddressSanitizer, whose quarantine keeps freed
+// memory resident, the live heap bytes its allocator reports.
 double ResidentBytes() {
+#ifdef DEMOGYM_TEST_ASAN
+  return static_cast<double>(__sanitizer_get_current_allocated_bytes());
+#else
   std::FILE* f = std::fopen("/proc/self/statm", "r");
   if (f == nullptr) return 0.0;
   long pages_total = 0;
@@ -866,10 +883,11 @@ double ResidentBytes() {
   const int n = std::fscanf(f, "%ld %ld", &pages_total, &pages_resident);
   std::fclose(f);
   return n == 2 ? static_cast<double>(pages_resident) * sysconf(_SC_PAGESIZE) : 0.0;
+#endif
 }
 
 // Memory stays flat across 10,000 Make/Close cycles: after a warm-up of
-// 1,000 cycles (allocator pools, protobuf arenas) the RSS may grow by at most
+// 1,000 cycles (allocator pools, protobuf arenas) the memory in use may grow by at most
 // 4 MiB, i.e. less than 420 bytes per cycle, while one leaked env would be
 // tens of kilobytes per cycle.
 TEST_F(ServerTest, MemoryStaysFlatAcrossMakeCloseCycles) {
@@ -886,7 +904,7 @@ TEST_F(ServerTest, MemoryStaysFlatAcrossMakeCloseCycles) {
   for (int i = 0; i < 10000; ++i) cycle();
   const double after = ResidentBytes();
   ASSERT_GT(before, 0.0);
-  std::printf("RSS %.1f MiB before, %.1f MiB after 10000 make/close cycles (%+.1f KiB)\n",
+  std::printf("memory in use %.1f MiB before, %.1f MiB after 10000 make/close cycles (%+.1f KiB)\n",
               before / 1048576.0, after / 1048576.0, (after - before) / 1024.0);
   EXPECT_LT(after - before, 4.0 * 1048576.0);
   ExpectServing(client.get());
@@ -905,7 +923,7 @@ TEST_F(ServerTest, MemoryStaysFlatAcrossExpiringHandles) {
     if (round == 4) after_warm_up = ResidentBytes();
   }
   const double after = ResidentBytes();
-  std::printf("RSS %.1f MiB after 5 rounds, %.1f MiB after 20 (%+.1f KiB)\n",
+  std::printf("memory in use %.1f MiB after 5 rounds, %.1f MiB after 20 (%+.1f KiB)\n",
               after_warm_up / 1048576.0, after / 1048576.0, (after - after_warm_up) / 1024.0);
   EXPECT_LT(after - after_warm_up, 4.0 * 1048576.0);
 }
