@@ -799,6 +799,28 @@ TEST_F(ServerTest, BatchOverTheLimitIsResourceExhausted) {
   ExpectServing(client.get());
 }
 
+TEST_F(ServerTest, EpisodesOverTheLimitAreResourceExhaustedNamingTheFlag) {
+  ServerConfig config;
+  config.max_episodes = 3;
+  StartServer(config);
+  auto client = Connect();
+  v1::Request demonstrate;
+  v1::Demonstrate* d = demonstrate.mutable_demonstrate();
+  d->set_env_id(kEnv);
+  d->set_teacher_id("bangbang-pd");
+  d->set_episodes(4);
+  d->set_duration_s(0.1);
+  ExpectError(client->Call(demonstrate), v1::Error::RESOURCE_EXHAUSTED, "--max-episodes");
+  v1::Request evaluate;
+  evaluate.mutable_evaluate()->set_env_id(kEnv);
+  evaluate.mutable_evaluate()->set_teacher_id("bangbang-pd");
+  evaluate.mutable_evaluate()->set_protocol("random:4,1");
+  evaluate.mutable_evaluate()->set_duration_s(0.1);
+  ExpectError(client->Call(evaluate), v1::Error::RESOURCE_EXHAUSTED, "--max-episodes");
+  d->set_episodes(3);
+  ExpectOk(client->Call(demonstrate));
+}
+
 TEST_F(ServerTest, OversizedMessageIsResourceExhausted) {
   ServerConfig config;
   config.max_message_bytes = 512;
