@@ -20,7 +20,8 @@ add_executable(demogym
   cli/cmd_collect.cc
   cli/cmd_train.cc
   cli/cmd_sysid.cc
-  cli/cmd_sysid_experiment.cc)
+  cli/cmd_sysid_experiment.cc
+  cli/cmd_keygen.cc)
 demogym_target_defaults(demogym)
 target_link_libraries(demogym PRIVATE
   demogym_client demogym_sysid_experiments demogym_server demogym_bench demogym_learners

@@ -43,7 +43,8 @@ struct FlagSpec {
   bool repeatable = false;
 };
 
-// The flags every subcommand takes: --endpoint, --timeout, --json, --help.
+// The flags every subcommand takes: --endpoint, --timeout, --tries,
+// --curve-server-key, --curve-secret-key, --json, --help.
 std::vector<FlagSpec> CommonFlags();
 
 // Parsed arguments of one subcommand: `--flag value`, `--flag=value`,
@@ -91,12 +92,14 @@ class Session {
   Session& operator=(const Session&) = delete;
 
   Client& client() { return *client_; }
+  const ClientConfig& client_config() const { return client_config_; }
   const std::string& endpoint() const { return endpoint_; }
   bool embedded() const { return server_ != nullptr; }
 
  private:
   std::unique_ptr<Server> server_;  // declared first: outlives the client
   std::string endpoint_;
+  ClientConfig client_config_;
   std::unique_ptr<Client> client_;
 };
 
@@ -142,6 +145,7 @@ std::vector<FlagSpec> SysidExperimentFlags();
 bool IsSysidExperiment(const std::string& name);
 void ListSysidExperiments(std::ostream& out);
 int RunSysidExperimentCommand(const Args& args);
+int RunKeygen(const std::vector<std::string>& argv);
 
 // Env options from --option name=value and the noise shortcuts
 // (--sensor-noise-deg, --actuator-noise-power, --actuator-noise-hold);
@@ -157,6 +161,7 @@ extern const char kEvaluateUsage[];
 extern const char kTrainUsage[];
 extern const char kExperimentUsage[];
 extern const char kSysidUsage[];
+extern const char kKeygenUsage[];
 
 }  // namespace cli
 }  // namespace demogym

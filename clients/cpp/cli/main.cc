@@ -100,6 +100,7 @@ const std::vector<Command>& Commands() {
       {"sysid", "identification: fit and validate NNARX/NNARMAX/NNOE/LNU/QNU/Elman", kSysidUsage,
        RunSysid},
       {"bench", "benchmarks as ratios against same-run baselines", kBenchUsage, RunBench},
+      {"keygen", "a CurveZMQ key pair for remote mode", kKeygenUsage, RunKeygen},
   };
   return *commands;
 }
