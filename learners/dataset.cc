@@ -51,13 +51,27 @@ hid_t BoolType() {
   return t;
 }
 
-void WriteMatrix(hid_t group, const char* name, const Eigen::MatrixXd& m, bool as_vector) {
+// Creation properties without HDF5's object timestamps, so that the same
+// dataset gives the same file bytes (a resumed collect equals an
+// uninterrupted one byte for byte). `cls`: H5P_FILE_CREATE, H5P_GROUP_CREATE
+// or H5P_DATASET_CREATE.
+hid_t UntimedCreationProperties(hid_t cls) {
+  const hid_t plist = H5Pcreate(cls);
+  if (plist >= 0 && H5Pset_obj_track_times(plist, false) < 0) {
+    H5Pclose(plist);
+    return -1;
+  }
+  return plist;
+}
+
+void WriteMatrix(hid_t group, const char* name, const Eigen::MatrixXd& m, bool as_vector,
+                 hid_t dcpl) {
   const RowMatrix rows = m;
   hsize_t dims[2] = {static_cast<hsize_t>(m.rows()), static_cast<hsize_t>(m.cols())};
   H5Handle space(H5Screate_simple(as_vector ? 1 : 2, dims, nullptr), H5Sclose,
                  std::string("describe ") + name);
   H5Handle set(
-      H5Dcreate2(group, name, H5T_IEEE_F64LE, space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+      H5Dcreate2(group, name, H5T_IEEE_F64LE, space.get(), H5P_DEFAULT, dcpl, H5P_DEFAULT),
       H5Dclose, std::string("create ") + name);
   if (m.size() > 0) {
     Check(H5Dwrite(set.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, rows.data()),
@@ -65,12 +79,12 @@ void WriteMatrix(hid_t group, const char* name, const Eigen::MatrixXd& m, bool a
   }
 }
 
-void WriteFlags(hid_t group, const char* name, const std::vector<uint8_t>& flags) {
+void WriteFlags(hid_t group, const char* name, const std::vector<uint8_t>& flags, hid_t dcpl) {
   hsize_t dims[1] = {flags.size()};
   H5Handle type(BoolType(), H5Tclose, "make the bool type");
   H5Handle space(H5Screate_simple(1, dims, nullptr), H5Sclose, std::string("describe ") + name);
   H5Handle set(
-      H5Dcreate2(group, name, type.get(), space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+      H5Dcreate2(group, name, type.get(), space.get(), H5P_DEFAULT, dcpl, H5P_DEFAULT),
       H5Dclose, std::string("create ") + name);
   std::vector<int8_t> values(flags.begin(), flags.end());
   if (!values.empty()) {
@@ -148,21 +162,27 @@ BoxSpace SpaceFromJson(const nlohmann::json& text) {
 }
 
 void WriteHdf5(const fs::path& file, const Dataset& d) {
-  H5Handle f(H5Fcreate(file.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose,
+  H5Handle fcpl(UntimedCreationProperties(H5P_FILE_CREATE), H5Pclose,
+                "make file creation properties");
+  H5Handle gcpl(UntimedCreationProperties(H5P_GROUP_CREATE), H5Pclose,
+                "make group creation properties");
+  H5Handle dcpl(UntimedCreationProperties(H5P_DATASET_CREATE), H5Pclose,
+                "make dataset creation properties");
+  H5Handle f(H5Fcreate(file.c_str(), H5F_ACC_TRUNC, fcpl.get(), H5P_DEFAULT), H5Fclose,
              "create " + file.string());
   for (size_t i = 0; i < d.episodes.size(); ++i) {
     const Trajectory& t = d.episodes[i];
     const std::string name = "episode_" + std::to_string(i);
-    H5Handle g(H5Gcreate2(f.get(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose,
+    H5Handle g(H5Gcreate2(f.get(), name.c_str(), H5P_DEFAULT, gcpl.get(), H5P_DEFAULT), H5Gclose,
                "create group " + name);
-    WriteMatrix(g.get(), "observations", t.observations, false);
-    WriteMatrix(g.get(), "actions", t.actions, false);
-    WriteMatrix(g.get(), "rewards", t.rewards, true);
-    WriteFlags(g.get(), "terminations", t.terminations);
-    WriteFlags(g.get(), "truncations", t.truncations);
-    H5Handle infos(H5Gcreate2(g.get(), "infos", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose,
+    WriteMatrix(g.get(), "observations", t.observations, false, dcpl.get());
+    WriteMatrix(g.get(), "actions", t.actions, false, dcpl.get());
+    WriteMatrix(g.get(), "rewards", t.rewards, true, dcpl.get());
+    WriteFlags(g.get(), "terminations", t.terminations, dcpl.get());
+    WriteFlags(g.get(), "truncations", t.truncations, dcpl.get());
+    H5Handle infos(H5Gcreate2(g.get(), "infos", H5P_DEFAULT, gcpl.get(), H5P_DEFAULT), H5Gclose,
                    "create group infos");
-    WriteMatrix(infos.get(), "teacher_action", t.controller_actions, false);
+    WriteMatrix(infos.get(), "teacher_action", t.controller_actions, false, dcpl.get());
     const int64_t id = static_cast<int64_t>(i), steps = t.steps();
     WriteScalarAttribute(g.get(), "id", H5T_NATIVE_INT64, &id);
     WriteScalarAttribute(g.get(), "total_steps", H5T_NATIVE_INT64, &steps);

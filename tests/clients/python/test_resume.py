@@ -72,23 +72,10 @@ def test_interrupted_collect_resumes_to_the_same_dataset(tmp_path, bin_dir, endp
     for name in a:
         assert a[name] == b[name], name
     assert len([k for k in a if k.endswith("/observations")]) == 24
-    # the files: the same size, and equal bytes except the HDF5 object
-    # modification times (4-byte Unix times in the object headers; the
-    # dataset writer, learners/dataset.cc, keeps HDF5's default of tracking
-    # them)
-    ref_bytes = (reference / "data" / "main_data.hdf5").read_bytes()
-    new_bytes = (out / "data" / "main_data.hdf5").read_bytes()
-    assert len(ref_bytes) == len(new_bytes)
-    differing = [i for i in range(len(ref_bytes)) if ref_bytes[i] != new_bytes[i]]
-    print(f"HDF5 files: {len(ref_bytes)} bytes, {len(differing)} differ (timestamps)")
-    now = time.time()
-
-    def timestamp_at(data, k):
-        return abs(int.from_bytes(data[k:k + 4], "little") - now) < 86400
-
-    for i in differing:
-        assert any(timestamp_at(ref_bytes, k) and timestamp_at(new_bytes, k)
-                   for k in range(max(0, i - 3), i + 1)), f"byte {i} differs, not a timestamp"
+    # the files, byte for byte (learners/dataset.cc writes no HDF5 object
+    # timestamps)
+    assert filecmp.cmp(reference / "data" / "main_data.hdf5", out / "data" / "main_data.hdf5",
+                       shallow=False)
     assert filecmp.cmp(reference / "data" / "metadata.json", out / "data" / "metadata.json",
                        shallow=False)
 
