@@ -7,6 +7,7 @@ add_library(demogym_envs STATIC
   common/bullet_world.cc
   common/env.cc
   common/registry.cc
+  common/files.cc
   cartpole_reference.cc
   cartpole.cc
   furuta_reference.cc

@@ -12,6 +12,7 @@
 #include <memory>
 #include <sstream>
 
+#include "envs/common/files.h"
 #include "envs/common/status.h"
 
 namespace demogym {
@@ -207,26 +208,7 @@ Policy PolicyFromJson(const json& j, const std::string& source) {
 }
 
 void SavePolicy(const std::string& path, const Policy& policy) {
-  const std::string text = PolicyToJson(policy).dump(2) + "\n";
-  // write a sibling temp file, then rename it over the target
-  const std::string temp = path + ".tmp." + std::to_string(getpid());
-  FILE* f = std::fopen(temp.c_str(), "wb");
-  if (f == nullptr) {
-    throw InvalidArgument("cannot write policy file '" + path + "': " + std::strerror(errno) +
-                          " (does its directory exist and is it writable?)");
-  }
-  const bool written = std::fwrite(text.data(), 1, text.size(), f) == text.size() &&
-                       std::fflush(f) == 0 && fsync(fileno(f)) == 0;
-  const bool closed = std::fclose(f) == 0;
-  if (!written || !closed) {
-    std::remove(temp.c_str());
-    throw InvalidArgument("cannot write policy file '" + path + "': " + std::strerror(errno));
-  }
-  if (std::rename(temp.c_str(), path.c_str()) != 0) {
-    const std::string reason = std::strerror(errno);
-    std::remove(temp.c_str());
-    throw InvalidArgument("cannot write policy file '" + path + "': " + reason);
-  }
+  WriteFileAtomically(path, PolicyToJson(policy).dump(2) + "\n", "policy file");
 }
 
 Policy LoadPolicy(const std::string& path) {

@@ -14,6 +14,7 @@
 #include <map>
 #include <sstream>
 
+#include "envs/common/files.h"
 #include "learners/policy_wire.h"
 #include "proto/wire.h"
 
@@ -48,21 +49,6 @@ std::string Serialize(const google::protobuf::Message& message) {
   return bytes;
 }
 
-// Writes `bytes` to `path` atomically: a temporary file beside it, fsync,
-// rename.
-void WriteFileAtomically(const fs::path& path, const std::string& bytes) {
-  const fs::path temp = path.string() + ".tmp-" + std::to_string(::getpid());
-  std::FILE* f = std::fopen(temp.c_str(), "wb");
-  if (f == nullptr) throw Internal("cannot write the journal file " + temp.string());
-  const bool ok = std::fwrite(bytes.data(), 1, bytes.size(), f) == bytes.size() &&
-                  std::fflush(f) == 0 && ::fsync(::fileno(f)) == 0;
-  if (std::fclose(f) != 0 || !ok) {
-    fs::remove(temp);
-    throw Internal("cannot write the journal file " + temp.string() + " (disk full?)");
-  }
-  fs::rename(temp, path);
-}
-
 std::string ReadFile(const fs::path& path) {
   std::ifstream in(path, std::ios::binary);
   return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
@@ -89,7 +75,7 @@ void StartJournal(const fs::path& dir, const std::string& fingerprint) {
     throw InvalidArgument("cannot create the collection journal " + dir.string() + ": " +
                           error.message());
   }
-  WriteFileAtomically(dir / "job.pb", fingerprint);
+  WriteFileAtomically((dir / "job.pb").string(), fingerprint, "collect journal");
 }
 
 std::vector<v1::DemonstrateReply> LoadJournal(const fs::path& dir, const std::string& fingerprint,
@@ -235,7 +221,7 @@ Demonstrations CollectDemonstrations(Client* client, const DemonstrationJob& job
     const v1::Reply reply = client->Call(request, CallTimeout(*client, n, job.duration_s));
     const v1::DemonstrateReply& r = reply.demonstrate();
     if (!job.journal_dir.empty()) {
-      WriteFileAtomically(journal / ChunkName(first), Serialize(r));
+      WriteFileAtomically((journal / ChunkName(first)).string(), Serialize(r), "collect journal");
     }
     add_episodes(r);
     if (job.progress) {

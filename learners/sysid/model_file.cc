@@ -10,6 +10,7 @@
 #include <sstream>
 #include <vector>
 
+#include "envs/common/files.h"
 #include "envs/common/status.h"
 
 namespace demogym {
@@ -177,25 +178,7 @@ SysidModel ModelFromJson(const json& j, const std::string& source, json* trainin
 }
 
 void SaveModel(const std::string& path, const SysidModel& model, const json& training) {
-  const std::string text = ModelToJson(model, training).dump(2) + "\n";
-  const std::string temp = path + ".tmp." + std::to_string(getpid());
-  FILE* f = std::fopen(temp.c_str(), "wb");
-  if (f == nullptr) {
-    throw InvalidArgument("cannot write model file '" + path + "': " + std::strerror(errno) +
-                          " (does its directory exist and is it writable?)");
-  }
-  const bool written = std::fwrite(text.data(), 1, text.size(), f) == text.size() &&
-                       std::fflush(f) == 0 && fsync(fileno(f)) == 0;
-  const bool closed = std::fclose(f) == 0;
-  if (!written || !closed) {
-    std::remove(temp.c_str());
-    throw InvalidArgument("cannot write model file '" + path + "': " + std::strerror(errno));
-  }
-  if (std::rename(temp.c_str(), path.c_str()) != 0) {
-    const std::string reason = std::strerror(errno);
-    std::remove(temp.c_str());
-    throw InvalidArgument("cannot write model file '" + path + "': " + reason);
-  }
+  WriteFileAtomically(path, ModelToJson(model, training).dump(2) + "\n", "model file");
 }
 
 SysidModel LoadModel(const std::string& path, json* training) {
