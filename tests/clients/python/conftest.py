@@ -14,8 +14,9 @@ REPO = pathlib.Path(__file__).resolve().parents[3]
 BIN = pathlib.Path(os.environ.get("DEMOGYM_BIN_DIR", REPO / "build" / "bin"))
 sys.path.insert(0, str(REPO / "clients" / "python"))
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))  # outcomes.py
-# the embedded server of the tests is the one under test
+# the embedded server and the CLI of the tests are the ones under test
 os.environ.setdefault("DEMOGYM_SERVER", str(BIN / "demogym-server"))
+os.environ.setdefault("DEMOGYM_CLI", str(BIN / "demogym"))  # demogym.sysid
 
 from demogym.server import EmbeddedServer  # noqa: E402
 

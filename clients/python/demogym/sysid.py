@@ -1,0 +1,204 @@
+"""Identification from Python (issue 8): `fit` and `validate` run the C++
+CLI's `demogym sysid fit|validate --json` on a Minari-layout dataset and
+return its JSON; `load_model` reads a model file.
+
+    import demogym
+    demogym.sysid.fit("data/id", model="nnarx", na=2, nb=2, hidden=0, out="id.json")
+    report = demogym.sysid.validate("data/id", "id.json", k=10)
+    report["validation"]["one_step"]["mse"]        # one value per output
+
+The CLI binary is $DEMOGYM_CLI, else `demogym` beside $DEMOGYM_SERVER, else
+<repo>/build/bin/demogym. Failures raise demogym's error classes with the
+CLI's message: NotFoundError (a missing dataset or model file),
+InvalidArgumentError (bad flags, unknown columns, lags longer than the
+records, a malformed model file), ServerUnavailableError (no binary, or a
+timeout).
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import pathlib
+import subprocess
+from typing import Any, Dict, List, Optional, Sequence, Union
+
+from demogym._proto import REPO_ROOT
+from demogym.errors import (DemogymError, InvalidArgumentError, NotFoundError,
+                            ServerUnavailableError, error_from_server)
+
+PathLike = Union[str, os.PathLike]
+MODEL_FORMAT = "demogym-sysid-model"  # learners/sysid/model_file.h
+MODELS = ("nnarx", "nnarmax", "nnoe", "lnu", "qnu", "elman")
+
+
+def cli_binary() -> pathlib.Path:
+    """$DEMOGYM_CLI, else `demogym` in $DEMOGYM_SERVER's directory, else
+    <repo>/build/bin/demogym."""
+    explicit = os.environ.get("DEMOGYM_CLI")
+    candidates: List[pathlib.Path] = [pathlib.Path(explicit)] if explicit else []
+    server = os.environ.get("DEMOGYM_SERVER")
+    if server:
+        candidates.append(pathlib.Path(server).parent / "demogym")
+    candidates.append(REPO_ROOT / "build" / "bin" / "demogym")
+    for path in candidates:
+        if path.is_file() and os.access(path, os.X_OK):
+            return path
+    raise ServerUnavailableError(
+        "no demogym CLI binary for identification: looked at $DEMOGYM_CLI "
+        f"({explicit or 'unset'}), beside $DEMOGYM_SERVER ({server or 'unset'}) and "
+        f"{candidates[-1]}; build it with `bash scripts/setup.sh` or set DEMOGYM_CLI")
+
+
+def _usage_message(stderr: str) -> str:
+    """The message of a usage error: the CLI prints 'demogym sysid: MESSAGE',
+    a blank line and the usage."""
+    first = stderr.strip().split("\n\n", 1)[0].strip()
+    prefix = "demogym sysid: "
+    return first[len(prefix):] if first.startswith(prefix) else first
+
+
+def _run(args: Sequence[str], timeout_s: Optional[float]) -> Dict[str, Any]:
+    """Runs `demogym sysid ARGS --json`; the parsed JSON, or the CLI's error."""
+    command = [str(cli_binary()), "sysid", *args, "--json"]
+    try:
+        result = subprocess.run(command, stdin=subprocess.DEVNULL, capture_output=True,
+                                text=True, timeout=timeout_s)
+    except subprocess.TimeoutExpired as e:
+        raise ServerUnavailableError(f"demogym sysid {args[0]} did not finish within "
+                                     f"{timeout_s} s") from e
+    if result.returncode == 2:  # bad usage: message and usage on stderr, no JSON
+        raise InvalidArgumentError(_usage_message(result.stderr))
+    lines = [line for line in result.stdout.splitlines() if line.strip()]
+    try:
+        reply = json.loads(lines[-1]) if lines else None
+    except ValueError:
+        reply = None
+    if result.returncode == 0 and isinstance(reply, dict) and "error" not in reply:
+        return reply
+    if isinstance(reply, dict) and isinstance(reply.get("error"), dict):
+        code = str(reply["error"].get("code", ""))
+        message = str(reply["error"].get("message", ""))
+        if code == "CLIENT":  # a local failure of the CLI: always about its input here
+            raise InvalidArgumentError(message)
+        raise error_from_server(code, message)
+    said = result.stderr.strip().splitlines()[-1:] or ["(no message)"]
+    raise DemogymError(f"demogym sysid {args[0]} exited with status {result.returncode}: "
+                       f"{said[0]}")
+
+
+def _count(name: str, value: Optional[int], minimum: int = 0) -> Optional[str]:
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, int) or not minimum <= value <= 1000000:
+        raise InvalidArgumentError(f"{name} must be an int in [{minimum}, 1000000], got {value!r}")
+    return str(value)
+
+
+def _fraction(name: str, value: float) -> str:
+    if not (isinstance(value, (int, float)) and 0.0 < float(value) <= 1.0):
+        raise InvalidArgumentError(f"{name} must be in (0, 1], got {value!r}")
+    return repr(float(value))
+
+
+def _hidden(hidden: Union[int, Sequence[int]]) -> str:
+    """(5,) -> '5', (2, 2) -> '2,2', 0 or () -> '0' (a linear network)."""
+    sizes = [hidden] if isinstance(hidden, int) else list(hidden)
+    if sizes in ([], [0]):
+        return "0"
+    for h in sizes:
+        if isinstance(h, bool) or not isinstance(h, int) or h < 1:
+            raise InvalidArgumentError(f"hidden takes layer sizes >= 1 such as (5,) or (2, 2), "
+                                       f"or 0 for a linear network; got {hidden!r}")
+    return ",".join(map(str, sizes))
+
+
+def _names(name: str, names: Optional[Sequence[str]]) -> Optional[str]:
+    if names is None:
+        return None
+    if isinstance(names, str):
+        names = [names]
+    if not names or any(not isinstance(n, str) or not n or "," in n for n in names):
+        raise InvalidArgumentError(f"{name} must be a non-empty list of column names, "
+                                   f"got {names!r}")
+    return ",".join(names)
+
+
+def fit(dataset_dir: PathLike, *, model: str = "nnarx", na: int, nb: int,
+        nc: Optional[int] = None, nk: int = 1, hidden: Union[int, Sequence[int]] = (5,),
+        epochs: Optional[int] = None, weight_decay: float = 0.0, skip: int = 0,
+        split: float = 0.75, inputs: Optional[Sequence[str]] = None,
+        outputs: Optional[Sequence[str]] = None, seed: int = 0,
+        truncated_jacobian: bool = False, out: PathLike,
+        timeout_s: Optional[float] = None) -> Dict[str, Any]:
+    """Fits `model` (nnarx, nnarmax, nnoe, lnu, qnu, elman or UNIT-STRUCTURE
+    such as lnu-oe) on the first `split` of the dataset's samples, writes the
+    model file `out` and returns the CLI's summary: {"out", "model",
+    "weights", "inputs", "outputs", "estimation_samples", "total_samples",
+    "stages": [{"stage", "epochs", "stop_reason", "mse_final_scaled"}],
+    "seconds"}.
+
+    nc None is the CLI's default (1 for ARMAX structures, else 0), epochs None
+    its default (300, Elman 1000); hidden 0 is a linear network. inputs
+    default to all action components, outputs to all observations (see
+    `demogym sysid fit --help`)."""
+    if not isinstance(model, str) or not model:
+        raise InvalidArgumentError(f"model must be one of {', '.join(MODELS)} or UNIT-STRUCTURE, "
+                                   f"got {model!r}")
+    if not (isinstance(weight_decay, (int, float)) and weight_decay >= 0 and
+            math.isfinite(weight_decay)):
+        raise InvalidArgumentError(f"weight_decay must be >= 0, got {weight_decay!r}")
+    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**64:
+        raise InvalidArgumentError(f"seed must be a non-negative int, got {seed!r}")
+    flags = {
+        "model": model, "na": _count("na", na), "nb": _count("nb", nb), "nc": _count("nc", nc),
+        "nk": _count("nk", nk), "hidden": _hidden(hidden), "epochs": _count("epochs", epochs),
+        "weight-decay": repr(float(weight_decay)), "skip": _count("skip", skip),
+        "split": _fraction("split", split), "inputs": _names("inputs", inputs),
+        "outputs": _names("outputs", outputs), "seed": str(seed), "out": os.fspath(out)}
+    args = ["fit", os.fspath(dataset_dir)]
+    for name, value in flags.items():
+        if value is not None:
+            args += [f"--{name}", value]
+    if truncated_jacobian:
+        args.append("--truncated-jacobian")
+    return _run(args, timeout_s)
+
+
+def validate(dataset_dir: PathLike, model_path: PathLike, k: int = 10,
+             split: Optional[float] = None, max_lag: int = 20,
+             timeout_s: Optional[float] = None) -> Dict[str, Any]:
+    """Validates a model file on the dataset: {"model", "k", "split",
+    "inputs", "outputs", "estimation": PART, "validation": PART,
+    "correlation": {...}} with PART = {"samples", "one_step", "k_step",
+    "simulation"} and each of those {"mse", "sse", "r2"} (one value per
+    output) and "samples"; "correlation" holds the five tests of the one-step
+    residuals of the validation part (of the estimation part when there is no
+    validation part), lags +-max_lag. split None is the model's own training
+    split (the CLI's default)."""
+    args = ["validate", os.fspath(dataset_dir), "--model", os.fspath(model_path),
+            "--k", str(_count("k", k, 1)), "--max-lag", str(_count("max_lag", max_lag, 1))]
+    if split is not None:
+        args += ["--split", _fraction("split", split)]
+    return _run(args, timeout_s)
+
+
+def load_model(path: PathLike) -> Dict[str, Any]:
+    """A model file (learners/sysid/model_file.h) as a dict: "format",
+    "version", "model", "unit", "structure", "orders", "hidden", "inputs",
+    "outputs", "input_scaling", "output_scaling", "networks", "training"."""
+    file = pathlib.Path(path)
+    if not file.is_file():
+        raise NotFoundError(f"model file {file} does not exist (demogym.sysid.fit writes one)")
+    try:
+        content = json.loads(file.read_text())
+    except (ValueError, UnicodeDecodeError) as e:
+        raise InvalidArgumentError(f"{file} is not JSON: {e}") from e
+    if not isinstance(content, dict) or content.get("format") != MODEL_FORMAT:
+        found = content.get("format") if isinstance(content, dict) else type(content).__name__
+        raise InvalidArgumentError(f"{file} is not an identification model: format must be "
+                                   f"\"{MODEL_FORMAT}\", got {found!r} (is this a policy file?)")
+    for key in ("orders", "networks"):
+        if key not in content:
+            raise InvalidArgumentError(f"{file}: the model file has no \"{key}\"")
+    return content
