@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <string>
 #include <utility>
 
@@ -142,13 +143,64 @@ class Runner {
   Eigen::VectorXd phi_;
 };
 
+// Σ_τ of bounds on |∂g/∂ε(t−τ)| over all φ (see ResidualGainBound): MLP
+// |W_L|·…·|W_2|·|W_1(:, j)| summed over the residual columns j (every
+// activation's slope is at most 1), LNU Σ|w_j|, QNU +inf.
+double UnitResidualGainBound(const MisoUnit& unit, const ModelOrders& o, int m, int p) {
+  if (o.nc == 0) return 0.0;
+  if (unit.kind() == UnitKind::kQnu) return std::numeric_limits<double>::infinity();
+  const Eigen::VectorXd& w = unit.weights();
+  double bound = 0.0;
+  for (int tau = 1; tau <= o.nc; ++tau) {
+    const int j = o.residual_index(m, p, tau);
+    if (unit.kind() == UnitKind::kLnu) {
+      bound += std::abs(w(j + 1));
+      continue;
+    }
+    const Mlp& mlp = unit.mlp();
+    const std::vector<int>& sizes = mlp.layer_sizes();
+    Eigen::VectorXd a =
+        w.segment(mlp.weight_offset(1) + j * sizes[1], sizes[1]).cwiseAbs();  // |W_1(:, j)|
+    for (size_t l = 2; l < sizes.size(); ++l) {
+      const Eigen::Map<const Eigen::MatrixXd> wl(w.data() + mlp.weight_offset(static_cast<int>(l)),
+                                                 sizes[l], sizes[l - 1]);
+      a = wl.cwiseAbs() * a;
+    }
+    bound += a.sum();
+  }
+  return bound;
+}
+
+// Scales the weights on the residual lags so that the bound is at most
+// `limit` (they enter the bound linearly). QNU units are left as they are.
+void LimitResidualGain(MisoUnit* unit, const ModelOrders& o, int m, int p, double limit) {
+  const double bound = UnitResidualGainBound(*unit, o, m, p);
+  if (!(limit > 0.0) || !std::isfinite(bound) || bound <= limit) return;
+  Eigen::VectorXd w = unit->weights();
+  for (int tau = 1; tau <= o.nc; ++tau) {
+    const int j = o.residual_index(m, p, tau);
+    for (int k = 0; k < w.size(); ++k) {
+      if (unit->WeightTouchesRegressor(k, j)) w(k) *= limit / bound;
+    }
+  }
+  unit->set_weights(w);
+}
+
 // Residuals (ŷ − y over t ≥ max(t0, skip), all outputs) of the recursive
 // predictor of an ARMAX or OE model, and the recurrent Jacobian.
 class RecurrentProblem {
  public:
+  // gain_limit > 0 (ARMAX): the predictor is evaluated at weights whose
+  // residual-gain bound is limited to it (LimitResidualGain); the Jacobian is
+  // taken there, without the derivative of that projection.
   RecurrentProblem(const SysidModel& model, const std::vector<IoSequence>& scaled, int skip,
-                   bool truncated)
-      : model_(model), data_(scaled), skip_(skip), truncated_(truncated), units_(model.units()) {
+                   bool truncated, double gain_limit = 0.0)
+      : model_(model),
+        data_(scaled),
+        skip_(skip),
+        truncated_(truncated),
+        gain_limit_(gain_limit),
+        units_(model.units()) {
     offsets_.push_back(0);
     for (const MisoUnit& u : units_) offsets_.push_back(offsets_.back() + u.num_weights());
   }
@@ -171,6 +223,7 @@ class RecurrentProblem {
     const bool oe = model_.type().structure == Structure::kOe;
     for (size_t i = 0; i < units_.size(); ++i) {
       units_[i].set_weights(w.segment(offsets_[i], units_[i].num_weights()));
+      if (!oe) LimitResidualGain(&units_[i], o, m, p, gain_limit_);
     }
     Eigen::Index rows = 0;
     for (const IoSequence& q : data_) rows += static_cast<Eigen::Index>(q.size() - start) * p;
@@ -225,10 +278,14 @@ class RecurrentProblem {
     }
   }
 
-  // The trained weights back into the model's units.
+  // The trained weights back into the model's units (as Evaluate uses them).
   void Store(const Eigen::VectorXd& w, std::vector<MisoUnit>* units) const {
+    const ModelOrders& o = model_.orders();
     for (size_t i = 0; i < units->size(); ++i) {
       (*units)[i].set_weights(w.segment(offsets_[i], (*units)[i].num_weights()));
+      if (model_.type().structure == Structure::kArmax) {
+        LimitResidualGain(&(*units)[i], o, model_.num_inputs(), model_.num_outputs(), gain_limit_);
+      }
     }
   }
 
@@ -237,6 +294,7 @@ class RecurrentProblem {
   const std::vector<IoSequence>& data_;
   int skip_;
   bool truncated_;
+  double gain_limit_;
   std::vector<MisoUnit> units_;  // scratch copies evaluated at trial weights
   std::vector<int> offsets_;
   Eigen::MatrixXd gt_;  // dŷ/dw as columns
@@ -498,6 +556,14 @@ double SysidModel::EvaluateRegressor(int output,
   return y / output_scaling_.scale(output) + output_scaling_.offset(output);
 }
 
+double ResidualGainBound(const SysidModel& model, int output) {
+  if (model.type().unit == UnitKind::kElman || output < 0 || output >= model.num_outputs()) {
+    throw InvalidArgument("ResidualGainBound: needs an MLP/LNU/QNU model and an output index");
+  }
+  return UnitResidualGainBound(model.units()[output], model.orders(), model.num_inputs(),
+                               model.num_outputs());
+}
+
 void RecurrentResiduals(const SysidModel& model, const std::vector<IoSequence>& scaled, int skip,
                         bool truncated, const Eigen::VectorXd& weights, Eigen::VectorXd* residuals,
                         Eigen::MatrixXd* jacobian) {
@@ -520,6 +586,9 @@ SysidModel FitModel(const std::vector<IoSequence>& data, const SysidOptions& opt
   ValidateSequences(data, options.orders, options.skip);
   if (options.epochs < 0) throw InvalidArgument("epochs must be >= 0");
   if (!(options.weight_decay >= 0.0)) throw InvalidArgument("weight decay must be >= 0");
+  if (!(options.residual_gain_limit >= 0.0)) {
+    throw InvalidArgument("the residual gain limit must be >= 0 (0 = unconstrained)");
+  }
   const int m = static_cast<int>(data[0].u.rows());
   const int p = static_cast<int>(data[0].y.rows());
   std::vector<int> hidden = options.hidden;
@@ -555,7 +624,8 @@ SysidModel FitModel(const std::vector<IoSequence>& data, const SysidOptions& opt
         }
         unit.set_weights(w);
       }
-      RecurrentProblem problem(model, scaled, options.skip, options.truncated_jacobian);
+      RecurrentProblem problem(model, scaled, options.skip, options.truncated_jacobian,
+                               options.residual_gain_limit);
       Eigen::VectorXd w = problem.Weights();
       auto residuals = [&problem](const Eigen::VectorXd& x, Eigen::VectorXd* e,
                                   Eigen::MatrixXd* j) { problem.Evaluate(x, e, j); };

@@ -32,7 +32,9 @@
 //                 every LM evaluation (stronger than seed 000's "recompute
 //                 once per epoch"); truncated_jacobian = true drops the Σ
 //                 term, seed 003's BPTT variant ("recurrent derivatives
-//                 neglected");
+//                 neglected"). ARMAX weights are kept with
+//                 ResidualGainBound ≤ residual_gain_limit (default 0.9): the
+//                 residual-lag weights are scaled down when it is exceeded;
 //   Elman         traingdx with BPTT (learners/sysid/elman.h), per output.
 #ifndef DEMOGYM_LEARNERS_SYSID_MODEL_H_
 #define DEMOGYM_LEARNERS_SYSID_MODEL_H_
@@ -139,6 +141,10 @@ struct SysidOptions {
   int skip = 0;                   // first samples of every sequence out of the criterion
   uint64_t seed = 0;              // initial weights of output i use seed + i
   bool truncated_jacobian = false;
+  // ARMAX: the bound of ResidualGainBound is kept at most this (> 0) during
+  // and after the recurrent training, so that the predictor's residual
+  // recursion is a contraction; 0 = unconstrained. Not applied to QNU units.
+  double residual_gain_limit = 0.9;
   double goal = 0.0;       // MSE goal in scaled units (LM and traingdx)
   double min_grad = 1e-7;  // LM
   GdxOptions gdx;          // Elman; its epochs and goal are taken from above
@@ -154,6 +160,16 @@ struct FitReport {
   int num_samples = 0;            // samples in the criterion (per output)
   double seconds = 0.0;
 };
+
+// A bound on the gain of output i's residual recursion, valid for every
+// regressor: Σ_τ sup |∂g_i/∂ε_i(t−τ)| ≥ the Lipschitz constant of
+// ε_i(t) = y_i(t) − g_i(φ(t), ε_i(t−1..t−nc)) in the residual lags (scaled
+// units). MLP: |W_L|·…·|W_2|·|W_1(:, j)| summed over the residual columns j
+// (tansig, logsig and purelin slopes are at most 1); LNU: Σ|w_j|; QNU: +inf
+// (quadratic in ε); 0 without residual lags. Below 1 the recursion forgets its
+// start exponentially and |ε(t)| ≤ max|y − g(φ, 0)| / (1 − bound): the
+// one-step predictor cannot run away or lock onto a second fixed point.
+double ResidualGainBound(const SysidModel& model, int output);
 
 // The residuals ŷ − y (scaled, t ≥ max(t0, skip), outputs interleaved) of
 // an ARMAX or OE model's recursive predictor on SCALED data at the flat

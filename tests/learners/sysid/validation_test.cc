@@ -38,17 +38,40 @@ TEST(ValidationTest, OneStepIsKStepWithKOne) {
         << ModelName(o.type);
     // initial conditions are the measurements
     EXPECT_EQ(one.leftCols(m.orders().first_sample()), val.y.leftCols(m.orders().first_sample()));
-    // a 10-step prediction is worse than the one-step one on noisy data. Not
-    // checked for the MLP NNARMAX: on this validation record its residual
-    // recursion ε(t) = y(t) − g(φ, ε(t−1)) locks onto a second fixed point
-    // (ε ≈ 10, a saturated hidden unit) from t ≈ 100 on, so its one-step
-    // predictor is the worse one (an unstable-predictor case, docs/decisions.md)
-    if (o.type.structure == Structure::kArx ||
-        (o.type.structure == Structure::kArmax && o.hidden.empty())) {
+    // a 10-step prediction is worse than the one-step one on noisy data
+    if (o.type.structure != Structure::kOe) {
       const Eigen::MatrixXd k10 = PredictKStep(m, val, 10);
       EXPECT_GT((k10 - val.y).squaredNorm(), (one - val.y).squaredNorm()) << ModelName(o.type);
     }
   }
+}
+
+TEST(ValidationTest, LimitedResidualGainKeepsTheMlpNnarmaxPredictorStable) {
+  // Unconstrained, this MLP NNARMAX's residual recursion ε(t) = y(t) −
+  // g(φ, ε(t−1)) has a gain bound > 1 and locks onto a second fixed point on
+  // the validation record (ε ≈ 10, a saturated hidden unit, from t ≈ 100): its
+  // one-step prediction is worse than its 10-step one. With the default
+  // residual_gain_limit the recursion is a contraction.
+  const IoSequence est = Armax(500, 1, 0.5, 0.3), val = Armax(200, 2, 0.5, 0.3);
+  SysidOptions o = Options("nnarmax", 2, 2, 1, {3});
+  const auto one_step_sse = [&](const SysidModel& m) {
+    return (PredictOneStep(m, val) - val.y).squaredNorm();
+  };
+  const auto ten_step_sse = [&](const SysidModel& m) {
+    return (PredictKStep(m, val, 10) - val.y).squaredNorm();
+  };
+  o.residual_gain_limit = 0.0;
+  const SysidModel free = FitModel({est}, o);
+  EXPECT_GT(ResidualGainBound(free, 0), 1.0);
+  EXPECT_GT(one_step_sse(free), ten_step_sse(free));
+
+  o.residual_gain_limit = 0.9;
+  const SysidModel limited = FitModel({est}, o);
+  EXPECT_LE(ResidualGainBound(limited, 0), 0.9 + 1e-12);
+  EXPECT_LT(one_step_sse(limited), ten_step_sse(limited));
+  // one-step MSE near the innovation variance 0.3² (the model's C is 1 + 0.5 q⁻¹)
+  const int t0 = limited.orders().first_sample();
+  EXPECT_LT(one_step_sse(limited) / (val.size() - t0), 1.5 * 0.09);
 }
 
 TEST(ValidationTest, KStepOfAnExactModelIsExact) {
