@@ -70,9 +70,8 @@ void WriteMatrix(hid_t group, const char* name, const Eigen::MatrixXd& m, bool a
   hsize_t dims[2] = {static_cast<hsize_t>(m.rows()), static_cast<hsize_t>(m.cols())};
   H5Handle space(H5Screate_simple(as_vector ? 1 : 2, dims, nullptr), H5Sclose,
                  std::string("describe ") + name);
-  H5Handle set(
-      H5Dcreate2(group, name, H5T_IEEE_F64LE, space.get(), H5P_DEFAULT, dcpl, H5P_DEFAULT),
-      H5Dclose, std::string("create ") + name);
+  H5Handle set(H5Dcreate2(group, name, H5T_IEEE_F64LE, space.get(), H5P_DEFAULT, dcpl, H5P_DEFAULT),
+               H5Dclose, std::string("create ") + name);
   if (m.size() > 0) {
     Check(H5Dwrite(set.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, rows.data()),
           std::string("write ") + name);
@@ -83,9 +82,8 @@ void WriteFlags(hid_t group, const char* name, const std::vector<uint8_t>& flags
   hsize_t dims[1] = {flags.size()};
   H5Handle type(BoolType(), H5Tclose, "make the bool type");
   H5Handle space(H5Screate_simple(1, dims, nullptr), H5Sclose, std::string("describe ") + name);
-  H5Handle set(
-      H5Dcreate2(group, name, type.get(), space.get(), H5P_DEFAULT, dcpl, H5P_DEFAULT),
-      H5Dclose, std::string("create ") + name);
+  H5Handle set(H5Dcreate2(group, name, type.get(), space.get(), H5P_DEFAULT, dcpl, H5P_DEFAULT),
+               H5Dclose, std::string("create ") + name);
   std::vector<int8_t> values(flags.begin(), flags.end());
   if (!values.empty()) {
     Check(H5Dwrite(set.get(), type.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()),

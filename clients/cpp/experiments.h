@@ -26,16 +26,16 @@ struct ExperimentSpec {
   double actuator_noise_power = 0;
   double actuator_noise_hold_s = 1.0;
   std::vector<int> hidden = {5};
-  Options env_options;               // env options for collection and execution
+  Options env_options;              // env options for collection and execution
   std::vector<std::string> inputs;  // empty = the whole observation
   std::string target = "applied";   // what the net imitates (BcOptions::target)
   int epochs = 500;
-  double goal = -1;               // training MSE goal; < 0: the actuator noise power (seed 001)
+  double goal = -1;                 // training MSE goal; < 0: the actuator noise power (seed 001)
   std::string source = "seed 001";  // where the experiment and its result come from
-  std::string seed_result;        // the source's result ("" = none)
-  std::string target_result;      // the target, e.g. ">= 30/36" ("" = the seed's)
-  double seed_train_seconds = 0;  // seed 001's MATLAB training time, 0 = not given
-  int restarts = 5;               // best of 5 trainings by training MSE (docs/decisions.md)
+  std::string seed_result;          // the source's result ("" = none)
+  std::string target_result;        // the target, e.g. ">= 30/36" ("" = the seed's)
+  double seed_train_seconds = 0;    // seed 001's MATLAB training time, 0 = not given
+  int restarts = 5;                 // best of 5 trainings by training MSE (docs/decisions.md)
 };
 
 const std::vector<ExperimentSpec>& SeedExperiments();

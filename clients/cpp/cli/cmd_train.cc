@@ -128,8 +128,8 @@ int RunExperimentCommand(const std::vector<std::string>& argv) {
     for (const ExperimentSpec& s : SeedExperiments()) {
       std::cout << s.name << "  " << s.env_id << " " << s.teacher << ", " << s.demos << " x "
                 << s.demo_duration_s << " s " << s.init << ", noise " << s.sensor_noise_deg
-                << " deg / " << s.actuator_noise_power << " (action unit)^2, " << s.source
-                << ": " << (s.seed_result.empty() ? "-" : s.seed_result)
+                << " deg / " << s.actuator_noise_power << " (action unit)^2, " << s.source << ": "
+                << (s.seed_result.empty() ? "-" : s.seed_result)
                 << (s.target_result.empty() ? "" : ", target " + s.target_result) << "\n";
     }
     ListSysidExperiments(std::cout);
@@ -158,9 +158,8 @@ int RunExperimentCommand(const std::vector<std::string>& argv) {
            "restart |\n"
         << "| " << spec.name << " | " << (spec.seed_result.empty() ? "-" : spec.seed_result)
         << " | " << (spec.target_result.empty() ? "-" : spec.target_result) << " | "
-        << row.value("grid36", "-")
-        << " | " << row.value("random:100,7", "-") << " | " << std::setprecision(4)
-        << row["final_mse"].get<double>() << " | " << std::setprecision(3)
+        << row.value("grid36", "-") << " | " << row.value("random:100,7", "-") << " | "
+        << std::setprecision(4) << row["final_mse"].get<double>() << " | " << std::setprecision(3)
         << row["train_seconds_per_restart"].get<double>() << " |\n"
         << "results in " << out << "/results.json\n";
   }
