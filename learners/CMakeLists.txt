@@ -2,6 +2,7 @@ add_library(demogym_learners STATIC
   dataset.cc
   levenberg_marquardt.cc
   mlp.cc
+  json_file.cc
   policy_file.cc
   policy_wire.cc
   behavioural_cloning.cc

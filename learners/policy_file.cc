@@ -1,24 +1,17 @@
 #include "learners/policy_file.h"
 
-#include <unistd.h>
-
-#include <cerrno>
 #include <cmath>
 #include <cstdio>
-#include <cstring>
-#include <filesystem>
-#include <fstream>
 #include <limits>
 #include <memory>
-#include <sstream>
 
 #include "envs/common/files.h"
 #include "envs/common/status.h"
+#include "learners/json_file.h"
 
 namespace demogym {
 namespace {
 
-namespace fs = std::filesystem;
 using nlohmann::json;
 
 constexpr const char* kFormat = "demogym-mlp-policy";
@@ -212,23 +205,7 @@ void SavePolicy(const std::string& path, const Policy& policy) {
 }
 
 Policy LoadPolicy(const std::string& path) {
-  std::error_code ec;
-  if (!fs::exists(path, ec)) {
-    throw NotFound("policy file '" + path + "' does not exist; train one with `demogym train`");
-  }
-  if (fs::is_directory(path, ec)) {
-    throw InvalidArgument("policy file '" + path + "' is a directory, not a JSON file");
-  }
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InvalidArgument("cannot read policy file '" + path + "'");
-  std::stringstream buffer;
-  buffer << in.rdbuf();
-  json j;
-  try {
-    j = json::parse(buffer.str());
-  } catch (const json::parse_error& e) {
-    throw InvalidArgument("policy file '" + path + "' is not valid JSON: " + e.what());
-  }
+  const json j = ReadJsonFile(path, "policy file", "train one with `demogym train`");
   return PolicyFromJson(j, "policy file '" + path + "'");
 }
 

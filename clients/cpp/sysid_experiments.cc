@@ -299,24 +299,7 @@ json CorrelationJson(const Eigen::Ref<const Eigen::MatrixXd>& measured,
     json o = {{"output", outputs[i]}};
     try {
       const sysid::CorrelationReport c = sysid::CorrelationTests(e, inputs, options);
-      json tests = json::array();
-      for (const sysid::CorrelationTest& t : c.tests) {
-        tests.push_back({{"name", t.name},
-                         {"input", t.input},
-                         {"lags", t.lags},
-                         {"values", t.values},
-                         {"band", t.band},
-                         {"outside", t.outside},
-                         {"max_abs", t.max_abs},
-                         {"pass", t.pass}});
-      }
-      json verdicts = json::object();
-      for (size_t v = 0; v < c.names.size(); ++v) verdicts[c.names[v]] = bool{c.verdicts[v]};
-      o["pass"] = c.pass;
-      o["verdicts"] = verdicts;
-      o["band"] = 1.96 / std::sqrt(static_cast<double>(c.samples));
-      o["samples"] = c.samples;
-      o["tests"] = tests;
+      o.update(sysid::CorrelationReportToJson(c));
     } catch (const Error& err) {
       o["pass"] = false;
       o["error"] = err.what();

@@ -1,17 +1,11 @@
 #include "learners/sysid/model_file.h"
 
-#include <unistd.h>
-
-#include <cerrno>
-#include <cstdio>
-#include <cstring>
-#include <filesystem>
-#include <fstream>
-#include <sstream>
+#include <cmath>
 #include <vector>
 
 #include "envs/common/files.h"
 #include "envs/common/status.h"
+#include "learners/json_file.h"
 
 namespace demogym {
 namespace sysid {
@@ -182,25 +176,31 @@ void SaveModel(const std::string& path, const SysidModel& model, const json& tra
 }
 
 SysidModel LoadModel(const std::string& path, json* training) {
-  namespace fs = std::filesystem;
-  std::error_code ec;
-  if (!fs::exists(path, ec)) {
-    throw NotFound("model file '" + path + "' does not exist; fit one with `demogym sysid fit`");
-  }
-  if (fs::is_directory(path, ec)) {
-    throw InvalidArgument("model file '" + path + "' is a directory, not a JSON file");
-  }
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InvalidArgument("cannot read model file '" + path + "'");
-  std::stringstream buffer;
-  buffer << in.rdbuf();
-  json j;
-  try {
-    j = json::parse(buffer.str());
-  } catch (const json::parse_error& e) {
-    throw InvalidArgument("model file '" + path + "' is not valid JSON: " + e.what());
-  }
+  const json j = ReadJsonFile(path, "model file", "fit one with `demogym sysid fit`");
   return ModelFromJson(j, "model file '" + path + "'", training);
+}
+
+json CorrelationReportToJson(const CorrelationReport& report) {
+  json tests = json::array();
+  for (const CorrelationTest& t : report.tests) {
+    tests.push_back({{"name", t.name},
+                     {"input", t.input},
+                     {"lags", t.lags},
+                     {"values", t.values},
+                     {"band", t.band},
+                     {"outside", t.outside},
+                     {"max_abs", t.max_abs},
+                     {"pass", t.pass}});
+  }
+  json verdicts = json::object();
+  for (size_t v = 0; v < report.names.size(); ++v) {
+    verdicts[report.names[v]] = static_cast<bool>(report.verdicts[v]);
+  }
+  return {{"pass", report.pass},
+          {"verdicts", verdicts},
+          {"band", 1.96 / std::sqrt(static_cast<double>(report.samples))},
+          {"samples", report.samples},
+          {"tests", tests}};
 }
 
 }  // namespace sysid

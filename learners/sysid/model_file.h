@@ -22,6 +22,7 @@
 #include <string>
 
 #include "learners/sysid/model.h"
+#include "learners/sysid/validation.h"
 
 namespace demogym {
 namespace sysid {
@@ -36,6 +37,12 @@ void SaveModel(const std::string& path, const SysidModel& model,
                const nlohmann::json& training = nlohmann::json::object());
 // NotFound for a missing file, InvalidArgument for a malformed one.
 SysidModel LoadModel(const std::string& path, nlohmann::json* training = nullptr);
+
+// One output's correlation tests as the CLI and the experiments report them:
+// {"pass", "verdicts": {name: bool}, "band": 1.96/sqrt(N), "samples",
+//  "tests": [{"name", "input", "lags", "values", "band", "outside",
+//  "max_abs", "pass"}]}.
+nlohmann::json CorrelationReportToJson(const CorrelationReport& report);
 
 }  // namespace sysid
 }  // namespace demogym

@@ -205,27 +205,10 @@ PartResult EvaluatePart(const sysid::SysidModel& model, const std::vector<IoSequ
     line << "  " << name << " correlation tests:";
     try {
       const sysid::CorrelationReport c = sysid::CorrelationTests(e, us, *corr);
-      json tests = json::array();
-      for (const sysid::CorrelationTest& t : c.tests) {
-        tests.push_back({{"name", t.name},
-                         {"input", t.input},
-                         {"lags", t.lags},
-                         {"values", t.values},
-                         {"band", t.band},
-                         {"outside", t.outside},
-                         {"max_abs", t.max_abs},
-                         {"pass", t.pass}});
-      }
-      json verdicts = json::object();
+      o.update(sysid::CorrelationReportToJson(c));
       for (size_t v = 0; v < c.names.size(); ++v) {
-        verdicts[c.names[v]] = static_cast<bool>(c.verdicts[v]);
         line << " " << c.names[v] << (c.verdicts[v] ? " pass" : " FAIL");
       }
-      o["pass"] = c.pass;
-      o["verdicts"] = verdicts;
-      o["band"] = 1.96 / std::sqrt(static_cast<double>(c.samples));
-      o["samples"] = c.samples;
-      o["tests"] = tests;
       line << (c.pass ? "  -> unbiased" : "  -> biased");
     } catch (const Error& err) {
       o["error"] = err.what();

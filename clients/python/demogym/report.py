@@ -34,7 +34,7 @@ import json
 import math
 import pathlib
 import sys
-from typing import Any, Dict, List, Optional, Sequence
+from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 import matplotlib
 
@@ -151,13 +151,16 @@ def plot_polar(path: pathlib.Path, episodes: List[Dict[str, Any]]) -> None:
     plt.close(fig)
 
 
-def plot_training(path: pathlib.Path, mse: Sequence[float], goal: Optional[float]) -> None:
-    fig, ax = plt.subplots(figsize=FIGURES[path.name], dpi=DPI)
+def plot_training(path: pathlib.Path, mse: Sequence[float], goal: Optional[float],
+                  unit: str = "N²", size: Optional[Tuple[float, float]] = None) -> None:
+    """Training MSE per epoch with the goal; `unit` of the MSE, `size` in inches
+    (default: FIGURES')."""
+    fig, ax = plt.subplots(figsize=size or FIGURES[path.name], dpi=DPI)
     ax.semilogy(np.arange(len(mse)), mse, label="training MSE")
     if goal:
-        ax.axhline(goal, color="k", ls="--", lw=0.8, label=f"goal {goal:g} N²")
+        ax.axhline(goal, color="k", ls="--", lw=0.8, label=f"goal {goal:g} {unit}")
     ax.set_xlabel("epoch")
-    ax.set_ylabel("MSE [N²]")
+    ax.set_ylabel(f"MSE [{unit}]")
     ax.set_title("Levenberg–Marquardt training")
     ax.legend()
     fig.tight_layout()
@@ -460,20 +463,6 @@ def plot_controls(path: pathlib.Path, episode: Any, policy: MlpPolicy, dt: float
     plt.close(fig)
 
 
-def plot_muscle_training(path: pathlib.Path, mse: Sequence[float], goal: Optional[float]) -> None:
-    fig, ax = plt.subplots(figsize=MUSCLE_FIGURES[path.name], dpi=DPI)
-    ax.semilogy(np.arange(len(mse)), mse, label="training MSE")
-    if goal:
-        ax.axhline(goal, color="k", ls="--", lw=0.8, label=f"goal {goal:g}")
-    ax.set_xlabel("epoch")
-    ax.set_ylabel("MSE [u²]")
-    ax.set_title("Levenberg–Marquardt training")
-    ax.legend()
-    fig.tight_layout()
-    fig.savefig(path, dpi=DPI)
-    plt.close(fig)
-
-
 def render_muscle(run_dir: pathlib.Path, results: Dict[str, Any],
                   endpoint: Optional[str] = None) -> List[pathlib.Path]:
     """The pictures of a MuscleArmReach-v0 experiment run (MUSCLE_FIGURES) and index.md."""
@@ -502,8 +491,9 @@ def render_muscle(run_dir: pathlib.Path, results: Dict[str, Any],
                      [e.observations for e in dataset.episodes], p0)
     plot_muscle_execution(paths[1], execution["per_episode"], dt, window_s)
     plot_success_targets(paths[2], execution["per_episode"])
-    plot_muscle_training(paths[3], results["training"]["mse_history"],
-                         results["row"].get("goal", options.get("actuator_noise_power")))
+    plot_training(paths[3], results["training"]["mse_history"],
+                  results["row"].get("goal", options.get("actuator_noise_power")), unit="u²",
+                  size=MUSCLE_FIGURES[paths[3].name])
     plot_controls(paths[4], first, policy, dt)
     stats = plot_pwm_signature(paths[5], first.observations, first.actions[:, 0], dt,
                                f"demonstration 1 ({teacher}, sensor noise {noise}°)")

@@ -1,0 +1,29 @@
+#include "learners/json_file.h"
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "envs/common/status.h"
+
+namespace demogym {
+
+nlohmann::json ReadJsonFile(const std::string& path, const std::string& what,
+                            const std::string& how_to_make) {
+  namespace fs = std::filesystem;
+  const std::string name = what + " '" + path + "'";
+  std::error_code ec;
+  if (!fs::exists(path, ec)) throw NotFound(name + " does not exist; " + how_to_make);
+  if (fs::is_directory(path, ec)) throw InvalidArgument(name + " is a directory, not a JSON file");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InvalidArgument("cannot read " + name);
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  try {
+    return nlohmann::json::parse(buffer.str());
+  } catch (const nlohmann::json::parse_error& e) {
+    throw InvalidArgument(name + " is not valid JSON: " + e.what());
+  }
+}
+
+}  // namespace demogym
