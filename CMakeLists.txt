@@ -11,7 +11,7 @@ endif()
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 
 option(DEMOGYM_BUILD_TESTS "Build the test suite" ON)
-# A separate build dir each (scripts/ci_checks.sh): build-asan, build-fuzz.
+# A separate build dir each (scripts/sanitize.sh): build-asan, build-fuzz.
 option(DEMOGYM_SANITIZE "Build with AddressSanitizer + UBSan, halting on the first error" OFF)
 option(DEMOGYM_FUZZ "Build the libFuzzer target tests/fuzz (needs clang)" OFF)
 
@@ -49,13 +49,18 @@ function(demogym_target_defaults target)
   target_include_directories(${target} PUBLIC ${PROJECT_SOURCE_DIR})
 endfunction()
 
-add_subdirectory(proto)
+# The floors, lowest first (docs/design.md §1); a floor includes only those
+# below it.
+add_subdirectory(core)
 add_subdirectory(envs)
 add_subdirectory(teachers)
 add_subdirectory(learners)
+add_subdirectory(proto)
 add_subdirectory(server)
 add_subdirectory(clients/cpp)
+add_subdirectory(experiments)
 add_subdirectory(bench)
+add_subdirectory(cli)
 
 if(DEMOGYM_BUILD_TESTS)
   find_package(GTest REQUIRED)

@@ -17,7 +17,7 @@
 #include "bench/bench.h"
 #include "clients/cpp/client.h"
 #include "envs/common/env.h"
-#include "envs/common/random.h"
+#include "core/random.h"
 #include "envs/common/registry.h"
 
 namespace demogym {

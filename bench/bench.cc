@@ -4,7 +4,7 @@
 #include <iomanip>
 #include <sstream>
 
-#include "envs/common/status.h"
+#include "core/status.h"
 
 namespace demogym {
 namespace bench {

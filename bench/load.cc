@@ -14,7 +14,7 @@
 
 #include "bench/bench.h"
 #include "clients/cpp/client.h"
-#include "envs/common/status.h"
+#include "core/status.h"
 
 namespace demogym {
 namespace bench {

@@ -1,13 +1,8 @@
 add_library(demogym_envs STATIC
-  common/status.cc
-  common/options.cc
-  common/spaces.cc
-  common/random.cc
   common/noise.cc
   common/bullet_world.cc
   common/env.cc
   common/registry.cc
-  common/files.cc
   cartpole_reference.cc
   cartpole.cc
   furuta_reference.cc
@@ -16,4 +11,4 @@ add_library(demogym_envs STATIC
   muscle_arm.cc
   register_envs.cc)
 demogym_target_defaults(demogym_envs)
-target_link_libraries(demogym_envs PUBLIC Eigen3::Eigen PkgConfig::BULLET)
+target_link_libraries(demogym_envs PUBLIC demogym_core Eigen3::Eigen PkgConfig::BULLET)

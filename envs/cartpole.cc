@@ -5,7 +5,7 @@
 #include <cmath>
 #include <limits>
 
-#include "envs/common/angles.h"
+#include "core/angles.h"
 
 namespace demogym {
 namespace {

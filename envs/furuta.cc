@@ -6,8 +6,8 @@
 #include <cmath>
 #include <limits>
 
-#include "envs/common/angles.h"
-#include "envs/common/status.h"
+#include "core/angles.h"
+#include "core/status.h"
 
 namespace demogym {
 namespace {

@@ -7,7 +7,7 @@
 #include <limits>
 #include <string>
 
-#include "envs/common/status.h"
+#include "core/status.h"
 
 namespace demogym {
 namespace {

@@ -4,11 +4,10 @@ add_library(demogym_learners STATIC
   mlp.cc
   json_file.cc
   policy_file.cc
-  policy_wire.cc
   behavioural_cloning.cc
   features.cc)
 demogym_target_defaults(demogym_learners)
 target_include_directories(demogym_learners SYSTEM PUBLIC ${HDF5_C_INCLUDE_DIRS})
-target_link_libraries(demogym_learners PUBLIC demogym_teachers demogym_proto nlohmann_json::nlohmann_json
-  Eigen3::Eigen Threads::Threads ${HDF5_C_LIBRARIES})
+target_link_libraries(demogym_learners PUBLIC demogym_core nlohmann_json::nlohmann_json Eigen3::Eigen
+  PRIVATE Threads::Threads ${HDF5_C_LIBRARIES})
 add_subdirectory(sysid)

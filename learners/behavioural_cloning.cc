@@ -4,7 +4,7 @@
 #include <chrono>
 #include <optional>
 
-#include "envs/common/status.h"
+#include "core/status.h"
 #include "learners/features.h"
 
 namespace demogym {

@@ -10,7 +10,7 @@
 #include <fstream>
 #include <limits>
 
-#include "envs/common/status.h"
+#include "core/status.h"
 
 namespace demogym {
 namespace fs = std::filesystem;

@@ -18,8 +18,8 @@
 #include <string>
 #include <vector>
 
-#include "envs/common/spaces.h"
-#include "teachers/common/rollout.h"
+#include "core/spaces.h"
+#include "core/trajectory.h"
 
 namespace demogym {
 

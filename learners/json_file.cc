@@ -4,7 +4,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "envs/common/status.h"
+#include "core/status.h"
 
 namespace demogym {
 

@@ -5,8 +5,8 @@
 #include <limits>
 #include <memory>
 
-#include "envs/common/files.h"
-#include "envs/common/status.h"
+#include "core/files.h"
+#include "core/status.h"
 #include "learners/json_file.h"
 
 namespace demogym {

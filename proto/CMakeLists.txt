@@ -7,7 +7,10 @@ protobuf_generate(
 target_include_directories(demogym_proto SYSTEM PUBLIC ${PROJECT_BINARY_DIR})
 target_link_libraries(demogym_proto PUBLIC protobuf::libprotobuf)
 
-# Wire <-> C++ conversions shared by the server and the clients.
-add_library(demogym_wire STATIC wire.cc curve_keys.cc)
+# Wire <-> C++ conversions shared by the server and the clients: specs,
+# steps and trajectories, policies (and a policy as an env's controller),
+# CURVE key files.
+add_library(demogym_wire STATIC wire.cc policy_wire.cc curve_keys.cc)
 demogym_target_defaults(demogym_wire)
-target_link_libraries(demogym_wire PUBLIC demogym_proto demogym_envs cppzmq)
+target_link_libraries(demogym_wire PUBLIC demogym_proto demogym_envs demogym_teachers
+  demogym_learners cppzmq)

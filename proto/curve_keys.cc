@@ -9,7 +9,7 @@
 #include <cstring>
 #include <fstream>
 
-#include "envs/common/status.h"
+#include "core/status.h"
 
 namespace demogym {
 namespace {

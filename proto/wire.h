@@ -6,9 +6,9 @@
 #include <google/protobuf/map.h>
 
 #include "envs/common/env.h"
-#include "envs/common/options.h"
-#include "envs/common/status.h"
-#include "envs/common/trajectory.h"
+#include "core/options.h"
+#include "core/status.h"
+#include "core/trajectory.h"
 #include "proto/demogym.pb.h"
 
 namespace demogym {

@@ -3,7 +3,7 @@
 #include <cmath>
 #include <utility>
 
-#include "learners/policy_wire.h"
+#include "proto/policy_wire.h"
 #include "proto/wire.h"
 #include "teachers/common/evaluation.h"
 

@@ -16,7 +16,7 @@
 #include <zmq.hpp>
 
 #include "envs/common/registry.h"
-#include "envs/common/status.h"
+#include "core/status.h"
 #include "proto/demogym.pb.h"
 #include "teachers/common/teacher.h"
 

@@ -19,7 +19,7 @@
 #include <thread>
 
 #include "envs/common/registry.h"
-#include "envs/common/status.h"
+#include "core/status.h"
 #include "server/server.h"
 
 namespace {

@@ -23,7 +23,7 @@
 #include <zmq.hpp>
 #include <zmq_addon.hpp>
 
-#include "envs/common/status.h"
+#include "core/status.h"
 #include "proto/curve_keys.h"
 #include "proto/demogym.pb.h"
 #include "proto/wire.h"

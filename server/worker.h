@@ -18,9 +18,9 @@
 #include <zmq.hpp>
 
 #include "envs/common/env.h"
-#include "envs/common/random.h"
+#include "core/random.h"
 #include "envs/common/registry.h"
-#include "envs/common/status.h"
+#include "core/status.h"
 #include "proto/demogym.pb.h"
 #include "teachers/common/teacher.h"
 

@@ -2,7 +2,7 @@
 
 #include <cmath>
 
-#include "envs/common/angles.h"
+#include "core/angles.h"
 
 namespace demogym {
 namespace {

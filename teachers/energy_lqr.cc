@@ -3,8 +3,8 @@
 #include <cmath>
 
 #include "envs/cartpole.h"
-#include "envs/common/angles.h"
-#include "envs/common/status.h"
+#include "core/angles.h"
+#include "core/status.h"
 #include "teachers/common/lqr.h"
 
 namespace demogym {

@@ -7,8 +7,8 @@
 #include <string>
 #include <vector>
 
-#include "envs/common/angles.h"
-#include "envs/common/status.h"
+#include "core/angles.h"
+#include "core/status.h"
 #include "envs/furuta.h"
 #include "teachers/common/lqr.h"
 

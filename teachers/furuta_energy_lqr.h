@@ -130,7 +130,7 @@
 #include <memory>
 #include <vector>
 
-#include "envs/common/random.h"
+#include "core/random.h"
 #include "envs/furuta_reference.h"
 #include "teachers/common/teacher.h"
 

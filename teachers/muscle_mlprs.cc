@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
-#include "envs/common/random.h"
-#include "envs/common/status.h"
+#include "core/random.h"
+#include "core/status.h"
 
 namespace demogym {
 namespace {

@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "envs/common/status.h"
+#include "core/status.h"
 
 namespace demogym {
 namespace {

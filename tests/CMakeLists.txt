@@ -1,9 +1,11 @@
 include(GoogleTest)
+add_subdirectory(core)
 add_subdirectory(envs)
 add_subdirectory(teachers)
 add_subdirectory(learners)
 add_subdirectory(server)
 add_subdirectory(clients)
+add_subdirectory(cli)
 
 # Python checks (Debian's /usr/bin/python3 with python3-pytest, -h5py, -numpy)
 add_test(NAME pytest

@@ -20,8 +20,8 @@
 #include <vector>
 
 #include "envs/common/env.h"
-#include "envs/common/options.h"
-#include "envs/common/status.h"
+#include "core/options.h"
+#include "core/status.h"
 #include "proto/demogym.pb.h"
 
 namespace demogym {

@@ -14,8 +14,8 @@
 #include <map>
 #include <sstream>
 
-#include "envs/common/files.h"
-#include "learners/policy_wire.h"
+#include "core/files.h"
+#include "proto/policy_wire.h"
 #include "proto/wire.h"
 
 namespace demogym {

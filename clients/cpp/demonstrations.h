@@ -12,8 +12,8 @@
 
 #include "clients/cpp/client.h"
 #include "envs/common/env.h"
-#include "envs/common/options.h"
-#include "envs/common/trajectory.h"
+#include "core/options.h"
+#include "core/trajectory.h"
 #include "learners/policy_file.h"
 #include "proto/demogym.pb.h"
 

@@ -2,7 +2,7 @@
 
 #include <BulletDynamics/Featherstone/btMultiBody.h>
 
-#include "envs/common/status.h"
+#include "core/status.h"
 
 namespace demogym {
 

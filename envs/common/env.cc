@@ -3,7 +3,7 @@
 #include <cmath>
 #include <string>
 
-#include "envs/common/status.h"
+#include "core/status.h"
 
 namespace demogym {
 

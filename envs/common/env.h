@@ -16,9 +16,9 @@
 #include <vector>
 
 #include "envs/common/noise.h"
-#include "envs/common/options.h"
-#include "envs/common/random.h"
-#include "envs/common/spaces.h"
+#include "core/options.h"
+#include "core/random.h"
+#include "core/spaces.h"
 
 namespace demogym {
 

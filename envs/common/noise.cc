@@ -2,7 +2,7 @@
 
 #include <cmath>
 
-#include "envs/common/status.h"
+#include "core/status.h"
 
 namespace demogym {
 

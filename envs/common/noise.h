@@ -8,7 +8,7 @@
 #include <Eigen/Core>
 #include <cstdint>
 
-#include "envs/common/random.h"
+#include "core/random.h"
 
 namespace demogym {
 

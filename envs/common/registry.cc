@@ -1,6 +1,6 @@
 #include "envs/common/registry.h"
 
-#include "envs/common/status.h"
+#include "core/status.h"
 
 namespace demogym {
 

@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "envs/common/env.h"
-#include "envs/common/options.h"
+#include "core/options.h"
 
 namespace demogym {
 

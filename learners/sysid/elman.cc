@@ -5,8 +5,8 @@
 #include <limits>
 #include <string>
 
-#include "envs/common/random.h"
-#include "envs/common/status.h"
+#include "core/random.h"
+#include "core/status.h"
 
 namespace demogym {
 namespace sysid {

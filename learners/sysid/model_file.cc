@@ -3,8 +3,8 @@
 #include <cmath>
 #include <vector>
 
-#include "envs/common/files.h"
-#include "envs/common/status.h"
+#include "core/files.h"
+#include "core/status.h"
 #include "learners/json_file.h"
 
 namespace demogym {

@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <string>
 
-#include "envs/common/status.h"
+#include "core/status.h"
 
 namespace demogym {
 namespace sysid {

@@ -3,7 +3,7 @@
 #include <string>
 #include <utility>
 
-#include "envs/common/status.h"
+#include "core/status.h"
 
 namespace demogym {
 namespace sysid {

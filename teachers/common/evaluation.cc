@@ -4,7 +4,7 @@
 #include <exception>
 #include <thread>
 
-#include "envs/common/status.h"
+#include "core/status.h"
 
 namespace demogym {
 

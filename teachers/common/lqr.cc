@@ -4,7 +4,7 @@
 #include <Eigen/Eigenvalues>
 #include <cmath>
 
-#include "envs/common/status.h"
+#include "core/status.h"
 
 namespace demogym {
 namespace {

@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "envs/common/env.h"
-#include "envs/common/trajectory.h"
+#include "core/trajectory.h"
 #include "teachers/common/teacher.h"
 
 namespace demogym {

@@ -1,6 +1,6 @@
 #include "teachers/common/teacher.h"
 
-#include "envs/common/status.h"
+#include "core/status.h"
 
 namespace demogym {
 

@@ -14,7 +14,7 @@
 #include <zmq_addon.hpp>
 
 #include "envs/common/registry.h"
-#include "envs/common/status.h"
+#include "core/status.h"
 #include "server/server.h"
 
 namespace demogym {

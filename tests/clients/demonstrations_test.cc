@@ -6,7 +6,7 @@
 
 #include "envs/common/registry.h"
 #include "learners/behavioural_cloning.h"
-#include "learners/policy_wire.h"
+#include "proto/policy_wire.h"
 #include "server/server.h"
 
 namespace demogym {

@@ -13,7 +13,7 @@
 #include "clients/cpp/client.h"
 #include "clients/cpp/demonstrations.h"
 #include "envs/common/registry.h"
-#include "envs/common/status.h"
+#include "core/status.h"
 #include "server/server.h"
 #include "teachers/common/evaluation.h"
 #include "teachers/common/rollout.h"

@@ -12,7 +12,7 @@
 
 #include "clients/cpp/client.h"
 #include "envs/common/registry.h"
-#include "envs/common/status.h"
+#include "core/status.h"
 #include "server/server.h"
 
 namespace demogym {

@@ -14,7 +14,7 @@
 
 #include "clients/cpp/client.h"
 #include "envs/common/registry.h"
-#include "envs/common/status.h"
+#include "core/status.h"
 #include "proto/curve_keys.h"
 #include "server/server.h"
 

@@ -2,8 +2,7 @@ add_executable(envs_test
   cartpole_test.cc
   furuta_test.cc
   muscle_arm_test.cc
-  common/noise_test.cc
-  common/options_test.cc)
+  common/noise_test.cc)
 demogym_target_defaults(envs_test)
 target_link_libraries(envs_test PRIVATE demogym_envs GTest::gtest_main)
 gtest_discover_tests(envs_test)

@@ -10,7 +10,7 @@
 
 #include "envs/cartpole_reference.h"
 #include "envs/common/registry.h"
-#include "envs/common/status.h"
+#include "core/status.h"
 
 namespace demogym {
 namespace {

@@ -9,9 +9,9 @@
 #include <cstring>
 #include <vector>
 
-#include "envs/common/angles.h"
+#include "core/angles.h"
 #include "envs/common/registry.h"
-#include "envs/common/status.h"
+#include "core/status.h"
 #include "envs/furuta_reference.h"
 
 namespace demogym {

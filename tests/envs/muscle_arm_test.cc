@@ -12,9 +12,9 @@
 #include <string>
 #include <vector>
 
-#include "envs/common/random.h"
+#include "core/random.h"
 #include "envs/common/registry.h"
-#include "envs/common/status.h"
+#include "core/status.h"
 #include "envs/muscle_pneumatics.h"
 
 namespace demogym {

@@ -5,8 +5,8 @@
 #include <cmath>
 
 #include "envs/common/registry.h"
-#include "envs/common/status.h"
-#include "learners/policy_wire.h"
+#include "core/status.h"
+#include "proto/policy_wire.h"
 #include "teachers/common/evaluation.h"
 
 namespace demogym {

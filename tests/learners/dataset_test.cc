@@ -10,8 +10,8 @@
 #include <fstream>
 #include <thread>
 
-#include "envs/common/random.h"
-#include "envs/common/status.h"
+#include "core/random.h"
+#include "core/status.h"
 
 namespace demogym {
 namespace {

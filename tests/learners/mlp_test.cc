@@ -6,8 +6,8 @@
 #include <string>
 #include <vector>
 
-#include "envs/common/random.h"
-#include "envs/common/status.h"
+#include "core/random.h"
+#include "core/status.h"
 
 namespace demogym {
 namespace {

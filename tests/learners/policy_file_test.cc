@@ -9,8 +9,8 @@
 #include <limits>
 #include <string>
 
-#include "envs/common/random.h"
-#include "envs/common/status.h"
+#include "core/random.h"
+#include "core/status.h"
 
 namespace demogym {
 namespace {

@@ -13,7 +13,7 @@
 #include <zmq_addon.hpp>
 
 #include "envs/common/registry.h"
-#include "envs/common/status.h"
+#include "core/status.h"
 #include "proto/wire.h"
 #include "server/server.h"
 #include "teachers/common/teacher.h"

@@ -31,9 +31,9 @@
 extern "C" size_t __sanitizer_get_current_allocated_bytes(void);
 #endif
 
-#include "envs/common/random.h"
+#include "core/random.h"
 #include "envs/common/registry.h"
-#include "envs/common/status.h"
+#include "core/status.h"
 #include "proto/demogym.pb.h"
 
 namespace demogym {

@@ -5,7 +5,7 @@
 #include <cmath>
 
 #include "envs/common/registry.h"
-#include "envs/common/status.h"
+#include "core/status.h"
 #include "teachers/common/evaluation.h"
 #include "teachers/common/rollout.h"
 

@@ -10,9 +10,9 @@
 #include <string>
 #include <vector>
 
-#include "envs/common/angles.h"
+#include "core/angles.h"
 #include "envs/common/registry.h"
-#include "envs/common/status.h"
+#include "core/status.h"
 #include "envs/furuta.h"
 #include "teachers/common/evaluation.h"
 #include "teachers/common/lqr.h"

@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "envs/common/registry.h"
-#include "envs/common/status.h"
+#include "core/status.h"
 #include "teachers/common/rollout.h"
 
 namespace demogym {

@@ -6,7 +6,7 @@
 #include <string>
 
 #include "envs/common/registry.h"
-#include "envs/common/status.h"
+#include "core/status.h"
 #include "teachers/common/evaluation.h"
 #include "teachers/common/rollout.h"
 

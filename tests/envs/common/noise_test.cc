@@ -4,8 +4,8 @@
 
 #include <cmath>
 
-#include "envs/common/random.h"
-#include "envs/common/status.h"
+#include "core/random.h"
+#include "core/status.h"
 
 namespace demogym {
 namespace {

@@ -2,8 +2,8 @@
 
 #include <gtest/gtest.h>
 
-#include "envs/common/random.h"
-#include "envs/common/status.h"
+#include "core/random.h"
+#include "core/status.h"
 
 namespace demogym {
 namespace sysid {

@@ -6,7 +6,7 @@
 #include <cstdio>
 #include <fstream>
 
-#include "envs/common/status.h"
+#include "core/status.h"
 #include "learners/sysid/validation.h"
 #include "tests/learners/sysid/test_systems.h"
 

@@ -2,7 +2,7 @@
 
 #include <gtest/gtest.h>
 
-#include "envs/common/status.h"
+#include "core/status.h"
 #include "learners/sysid/validation.h"
 #include "tests/learners/sysid/test_systems.h"
 

@@ -4,7 +4,7 @@
 
 #include <string>
 
-#include "envs/common/status.h"
+#include "core/status.h"
 
 namespace demogym {
 namespace sysid {

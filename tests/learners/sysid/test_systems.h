@@ -6,7 +6,7 @@
 #include <cstdint>
 #include <functional>
 
-#include "envs/common/random.h"
+#include "core/random.h"
 #include "learners/sysid/regressors.h"
 
 namespace demogym {

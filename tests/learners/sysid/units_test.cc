@@ -2,7 +2,7 @@
 
 #include <gtest/gtest.h>
 
-#include "envs/common/random.h"
+#include "core/random.h"
 
 namespace demogym {
 namespace sysid {

@@ -3,7 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "envs/common/registry.h"
-#include "envs/common/status.h"
+#include "core/status.h"
 
 namespace demogym {
 namespace {

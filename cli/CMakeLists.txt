@@ -1,0 +1,17 @@
+# The `demogym` command line (docs/design.md §9): one cmd_*.cc per command.
+add_executable(demogym
+  main.cc
+  args.cc
+  json_format.cc
+  cmd_envs.cc
+  cmd_rollout.cc
+  cmd_bench.cc
+  cmd_collect.cc
+  cmd_train.cc
+  cmd_sysid.cc
+  cmd_sysid_experiment.cc
+  cmd_keygen.cc)
+demogym_target_defaults(demogym)
+target_link_libraries(demogym PRIVATE
+  demogym_client demogym_experiments demogym_server demogym_bench demogym_learners
+  demogym_sysid nlohmann_json::nlohmann_json)

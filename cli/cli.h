@@ -1,0 +1,169 @@
+// Internals of the `demogym` CLI (SPEC §9): argument parsing, the server
+// session (embedded or --endpoint), JSON rendering and the subcommands.
+#ifndef DEMOGYM_CLI_CLI_H_
+#define DEMOGYM_CLI_CLI_H_
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <ostream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "clients/cpp/client.h"
+#include "envs/common/env.h"
+#include "core/options.h"
+#include "proto/demogym.pb.h"
+#include "server/server.h"
+
+namespace demogym {
+namespace cli {
+
+// Bad usage: exit status 2, the message and the subcommand's usage.
+class UsageError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// A local failure that is not a server error (exit status 1).
+class CliError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// ------------------------------------------------------------- arguments
+
+struct FlagSpec {
+  std::string name;  // without the leading "--"
+  bool takes_value = true;
+  bool repeatable = false;
+};
+
+// The flags every subcommand takes: --endpoint, --timeout, --tries,
+// --curve-server-key, --curve-secret-key, --json, --help.
+std::vector<FlagSpec> CommonFlags();
+
+// Parsed arguments of one subcommand: `--flag value`, `--flag=value`,
+// switches and positional arguments. Unknown flags are a UsageError.
+class Args {
+ public:
+  Args(const std::vector<std::string>& argv, std::vector<FlagSpec> flags);
+
+  bool Has(const std::string& name) const;
+  // The flag's value (the last one if repeated).
+  std::optional<std::string> Get(const std::string& name) const;
+  std::vector<std::string> GetAll(const std::string& name) const;
+  // Typed getters; a malformed value is a UsageError naming the flag.
+  double GetDouble(const std::string& name, double fallback) const;
+  int64_t GetInt(const std::string& name, int64_t fallback) const;
+  uint64_t GetUint64(const std::string& name, uint64_t fallback) const;
+  // A comma-separated list of numbers.
+  std::vector<double> GetDoubleList(const std::string& name) const;
+  const std::vector<std::string>& positional() const { return positional_; }
+
+ private:
+  std::vector<FlagSpec> flags_;
+  std::map<std::string, std::vector<std::string>> values_;
+  std::vector<std::string> positional_;
+};
+
+// Number parsing that rejects trailing junk; `what` names the flag.
+double ParseDouble(const std::string& text, const std::string& what);
+std::vector<double> ParseDoubleList(const std::string& text, const std::string& what);
+// An option value from text: a number, a comma list of numbers, true/false,
+// otherwise text.
+OptionValue ParseOptionValue(const std::string& text);
+// "name=value" -> (name, value); UsageError otherwise.
+std::pair<std::string, OptionValue> ParseOptionAssignment(const std::string& text);
+
+// --------------------------------------------------------------- session
+
+// The server a subcommand talks to: --endpoint, or an embedded server on
+// tcp://127.0.0.1:* (log off) that stops when the session ends.
+class Session {
+ public:
+  explicit Session(const Args& args);
+  ~Session();
+  Session(const Session&) = delete;
+  Session& operator=(const Session&) = delete;
+
+  Client& client() { return *client_; }
+  const ClientConfig& client_config() const { return client_config_; }
+  const std::string& endpoint() const { return endpoint_; }
+  bool embedded() const { return server_ != nullptr; }
+
+ private:
+  std::unique_ptr<Server> server_;  // declared first: outlives the client
+  std::string endpoint_;
+  ClientConfig client_config_;
+  std::unique_ptr<Client> client_;
+};
+
+// ------------------------------------------------------------------ json
+
+// Finite numbers as numbers, infinities as "inf"/"-inf", NaN as "nan"
+// (the Minari convention).
+nlohmann::json NumberToJson(double value);
+nlohmann::json VectorToJson(const Eigen::Ref<const Eigen::VectorXd>& values);
+nlohmann::json SpaceToJson(const BoxSpace& space);
+nlohmann::json OptionValueToJson(const OptionValue& value);
+nlohmann::json EnvSpecToJson(const EnvSpec& spec);
+nlohmann::json LimitsToJson(const v1::Limits& limits);
+nlohmann::json StepInfoToJson(const StepInfo& info);
+// Compact human rendering of a number ("-inf", "0.01", "20").
+std::string FormatNumber(double value);
+
+// ----------------------------------------------------------- subcommands
+
+struct Command {
+  std::string name;
+  std::string summary;  // one line for the top-level usage
+  std::string usage;    // full usage of the subcommand
+  int (*run)(const std::vector<std::string>& argv);
+};
+
+const std::vector<Command>& Commands();
+const Command* FindCommand(const std::string& name);
+
+int RunEnvs(const std::vector<std::string>& argv);
+int RunRollout(const std::vector<std::string>& argv);
+int RunBench(const std::vector<std::string>& argv);
+int RunCollect(const std::vector<std::string>& argv);
+int RunEvaluate(const std::vector<std::string>& argv);
+int RunTrain(const std::vector<std::string>& argv);
+int RunExperimentCommand(const std::vector<std::string>& argv);
+int RunSysid(const std::vector<std::string>& argv);
+
+// The identification experiments inside `demogym experiment`
+// (cmd_sysid_experiment.cc): their extra flags, the name test, the --list
+// lines and the run on arguments parsed with those flags.
+std::vector<FlagSpec> SysidExperimentFlags();
+bool IsSysidExperiment(const std::string& name);
+void ListSysidExperiments(std::ostream& out);
+int RunSysidExperimentCommand(const Args& args);
+int RunKeygen(const std::vector<std::string>& argv);
+
+// Env options from --option name=value and the noise shortcuts
+// (--sensor-noise-deg, --actuator-noise-power, --actuator-noise-hold);
+// teacher options from --teacher-option name=value.
+Options EnvOptionsFromFlags(const Args& args);
+Options TeacherOptionsFromFlags(const Args& args);
+
+extern const char kEnvsUsage[];
+extern const char kRolloutUsage[];
+extern const char kBenchUsage[];
+extern const char kCollectUsage[];
+extern const char kEvaluateUsage[];
+extern const char kTrainUsage[];
+extern const char kExperimentUsage[];
+extern const char kSysidUsage[];
+extern const char kKeygenUsage[];
+
+}  // namespace cli
+}  // namespace demogym
+
+#endif  // DEMOGYM_CLI_CLI_H_

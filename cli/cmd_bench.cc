@@ -1,0 +1,75 @@
+// `demogym bench`: the benchmarks of SPEC §10 as ratios against baselines
+// measured in the same run.
+#include <iostream>
+#include <thread>
+
+#include "bench/bench.h"
+#include "cli/cli.h"
+
+namespace demogym {
+namespace cli {
+
+extern const char kBenchUsage[] =
+    "usage: demogym bench [--quick] [--only NAME ...] [--json]\n"
+    "           [--endpoint tcp://HOST:PORT] [--timeout S]\n"
+    "\n"
+    "Runs the benchmarks (a few seconds; --quick for a shorter run) against\n"
+    "the embedded server or --endpoint and reports each as a ratio against a\n"
+    "baseline measured in the same run:\n"
+    "  step_latency      single-env Step round trip / raw ZeroMQ ping-pong\n"
+    "                    of the same payload (target <= 1.5)\n"
+    "  batch_throughput  env-steps/s of 256 envs through the server / the\n"
+    "                    same envs in-process (target >= 0.8)\n"
+    "  load              32 clients each stepping its own 4-env vector handle\n"
+    "                    for 10 s (2 s with --quick): errors (target 0), Step\n"
+    "                    p50/p99, p50 / one client's p50 in the same run\n"
+    "  --only NAME       run only this benchmark (repeatable)\n";
+
+int RunBench(const std::vector<std::string>& argv) {
+  std::vector<FlagSpec> flags = CommonFlags();
+  flags.push_back({"quick", false, false});
+  flags.push_back({"only", true, true});
+  const Args args(argv, flags);
+  if (!args.positional().empty()) {
+    throw UsageError("unexpected argument '" + args.positional().front() + "'");
+  }
+  const std::vector<std::string> only = args.GetAll("only");
+  for (const std::string& name : only) {
+    bool known = false;
+    for (const bench::BenchEntry& entry : bench::BenchEntries()) {
+      known = known || entry.name == name;
+    }
+    if (!known) throw UsageError("--only: unknown benchmark '" + name + "'");
+  }
+
+  Session session(args);
+  bench::BenchContext context;
+  context.endpoint = session.endpoint();
+  context.quick = args.Has("quick");
+  context.progress = &std::cerr;
+  context.client = session.client_config();
+  bench::Progress(context, std::string("server ") + (session.embedded() ? "embedded at " : "at ") +
+                               session.endpoint() + ", " +
+                               std::to_string(std::thread::hardware_concurrency()) +
+                               " hardware threads" + (context.quick ? ", quick" : ""));
+  const std::vector<std::pair<std::string, bench::BenchResult>> results =
+      bench::RunBenchmarks(context, only);
+
+  if (args.Has("json")) {
+    nlohmann::json out = nlohmann::json::object();
+    for (const auto& [name, result] : results) {
+      out[name] = result.json;
+      out[name]["quick"] = context.quick;
+    }
+    std::cout << out.dump(2) << std::endl;
+    return 0;
+  }
+  for (const auto& [name, result] : results) {
+    (void)name;
+    for (const std::string& line : result.summary) std::cout << line << "\n";
+  }
+  return 0;
+}
+
+}  // namespace cli
+}  // namespace demogym

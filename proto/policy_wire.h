@@ -1,0 +1,41 @@
+// A policy on the wire (demogym.v1.Mlp) and as a controller of an env.
+#ifndef DEMOGYM_PROTO_POLICY_WIRE_H_
+#define DEMOGYM_PROTO_POLICY_WIRE_H_
+
+#include <memory>
+#include <vector>
+
+#include "envs/common/env.h"
+#include "learners/features.h"
+#include "learners/policy_file.h"
+#include "proto/demogym.pb.h"
+#include "teachers/common/teacher.h"
+
+namespace demogym {
+
+void PolicyToWire(const Policy& policy, v1::Mlp* out);
+// Throws InvalidArgument naming the field for sizes that do not fit or
+// non-finite numbers.
+Policy PolicyFromWire(const v1::Mlp& mlp);
+
+// Runs a policy on an env's observations: computes the features named in
+// observation_layout (components, or sin/cos of one), applies the net with
+// its scalings.
+class PolicyController : public Controller {
+ public:
+  // Throws InvalidArgument when the policy was trained for another env, an
+  // input name is not in the env's observation, or the output size differs
+  // from the env's action size.
+  PolicyController(Policy policy, const EnvSpec& env);
+  void Act(const Eigen::Ref<const Eigen::VectorXd>& obs,
+           Eigen::Ref<Eigen::VectorXd> action) override;
+
+ private:
+  Policy policy_;
+  ObservationFeatures features_;
+  Eigen::VectorXd x_;
+};
+
+}  // namespace demogym
+
+#endif  // DEMOGYM_PROTO_POLICY_WIRE_H_
