@@ -62,6 +62,12 @@ add_subdirectory(experiments)
 add_subdirectory(bench)
 add_subdirectory(cli)
 
+# An include that runs up a floor fails the build (scripts/check_layers.py).
+add_custom_target(demogym_layering ALL
+  COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/check_layers.py
+  COMMENT "Checking the floors (docs/design.md §1)"
+  VERBATIM)
+
 if(DEMOGYM_BUILD_TESTS)
   find_package(GTest REQUIRED)
   enable_testing()
