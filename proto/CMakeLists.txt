@@ -13,4 +13,4 @@ target_link_libraries(demogym_proto PUBLIC protobuf::libprotobuf)
 add_library(demogym_wire STATIC wire.cc policy_wire.cc curve_keys.cc)
 demogym_target_defaults(demogym_wire)
 target_link_libraries(demogym_wire PUBLIC demogym_proto demogym_envs demogym_teachers
-  demogym_learners cppzmq)
+  demogym_learners PRIVATE cppzmq)

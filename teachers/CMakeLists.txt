@@ -10,4 +10,4 @@ add_library(demogym_teachers STATIC
   muscle_mlprs.cc
   register_teachers.cc)
 demogym_target_defaults(demogym_teachers)
-target_link_libraries(demogym_teachers PUBLIC demogym_envs Threads::Threads)
+target_link_libraries(demogym_teachers PUBLIC demogym_envs PRIVATE Threads::Threads)

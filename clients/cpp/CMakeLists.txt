@@ -2,4 +2,4 @@
 # and CURVE, and the demonstration/evaluation helpers on top of them.
 add_library(demogym_client STATIC client.cc demonstrations.cc)
 demogym_target_defaults(demogym_client)
-target_link_libraries(demogym_client PUBLIC demogym_wire demogym_learners cppzmq)
+target_link_libraries(demogym_client PUBLIC demogym_wire demogym_learners PRIVATE cppzmq)

@@ -8,4 +8,5 @@ add_library(demogym_sysid STATIC
   validation.cc
   model_file.cc)
 demogym_target_defaults(demogym_sysid)
-target_link_libraries(demogym_sysid PUBLIC demogym_learners nlohmann_json::nlohmann_json Eigen3::Eigen)
+target_link_libraries(demogym_sysid PUBLIC demogym_learners nlohmann_json::nlohmann_json Eigen3::Eigen
+  PRIVATE demogym_core)
