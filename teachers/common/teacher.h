@@ -1,6 +1,6 @@
-// Controllers (teachers now, learned policies later) and the teacher
-// registry. A teacher sees what a demonstrator sees: the (noisy)
-// observation, never the true state.
+// Controllers (the teachers here; learned policies run as PolicyController,
+// proto/policy_wire.h) and the teacher registry. A teacher sees what a
+// demonstrator sees: the (noisy) observation, never the true state.
 #ifndef DEMOGYM_TEACHERS_COMMON_TEACHER_H_
 #define DEMOGYM_TEACHERS_COMMON_TEACHER_H_
 
@@ -11,8 +11,8 @@
 #include <string>
 #include <vector>
 
-#include "envs/common/env.h"
 #include "core/options.h"
+#include "envs/common/env.h"
 
 namespace demogym {
 
