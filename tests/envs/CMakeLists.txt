@@ -1,4 +1,5 @@
 add_executable(envs_test
+  env_contract_test.cc
   cartpole_test.cc
   furuta_test.cc
   muscle_arm_test.cc

@@ -1,16 +1,19 @@
 // The Bullet cart-pole against the analytic model of seed 001 eq. (4.1), and
-// the Gymnasium contract of both cart-pole tasks.
+// what is specific to the two cart-pole tasks (spec values, angle_wrap, the
+// track end, the success predicate, the start distribution); the env
+// contract shared by every env is in env_contract_test.cc.
 #include "envs/cartpole.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <cstring>
+#include <cstdio>
+#include <string>
 #include <vector>
 
 #include "envs/cartpole_reference.h"
 #include "envs/common/registry.h"
-#include "core/status.h"
+#include "tests/envs/env_testing.h"
 
 namespace demogym {
 namespace {
@@ -99,29 +102,6 @@ TEST(CartPolePhysicsTest, EnergyIsConservedWithoutForce) {
   std::printf("energy drift over 10 s: %.3f %%\n", 100 * worst / e0);
 }
 
-TEST(CartPoleEnvTest, SameSeedSameBytesDifferentSeedDifferent) {
-  const Options noisy = {{"sensor_noise_deg", 1.0}, {"actuator_noise_power", 0.1}};
-  auto run = [&](uint64_t seed) {
-    std::unique_ptr<Env> env = BuiltinEnvs().Make("CartPoleSwingUp-v0", noisy);
-    std::vector<double> bytes;
-    Eigen::VectorXd obs(4);
-    StepInfo info;
-    env->Reset(seed, nullptr, obs, &info);
-    double reward;
-    bool terminated, truncated;
-    for (int i = 0; i < 1000; ++i) {
-      const Eigen::VectorXd action = Eigen::VectorXd::Constant(1, 3.0 * std::sin(0.01 * i));
-      env->Step(action, obs, &reward, &terminated, &truncated, &info);
-      bytes.insert(bytes.end(), obs.data(), obs.data() + 4);
-    }
-    return bytes;
-  };
-  const std::vector<double> a = run(7), b = run(7), c = run(8);
-  ASSERT_EQ(a.size(), b.size());
-  EXPECT_EQ(0, std::memcmp(a.data(), b.data(), a.size() * sizeof(double)));
-  EXPECT_NE(0, std::memcmp(a.data(), c.data(), a.size() * sizeof(double)));
-}
-
 TEST(CartPoleEnvTest, SpacesAndOptions) {
   const EnvSpec* spec = BuiltinEnvs().FindSpec("CartPoleSwingUp-v0");
   ASSERT_NE(spec, nullptr);
@@ -145,73 +125,11 @@ TEST(CartPoleEnvTest, SpacesAndOptions) {
   EXPECT_NEAR(obs[2], 2 * M_PI - 0.25, 1e-12);
   EXPECT_TRUE(two_pi->spec().observation_space.Contains(obs));
 
-  auto expect_invalid = [](const Options& options, const char* fragment) {
-    try {
-      BuiltinEnvs().Make("CartPoleSwingUp-v0", options);
-      ADD_FAILURE() << "no error for " << fragment;
-    } catch (const Error& e) {
-      EXPECT_EQ(e.code(), ErrorCode::kInvalidArgument);
-      EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
-    }
-  };
-  expect_invalid({{"no_such_option", 1.0}}, "unknown option 'no_such_option'");
-  expect_invalid({{"physics_dt", 0.003}}, "physics_dt");
-  expect_invalid({{"angle_wrap", std::string("degrees")}}, "two_pi | pi | none");
-  expect_invalid({{"cart_mass", std::string("heavy")}}, "takes a number");
-  expect_invalid({{"sensor_noise_std", std::vector<double>{1, 2}}}, "needs 4 values");
-  expect_invalid({{"initial_states", std::vector<double>{1, 2, 3}}}, "multiple of 4");
-  try {
-    BuiltinEnvs().Make("NoSuchEnv-v9", {});
-    ADD_FAILURE() << "unknown env accepted";
-  } catch (const Error& e) {
-    EXPECT_EQ(e.code(), ErrorCode::kNotFound);
-  }
+  ExpectInvalidOptions("CartPoleSwingUp-v0", {{"angle_wrap", std::string("degrees")}},
+                       "two_pi | pi | none");
 }
 
-TEST(CartPoleEnvTest, ClippingReportedAndApplied) {
-  std::unique_ptr<Env> env = BuiltinEnvs().Make("CartPoleSwingUp-v0", {});
-  Eigen::VectorXd obs(4), start = Eigen::Vector4d(0, 0, M_PI, 0);
-  StepInfo info;
-  double reward;
-  bool terminated, truncated;
-  env->Reset(0, &start, obs, &info);
-  env->Step(Eigen::VectorXd::Constant(1, 50.0), obs, &reward, &terminated, &truncated, &info);
-  EXPECT_TRUE(info.action_clipped);
-  EXPECT_DOUBLE_EQ(info.applied_action[0], 20.0);
-  const double x_clipped = obs[0];
-
-  std::unique_ptr<Env> twin = BuiltinEnvs().Make("CartPoleSwingUp-v0", {});
-  twin->Reset(0, &start, obs, &info);
-  twin->Step(Eigen::VectorXd::Constant(1, 20.0), obs, &reward, &terminated, &truncated, &info);
-  EXPECT_FALSE(info.action_clipped);
-  EXPECT_DOUBLE_EQ(obs[0], x_clipped);
-}
-
-TEST(CartPoleEnvTest, BadActionsAndStepBeforeResetLeaveStateAlone) {
-  std::unique_ptr<Env> env = BuiltinEnvs().Make("CartPoleSwingUp-v0", {});
-  Eigen::VectorXd obs(4);
-  double reward;
-  bool terminated, truncated;
-  StepInfo info;
-  try {
-    env->Step(Eigen::VectorXd::Zero(1), obs, &reward, &terminated, &truncated, &info);
-    ADD_FAILURE() << "step before reset accepted";
-  } catch (const Error& e) {
-    EXPECT_EQ(e.code(), ErrorCode::kFailedPrecondition);
-  }
-  env->Reset(3, nullptr, obs, &info);
-  const Eigen::VectorXd before = env->state();
-  for (double bad : {std::nan(""), static_cast<double>(INFINITY)}) {
-    EXPECT_THROW(
-        env->Step(Eigen::VectorXd::Constant(1, bad), obs, &reward, &terminated, &truncated, &info),
-        Error);
-  }
-  EXPECT_THROW(env->Step(Eigen::VectorXd::Zero(2), obs, &reward, &terminated, &truncated, &info),
-               Error);
-  EXPECT_EQ(env->state(), before);
-  EXPECT_EQ(env->elapsed_steps(), 0);
-}
-
+// Where Home ends (the flags of a terminated episode: env_contract_test.cc).
 TEST(CartPoleEnvTest, HomeTerminatesPastTheTrack) {
   std::unique_ptr<Env> env = BuiltinEnvs().Make("CartPoleSwingUpHome-v0", {});
   Eigen::VectorXd obs(4), start = Eigen::Vector4d(2.3, 2.0, M_PI, 0);
@@ -225,28 +143,8 @@ TEST(CartPoleEnvTest, HomeTerminatesPastTheTrack) {
     ++steps;
   }
   EXPECT_TRUE(terminated);
-  EXPECT_FALSE(truncated);
   EXPECT_GT(std::abs(env->state()[0]), 2.4);
-  EXPECT_TRUE(info.has_success);
-  EXPECT_FALSE(info.success);
   EXPECT_LE(steps, 6);  // 0.1 m at 2 m/s is 5 control steps
-  EXPECT_THROW(env->Step(Eigen::VectorXd::Zero(1), obs, &reward, &terminated, &truncated, &info),
-               Error);
-}
-
-TEST(CartPoleEnvTest, TruncatesAtMaxEpisodeSteps) {
-  std::unique_ptr<Env> env = BuiltinEnvs().Make("CartPoleSwingUp-v0", {{"max_episode_steps", 5.0}});
-  Eigen::VectorXd obs(4);
-  StepInfo info;
-  double reward;
-  bool terminated, truncated;
-  env->Reset(1, nullptr, obs, &info);
-  for (int i = 1; i <= 5; ++i) {
-    env->Step(Eigen::VectorXd::Zero(1), obs, &reward, &terminated, &truncated, &info);
-    EXPECT_FALSE(terminated);
-    EXPECT_EQ(truncated, i == 5) << "step " << i;
-    EXPECT_EQ(info.has_success, i == 5);
-  }
 }
 
 // Exposes the success predicate to hand-made windows.
@@ -281,33 +179,10 @@ TEST(CartPoleEnvTest, SuccessPredicateOnHandMadeTrajectories) {
   window.col(2).setConstant(M_PI);
   window.col(3).setZero();
   EXPECT_FALSE(swing.IsSuccess(window));
-
-  // through the env: exactly upright at rest stays there and succeeds
-  std::unique_ptr<Env> env = BuiltinEnvs().Make(
-      "CartPoleSwingUp-v0", {{"max_episode_steps", 200.0}, {"success_window_s", 1.0}});
-  Eigen::VectorXd obs(4), start = Eigen::Vector4d::Zero();
-  StepInfo info;
-  double reward;
-  bool terminated = false, truncated = false;
-  env->Reset(0, &start, obs, &info);
-  while (!truncated)
-    env->Step(Eigen::VectorXd::Zero(1), obs, &reward, &terminated, &truncated, &info);
-  EXPECT_TRUE(info.has_success);
-  EXPECT_TRUE(info.success);
-  EXPECT_DOUBLE_EQ(reward, 1.0);
 }
 
-TEST(CartPoleEnvTest, InitialStatesOptionAndStartDistribution) {
-  std::unique_ptr<Env> env = BuiltinEnvs().Make(
-      "CartPoleSwingUp-v0", {{"initial_states", std::vector<double>{0, 0, 1.0, 0, 0, 0, 2.0, 0}}});
+TEST(CartPoleEnvTest, RandomStartDistribution) {
   Eigen::VectorXd obs(4);
-  env->Reset(0, nullptr, obs, nullptr);
-  EXPECT_DOUBLE_EQ(obs[2], 1.0);
-  env->Reset(0, nullptr, obs, nullptr);
-  EXPECT_DOUBLE_EQ(obs[2], 2.0);
-  env->Reset(0, nullptr, obs, nullptr);
-  EXPECT_DOUBLE_EQ(obs[2], 1.0);
-
   // random starts [r3, r4, pi + r1, r2], r ~ N(0, 1)
   std::unique_ptr<Env> random =
       BuiltinEnvs().Make("CartPoleSwingUp-v0", {{"angle_wrap", std::string("none")}});

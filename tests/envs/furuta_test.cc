@@ -1,18 +1,21 @@
 // The Bullet Furuta pendulum against the seed 000 Lagrangian model
-// (furuta_reference.h), and the Gymnasium contract of FurutaSwingUp-v0.
+// (furuta_reference.h), and what is specific to FurutaSwingUp-v0 (spec
+// values, T_max, the wrapping of beta, the success predicate, the grid and
+// start distribution); the env contract shared by every env is in
+// env_contract_test.cc.
 #include "envs/furuta.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <cstdio>
-#include <cstring>
+#include <string>
 #include <vector>
 
 #include "core/angles.h"
 #include "envs/common/registry.h"
-#include "core/status.h"
 #include "envs/furuta_reference.h"
+#include "tests/envs/env_testing.h"
 
 namespace demogym {
 namespace {
@@ -163,29 +166,6 @@ TEST(FurutaPhysicsTest, EnergyIsConservedWithoutTorqueAndFriction) {
   }
 }
 
-TEST(FurutaEnvTest, SameSeedSameBytesDifferentSeedDifferent) {
-  const Options noisy = {{"sensor_noise_deg", 1.0}, {"actuator_noise_power", 1e-4}};
-  auto run = [&](uint64_t seed) {
-    std::unique_ptr<Env> env = BuiltinEnvs().Make("FurutaSwingUp-v0", noisy);
-    std::vector<double> bytes;
-    Eigen::VectorXd obs(4);
-    StepInfo info;
-    env->Reset(seed, nullptr, obs, &info);
-    double reward;
-    bool terminated, truncated;
-    for (int i = 0; i < 300; ++i) {
-      const Eigen::VectorXd action = Eigen::VectorXd::Constant(1, 0.05 * std::sin(0.05 * i));
-      env->Step(action, obs, &reward, &terminated, &truncated, &info);
-      bytes.insert(bytes.end(), obs.data(), obs.data() + 4);
-    }
-    return bytes;
-  };
-  const std::vector<double> a = run(7), b = run(7), c = run(8);
-  ASSERT_EQ(a.size(), b.size());
-  EXPECT_EQ(0, std::memcmp(a.data(), b.data(), a.size() * sizeof(double)));
-  EXPECT_NE(0, std::memcmp(a.data(), c.data(), a.size() * sizeof(double)));
-}
-
 TEST(FurutaEnvTest, SpacesAndOptions) {
   const EnvSpec* spec = BuiltinEnvs().FindSpec("FurutaSwingUp-v0");
   ASSERT_NE(spec, nullptr);
@@ -208,23 +188,11 @@ TEST(FurutaEnvTest, SpacesAndOptions) {
       0.3);
   EXPECT_EQ(env->success_window_steps(), 250);  // 5 s
 
-  auto expect_invalid = [](const Options& options, const char* fragment) {
-    try {
-      BuiltinEnvs().Make("FurutaSwingUp-v0", options);
-      ADD_FAILURE() << "no error for " << fragment;
-    } catch (const Error& e) {
-      EXPECT_EQ(e.code(), ErrorCode::kInvalidArgument);
-      EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
-    }
-  };
-  expect_invalid({{"T_max", -0.1}}, "option 'T_max'");
-  expect_invalid({{"T_max", -0.1}}, "must be a positive torque limit");
-  expect_invalid({{"T_max", 0.0}}, "option 'T_max'");
-  expect_invalid({{"no_such_option", 1.0}}, "unknown option 'no_such_option'");
-  expect_invalid({{"arm_friction", -1.0}}, "option 'arm_friction'");
-  expect_invalid({{"tip_mass", std::string("heavy")}}, "takes a number");
-  expect_invalid({{"physics_dt", 0.003}}, "physics_dt");
-  expect_invalid({{"initial_states", std::vector<double>{1, 2, 3}}}, "multiple of 4");
+  const std::string id = "FurutaSwingUp-v0";
+  ExpectInvalidOptions(id, {{"T_max", -0.1}}, "option 'T_max'");
+  ExpectInvalidOptions(id, {{"T_max", -0.1}}, "must be a positive torque limit");
+  ExpectInvalidOptions(id, {{"T_max", 0.0}}, "option 'T_max'");
+  ExpectInvalidOptions(id, {{"arm_friction", -1.0}}, "option 'arm_friction'");
 }
 
 TEST(FurutaEnvTest, BetaIsWrappedAlphaIsNot) {
@@ -256,24 +224,18 @@ TEST(FurutaEnvTest, BetaIsWrappedAlphaIsNot) {
   EXPECT_GT(env->state()[2], 3 * M_PI);
 }
 
+// Clipping at T_max, whatever the option says (clipping at the default
+// limit: env_contract_test.cc).
 TEST(FurutaEnvTest, OverLimitTorqueIsClipped) {
-  std::unique_ptr<Env> env = BuiltinEnvs().Make("FurutaSwingUp-v0", {});
   Eigen::VectorXd obs(4), start = Eigen::Vector4d(0, 0, M_PI, 0);
   StepInfo info;
   double reward;
   bool terminated, truncated;
+  // the arm turns the way it is pushed
+  std::unique_ptr<Env> env = BuiltinEnvs().Make("FurutaSwingUp-v0", {});
   env->Reset(0, &start, obs, &info);
-  env->Step(Eigen::VectorXd::Constant(1, -3.0), obs, &reward, &terminated, &truncated, &info);
-  EXPECT_TRUE(info.action_clipped);
-  EXPECT_DOUBLE_EQ(info.applied_action[0], -0.3);  // the default T_max
-  const Eigen::VectorXd clipped = obs;
-
-  std::unique_ptr<Env> twin = BuiltinEnvs().Make("FurutaSwingUp-v0", {});
-  twin->Reset(0, &start, obs, &info);
-  twin->Step(Eigen::VectorXd::Constant(1, -0.3), obs, &reward, &terminated, &truncated, &info);
-  EXPECT_FALSE(info.action_clipped);
-  EXPECT_EQ(obs, clipped);
-  EXPECT_LT(obs[1], 0);  // the arm turned the way it was pushed
+  env->Step(Eigen::VectorXd::Constant(1, -0.3), obs, &reward, &terminated, &truncated, &info);
+  EXPECT_LT(obs[1], 0);
 
   // a larger limit clips at its own value
   std::unique_ptr<Env> strong = BuiltinEnvs().Make("FurutaSwingUp-v0", {{"T_max", 0.5}});
@@ -314,29 +276,6 @@ TEST(FurutaEnvTest, SuccessPredicateOnHandMadeWindows) {
   window.col(2).setConstant(0.02);
   window.col(3).setConstant(0.3);
   EXPECT_FALSE(env.IsSuccess(window));
-
-  // through the env: exactly upright at rest stays there and succeeds
-  std::unique_ptr<Env> run = BuiltinEnvs().Make(
-      "FurutaSwingUp-v0", {{"max_episode_steps", 100.0}, {"success_window_s", 1.0}});
-  Eigen::VectorXd obs(4), start = Eigen::Vector4d::Zero();
-  StepInfo info;
-  double reward;
-  bool terminated = false, truncated = false;
-  run->Reset(0, &start, obs, &info);
-  while (!truncated)
-    run->Step(Eigen::VectorXd::Zero(1), obs, &reward, &terminated, &truncated, &info);
-  EXPECT_FALSE(terminated);
-  EXPECT_TRUE(info.has_success);
-  EXPECT_TRUE(info.success);
-  EXPECT_DOUBLE_EQ(reward, 1.0);
-  // hanging at rest fails
-  start = run->FixedInitialState();
-  run->Reset(0, &start, obs, &info);
-  truncated = false;
-  while (!truncated)
-    run->Step(Eigen::VectorXd::Zero(1), obs, &reward, &terminated, &truncated, &info);
-  EXPECT_TRUE(info.has_success);
-  EXPECT_FALSE(info.success);
 }
 
 TEST(FurutaEnvTest, GridFixedAndRandomStarts) {

@@ -1,5 +1,8 @@
 // The muscle and valve physics of MuscleArmReach-v0 against independent
-// computations (root finding, RK4, mass balance), and the env's contract.
+// computations (root finding, RK4, mass balance), and what is specific to the
+// env (spec values, grid, targets, its options and start checks, the success
+// predicate, cost); the env contract shared by every env is in
+// env_contract_test.cc.
 #include "envs/muscle_arm.h"
 
 #include <gtest/gtest.h>
@@ -7,15 +10,15 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <cstring>
 #include <functional>
 #include <string>
 #include <vector>
 
 #include "core/random.h"
-#include "envs/common/registry.h"
 #include "core/status.h"
+#include "envs/common/registry.h"
 #include "envs/muscle_pneumatics.h"
+#include "tests/envs/env_testing.h"
 
 namespace demogym {
 namespace {
@@ -504,47 +507,33 @@ TEST(MuscleArmEnvTest, SpacesOptionsAndGrid) {
 }
 
 TEST(MuscleArmEnvTest, BadOptionsAndStatesAreClearErrors) {
-  auto expect_invalid = [](const Options& options, const char* fragment) {
-    try {
-      BuiltinEnvs().Make("MuscleArmReach-v0", options);
-      ADD_FAILURE() << "no error for " << fragment;
-    } catch (const Error& e) {
-      EXPECT_EQ(e.code(), ErrorCode::kInvalidArgument);
-      EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
-    }
-  };
-  expect_invalid({{"pulley_radius", 0.0}}, "option 'pulley_radius'");
-  expect_invalid({{"pulley_radius", -0.02}}, "must lie in [0.0001, 1]");
-  expect_invalid({{"supply_pressure_kpa", -600.0}}, "option 'supply_pressure_kpa'");
-  expect_invalid({{"atmosphere_kpa", 0.0}}, "option 'atmosphere_kpa'");
-  expect_invalid({{"initial_pressure_bar", -0.5}}, "option 'initial_pressure_bar'");
-  expect_invalid({{"initial_pressure_bar", 7.0}}, "option 'initial_pressure_bar'");
-  expect_invalid({{"braid_angle_deg", 60.0}}, "option 'braid_angle_deg'");
-  expect_invalid({{"pre_contraction", 0.3}},
-                 "option 'pre_contraction' of MuscleArmReach-v0 must "
-                 "lie in [0, eps_max)");
-  expect_invalid({{"pwm_period", 0.03}}, "option 'pwm_period'");
-  expect_invalid({{"pwm_period", 0.0105}}, "whole multiple of physics_dt");
-  expect_invalid({{"critical_ratio", 1.2}}, "option 'critical_ratio'");
-  expect_invalid({{"sonic_conductance", 0.0}}, "option 'sonic_conductance'");
-  expect_invalid({{"arm_inertia", 0.0}}, "option 'arm_inertia'");
-  expect_invalid({{"arm_friction", -1.0}}, "option 'arm_friction'");
-  expect_invalid({{"polytropic_n", 0.5}}, "option 'polytropic_n'");
-  expect_invalid({{"target_range_deg", 200.0}}, "option 'target_range_deg'");
-  expect_invalid({{"sensor_noise_std", std::vector<double>{1, 2}}}, "needs 5 values");
-  expect_invalid({{"initial_states", std::vector<double>{1, 2, 3, 4}}}, "multiple of 5");
-  expect_invalid({{"muscle_radius", std::string("wide")}}, "takes a number");
+  const std::string id = "MuscleArmReach-v0";
+  ExpectInvalidOptions(id, {{"pulley_radius", 0.0}}, "option 'pulley_radius'");
+  ExpectInvalidOptions(id, {{"pulley_radius", -0.02}}, "must lie in [0.0001, 1]");
+  ExpectInvalidOptions(id, {{"supply_pressure_kpa", -600.0}}, "option 'supply_pressure_kpa'");
+  ExpectInvalidOptions(id, {{"atmosphere_kpa", 0.0}}, "option 'atmosphere_kpa'");
+  ExpectInvalidOptions(id, {{"initial_pressure_bar", -0.5}}, "option 'initial_pressure_bar'");
+  ExpectInvalidOptions(id, {{"initial_pressure_bar", 7.0}}, "option 'initial_pressure_bar'");
+  ExpectInvalidOptions(id, {{"braid_angle_deg", 60.0}}, "option 'braid_angle_deg'");
+  ExpectInvalidOptions(id, {{"pre_contraction", 0.3}},
+                       "option 'pre_contraction' of MuscleArmReach-v0 must "
+                       "lie in [0, eps_max)");
+  ExpectInvalidOptions(id, {{"pwm_period", 0.03}}, "option 'pwm_period'");
+  ExpectInvalidOptions(id, {{"pwm_period", 0.0105}}, "whole multiple of physics_dt");
+  ExpectInvalidOptions(id, {{"critical_ratio", 1.2}}, "option 'critical_ratio'");
+  ExpectInvalidOptions(id, {{"sonic_conductance", 0.0}}, "option 'sonic_conductance'");
+  ExpectInvalidOptions(id, {{"arm_inertia", 0.0}}, "option 'arm_inertia'");
+  ExpectInvalidOptions(id, {{"arm_friction", -1.0}}, "option 'arm_friction'");
+  ExpectInvalidOptions(id, {{"polytropic_n", 0.5}}, "option 'polytropic_n'");
+  ExpectInvalidOptions(id, {{"target_range_deg", 200.0}}, "option 'target_range_deg'");
 
-  std::unique_ptr<Env> env = BuiltinEnvs().Make("MuscleArmReach-v0", {});
+  // starts beyond the joint stops or with a negative pressure
+  std::unique_ptr<Env> env = BuiltinEnvs().Make(id, {});
   Eigen::VectorXd obs(5);
   for (const Eigen::VectorXd& s : {Start(2.0, 3, 3), Start(0, -1.5, 3), Start(0, 3, -2)}) {
-    try {
-      env->Reset(0, &s, obs, nullptr);
-      ADD_FAILURE() << "no error for start " << s.transpose();
-    } catch (const Error& e) {
-      EXPECT_EQ(e.code(), ErrorCode::kInvalidArgument);
-      EXPECT_NE(std::string(e.what()).find("MuscleArmReach-v0 start"), std::string::npos);
-    }
+    SCOPED_TRACE(s.transpose());
+    ExpectError([&] { env->Reset(0, &s, obs, nullptr); }, ErrorCode::kInvalidArgument,
+                "MuscleArmReach-v0 start");
   }
 }
 
@@ -566,45 +555,13 @@ TEST(MuscleArmEnvTest, SuccessPredicateOnHandMadeWindows) {
   EXPECT_FALSE(env.IsSuccess(w));  // mean 0, std 1.2 deg
   for (int i = 0; i < 20; ++i) w(i, 0) = 0.5 + (i % 2 ? 0.8 : -0.8) * kDeg;
   EXPECT_TRUE(env.IsSuccess(w));
-
-  // through the env: at rest on target with the valves closed succeeds
-  Episode run({}, Start(0.0, 3, 3, 0.0));
-  while (!run.truncated) run.Step(0.0);
-  EXPECT_FALSE(run.terminated);
-  EXPECT_TRUE(run.info.has_success);
-  EXPECT_TRUE(run.info.success);
-  EXPECT_EQ(run.info.elapsed_steps, 100);
-  Episode off({}, Start(0.0, 3, 3, 0.2));
-  while (!off.truncated) off.Step(0.0);
-  EXPECT_FALSE(off.info.success);
 }
 
-TEST(MuscleArmEnvTest, SameSeedSameBytesAndClipping) {
-  const Options noisy = {
-      {"sensor_noise_deg", 0.5}, {"actuator_noise_power", 0.01}, {"actuator_noise_hold_s", 0.2}};
-  auto run = [&](uint64_t seed) {
-    std::unique_ptr<Env> env = BuiltinEnvs().Make("MuscleArmReach-v0", noisy);
-    std::vector<double> bytes;
-    Eigen::VectorXd obs(5);
-    StepInfo info;
-    double reward;
-    bool terminated, truncated;
-    env->Reset(seed, nullptr, obs, &info);
-    for (int i = 0; i < 100; ++i) {
-      env->Step(Eigen::VectorXd::Constant(1, 0.5 * std::sin(0.3 * i)), obs, &reward, &terminated,
-                &truncated, &info);
-      bytes.insert(bytes.end(), obs.data(), obs.data() + 5);
-    }
-    return bytes;
-  };
-  const std::vector<double> a = run(5), b = run(5), c = run(6);
-  EXPECT_EQ(0, std::memcmp(a.data(), b.data(), a.size() * sizeof(double)));
-  EXPECT_NE(0, std::memcmp(a.data(), c.data(), a.size() * sizeof(double)));
-
+// An over-limit duty is clipped to full duty: the inlet is open for the whole
+// period (the clipping flags: env_contract_test.cc).
+TEST(MuscleArmEnvTest, OverLimitDutyOpensTheInletForTheWholePeriod) {
   Episode over({}, Start(0, 3, 3));
   over.Step(2.5);
-  EXPECT_TRUE(over.info.action_clipped);
-  EXPECT_EQ(over.info.applied_action[0], 1.0);
   EXPECT_NEAR(over.env->inlet_open_time(0), 0.1, 1e-14);
 }
 
