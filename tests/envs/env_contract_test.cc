@@ -24,7 +24,6 @@
 #include <memory>
 #include <set>
 #include <string>
-#include <variant>
 #include <vector>
 
 #include "core/options.h"
@@ -301,16 +300,7 @@ TEST_P(EnvContractTest, BadOptionsAreClearErrors) {
                          "multiple of " + std::to_string(s.state_dim));
   }
   // every declared option refuses a value of another type
-  for (const OptionSpec& o : s.options) {
-    const bool text = std::holds_alternative<std::string>(o.default_value);
-    const OptionValue wrong = text ? OptionValue(1.0) : OptionValue(std::string("heavy"));
-    const std::string type = text                                              ? "text"
-                             : std::holds_alternative<double>(o.default_value) ? "number"
-                             : std::holds_alternative<bool>(o.default_value)   ? "flag"
-                                                                               : "list";
-    ExpectInvalidOptions(s.id, {{o.name, wrong}},
-                         "option '" + o.name + "' of " + s.id + " takes a " + type);
-  }
+  ExpectOptionTypesChecked(s.options, s.id, [&](const Options& o) { BuiltinEnvs().Make(s.id, o); });
 }
 
 TEST(EnvRegistryTest, UnknownIdsAndDoubleRegistrationsAreErrors) {

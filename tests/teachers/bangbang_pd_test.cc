@@ -4,19 +4,13 @@
 
 #include <cmath>
 
-#include "envs/common/registry.h"
 #include "core/status.h"
-#include "teachers/common/evaluation.h"
+#include "envs/common/registry.h"
 #include "teachers/common/rollout.h"
+#include "tests/teachers/teacher_testing.h"
 
 namespace demogym {
 namespace {
-
-double Act(Controller* c, double x, double xd, double th, double thd) {
-  Eigen::VectorXd obs = Eigen::Vector4d(x, xd, th, thd), action(1);
-  c->Act(obs, action);
-  return action[0];
-}
 
 TEST(BangBangPdTest, HandComputedActionsInEachRegion) {
   std::unique_ptr<Env> env = BuiltinEnvs().Make("CartPoleSwingUp-v0", {});
@@ -49,37 +43,11 @@ TEST(BangBangPdTest, SwingsUpAndBalancesFromHanging) {
   EXPECT_TRUE(traj.success);
 }
 
-TEST(BangBangPdTest, Grid36WithAndWithoutSensorNoise) {
-  for (double noise : {0.0, 1.0}) {
-    SCOPED_TRACE(noise);
-    const EvaluationResult r = RunExecutionProtocol(
-        [&] {
-          return BuiltinEnvs().Make("CartPoleSwingUp-v0", {{"sensor_noise_deg", noise}});
-        },
-        [](const Env& env) { return BuiltinTeachers().Make("bangbang-pd", env, {}); },
-        ParseExecutionProtocol("grid36"), 1000, 2);
-    EXPECT_GE(r.successes, 35);
-    std::printf("bangbang-pd grid36, %.0f deg sensor noise: %d/36\n", noise, r.successes);
-  }
-}
-
-TEST(BangBangPdTest, RejectsOtherEnvsAndBadOptions) {
-  std::unique_ptr<Env> home = BuiltinEnvs().Make("CartPoleSwingUpHome-v0", {});
-  try {
-    BuiltinTeachers().Make("bangbang-pd", *home, {});
-    ADD_FAILURE() << "teacher for another env accepted";
-  } catch (const Error& e) {
-    EXPECT_EQ(e.code(), ErrorCode::kInvalidArgument);
-    EXPECT_NE(std::string(e.what()).find("energy-lqr"), std::string::npos) << e.what();
-  }
+// (grid36, other envs, unknown teachers, option types:
+// teacher_contract_test.cc)
+TEST(BangBangPdTest, RejectsANegativeGain) {
   std::unique_ptr<Env> env = BuiltinEnvs().Make("CartPoleSwingUp-v0", {});
   EXPECT_THROW(BuiltinTeachers().Make("bangbang-pd", *env, {{"kp", -1.0}}), Error);
-  try {
-    BuiltinTeachers().Make("no-such-teacher", *env, {});
-    ADD_FAILURE();
-  } catch (const Error& e) {
-    EXPECT_EQ(e.code(), ErrorCode::kNotFound);
-  }
 }
 
 }  // namespace

@@ -5,17 +5,11 @@
 #include <cmath>
 
 #include "envs/common/registry.h"
-#include "teachers/common/evaluation.h"
 #include "teachers/common/rollout.h"
+#include "tests/teachers/teacher_testing.h"
 
 namespace demogym {
 namespace {
-
-double Act(Controller* c, double x, double xd, double th, double thd) {
-  Eigen::VectorXd obs = Eigen::Vector4d(x, xd, th, thd), action(1);
-  c->Act(obs, action);
-  return action[0];
-}
 
 TEST(EnergyLqrTest, HandComputedActionsInEachRegion) {
   std::unique_ptr<Env> env = BuiltinEnvs().Make("CartPoleSwingUpHome-v0", {});
@@ -43,21 +37,6 @@ TEST(EnergyLqrTest, SwingsUpBalancesAndParksTheCart) {
   EXPECT_GT(traj.states.col(2).array().cos().tail(1000).minCoeff(), 0.999);
   EXPECT_LT(traj.states.col(0).tail(1000).cwiseAbs().maxCoeff(), 0.05);
   EXPECT_TRUE(traj.success);
-}
-
-TEST(EnergyLqrTest, Grid36WithAndWithoutSensorNoiseStaysOnTrack) {
-  for (double noise : {0.0, 0.1}) {
-    SCOPED_TRACE(noise);
-    const EvaluationResult r = RunExecutionProtocol(
-        [&] {
-          return BuiltinEnvs().Make("CartPoleSwingUpHome-v0", {{"sensor_noise_deg", noise}});
-        },
-        [](const Env& env) { return BuiltinTeachers().Make("energy-lqr", env, {}); },
-        ParseExecutionProtocol("grid36"), 1000, 2);
-    EXPECT_GE(r.successes, 35);
-    for (const EpisodeOutcome& o : r.outcomes) EXPECT_FALSE(o.terminated) << "left the track";
-    std::printf("energy-lqr grid36, %.1f deg sensor noise: %d/36\n", noise, r.successes);
-  }
 }
 
 }  // namespace

@@ -11,21 +11,16 @@
 #include <vector>
 
 #include "core/angles.h"
-#include "envs/common/registry.h"
 #include "core/status.h"
+#include "envs/common/registry.h"
 #include "envs/furuta.h"
-#include "teachers/common/evaluation.h"
 #include "teachers/common/lqr.h"
 #include "teachers/common/rollout.h"
+#include "tests/envs/env_testing.h"
+#include "tests/teachers/teacher_testing.h"
 
 namespace demogym {
 namespace {
-
-double Act(Controller* c, double al, double ald, double be, double bed) {
-  Eigen::VectorXd obs = Eigen::Vector4d(al, ald, be, bed), action(1);
-  c->Act(obs, action);
-  return action[0];
-}
 
 TEST(FurutaEnergyLqrTest, CatchGainIsStabilisingAndDocumented) {
   const FurutaParams p;
@@ -132,51 +127,19 @@ TEST(FurutaEnergyLqrTest, SwingsUpFromHangingAndBalances) {
   EXPECT_TRUE(traj.success);
 }
 
-TEST(FurutaEnergyLqrTest, Grid36WithAndWithoutSensorNoise) {
-  // the env's default T_max (0.3, not set here) and SPEC 4.2's upper bound 0.5
-  for (double t_max : {0.3, 0.5}) {
-    for (double noise : {0.0, 1.0}) {
-      SCOPED_TRACE(t_max);
-      SCOPED_TRACE(noise);
-      const EvaluationResult r = RunExecutionProtocol(
-          [&] {
-            Options o = {{"sensor_noise_deg", noise}};
-            if (t_max != 0.3) o["T_max"] = t_max;
-            return BuiltinEnvs().Make("FurutaSwingUp-v0", o);
-          },
-          [](const Env& env) { return BuiltinTeachers().Make("furuta-energy-lqr", env, {}); },
-          ParseExecutionProtocol("grid36"), 1000, 2);
-      EXPECT_GE(r.successes, 35);
-      std::printf("furuta-energy-lqr grid36, T_max %.2f N m, %.0f deg sensor noise: %d/36\n", t_max,
-                  noise, r.successes);
-    }
-  }
-}
-
-TEST(FurutaEnergyLqrTest, RejectsOtherEnvsAndBadOptions) {
-  std::unique_ptr<Env> cartpole = BuiltinEnvs().Make("CartPoleSwingUp-v0", {});
-  try {
-    BuiltinTeachers().Make("furuta-energy-lqr", *cartpole, {});
-    ADD_FAILURE() << "teacher for another env accepted";
-  } catch (const Error& e) {
-    EXPECT_EQ(e.code(), ErrorCode::kInvalidArgument);
-  }
+// (other envs, unknown options, option types: teacher_contract_test.cc)
+TEST(FurutaEnergyLqrTest, RejectsBadOptions) {
   std::unique_ptr<Env> env = BuiltinEnvs().Make("FurutaSwingUp-v0", {});
   const auto expect_error = [&](const Options& o, const std::string& word) {
-    try {
-      BuiltinTeachers().Make("furuta-energy-lqr", *env, o);
-      ADD_FAILURE() << "accepted " << word;
-    } catch (const Error& e) {
-      EXPECT_EQ(e.code(), ErrorCode::kInvalidArgument);
-      EXPECT_NE(std::string(e.what()).find(word), std::string::npos) << e.what();
-    }
+    SCOPED_TRACE(word);
+    ExpectError([&] { BuiltinTeachers().Make("furuta-energy-lqr", *env, o); },
+                ErrorCode::kInvalidArgument, word);
   };
   expect_error({{"k_v", -1.0}}, "k_v");
   expect_error({{"r", 0.0}}, "r");
   expect_error({{"q", std::vector<double>{1, 1, 1}}}, "q");
   expect_error({{"catch_angle", 1.0}, {"release_angle", 0.5}}, "release_angle");
   expect_error({{"u_max", -1.0}}, "u_max");
-  expect_error({{"no_such_option", 1.0}}, "no_such_option");
   // modes and their options: the message names the option and what it takes
   expect_error({{"mode", std::string("dance")}}, "option 'mode'");
   expect_error({{"mode", std::string("dance")}}, "swing | track | mlprs | mixed");
@@ -190,7 +153,6 @@ TEST(FurutaEnergyLqrTest, RejectsOtherEnvsAndBadOptions) {
   expect_error({{"level_max", 0.4}}, "raise the env's T_max");  // over the default 0.3
   expect_error({{"level_max", -0.1}}, "option 'level_max'");
   expect_error({{"frequency", -1.0}}, "frequency");
-  expect_error({{"mode", 1.0}}, "takes a text");
   // level_max follows a small T_max unless given
   std::unique_ptr<Env> weak = BuiltinEnvs().Make("FurutaSwingUp-v0", {{"T_max", 0.05}});
   std::unique_ptr<Controller> t =

@@ -8,9 +8,10 @@
 #include <string>
 #include <vector>
 
-#include "envs/common/registry.h"
 #include "core/status.h"
+#include "envs/common/registry.h"
 #include "teachers/common/rollout.h"
+#include "tests/envs/env_testing.h"
 
 namespace demogym {
 namespace {
@@ -69,12 +70,11 @@ TEST(MuscleMlprsTest, LevelsAndHoldStatistics) {
   std::printf("mlprs: %d holds, mean hold %.3f periods\n", holds, mean);
 }
 
-TEST(MuscleMlprsTest, SameSeedSameBytesDifferentSeedDifferent) {
+// (the same seed gives the same bytes: teacher_contract_test.cc)
+TEST(MuscleMlprsTest, DifferentSeedDifferentSignalDefaultLevelsAndDrivesTheEnv) {
   std::unique_ptr<Env> env = BuiltinEnvs().Make("MuscleArmReach-v0", {});
   std::unique_ptr<Controller> c = BuiltinTeachers().Make("muscle-mlprs", *env, {});
-  const std::vector<double> a = Sequence(c.get(), 9, 1000), b = Sequence(c.get(), 9, 1000),
-                            d = Sequence(c.get(), 10, 1000);
-  EXPECT_EQ(0, std::memcmp(a.data(), b.data(), a.size() * sizeof(double)));
+  const std::vector<double> a = Sequence(c.get(), 9, 1000), d = Sequence(c.get(), 10, 1000);
   EXPECT_NE(0, std::memcmp(a.data(), d.data(), a.size() * sizeof(double)));
   // the defaults: 7 levels in [-1, 1], holds 1..10
   for (double u : a) {
@@ -95,13 +95,9 @@ TEST(MuscleMlprsTest, SameSeedSameBytesDifferentSeedDifferent) {
 TEST(MuscleMlprsTest, BadOptions) {
   std::unique_ptr<Env> env = BuiltinEnvs().Make("MuscleArmReach-v0", {});
   auto expect_invalid = [&](const Options& options, const char* fragment) {
-    try {
-      BuiltinTeachers().Make("muscle-mlprs", *env, options);
-      ADD_FAILURE() << "no error for " << fragment;
-    } catch (const Error& e) {
-      EXPECT_EQ(e.code(), ErrorCode::kInvalidArgument);
-      EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
-    }
+    SCOPED_TRACE(fragment);
+    ExpectError([&] { BuiltinTeachers().Make("muscle-mlprs", *env, options); },
+                ErrorCode::kInvalidArgument, fragment);
   };
   expect_invalid({{"levels", 1.0}}, "option 'levels'");
   expect_invalid({{"levels", 2.5}}, "whole number");

@@ -5,10 +5,10 @@
 #include <cmath>
 #include <string>
 
-#include "envs/common/registry.h"
 #include "core/status.h"
-#include "teachers/common/evaluation.h"
+#include "envs/common/registry.h"
 #include "teachers/common/rollout.h"
+#include "tests/envs/env_testing.h"
 
 namespace demogym {
 namespace {
@@ -54,15 +54,11 @@ TEST(MusclePidTest, HandComputedActionsAndAntiWindup) {
   // without anti-windup (plain integration) it would be stuck at +1
   EXPECT_LT(v, 0.0);
 
-  try {
-    BuiltinTeachers().Make("muscle-pid", *env, {{"anti_windup", std::string("none")}});
-    ADD_FAILURE() << "no error";
-  } catch (const Error& e) {
-    EXPECT_EQ(e.code(), ErrorCode::kInvalidArgument);
-    EXPECT_NE(std::string(e.what()).find("anti_windup"), std::string::npos) << e.what();
-  }
-  std::unique_ptr<Env> furuta = BuiltinEnvs().Make("FurutaSwingUp-v0", {});
-  EXPECT_THROW(BuiltinTeachers().Make("muscle-pid", *furuta, {}), Error);
+  ExpectError(
+      [&] {
+        BuiltinTeachers().Make("muscle-pid", *env, {{"anti_windup", std::string("none")}});
+      },
+      ErrorCode::kInvalidArgument, "anti_windup");
 }
 
 TEST(MusclePidTest, ReachesAndHoldsPlusMinusThirtyDegrees) {
@@ -90,19 +86,6 @@ TEST(MusclePidTest, ReachesAndHoldsPlusMinusThirtyDegrees) {
       std::printf("target %+.0f deg, noise %.1f deg: inside 2 deg from %.1f s, peak %.1f %%\n",
                   target, noise, 0.1 * settled, 100 * peak);
     }
-  }
-}
-
-TEST(MusclePidTest, Grid36WithAndWithoutDemonstrationNoise) {
-  for (double noise : {0.0, 0.5}) {
-    SCOPED_TRACE(noise);
-    const Options options = {{"sensor_noise_deg", noise}};
-    const EvaluationResult r = RunExecutionProtocol(
-        [&] { return BuiltinEnvs().Make("MuscleArmReach-v0", options); },
-        [](const Env& env) { return BuiltinTeachers().Make("muscle-pid", env, {}); },
-        ParseExecutionProtocol("grid36"), 1000000, 2);
-    EXPECT_GE(r.successes, 35);
-    std::printf("muscle-pid grid36, sensor noise %.1f deg: %d/36\n", noise, r.successes);
   }
 }
 
