@@ -7,9 +7,10 @@ add_executable(demogym
   cmd_rollout.cc
   cmd_bench.cc
   cmd_collect.cc
+  cmd_evaluate.cc
   cmd_train.cc
+  cmd_experiment.cc
   cmd_sysid.cc
-  cmd_sysid_experiment.cc
   cmd_keygen.cc)
 demogym_target_defaults(demogym)
 target_link_libraries(demogym PRIVATE

@@ -271,5 +271,36 @@ Session::~Session() {
   if (server_ != nullptr) server_->Stop();
 }
 
+// ------------------------------------------------------------- options
+
+Options EnvOptionsFromFlags(const Args& args) {
+  Options options;
+  for (const std::string& assignment : args.GetAll("option")) {
+    std::pair<std::string, OptionValue> option = ParseOptionAssignment(assignment);
+    options[option.first] = option.second;
+  }
+  const std::pair<const char*, const char*> shortcuts[] = {
+      {"sensor-noise-deg", "sensor_noise_deg"},
+      {"actuator-noise-power", "actuator_noise_power"},
+      {"actuator-noise-hold", "actuator_noise_hold_s"}};
+  for (const auto& [flag, name] : shortcuts) {
+    if (!args.Has(flag)) continue;
+    if (options.count(name) > 0) {
+      throw UsageError("--" + std::string(flag) + " and --option " + name + "=... both given");
+    }
+    options[name] = args.GetDouble(flag, 0.0);
+  }
+  return options;
+}
+
+Options TeacherOptionsFromFlags(const Args& args) {
+  Options options;
+  for (const std::string& assignment : args.GetAll("teacher-option")) {
+    std::pair<std::string, OptionValue> option = ParseOptionAssignment(assignment);
+    options[option.first] = option.second;
+  }
+  return options;
+}
+
 }  // namespace cli
 }  // namespace demogym

@@ -1,4 +1,4 @@
-// Internals of the `demogym` CLI (SPEC §9): argument parsing, the server
+// Internals of the `demogym` CLI (docs/design.md §9): argument parsing, the server
 // session (embedded or --endpoint), JSON rendering and the subcommands.
 #ifndef DEMOGYM_CLI_CLI_H_
 #define DEMOGYM_CLI_CLI_H_
@@ -9,14 +9,13 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
-#include <ostream>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "clients/cpp/client.h"
-#include "envs/common/env.h"
 #include "core/options.h"
+#include "envs/common/env.h"
 #include "proto/demogym.pb.h"
 #include "server/server.h"
 
@@ -137,17 +136,9 @@ int RunEvaluate(const std::vector<std::string>& argv);
 int RunTrain(const std::vector<std::string>& argv);
 int RunExperimentCommand(const std::vector<std::string>& argv);
 int RunSysid(const std::vector<std::string>& argv);
-
-// The identification experiments inside `demogym experiment`
-// (cmd_sysid_experiment.cc): their extra flags, the name test, the --list
-// lines and the run on arguments parsed with those flags.
-std::vector<FlagSpec> SysidExperimentFlags();
-bool IsSysidExperiment(const std::string& name);
-void ListSysidExperiments(std::ostream& out);
-int RunSysidExperimentCommand(const Args& args);
 int RunKeygen(const std::vector<std::string>& argv);
 
-// Env options from --option name=value and the noise shortcuts
+// Env options (args.cc) from --option name=value and the noise shortcuts
 // (--sensor-noise-deg, --actuator-noise-power, --actuator-noise-hold);
 // teacher options from --teacher-option name=value.
 Options EnvOptionsFromFlags(const Args& args);
@@ -159,7 +150,8 @@ extern const char kBenchUsage[];
 extern const char kCollectUsage[];
 extern const char kEvaluateUsage[];
 extern const char kTrainUsage[];
-extern const char kExperimentUsage[];
+// Lists the registered experiments' names.
+std::string ExperimentUsage();
 extern const char kSysidUsage[];
 extern const char kKeygenUsage[];
 

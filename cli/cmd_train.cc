@@ -1,12 +1,11 @@
-// `demogym train`: behavioural cloning of a dataset into a policy file, and
-// `demogym experiment`: a seed experiment end to end.
+// `demogym train`: behavioural cloning of a dataset into a policy file.
+#include <cmath>
 #include <cstdio>
 #include <iomanip>
 #include <iostream>
 #include <sstream>
 
 #include "cli/cli.h"
-#include "experiments/experiments.h"
 #include "learners/behavioural_cloning.h"
 #include "learners/dataset.h"
 #include "learners/policy_file.h"
@@ -98,70 +97,6 @@ int RunTrain(const std::vector<std::string>& argv) {
               << " samples: " << r.training.epochs << " epochs, mse " << r.training.mse_final
               << " (" << r.training.stop_reason << "), " << std::setprecision(3) << r.train_seconds
               << " s -> " << *args.Get("out") << "\n";
-  }
-  return 0;
-}
-
-const char kExperimentUsage[] =
-    "usage: demogym experiment NAME [--out DIR] [--seed S] [--epochs E] [--quick] [--json]\n"
-    "       demogym experiment --list\n"
-    "\n"
-    "Runs a seed experiment end to end: collect the demonstrations, train by\n"
-    "behavioural cloning, evaluate on grid36 and random:100,7, and print the\n"
-    "table row beside the seed's result. Writes DIR/dataset, DIR/policy.json and\n"
-    "DIR/results.json (default DIR: out/NAME). Experiments: cartpole-t1-e1,\n"
-    "cartpole-t1-e2, cartpole-t1-e3, cartpole-t2-fixed5, cartpole-t2-rand5,\n"
-    "cartpole-t2-rand10 (SPEC §8), furuta-bc (issue 6), muscle-bc (issue 7);\n"
-    "--list describes them.\n"
-    "Identification (issue 8): sysid-furuta-nnarmax, sysid-muscle, sysid-mlp-vs-elman\n"
-    "collect identification data, fit and validate the seeds' models and write\n"
-    "DIR/dataset, DIR/<model>.json, DIR/predictions.json, DIR/results.json\n"
-    "(--quick: the tests' short version).\n";
-
-int RunExperimentCommand(const std::vector<std::string>& argv) {
-  std::vector<FlagSpec> flags = CommonFlags();
-  for (const char* name : {"out", "seed", "epochs"}) flags.push_back({name, true, false});
-  flags.push_back({"list", false, false});
-  for (const FlagSpec& f : SysidExperimentFlags()) flags.push_back(f);
-  const Args args(argv, flags);
-  if (args.Has("list")) {
-    for (const ExperimentSpec& s : SeedExperiments()) {
-      std::cout << s.name << "  " << s.env_id << " " << s.teacher << ", " << s.demos << " x "
-                << s.demo_duration_s << " s " << s.init << ", noise " << s.sensor_noise_deg
-                << " deg / " << s.actuator_noise_power << " (action unit)^2, " << s.source << ": "
-                << (s.seed_result.empty() ? "-" : s.seed_result)
-                << (s.target_result.empty() ? "" : ", target " + s.target_result) << "\n";
-    }
-    ListSysidExperiments(std::cout);
-    return 0;
-  }
-  if (args.positional().size() != 1) throw UsageError("experiment takes one NAME (or --list)");
-  if (IsSysidExperiment(args.positional()[0])) return RunSysidExperimentCommand(args);
-  if (args.Has("quick")) throw UsageError("--quick is for the sysid-* experiments");
-  const ExperimentSpec& spec = FindExperiment(args.positional()[0]);
-  ExperimentOverrides overrides;
-  overrides.seed = args.GetUint64("seed", 0);
-  overrides.epochs = static_cast<int>(args.GetInt("epochs", 0));
-  const std::string out = args.Get("out").value_or("out/" + spec.name);
-  Session session(args);
-  const nlohmann::json results = RunExperiment(&session.client(), spec, overrides, out);
-  const nlohmann::json& row = results["row"];
-  if (args.Has("json")) {
-    nlohmann::json j = row;
-    j["seed_result"] = spec.seed_result;
-    j["row"] = row;
-    j["out"] = out;
-    std::cout << j.dump() << std::endl;
-  } else {
-    std::cout
-        << "| experiment | seed result | target | grid36 | random:100,7 | final MSE | train s per "
-           "restart |\n"
-        << "| " << spec.name << " | " << (spec.seed_result.empty() ? "-" : spec.seed_result)
-        << " | " << (spec.target_result.empty() ? "-" : spec.target_result) << " | "
-        << row.value("grid36", "-") << " | " << row.value("random:100,7", "-") << " | "
-        << std::setprecision(4) << row["final_mse"].get<double>() << " | " << std::setprecision(3)
-        << row["train_seconds_per_restart"].get<double>() << " |\n"
-        << "results in " << out << "/results.json\n";
   }
   return 0;
 }

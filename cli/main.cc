@@ -1,4 +1,4 @@
-// `demogym`: the command-line client (SPEC §9). Exit status 0 on success,
+// `demogym`: the command-line client (docs/design.md §9). Exit status 0 on success,
 // 2 on bad usage, 1 on failure.
 #include <iostream>
 #include <string>
@@ -95,7 +95,7 @@ const std::vector<Command>& Commands() {
       {"train", "behavioural cloning of a dataset into a policy (LM)", kTrainUsage, RunTrain},
       {"evaluate", "score a policy or teacher with grid36 or random:N,SEED", kEvaluateUsage,
        RunEvaluate},
-      {"experiment", "a seed experiment: collect, train, evaluate", kExperimentUsage,
+      {"experiment", "an experiment end to end: imitation or identification", ExperimentUsage(),
        RunExperimentCommand},
       {"sysid", "identification: fit and validate NNARX/NNARMAX/NNOE/LNU/QNU/Elman", kSysidUsage,
        RunSysid},

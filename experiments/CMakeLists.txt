@@ -1,6 +1,20 @@
-# The seed experiments (docs/design.md §8): imitation and identification
-# pipelines run against a server through the client library.
-add_library(demogym_experiments STATIC experiments.cc sysid_experiments.cc)
+# The experiments (docs/design.md §8): one record per experiment, one
+# registration line each (register_experiments.cc), and the two pipelines
+# (imitation, identification) they run against a server through the client
+# library.
+add_library(demogym_experiments STATIC
+  experiment.cc
+  registry.cc
+  register_experiments.cc
+  results_file.cc
+  imitation.cc
+  identification.cc
+  cartpole.cc
+  furuta_bc.cc
+  muscle_bc.cc
+  sysid_furuta_nnarmax.cc
+  sysid_muscle.cc
+  sysid_mlp_vs_elman.cc)
 demogym_target_defaults(demogym_experiments)
 target_link_libraries(demogym_experiments PUBLIC demogym_client
   PRIVATE demogym_learners demogym_sysid)

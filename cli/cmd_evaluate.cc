@@ -1,0 +1,92 @@
+// `demogym evaluate`: a policy or a teacher scored server-side by the
+// execution protocol (docs/design.md §8).
+#include <iomanip>
+#include <iostream>
+
+#include "cli/cli.h"
+#include "clients/cpp/demonstrations.h"
+#include "learners/policy_file.h"
+
+namespace demogym {
+namespace cli {
+
+const char kEvaluateUsage[] =
+    "usage: demogym evaluate ENV (--policy POLICY.json | --teacher T)\n"
+    "           [--protocol grid36|random:N,SEED]\n"
+    "           [--duration S] [--sensor-noise-deg X] [--seed S]\n"
+    "           [--option name=value ...] [--teacher-option name=value ...]\n"
+    "           [--endpoint E] [--json]\n"
+    "\n"
+    "Scores a controller server-side with the execution protocol of docs/design.md §8:\n"
+    "grid36 starts at theta0 = k*10 deg (k = 0..35, other states 0), episode k\n"
+    "seeded S + k (default S = 1000000, fresh against collect's seeds);\n"
+    "random:N,SEED draws N starts from the task's distribution. No actuator\n"
+    "disturbance unless asked. --duration defaults to the env's episode length.\n";
+
+int RunEvaluate(const std::vector<std::string>& argv) {
+  std::vector<FlagSpec> flags = CommonFlags();
+  for (const char* name : {"teacher", "policy", "protocol", "duration", "sensor-noise-deg", "seed",
+                           "actuator-noise-power", "actuator-noise-hold"}) {
+    flags.push_back({name, true, false});
+  }
+  flags.push_back({"option", true, true});
+  flags.push_back({"teacher-option", true, true});
+  const Args args(argv, flags);
+  if (args.positional().size() != 1) throw UsageError("evaluate takes one ENV");
+  if (args.Has("teacher") == args.Has("policy")) {
+    throw UsageError("give one controller: --policy POLICY.json or --teacher T");
+  }
+  EvaluationJob job;
+  job.env_id = args.positional()[0];
+  if (args.Has("policy")) {
+    job.policy = std::make_shared<const Policy>(LoadPolicy(*args.Get("policy")));
+  } else {
+    job.teacher_id = *args.Get("teacher");
+  }
+  const std::string controller = args.Has("policy") ? *args.Get("policy") : job.teacher_id;
+  job.protocol = args.Get("protocol").value_or("grid36");
+  job.seed = args.GetUint64("seed", 1000000);
+  job.duration_s = args.GetDouble("duration", 0.0);
+  if (job.duration_s < 0) throw UsageError("--duration must be positive");
+  job.options = EnvOptionsFromFlags(args);
+  job.teacher_options = TeacherOptionsFromFlags(args);
+
+  Session session(args);
+  const v1::EvaluateReply r = EvaluateOnServer(&session.client(), job);
+  if (args.Has("json")) {
+    nlohmann::json per_episode = nlohmann::json::array();
+    for (const v1::EpisodeOutcome& o : r.outcomes()) {
+      per_episode.push_back(
+          {{"index", o.index()},
+           {"seed", o.seed()},
+           {"initial_state",
+            std::vector<double>(o.initial_state().begin(), o.initial_state().end())},
+           {"success", o.success()},
+           {"terminated", o.terminated()},
+           {"steps", o.steps()},
+           {"total_reward", o.total_reward()},
+           {"final_window_mean",
+            std::vector<double>(o.final_window_mean().begin(), o.final_window_mean().end())}});
+    }
+    nlohmann::json out = {{"env_id", job.env_id},       {"teacher", job.teacher_id},
+                          {"protocol", r.protocol()},   {"episodes", r.episodes()},
+                          {"successes", r.successes()}, {"success_rate", r.success_rate()},
+                          {"per_episode", per_episode}};
+    std::cout << out.dump() << std::endl;
+  } else {
+    for (const v1::EpisodeOutcome& o : r.outcomes()) {
+      std::cout << std::setw(4) << o.index() << "  start";
+      for (double x : o.initial_state())
+        std::cout << " " << std::setw(9) << std::setprecision(4) << x;
+      std::cout << "  " << (o.success() ? "success" : (o.terminated() ? "terminated" : "fail"))
+                << "\n";
+    }
+    std::cout << controller << " on " << job.env_id << ", " << r.protocol() << ": " << r.successes()
+              << "/" << r.episodes() << " successes (" << std::setprecision(3)
+              << 100.0 * r.success_rate() << " %)\n";
+  }
+  return 0;
+}
+
+}  // namespace cli
+}  // namespace demogym

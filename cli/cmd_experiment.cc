@@ -1,0 +1,130 @@
+// `demogym experiment`: one registered experiment (experiments/registry.h)
+// end to end, imitation and identification alike, or --list.
+#include <iomanip>
+#include <iostream>
+
+#include "cli/cli.h"
+#include "experiments/registry.h"
+
+namespace demogym {
+namespace cli {
+namespace {
+
+// The imitation table row (--json: the row, the seed's result, the out dir).
+void PrintImitation(const Experiment& e, const nlohmann::json& results, const std::string& out,
+                    bool json) {
+  const nlohmann::json& row = results["row"];
+  if (json) {
+    nlohmann::json j = row;
+    j["seed_result"] = e.seed_result;
+    j["row"] = row;
+    j["out"] = out;
+    std::cout << j.dump() << std::endl;
+    return;
+  }
+  std::cout
+      << "| experiment | seed result | target | grid36 | random:100,7 | final MSE | train s per "
+         "restart |\n"
+      << "| " << e.name << " | " << (e.seed_result.empty() ? "-" : e.seed_result) << " | "
+      << (e.target_result.empty() ? "-" : e.target_result) << " | " << row.value("grid36", "-")
+      << " | " << row.value("random:100,7", "-") << " | " << std::setprecision(4)
+      << row["final_mse"].get<double>() << " | " << std::setprecision(3)
+      << row["train_seconds_per_restart"].get<double>() << " |\n"
+      << "results in " << out << "/results.json\n";
+}
+
+// The identification table rows beside the seed's numbers (--json: the rows,
+// the summary as "seed_result", the seconds, the out dir).
+void PrintIdentification(const Experiment& e, const nlohmann::json& results, const std::string& out,
+                         bool json) {
+  const nlohmann::json& rows = results["rows"];
+  if (json) {
+    const nlohmann::json j = {{"experiment", e.name},
+                              {"source", e.source},
+                              {"seed_result", e.summary},
+                              {"rows", rows},
+                              {"row", rows},
+                              {"seconds", results["seconds"]},
+                              {"out", out}};
+    std::cout << j.dump() << std::endl;
+    return;
+  }
+  std::cout << "| experiment | model | quantity | " << e.source << " | ours |\n";
+  for (const nlohmann::json& r : rows) {
+    std::cout << "| " << r["experiment"].get<std::string>() << " | "
+              << r["model"].get<std::string>() << " | " << r["quantity"].get<std::string>() << " | "
+              << r["seed"].get<std::string>() << " | " << r["ours"].get<std::string>() << " |\n";
+  }
+  std::cout << std::setprecision(3) << results["seconds"].get<double>() << " s; results in " << out
+            << "/results.json\n";
+}
+
+}  // namespace
+
+std::string ExperimentUsage() {
+  // the names, wrapped at 80 columns
+  std::string names = "Experiments:";
+  size_t line_start = 0;
+  for (const Experiment& e : BuiltinExperiments().experiments()) {
+    if (names.size() - line_start + e.name.size() + 2 > 80) {
+      names += "\n";
+      line_start = names.size();
+    }
+    names += " " + e.name + ",";
+  }
+  names.back() = ';';
+  return "usage: demogym experiment NAME [--out DIR] [--seed S] [--epochs E] [--quick] [--json]\n"
+         "       demogym experiment --list\n"
+         "\n"
+         "Runs an experiment end to end (docs/design.md §8) and prints its table\n"
+         "row(s) beside the source's numbers; writes DIR/dataset and DIR/results.json\n"
+         "(default DIR: out/NAME; python3 -m demogym.report DIR draws the pictures).\n"
+         "  imitation       collect the demonstrations, train by behavioural cloning,\n"
+         "                  evaluate on grid36 and random:100,7; DIR/policy.json\n"
+         "  identification  collect identification data, fit and validate the seeds'\n"
+         "                  models; DIR/<model>.json, DIR/predictions.json (--quick:\n"
+         "                  the tests' short version)\n" +
+         names + " --list describes them.\n";
+}
+
+int RunExperimentCommand(const std::vector<std::string>& argv) {
+  std::vector<FlagSpec> flags = CommonFlags();
+  for (const char* name : {"out", "seed", "epochs"}) flags.push_back({name, true, false});
+  flags.push_back({"list", false, false});
+  flags.push_back({"quick", false, false});
+  const Args args(argv, flags);
+  const ExperimentRegistry& registry = BuiltinExperiments();
+  if (args.Has("list")) {
+    for (const Experiment& e : registry.experiments()) {
+      std::cout << e.name << "  " << ListLine(e) << "\n";
+    }
+    return 0;
+  }
+  if (args.positional().size() != 1) throw UsageError("experiment takes one NAME (or --list)");
+  const Experiment* found = registry.FindOrNull(args.positional()[0]);
+  const bool identification = found != nullptr && found->kind == ExperimentKind::kIdentification;
+  if (args.Has("quick") && !identification) {
+    throw UsageError("--quick is for the sysid-* experiments");
+  }
+  const Experiment& experiment = registry.Find(args.positional()[0]);  // NotFound lists them
+  ExperimentRun run;
+  run.quick = args.Has("quick");
+  run.seed = args.GetUint64("seed", 0);
+  const int64_t epochs = args.GetInt("epochs", 0);
+  if (identification && (epochs < 0 || epochs > 100000)) {
+    throw UsageError("--epochs must be in [0, 100000]");
+  }
+  run.epochs = static_cast<int>(epochs);
+  const std::string out = args.Get("out").value_or("out/" + experiment.name);
+  Session session(args);
+  const nlohmann::json results = RunExperiment(&session.client(), experiment, run, out);
+  if (identification) {
+    PrintIdentification(experiment, results, out, args.Has("json"));
+  } else {
+    PrintImitation(experiment, results, out, args.Has("json"));
+  }
+  return 0;
+}
+
+}  // namespace cli
+}  // namespace demogym

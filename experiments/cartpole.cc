@@ -1,0 +1,47 @@
+// Seed 001's cart-pole experiments (docs/design.md §8, seed 001 tables 5.2
+// and 5.3): one recipe, one record per table row. Teacher 1 (bangbang-pd on
+// CartPoleSwingUp-v0) from the fixed start, its nets seeing (theta,
+// theta_dot); teacher 2 (energy-lqr on CartPoleSwingUpHome-v0), its nets
+// seeing the whole observation. One tansig hidden layer of 5, 500 epochs.
+#include <cmath>
+
+#include "experiments/catalog.h"
+#include "experiments/imitation.h"
+
+namespace demogym {
+namespace {
+
+// one row of seed 001's tables
+Experiment Row(const char* name, int teacher, int demos, const char* init, double sensor_noise_deg,
+               double actuator_noise_power, const char* seed_result,
+               double seed_train_seconds = 0) {
+  ImitationSpec s;
+  s.env_id = teacher == 1 ? "CartPoleSwingUp-v0" : "CartPoleSwingUpHome-v0";
+  s.teacher = teacher == 1 ? "bangbang-pd" : "energy-lqr";
+  s.demos = demos;
+  s.init = init;
+  s.sensor_noise_deg = sensor_noise_deg;
+  s.actuator_noise_power = actuator_noise_power;
+  if (teacher == 1) s.inputs = {"theta", "theta_dot"};
+  s.seed_train_seconds = seed_train_seconds;
+  // the pictures' map: the force over (theta, theta_dot) at x = x_dot = 0 (figs 5.7/5.8)
+  s.teacher_map = {{"theta", 0.0, 2 * M_PI, 121}, {"theta_dot", -8.0, 8.0, 81}, {}, {}};
+  return ImitationExperiment(name, "seed 001", seed_result, "", s);
+}
+
+}  // namespace
+
+Experiment CartPoleT1E1() { return Row("cartpole-t1-e1", 1, 5, "fixed", 1.0, 0.1, "36/36"); }
+Experiment CartPoleT1E2() { return Row("cartpole-t1-e2", 1, 5, "fixed", 3.0, 0.9, "36/36"); }
+Experiment CartPoleT1E3() { return Row("cartpole-t1-e3", 1, 2, "fixed", 1.0, 0.1, "36/36"); }
+Experiment CartPoleT2Fixed5() {
+  return Row("cartpole-t2-fixed5", 2, 5, "fixed", 0.1, 0.05, "low (fails)");
+}
+Experiment CartPoleT2Rand5() {
+  return Row("cartpole-t2-rand5", 2, 5, "random", 0.1, 0.05, "~2/36");
+}
+Experiment CartPoleT2Rand10() {
+  return Row("cartpole-t2-rand10", 2, 10, "random", 0.1, 0.05, "36/36", 46);
+}
+
+}  // namespace demogym

@@ -1,0 +1,29 @@
+// The built-in experiments, each defined in its own file (a family sharing
+// one recipe in one file); experiments/register_experiments.cc registers
+// them one line each.
+#ifndef DEMOGYM_EXPERIMENTS_CATALOG_H_
+#define DEMOGYM_EXPERIMENTS_CATALOG_H_
+
+#include "experiments/experiment.h"
+
+namespace demogym {
+
+// experiments/cartpole.cc: seed 001's tables 5.2 and 5.3
+Experiment CartPoleT1E1();
+Experiment CartPoleT1E2();
+Experiment CartPoleT1E3();
+Experiment CartPoleT2Fixed5();
+Experiment CartPoleT2Rand5();
+Experiment CartPoleT2Rand10();
+// experiments/furuta_bc.cc: issue 6
+Experiment FurutaBc();
+// experiments/muscle_bc.cc: issue 7
+Experiment MuscleBc();
+// experiments/sysid_furuta_nnarmax.cc, sysid_muscle.cc, sysid_mlp_vs_elman.cc: issue 8
+Experiment SysidFurutaNnarmax();
+Experiment SysidMuscle();
+Experiment SysidMlpVsElman();
+
+}  // namespace demogym
+
+#endif  // DEMOGYM_EXPERIMENTS_CATALOG_H_

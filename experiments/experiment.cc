@@ -1,0 +1,28 @@
+#include "experiments/experiment.h"
+
+#include <filesystem>
+
+#include "core/status.h"
+
+namespace demogym {
+
+const char* ExperimentKindName(ExperimentKind kind) {
+  return kind == ExperimentKind::kImitation ? "imitation" : "identification";
+}
+
+std::string ListLine(const Experiment& e) {
+  if (e.kind == ExperimentKind::kIdentification) return e.source + ": " + e.summary;
+  return e.summary + ", " + e.source + ": " + (e.seed_result.empty() ? "-" : e.seed_result) +
+         (e.target_result.empty() ? "" : ", target " + e.target_result);
+}
+
+nlohmann::json RunExperiment(Client* client, const Experiment& experiment, const ExperimentRun& run,
+                             const std::string& out_dir) {
+  if (!experiment.pipeline) throw Internal("experiment '" + experiment.name + "' has no pipeline");
+  std::error_code ec;
+  std::filesystem::create_directories(out_dir, ec);
+  if (ec) throw InvalidArgument("cannot create " + out_dir + ": " + ec.message());
+  return experiment.pipeline(client, experiment, run, out_dir);
+}
+
+}  // namespace demogym

@@ -1,0 +1,27 @@
+// The built-in experiments: one registration line each, in the order of
+// `demogym experiment --list`.
+#include "experiments/catalog.h"
+#include "experiments/registry.h"
+
+namespace demogym {
+
+const ExperimentRegistry& BuiltinExperiments() {
+  static const ExperimentRegistry* registry = [] {
+    auto* r = new ExperimentRegistry();
+    r->Add(CartPoleT1E1());
+    r->Add(CartPoleT1E2());
+    r->Add(CartPoleT1E3());
+    r->Add(CartPoleT2Fixed5());
+    r->Add(CartPoleT2Rand5());
+    r->Add(CartPoleT2Rand10());
+    r->Add(FurutaBc());
+    r->Add(MuscleBc());
+    r->Add(SysidFurutaNnarmax());
+    r->Add(SysidMuscle());
+    r->Add(SysidMlpVsElman());
+    return r;
+  }();
+  return *registry;
+}
+
+}  // namespace demogym

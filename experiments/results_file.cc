@@ -1,0 +1,91 @@
+#include "experiments/results_file.h"
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+
+#include "core/files.h"
+
+namespace demogym {
+namespace {
+
+using nlohmann::json;
+
+bool IsPlainArray(const json& j) {
+  for (const json& e : j) {
+    if (e.is_structured()) return false;
+  }
+  return true;
+}
+
+// Appends `j` at nesting `depth` (one space per level).
+void Format(const json& j, int depth, std::string* out) {
+  const std::string inner(depth + 1, ' ');
+  if (j.is_object() && !j.empty()) {
+    *out += "{\n";
+    bool first = true;
+    for (const auto& [key, value] : j.items()) {
+      *out += (first ? "" : ",\n") + inner + json(key).dump() + ": ";
+      Format(value, depth + 1, out);
+      first = false;
+    }
+    *out += "\n" + std::string(depth, ' ') + "}";
+  } else if (j.is_array() && !j.empty() && !IsPlainArray(j)) {
+    *out += "[\n";
+    for (size_t i = 0; i < j.size(); ++i) {
+      *out += (i == 0 ? "" : ",\n") + inner;
+      Format(j[i], depth + 1, out);
+    }
+    *out += "\n" + std::string(depth, ' ') + "]";
+  } else {
+    *out += j.dump();
+  }
+}
+
+}  // namespace
+
+json FiniteOrNull(const Eigen::Ref<const Eigen::VectorXd>& values) {
+  json out = json::array();
+  for (Eigen::Index i = 0; i < values.size(); ++i) {
+    if (std::isfinite(values(i))) {
+      out.push_back(values(i));
+    } else {
+      out.push_back(nullptr);
+    }
+  }
+  return out;
+}
+
+json RoundedRows(const double* data, int rows, int cols) {
+  json out = json::array();
+  char text[32];
+  for (int r = 0; r < rows; ++r) {
+    json row = json::array();
+    for (int c = 0; c < cols; ++c) {
+      std::snprintf(text, sizeof(text), "%.7g", data[r * cols + c]);
+      row.push_back(std::strtod(text, nullptr));
+    }
+    out.push_back(std::move(row));
+  }
+  return out;
+}
+
+json OptionsToJson(const Options& options) {
+  json out = json::object();
+  for (const auto& [name, value] : options) {
+    std::visit([&out, &name = name](const auto& v) { out[name] = v; }, value);
+  }
+  return out;
+}
+
+std::string FormatResults(const json& results) {
+  std::string out;
+  Format(results, 0, &out);
+  return out;
+}
+
+void WriteResults(const std::string& path, const json& results) {
+  WriteFileAtomically(path, FormatResults(results) + "\n", "results file");
+}
+
+}  // namespace demogym
