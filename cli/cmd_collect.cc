@@ -5,6 +5,7 @@
 
 #include "cli/cli.h"
 #include "clients/cpp/demonstrations.h"
+#include "experiments/results_file.h"
 #include "learners/dataset.h"
 
 namespace demogym {
@@ -86,25 +87,11 @@ int RunCollect(const std::vector<std::string>& argv) {
   // collect, then write the dataset in one atomic step
   Session session(args);
   Demonstrations demos = CollectDemonstrations(&session.client(), job);
-  Dataset dataset;
-  dataset.dataset_id =
-      args.Get("dataset-id").value_or(DefaultDatasetId(job.env_id, job.teacher_id));
-  dataset.env_id = job.env_id;
-  dataset.observation_space = demos.spec.observation_space;
-  dataset.action_space = demos.spec.action_space;
-  dataset.provenance = {{"env_id", job.env_id},
-                        {"env_options", OptionsToJson(job.options)},
-                        {"teacher", job.teacher_id},
-                        {"teacher_options", OptionsToJson(job.teacher_options)},
-                        {"episodes", job.episodes},
-                        {"seed", job.seed},
-                        {"init", job.init},
-                        {"duration_s", job.duration_s},
-                        {"dt", demos.spec.dt},
-                        {"observation_names", demos.spec.observation_space.names},
-                        {"action_names", demos.spec.action_space.names},
-                        {"state_names", demos.spec.state_names}};
-  dataset.episodes = std::move(demos.episodes);
+  const Dataset dataset = DatasetOfDemonstrations(
+      args.Get("dataset-id").value_or(DefaultDatasetId(job.env_id, job.teacher_id)), job,
+      std::move(demos),
+      {{"env_options", OptionsToJson(job.options)},
+       {"teacher_options", OptionsToJson(job.teacher_options)}});
   WriteDataset(out_dir, dataset);
   RemoveJournal(job.journal_dir);
 

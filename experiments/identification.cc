@@ -408,27 +408,12 @@ json RunIdentification(Client* client, const Experiment& experiment, const Ident
 
   // 1. data
   Demonstrations demos = CollectDemonstrations(client, plan.job);
-  Dataset dataset;
-  dataset.dataset_id = "demogym/" + name + "-v0";
-  dataset.env_id = plan.job.env_id;
-  dataset.observation_space = demos.spec.observation_space;
-  dataset.action_space = demos.spec.action_space;
+  const double dt = demos.spec.dt;
   const json teacher_options = OptionsToJson(plan.job.teacher_options);
   const json env_options = OptionsToJson(plan.job.options);
-  dataset.provenance = {{"env_id", plan.job.env_id},
-                        {"experiment", name},
-                        {"teacher", plan.job.teacher_id},
-                        {"teacher_options", teacher_options},
-                        {"env_options", env_options},
-                        {"episodes", plan.job.episodes},
-                        {"seed", plan.job.seed},
-                        {"init", plan.job.init},
-                        {"duration_s", plan.job.duration_s},
-                        {"dt", demos.spec.dt},
-                        {"observation_names", demos.spec.observation_space.names},
-                        {"action_names", demos.spec.action_space.names},
-                        {"state_names", demos.spec.state_names}};
-  dataset.episodes = std::move(demos.episodes);
+  const Dataset dataset = DatasetOfDemonstrations(
+      "demogym/" + name + "-v0", plan.job, std::move(demos),
+      {{"experiment", name}, {"teacher_options", teacher_options}, {"env_options", env_options}});
   WriteDataset((fs::path(out_dir) / "dataset").string(), dataset);
   int turns = 0;
   IdentificationData data;
@@ -473,7 +458,7 @@ json RunIdentification(Client* client, const Experiment& experiment, const Ident
     at += s.size();
   }
   const json predictions = {
-      {"dt", demos.spec.dt},
+      {"dt", dt},
       {"inputs", plan.inputs},
       {"outputs", plan.outputs},
       {"split", est_n},
@@ -500,7 +485,7 @@ json RunIdentification(Client* client, const Experiment& experiment, const Ident
                     {"env_options", env_options},
                     {"episodes", plan.job.episodes},
                     {"duration_s", plan.job.duration_s},
-                    {"dt", demos.spec.dt},
+                    {"dt", dt},
                     {"seed", plan.job.seed},
                     {"inputs", plan.inputs},
                     {"outputs", plan.outputs},

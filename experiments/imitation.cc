@@ -190,27 +190,13 @@ json RunImitation(Client* client, const Experiment& experiment, const ImitationS
   job.progress = run.progress;
   Demonstrations demos = CollectDemonstrations(client, job);
   const EnvSpec env = demos.spec;
-  Dataset dataset;
-  dataset.dataset_id = "demogym/" + experiment.name + "-v0";
-  dataset.env_id = spec.env_id;
-  dataset.observation_space = env.observation_space;
-  dataset.action_space = env.action_space;
-  dataset.provenance = {{"env_id", spec.env_id},
-                        {"experiment", experiment.name},
-                        {"teacher", spec.teacher},
-                        {"env_options",
-                         {{"sensor_noise_deg", spec.sensor_noise_deg},
-                          {"actuator_noise_power", spec.actuator_noise_power},
-                          {"actuator_noise_hold_s", spec.actuator_noise_hold_s}}},
-                        {"episodes", spec.demos},
-                        {"seed", run.seed},
-                        {"init", spec.init},
-                        {"duration_s", spec.demo_duration_s},
-                        {"dt", env.dt},
-                        {"observation_names", env.observation_space.names},
-                        {"action_names", env.action_space.names},
-                        {"state_names", env.state_names}};
-  dataset.episodes = std::move(demos.episodes);
+  const Dataset dataset =
+      DatasetOfDemonstrations("demogym/" + experiment.name + "-v0", job, std::move(demos),
+                              {{"experiment", experiment.name},
+                               {"env_options",
+                                {{"sensor_noise_deg", spec.sensor_noise_deg},
+                                 {"actuator_noise_power", spec.actuator_noise_power},
+                                 {"actuator_noise_hold_s", spec.actuator_noise_hold_s}}}});
   WriteDataset((fs::path(out_dir) / "dataset").string(), dataset);
 
   // 2. behavioural cloning

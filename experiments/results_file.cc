@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <utility>
 
 #include "core/files.h"
 
@@ -43,6 +44,28 @@ void Format(const json& j, int depth, std::string* out) {
 }
 
 }  // namespace
+
+Dataset DatasetOfDemonstrations(std::string dataset_id, const DemonstrationJob& job,
+                                Demonstrations demos, const json& provenance) {
+  Dataset dataset;
+  dataset.dataset_id = std::move(dataset_id);
+  dataset.env_id = job.env_id;
+  dataset.observation_space = demos.spec.observation_space;
+  dataset.action_space = demos.spec.action_space;
+  dataset.provenance = {{"env_id", job.env_id},
+                        {"teacher", job.teacher_id},
+                        {"episodes", job.episodes},
+                        {"seed", job.seed},
+                        {"init", job.init},
+                        {"duration_s", job.duration_s},
+                        {"dt", demos.spec.dt},
+                        {"observation_names", demos.spec.observation_space.names},
+                        {"action_names", demos.spec.action_space.names},
+                        {"state_names", demos.spec.state_names}};
+  dataset.provenance.update(provenance);
+  dataset.episodes = std::move(demos.episodes);
+  return dataset;
+}
 
 json FiniteOrNull(const Eigen::Ref<const Eigen::VectorXd>& values) {
   json out = json::array();

@@ -1,4 +1,5 @@
-// What the experiments write: results.json's layout helpers and its writer.
+// What the experiments write: the dataset of a collection, results.json's
+// layout helpers and its writer.
 #ifndef DEMOGYM_EXPERIMENTS_RESULTS_FILE_H_
 #define DEMOGYM_EXPERIMENTS_RESULTS_FILE_H_
 
@@ -6,9 +7,18 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "clients/cpp/demonstrations.h"
 #include "core/options.h"
+#include "learners/dataset.h"
 
 namespace demogym {
+
+// The dataset of a collection `job` answered by `demos`: the env's spaces,
+// the episodes, and the provenance every dataset carries (env_id, teacher,
+// episodes, seed, init, duration_s, dt and the observation, action and state
+// names) updated with `provenance` (the experiment, the options, ...).
+Dataset DatasetOfDemonstrations(std::string dataset_id, const DemonstrationJob& job,
+                                Demonstrations demos, const nlohmann::json& provenance);
 
 // Finite numbers as numbers, others (a diverged free run) as null.
 nlohmann::json FiniteOrNull(const Eigen::Ref<const Eigen::VectorXd>& values);
