@@ -1,11 +1,16 @@
 #!/usr/bin/python3
 """demogym.report renders every picture of a tiny experiment run."""
+import json
 import os
 import pathlib
 import struct
 import subprocess
+import sys
 
+import numpy as np
 import pytest
+
+import demogym.client
 
 from demogym import report
 
@@ -40,6 +45,52 @@ def test_every_picture_is_rendered(run_dir):
     assert "| cartpole-t1-e3 |" in index
     for name in report.FIGURES:
         assert f"]({name})" in index
+
+
+def test_results_have_the_kind_and_the_grid36_trajectories(run_dir):
+    results = json.loads((run_dir / "results.json").read_text())
+    assert results["kind"] == "imitation"
+    names = results["env"]["state_names"]
+    assert names == ["x", "x_dot", "theta", "theta_dot"]
+    grid = results["evaluations"]["grid36"]
+    assert grid["episodes"] == len(grid["per_episode"]) == 36
+    assert grid["successes"] == sum(e["success"] for e in grid["per_episode"])
+    for e in grid["per_episode"]:
+        states = np.asarray(e["trajectory"]["states"])
+        actions = np.asarray(e["trajectory"]["actions"])
+        assert states.shape == (e["steps"] + 1, len(names))
+        assert actions.shape == (e["steps"], 1)
+        np.testing.assert_allclose(states[0], e["initial_state"], rtol=1e-6, atol=1e-12)
+        assert np.all(np.abs(actions) <= 20.0 + 1e-9)  # the force limit
+    # random:100,7 keeps its outcomes without trajectories
+    assert "trajectory" not in results["evaluations"]["random:100,7"]["per_episode"][0]
+    # the teacher's map: values of bangbang-pd over (theta, theta_dot) at x = x_dot = 0
+    m = results["teacher_map"]
+    assert (m["teacher"], m["x"]["name"], m["y"]["name"]) == ("bangbang-pd", "theta", "theta_dot")
+    assert m["state"] == {"x": 0.0, "x_dot": 0.0}
+    values = np.asarray(m["values"])
+    assert values.shape == (len(m["y"]["values"]), len(m["x"]["values"]))
+    assert np.ptp(values) > 1.0
+
+
+def test_the_report_needs_no_server(run_dir, muscle_bc_run, monkeypatch):
+    """Every picture comes from results.json, the dataset and the policy: no
+    client is made and no server is started."""
+    def no_client(*args, **kwargs):
+        raise AssertionError("the report made a client")
+    monkeypatch.setattr(demogym.client.Client, "__init__", no_client)
+    monkeypatch.setenv("DEMOGYM_SERVER", "/nonexistent/demogym-server")
+    for run, figures in ((run_dir, report.FIGURES), (muscle_bc_run, report.MUSCLE_FIGURES)):
+        for name in figures:
+            (run / name).unlink(missing_ok=True)
+        assert {p.name for p in report.render(run)} == set(figures) | {"index.md"}
+    # and as the command scripts/main.sh runs, with the server pointing nowhere
+    env = dict(os.environ, DEMOGYM_SERVER="/nonexistent/demogym-server",
+               PYTHONPATH=str(pathlib.Path(report.__file__).resolve().parents[2]))
+    done = subprocess.run([sys.executable, "-m", "demogym.report", str(run_dir)], env=env,
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert str(run_dir / "io_maps.png") in done.stdout.split()
 
 
 def test_missing_run_is_a_usage_error(tmp_path, capsys):

@@ -1,0 +1,79 @@
+"""Pictures of an experiment run, as the seeds show them.
+
+    /usr/bin/python3 -m demogym.report RUN_DIR
+
+RUN_DIR is what `demogym experiment NAME --out RUN_DIR` writes. The report
+needs no server: results.json holds everything the pictures need beside the
+dataset and the policy (the grid36 trajectories, the teacher's map, the env's
+component names). It dispatches on results.json's "kind":
+
+- "imitation": a pendulum run (cart-pole, Furuta; demogym.report.imitation:
+  io_maps.png, execution_phase.png, success_polar.png, training_mse.png,
+  forces.png) or, when the env's state names a reach task (theta, theta_dot,
+  p1, p2, theta_ref), a muscle-arm run (demogym.report.muscle);
+- "sysid": an identification run (demogym.report.sysid:
+  predictions_<model>.png, kstep.png, correlation_<model>.png).
+
+Each run gets an index.md with its table row(s) and the pictures. RUN_DIR may
+also be a muscle-arm dataset directory (`demogym collect MuscleArmReach-v0
+--teacher muscle-mlprs --episodes 1 --out DIR`): then the report draws the
+PWM signature of its first episode (pwm_signature.png: u, p1, p2 and theta
+against time).
+"""
+from __future__ import annotations
+
+import argparse
+import pathlib
+import sys
+from typing import List, Optional, Sequence
+
+from demogym.datasets import load_dataset
+from demogym.report import imitation, muscle, sysid
+from demogym.report.common import (DPI, ReportError, load_imitation_run, plot_training,
+                                   read_results)
+from demogym.report.imitation import FIGURES
+from demogym.report.muscle import MUSCLE_FIGURES, PWM_FIGURES, pwm_statistics, render_dataset
+from demogym.report.sysid import sysid_figure_names
+
+__all__ = ["DPI", "FIGURES", "MUSCLE_FIGURES", "PWM_FIGURES", "ReportError", "load_dataset",
+           "main", "plot_training", "pwm_statistics", "render", "render_dataset",
+           "sysid_figure_names"]
+
+
+def render(run_dir: pathlib.Path) -> List[pathlib.Path]:
+    """Renders every picture of RUN_DIR and its index.md; returns the paths.
+    Raises ReportError for a run the report cannot draw."""
+    run_dir = pathlib.Path(run_dir)
+    results = read_results(run_dir)
+    kind = results.get("kind")
+    if kind == "sysid":
+        return sysid.render(run_dir, results)
+    if kind != "imitation":
+        raise ReportError(f"{run_dir}/results.json: kind {kind!r}, not imitation or sysid; run "
+                          "`demogym experiment NAME --out DIR` again")
+    run = load_imitation_run(run_dir, results)
+    if muscle.is_reach(run.state_names):
+        return muscle.render(run_dir, run)
+    return imitation.render(run_dir, run)
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    parser = argparse.ArgumentParser(prog="python3 -m demogym.report", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("run_dir", type=pathlib.Path,
+                        help="what demogym experiment --out wrote, or a MuscleArmReach-v0 "
+                             "dataset (demogym collect --out)")
+    args = parser.parse_args(argv)
+    has_results = (args.run_dir / "results.json").exists()
+    if not has_results and not (args.run_dir / "data" / "metadata.json").exists():
+        print(f"demogym.report: {args.run_dir} has no results.json; run "
+              "`demogym experiment NAME --out DIR` first", file=sys.stderr)
+        return 2
+    try:
+        paths = render(args.run_dir) if has_results else render_dataset(args.run_dir)
+    except ReportError as e:
+        print(f"demogym.report: {e}", file=sys.stderr)
+        return 2
+    for path in paths:
+        print(path)
+    return 0
