@@ -1,11 +1,20 @@
-# The environment server (SPEC §2, §11): library + `demogym-server`.
+# The environment server (docs/design.md §2, §11): library + `demogym-server`.
+# server.h (the public API) needs only envs, teachers and the wire types; the
+# rest is the server's own business.
 add_library(demogym_server STATIC
   server.cc
+  requests.cc
+  handle_table.cc
+  reply_cache.cc
+  replies.cc
+  curve_auth.cc
+  log.cc
   worker.cc
   batch.cc)
 demogym_target_defaults(demogym_server)
-target_link_libraries(demogym_server PUBLIC
-  demogym_wire demogym_envs demogym_teachers demogym_learners cppzmq Threads::Threads)
+target_link_libraries(demogym_server
+  PUBLIC demogym_wire demogym_envs demogym_teachers
+  PRIVATE cppzmq Threads::Threads)
 
 add_executable(demogym-server main.cc)
 demogym_target_defaults(demogym-server)

@@ -1,0 +1,34 @@
+// The server's log lines and the small formatting helpers they use.
+#ifndef DEMOGYM_SERVER_LOG_H_
+#define DEMOGYM_SERVER_LOG_H_
+
+#include <string>
+
+#include "proto/demogym.pb.h"
+
+namespace demogym {
+namespace server_internal {
+
+// Writes "<UTC time with ms> demogym-server: <line>\n" to stderr in one
+// write, or nothing when off (ServerConfig::log). A value, safe to copy to
+// and call from any thread.
+class Logger {
+ public:
+  explicit Logger(bool enabled = true) : enabled_(enabled) {}
+  void operator()(const std::string& line) const;
+
+ private:
+  bool enabled_;
+};
+
+// Lower-case hex of `bytes` (client identities in the log).
+std::string Hex(const std::string& bytes);
+// `x` as operator<< prints it ("0.2", "12.5").
+std::string FormatNumber(double x);
+// "Ping", "Make", ... for a request body; "(no body)", "(unsupported body)".
+const char* BodyName(v1::Request::BodyCase body);
+
+}  // namespace server_internal
+}  // namespace demogym
+
+#endif  // DEMOGYM_SERVER_LOG_H_

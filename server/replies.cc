@@ -1,0 +1,72 @@
+#include "server/replies.h"
+
+#include <utility>
+
+#include "proto/wire.h"
+
+namespace demogym {
+namespace server_internal {
+
+void SocketReplySink::Send(const std::string& client, bool delimiter, zmq::message_t* body) {
+  zmq::message_t identity(client.data(), client.size());
+  router_->send(identity, zmq::send_flags::sndmore);
+  if (delimiter) router_->send(zmq::message_t(), zmq::send_flags::sndmore);
+  router_->send(*body, zmq::send_flags::none);
+}
+
+void CollectingReplySink::Send(const std::string&, bool, zmq::message_t* body) {
+  replies_.emplace_back(static_cast<const char*>(body->data()), body->size());
+}
+
+std::vector<std::string> CollectingReplySink::Take() {
+  std::vector<std::string> replies;
+  replies.swap(replies_);
+  return replies;
+}
+
+void Replier::Send(const Op& op, const v1::Reply& reply) {
+  zmq::message_t body(reply.ByteSizeLong());
+  reply.SerializeWithCachedSizesToArray(static_cast<uint8_t*>(body.data()));
+  if (op.cached) cache_->Remember(op.client, op.cache_handle, op.request.request_id(), &body);
+  if (op.decoded && config_.drop_reply_for_testing && config_.drop_reply_for_testing(op.request)) {
+    log_("test hook: dropped the reply to request_id " + std::to_string(op.request.request_id()));
+    return;
+  }
+  sink_->Send(op.client, op.delimiter, &body);
+}
+
+void Replier::SendError(const Op& op, ErrorCode code, const std::string& message) {
+  log_(std::string("error ") + ErrorCodeName(code) + " on " +
+       (op.decoded ? BodyName(op.request.body_case()) : "undecoded request") + " (request_id " +
+       std::to_string(op.request.request_id()) + ") from client " + Hex(op.client) + ": " +
+       message);
+  v1::Reply reply;
+  reply.set_request_id(op.request.request_id());
+  reply.mutable_error()->set_code(ErrorCodeToWire(code));
+  reply.mutable_error()->set_message(message);
+  Send(op, reply);
+}
+
+bool Replier::AnswerRetry(const Op& op, uint64_t handle) {
+  const uint64_t request_id = op.request.request_id();
+  ReplyCache::Answer answer = cache_->Lookup(op.client, handle, request_id);
+  switch (answer.status) {
+    case ReplyCache::Status::kMiss:
+      return false;
+    case ReplyCache::Status::kInFlight:
+      // still being served: its reply goes to this client when it is ready
+      log_("request_id " + std::to_string(request_id) + " from client " + Hex(op.client) +
+           " is a retry of a request still being served; its reply will answer both");
+      return true;
+    case ReplyCache::Status::kHit:
+      break;
+  }
+  log_("request_id " + std::to_string(request_id) +
+       (handle != 0 ? " on handle " + std::to_string(handle) : std::string()) + " from client " +
+       Hex(op.client) + " is a retry; answered from the reply cache");
+  sink_->Send(op.client, op.delimiter, &answer.reply);
+  return true;
+}
+
+}  // namespace server_internal
+}  // namespace demogym

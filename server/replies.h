@@ -1,0 +1,86 @@
+// How replies leave the front end: a ReplySink (the ROUTER socket, or an
+// in-memory list in direct mode) behind a Replier that serializes each reply,
+// remembers it for retries (ReplyCache) and answers retries from there.
+#ifndef DEMOGYM_SERVER_REPLIES_H_
+#define DEMOGYM_SERVER_REPLIES_H_
+
+#include <cstdint>
+#include <string>
+#include <vector>
+#include <zmq.hpp>
+
+#include "core/status.h"
+#include "proto/demogym.pb.h"
+#include "server/log.h"
+#include "server/op.h"
+#include "server/reply_cache.h"
+#include "server/server.h"
+
+namespace demogym {
+namespace server_internal {
+
+// Where serialized replies go.
+class ReplySink {
+ public:
+  virtual ~ReplySink() = default;
+  // Sends `body` (one frame) to `client`, after an empty delimiter frame
+  // for a REQ client; may take the bytes out of `body`.
+  virtual void Send(const std::string& client, bool delimiter, zmq::message_t* body) = 0;
+};
+
+// Over a ROUTER socket (not owned): [identity, (empty), body]. The ROUTER
+// drops the reply of a client that has gone.
+class SocketReplySink final : public ReplySink {
+ public:
+  explicit SocketReplySink(zmq::socket_t* router) : router_(router) {}
+  void Send(const std::string& client, bool delimiter, zmq::message_t* body) override;
+
+ private:
+  zmq::socket_t* router_;
+};
+
+// Keeps the reply bodies in order (direct mode: Server::HandleDirect).
+class CollectingReplySink final : public ReplySink {
+ public:
+  void Send(const std::string& client, bool delimiter, zmq::message_t* body) override;
+  // The replies since the last call.
+  std::vector<std::string> Take();
+
+ private:
+  std::vector<std::string> replies_;
+};
+
+// The reply path of every request. Front end thread only.
+class Replier {
+ public:
+  // `config` (for the drop_reply_for_testing hook) and `cache` must outlive it.
+  Replier(const ServerConfig& config, ReplyCache* cache, Logger log)
+      : config_(config), cache_(cache), log_(log) {}
+
+  // Must be called before the first reply; `sink` must outlive its use.
+  void set_sink(ReplySink* sink) { sink_ = sink; }
+  // Serializes `reply`, remembers it in the scope of `op` (Op::cached) and
+  // sends it, unless ServerConfig::drop_reply_for_testing drops it.
+  void Send(const Op& op, const v1::Reply& reply);
+  // Logs and sends an error reply to `op`.
+  void SendError(const Op& op, ErrorCode code, const std::string& message);
+  // Answers a retry of `op` from the cache, in the client's scope
+  // (handle == 0) or in the handle's; true if `op` was one (a retry of a
+  // request in flight gets no reply of its own: the first one's answers it).
+  bool AnswerRetry(const Op& op, uint64_t handle);
+  // Sends an already serialized reply.
+  void SendBody(const std::string& client, bool delimiter, zmq::message_t* body) {
+    sink_->Send(client, delimiter, body);
+  }
+
+ private:
+  const ServerConfig& config_;
+  ReplyCache* cache_;
+  const Logger log_;
+  ReplySink* sink_ = nullptr;
+};
+
+}  // namespace server_internal
+}  // namespace demogym
+
+#endif  // DEMOGYM_SERVER_REPLIES_H_

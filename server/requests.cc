@@ -1,0 +1,360 @@
+#include "server/requests.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <string>
+#include <utility>
+
+#include "core/status.h"
+#include "proto/wire.h"
+
+namespace demogym {
+namespace server_internal {
+namespace {
+
+constexpr char kServerName[] = "demogym-server 0.1.0";
+constexpr uint32_t kProtocolVersion = 1;
+
+}  // namespace
+
+void Requests::SpecToWire(const EnvSpec& spec, v1::EnvSpec* out) const {
+  EnvSpecToWire(spec, out);
+  out->clear_teachers();
+  for (const std::string& t : teachers_.TeachersFor(spec.id)) out->add_teachers(t);
+}
+
+void Requests::Ping(const Op& op) {
+  v1::Reply reply;
+  reply.set_request_id(op.request.request_id());
+  reply.mutable_pong()->set_server(kServerName);
+  reply.mutable_pong()->set_protocol_version(kProtocolVersion);
+  replier_->Send(op, reply);
+}
+
+void Requests::ListEnvs(const Op& op) {
+  v1::Reply reply;
+  reply.set_request_id(op.request.request_id());
+  v1::ListEnvsReply* out = reply.mutable_list_envs();
+  for (const EnvSpec& spec : registry_.specs()) SpecToWire(spec, out->add_envs());
+  v1::Limits* limits = out->mutable_limits();
+  limits->set_max_message_bytes(config_.max_message_bytes);
+  limits->set_max_envs_per_client(static_cast<uint32_t>(config_.max_envs_per_client));
+  limits->set_max_batch(static_cast<uint32_t>(config_.max_batch));
+  limits->set_max_clients(static_cast<uint32_t>(config_.max_clients));
+  limits->set_threads(static_cast<uint32_t>(threads()));
+  limits->set_idle_expiry_s(config_.idle_expiry_s);
+  limits->set_max_episodes(static_cast<uint32_t>(config_.max_episodes));
+  replier_->Send(op, reply);
+}
+
+void Requests::BeginMake(std::unique_ptr<Op>* op_ptr) {
+  // check everything, make the first env here (it validates the options),
+  // then have the workers make their shards; the handle is registered only
+  // once every shard exists
+  Op& op = **op_ptr;
+  const v1::Make& make = op.request.make();
+  if (registry_.FindSpec(make.env_id()) == nullptr) {
+    registry_.Make(make.env_id(), Options());  // throws NotFound listing the ids
+    throw NotFound("unknown env id '" + make.env_id() + "'");
+  }
+  const int64_t n = make.num_envs() == 0 ? 1 : make.num_envs();
+  table_->CheckRoomFor(op.client, n);
+  op.options = OptionsFromWire(make.options());
+  std::unique_ptr<Env> first = registry_.Make(make.env_id(), op.options);
+  op.teacher_options = OptionsFromWire(make.teacher_options());
+  if (!make.label_with_teacher().empty()) {
+    teachers_.Make(make.label_with_teacher(), *first, op.teacher_options);  // validates
+  } else if (!op.teacher_options.empty()) {
+    throw InvalidArgument("teacher_options given without label_with_teacher");
+  }
+  op.spec = first->spec();
+  op.num_envs = static_cast<int>(n);
+
+  // contiguous shards on the least loaded workers
+  const int workers = threads();
+  const int shards = static_cast<int>(std::min<int64_t>(n, workers));
+  std::vector<int> order(workers);
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(),
+                   [this](int a, int b) { return worker_load_[a] < worker_load_[b]; });
+  for (int s = 0; s < shards; ++s) {
+    auto job = std::make_unique<Job>();
+    job->kind = JobKind::kMake;
+    job->worker = order[s];
+    job->owner = &op;
+    job->registry = &registry_;
+    job->env_id = &make.env_id();
+    job->options = &op.options;
+    job->teachers = &teachers_;
+    job->teacher_id = &make.label_with_teacher();
+    job->teacher_options = &op.teacher_options;
+    job->seed = make.seed();
+    job->begin = static_cast<int>(s * n / shards);
+    job->count = static_cast<int>((s + 1) * n / shards) - job->begin;
+    if (s == 0) job->first_env = std::move(first);
+    worker_load_[job->worker] += job->count;
+    op.jobs.push_back(std::move(job));
+  }
+  table_->BeginMake(op.client, n);
+  cache_->MarkInFlight(op.client, op.request.request_id());
+  op.new_handle = table_->NewHandleId();
+  op.pending = shards;
+  Op* raw = op_ptr->get();
+  pending_makes_.emplace(raw, std::move(*op_ptr));
+  DispatchAll(&op.jobs);
+}
+
+void Requests::FinishMake(Op* raw) {
+  // register the handle, or undo the Make if any shard failed
+  std::unique_ptr<Op> op = std::move(pending_makes_.at(raw));
+  pending_makes_.erase(raw);
+  const Job* failed = nullptr;
+  for (const auto& job : op->jobs) {
+    if (job->code != ErrorCode::kOk && failed == nullptr) failed = job.get();
+  }
+  table_->EndMake(op->client, op->num_envs, failed == nullptr);
+  if (failed != nullptr) {
+    for (const auto& job : op->jobs) {
+      worker_load_[job->worker] -= job->count;
+      if (job->shard != nullptr) SendDetachedClose(job->worker, job->shard);
+    }
+    replier_->SendError(*op, failed->code, failed->message);
+    return;
+  }
+
+  auto h = std::make_unique<Handle>();
+  h->id = op->new_handle;
+  h->owner = op->client;
+  h->last_used = Clock::now();
+  h->spec = op->spec;
+  h->num_envs = op->num_envs;
+  h->obs_dim = h->spec.observation_space.dim();
+  h->act_dim = h->spec.action_space.dim();
+  h->jobs = std::vector<Job>(op->jobs.size());
+  for (size_t s = 0; s < op->jobs.size(); ++s) {
+    Job& job = h->jobs[s];
+    job.worker = op->jobs[s]->worker;
+    job.owner = h.get();
+    job.shard = op->jobs[s]->shard;
+    job.begin = op->jobs[s]->begin;
+    job.count = op->jobs[s]->count;
+  }
+
+  v1::Reply reply;
+  reply.set_request_id(op->request.request_id());
+  v1::MakeReply* out = reply.mutable_make();
+  out->set_handle(h->id);
+  out->set_num_envs(static_cast<uint32_t>(h->num_envs));
+  SpecToWire(h->spec, out->mutable_spec());
+  table_->Add(std::move(h));
+  replier_->Send(*op, reply);
+}
+
+void Requests::BeginReset(Handle* h, std::unique_ptr<Op>* op) {
+  // validate seeds and start states, then reset every shard
+  const v1::Reset& reset = (*op)->request.reset();
+  const int n = h->num_envs;
+  const std::string what =
+      "Reset of handle " + std::to_string(h->id) + " (" + std::to_string(n) + " envs)";
+  if (!reset.options().empty()) {
+    throw InvalidArgument(what +
+                          ": per-reset options are not supported yet; pass options "
+                          "to Make");
+  }
+  if (reset.seeds_size() > 1 && reset.seeds_size() != n) {
+    throw InvalidArgument(what +
+                          " takes 0 seeds (each env continues its seed stream), 1 "
+                          "(env i gets seed + i) or one per env, got " +
+                          std::to_string(reset.seeds_size()));
+  }
+  if (reset.initial_states_size() > 1 && reset.initial_states_size() != n) {
+    throw InvalidArgument(what +
+                          " takes 0 initial states (start distribution), 1 (every "
+                          "env) or one per env, got " +
+                          std::to_string(reset.initial_states_size()));
+  }
+  for (int k = 0; k < reset.initial_states_size(); ++k) {
+    const auto& values = reset.initial_states(k).values();
+    if (values.size() != h->spec.state_dim) {
+      std::string names;
+      for (const std::string& name : h->spec.state_names) {
+        names += (names.empty() ? "" : ", ") + name;
+      }
+      throw InvalidArgument(what + ": initial_states[" + std::to_string(k) + "] has " +
+                            std::to_string(values.size()) + " values; " + h->spec.id +
+                            " states have state_dim = " + std::to_string(h->spec.state_dim) + " (" +
+                            names + ")");
+    }
+    for (int c = 0; c < values.size(); ++c) {
+      if (!std::isfinite(values[c])) {
+        throw InvalidArgument(what + ": initial_states[" + std::to_string(k) + "][" +
+                              std::to_string(c) + "] is not finite");
+      }
+    }
+  }
+
+  v1::ResetReply* out = h->reset_reply.mutable_reset();
+  if (out->obs_size() != n * h->obs_dim) out->mutable_obs()->Resize(n * h->obs_dim, 0.0);
+  if (out->infos_size() != n) {
+    h->reset_infos.clear();
+    for (int i = 0; i < n; ++i) h->reset_infos.push_back(out->add_infos());
+  }
+  double* obs = out->mutable_obs()->mutable_data();
+  v1::Info** infos = h->reset_infos.data();
+  for (Job& job : h->jobs) {
+    job.kind = JobKind::kReset;
+    job.reset = &reset;
+    job.obs = obs + job.begin * h->obs_dim;
+    job.infos = infos + job.begin;
+  }
+  h->current = std::move(*op);
+  h->pending = static_cast<int>(h->jobs.size());
+  DispatchAll(&h->jobs);
+}
+
+void Requests::BeginStep(Handle* h, std::unique_ptr<Op>* op) {
+  // validate the whole batch before any env is touched
+  const v1::Step& step = (*op)->request.step();
+  const int n = h->num_envs;
+  const auto what = [h] { return "Step on handle " + std::to_string(h->id); };
+  if (!h->reset_done) throw FailedPrecondition(what() + ": call Reset first");
+  const int expected = n * h->act_dim;
+  if (step.actions_size() != expected) {
+    throw InvalidArgument(what() + " expects num_envs x act_dim = " + std::to_string(n) + " x " +
+                          std::to_string(h->act_dim) + " = " + std::to_string(expected) +
+                          " actions, got " + std::to_string(step.actions_size()));
+  }
+  const double* actions = step.actions().data();
+  for (int k = 0; k < expected; ++k) {
+    if (!std::isfinite(actions[k])) {
+      const int c = k % h->act_dim;
+      const auto& names = h->spec.action_space.names;
+      throw InvalidArgument(
+          what() + ": action of env " + std::to_string(k / h->act_dim) + ", component " +
+          std::to_string(c) + (c < static_cast<int>(names.size()) ? " (" + names[c] + ")" : "") +
+          " is " + (std::isnan(actions[k]) ? "NaN" : "infinite") + "; actions must be finite");
+    }
+  }
+  if (n == 1 && h->episode_over) {
+    throw FailedPrecondition(what() + ": episode is over; call Reset");
+  }
+
+  v1::StepReply* out = h->step_reply.mutable_step();
+  if (out->rewards_size() != n) {
+    out->mutable_obs()->Resize(n * h->obs_dim, 0.0);
+    out->mutable_rewards()->Resize(n, 0.0);
+    out->mutable_terminated()->Resize(n, false);
+    out->mutable_truncated()->Resize(n, false);
+    h->step_infos.clear();
+    for (int i = 0; i < n; ++i) h->step_infos.push_back(out->add_infos());
+  }
+  double* obs = out->mutable_obs()->mutable_data();
+  double* rewards = out->mutable_rewards()->mutable_data();
+  bool* terminated = out->mutable_terminated()->mutable_data();
+  bool* truncated = out->mutable_truncated()->mutable_data();
+  v1::Info** infos = h->step_infos.data();
+  for (Job& job : h->jobs) {
+    job.kind = JobKind::kStep;
+    job.actions = actions + job.begin * h->act_dim;
+    job.autoreset = n > 1;
+    job.obs = obs + job.begin * h->obs_dim;
+    job.rewards = rewards + job.begin;
+    job.terminated = terminated + job.begin;
+    job.truncated = truncated + job.begin;
+    job.infos = infos + job.begin;
+  }
+  h->current = std::move(*op);
+  h->pending = static_cast<int>(h->jobs.size());
+  DispatchAll(&h->jobs);
+}
+
+void Requests::FinishHandleOp(Handle* h) {
+  // reply, then serve whatever waited behind this request
+  std::unique_ptr<Op> op = std::move(h->current);
+  const bool is_reset = op->request.has_reset();
+  const Job* failed = nullptr;
+  for (const Job& job : h->jobs) {
+    if (job.code != ErrorCode::kOk && failed == nullptr) failed = &job;
+  }
+  h->episode_over = h->jobs.front().episode_over;
+  if (failed != nullptr) {
+    replier_->SendError(*op, failed->code, failed->message);
+  } else if (is_reset) {
+    h->reset_done = true;
+    h->reset_reply.set_request_id(op->request.request_id());
+    replier_->Send(*op, h->reset_reply);
+  } else {
+    h->step_reply.set_request_id(op->request.request_id());
+    replier_->Send(*op, h->step_reply);
+  }
+  DrainQueue(h->id);
+}
+
+void Requests::DrainQueue(uint64_t id) {
+  for (;;) {
+    Handle* h = table_->Find(id);
+    if (h == nullptr || h->current != nullptr || h->queue.empty()) return;
+    std::unique_ptr<Op> op = std::move(h->queue.front());
+    h->queue.pop_front();
+    host_->ProcessOp(std::move(op));
+  }
+}
+
+void Requests::Close(Handle* h, std::unique_ptr<Op>* op) {
+  std::deque<std::unique_ptr<Op>> waiting = Release(h);
+  v1::Reply reply;
+  reply.set_request_id((*op)->request.request_id());
+  reply.mutable_close();
+  replier_->Send(**op, reply);
+  // requests queued behind the Close now find no handle
+  for (auto& next : waiting) host_->ProcessOp(std::move(next));
+}
+
+std::deque<std::unique_ptr<Op>> Requests::Release(Handle* h) {
+  // the envs are freed by their workers; the handle is gone at once
+  for (const Job& job : h->jobs) {
+    worker_load_[job.worker] -= job.count;
+    SendDetachedClose(job.worker, job.shard);
+  }
+  cache_->ForgetHandle(h->id);
+  return table_->Remove(h);
+}
+
+void Requests::SendDetachedClose(int worker, Shard* shard) {
+  auto job = std::make_unique<Job>();
+  job->kind = JobKind::kClose;
+  job->worker = worker;
+  job->shard = shard;
+  Job* raw = job.get();
+  detached_jobs_.emplace(raw, std::move(job));
+  host_->Dispatch(raw);
+}
+
+void Requests::OnJobDone(Job* job) {
+  switch (job->kind) {
+    case JobKind::kClose:
+      if (job->code != ErrorCode::kOk) log_("closing a shard failed: " + job->message);
+      detached_jobs_.erase(job);
+      return;
+    case JobKind::kMake: {
+      Op* op = static_cast<Op*>(job->owner);
+      if (--op->pending == 0) FinishMake(op);
+      return;
+    }
+    case JobKind::kReset:
+    case JobKind::kStep: {
+      Handle* h = static_cast<Handle*>(job->owner);
+      if (--h->pending == 0) FinishHandleOp(h);
+      return;
+    }
+  }
+}
+
+void Requests::Clear() {
+  pending_makes_.clear();
+  detached_jobs_.clear();
+}
+
+}  // namespace server_internal
+}  // namespace demogym

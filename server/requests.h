@@ -1,0 +1,111 @@
+// The request handlers (docs/design.md §2): Ping and ListEnvs answer at
+// once; Make, Reset and Step check the request, hand one job per shard to
+// the workers (Begin*) and reply once every job is back (Finish*); Close
+// frees a handle's shards without waiting for them. Front end thread only.
+#ifndef DEMOGYM_SERVER_REQUESTS_H_
+#define DEMOGYM_SERVER_REQUESTS_H_
+
+#include <cstdint>
+#include <deque>
+#include <memory>
+#include <unordered_map>
+#include <vector>
+
+#include "envs/common/registry.h"
+#include "proto/demogym.pb.h"
+#include "server/handle_table.h"
+#include "server/log.h"
+#include "server/op.h"
+#include "server/replies.h"
+#include "server/reply_cache.h"
+#include "server/server.h"
+#include "server/worker.h"
+#include "teachers/common/teacher.h"
+
+namespace demogym {
+namespace server_internal {
+
+class Requests {
+ public:
+  // What the handlers need from the front end.
+  class Host {
+   public:
+    virtual ~Host() = default;
+    // Runs `job` on its worker; the job comes back through OnJobDone.
+    virtual void Dispatch(Job* job) = 0;
+    // Routes `op` as if it had just arrived (the requests that waited on a
+    // handle).
+    virtual void ProcessOp(std::unique_ptr<Op> op) = 0;
+  };
+
+  // Every pointer and reference must outlive the handlers.
+  Requests(const ServerConfig& config, const EnvRegistry& registry, const TeacherRegistry& teachers,
+           HandleTable* table, ReplyCache* cache, Replier* replier, Host* host, Logger log)
+      : config_(config),
+        registry_(registry),
+        teachers_(teachers),
+        table_(table),
+        cache_(cache),
+        replier_(replier),
+        host_(host),
+        log_(log) {}
+
+  // Shards go to `threads` workers (0 .. threads - 1), the least loaded first.
+  void SetThreads(int threads) { worker_load_.assign(threads, 0); }
+  int threads() const { return static_cast<int>(worker_load_.size()); }
+
+  // Each of these throws Error (with the code to answer) for a bad request,
+  // before anything has changed.
+  void Ping(const Op& op);
+  void ListEnvs(const Op& op);
+  // Takes *op (unless it throws) until its shards are made.
+  void BeginMake(std::unique_ptr<Op>* op);
+  // Take *op until the shards are done; `h` must be idle.
+  void BeginReset(Handle* h, std::unique_ptr<Op>* op);
+  void BeginStep(Handle* h, std::unique_ptr<Op>* op);
+  // Replies, then routes the requests that waited on `h` (they find no handle).
+  void Close(Handle* h, std::unique_ptr<Op>* op);
+  // A job is back from its worker: finishes its request once all are.
+  void OnJobDone(Job* job);
+  // Takes `h` out of the table, has its shards freed by their workers and
+  // returns the requests that waited on it.
+  std::deque<std::unique_ptr<Op>> Release(Handle* h);
+  // Stop: frees the Makes and Closes in flight.
+  void Clear();
+
+ private:
+  void FinishMake(Op* op);
+  void FinishHandleOp(Handle* h);
+  void DrainQueue(uint64_t id);
+  void SendDetachedClose(int worker, Shard* shard);
+  void SpecToWire(const EnvSpec& spec, v1::EnvSpec* out) const;
+  // remote shards first so that they run while this thread runs its own
+  template <typename Jobs>
+  void DispatchAll(Jobs* jobs) {
+    for (auto& job : *jobs) {
+      if (JobPtr(job)->worker != 0) host_->Dispatch(JobPtr(job));
+    }
+    for (auto& job : *jobs) {
+      if (JobPtr(job)->worker == 0) host_->Dispatch(JobPtr(job));
+    }
+  }
+  static Job* JobPtr(Job& job) { return &job; }
+  static Job* JobPtr(const std::unique_ptr<Job>& job) { return job.get(); }
+
+  const ServerConfig& config_;
+  const EnvRegistry& registry_;
+  const TeacherRegistry& teachers_;
+  HandleTable* table_;
+  ReplyCache* cache_;
+  Replier* replier_;
+  Host* host_;
+  const Logger log_;
+  std::vector<int64_t> worker_load_;  // envs per worker
+  std::unordered_map<Op*, std::unique_ptr<Op>> pending_makes_;
+  std::unordered_map<Job*, std::unique_ptr<Job>> detached_jobs_;
+};
+
+}  // namespace server_internal
+}  // namespace demogym
+
+#endif  // DEMOGYM_SERVER_REQUESTS_H_
