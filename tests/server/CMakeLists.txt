@@ -1,10 +1,17 @@
+# The server's tests, one file per piece of server/ (server_test.cc: the
+# front end's lifecycle, loop and decoding) plus wire, batch and main.
 add_executable(server_test
+  server_fixture.cc
   server_test.cc
+  requests_test.cc
+  handle_table_test.cc
+  reply_cache_test.cc
+  curve_auth_test.cc
   wire_test.cc
   batch_test.cc
   main_test.cc)
 demogym_target_defaults(server_test)
-target_link_libraries(server_test PRIVATE demogym_server GTest::gtest_main)
+target_link_libraries(server_test PRIVATE demogym_server cppzmq GTest::gtest_main)
 # main_test runs the built server binary as a real process
 add_dependencies(server_test demogym-server)
 target_compile_definitions(server_test PRIVATE
