@@ -10,7 +10,6 @@
 #include <cmath>
 #include <condition_variable>
 #include <cstdint>
-#include <deque>
 #include <exception>
 #include <iterator>
 #include <mutex>
@@ -52,10 +51,8 @@ using server_internal::Replier;
 using server_internal::ReplyCache;
 using server_internal::ReplySink;
 using server_internal::Requests;
-using server_internal::RunJob;
 using server_internal::SocketReplySink;
-using server_internal::WorkerState;
-using server_internal::WorkerThread;
+using server_internal::Workers;
 
 // Requests waiting behind a busy handle (a client pipelining on one handle).
 constexpr size_t kMaxQueuedPerHandle = 64;
@@ -114,7 +111,7 @@ class Server::Impl : private Requests::Host {
   void OnMessage(std::vector<zmq::message_t>* frames);
   void ProcessOp(std::unique_ptr<Op> op) override;
   void RouteHandleOp(std::unique_ptr<Op>* op);
-  void Dispatch(Job* job) override;
+  void Dispatch(Job* job) override { workers_.Dispatch(job); }
   void DrainCompleted();
   void SubmitBatch(std::unique_ptr<Op> op);
   void OnBatchDone(std::unique_ptr<BatchJob> job);
@@ -137,12 +134,8 @@ class Server::Impl : private Requests::Host {
   zmq::context_t context_;
   std::unique_ptr<zmq::socket_t> router_;
   std::unique_ptr<CurveAuth> curve_;  // with CURVE only
-  // worker k >= 1 runs on its own thread behind worker_sockets_[k]; worker 0
-  // is the front end thread itself (no hop for the envs placed there)
-  std::vector<std::unique_ptr<zmq::socket_t>> worker_sockets_;
-  std::vector<std::unique_ptr<WorkerThread>> worker_threads_;
-  WorkerState inline_state_;
-  std::deque<Job*> completed_;  // jobs run inline, not yet finished
+  // worker 0 is the front end thread itself (no hop for the envs placed there)
+  Workers workers_;
   // Demonstrate/Evaluate run on the batch thread (none in direct mode: there
   // they run at once); finished jobs come back on batch_socket_
   BatchContext batch_;
@@ -233,21 +226,9 @@ void Server::Impl::Start() {
 }
 
 void Server::Impl::StartThreads() {
-  // workers 1.. get a thread and an inproc PAIR each
+  // the workers, the batch thread, then the front end
   requests_.SetThreads(threads_);
-  worker_sockets_.resize(threads_);
-  for (int k = 1; k < threads_; ++k) {
-    const std::string endpoint = "inproc://demogym-worker-" +
-                                 std::to_string(reinterpret_cast<uintptr_t>(this)) + "-" +
-                                 std::to_string(k);
-    auto socket = std::make_unique<zmq::socket_t>(context_, zmq::socket_type::pair);
-    socket->set(zmq::sockopt::linger, 0);
-    socket->set(zmq::sockopt::sndhwm, 0);
-    socket->set(zmq::sockopt::rcvhwm, 0);
-    socket->bind(endpoint);
-    worker_sockets_[k] = std::move(socket);
-    worker_threads_.push_back(std::make_unique<WorkerThread>(&context_, endpoint));
-  }
+  workers_.Start(&context_, threads_);
   const std::string batch_endpoint =
       "inproc://demogym-batch-" + std::to_string(reinterpret_cast<uintptr_t>(this));
   batch_socket_ = std::make_unique<zmq::socket_t>(context_, zmq::socket_type::pair);
@@ -271,7 +252,7 @@ void Server::Impl::StartDirect() {
   }
   threads_ = 1;  // worker 0 only: this thread
   requests_.SetThreads(1);
-  worker_sockets_.resize(1);
+  workers_.Start(&context_, 1);
   batch_.envs = &registry_;
   batch_.teachers = &teachers_;
   batch_.threads = 1;
@@ -304,13 +285,11 @@ void Server::Impl::Stop() {
   if (front_end_.joinable()) front_end_.join();
   if (curve_ != nullptr) curve_->Join();
   batch_runner_.reset();  // cancels a running job and joins
-  worker_threads_.clear();
+  workers_.Stop();
   table_.Clear();
   requests_.Clear();
-  completed_.clear();
-  inline_state_.shards.clear();
   router_.reset();
-  worker_sockets_.clear();
+  workers_.CloseSockets();
   batch_socket_.reset();
   context_.close();
   stopped_cv_.notify_all();
@@ -328,7 +307,7 @@ void Server::Impl::FrontEndLoop() {
   std::vector<zmq::pollitem_t> items;
   items.push_back({router_->handle(), 0, ZMQ_POLLIN, 0});
   for (int k = 1; k < threads_; ++k) {
-    items.push_back({worker_sockets_[k]->handle(), 0, ZMQ_POLLIN, 0});
+    items.push_back({workers_.socket(k).handle(), 0, ZMQ_POLLIN, 0});
   }
   const size_t batch_item = items.size();
   items.push_back({batch_socket_->handle(), 0, ZMQ_POLLIN, 0});
@@ -348,10 +327,7 @@ void Server::Impl::FrontEndLoop() {
       zmq::poll(items, std::max(wait, std::chrono::milliseconds(0)));
       for (int k = 1; k < threads_; ++k) {
         if ((items[k].revents & ZMQ_POLLIN) == 0) continue;
-        Job* job = nullptr;
-        while (worker_sockets_[k]->recv(zmq::mutable_buffer(&job, sizeof(job)),
-                                        zmq::recv_flags::dontwait)) {
-          job->handoff.load(std::memory_order_acquire);
+        while (Job* job = workers_.Receive(k)) {
           requests_.OnJobDone(job);
           DrainCompleted();
         }
@@ -393,7 +369,7 @@ void Server::Impl::FrontEndLoop() {
     }
   }
   router_.reset();
-  worker_sockets_.clear();
+  workers_.CloseSockets();
   batch_socket_.reset();
   if (curve_ != nullptr) curve_->CloseMonitor();
   std::lock_guard<std::mutex> lock(mutex_);
@@ -528,23 +504,9 @@ void Server::Impl::RouteHandleOp(std::unique_ptr<Op>* op) {
   }
 }
 
-void Server::Impl::Dispatch(Job* job) {
-  // worker 0 runs on this thread; its results are finished in DrainCompleted
-  if (job->worker == 0) {
-    RunJob(job, &inline_state_);
-    completed_.push_back(job);
-    return;
-  }
-  job->handoff.store(1, std::memory_order_release);
-  worker_sockets_[job->worker]->send(zmq::const_buffer(&job, sizeof(job)), zmq::send_flags::none);
-}
-
 void Server::Impl::DrainCompleted() {
-  while (!completed_.empty()) {
-    Job* job = completed_.front();
-    completed_.pop_front();
-    requests_.OnJobDone(job);
-  }
+  // the jobs worker 0 ran inline, finished in order
+  while (Job* job = workers_.TakeCompleted()) requests_.OnJobDone(job);
 }
 
 void Server::Impl::SubmitBatch(std::unique_ptr<Op> op) {

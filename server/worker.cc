@@ -191,5 +191,55 @@ void WorkerThread::Run(zmq::context_t* context, const std::string& endpoint) {
   }
 }
 
+void Workers::Start(zmq::context_t* context, int threads) {
+  // workers 1.. get a thread and an inproc PAIR each
+  sockets_.resize(threads);
+  for (int k = 1; k < threads; ++k) {
+    const std::string endpoint = "inproc://demogym-worker-" +
+                                 std::to_string(reinterpret_cast<uintptr_t>(this)) + "-" +
+                                 std::to_string(k);
+    auto socket = std::make_unique<zmq::socket_t>(*context, zmq::socket_type::pair);
+    socket->set(zmq::sockopt::linger, 0);
+    socket->set(zmq::sockopt::sndhwm, 0);
+    socket->set(zmq::sockopt::rcvhwm, 0);
+    socket->bind(endpoint);
+    sockets_[k] = std::move(socket);
+    threads_.push_back(std::make_unique<WorkerThread>(context, endpoint));
+  }
+}
+
+void Workers::Dispatch(Job* job) {
+  // worker 0 runs on this thread; its results are taken by TakeCompleted
+  if (job->worker == 0) {
+    RunJob(job, &inline_state_);
+    completed_.push_back(job);
+    return;
+  }
+  job->handoff.store(1, std::memory_order_release);
+  sockets_[job->worker]->send(zmq::const_buffer(&job, sizeof(job)), zmq::send_flags::none);
+}
+
+Job* Workers::Receive(int k) {
+  Job* job = nullptr;
+  if (!sockets_[k]->recv(zmq::mutable_buffer(&job, sizeof(job)), zmq::recv_flags::dontwait)) {
+    return nullptr;
+  }
+  job->handoff.load(std::memory_order_acquire);
+  return job;
+}
+
+Job* Workers::TakeCompleted() {
+  if (completed_.empty()) return nullptr;
+  Job* job = completed_.front();
+  completed_.pop_front();
+  return job;
+}
+
+void Workers::Stop() {
+  threads_.clear();
+  completed_.clear();
+  inline_state_.shards.clear();
+}
+
 }  // namespace server_internal
 }  // namespace demogym

@@ -10,6 +10,7 @@
 
 #include <atomic>
 #include <cstdint>
+#include <deque>
 #include <memory>
 #include <string>
 #include <thread>
@@ -17,10 +18,10 @@
 #include <vector>
 #include <zmq.hpp>
 
-#include "envs/common/env.h"
 #include "core/random.h"
-#include "envs/common/registry.h"
 #include "core/status.h"
+#include "envs/common/env.h"
+#include "envs/common/registry.h"
 #include "proto/demogym.pb.h"
 #include "teachers/common/teacher.h"
 
@@ -105,6 +106,40 @@ class WorkerThread {
   void Run(zmq::context_t* context, const std::string& endpoint);
 
   std::thread thread_;
+};
+
+// The workers of one front end. Worker 0 is the front end thread itself:
+// its jobs run at once inside Dispatch and come back from TakeCompleted.
+// Workers 1.. are WorkerThreads behind inproc PAIR sockets the front end
+// polls. Front end thread only.
+class Workers {
+ public:
+  Workers() = default;
+  ~Workers() { Stop(); }  // the context must have been shut down
+  Workers(const Workers&) = delete;
+  Workers& operator=(const Workers&) = delete;
+
+  // Starts `threads` workers (threads - 1 threads) in `context`.
+  void Start(zmq::context_t* context, int threads);
+  int size() const { return static_cast<int>(sockets_.size()); }
+  // The PAIR socket of worker k >= 1, to poll.
+  zmq::socket_t& socket(int k) { return *sockets_[k]; }
+  // Runs a job of worker 0 now, or hands the job to its worker's thread.
+  void Dispatch(Job* job);
+  // A job worker k >= 1 has finished, without blocking; nullptr if none.
+  Job* Receive(int k);
+  // The oldest job worker 0 has run and nobody has taken yet; nullptr if none.
+  Job* TakeCompleted();
+  void CloseSockets() { sockets_.clear(); }
+  // Joins the threads (they end once the context is shut down) and frees
+  // worker 0's shards and what is left.
+  void Stop();
+
+ private:
+  std::vector<std::unique_ptr<zmq::socket_t>> sockets_;  // [0] unused
+  std::vector<std::unique_ptr<WorkerThread>> threads_;
+  WorkerState inline_state_;
+  std::deque<Job*> completed_;
 };
 
 }  // namespace server_internal
