@@ -1,11 +1,12 @@
 # The ground floor (docs/design.md §1): status and errors, options, seeded
-# random streams, spaces, atomic files, trajectories, angles. Depends on
-# Eigen alone.
+# random streams, spaces, atomic files, trajectories, angles, statistics.
+# Depends on Eigen alone.
 add_library(demogym_core STATIC
   status.cc
   options.cc
   spaces.cc
   random.cc
-  files.cc)
+  files.cc
+  statistics.cc)
 demogym_target_defaults(demogym_core)
 target_link_libraries(demogym_core PUBLIC Eigen3::Eigen)
