@@ -16,6 +16,7 @@ enum class Stream : uint64_t {
   kEpisodeSeeds = 4,  // the env's own stream of episode seeds
   kTeacher = 5,
   kTask = 6,  // task draws (targets, references)
+  kMixing = 7,  // DAgger's teacher-or-pupil draws (teachers/common/mixing.h)
 };
 
 uint64_t SplitMix64(uint64_t* state);

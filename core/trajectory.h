@@ -18,6 +18,10 @@ struct Trajectory {
   std::vector<uint8_t> terminations;   // T
   std::vector<uint8_t> truncations;    // T
   Eigen::MatrixXd states;              // (T+1) x state_dim, true states
+  // With a pupil in the loop (teachers/common/mixing.h), T entries: 1 = the
+  // teacher's action was executed at step t, 0 = the pupil's. Empty when no
+  // pupil took part (plain demonstrations and evaluations).
+  std::vector<uint8_t> acted_by;
   bool success = false;
   int steps() const { return static_cast<int>(rewards.size()); }
 };

@@ -3,6 +3,7 @@ add_library(demogym_teachers STATIC
   common/teacher.cc
   common/rollout.cc
   common/evaluation.cc
+  common/mixing.cc
   bangbang_pd.cc
   energy_lqr.cc
   furuta_energy_lqr.cc

@@ -1,10 +1,9 @@
 #include "teachers/common/evaluation.h"
 
 #include <algorithm>
-#include <exception>
-#include <thread>
 
 #include "core/status.h"
+#include "teachers/common/mixing.h"
 
 namespace demogym {
 
@@ -42,34 +41,8 @@ std::vector<Trajectory> RunEpisodes(const EnvMaker& make_env,
                                     const ControllerMaker& make_controller,
                                     const std::vector<EpisodeStart>& starts, int threads,
                                     const std::atomic<bool>* cancel) {
-  const int n = static_cast<int>(starts.size());
-  std::vector<Trajectory> out(n);
-  // episodes are independent: hand them out to the threads in order
-  std::atomic<int> next{0};
-  std::atomic<bool> failed{false};
-  std::exception_ptr failure;
-  auto work = [&] {
-    try {
-      std::unique_ptr<Env> env = make_env();
-      std::unique_ptr<Controller> controller = make_controller(*env);
-      for (int k = next++; k < n && !failed; k = next++) {
-        if (cancel != nullptr && cancel->load()) {
-          throw FailedPrecondition("the job was cancelled (server shutting down)");
-        }
-        const EpisodeStart& s = starts[k];
-        out[k] = RunEpisode(env.get(), controller.get(), s.seed, s.has_state ? &s.state : nullptr);
-      }
-    } catch (...) {
-      if (!failed.exchange(true)) failure = std::current_exception();
-    }
-  };
-  const int workers = std::max(1, std::min(threads, n));
-  std::vector<std::thread> pool;
-  for (int i = 1; i < workers; ++i) pool.emplace_back(work);
-  work();
-  for (std::thread& t : pool) t.join();
-  if (failure) std::rethrow_exception(failure);
-  return out;
+  // the controller alone: a mixture without a pupil
+  return RunMixedEpisodes(make_env, make_controller, nullptr, 1.0, starts, threads, cancel);
 }
 
 EvaluationResult RunExecutionProtocol(const EnvMaker& make_env,

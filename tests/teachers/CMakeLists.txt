@@ -1,6 +1,7 @@
 add_executable(teachers_test
   common/lqr_test.cc
   common/evaluation_test.cc
+  common/mixing_test.cc
   bangbang_pd_test.cc
   energy_lqr_test.cc
   furuta_energy_lqr_test.cc
