@@ -91,6 +91,18 @@ void WriteFlags(hid_t group, const char* name, const std::vector<uint8_t>& flags
   }
 }
 
+// 0/1 per step as unsigned 8-bit integers (numpy uint8 under h5py)
+void WriteBytes(hid_t group, const char* name, const std::vector<uint8_t>& values, hid_t dcpl) {
+  hsize_t dims[1] = {values.size()};
+  H5Handle space(H5Screate_simple(1, dims, nullptr), H5Sclose, std::string("describe ") + name);
+  H5Handle set(H5Dcreate2(group, name, H5T_STD_U8LE, space.get(), H5P_DEFAULT, dcpl, H5P_DEFAULT),
+               H5Dclose, std::string("create ") + name);
+  if (!values.empty()) {
+    Check(H5Dwrite(set.get(), H5T_NATIVE_UINT8, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()),
+          std::string("write ") + name);
+  }
+}
+
 void WriteScalarAttribute(hid_t object, const char* name, hid_t type, const void* value) {
   H5Handle space(H5Screate(H5S_SCALAR), H5Sclose, "describe an attribute");
   H5Handle attr(H5Acreate2(object, name, type, space.get(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose,
@@ -123,6 +135,7 @@ Eigen::MatrixXd ReadMatrix(hid_t group, const std::string& name, int cols_if_vec
   return m;
 }
 
+// a 1-D array of bools or small integers, as 0/1 bytes
 std::vector<uint8_t> ReadFlags(hid_t group, const std::string& name) {
   H5Handle set(H5Dopen2(group, name.c_str(), H5P_DEFAULT), H5Dclose, "open " + name);
   H5Handle space(H5Dget_space(set.get()), H5Sclose, "read the shape of " + name);
@@ -181,6 +194,7 @@ void WriteHdf5(const fs::path& file, const Dataset& d) {
     H5Handle infos(H5Gcreate2(g.get(), "infos", H5P_DEFAULT, gcpl.get(), H5P_DEFAULT), H5Gclose,
                    "create group infos");
     WriteMatrix(infos.get(), "teacher_action", t.controller_actions, false, dcpl.get());
+    if (!t.acted_by.empty()) WriteBytes(infos.get(), "acted_by", t.acted_by, dcpl.get());
     const int64_t id = static_cast<int64_t>(i), steps = t.steps();
     WriteScalarAttribute(g.get(), "id", H5T_NATIVE_INT64, &id);
     WriteScalarAttribute(g.get(), "total_steps", H5T_NATIVE_INT64, &steps);
@@ -331,6 +345,9 @@ Dataset ReadDataset(const std::string& dir) {
       if (H5Lexists(infos.get(), "teacher_action", H5P_DEFAULT) > 0) {
         t.controller_actions = ReadMatrix(infos.get(), "teacher_action", act_dim);
       }
+      if (H5Lexists(infos.get(), "acted_by", H5P_DEFAULT) > 0) {
+        t.acted_by = ReadFlags(infos.get(), "acted_by");
+      }
     }
     if (H5Aexists(g.get(), "seed") > 0) {
       H5Handle a(H5Aopen(g.get(), "seed", H5P_DEFAULT), H5Aclose, "open attribute seed");
@@ -351,6 +368,11 @@ Dataset ReadDataset(const std::string& dir) {
           std::to_string(t.observations.cols()) + " and actions " +
           std::to_string(t.actions.rows()) + "x" + std::to_string(t.actions.cols()) +
           "; expected (T+1) x obs_dim and T x act_dim");
+    }
+    if (!t.acted_by.empty() && static_cast<int64_t>(t.acted_by.size()) != t.actions.rows()) {
+      throw InvalidArgument(dir + ": " + name + " has " + std::to_string(t.acted_by.size()) +
+                            " infos/acted_by entries for " + std::to_string(t.actions.rows()) +
+                            " steps; expected one per step");
     }
     d.episodes.push_back(std::move(t));
   }

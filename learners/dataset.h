@@ -1,7 +1,10 @@
 // Demonstration datasets in Minari's on-disk layout (SPEC §6):
 //   DIR/data/main_data.hdf5  groups episode_{i} with observations (T+1 x n),
 //                            actions (T x m), rewards, terminations,
-//                            truncations (T), infos/teacher_action (T+1 x m);
+//                            truncations (T), infos/teacher_action (T+1 x m),
+//                            with a pupil in the loop (DAgger) also
+//                            infos/acted_by (T, uint8: 1 = teacher acted,
+//                            0 = pupil), absent otherwise;
 //                            attributes id, total_steps, seed (+ ours:
 //                            initial_state, success)
 //   DIR/data/metadata.json   dataset_id, total_episodes, total_steps,

@@ -237,6 +237,7 @@ void TrajectoryToWire(const Trajectory& t, v1::Episode* out) {
   out->mutable_truncations()->Assign(t.truncations.begin(), t.truncations.end());
   out->set_success(t.success);
   AssignRows(t.states, out->mutable_states());
+  out->mutable_acted_by()->Assign(t.acted_by.begin(), t.acted_by.end());
 }
 
 Trajectory TrajectoryFromWire(const v1::Episode& e, int obs_dim, int act_dim, int state_dim) {
@@ -257,6 +258,11 @@ Trajectory TrajectoryFromWire(const v1::Episode& e, int obs_dim, int act_dim, in
   t.truncations.assign(e.truncations().begin(), e.truncations().end());
   t.success = e.success();
   if (e.states_size() > 0) t.states = RowsFromWire(e.states(), steps + 1, state_dim, "states");
+  if (e.acted_by_size() != 0 && e.acted_by_size() != steps) {
+    throw InvalidArgument("episode field 'acted_by' holds " + std::to_string(e.acted_by_size()) +
+                          " values, expected none or " + std::to_string(steps));
+  }
+  t.acted_by.assign(e.acted_by().begin(), e.acted_by().end());
   return t;
 }
 

@@ -5,10 +5,10 @@
 
 #include <google/protobuf/map.h>
 
-#include "envs/common/env.h"
 #include "core/options.h"
 #include "core/status.h"
 #include "core/trajectory.h"
+#include "envs/common/env.h"
 #include "proto/demogym.pb.h"
 
 namespace demogym {
@@ -30,8 +30,9 @@ EnvSpec EnvSpecFromWire(const v1::EnvSpec& spec);
 void InfoToWire(const StepInfo& info, v1::Info* out);
 StepInfo InfoFromWire(const v1::Info& info);
 
-// Recorded episodes (matrices row-major on the wire). FromWire throws
-// InvalidArgument when the array lengths do not fit the dimensions.
+// Recorded episodes (matrices row-major on the wire; acted_by, T or none,
+// as repeated bool). FromWire throws InvalidArgument when the array lengths
+// do not fit the dimensions.
 void TrajectoryToWire(const Trajectory& t, v1::Episode* out);
 Trajectory TrajectoryFromWire(const v1::Episode& e, int obs_dim, int act_dim, int state_dim);
 

@@ -1,11 +1,13 @@
 #include "server/batch.h"
 
 #include <cmath>
+#include <memory>
 #include <utility>
 
 #include "proto/policy_wire.h"
 #include "proto/wire.h"
 #include "teachers/common/evaluation.h"
+#include "teachers/common/mixing.h"
 
 namespace demogym {
 namespace server_internal {
@@ -57,8 +59,11 @@ void RunDemonstrate(const v1::Demonstrate& request, const BatchContext& c,
   Options options = JobOptions(request.options(), "Demonstrate");
   std::unique_ptr<Env> probe = ProbeEnv(c, request.env_id(), options);
   if (request.teacher_id().empty()) {
-    throw InvalidArgument("Demonstrate needs a teacher_id; teachers for " + request.env_id() +
-                          ": " + [&] {
+    throw InvalidArgument(std::string(request.has_pupil()
+                                          ? "Demonstrate with a pupil needs a teacher_id too "
+                                            "(the teacher labels every observation)"
+                                          : "Demonstrate needs a teacher_id") +
+                          "; teachers for " + request.env_id() + ": " + [&] {
                             std::string t;
                             for (const std::string& id : c.teachers->TeachersFor(request.env_id()))
                               t += (t.empty() ? "" : ", ") + id;
@@ -67,6 +72,18 @@ void RunDemonstrate(const v1::Demonstrate& request, const BatchContext& c,
   }
   const Options teacher_options = OptionsFromWire(request.teacher_options());
   c.teachers->Make(request.teacher_id(), *probe, teacher_options);
+  // the pupil (DAgger), checked against the env, and the mixing probability
+  std::shared_ptr<const Policy> pupil;
+  if (request.has_pupil()) {
+    try {
+      pupil = std::make_shared<const Policy>(PolicyFromWire(request.pupil()));
+      PolicyController check(*pupil, probe->spec());
+    } catch (const Error& e) {
+      throw InvalidArgument("Demonstrate.pupil does not fit " + request.env_id() + ": " + e.what());
+    }
+  }
+  const double beta = request.has_beta() ? request.beta() : 1.0;
+  CheckMixing(beta, pupil != nullptr);
   const int n = static_cast<int>(request.episodes());
   if (request.episodes() == 0) {
     throw InvalidArgument("Demonstrate needs episodes >= 1");
@@ -112,8 +129,9 @@ void RunDemonstrate(const v1::Demonstrate& request, const BatchContext& c,
   }
   // the reply must fit in one message
   const EnvSpec& spec = probe->spec();
-  const double values_per_step =
-      spec.observation_space.dim() + 2.0 * spec.action_space.dim() + 1 + spec.state_dim + 0.25;
+  const double values_per_step = spec.observation_space.dim() + 2.0 * spec.action_space.dim() + 1 +
+                                 spec.state_dim + 0.25 +
+                                 (pupil != nullptr ? 0.125 : 0.0);  // acted_by
   const double bytes =
       8.0 * values_per_step * n * std::get<double>(options.at("max_episode_steps"));
   if (bytes > static_cast<double>(c.max_reply_bytes)) {
@@ -145,10 +163,16 @@ void RunDemonstrate(const v1::Demonstrate& request, const BatchContext& c,
   }
 
   // run and record
-  const std::vector<Trajectory> episodes = RunEpisodes(
+  ControllerMaker make_pupil;
+  if (pupil != nullptr) {
+    make_pupil = [&](const Env& env) {
+      return std::make_unique<PolicyController>(*pupil, env.spec());
+    };
+  }
+  const std::vector<Trajectory> episodes = RunMixedEpisodes(
       [&] { return c.envs->Make(request.env_id(), options); },
       [&](const Env& env) { return c.teachers->Make(request.teacher_id(), env, teacher_options); },
-      starts, c.threads, c.cancel);
+      make_pupil, beta, starts, c.threads, c.cancel);
   EnvSpecToWire(c.envs->Make(request.env_id(), options)->spec(), out->mutable_spec());
   for (const std::string& t : c.teachers->TeachersFor(request.env_id())) {
     out->mutable_spec()->add_teachers(t);

@@ -155,8 +155,9 @@ Demonstrations CollectDemonstrations(Client* client, const DemonstrationJob& job
   const EnvSpec& spec = FindSpec(list, job.env_id);
 
   // episodes per request: within --max-episodes and the message size
-  const double values_per_step =
-      spec.observation_space.dim() + 2.0 * spec.action_space.dim() + 1 + spec.state_dim + 0.25;
+  const double values_per_step = spec.observation_space.dim() + 2.0 * spec.action_space.dim() + 1 +
+                                 spec.state_dim + 0.25 +
+                                 (job.pupil != nullptr ? 0.125 : 0.0);  // acted_by
   const double episode_bytes = 8.0 * values_per_step * std::ceil(job.duration_s / spec.dt);
   int chunk = job.episodes_per_request;
   if (chunk <= 0) {
@@ -187,6 +188,9 @@ Demonstrations CollectDemonstrations(Client* client, const DemonstrationJob& job
     }
     d->set_duration_s(job.duration_s);
     d->set_first_episode(static_cast<uint32_t>(first));
+    // the pupil and beta only when set: plain jobs stay today's requests
+    if (job.pupil != nullptr) PolicyToWire(*job.pupil, d->mutable_pupil());
+    if (job.pupil != nullptr || job.beta != 1.0) d->set_beta(job.beta);
     return request;
   };
 

@@ -11,9 +11,9 @@
 #include <vector>
 
 #include "clients/cpp/client.h"
-#include "envs/common/env.h"
 #include "core/options.h"
 #include "core/trajectory.h"
+#include "envs/common/env.h"
 #include "learners/policy_file.h"
 #include "proto/demogym.pb.h"
 
@@ -29,6 +29,12 @@ struct DemonstrationJob {
   std::string init = "fixed";                   // fixed | random | explicit
   std::vector<Eigen::VectorXd> initial_states;  // explicit: one, or one per episode
   double duration_s = 50.0;
+  // DAgger: a pupil in the loop (teachers/common/mixing.h). At every step the
+  // teacher's action is executed with probability beta, else the pupil's;
+  // teacher_actions stay the teacher's labels and each episode's acted_by
+  // says who acted. No pupil: beta must be 1 (plain demonstrations).
+  std::shared_ptr<const Policy> pupil;
+  double beta = 1.0;
   int episodes_per_request = 0;  // 0: chosen from the server's limits
   bool progress = true;          // a line per request on stderr
   // Resumable jobs: with a directory, every answered request's episodes are

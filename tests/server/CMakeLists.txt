@@ -10,3 +10,11 @@ add_dependencies(server_test demogym-server)
 target_compile_definitions(server_test PRIVATE
   DEMOGYM_SERVER_PATH="$<TARGET_FILE:demogym-server>")
 gtest_discover_tests(server_test)
+
+# Demonstrate with a pupil in the loop (DAgger): batch functions, datasets and
+# the C++ client against a real server on tcp://127.0.0.1:*.
+add_executable(demonstrate_pupil_test demonstrate_pupil_test.cc)
+demogym_target_defaults(demonstrate_pupil_test)
+target_link_libraries(demonstrate_pupil_test PRIVATE
+  demogym_client demogym_server demogym_learners GTest::gtest_main)
+gtest_discover_tests(demonstrate_pupil_test)
