@@ -33,7 +33,10 @@ class Episode:
     teacher_actions (T+1, act_dim) the clean teacher output at every
     observation, rewards/terminations/truncations (T,). `states` (T+1,
     state_dim) are the true states; only a collected (not a loaded) dataset
-    has them."""
+    has them. `acted_by` (T,) uint8, only when a pupil was in the loop
+    (collect(policy=...), infos/acted_by on disk): 1 = the teacher's action
+    was executed at that step, 0 = the pupil's; teacher_actions stay the
+    teacher's labels either way."""
     observations: np.ndarray
     actions: np.ndarray
     rewards: np.ndarray
@@ -45,6 +48,7 @@ class Episode:
     success: Optional[bool] = None
     states: Optional[np.ndarray] = None
     id: int = 0
+    acted_by: Optional[np.ndarray] = None
 
     @property
     def steps(self) -> int:
@@ -63,7 +67,8 @@ def episode_from_wire(e: Any, obs_dim: int, act_dim: int, state_dim: int, index:
         teacher_actions=np.array(e.teacher_actions, dtype=np.float64).reshape(t + 1, act_dim),
         seed=int(e.seed), initial_state=np.array(e.initial_state, dtype=np.float64),
         success=bool(e.success),
-        states=states.reshape(t + 1, state_dim) if states.size else None, id=index)
+        states=states.reshape(t + 1, state_dim) if states.size else None, id=index,
+        acted_by=np.array(e.acted_by, dtype=np.uint8) if len(e.acted_by) else None)
 
 
 @dataclasses.dataclass
@@ -160,7 +165,8 @@ def collect(env_id: str, teacher: str, episodes: int, out: Optional[PathLike] = 
             timeout_s: float = DEFAULT_TIMEOUT_S,
             teacher_options: Optional[Mapping[str, Any]] = None,
             initial_states: Optional[Any] = None, dataset_id: Optional[str] = None,
-            episodes_per_request: int = 0, progress: bool = True, **options: Any) -> Dataset:
+            episodes_per_request: int = 0, progress: bool = True, policy: Optional[Any] = None,
+            beta: float = 1.0, **options: Any) -> Dataset:
     """Runs `teacher` server-side for `episodes` demonstrations (the
     Demonstrate call, split into requests within the server's limits, progress
     on stderr) and returns them as a Dataset; with `out`, also writes it there
@@ -168,7 +174,14 @@ def collect(env_id: str, teacher: str, episodes: int, out: Optional[PathLike] = 
 
     Episode k is seeded seed + k. init: 'fixed' (the task's nominal start),
     'random' (its start distribution) or 'explicit' (`initial_states`: one
-    state, or one per episode)."""
+    state, or one per episode).
+
+    DAgger (Ross, Gordon & Bagnell 2011): with `policy` (an MlpPolicy, sent to
+    the server as the pupil) the executed action at every step is the
+    teacher's with probability `beta`, else the pupil's (a draw from the
+    episode seed's own stream); the teacher labels every observation
+    (teacher_actions) and each episode's `acted_by` says who acted. Without a
+    policy beta must be 1."""
     if isinstance(episodes, bool) or not isinstance(episodes, (int, np.integer)) or \
             not 1 <= episodes <= 100000:
         raise ValueError(f"episodes must be an int in 1..100000, got {episodes!r}")
@@ -187,6 +200,8 @@ def collect(env_id: str, teacher: str, episodes: int, out: Optional[PathLike] = 
         raise ValueError("initial_states are only read with init='explicit'")
     env_options = _env_options(sensor_noise_deg, actuator_noise_power, actuator_noise_hold_s,
                                options)
+    pupil = _pupil_to_wire(policy)
+    beta = float(beta)
 
     with Client(endpoint, timeout_s) as client:
         specs, limits = client.list_envs()
@@ -194,7 +209,8 @@ def collect(env_id: str, teacher: str, episodes: int, out: Optional[PathLike] = 
             raise NotFoundError(f"unknown env id '{env_id}'; known envs: {', '.join(specs)}")
         spec0 = specs[env_id]
         # episodes per request: within --max-episodes and the message size
-        values_per_step = spec0.obs_dim + 2.0 * spec0.act_dim + 1 + spec0.state_dim + 0.25
+        values_per_step = spec0.obs_dim + 2.0 * spec0.act_dim + 1 + spec0.state_dim + 0.25 + \
+            (0.125 if pupil is not None else 0.0)  # acted_by
         episode_bytes = 8.0 * values_per_step * math.ceil(duration_s / spec0.dt)
         chunk = int(episodes_per_request)
         if chunk <= 0:
@@ -212,6 +228,10 @@ def collect(env_id: str, teacher: str, episodes: int, out: Optional[PathLike] = 
                                first_episode=first)
             options_to_wire(env_options, d.options)
             options_to_wire(teacher_options, d.teacher_options)
+            if pupil is not None:
+                d.pupil.CopyFrom(pupil)
+            if pupil is not None or beta != 1.0:
+                d.beta = beta
             if states is not None:
                 rows = states if states.shape[0] == 1 else states[first:first + n]
                 d.initial_states.extend(pb.State(values=r.tolist()) for r in rows)
@@ -232,6 +252,9 @@ def collect(env_id: str, teacher: str, episodes: int, out: Optional[PathLike] = 
         "init": init, "duration_s": float(duration_s), "dt": spec.dt,
         "observation_names": spec.observation_names, "action_names": spec.action_names,
         "state_names": spec.state_names}
+    if policy is not None:
+        provenance["beta"] = beta
+        provenance["pupil"] = policy.to_dict()
     dataset = Dataset(dataset_id=dataset_id or _default_dataset_id(env_id, teacher),
                       env_id=env_id, observation_space=spec.observation_space,
                       action_space=spec.action_space, metadata={}, episodes=result)
@@ -239,6 +262,18 @@ def collect(env_id: str, teacher: str, episodes: int, out: Optional[PathLike] = 
     if out is not None:
         write_dataset(out, dataset)
     return dataset
+
+
+def _pupil_to_wire(policy: Optional[Any]) -> Optional[Any]:
+    """The pupil of a DAgger collect as a demogym.v1.Mlp (an MlpPolicy's
+    to_wire()); None without one."""
+    if policy is None:
+        return None
+    if not callable(getattr(policy, "to_wire", None)) or not callable(
+            getattr(policy, "to_dict", None)):
+        raise TypeError(f"policy= takes an MlpPolicy (demogym.MlpPolicy), run server-side as the "
+                        f"pupil; got {type(policy).__name__}")
+    return policy.to_wire()
 
 
 def _metadata(d: Dataset, provenance: Mapping[str, Any]) -> Dict[str, Any]:
@@ -275,6 +310,8 @@ def _write_hdf5(file: pathlib.Path, d: Dataset) -> None:
             infos = g.create_group("infos")
             infos.create_dataset("teacher_action",
                                  data=np.asarray(e.teacher_actions, dtype=np.float64))
+            if e.acted_by is not None:
+                infos.create_dataset("acted_by", data=np.asarray(e.acted_by, dtype=np.uint8))
             g.attrs["id"] = np.int64(i)
             g.attrs["total_steps"] = np.int64(e.steps)
             g.attrs["seed"] = np.int64(e.seed) if e.seed < 2**63 else np.uint64(e.seed)
@@ -377,6 +414,13 @@ def load_dataset(path: PathLike) -> Dataset:
                                      dtype=np.float64).reshape(-1, act_dim)
             else:
                 teacher = np.full((obs.shape[0], act_dim), np.nan)
+            acted_by: Optional[np.ndarray] = None
+            if "infos" in g and "acted_by" in g["infos"]:
+                acted_by = np.asarray(g["infos"]["acted_by"][()], dtype=np.uint8).ravel()
+                if acted_by.shape[0] != acts.shape[0]:
+                    raise InvalidArgumentError(
+                        f"{root}: {name} has {acted_by.shape[0]} infos/acted_by entries for "
+                        f"{acts.shape[0]} steps; expected one per step")
             attrs = g.attrs
             episodes.append(Episode(
                 observations=obs, actions=acts,
@@ -387,7 +431,7 @@ def load_dataset(path: PathLike) -> Dataset:
                 seed=int(attrs["seed"]) if "seed" in attrs else 0,
                 initial_state=np.asarray(attrs.get("initial_state", []), dtype=np.float64),
                 success=bool(attrs["success"]) if "success" in attrs else None,
-                id=int(attrs.get("id", i))))
+                id=int(attrs.get("id", i)), acted_by=acted_by))
     env_id = str(metadata.get("demogym", {}).get("env_id", ""))
     return Dataset(dataset_id=dataset_id, env_id=env_id, observation_space=observation_space,
                    action_space=action_space, metadata=metadata, episodes=episodes)
