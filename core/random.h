@@ -15,7 +15,7 @@ enum class Stream : uint64_t {
   kActuatorNoise = 3,
   kEpisodeSeeds = 4,  // the env's own stream of episode seeds
   kTeacher = 5,
-  kTask = 6,  // task draws (targets, references)
+  kTask = 6,    // task draws (targets, references)
   kMixing = 7,  // DAgger's teacher-or-pupil draws (teachers/common/mixing.h)
 };
 

@@ -10,7 +10,8 @@ Protobuf protocol (SPEC §2).
 
 Without an endpoint, an embedded demogym-server ($DEMOGYM_SERVER, else
 <repo>/build/bin/demogym-server) is started on a free loopback port.
-`demogym.sysid` fits and validates identification models (the C++ CLI).
+`demogym.sysid` fits and validates identification models (the C++ CLI);
+`demogym.statistics` has Wilson intervals and interquartile means.
 """
 from demogym.client import Client, EnvSpec, Limits, list_envs
 from demogym.datasets import Dataset, Episode, collect, load_dataset, write_dataset
@@ -20,7 +21,7 @@ from demogym.errors import (DemogymError, FailedPreconditionError, InternalError
                             ServerUnavailableError)
 from demogym.policies import MlpPolicy, evaluate, evaluate_remote
 from demogym.spaces import HAVE_GYMNASIUM, Box
-from demogym import sysid
+from demogym import statistics, sysid
 
 __version__ = "0.1.0"
 
@@ -29,5 +30,5 @@ __all__ = [
     "HAVE_GYMNASIUM", "InternalError", "InvalidArgumentError", "Limits", "MlpPolicy",
     "NotFoundError", "RemoteEnv", "RemoteVectorEnv", "ResourceExhaustedError",
     "ServerUnavailableError", "collect", "evaluate", "evaluate_remote", "list_envs",
-    "load_dataset", "make", "make_vec", "sysid", "write_dataset",
+    "load_dataset", "make", "make_vec", "statistics", "sysid", "write_dataset",
 ]
