@@ -1,4 +1,4 @@
-# Benchmarks of SPEC §10, reported as ratios against a baseline measured in
+# Benchmarks of docs/design.md §10, reported as ratios against a baseline measured in
 # the same run (`demogym bench`).
 find_package(nlohmann_json 3 REQUIRED)
 

@@ -1,4 +1,4 @@
-// Batch throughput (SPEC §10): env-steps/s of 256 envs in one vector handle
+// Batch throughput (docs/design.md §10): env-steps/s of 256 envs in one vector handle
 // stepped through the server, divided by env-steps/s of the same 256 envs
 // stepped in-process by as many threads as the server has workers, each
 // thread stepping a contiguous share, synchronized per step as a vector env.

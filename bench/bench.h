@@ -1,4 +1,4 @@
-// Benchmarks of SPEC §10. Each entry measures demogym against a baseline
+// Benchmarks of docs/design.md §10. Each entry measures demogym against a baseline
 // taken in the same run and reports the ratio, so the numbers compare across
 // machines. An entry is one function in its own file plus one line in
 // BenchEntries() (bench/bench.cc).

@@ -1,4 +1,4 @@
-// Demonstration speed (SPEC §10): simulated seconds of teacher
+// Demonstration speed (docs/design.md §10): simulated seconds of teacher
 // demonstrations per wall second per core, through the server's Demonstrate
 // call, and the same episodes run in-process on the same threads as the
 // baseline. Target: >= 500 simulated s per wall s per core.

@@ -1,4 +1,4 @@
-// Load (SPEC §11): 32 concurrent clients, each with its own Client (its own
+// Load (docs/design.md §11): 32 concurrent clients, each with its own Client (its own
 // socket) and its own vector env, step as fast as they can for 10 s (2 s
 // with --quick). Reports the errors (expected: none), the p50/p99 Step round
 // trip under load and, as the same-run baseline, the p50 of one client

@@ -1,4 +1,4 @@
-// Step latency (SPEC §10): the median round trip of a single-env Step
+// Step latency (docs/design.md §10): the median round trip of a single-env Step
 // through the server, divided by the median round trip of a raw ZeroMQ
 // DEALER<->ROUTER ping-pong that moves the same number of bytes each way
 // over the same transport (tcp loopback) in the same process.

@@ -1,4 +1,4 @@
-// Training speed (SPEC §10): Levenberg-Marquardt on cartpole-t2-rand10's
+// Training speed (docs/design.md §10): Levenberg-Marquardt on cartpole-t2-rand10's
 // data (10 energy-lqr demonstrations of 50 s from random starts, about
 // 50,000 samples; a 4-5-1 tansig/purelin net, 500 epochs) against
 // scikit-learn's MLPRegressor (lbfgs, the same hidden layer) trained until it

@@ -1,4 +1,4 @@
-// `demogym bench`: the benchmarks of SPEC §10 as ratios against baselines
+// `demogym bench`: the benchmarks of docs/design.md §10 as ratios against baselines
 // measured in the same run.
 #include <iostream>
 #include <thread>

@@ -1,5 +1,5 @@
 // `demogym sysid fit|validate`: identification of a dataset's input/output
-// records (SPEC §7, seeds 000, 002, 003) and validation of a model file.
+// records (docs/design.md §7, seeds 000, 002, 003) and validation of a model file.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>

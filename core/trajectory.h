@@ -1,4 +1,4 @@
-// One recorded episode, as a demonstration records it (SPEC §6).
+// One recorded episode, as a demonstration records it (docs/design.md §6).
 #ifndef DEMOGYM_CORE_TRAJECTORY_H_
 #define DEMOGYM_CORE_TRAJECTORY_H_
 

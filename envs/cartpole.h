@@ -19,7 +19,7 @@
 // Reward:      cos(theta) (SwingUp); cos(theta) - (x / track_limit)^2 (Home).
 // Termination: SwingUp never (infinite track); Home when |x| > 2.4 m.
 // Truncation:  after max_episode_steps (3000 = 30 s SwingUp, 4000 = 40 s Home,
-//              the execution durations of SPEC §8).
+//              the execution durations of docs/design.md §8).
 // Success:     over the final 10 s (success_window_s) of the true state,
 //              SwingUp: |mean(cos theta - 1)| <= 0.01 and |mean thetadot| <= 0.1;
 //              Home: |mean(cos theta - 1)|, |mean thetadot|, |mean x|,
@@ -44,7 +44,7 @@ class CartPoleEnv : public Env {
   const CartPoleParams& params() const { return params_; }
   // [x, xdot, theta, thetadot] = [0, 0, pi, 0]: hanging at rest.
   Eigen::VectorXd FixedInitialState() const override;
-  // theta0 = k * 10 deg, k = 0..35, other states 0 (SPEC §8).
+  // theta0 = k * 10 deg, k = 0..35, other states 0 (docs/design.md §8).
   std::vector<Eigen::VectorXd> ExecutionGrid() const override;
 
  protected:

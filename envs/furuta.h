@@ -61,14 +61,14 @@
 //              0.3 leaves a margin (teachers/furuta_energy_lqr.h has the
 //              table; 0.2 N m gives 7/36). That is 3.9x the seed motor's
 //              77.1 mN m continuous rating, at which the swing-ups tried
-//              never reach the top (SPEC §4.2).
+//              never reach the top (docs/design.md §4.2).
 // Start state: [0, r1, beta0, r2] with beta0 ~ U(-pi, pi) and r ~ N(0,
 //              start_velocity_std^2), start_velocity_std = 0.1 rad/s (issue
 //              6's random starts, "other states small"); `initial_states`
 //              overrides it. Fixed start: hanging at rest [0, 0, pi, 0].
 // Reward:      cos(beta) (informational; success is the task's predicate).
 // Termination: never (the arm turns freely, nothing leaves a valid region).
-// Truncation:  after max_episode_steps = 1000 (20 s, SPEC §8's grid36
+// Truncation:  after max_episode_steps = 1000 (20 s, docs/design.md §8's grid36
 //              duration).
 // Success:     over the final 5 s (success_window_s) of the true state,
 //              mean |wrap(beta)| <= 0.1 rad and |mean betadot| <= 0.2 rad/s;
@@ -92,7 +92,7 @@ class FurutaEnv : public Env {
   double torque_limit() const { return torque_limit_; }
   // [alpha, alphadot, beta, betadot] = [0, 0, pi, 0]: hanging at rest.
   Eigen::VectorXd FixedInitialState() const override;
-  // beta0 = k * 10 deg, k = 0..35, other states 0 (SPEC §8).
+  // beta0 = k * 10 deg, k = 0..35, other states 0 (docs/design.md §8).
   std::vector<Eigen::VectorXd> ExecutionGrid() const override;
 
  protected:

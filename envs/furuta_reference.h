@@ -15,7 +15,7 @@
 // d = 0.1938456 N m.)
 // Lagrangian L = 1/2 (a + b sin^2 beta) alphadot^2 - c cos(beta) alphadot betadot
 //              + 1/2 b betadot^2 - d cos(beta); Euler-Lagrange with the motor
-// torque T and viscous friction b1, b2 (SPEC §4.2; the seed's printed
+// torque T and viscous friction b1, b2 (docs/design.md §4.2; the seed's printed
 // eqs. (26)/(29) have typos, this is re-derived):
 //   (a + b sin^2 b) alphaddot - c cos(b) betaddot + 2 b sin(b) cos(b) alphadot betadot
 //       + c sin(b) betadot^2 = T - b1 alphadot

@@ -24,7 +24,7 @@ EnvSpec MakeSpec() {
       "with one PWM valve input u in [-1, 1] (seed 003)";
   spec.source =
       "seed 003 2.1.2, 3.5 (PMA model with PWM); Tondu-Lopez force, ISO 6358 valves, "
-      "polytropic chambers (SPEC 4.3)";
+      "polytropic chambers (docs/design.md §4.3)";
   spec.dt = 0.1;
   spec.state_dim = 5;
   spec.state_names = {"theta", "theta_dot", "p1", "p2", "theta_ref"};
@@ -38,34 +38,34 @@ EnvSpec MakeSpec() {
   spec.action_space.units = {"1"};
   spec.tasks = {"reach-hold"};
   spec.options = {
-      {"pulley_radius", 0.02, "pulley radius r [m] (SPEC 4.3)"},
-      {"muscle_length", 0.25, "muscle rest length l0 [m] (FESTO MAS-20-like, SPEC 4.3)"},
-      {"muscle_radius", 0.01, "muscle rest radius r0 [m] (MAS-20: 20 mm bore, SPEC 4.3)"},
-      {"braid_angle_deg", 25.0, "braid angle alpha0 at rest [deg] (SPEC 4.3), below 54.7"},
-      {"end_effect", 1.45, "Tondu-Lopez end-effect correction k (SPEC 4.3)"},
-      {"pre_contraction", 0.1, "contraction eps0 of both muscles at theta = 0 (SPEC 4.3)"},
+      {"pulley_radius", 0.02, "pulley radius r [m] (docs/design.md §4.3)"},
+      {"muscle_length", 0.25, "muscle rest length l0 [m] (FESTO MAS-20-like, docs/design.md §4.3)"},
+      {"muscle_radius", 0.01, "muscle rest radius r0 [m] (MAS-20: 20 mm bore, docs/design.md §4.3)"},
+      {"braid_angle_deg", 25.0, "braid angle alpha0 at rest [deg] (docs/design.md §4.3), below 54.7"},
+      {"end_effect", 1.45, "Tondu-Lopez end-effect correction k (docs/design.md §4.3)"},
+      {"pre_contraction", 0.1, "contraction eps0 of both muscles at theta = 0 (docs/design.md §4.3)"},
       {"dead_volume", 1e-5,
        "dead volume V_dead of fittings and tubing per muscle [m^3] (ours: 10 cm^3)"},
       {"arm_inertia", 0.1, "arm inertia J about the joint [kg m^2] (calibrated, see muscle_arm.h)"},
       {"arm_friction", 10.0, "viscous joint friction b [N m s/rad] (calibrated, see muscle_arm.h)"},
-      {"sonic_conductance", 1.0, "valve sonic conductance C [dm^3/(s bar)] (ISO 6358, SPEC 4.3)"},
-      {"critical_ratio", 0.3, "valve critical pressure ratio b (ISO 6358, SPEC 4.3)"},
+      {"sonic_conductance", 1.0, "valve sonic conductance C [dm^3/(s bar)] (ISO 6358, docs/design.md §4.3)"},
+      {"critical_ratio", 0.3, "valve critical pressure ratio b (ISO 6358, docs/design.md §4.3)"},
       {"laminar_ratio", 0.999,
        "pressure ratio above which the valve flow is laminar (linear; ISO 6358-3, Simscape)"},
-      {"supply_pressure_kpa", 600.0, "supply pressure [kPa gauge] (SPEC 4.3)"},
-      {"atmosphere_kpa", 101.3, "atmospheric (exhaust) pressure [kPa absolute] (SPEC 4.3)"},
-      {"polytropic_n", 1.2, "polytropic exponent n of the chamber ODE (SPEC 4.3)"},
-      {"gas_constant", 287.0, "specific gas constant of air R [J/(kg K)] (SPEC 4.3)"},
-      {"temperature", 293.0, "supply and flow temperature T [K] (SPEC 4.3)"},
+      {"supply_pressure_kpa", 600.0, "supply pressure [kPa gauge] (docs/design.md §4.3)"},
+      {"atmosphere_kpa", 101.3, "atmospheric (exhaust) pressure [kPa absolute] (docs/design.md §4.3)"},
+      {"polytropic_n", 1.2, "polytropic exponent n of the chamber ODE (docs/design.md §4.3)"},
+      {"gas_constant", 287.0, "specific gas constant of air R [J/(kg K)] (docs/design.md §4.3)"},
+      {"temperature", 293.0, "supply and flow temperature T [K] (docs/design.md §4.3)"},
       {"initial_pressure_bar", 3.0,
        "pressure of both muscles at the start [bar gauge] (ours: half the supply)"},
       {"pwm_period", 0.1,
        "PWM period [s] (seed 003: = dt); divides dt, a whole multiple of physics_dt"},
-      {"target_range_deg", 50.0, "random targets theta_ref ~ U(-X, X) [deg] (SPEC 8: 50)"},
+      {"target_range_deg", 50.0, "random targets theta_ref ~ U(-X, X) [deg] (docs/design.md §8.1: 50)"},
       {"fixed_target_deg", 30.0, "theta_ref of the fixed start (init mode fixed) [deg]"},
-      {"success_window_s", 2.0, "success is judged over this final window [s] (SPEC 4.3)"},
+      {"success_window_s", 2.0, "success is judged over this final window [s] (docs/design.md §4.3)"},
       {"success_tolerance_deg", 1.0,
-       "success bound on |mean(theta - theta_ref)| and std(theta - theta_ref) [deg] (SPEC 4.3)"},
+       "success bound on |mean(theta - theta_ref)| and std(theta - theta_ref) [deg] (docs/design.md §4.3)"},
   };
   for (OptionSpec& o : CommonOptionSpecs(100, 0.001)) spec.options.push_back(o);
   return spec;
@@ -74,7 +74,7 @@ EnvSpec MakeSpec() {
 }  // namespace
 
 MuscleArmEnv::MuscleArmEnv(const Options& options) : Env(MakeSpec(), options) {
-  // parameters (SPEC §4.3 defaults; ranges keep the model physical)
+  // parameters (docs/design.md §4.3 defaults; ranges keep the model physical)
   const OptionReader& o = this->options();
   MuscleParams& m = params_.pneumatic.muscle;
   ValveParams& v = params_.pneumatic.valve;

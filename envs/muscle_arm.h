@@ -1,4 +1,4 @@
-// Antagonistic pneumatic-muscle arm reaching a target angle (SPEC §4.3,
+// Antagonistic pneumatic-muscle arm reaching a target angle (docs/design.md §4.3,
 // seed 003 sections 2.1.2, 2.2 and 3.5: two muscles in antagonistic
 // connection on on/off solenoid valves, one input u in [-1, 1] through PWM).
 //
@@ -17,7 +17,7 @@
 // are perfectly plastic: theta is held at the stop and the outward velocity
 // is removed.
 // Chambers: volume from the braid geometry plus a dead volume V_dead =
-// 10 cm^3 (fittings, tubing; our choice, SPEC leaves it open), polytropic
+// 10 cm^3 (fittings, tubing; our choice, the seed gives none), polytropic
 // pressure ODE with n = 1.2, R = 287 J/(kg K), T = 293 K:
 //   V(eps) = (pi r0^2 l0 / sin^2 alpha0) (1 - eps) [1 - (1 - eps)^2 cos^2 alpha0] + V_dead,
 //   dp/dt = (n R T / V) (qm_in - qm_out) - n (p / V) dV/dt   (p absolute).
@@ -26,7 +26,7 @@
 // b_c = 0.3 (choked and subsonic branches, plus the ISO 6358-3 laminar
 // branch for pressure ratios above 0.999), supply 600 kPa gauge, exhaust to
 // the atmosphere at 101.3 kPa. Equations and sources: muscle_pneumatics.h.
-// PWM (seed 003 Fig. 10, SPEC §4.3): within each PWM period (pwm_period,
+// PWM (seed 003 Fig. 10, docs/design.md §4.3): within each PWM period (pwm_period,
 // default = dt), for u > 0 muscle 1's inlet and muscle 2's exhaust are open
 // for |u| pwm_period from the period's start, for u < 0 muscle 2's inlet and
 // muscle 1's exhaust; then all valves close (u = 0: all closed). The open
@@ -34,7 +34,7 @@
 // the closing instant. A constant u != 0 therefore drives both pressures to
 // the supply/atmosphere ends at a rate set by |u|: the arm's final angle
 // does not follow u (seed 003 Fig. 13), only its speed does.
-// Arm: J = 0.1 kg m^2 and b_v = 10 N m s/rad, calibrated as SPEC §4.3 asks
+// Arm: J = 0.1 kg m^2 and b_v = 10 N m s/rad, calibrated as docs/design.md §4.3 asks
 // (docs/decisions.md "Muscle arm (issue 7)"): a full-duty step from rest at
 // 3 bar in both muscles reaches 30 deg after 0.43 s, monotonically, no
 // sustained oscillation (measured in tests/envs/muscle_arm_test.cc).
@@ -69,11 +69,11 @@
 //              +target_range_deg) = U(-50 deg, 50 deg). Fixed start: the same
 //              with theta_ref = fixed_target_deg = 30 deg. `initial_states`
 //              overrides it (5 numbers per episode, p in bar gauge).
-// Grid:        36 targets evenly spaced in [-50 deg, 50 deg] (SPEC §8),
+// Grid:        36 targets evenly spaced in [-50 deg, 50 deg] (docs/design.md §8),
 //              each from the start at rest.
 // Reward:      -(theta - theta_ref)^2 [rad^2] (informational).
 // Termination: never (the stops keep theta in range).
-// Truncation:  after max_episode_steps = 100 (10 s, SPEC §8).
+// Truncation:  after max_episode_steps = 100 (10 s, docs/design.md §8).
 // Success:     over the final 2 s (success_window_s) of the true state,
 //              e = theta - theta_ref: |mean e| <= 1 deg and std e <= 1 deg
 //              (success_tolerance_deg; population std).

@@ -1,4 +1,4 @@
-// Muscle and valve physics of MuscleArmReach-v0 (SPEC §4.3, seed 003
+// Muscle and valve physics of MuscleArmReach-v0 (docs/design.md §4.3, seed 003
 // sections 2.1.2 and 3.5), kept apart from the Bullet env so that it can be
 // tested alone, and the analytic reference model of the whole arm.
 //
@@ -32,7 +32,7 @@
 // "downstream" side is at the higher pressure, air flows back.
 //
 // Chamber (one muscle), polytropic filling and venting with the flow
-// temperature T (SPEC §4.3), absolute pressure p:
+// temperature T (docs/design.md §4.3), absolute pressure p:
 //   dp/dt = (n R T / V) (qm_in - qm_out) - n (p / V) dV/dt,
 //   dm/dt = qm_in - qm_out,
 // n = 1.2, R = 287 J/(kg K), T = 293 K. The inflow comes from the supply
@@ -132,7 +132,7 @@ double ChamberRk4Step(const PneumaticParams& pp, double volume, double volume_ra
 // the mass is unchanged).
 void ChamberVolumeChange(const PneumaticParams& pp, double v0, double v1, ChamberState* s);
 
-// PWM of u in [-1, 1] (seed 003 3.5, SPEC §4.3): within each period, for
+// PWM of u in [-1, 1] (seed 003 3.5, docs/design.md §4.3): within each period, for
 // u > 0 muscle 1's inlet and muscle 2's exhaust are open for |u| period from
 // the period's start, for u < 0 muscle 2's inlet and muscle 1's exhaust;
 // then all valves close. Time the valves are open within [t0, t1], with t

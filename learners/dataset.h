@@ -1,4 +1,4 @@
-// Demonstration datasets in Minari's on-disk layout (SPEC §6):
+// Demonstration datasets in Minari's on-disk layout (docs/design.md §6):
 //   DIR/data/main_data.hdf5  groups episode_{i} with observations (T+1 x n),
 //                            actions (T x m), rewards, terminations,
 //                            truncations (T), infos/teacher_action (T+1 x m),

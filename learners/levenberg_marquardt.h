@@ -1,5 +1,5 @@
 // Levenberg–Marquardt training of an Mlp with MATLAB trainlm semantics
-// (SPEC §7), optionally with NNSYSID's weight decay (seed 000 eq. (35)).
+// (docs/design.md §7), optionally with NNSYSID's weight decay (seed 000 eq. (35)).
 //
 // Criterion minimised, on the network's SCALED outputs y (targets t scaled by
 // the net's output scaling), over N samples and n_out outputs:

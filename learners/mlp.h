@@ -1,4 +1,4 @@
-// Multilayer perceptron as MATLAB's newff builds it (SPEC §7): any layer sizes
+// Multilayer perceptron as MATLAB's newff builds it (docs/design.md §7): any layer sizes
 // {n_0 = n_in, n_1, ..., n_L = n_out}, one activation per non-input layer, and
 // input/output scaling stored with the model.
 //

@@ -1,4 +1,4 @@
-// Policy files (SPEC §7): a trained Mlp with the env it controls, as JSON
+// Policy files (docs/design.md §7): a trained Mlp with the env it controls, as JSON
 //   {"format": "demogym-mlp-policy", "version": 1,
 //    "env_id": "CartPoleSwingUp-v0",
 //    "observation_layout": ["x", "xdot", ...],   // one name per network input

@@ -1,4 +1,4 @@
-// CurveZMQ key files (SPEC §2 remote mode): `demogym keygen --out PREFIX`
+// CurveZMQ key files (docs/design.md §2 remote mode): `demogym keygen --out PREFIX`
 // writes PREFIX.key (the secret key, mode 0600) and PREFIX.key.pub (the
 // public key). Each holds one 40-character Z85 key on its first line that is
 // not a '#' comment. An allow-list file (demogym-server --allow-keys) holds

@@ -1,4 +1,4 @@
-// Demonstrate and Evaluate: whole episodes run server-side (SPEC §2, §6, §8),
+// Demonstrate and Evaluate: whole episodes run server-side (docs/design.md §2, §6, §8),
 // on a batch thread of their own so that long jobs never hold up the
 // front end or the step workers. The batch thread takes jobs in order and
 // spreads each job's episodes over `threads` threads.

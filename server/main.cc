@@ -1,4 +1,4 @@
-// demogym-server: serves the built-in envs over ZeroMQ (SPEC §2).
+// demogym-server: serves the built-in envs over ZeroMQ (docs/design.md §2).
 //
 //   demogym-server [--bind E] [--threads N] [--max-message-bytes B]
 //                  [--max-envs-per-client N] [--max-batch N] [--max-clients N]

@@ -1,5 +1,5 @@
 // demogym-server: a ZeroMQ ROUTER front end in front of worker threads that
-// own the environments (SPEC §2).
+// own the environments (docs/design.md §2).
 //
 // Threading: the front end thread owns the ROUTER socket, decodes and
 // validates every request and keeps the client/handle tables. Each env
@@ -27,7 +27,7 @@ namespace demogym {
 struct ServerConfig {
   // A non-loopback bind needs CURVE (or `insecure`); Start refuses it otherwise.
   std::string bind = "tcp://127.0.0.1:5555";
-  // Remote mode (SPEC §2): CurveZMQ with the secret key of this file
+  // Remote mode (docs/design.md §2): CurveZMQ with the secret key of this file
   // (`demogym keygen`) and a ZAP handler that admits only the client public
   // keys listed in `allow_keys_file`; both or neither.
   std::string curve_secret_key_file;          // --curve-secret-key FILE

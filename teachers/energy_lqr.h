@@ -13,7 +13,7 @@
 // Catch: when |E - E_ref| < eps1 and cos(theta) > eps2, F = -K s with
 // theta taken about the nearest upright (0 or 2 pi) and K the LQR gain of the
 // reference model linearised at the upright, from our own Riccati solver.
-// Constants (SPEC §5, reconstructed): a = 0.3, b = 0.4, c = 0.9, zeta = 0.5,
+// Constants (docs/design.md §5, reconstructed): a = 0.3, b = 0.4, c = 0.9, zeta = 0.5,
 // eps1 = 0.1, eps2 = cos 20 deg, Q = diag(1, 1, 1, 1), R = 0.1 on s
 // (K ~ [-47.8, -12.7, -3.16, -5.82]).
 #ifndef DEMOGYM_TEACHERS_ENERGY_LQR_H_

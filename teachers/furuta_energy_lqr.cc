@@ -181,7 +181,7 @@ TeacherSpec FurutaEnergyLqrSpec() {
           "modes track (sinusoidal arm reference once balanced), mlprs (guarded multi-level "
           "pseudo-random torque) and mixed (mlprs, swing-up, tracking)",
           "seed 000 \"Open and closed loop experiments\", \"Training and validation data "
-          "obtained\"; SPEC 4.2, 5",
+          "obtained\"; docs/design.md §4.2, 5",
           {"FurutaSwingUp-v0"},
           {{"mode", std::string("swing"),
             "swing: swing-up + LQR catch; track: as swing, then a sinusoidal arm reference once "

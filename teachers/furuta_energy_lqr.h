@@ -1,5 +1,5 @@
 // furuta-energy-lqr: seed 000's swing-up ("catching mode") and LQR catch
-// about the upright for FurutaSwingUp-v0 (SPEC §4.2, §5), and, by option
+// about the upright for FurutaSwingUp-v0 (docs/design.md §4.2, §5), and, by option
 // mode, the seed's tracking mode, its open-loop MLPrS excitation and its
 // mixed open/closed-loop identification sequence (see "Modes" below).
 //
@@ -10,7 +10,7 @@
 // Swing (partial feedback linearisation in arm-acceleration space). A desired
 // arm acceleration pumps the pendulum energy while a spring-damper on the arm
 // keeps the arm's angle and speed bounded, so that the arm is nearly at rest
-// when the pendulum arrives at the top (SPEC §4.2: with plain pumping the arm
+// when the pendulum arrives at the top (docs/design.md §4.2: with plain pumping the arm
 // spins up and the centrifugal term b sin(beta) cos(beta) alphadot^2 holds
 // the pendulum out):
 //   w = betadot cos(beta), except near hanging rest (E + 2d < kick_energy and
@@ -53,7 +53,7 @@
 // is 0.275 N m (0.25 meets it in Bullet but misses on the reference model
 // with one noise seed); 0.3 N m, 3.9x the seed motor's 77.1 mN m continuous
 // rating, is the env's default T_max. The tests check 0.3 (the default) and
-// 0.5 (SPEC §4.2's upper bound).
+// 0.5 (docs/design.md §4.2's upper bound).
 //
 // Modes (option mode; seed 000 "Open and closed loop experiments",
 // "Training and validation data obtained"). Time is counted in controller

@@ -1,6 +1,6 @@
 // muscle-mlprs: open-loop multi-level pseudo-random excitation of
 // MuscleArmReach-v0 for identification data (seed 003 section 4: 1,000
-// samples of u and theta at 0.1 s; SPEC §5's mlprs excitation).
+// samples of u and theta at 0.1 s; docs/design.md §5's mlprs excitation).
 //
 // u takes one of `levels` values evenly spaced in [-amplitude, amplitude]
 // (levels >= 2; both ends included) and holds it for k control periods, k a

@@ -1,5 +1,5 @@
 // muscle-pid: PID with anti-windup on the angle error of MuscleArmReach-v0
-// (SPEC §5).
+// (docs/design.md §5).
 //
 // Input: the observation [theta, thetadot, p1, p2, theta_ref] (noisy theta,
 // thetadot; theta_ref exact). With e = theta_ref - theta and the integral

@@ -1,4 +1,4 @@
-// C++ client of demogym-server (SPEC §2).
+// C++ client of demogym-server (docs/design.md §2).
 //
 // `Client` owns one DEALER socket connected to the server and turns each
 // request into one round trip with a timeout, retried Lazy Pirate style. `RemoteEnv`

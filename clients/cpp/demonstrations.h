@@ -1,4 +1,4 @@
-// Client side of Demonstrate and Evaluate (SPEC §2, §6, §8): a
+// Client side of Demonstrate and Evaluate (docs/design.md §2, §6, §8): a
 // demonstration job split into requests the server accepts, with progress
 // on stderr, and the server-side execution protocol.
 #ifndef DEMOGYM_CLIENTS_CPP_DEMONSTRATIONS_H_

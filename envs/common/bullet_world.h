@@ -1,5 +1,5 @@
 // The Bullet side of an env: one fixed-base Featherstone btMultiBody, set up
-// as SPEC §3 asks (link damping off, no velocity clamp, never asleep) and
+// as docs/design.md §3 asks (link damping off, no velocity clamp, never asleep) and
 // stepped with Bullet's articulated-body algorithm.
 //
 // Each internal step of length h: clear forces, add gravity m_i g (along -z)

@@ -1,4 +1,4 @@
-// The environment contract shared by every demogym env (SPEC §3).
+// The environment contract shared by every demogym env (docs/design.md §3).
 //
 // `Env` implements the Gymnasium semantics once: seeding, the start state,
 // sensor noise, the actuator disturbance, clipping, truncation at
@@ -94,7 +94,7 @@ class Env {
 
   // The task's nominal start (init mode "fixed"), e.g. hanging at rest.
   virtual Eigen::VectorXd FixedInitialState() const = 0;
-  // The execution grid of SPEC §8 ("grid36"): the start state of each episode.
+  // The execution grid of docs/design.md §8 ("grid36"): the start state of each episode.
   virtual std::vector<Eigen::VectorXd> ExecutionGrid() const = 0;
   // Copies ExecutionGrid() into spec().execution_grid (the registry calls it
   // after making an env, when the options are known).

@@ -1,4 +1,4 @@
-// The noise model of seed 001 (SPEC §3): Gaussian sensor noise with a
+// The noise model of seed 001 (docs/design.md §3): Gaussian sensor noise with a
 // per-component std, and an actuator disturbance that is band-limited white
 // noise: a Gaussian of std sqrt(power / hold) held for `hold` seconds.
 // Each source draws from its own stream derived from the episode seed.

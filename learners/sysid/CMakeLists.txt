@@ -1,4 +1,4 @@
-# Identification (SPEC §7; seeds 000, 002, 003): regressors, NNARX/NNARMAX/
+# Identification (docs/design.md §7; seeds 000, 002, 003): regressors, NNARX/NNARMAX/
 # NNOE, LNU/QNU, Elman, validation and the model file.
 add_library(demogym_sysid STATIC
   regressors.cc

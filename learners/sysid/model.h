@@ -1,4 +1,4 @@
-// Identification models (SPEC §7; seeds 000, 002, 003): a static unit g
+// Identification models (docs/design.md §7; seeds 000, 002, 003): a static unit g
 // (learners/sysid/units.h: MLP, LNU, QNU) or an Elman network on the
 // regressors of learners/sysid/regressors.h, one MISO model per output, in
 // one of three structures:

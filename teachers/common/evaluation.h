@@ -1,4 +1,4 @@
-// The execution protocol (SPEC §8): run a controller from a set of start
+// The execution protocol (docs/design.md §8): run a controller from a set of start
 // states and score the task's success predicate.
 //   grid36         36 episodes from the env's execution grid (cart-pole:
 //                  theta0 = k * 10 deg, other states 0), episode k seeded

@@ -1,5 +1,5 @@
 // Running a controller on an env for one episode, recording what a
-// demonstration records (SPEC §6): noisy observations (T+1), applied actions
+// demonstration records (docs/design.md §6): noisy observations (T+1), applied actions
 // (T: controller output clipped + actuator disturbance), the controller's
 // own output at every observation (T+1), rewards and flags (T), the true
 // states (T+1), the seed, the initial state and the success verdict.

@@ -1,4 +1,4 @@
-// Exactly-once stepping under Lazy Pirate retries (SPEC §11): the server
+// Exactly-once stepping under Lazy Pirate retries (docs/design.md §11): the server
 // drops chosen replies on purpose (ServerConfig::drop_reply_for_testing), the
 // client times out, reopens its socket and resends the same request, and the
 // server answers the retry from its reply cache without running it again.

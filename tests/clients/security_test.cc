@@ -1,4 +1,4 @@
-// Remote mode (SPEC §2, §11): CurveZMQ with a ZAP allow-list. An allowed key
+// Remote mode (docs/design.md §2, §11): CurveZMQ with a ZAP allow-list. An allowed key
 // is served; a key not on the list and a client without CURVE get no reply
 // at all, and the server logs the refusal. A non-loopback bind without CURVE
 // is refused unless insecure.

@@ -25,7 +25,7 @@ namespace {
 
 constexpr double kDeg = M_PI / 180.0;
 
-// ---- independent re-statements of SPEC §4.3 (not the env's code) ----
+// ---- independent re-statements of docs/design.md §4.3 (not the env's code) ----
 struct Ref {
   double r0 = 0.01, l0 = 0.25, alpha0 = 25 * kDeg, k = 1.45, v_dead = 1e-5;
   double c = 1e-8, b_c = 0.3, x_lam = 0.999, rho0 = 1.185, t0 = 293.15;
@@ -377,7 +377,7 @@ TEST(MuscleArmPhysicsTest, BulletAgreesWithTheReferenceModel) {
   EXPECT_LE(worst_p, 0.02);
 }
 
-// SPEC §4.3 calibration: a full-duty step from rest reaches 30 deg in
+// docs/design.md §4.3 calibration: a full-duty step from rest reaches 30 deg in
 // 0.3-1 s, without oscillation (monotone until the stop); a pulse then
 // valves closed settles without sustained oscillation.
 TEST(MuscleArmPhysicsTest, FullDutyStepCalibration) {

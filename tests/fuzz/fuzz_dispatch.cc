@@ -1,4 +1,4 @@
-// libFuzzer target over the server's request decoder and dispatcher (SPEC
+// libFuzzer target over the server's request decoder and dispatcher (docs/design.md
 // §11): each input is one request frame, handled by a real Server object
 // in direct mode (Server::StartDirect/HandleDirect: the same OnMessage ->
 // decode -> validate -> dispatch -> reply path as over the ROUTER, on this

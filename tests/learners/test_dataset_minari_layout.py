@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """A dataset written by `demogym collect`, read back with h5py as Minari would.
 
-Checks the on-disk layout of SPEC §6 exactly: the groups and datasets of each
+Checks the on-disk layout of docs/design.md §6 exactly: the groups and datasets of each
 episode, their shapes and dtypes, the group attributes, metadata.json and the
 space strings in Minari's serialization; and that the same seeds give the same
 dataset.

@@ -15,7 +15,7 @@ TEST(EnergyLqrTest, HandComputedActionsInEachRegion) {
   std::unique_ptr<Env> env = BuiltinEnvs().Make("CartPoleSwingUpHome-v0", {});
   std::unique_ptr<Controller> t = BuiltinTeachers().Make("energy-lqr", *env, {});
   // swing, saturated amplitude (|E - E_ref| >= b); values worked by hand from
-  // the formulas of SPEC §5 with M = 1, m = 0.1, L = 1, g = 9.81
+  // the formulas of docs/design.md §5 with M = 1, m = 0.1, L = 1, g = 9.81
   EXPECT_NEAR(Act(t.get(), 0, 0, M_PI, 0), 5.0276250000, 1e-6);
   EXPECT_NEAR(Act(t.get(), 0.2, -0.1, 2.0, 1.5), -9.2757105405, 1e-6);
   // swing, proportional amplitude (|E - E_ref| < b)

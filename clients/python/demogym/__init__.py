@@ -1,6 +1,6 @@
 """demogym's Python client: Gymnasium-shaped remote envs, Minari-layout
 datasets and C++-trained MLP policies, over demogym-server's ZeroMQ +
-Protobuf protocol (SPEC §2).
+Protobuf protocol (docs/design.md §2).
 
     import demogym
     env = demogym.make("CartPoleSwingUp-v0", sensor_noise_deg=1)

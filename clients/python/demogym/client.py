@@ -1,4 +1,4 @@
-"""A ZeroMQ DEALER client of demogym-server (SPEC §2) and the conversions
+"""A ZeroMQ DEALER client of demogym-server (docs/design.md §2) and the conversions
 between Python values and the wire messages."""
 from __future__ import annotations
 
@@ -88,7 +88,7 @@ class EnvSpec:
     state_dim: int
     state_names: List[str]
     source: str
-    # grid36's start states (SPEC §8) for the options the env was made with
+    # grid36's start states (docs/design.md §8) for the options the env was made with
     execution_grid: List[np.ndarray] = dataclasses.field(default_factory=list)
 
     @property

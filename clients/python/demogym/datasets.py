@@ -1,5 +1,5 @@
 """Demonstrations: `collect` (the server's Demonstrate call) and
-`load_dataset` / `Dataset.save` (Minari's on-disk layout, SPEC §6)."""
+`load_dataset` / `Dataset.save` (Minari's on-disk layout, docs/design.md §6)."""
 from __future__ import annotations
 
 import ctypes

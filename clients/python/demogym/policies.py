@@ -1,4 +1,4 @@
-"""C++-trained MLP policies in numpy, and the execution protocol (SPEC §8)
+"""C++-trained MLP policies in numpy, and the execution protocol (docs/design.md §8)
 run client-side (`evaluate`) or server-side (`evaluate_remote`)."""
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The Python client in remote mode (SPEC §2): CURVE keys from
+"""The Python client in remote mode (docs/design.md §2): CURVE keys from
 `demogym keygen`, a demogym-server process with an allow-list."""
 import subprocess
 

@@ -84,7 +84,7 @@ def test_short_muscle_bc_beats_an_untrained_network(muscle_bc_run, endpoint):
 
 
 def test_muscle_pid_through_python_meets_its_bar(endpoint):
-    """The teacher itself, server-side, at the demonstration noise (SPEC §5: >= 35/36)."""
+    """The teacher itself, server-side, at the demonstration noise (docs/design.md §5: >= 35/36)."""
     r = evaluate_remote(None, ENV, teacher="muscle-pid", protocol="grid36",
                         sensor_noise_deg=NOISE_DEG, endpoint=endpoint)
     assert r["successes"] >= 35

@@ -1,4 +1,4 @@
-"""Resumable collection (SPEC §11): `demogym collect` killed part-way and
+"""Resumable collection (docs/design.md §11): `demogym collect` killed part-way and
 started again with the same arguments resumes from its journal of complete
 requests and ends with the same dataset as an uninterrupted run."""
 import filecmp

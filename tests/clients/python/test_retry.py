@@ -1,4 +1,4 @@
-"""Lazy Pirate retries of the Python client (SPEC §11): a proxy between the
+"""Lazy Pirate retries of the Python client (docs/design.md §11): a proxy between the
 client and the server drops the first Step/Reset reply; the client times out,
 reopens its socket, resends the same request and the server answers the
 retry from its reply cache, so the env advances once."""

@@ -59,7 +59,7 @@ TEST(RiccatiTest, CartPoleResidualGainAndClosedLoop) {
   EXPECT_LE((P - P.transpose()).norm(), 1e-12);
   const Eigen::MatrixXd K = LqrGain(A, B, Q, R);
   EXPECT_TRUE(IsHurwitz(A - B * K));
-  // SPEC §5: K ~ [-47.8, -12.7, -3.16, -5.82]
+  // docs/design.md §5: K ~ [-47.8, -12.7, -3.16, -5.82]
   const Eigen::RowVector4d gain = CartPoleLqrGain(p, Eigen::Vector4d::Ones(), 0.1);
   EXPECT_NEAR(gain[0], -47.8, 0.05);
   EXPECT_NEAR(gain[1], -12.7, 0.05);
