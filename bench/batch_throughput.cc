@@ -16,8 +16,8 @@
 
 #include "bench/bench.h"
 #include "clients/cpp/client.h"
-#include "envs/common/env.h"
 #include "core/random.h"
+#include "envs/common/env.h"
 #include "envs/common/registry.h"
 
 namespace demogym {

@@ -22,7 +22,9 @@ EnvSpec MakeSpec() {
   spec.description =
       "Furuta (rotary inverted) pendulum: swing the pendulum up from any angle with the arm "
       "motor and balance it upright, any arm angle (seed 000)";
-  spec.source = "seed 000 eqs. (2)-(25) and Table 1; EOM re-derived from the Lagrangian (docs/design.md §4.2)";
+  spec.source =
+      "seed 000 eqs. (2)-(25) and Table 1; EOM re-derived from the Lagrangian (docs/design.md "
+      "§4.2)";
   spec.dt = 0.02;
   spec.state_dim = 4;
   spec.state_names = {"alpha", "alpha_dot", "beta", "beta_dot"};

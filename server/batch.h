@@ -15,8 +15,8 @@
 #include <thread>
 #include <zmq.hpp>
 
-#include "envs/common/registry.h"
 #include "core/status.h"
+#include "envs/common/registry.h"
 #include "proto/demogym.pb.h"
 #include "teachers/common/teacher.h"
 

@@ -18,8 +18,8 @@
 #include <string>
 #include <thread>
 
-#include "envs/common/registry.h"
 #include "core/status.h"
+#include "envs/common/registry.h"
 #include "server/server.h"
 
 namespace {

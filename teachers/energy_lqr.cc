@@ -2,9 +2,9 @@
 
 #include <cmath>
 
-#include "envs/cartpole.h"
 #include "core/angles.h"
 #include "core/status.h"
+#include "envs/cartpole.h"
 #include "teachers/common/lqr.h"
 
 namespace demogym {

@@ -19,9 +19,9 @@
 #include <string>
 #include <vector>
 
-#include "envs/common/env.h"
 #include "core/options.h"
 #include "core/status.h"
+#include "envs/common/env.h"
 #include "proto/demogym.pb.h"
 
 namespace demogym {

@@ -15,10 +15,10 @@
 #include <string>
 #include <vector>
 
-#include "envs/common/noise.h"
 #include "core/options.h"
 #include "core/random.h"
 #include "core/spaces.h"
+#include "envs/common/noise.h"
 
 namespace demogym {
 

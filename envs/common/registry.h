@@ -8,8 +8,8 @@
 #include <string>
 #include <vector>
 
-#include "envs/common/env.h"
 #include "core/options.h"
+#include "envs/common/env.h"
 
 namespace demogym {
 

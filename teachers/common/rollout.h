@@ -10,8 +10,8 @@
 #include <cstdint>
 #include <vector>
 
-#include "envs/common/env.h"
 #include "core/trajectory.h"
+#include "envs/common/env.h"
 #include "teachers/common/teacher.h"
 
 namespace demogym {

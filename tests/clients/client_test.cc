@@ -13,8 +13,8 @@
 #include <zmq.hpp>
 #include <zmq_addon.hpp>
 
-#include "envs/common/registry.h"
 #include "core/status.h"
+#include "envs/common/registry.h"
 #include "server/server.h"
 
 namespace demogym {

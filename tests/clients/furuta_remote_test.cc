@@ -12,8 +12,8 @@
 
 #include "clients/cpp/client.h"
 #include "clients/cpp/demonstrations.h"
-#include "envs/common/registry.h"
 #include "core/status.h"
+#include "envs/common/registry.h"
 #include "server/server.h"
 #include "teachers/common/evaluation.h"
 #include "teachers/common/rollout.h"

@@ -11,8 +11,8 @@
 #include <string>
 
 #include "clients/cpp/client.h"
-#include "envs/common/registry.h"
 #include "core/status.h"
+#include "envs/common/registry.h"
 #include "server/server.h"
 
 namespace demogym {

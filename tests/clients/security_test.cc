@@ -13,8 +13,8 @@
 #include <string>
 
 #include "clients/cpp/client.h"
-#include "envs/common/registry.h"
 #include "core/status.h"
+#include "envs/common/registry.h"
 #include "proto/curve_keys.h"
 #include "server/server.h"
 

@@ -4,8 +4,8 @@
 
 #include <cmath>
 
-#include "envs/common/registry.h"
 #include "core/status.h"
+#include "envs/common/registry.h"
 #include "proto/policy_wire.h"
 #include "teachers/common/evaluation.h"
 

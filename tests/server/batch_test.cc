@@ -12,8 +12,8 @@
 #include <zmq.hpp>
 #include <zmq_addon.hpp>
 
-#include "envs/common/registry.h"
 #include "core/status.h"
+#include "envs/common/registry.h"
 #include "proto/wire.h"
 #include "server/server.h"
 #include "teachers/common/teacher.h"

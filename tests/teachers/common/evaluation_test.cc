@@ -2,8 +2,8 @@
 
 #include <gtest/gtest.h>
 
-#include "envs/common/registry.h"
 #include "core/status.h"
+#include "envs/common/registry.h"
 
 namespace demogym {
 namespace {
