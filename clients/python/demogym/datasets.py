@@ -176,12 +176,15 @@ def collect(env_id: str, teacher: str, episodes: int, out: Optional[PathLike] = 
     'random' (its start distribution) or 'explicit' (`initial_states`: one
     state, or one per episode).
 
-    DAgger (Ross, Gordon & Bagnell 2011): with `policy` (an MlpPolicy, sent to
-    the server as the pupil) the executed action at every step is the
-    teacher's with probability `beta`, else the pupil's (a draw from the
-    episode seed's own stream); the teacher labels every observation
-    (teacher_actions) and each episode's `acted_by` says who acted. Without a
-    policy beta must be 1."""
+    DAgger (Ross, Gordon & Bagnell 2011): with `policy` the executed action at
+    every step is the teacher's with probability `beta`, else the pupil's; the
+    teacher labels every observation (teacher_actions) and each episode's
+    `acted_by` says who acted. An MlpPolicy is sent to the server as the
+    pupil (the draws come from the episode seed's own stream); any other
+    callable (observation ndarray -> action ndarray: numpy, torch, ...) is run
+    client-side over an env labelled by the teacher, with draws from
+    numpy.random.default_rng(seed + k) (demogym.mixing). Without a policy beta
+    must be 1."""
     if isinstance(episodes, bool) or not isinstance(episodes, (int, np.integer)) or \
             not 1 <= episodes <= 100000:
         raise ValueError(f"episodes must be an int in 1..100000, got {episodes!r}")
@@ -200,9 +203,51 @@ def collect(env_id: str, teacher: str, episodes: int, out: Optional[PathLike] = 
         raise ValueError("initial_states are only read with init='explicit'")
     env_options = _env_options(sensor_noise_deg, actuator_noise_power, actuator_noise_hold_s,
                                options)
-    pupil = _pupil_to_wire(policy)
-    beta = float(beta)
+    if policy is not None and not _is_mlp_policy(policy):
+        if not callable(policy):
+            raise TypeError("policy= takes an MlpPolicy (demogym.MlpPolicy, run server-side as "
+                            "the pupil) or a callable observation -> action (run client-side); "
+                            f"got {type(policy).__name__}")
+        from demogym import mixing  # a client-side pupil: over Make, not Demonstrate
+        beta = mixing.check_beta(beta)
+        result, spec = mixing.collect_client_side(
+            env_id, teacher, policy, beta, episodes, seed, init, duration_s, env_options,
+            teacher_options, states, endpoint, timeout_s, progress)
+    else:
+        beta = float(beta)
+        result, spec = _collect_on_server(env_id, teacher, episodes, seed, modes[init],
+                                          duration_s, env_options, teacher_options, states,
+                                          _pupil_to_wire(policy), beta, endpoint, timeout_s,
+                                          episodes_per_request, progress)
+    assert spec is not None
+    provenance = {
+        "env_id": env_id, "env_options": env_options, "teacher": teacher,
+        "teacher_options": dict(teacher_options or {}), "episodes": episodes, "seed": seed,
+        "init": init, "duration_s": float(duration_s), "dt": spec.dt,
+        "observation_names": spec.observation_names, "action_names": spec.action_names,
+        "state_names": spec.state_names}
+    if policy is not None:
+        provenance["beta"] = beta
+        provenance["pupil"] = policy.to_dict() if _is_mlp_policy(policy) else {
+            "callable": getattr(policy, "__qualname__", type(policy).__qualname__),
+            "run": "client-side"}
+    dataset = Dataset(dataset_id=dataset_id or _default_dataset_id(env_id, teacher),
+                      env_id=env_id, observation_space=spec.observation_space,
+                      action_space=spec.action_space, metadata={}, episodes=result)
+    dataset.metadata = _metadata(dataset, provenance)
+    if out is not None:
+        write_dataset(out, dataset)
+    return dataset
 
+
+def _collect_on_server(env_id: str, teacher: str, episodes: int, seed: int, init_mode: Any,
+                       duration_s: float, env_options: Mapping[str, Any],
+                       teacher_options: Optional[Mapping[str, Any]],
+                       states: Optional[np.ndarray], pupil: Optional[Any], beta: float,
+                       endpoint: Optional[str], timeout_s: float, episodes_per_request: int,
+                       progress: bool) -> Tuple[List[Episode], EnvSpec]:
+    """collect's episodes from the server's Demonstrate, split into requests
+    within its limits, and the env's spec."""
     with Client(endpoint, timeout_s) as client:
         specs, limits = client.list_envs()
         if env_id not in specs:
@@ -224,7 +269,7 @@ def collect(env_id: str, teacher: str, episodes: int, out: Optional[PathLike] = 
         for first in range(0, episodes, chunk):
             n = min(chunk, episodes - first)
             d = pb.Demonstrate(env_id=env_id, teacher_id=teacher, episodes=n, seed=seed,
-                               init_mode=modes[init], duration_s=duration_s,
+                               init_mode=init_mode, duration_s=duration_s,
                                first_episode=first)
             options_to_wire(env_options, d.options)
             options_to_wire(teacher_options, d.teacher_options)
@@ -246,34 +291,18 @@ def collect(env_id: str, teacher: str, episodes: int, out: Optional[PathLike] = 
                 print(f"demonstrate: {len(result)}/{episodes} episodes "
                       f"({time.monotonic() - start:.1f} s)", file=sys.stderr, flush=True)
     assert spec is not None
-    provenance = {
-        "env_id": env_id, "env_options": env_options, "teacher": teacher,
-        "teacher_options": dict(teacher_options or {}), "episodes": episodes, "seed": seed,
-        "init": init, "duration_s": float(duration_s), "dt": spec.dt,
-        "observation_names": spec.observation_names, "action_names": spec.action_names,
-        "state_names": spec.state_names}
-    if policy is not None:
-        provenance["beta"] = beta
-        provenance["pupil"] = policy.to_dict()
-    dataset = Dataset(dataset_id=dataset_id or _default_dataset_id(env_id, teacher),
-                      env_id=env_id, observation_space=spec.observation_space,
-                      action_space=spec.action_space, metadata={}, episodes=result)
-    dataset.metadata = _metadata(dataset, provenance)
-    if out is not None:
-        write_dataset(out, dataset)
-    return dataset
+    return result, spec
+
+
+def _is_mlp_policy(policy: Any) -> bool:
+    """An MlpPolicy (or alike: to_wire and to_dict), run server-side as the pupil."""
+    return all(callable(getattr(policy, name, None)) for name in ("to_wire", "to_dict"))
 
 
 def _pupil_to_wire(policy: Optional[Any]) -> Optional[Any]:
-    """The pupil of a DAgger collect as a demogym.v1.Mlp (an MlpPolicy's
-    to_wire()); None without one."""
-    if policy is None:
-        return None
-    if not callable(getattr(policy, "to_wire", None)) or not callable(
-            getattr(policy, "to_dict", None)):
-        raise TypeError(f"policy= takes an MlpPolicy (demogym.MlpPolicy), run server-side as the "
-                        f"pupil; got {type(policy).__name__}")
-    return policy.to_wire()
+    """The pupil of a server-side DAgger collect as a demogym.v1.Mlp (an
+    MlpPolicy's to_wire()); None without one."""
+    return None if policy is None else policy.to_wire()
 
 
 def _metadata(d: Dataset, provenance: Mapping[str, Any]) -> Dict[str, Any]:

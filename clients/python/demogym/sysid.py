@@ -20,71 +20,20 @@ import json
 import math
 import os
 import pathlib
-import subprocess
-from typing import Any, Dict, List, Optional, Sequence, Union
+from typing import Any, Dict, Optional, Sequence, Union
 
-from demogym._proto import REPO_ROOT
-from demogym.errors import (DemogymError, InvalidArgumentError, NotFoundError,
-                            ServerUnavailableError, error_from_server)
+from demogym._cli import cli_binary, run_cli
+from demogym.errors import InvalidArgumentError, NotFoundError
 
 PathLike = Union[str, os.PathLike]
 MODEL_FORMAT = "demogym-sysid-model"  # learners/sysid/model_file.h
+__all__ = ["MODELS", "MODEL_FORMAT", "cli_binary", "fit", "load_model", "validate"]
 MODELS = ("nnarx", "nnarmax", "nnoe", "lnu", "qnu", "elman")
-
-
-def cli_binary() -> pathlib.Path:
-    """$DEMOGYM_CLI, else `demogym` in $DEMOGYM_SERVER's directory, else
-    <repo>/build/bin/demogym."""
-    explicit = os.environ.get("DEMOGYM_CLI")
-    candidates: List[pathlib.Path] = [pathlib.Path(explicit)] if explicit else []
-    server = os.environ.get("DEMOGYM_SERVER")
-    if server:
-        candidates.append(pathlib.Path(server).parent / "demogym")
-    candidates.append(REPO_ROOT / "build" / "bin" / "demogym")
-    for path in candidates:
-        if path.is_file() and os.access(path, os.X_OK):
-            return path
-    raise ServerUnavailableError(
-        "no demogym CLI binary for identification: looked at $DEMOGYM_CLI "
-        f"({explicit or 'unset'}), beside $DEMOGYM_SERVER ({server or 'unset'}) and "
-        f"{candidates[-1]}; build it with `bash scripts/setup.sh` or set DEMOGYM_CLI")
-
-
-def _usage_message(stderr: str) -> str:
-    """The message of a usage error: the CLI prints 'demogym sysid: MESSAGE',
-    a blank line and the usage."""
-    first = stderr.strip().split("\n\n", 1)[0].strip()
-    prefix = "demogym sysid: "
-    return first[len(prefix):] if first.startswith(prefix) else first
 
 
 def _run(args: Sequence[str], timeout_s: Optional[float]) -> Dict[str, Any]:
     """Runs `demogym sysid ARGS --json`; the parsed JSON, or the CLI's error."""
-    command = [str(cli_binary()), "sysid", *args, "--json"]
-    try:
-        result = subprocess.run(command, stdin=subprocess.DEVNULL, capture_output=True,
-                                text=True, timeout=timeout_s)
-    except subprocess.TimeoutExpired as e:
-        raise ServerUnavailableError(f"demogym sysid {args[0]} did not finish within "
-                                     f"{timeout_s} s") from e
-    if result.returncode == 2:  # bad usage: message and usage on stderr, no JSON
-        raise InvalidArgumentError(_usage_message(result.stderr))
-    lines = [line for line in result.stdout.splitlines() if line.strip()]
-    try:
-        reply = json.loads(lines[-1]) if lines else None
-    except ValueError:
-        reply = None
-    if result.returncode == 0 and isinstance(reply, dict) and "error" not in reply:
-        return reply
-    if isinstance(reply, dict) and isinstance(reply.get("error"), dict):
-        code = str(reply["error"].get("code", ""))
-        message = str(reply["error"].get("message", ""))
-        if code == "CLIENT":  # a local failure of the CLI: always about its input here
-            raise InvalidArgumentError(message)
-        raise error_from_server(code, message)
-    said = result.stderr.strip().splitlines()[-1:] or ["(no message)"]
-    raise DemogymError(f"demogym sysid {args[0]} exited with status {result.returncode}: "
-                       f"{said[0]}")
+    return run_cli("sysid", args, timeout_s)
 
 
 def _count(name: str, value: Optional[int], minimum: int = 0) -> Optional[str]:

@@ -112,8 +112,8 @@ def test_bad_beta_and_bad_pupils_name_the_field(endpoint):
         run(endpoint, policy=furuta, beta=0.5)
     with pytest.raises(InvalidArgumentError, match="Demonstrate.pupil does not fit"):
         run(endpoint, policy=pupil(layout=("x", "phi")), beta=0.5)
-    with pytest.raises(TypeError, match="MlpPolicy"):
-        run(endpoint, policy=lambda obs: [0.0], beta=0.5)
+    with pytest.raises(TypeError, match="MlpPolicy"):  # callables: test_dagger_client.py
+        run(endpoint, policy="policy.json", beta=0.5)
 
 
 # the same hand values as tests/core/statistics_test.cc

@@ -1,0 +1,110 @@
+"""Running the C++ CLI `demogym COMMAND ... --json` from Python (used by
+demogym.sysid and demogym.dagger): the binary lookup and the mapping of its
+failures onto demogym's error classes."""
+from __future__ import annotations
+
+import json
+import os
+import pathlib
+import subprocess
+import sys
+import threading
+from typing import Any, Dict, List, Optional, Sequence, Tuple
+
+from demogym._proto import REPO_ROOT
+from demogym.errors import (DemogymError, InvalidArgumentError, ServerUnavailableError,
+                            error_from_server)
+
+
+def cli_binary() -> pathlib.Path:
+    """$DEMOGYM_CLI, else `demogym` in $DEMOGYM_SERVER's directory, else
+    <repo>/build/bin/demogym."""
+    explicit = os.environ.get("DEMOGYM_CLI")
+    candidates: List[pathlib.Path] = [pathlib.Path(explicit)] if explicit else []
+    server = os.environ.get("DEMOGYM_SERVER")
+    if server:
+        candidates.append(pathlib.Path(server).parent / "demogym")
+    candidates.append(REPO_ROOT / "build" / "bin" / "demogym")
+    for path in candidates:
+        if path.is_file() and os.access(path, os.X_OK):
+            return path
+    raise ServerUnavailableError(
+        "no demogym CLI binary: looked at $DEMOGYM_CLI "
+        f"({explicit or 'unset'}), beside $DEMOGYM_SERVER ({server or 'unset'}) and "
+        f"{candidates[-1]}; build it with `bash scripts/setup.sh` or set DEMOGYM_CLI")
+
+
+def usage_message(command: str, stderr: str) -> str:
+    """The message of a usage error: the CLI prints 'demogym COMMAND:
+    MESSAGE', a blank line and the usage."""
+    first = stderr.strip().split("\n\n", 1)[0].strip()
+    prefix = f"demogym {command}: "
+    return first[len(prefix):] if first.startswith(prefix) else first
+
+
+def _json_reply(stdout: str) -> Any:
+    """The JSON object on stdout: the whole text (a formatted document) or its
+    last non-empty line (one line after other output); None if neither."""
+    for text in (stdout, ([ln for ln in stdout.splitlines() if ln.strip()] or [""])[-1]):
+        try:
+            return json.loads(text)
+        except ValueError:
+            continue
+    return None
+
+
+def _communicate(process: "subprocess.Popen[str]", echo_stderr: bool,
+                 timeout_s: Optional[float]) -> Tuple[str, str]:
+    """(stdout, stderr) of the process; with echo_stderr its stderr (the
+    progress) is also passed on to ours line by line as it comes."""
+    if not echo_stderr:
+        out, err = process.communicate(timeout=timeout_s)
+        return out, err
+    chunks: Dict[str, List[str]] = {"out": [], "err": []}
+
+    def pump(stream: Any, key: str, echo: bool) -> None:
+        for line in stream:
+            chunks[key].append(line)
+            if echo:
+                sys.stderr.write(line)
+                sys.stderr.flush()
+
+    readers = [threading.Thread(target=pump, args=(process.stdout, "out", False), daemon=True),
+               threading.Thread(target=pump, args=(process.stderr, "err", True), daemon=True)]
+    for reader in readers:
+        reader.start()
+    process.wait(timeout=timeout_s)
+    for reader in readers:
+        reader.join()
+    return "".join(chunks["out"]), "".join(chunks["err"])
+
+
+def run_cli(command: str, args: Sequence[str], timeout_s: Optional[float] = None,
+            echo_stderr: bool = False) -> Dict[str, Any]:
+    """Runs `demogym COMMAND ARGS --json`; the parsed JSON object, or the
+    CLI's error: InvalidArgumentError for bad usage (exit 2) and for the
+    CLI's own (CLIENT) failures, the server's error class for a server
+    error, ServerUnavailableError on a timeout or without a binary."""
+    what = " ".join([command, *args[:1]])
+    process = subprocess.Popen([str(cli_binary()), command, *args, "--json"],
+                               stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
+                               stderr=subprocess.PIPE, text=True)
+    try:
+        stdout, stderr = _communicate(process, echo_stderr, timeout_s)
+    except subprocess.TimeoutExpired as e:
+        process.kill()
+        process.wait()
+        raise ServerUnavailableError(f"demogym {what} did not finish within {timeout_s} s") from e
+    if process.returncode == 2:  # bad usage: message and usage on stderr, no JSON
+        raise InvalidArgumentError(usage_message(command, stderr))
+    reply = _json_reply(stdout)
+    if process.returncode == 0 and isinstance(reply, dict) and "error" not in reply:
+        return reply
+    if isinstance(reply, dict) and isinstance(reply.get("error"), dict):
+        code = str(reply["error"].get("code", ""))
+        message = str(reply["error"].get("message", ""))
+        if code == "CLIENT":  # a local failure of the CLI: always about its input here
+            raise InvalidArgumentError(message)
+        raise error_from_server(code, message)
+    said = stderr.strip().splitlines()[-1:] or ["(no message)"]
+    raise DemogymError(f"demogym {what} exited with status {process.returncode}: {said[0]}")
