@@ -12,6 +12,9 @@ Without an endpoint, an embedded demogym-server ($DEMOGYM_SERVER, else
 <repo>/build/bin/demogym-server) is started on a free loopback port.
 `demogym.sysid` fits and validates identification models (the C++ CLI);
 `demogym.statistics` has Wilson intervals and interquartile means.
+DAgger: `demogym.collect(..., policy=net, beta=b)` with a pupil in the loop
+(an MlpPolicy server-side, any callable client-side: demogym.mixing) and
+`demogym.dagger(...)`, the CLI's whole loop (demogym.loop).
 """
 from demogym.client import Client, EnvSpec, Limits, list_envs
 from demogym.datasets import Dataset, Episode, collect, load_dataset, write_dataset
@@ -19,6 +22,7 @@ from demogym.envs import RemoteEnv, RemoteVectorEnv, make, make_vec
 from demogym.errors import (DemogymError, FailedPreconditionError, InternalError,
                             InvalidArgumentError, NotFoundError, ResourceExhaustedError,
                             ServerUnavailableError)
+from demogym.loop import DaggerResult, dagger
 from demogym.policies import MlpPolicy, evaluate, evaluate_remote
 from demogym.spaces import HAVE_GYMNASIUM, Box
 from demogym import statistics, sysid
@@ -26,9 +30,10 @@ from demogym import statistics, sysid
 __version__ = "0.1.0"
 
 __all__ = [
-    "Box", "Client", "Dataset", "DemogymError", "EnvSpec", "Episode", "FailedPreconditionError",
-    "HAVE_GYMNASIUM", "InternalError", "InvalidArgumentError", "Limits", "MlpPolicy",
-    "NotFoundError", "RemoteEnv", "RemoteVectorEnv", "ResourceExhaustedError",
-    "ServerUnavailableError", "collect", "evaluate", "evaluate_remote", "list_envs",
-    "load_dataset", "make", "make_vec", "statistics", "sysid", "write_dataset",
+    "Box", "Client", "DaggerResult", "Dataset", "DemogymError", "EnvSpec", "Episode",
+    "FailedPreconditionError", "HAVE_GYMNASIUM", "InternalError", "InvalidArgumentError",
+    "Limits", "MlpPolicy", "NotFoundError", "RemoteEnv", "RemoteVectorEnv",
+    "ResourceExhaustedError", "ServerUnavailableError", "collect", "dagger", "evaluate",
+    "evaluate_remote", "list_envs", "load_dataset", "make", "make_vec", "statistics", "sysid",
+    "write_dataset",
 ]
