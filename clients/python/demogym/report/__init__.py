@@ -12,7 +12,11 @@ component names). It dispatches on results.json's "kind":
   forces.png) or, when the env's state names a reach task (theta, theta_dot,
   p1, p2, theta_ref), a muscle-arm run (demogym.report.muscle);
 - "sysid": an identification run (demogym.report.sysid:
-  predictions_<model>.png, kstep.png, correlation_<model>.png).
+  predictions_<model>.png, kstep.png, correlation_<model>.png);
+- "dagger": a DAgger experiment (demogym.report.dagger: dagger.png, success
+  against teacher-labelled samples round by round, BC runs beside it). A
+  plain `demogym dagger --out DIR` run has DIR/rounds.json ("kind":
+  "dagger") instead of results.json; the report reads that.
 
 Each run gets an index.md with its table row(s) and the pictures. RUN_DIR may
 also be a muscle-arm dataset directory (`demogym collect MuscleArmReach-v0
@@ -28,14 +32,15 @@ import sys
 from typing import List, Optional, Sequence
 
 from demogym.datasets import load_dataset
-from demogym.report import imitation, muscle, sysid
+from demogym.report import dagger, imitation, muscle, sysid
 from demogym.report.common import (DPI, ReportError, load_imitation_run, plot_training,
                                    read_results)
+from demogym.report.dagger import DAGGER_FIGURES
 from demogym.report.imitation import FIGURES
 from demogym.report.muscle import MUSCLE_FIGURES, PWM_FIGURES, pwm_statistics, render_dataset
 from demogym.report.sysid import sysid_figure_names
 
-__all__ = ["DPI", "FIGURES", "MUSCLE_FIGURES", "PWM_FIGURES", "ReportError", "load_dataset",
+__all__ = ["DAGGER_FIGURES", "DPI", "FIGURES", "MUSCLE_FIGURES", "PWM_FIGURES", "ReportError", "load_dataset",
            "main", "plot_training", "pwm_statistics", "render", "render_dataset",
            "sysid_figure_names"]
 
@@ -48,9 +53,11 @@ def render(run_dir: pathlib.Path) -> List[pathlib.Path]:
     kind = results.get("kind")
     if kind == "sysid":
         return sysid.render(run_dir, results)
+    if kind == "dagger":
+        return dagger.render(run_dir, results)
     if kind != "imitation":
-        raise ReportError(f"{run_dir}/results.json: kind {kind!r}, not imitation or sysid; run "
-                          "`demogym experiment NAME --out DIR` again")
+        raise ReportError(f"{run_dir}/results.json: kind {kind!r}, not imitation, sysid or "
+                          "dagger; run `demogym experiment NAME --out DIR` again")
     run = load_imitation_run(run_dir, results)
     if muscle.is_reach(run.state_names):
         return muscle.render(run_dir, run)
@@ -61,10 +68,10 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     parser = argparse.ArgumentParser(prog="python3 -m demogym.report", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("run_dir", type=pathlib.Path,
-                        help="what demogym experiment --out wrote, or a MuscleArmReach-v0 "
-                             "dataset (demogym collect --out)")
+                        help="what demogym experiment --out or demogym dagger --out wrote, or "
+                             "a MuscleArmReach-v0 dataset (demogym collect --out)")
     args = parser.parse_args(argv)
-    has_results = (args.run_dir / "results.json").exists()
+    has_results = any((args.run_dir / name).exists() for name in ("results.json", "rounds.json"))
     if not has_results and not (args.run_dir / "data" / "metadata.json").exists():
         print(f"demogym.report: {args.run_dir} has no results.json; run "
               "`demogym experiment NAME --out DIR` first", file=sys.stderr)

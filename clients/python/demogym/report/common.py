@@ -152,7 +152,11 @@ def load_imitation_run(run_dir: pathlib.Path, results: Dict[str, Any]) -> Imitat
 
 
 def read_results(run_dir: pathlib.Path) -> Dict[str, Any]:
-    return json.loads((run_dir / "results.json").read_text())
+    """results.json, else (a plain `demogym dagger --out DIR` run) rounds.json."""
+    path = run_dir / "results.json"
+    if not path.exists() and (run_dir / "rounds.json").exists():
+        path = run_dir / "rounds.json"
+    return json.loads(path.read_text())
 
 
 def write_index(run_dir: pathlib.Path, header: Sequence[str], paths: Sequence[pathlib.Path],
