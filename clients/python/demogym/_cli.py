@@ -14,6 +14,7 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple
 from demogym._proto import REPO_ROOT
 from demogym.errors import (DemogymError, InvalidArgumentError, ServerUnavailableError,
                             error_from_server)
+from demogym.server import first_executable
 
 
 def cli_binary() -> pathlib.Path:
@@ -25,13 +26,10 @@ def cli_binary() -> pathlib.Path:
     if server:
         candidates.append(pathlib.Path(server).parent / "demogym")
     candidates.append(REPO_ROOT / "build" / "bin" / "demogym")
-    for path in candidates:
-        if path.is_file() and os.access(path, os.X_OK):
-            return path
-    raise ServerUnavailableError(
+    return first_executable(candidates, (
         "no demogym CLI binary: looked at $DEMOGYM_CLI "
         f"({explicit or 'unset'}), beside $DEMOGYM_SERVER ({server or 'unset'}) and "
-        f"{candidates[-1]}; build it with `bash scripts/setup.sh` or set DEMOGYM_CLI")
+        f"{candidates[-1]}; build it with `bash scripts/setup.sh` or set DEMOGYM_CLI"))
 
 
 def usage_message(command: str, stderr: str) -> str:

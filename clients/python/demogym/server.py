@@ -21,18 +21,24 @@ from demogym.errors import ServerUnavailableError
 _PR_SET_PDEATHSIG = 1
 
 
+def first_executable(candidates: List[pathlib.Path], missing: str) -> pathlib.Path:
+    """The first of `candidates` that is an executable file; without one,
+    ServerUnavailableError(missing)."""
+    found = next((p for p in candidates if p.is_file() and os.access(p, os.X_OK)), None)
+    if found is None:
+        raise ServerUnavailableError(missing)
+    return found
+
+
 def server_binary() -> pathlib.Path:
     """$DEMOGYM_SERVER, else <repo>/build/bin/demogym-server."""
     explicit = os.environ.get("DEMOGYM_SERVER")
     candidates = [pathlib.Path(explicit)] if explicit else []
     candidates.append(REPO_ROOT / "build" / "bin" / "demogym-server")
-    for path in candidates:
-        if path.is_file() and os.access(path, os.X_OK):
-            return path
-    raise ServerUnavailableError(
+    return first_executable(candidates, (
         "no demogym-server binary to start an embedded server: looked at "
         f"$DEMOGYM_SERVER ({explicit or 'unset'}) and {candidates[-1]}; build it with "
-        "`bash scripts/setup.sh`, set DEMOGYM_SERVER, or pass endpoint='tcp://HOST:PORT'")
+        "`bash scripts/setup.sh`, set DEMOGYM_SERVER, or pass endpoint='tcp://HOST:PORT'"))
 
 
 def _die_with_parent() -> None:  # pragma: no cover - runs in the child
