@@ -126,8 +126,9 @@ def dagger_args(env_id: str, teacher: str, out: PathLike, *,
                 target: Optional[str] = None, restarts: Optional[int] = None,
                 seed: Optional[int] = None, sensor_noise_deg: Optional[float] = None,
                 actuator_noise_power: Optional[float] = None,
-                options: Optional[Mapping[str, Any]] = None, endpoint: Optional[str] = None,
-                **more: Any) -> List[str]:
+                options: Optional[Mapping[str, Any]] = None,
+                teacher_options: Optional[Mapping[str, Any]] = None,
+                endpoint: Optional[str] = None, **more: Any) -> List[str]:
     """The CLI arguments of dagger() (after `demogym dagger`, before --json)."""
     if not isinstance(env_id, str) or not env_id or not isinstance(teacher, str) or not teacher:
         raise InvalidArgumentError("dagger needs an env id and a teacher id")
@@ -169,8 +170,9 @@ def dagger_args(env_id: str, teacher: str, out: PathLike, *,
         if text is not None:
             args += [f"--{flag}", text]
     args += bare
-    for name, value in (options or {}).items():
-        args += ["--option", _option_text(name, value)]
+    for flag, given in (("--option", options), ("--teacher-option", teacher_options)):
+        for name, value in (given or {}).items():
+            args += [flag, _option_text(name, value)]
     return args
 
 
@@ -183,14 +185,17 @@ def dagger(env_id: str, teacher: str, out: PathLike, *, timeout_s: Optional[floa
     per episode), beta ('linear:R0', 'exp:P' or a constant), hidden ((5,)
     or 5), epochs, inputs (feature names), target ('teacher' | 'applied'),
     restarts, seed, sensor_noise_deg, actuator_noise_power, options (env
-    options, --option k=v each), endpoint (a running server; else the CLI
-    starts its own); any other keyword becomes --its-name VALUE (True: a
-    bare flag)."""
+    options, --option k=v each), teacher_options (--teacher-option k=v),
+    endpoint (a running server; else the CLI starts its own); any other
+    keyword becomes --its-name VALUE (True: a bare flag), e.g.
+    validation_episodes=20, round_epochs=100, init_duration=50,
+    no_grid36=True."""
     document = run_cli("dagger", dagger_args(env_id, teacher, out, **kwargs), timeout_s,
                        echo_stderr=progress)
     if document.get("kind") != "dagger" or not isinstance(document.get("rounds"), list):
         raise InvalidArgumentError(f"demogym dagger printed no rounds document (kind "
                                    f"{document.get('kind')!r}); is the CLI of this version?")
+    document.pop("out", None)  # --json adds the run directory to rounds.json's document
     return DaggerResult(rounds=list(document["rounds"]),
                         chosen_round=int(document["chosen_round"]), out=pathlib.Path(out),
                         document=document)

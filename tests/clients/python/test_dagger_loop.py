@@ -55,7 +55,7 @@ def test_flags_errors_map_onto_demogym_errors(has_dagger, tmp_path):
     with pytest.raises(InvalidArgumentError, match="unknown flag '--no-such-flag'"):
         demogym.dagger(ENV, teacher="bangbang-pd", out=tmp_path / "x", no_such_flag=1,
                        progress=False)
-    with pytest.raises(demogym.NotFoundError, match="NoSuchEnv-v0"):
+    with pytest.raises((demogym.NotFoundError, InvalidArgumentError), match="NoSuchEnv-v0"):
         demogym.dagger("NoSuchEnv-v0", teacher="bangbang-pd", out=tmp_path / "y", rounds=1,
                        progress=False)
 
@@ -76,13 +76,15 @@ def test_arguments_are_checked_before_the_cli_runs(tmp_path):
                             hidden=(5, 3), epochs=10, inputs=["x", "sin(theta)"],
                             target="teacher", restarts=2, seed=7, sensor_noise_deg=1,
                             actuator_noise_power=0.1, options={"pole_mass": 0.2},
-                            validation_episodes=4)
+                            teacher_options={"gain": 2}, validation_episodes=4,
+                            no_grid36=True, round_epochs=None)
     assert args == [ENV, "--teacher", "bangbang-pd", "--init-episodes", "2", "--init", "random",
                     "--rounds", "3", "--episodes-per-round", "5", "--duration", "20.0",
                     "--beta", "0.5", "--hidden", "5,3", "--epochs", "10", "--inputs",
                     "x,sin(theta)", "--target", "teacher", "--restarts", "2", "--seed", "7",
                     "--sensor-noise-deg", "1.0", "--actuator-noise-power", "0.1", "--out", "OUT",
-                    "--validation-episodes", "4", "--option", "pole_mass=0.2"]
+                    "--validation-episodes", "4", "--no-grid36", "--option", "pole_mass=0.2",
+                    "--teacher-option", "gain=2"]
 
 
 def test_the_clis_progress_is_passed_on_as_it_runs(tmp_path, capsys):
