@@ -153,7 +153,7 @@ def plot_dagger(path: pathlib.Path, doc: Dict[str, Any], bc: Sequence[BcPoint]) 
     ax.set_title(f"DAgger on {doc.get('env_id', '?')} with {doc.get('teacher', '?')}, "
                  f"β schedule {doc.get('beta_schedule', '?')}")
     ax.grid(True, lw=0.3)
-    ax.legend(loc="lower right", fontsize=8)
+    ax.legend(loc="best", fontsize=8, framealpha=0.9)
     fig.tight_layout()
     save(fig, path)
 
@@ -176,10 +176,12 @@ def render(run_dir: pathlib.Path, results: Dict[str, Any]) -> List[pathlib.Path]
     path = run_dir / "dagger.png"
     plot_dagger(path, doc, bc)
     title = doc.get("experiment") or f"DAgger: {doc.get('env_id', '?')}"
+    inputs = ", ".join(map(str, doc.get("inputs") or [])) or "the whole observation"
+    hidden = ",".join(map(str, doc.get("hidden") or [])) or "?"
     header = [f"# {title}", "",
               f"{doc.get('teacher', '?')} labels every visited state; β schedule "
-              f"{doc.get('beta_schedule', '?')}, inputs {doc.get('inputs', '?')}, hidden "
-              f"{doc.get('hidden', '?')}, target {doc.get('target', '?')}. Chosen: round "
+              f"{doc.get('beta_schedule', '?')}, inputs {inputs}, hidden {hidden}, target "
+              f"{doc.get('target', '?')}. Chosen: round "
               f"{doc.get('chosen_round', '?')} (by {doc.get('chosen_by', '?')}).", "",
               "| " + " | ".join(ROUND_COLUMNS) + " |", "|" + " --- |" * len(ROUND_COLUMNS)]
     header += ["| " + " | ".join(_cell(r, c) for c in ROUND_COLUMNS) + " |"
