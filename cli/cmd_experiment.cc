@@ -1,10 +1,12 @@
 // `demogym experiment`: one registered experiment (experiments/registry.h)
-// end to end, imitation and identification alike, or --list.
+// end to end, imitation and identification alike, or --list; --seeds K runs
+// it over K seeds and summarises the successes (experiments/seed_sweep.h).
 #include <iomanip>
 #include <iostream>
 
 #include "cli/cli.h"
 #include "experiments/registry.h"
+#include "experiments/seed_sweep.h"
 
 namespace demogym {
 namespace cli {
@@ -59,6 +61,32 @@ void PrintIdentification(const Experiment& e, const nlohmann::json& results, con
             << "/results.json\n";
 }
 
+// --seeds K: the sweep's progress per seed on stderr, then its table (or its
+// document, --json); OUT/summary.json holds the document too.
+void RunSweep(Client* client, const Experiment& experiment, const ExperimentRun& run, int seeds,
+              const std::string& out, bool json) {
+  const auto on_seed = [&run](const SeedRun& r) {
+    if (!run.progress) return;
+    std::cerr << "seeds: seed " << r.seed << " done in " << std::setprecision(3) << r.seconds
+              << " s:";
+    for (const std::string& protocol : run.protocols) {
+      std::cerr << " " << protocol << " " << r.results["row"].value(protocol, "-");
+    }
+    std::cerr << "\n";
+  };
+  const SeedSweep sweep = RunSeedSweep(client, experiment, run, seeds, out, on_seed);
+  if (json) {
+    std::cout << sweep.document.dump() << std::endl;
+    return;
+  }
+  std::cout << experiment.name << " over " << seeds << " seeds ("
+            << (experiment.seed_result.empty() ? "no seed result"
+                                               : "seed result " + experiment.seed_result)
+            << ")\n"
+            << FormatSeedTable(sweep.runs, sweep.summaries) << "results in " << out
+            << "/seed_<s>/results.json, summary in " << out << "/summary.json\n";
+}
+
 }  // namespace
 
 std::string ExperimentUsage() {
@@ -74,6 +102,7 @@ std::string ExperimentUsage() {
   }
   names.back() = ';';
   return "usage: demogym experiment NAME [--out DIR] [--seed S] [--epochs E] [--quick] [--json]\n"
+         "       demogym experiment NAME --seeds K [--seed S] [--out DIR] [--epochs E] [--json]\n"
          "       demogym experiment --list\n"
          "\n"
          "Runs an experiment end to end (docs/design.md §8) and prints its table\n"
@@ -83,13 +112,19 @@ std::string ExperimentUsage() {
          "                  evaluate on grid36 and random:100,7; DIR/policy.json\n"
          "  identification  collect identification data, fit and validate the seeds'\n"
          "                  models; DIR/<model>.json, DIR/predictions.json (--quick:\n"
-         "                  the tests' short version)\n" +
+         "                  the tests' short version)\n"
+         "--seeds K runs an imitation (or dagger) experiment K times, collection and\n"
+         "training seeded s = S + 1000 i, i < K (evaluation seeds fixed; --seed s alone\n"
+         "repeats one), in DIR/seed_<s>/, and\n"
+         "prints every seed's row and, per protocol, the median [min-max] and the\n"
+         "interquartile mean of the successes and a Wilson 95 % interval on the\n"
+         "pooled episodes; DIR/summary.json holds them.\n" +
          names + " --list describes them.\n";
 }
 
 int RunExperimentCommand(const std::vector<std::string>& argv) {
   std::vector<FlagSpec> flags = CommonFlags();
-  for (const char* name : {"out", "seed", "epochs"}) flags.push_back({name, true, false});
+  for (const char* name : {"out", "seed", "seeds", "epochs"}) flags.push_back({name, true, false});
   flags.push_back({"list", false, false});
   flags.push_back({"quick", false, false});
   const Args args(argv, flags);
@@ -106,6 +141,17 @@ int RunExperimentCommand(const std::vector<std::string>& argv) {
   if (args.Has("quick") && !identification) {
     throw UsageError("--quick is for the sysid-* experiments");
   }
+  const int64_t seeds = args.GetInt("seeds", 0);
+  if (args.Has("seeds") && (seeds < 1 || seeds > 100)) {
+    throw UsageError("--seeds: the number of seeds, a whole number in [1, 100]");
+  }
+  if (args.Has("seeds") && identification) {
+    // identification rows are model errors with their own units, not
+    // success counts: no pooled interval and no common scale to summarise
+    throw UsageError("--seeds is for experiments scored by successes (grid36, random:100,7); " +
+                     found->name +
+                     " is an identification experiment: run it once per --seed S instead");
+  }
   const Experiment& experiment = registry.Find(args.positional()[0]);  // NotFound lists them
   ExperimentRun run;
   run.quick = args.Has("quick");
@@ -117,6 +163,10 @@ int RunExperimentCommand(const std::vector<std::string>& argv) {
   run.epochs = static_cast<int>(epochs);
   const std::string out = args.Get("out").value_or("out/" + experiment.name);
   Session session(args);
+  if (args.Has("seeds")) {
+    RunSweep(&session.client(), experiment, run, static_cast<int>(seeds), out, args.Has("json"));
+    return 0;
+  }
   const nlohmann::json results = RunExperiment(&session.client(), experiment, run, out);
   if (identification) {
     PrintIdentification(experiment, results, out, args.Has("json"));

@@ -9,6 +9,7 @@ add_library(demogym_experiments STATIC
   results_file.cc
   imitation.cc
   identification.cc
+  seed_sweep.cc
   cartpole.cc
   furuta_bc.cc
   muscle_bc.cc
