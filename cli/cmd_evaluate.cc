@@ -5,6 +5,7 @@
 
 #include "cli/cli.h"
 #include "clients/cpp/demonstrations.h"
+#include "core/statistics.h"
 #include "learners/policy_file.h"
 
 namespace demogym {
@@ -21,7 +22,9 @@ const char kEvaluateUsage[] =
     "grid36 starts at theta0 = k*10 deg (k = 0..35, other states 0), episode k\n"
     "seeded S + k (default S = 1000000, fresh against collect's seeds);\n"
     "random:N,SEED draws N starts from the task's distribution. No actuator\n"
-    "disturbance unless asked. --duration defaults to the env's episode length.\n";
+    "disturbance unless asked. --duration defaults to the env's episode length.\n"
+    "The result carries the Wilson 95 % interval of the success rate (--json:\n"
+    "\"wilson95\": [low, high]).\n";
 
 int RunEvaluate(const std::vector<std::string>& argv) {
   std::vector<FlagSpec> flags = CommonFlags();
@@ -53,6 +56,10 @@ int RunEvaluate(const std::vector<std::string>& argv) {
 
   Session session(args);
   const v1::EvaluateReply r = EvaluateOnServer(&session.client(), job);
+  // no episodes: the rate is unknown, its interval the whole [0, 1]
+  const Interval wilson = r.episodes() > 0 ? WilsonInterval(static_cast<int>(r.successes()),
+                                                            static_cast<int>(r.episodes()))
+                                           : Interval{0.0, 1.0};
   if (args.Has("json")) {
     nlohmann::json per_episode = nlohmann::json::array();
     for (const v1::EpisodeOutcome& o : r.outcomes()) {
@@ -68,9 +75,13 @@ int RunEvaluate(const std::vector<std::string>& argv) {
            {"final_window_mean",
             std::vector<double>(o.final_window_mean().begin(), o.final_window_mean().end())}});
     }
-    nlohmann::json out = {{"env_id", job.env_id},       {"teacher", job.teacher_id},
-                          {"protocol", r.protocol()},   {"episodes", r.episodes()},
-                          {"successes", r.successes()}, {"success_rate", r.success_rate()},
+    nlohmann::json out = {{"env_id", job.env_id},
+                          {"teacher", job.teacher_id},
+                          {"protocol", r.protocol()},
+                          {"episodes", r.episodes()},
+                          {"successes", r.successes()},
+                          {"success_rate", r.success_rate()},
+                          {"wilson95", {wilson.low, wilson.high}},
                           {"per_episode", per_episode}};
     std::cout << out.dump() << std::endl;
   } else {
@@ -83,7 +94,8 @@ int RunEvaluate(const std::vector<std::string>& argv) {
     }
     std::cout << controller << " on " << job.env_id << ", " << r.protocol() << ": " << r.successes()
               << "/" << r.episodes() << " successes (" << std::setprecision(3)
-              << 100.0 * r.success_rate() << " %)\n";
+              << 100.0 * r.success_rate() << " %, Wilson 95 % [" << std::fixed
+              << std::setprecision(3) << wilson.low << ", " << wilson.high << "])\n";
   }
   return 0;
 }
