@@ -9,6 +9,7 @@ add_executable(demogym
   cmd_collect.cc
   cmd_evaluate.cc
   cmd_train.cc
+  cmd_dagger.cc
   cmd_experiment.cc
   cmd_sysid.cc
   cmd_keygen.cc)

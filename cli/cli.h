@@ -137,12 +137,17 @@ int RunTrain(const std::vector<std::string>& argv);
 int RunExperimentCommand(const std::vector<std::string>& argv);
 int RunSysid(const std::vector<std::string>& argv);
 int RunKeygen(const std::vector<std::string>& argv);
+int RunDaggerCommand(const std::vector<std::string>& argv);
 
 // Env options (args.cc) from --option name=value and the noise shortcuts
 // (--sensor-noise-deg, --actuator-noise-power, --actuator-noise-hold);
 // teacher options from --teacher-option name=value.
 Options EnvOptionsFromFlags(const Args& args);
 Options TeacherOptionsFromFlags(const Args& args);
+// cmd_train.cc: --hidden "5" or "10,5" (UsageError naming --hidden) and a
+// comma list of names (--inputs).
+std::vector<int> ParseHidden(const std::string& text);
+std::vector<std::string> SplitNames(const std::string& text);
 
 extern const char kEnvsUsage[];
 extern const char kRolloutUsage[];
@@ -154,6 +159,7 @@ extern const char kTrainUsage[];
 std::string ExperimentUsage();
 extern const char kSysidUsage[];
 extern const char kKeygenUsage[];
+extern const char kDaggerUsage[];
 
 }  // namespace cli
 }  // namespace demogym

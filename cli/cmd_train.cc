@@ -12,7 +12,6 @@
 
 namespace demogym {
 namespace cli {
-namespace {
 
 std::vector<int> ParseHidden(const std::string& text) {
   std::vector<int> sizes;
@@ -34,8 +33,6 @@ std::vector<std::string> SplitNames(const std::string& text) {
   }
   return names;
 }
-
-}  // namespace
 
 const char kTrainUsage[] =
     "usage: demogym train DIR --hidden H[,H2] --epochs E --out POLICY.json [--goal G]\n"

@@ -95,6 +95,8 @@ const std::vector<Command>& Commands() {
       {"train", "behavioural cloning of a dataset into a policy (LM)", kTrainUsage, RunTrain},
       {"evaluate", "score a policy or teacher with grid36 or random:N,SEED", kEvaluateUsage,
        RunEvaluate},
+      {"dagger", "DAgger: the pupil in the loop, teacher labels, aggregate, retrain", kDaggerUsage,
+       RunDaggerCommand},
       {"experiment", "an experiment end to end: imitation or identification", ExperimentUsage(),
        RunExperimentCommand},
       {"sysid", "identification: fit and validate NNARX/NNARMAX/NNOE/LNU/QNU/Elman", kSysidUsage,

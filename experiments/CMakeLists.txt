@@ -1,6 +1,6 @@
 # The experiments (docs/design.md §8): one record per experiment, one
-# registration line each (register_experiments.cc), and the two pipelines
-# (imitation, identification) they run against a server through the client
+# registration line each (register_experiments.cc), and the three pipelines
+# (imitation, identification, dagger) they run against a server through the client
 # library.
 add_library(demogym_experiments STATIC
   experiment.cc
@@ -14,7 +14,10 @@ add_library(demogym_experiments STATIC
   muscle_bc.cc
   sysid_furuta_nnarmax.cc
   sysid_muscle.cc
-  sysid_mlp_vs_elman.cc)
+  sysid_mlp_vs_elman.cc
+  dagger.cc
+  cartpole_dagger.cc
+  furuta_dagger.cc)
 demogym_target_defaults(demogym_experiments)
 target_link_libraries(demogym_experiments PUBLIC demogym_client
   PRIVATE demogym_learners demogym_sysid)

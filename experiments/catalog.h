@@ -23,6 +23,9 @@ Experiment MuscleBc();
 Experiment SysidFurutaNnarmax();
 Experiment SysidMuscle();
 Experiment SysidMlpVsElman();
+// experiments/cartpole_dagger.cc, furuta_dagger.cc: issue 14 (DAgger)
+Experiment CartPoleT2Dagger();
+Experiment FurutaDagger();
 
 }  // namespace demogym
 

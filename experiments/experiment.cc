@@ -7,7 +7,15 @@
 namespace demogym {
 
 const char* ExperimentKindName(ExperimentKind kind) {
-  return kind == ExperimentKind::kImitation ? "imitation" : "identification";
+  switch (kind) {
+    case ExperimentKind::kImitation:
+      return "imitation";
+    case ExperimentKind::kIdentification:
+      return "identification";
+    case ExperimentKind::kDagger:
+      break;
+  }
+  return "dagger";
 }
 
 std::string ListLine(const Experiment& e) {

@@ -1,10 +1,13 @@
 // One experiment of docs/design.md §8 (and the issues' additions): a record
 // with its name, kind, source, the steps it runs, the source's numbers and
-// the target, and the pipeline that runs it against a server. Two kinds:
+// the target, and the pipeline that runs it against a server. Three kinds:
 //   imitation       collect demonstrations -> train by behavioural cloning ->
 //                   evaluate (experiments/imitation.h)
 //   identification  collect identification data -> fit the seed's models ->
 //                   validate them (experiments/identification.h)
+//   dagger          BC, then rounds of the pupil in the loop labelled by the
+//                   teacher, aggregate, retrain -> evaluate the round kept
+//                   by validation (experiments/dagger.h)
 // The built-in experiments are registered one line each in
 // experiments/register_experiments.cc, each defined in its own file.
 #ifndef DEMOGYM_EXPERIMENTS_EXPERIMENT_H_
@@ -20,9 +23,9 @@
 
 namespace demogym {
 
-enum class ExperimentKind { kImitation, kIdentification };
+enum class ExperimentKind { kImitation, kIdentification, kDagger };
 
-// "imitation" | "identification".
+// "imitation" | "identification" | "dagger".
 const char* ExperimentKindName(ExperimentKind kind);
 
 // What the command line changes in a run.
@@ -53,7 +56,7 @@ struct Experiment {
   ExperimentPipeline pipeline;
 };
 
-// The `demogym experiment --list` line after the name: imitation "SUMMARY,
+// The `demogym experiment --list` line after the name: imitation and dagger "SUMMARY,
 // SOURCE: SEED_RESULT[, target TARGET]", identification "SOURCE: SUMMARY".
 std::string ListLine(const Experiment& experiment);
 

@@ -19,6 +19,8 @@ const ExperimentRegistry& BuiltinExperiments() {
     r->Add(SysidFurutaNnarmax());
     r->Add(SysidMuscle());
     r->Add(SysidMlpVsElman());
+    r->Add(CartPoleT2Dagger());
+    r->Add(FurutaDagger());
     return r;
   }();
   return *registry;

@@ -57,6 +57,12 @@ BcResult TrainBehaviouralCloning(const Dataset& dataset, const BcOptions& option
   Mlp prototype(sizes, activations);
   prototype.set_input_scaling(FitScaling(ScalingKind::kMapMinMax, x));
   prototype.set_output_scaling(FitScaling(ScalingKind::kMapMinMax, y));
+  if (options.warm_start != nullptr && (options.warm_start->layer_sizes() != sizes ||
+                                        options.warm_start->activations() != activations)) {
+    throw InvalidArgument(
+        "the warm-start net's layers do not match the inputs, hidden "
+        "layers and action of this training");
+  }
 
   // train from each start; keep the lowest training MSE
   LmOptions lm;
@@ -73,7 +79,11 @@ BcResult TrainBehaviouralCloning(const Dataset& dataset, const BcOptions& option
   int best_restart = 0;
   for (int r = 0; r < options.restarts; ++r) {
     Mlp net = prototype;
-    net.InitializeNguyenWidrow(options.seed + static_cast<uint64_t>(r));
+    if (r == 0 && options.warm_start != nullptr) {
+      net = *options.warm_start;
+    } else {
+      net.InitializeNguyenWidrow(options.seed + static_cast<uint64_t>(r));
+    }
     LmResult result = TrainLevenbergMarquardt(&net, x, y, lm);
     restart_mse.push_back(result.mse_final);
     if (!best.has_value() || result.mse_final < training.mse_final) {
@@ -103,6 +113,7 @@ BcResult TrainBehaviouralCloning(const Dataset& dataset, const BcOptions& option
                      {"target", options.target},
                      {"seed", options.seed},
                      {"restarts", options.restarts},
+                     {"warm_start", options.warm_start != nullptr},
                      {"best_restart", best_restart},
                      {"restart_mse", restart_mse},
                      {"stop_reason", training.stop_reason},

@@ -29,6 +29,12 @@ struct BcOptions {
   // (LM ends in different local minima from different starts, as MATLAB
   // users who retrain a net know).
   int restarts = 1;
+  // Warm start (DAgger's retraining): restart 0 starts
+  // from this net's weights AND its input/output scalings (kept, not refit,
+  // so the weights keep their meaning); restarts 1.. from Nguyen-Widrow
+  // draws seed + r with scalings fit to the data. Its layer sizes must be the
+  // ones `inputs`, `hidden` and the action give (InvalidArgument otherwise).
+  const Mlp* warm_start = nullptr;
   double validation_fraction = 0.0;
   double weight_decay = 0.0;
   // per epoch: (epoch, mse, val_mse, mu, grad_norm)

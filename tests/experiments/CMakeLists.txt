@@ -1,6 +1,7 @@
 # The experiments library: the registry, results.json's writer and the
-# imitation pipeline against an in-process server on tcp://127.0.0.1:*.
-add_executable(experiments_test registry_test.cc results_file_test.cc imitation_test.cc)
+# imitation and DAgger pipelines against an in-process server on tcp://127.0.0.1:*.
+add_executable(experiments_test registry_test.cc results_file_test.cc imitation_test.cc
+  dagger_test.cc)
 demogym_target_defaults(experiments_test)
 target_link_libraries(experiments_test PRIVATE
   demogym_experiments demogym_server demogym_learners nlohmann_json::nlohmann_json

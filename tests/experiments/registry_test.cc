@@ -14,7 +14,7 @@ namespace {
 TEST(ExperimentRegistryTest, EveryExperimentHasANameKindSourceStepsAndPipeline) {
   const ExperimentRegistry& registry = BuiltinExperiments();
   std::set<std::string> names;
-  int imitation = 0, identification = 0;
+  int imitation = 0, identification = 0, dagger = 0;
   for (const Experiment& e : registry.experiments()) {
     EXPECT_FALSE(e.name.empty());
     EXPECT_TRUE(names.insert(e.name).second) << e.name << " twice";
@@ -23,15 +23,20 @@ TEST(ExperimentRegistryTest, EveryExperimentHasANameKindSourceStepsAndPipeline) 
     EXPECT_EQ(e.steps.size(), 3u) << e.name;
     EXPECT_TRUE(static_cast<bool>(e.pipeline)) << e.name;
     const std::string kind = ExperimentKindName(e.kind);
-    EXPECT_TRUE(kind == "imitation" || kind == "identification") << e.name;
-    (e.kind == ExperimentKind::kImitation ? imitation : identification) += 1;
+    EXPECT_TRUE(kind == "imitation" || kind == "identification" || kind == "dagger") << e.name;
+    imitation += e.kind == ExperimentKind::kImitation;
+    identification += e.kind == ExperimentKind::kIdentification;
+    dagger += e.kind == ExperimentKind::kDagger;
     EXPECT_EQ(&registry.Find(e.name), &e);
   }
   // seed 001's six, furuta-bc, muscle-bc; the three of issue 8
   EXPECT_EQ(imitation, 8);
   EXPECT_EQ(identification, 3);
-  for (const char* name : {"cartpole-t1-e1", "cartpole-t2-rand10", "furuta-bc", "muscle-bc",
-                           "sysid-furuta-nnarmax", "sysid-muscle", "sysid-mlp-vs-elman"}) {
+  // issue 14's two
+  EXPECT_EQ(dagger, 2);
+  for (const char* name :
+       {"cartpole-t1-e1", "cartpole-t2-rand10", "furuta-bc", "muscle-bc", "sysid-furuta-nnarmax",
+        "sysid-muscle", "sysid-mlp-vs-elman", "cartpole-t2-dagger", "furuta-dagger"}) {
     EXPECT_EQ(names.count(name), 1u) << name;
   }
 }

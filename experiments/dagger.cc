@@ -1,0 +1,395 @@
+#include "experiments/dagger.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <sstream>
+#include <utility>
+
+#include "clients/cpp/demonstrations.h"
+#include "core/status.h"
+#include "experiments/results_file.h"
+#include "learners/behavioural_cloning.h"
+#include "learners/dataset.h"
+
+namespace demogym {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+using Clock = std::chrono::steady_clock;
+
+constexpr uint64_t kCollectionBase = 1000000;  // B = kCollectionBase (1 + seed)
+constexpr uint64_t kRoundStride = 1000;        // round r's episodes start at B + 1000 r
+
+double SecondsSince(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+// A whole finite number.
+bool ParseNumber(const std::string& text, double* value) {
+  if (text.empty()) return false;
+  std::istringstream in(text);
+  in >> *value;
+  return !in.fail() && in.eof() && std::isfinite(*value);
+}
+
+// The options of the execution protocol: the collection's without the
+// actuator disturbance (sensor noise stays).
+Options ExecutionOptions(const Options& collection) {
+  Options out = collection;
+  out.erase("actuator_noise_power");
+  out.erase("actuator_noise_hold_s");
+  return out;
+}
+
+struct Score {
+  std::string protocol;
+  int successes = 0;
+  int episodes = 0;
+};
+
+Score Evaluate(Client* client, const DaggerSpec& spec, std::shared_ptr<const Policy> policy,
+               const std::string& protocol) {
+  EvaluationJob eval;
+  eval.env_id = spec.env_id;
+  eval.options = ExecutionOptions(spec.env_options);
+  eval.policy = std::move(policy);
+  eval.protocol = protocol;
+  const v1::EvaluateReply r = EvaluateOnServer(client, eval);
+  return {protocol, static_cast<int>(r.successes()), static_cast<int>(r.episodes())};
+}
+
+json OptionNumber(const Options& options, const char* name) {
+  const auto it = options.find(name);
+  if (it == options.end() || !std::holds_alternative<double>(it->second)) return 0.0;
+  return std::get<double>(it->second);
+}
+
+}  // namespace
+
+double BetaSchedule::Beta(int round) const {
+  if (round <= 0) return 1.0;
+  switch (kind) {
+    case Kind::kLinear:
+      return std::max(0.0, 1.0 - round / parameter);
+    case Kind::kExp:
+      return std::pow(parameter, round);
+    case Kind::kConstant:
+      break;
+  }
+  return parameter;
+}
+
+BetaSchedule ParseBetaSchedule(const std::string& text) {
+  const std::string usage = "; use linear:R0 (R0 > 0), exp:P (P in [0, 1]) or a constant in [0, 1]";
+  BetaSchedule s;
+  s.text = text;
+  double value = 0;
+  if (text.rfind("linear:", 0) == 0) {
+    s.kind = BetaSchedule::Kind::kLinear;
+    if (!ParseNumber(text.substr(7), &value) || !(value > 0)) {
+      throw InvalidArgument("beta schedule '" + text + "': R0 must be a number > 0" + usage);
+    }
+  } else if (text.rfind("exp:", 0) == 0) {
+    s.kind = BetaSchedule::Kind::kExp;
+    if (!ParseNumber(text.substr(4), &value) || value < 0 || value > 1) {
+      throw InvalidArgument("beta schedule '" + text + "': P must be in [0, 1]" + usage);
+    }
+  } else {
+    s.kind = BetaSchedule::Kind::kConstant;
+    if (!ParseNumber(text, &value)) {
+      throw InvalidArgument("beta schedule '" + text + "' is not one" + usage);
+    }
+    if (value < 0 || value > 1) {
+      throw InvalidArgument("beta '" + text + "' is outside [0, 1]" + usage);
+    }
+  }
+  s.parameter = value;
+  return s;
+}
+
+void CheckDaggerSpec(Client* client, const DaggerSpec& spec) {
+  // the numbers, then the server's env and teacher, then the initial data
+  if (spec.rounds < 1 || spec.rounds >= static_cast<int>(kRoundStride)) {
+    throw InvalidArgument("rounds: must be in [1, 999], got " + std::to_string(spec.rounds));
+  }
+  if (spec.episodes_per_round < 1 || spec.episodes_per_round >= static_cast<int>(kRoundStride)) {
+    throw InvalidArgument("episodes_per_round: must be in [1, 999]");
+  }
+  if (spec.init_data_dir.empty() &&
+      (spec.init_episodes < 1 || spec.init_episodes >= static_cast<int>(kRoundStride))) {
+    throw InvalidArgument("init_episodes: must be in [1, 999] (or give init_data_dir)");
+  }
+  if (spec.init != "fixed" && spec.init != "random") {
+    throw InvalidArgument("init: must be fixed or random, got '" + spec.init + "'");
+  }
+  if (!(spec.duration_s > 0)) throw InvalidArgument("duration_s: must be > 0 seconds");
+  if (!(spec.init_duration_s > 0)) throw InvalidArgument("init_duration_s: must be > 0 seconds");
+  if (spec.target != "teacher") {
+    throw InvalidArgument("target: must be teacher (DAgger learns the teacher's labels; '" +
+                          spec.target + "' would imitate the pupil's own actions)");
+  }
+  if (spec.validation_episodes < 1) throw InvalidArgument("validation_episodes: must be >= 1");
+  if (spec.epochs < 1 || spec.round_epochs < 0) throw InvalidArgument("epochs: must be >= 1");
+  if (spec.restarts < 1 || spec.round_restarts < 1) {
+    throw InvalidArgument("restarts: must be >= 1");
+  }
+  try {
+    ParseBetaSchedule(spec.beta_schedule);
+  } catch (const Error& e) {
+    throw InvalidArgument(std::string("beta_schedule: ") + e.what());
+  }
+  const EnvList list = client->ListEnvs();
+  const auto env = std::find_if(list.envs.begin(), list.envs.end(),
+                                [&](const EnvSpec& e) { return e.id == spec.env_id; });
+  if (env == list.envs.end()) throw InvalidArgument("env_id: unknown env '" + spec.env_id + "'");
+  if (std::find(env->teachers.begin(), env->teachers.end(), spec.teacher) == env->teachers.end()) {
+    std::string known;
+    for (const std::string& t : env->teachers) known += (known.empty() ? "" : ", ") + t;
+    throw InvalidArgument("teacher: unknown teacher '" + spec.teacher + "' for " + spec.env_id +
+                          " (its teachers: " + known + ")");
+  }
+  if (!spec.init_data_dir.empty()) {
+    Dataset initial;
+    try {
+      initial = ReadDataset(spec.init_data_dir);
+    } catch (const Error& e) {
+      throw InvalidArgument(std::string("init_data_dir: ") + e.what());
+    }
+    if (initial.env_id != spec.env_id) {
+      throw InvalidArgument("init_data_dir: the dataset " + spec.init_data_dir + " is of " +
+                            initial.env_id + ", not " + spec.env_id);
+    }
+  }
+}
+
+DaggerResult RunDagger(Client* client, const DaggerSpec& spec, const std::string& out_dir) {
+  CheckDaggerSpec(client, spec);
+  const BetaSchedule schedule = ParseBetaSchedule(spec.beta_schedule);
+  std::error_code ec;
+  fs::create_directories(out_dir, ec);
+  if (ec) throw InvalidArgument("cannot create " + out_dir + ": " + ec.message());
+  const uint64_t base = kCollectionBase * (1 + spec.seed);
+  const std::string validation = "random:" + std::to_string(spec.validation_episodes) + "," +
+                                 std::to_string(kDaggerValidationSeed);
+
+  json rounds = json::array();
+  std::vector<Trajectory> aggregate;  // every round's episodes
+  std::shared_ptr<const Policy> pupil;
+  DaggerResult result;
+  int best_successes = -1;
+  for (int r = 0; r <= spec.rounds; ++r) {
+    const auto start = Clock::now();
+    const fs::path dir = fs::path(out_dir) / ("round_" + std::to_string(r));
+    fs::create_directories(dir, ec);
+    const double beta = schedule.Beta(r);
+
+    // 1. this round's new episodes: the initial data, or the pupil in the loop
+    Dataset fresh;
+    if (r == 0 && !spec.init_data_dir.empty()) {
+      fresh = ReadDataset(spec.init_data_dir);
+    } else {
+      DemonstrationJob job;
+      job.env_id = spec.env_id;
+      job.options = spec.env_options;
+      job.teacher_id = spec.teacher;
+      job.teacher_options = spec.teacher_options;
+      job.episodes = r == 0 ? spec.init_episodes : spec.episodes_per_round;
+      job.seed = base + kRoundStride * r;
+      job.init = r == 0 ? spec.init : "random";
+      job.duration_s = r == 0 ? spec.init_duration_s : spec.duration_s;
+      job.pupil = r == 0 ? nullptr : pupil;
+      job.beta = r == 0 ? 1.0 : beta;
+      job.progress = false;
+      fresh = DatasetOfDemonstrations(spec.dataset_id, job, CollectDemonstrations(client, job),
+                                      {{"dagger_round", r},
+                                       {"beta", job.beta},
+                                       {"env_options", OptionsToJson(spec.env_options)}});
+    }
+    WriteDataset((dir / "dataset").string(), fresh);
+    const int samples = fresh.total_steps();
+    for (const Trajectory& t : fresh.episodes) aggregate.push_back(t);
+    const double collect_seconds = SecondsSince(start);
+
+    // 2. retrain on the aggregate: round 0 fresh, later rounds warm-started
+    Dataset all = fresh;
+    all.episodes = aggregate;
+    BcOptions bc;
+    bc.hidden = spec.hidden;
+    bc.inputs = spec.inputs;
+    bc.target = spec.target;
+    bc.goal = spec.goal;
+    bc.seed = spec.seed + 100 * static_cast<uint64_t>(r);
+    bc.epochs = r > 0 && spec.round_epochs > 0 ? spec.round_epochs : spec.epochs;
+    bc.restarts = r == 0 ? spec.restarts : spec.round_restarts;
+    if (r > 0) bc.warm_start = &pupil->net;
+    BcResult trained = TrainBehaviouralCloning(all, bc);
+    trained.policy.env_id = spec.env_id;
+    SavePolicy((dir / "policy.json").string(), trained.policy);
+    auto policy = std::make_shared<const Policy>(std::move(trained.policy));
+
+    // 3. validation (chooses), then grid36 (the picture only, not timed)
+    const Score v = Evaluate(client, spec, policy, validation);
+    const double seconds = SecondsSince(start);
+    json round = {
+        {"round", r},
+        {"beta", r == 0 ? 1.0 : beta},
+        {"episodes", fresh.episodes.size()},
+        {"samples", samples},
+        {"teacher_labelled_samples", trained.samples},
+        {"train_mse", trained.training.mse_final},
+        {"validation",
+         {{"protocol", v.protocol}, {"successes", v.successes}, {"episodes", v.episodes}}},
+        {"seconds", seconds},
+        {"policy", "round_" + std::to_string(r) + "/policy.json"},
+        {"dataset", "round_" + std::to_string(r) + "/dataset"}};
+    std::string grid_text;
+    if (spec.grid36) {
+      const Score g = Evaluate(client, spec, policy, "grid36");
+      round["grid36"] = {{"successes", g.successes}, {"episodes", g.episodes}};
+      grid_text = ", grid36 " + std::to_string(g.successes) + "/" + std::to_string(g.episodes);
+    }
+    rounds.push_back(round);
+    if (spec.progress) {
+      std::fprintf(stderr,
+                   "dagger: round %d beta %.3g: %d new samples (%d labelled), collect %.2f s, "
+                   "train %.2f s (mse %.4g), validation %d/%d%s, %.2f s\n",
+                   r, r == 0 ? 1.0 : beta, samples, trained.samples, collect_seconds,
+                   trained.train_seconds, trained.training.mse_final, v.successes, v.episodes,
+                   grid_text.c_str(), seconds);
+    }
+
+    // 4. the best by validation so far (ties: the earlier round)
+    if (v.successes > best_successes) {
+      best_successes = v.successes;
+      result.chosen_round = r;
+      result.policy = policy;
+      result.samples = trained.samples;
+      result.train_mse = trained.training.mse_final;
+      result.train_seconds = trained.train_seconds;
+      result.restarts = bc.restarts;
+      result.epochs = trained.training.epochs;
+    }
+    pupil = policy;
+  }
+
+  SavePolicy((fs::path(out_dir) / "policy.json").string(), *result.policy);
+  result.rounds = {{"kind", "dagger"},
+                   {"env_id", spec.env_id},
+                   {"teacher", spec.teacher},
+                   {"beta_schedule", schedule.text},
+                   {"inputs", result.policy->observation_layout},
+                   {"hidden", spec.hidden},
+                   {"target", spec.target},
+                   {"validation_protocol_first_seed", kDaggerValidationSeed},
+                   {"rounds", rounds},
+                   {"chosen_round", result.chosen_round},
+                   {"chosen_by", "validation"}};
+  WriteResults((fs::path(out_dir) / "rounds.json").string(), result.rounds);
+  if (spec.progress) {
+    std::fprintf(stderr, "dagger: chosen round %d (validation %d/%d, %d labelled samples)\n",
+                 result.chosen_round, best_successes, spec.validation_episodes, result.samples);
+  }
+  return result;
+}
+
+namespace {
+
+json RunDaggerExperiment(Client* client, const Experiment& experiment, DaggerSpec spec,
+                         const ExperimentRun& run, const std::string& out_dir) {
+  // DAgger with the run's seed, then the kept policy on the protocols
+  spec.seed = run.seed;
+  spec.progress = run.progress;
+  if (run.epochs > 0) spec.epochs = spec.round_epochs = run.epochs;
+  spec.dataset_id = "demogym/" + experiment.name + "-v0";
+  const DaggerResult d = RunDagger(client, spec, out_dir);
+  json row = {{"experiment", experiment.name},
+              {"teacher", spec.teacher},
+              {"demos", std::to_string(spec.init_episodes) + " x " +
+                            std::to_string(static_cast<int>(spec.init_duration_s)) + " s + " +
+                            std::to_string(d.chosen_round) + " x " +
+                            std::to_string(spec.episodes_per_round) + " x " +
+                            std::to_string(static_cast<int>(spec.duration_s)) + " s DAgger"},
+              {"init", spec.init},
+              {"sensor_noise_deg", OptionNumber(spec.env_options, "sensor_noise_deg")},
+              {"actuator_noise_power", OptionNumber(spec.env_options, "actuator_noise_power")},
+              {"hidden", spec.hidden},
+              {"source", experiment.source},
+              {"seed_result", experiment.seed_result},
+              {"target_result", experiment.target_result},
+              {"target", spec.target},
+              {"inputs", spec.inputs},
+              {"goal", spec.goal},
+              {"final_mse", d.train_mse},
+              {"epochs", d.epochs},
+              {"train_seconds", d.train_seconds},
+              {"restarts", d.restarts},
+              {"train_seconds_per_restart", d.train_seconds / d.restarts},
+              {"samples", d.samples},
+              {"chosen_round", d.chosen_round},
+              {"beta_schedule", spec.beta_schedule}};
+  json evaluations = json::object();
+  for (const std::string& protocol : run.protocols) {
+    const Score s = Evaluate(client, spec, d.policy, protocol);
+    evaluations[protocol] = {{"episodes", s.episodes},
+                             {"successes", s.successes},
+                             {"success_rate", static_cast<double>(s.successes) / s.episodes}};
+    row[protocol] = std::to_string(s.successes) + "/" + std::to_string(s.episodes);
+    if (run.progress) {
+      std::fprintf(stderr, "evaluate %s: %s\n", protocol.c_str(),
+                   row[protocol].get<std::string>().c_str());
+    }
+  }
+  json results = {{"kind", "dagger"},
+                  {"experiment", experiment.name},
+                  {"source", experiment.source},
+                  {"env_id", spec.env_id},
+                  {"row", row},
+                  {"evaluations", evaluations},
+                  {"rounds", d.rounds},
+                  {"chosen_round", d.chosen_round},
+                  {"files",
+                   {{"rounds", "rounds.json"},
+                    {"policy", "policy.json"},
+                    {"round_dirs", "round_<r>/{dataset,policy.json}"}}}};
+  WriteResults((fs::path(out_dir) / "results.json").string(), results);
+  return results;
+}
+
+}  // namespace
+
+Experiment DaggerExperiment(std::string name, std::string source, std::string seed_result,
+                            std::string target_result, DaggerSpec spec) {
+  Experiment e;
+  e.name = std::move(name);
+  e.kind = ExperimentKind::kDagger;
+  e.source = std::move(source);
+  e.seed_result = std::move(seed_result);
+  e.target_result = std::move(target_result);
+  std::ostringstream summary, collect, train;
+  summary << spec.env_id << " " << spec.teacher << ", DAgger: " << spec.init_episodes << " x "
+          << spec.init_duration_s << " s " << spec.init << " + up to " << spec.rounds << " x "
+          << spec.episodes_per_round << " x " << spec.duration_s << " s random, beta "
+          << spec.beta_schedule << ", noise " << OptionNumber(spec.env_options, "sensor_noise_deg")
+          << " deg / " << OptionNumber(spec.env_options, "actuator_noise_power")
+          << " (action unit)^2";
+  e.summary = summary.str();
+  collect << "round 0: " << spec.init_episodes << " demonstrations of " << spec.teacher
+          << "; rounds 1.." << spec.rounds << ": " << spec.episodes_per_round
+          << " random starts with the pupil in the loop, labelled by the teacher";
+  train << "train an MLP (hidden";
+  for (int h : spec.hidden) train << " " << h;
+  train << ") on the aggregate by LM, warm-started; keep the round best on random:"
+        << spec.validation_episodes << "," << kDaggerValidationSeed;
+  e.steps = {collect.str(), train.str(), "evaluate the kept policy on grid36 and random:100,7"};
+  e.pipeline = [spec](Client* client, const Experiment& experiment, const ExperimentRun& run,
+                      const std::string& out_dir) {
+    return RunDaggerExperiment(client, experiment, spec, run, out_dir);
+  };
+  return e;
+}
+
+}  // namespace demogym
