@@ -4,14 +4,17 @@
 // pole in, so the nets learn almost no balancing gain;
 // docs/investigations/cartpole-t2-rand10.md). Round 0: 2 fixed-start
 // demonstrations of 50 s at the seed's teacher-2 noise (0.1 deg sensor,
-// 0.05 N^2 actuator held 1 s), as cartpole-t2-fixed5; rounds 1..8: 5
-// random-start episodes of 20 s with the pupil in the loop, beta linear to 0
+// 0.05 N^2 actuator held 1 s), as cartpole-t2-fixed5; rounds 1..7: 5
+// random-start episodes of 10 s with the pupil in the loop, beta linear to 0
 // over 3 rounds; one tansig layer of 5 (the seed's); targets the teacher's
 // labels. Choices (docs/decisions.md "DAgger (issue 14)"): theta observed
 // wrapped to [-pi, pi) (angle_wrap=pi: with [0, 2 pi) the upright sits at
 // both ends, a jump 5 units cannot draw; sin/cos theta measured worse),
-// retraining starts from the previous round's weights (100 epochs), and the
-// kept round is the best on the validation protocol.
+// each round's candidates are the warm start from the previous round's
+// weights (100 epochs) and 2 fresh starts (300 epochs), the best on the
+// validation protocol kept, and the kept round is the best there too; 10 s
+// episodes (5,000 labels a round) instead of 20 s, so that more rounds fit
+// below rand10's 45,000 labels.
 #include <string>
 
 #include "experiments/catalog.h"
@@ -20,7 +23,8 @@
 namespace demogym {
 
 Experiment CartPoleT2Dagger() {
-  DaggerSpec s;
+  DaggerSpec s;  // fixed starts, 5 episodes a round, linear:3, teacher labels, 300 epochs,
+                 // best of 3 in round 0: DaggerSpec's defaults
   s.env_id = "CartPoleSwingUpHome-v0";
   s.teacher = "energy-lqr";
   s.env_options = {{"sensor_noise_deg", 0.1},
@@ -28,18 +32,12 @@ Experiment CartPoleT2Dagger() {
                    {"actuator_noise_hold_s", 1.0},
                    {"angle_wrap", std::string("pi")}};
   s.init_episodes = 2;
-  s.init = "fixed";
   s.init_duration_s = 50;
-  s.rounds = 8;
-  s.episodes_per_round = 5;
-  s.duration_s = 20;
-  s.beta_schedule = "linear:3";
+  s.rounds = 7;
+  s.duration_s = 10;
   s.hidden = {5};
-  s.target = "teacher";
-  s.epochs = 300;
   s.round_epochs = 100;
-  s.restarts = 3;
-  s.round_restarts = 1;
+  s.round_restarts = 3;
   return DaggerExperiment("cartpole-t2-dagger", "issue 14 (seed 001 teacher 2)", "",
                           "grid36 median >= 35/36, min >= 32/36 over seeds 0-4", s);
 }

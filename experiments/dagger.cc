@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <optional>
 #include <sstream>
 #include <utility>
 
@@ -214,39 +215,57 @@ DaggerResult RunDagger(Client* client, const DaggerSpec& spec, const std::string
     for (const Trajectory& t : fresh.episodes) aggregate.push_back(t);
     const double collect_seconds = SecondsSince(start);
 
-    // 2. retrain on the aggregate: round 0 fresh, later rounds warm-started
+    // 2. retrain on the aggregate: round 0 fresh (best of the restarts by
+    // training MSE); later rounds' candidates are the warm start from round
+    // r-1 and round_restarts - 1 fresh starts, each validated (3.)
     Dataset all = fresh;
     all.episodes = aggregate;
-    BcOptions bc;
-    bc.hidden = spec.hidden;
-    bc.inputs = spec.inputs;
-    bc.target = spec.target;
-    bc.goal = spec.goal;
-    bc.seed = spec.seed + 100 * static_cast<uint64_t>(r);
-    bc.epochs = r > 0 && spec.round_epochs > 0 ? spec.round_epochs : spec.epochs;
-    bc.restarts = r == 0 ? spec.restarts : spec.round_restarts;
-    if (r > 0) bc.warm_start = &pupil->net;
-    BcResult trained = TrainBehaviouralCloning(all, bc);
-    trained.policy.env_id = spec.env_id;
-    SavePolicy((dir / "policy.json").string(), trained.policy);
-    auto policy = std::make_shared<const Policy>(std::move(trained.policy));
+    const int candidates = r == 0 ? 1 : spec.round_restarts;
+    std::optional<BcResult> trained;
+    std::shared_ptr<const Policy> policy;
+    Score v;
+    double train_seconds = 0;
+    for (int c = 0; c < candidates; ++c) {
+      BcOptions bc;
+      bc.hidden = spec.hidden;
+      bc.inputs = spec.inputs;
+      bc.target = spec.target;
+      bc.goal = spec.goal;
+      bc.seed = spec.seed + 100 * static_cast<uint64_t>(r) + static_cast<uint64_t>(c);
+      const bool warm = r > 0 && c == 0;
+      bc.epochs = warm && spec.round_epochs > 0 ? spec.round_epochs : spec.epochs;
+      bc.restarts = r == 0 ? spec.restarts : 1;
+      if (warm) bc.warm_start = &pupil->net;
+      BcResult candidate = TrainBehaviouralCloning(all, bc);
+      train_seconds += candidate.train_seconds;
+      candidate.policy.env_id = spec.env_id;
+      auto candidate_policy = std::make_shared<const Policy>(candidate.policy);
 
-    // 3. validation (chooses), then grid36 (the picture only, not timed)
-    const Score v = Evaluate(client, spec, policy, validation);
+      // 3. validation (chooses the candidate and the round)
+      const Score cv = Evaluate(client, spec, candidate_policy, validation);
+      if (!trained.has_value() || cv.successes > v.successes) {
+        trained = std::move(candidate);
+        policy = std::move(candidate_policy);
+        v = cv;
+      }
+    }
+    trained->train_seconds = train_seconds;
+    SavePolicy((dir / "policy.json").string(), *policy);
+
     const double seconds = SecondsSince(start);
     json round = {
         {"round", r},
         {"beta", r == 0 ? 1.0 : beta},
         {"episodes", fresh.episodes.size()},
         {"samples", samples},
-        {"teacher_labelled_samples", trained.samples},
-        {"train_mse", trained.training.mse_final},
+        {"teacher_labelled_samples", trained->samples},
+        {"train_mse", trained->training.mse_final},
         {"validation",
          {{"protocol", v.protocol}, {"successes", v.successes}, {"episodes", v.episodes}}},
         {"seconds", seconds},
         {"policy", "round_" + std::to_string(r) + "/policy.json"},
         {"dataset", "round_" + std::to_string(r) + "/dataset"}};
-    std::string grid_text;
+    std::string grid_text;  // grid36 for the picture only: not timed, never chooses
     if (spec.grid36) {
       const Score g = Evaluate(client, spec, policy, "grid36");
       round["grid36"] = {{"successes", g.successes}, {"episodes", g.episodes}};
@@ -257,8 +276,8 @@ DaggerResult RunDagger(Client* client, const DaggerSpec& spec, const std::string
       std::fprintf(stderr,
                    "dagger: round %d beta %.3g: %d new samples (%d labelled), collect %.2f s, "
                    "train %.2f s (mse %.4g), validation %d/%d%s, %.2f s\n",
-                   r, r == 0 ? 1.0 : beta, samples, trained.samples, collect_seconds,
-                   trained.train_seconds, trained.training.mse_final, v.successes, v.episodes,
+                   r, r == 0 ? 1.0 : beta, samples, trained->samples, collect_seconds,
+                   trained->train_seconds, trained->training.mse_final, v.successes, v.episodes,
                    grid_text.c_str(), seconds);
     }
 
@@ -267,11 +286,11 @@ DaggerResult RunDagger(Client* client, const DaggerSpec& spec, const std::string
       best_successes = v.successes;
       result.chosen_round = r;
       result.policy = policy;
-      result.samples = trained.samples;
-      result.train_mse = trained.training.mse_final;
-      result.train_seconds = trained.train_seconds;
-      result.restarts = bc.restarts;
-      result.epochs = trained.training.epochs;
+      result.samples = trained->samples;
+      result.train_mse = trained->training.mse_final;
+      result.train_seconds = trained->train_seconds;
+      result.restarts = r == 0 ? spec.restarts : candidates;
+      result.epochs = trained->training.epochs;
     }
     pupil = policy;
   }

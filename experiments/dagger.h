@@ -4,7 +4,8 @@
 // round r-1 pupil in the loop at beta_r (Demonstrate's mixture, teachers/
 // common/mixing.h) from the task's random starts, lets the teacher label
 // every visited state, aggregates all rounds' data and retrains by LM from
-// the previous round's weights (warm start). Every round's pupil is scored
+// the previous round's weights (warm start; optionally also from fresh
+// starts, the validation picking among them). Every round's pupil is scored
 // on a validation protocol disjoint from grid36 and random:100,7; the kept
 // policy is the round with the most validation successes (ties: the earlier
 // round, i.e. fewer teacher labels; docs/decisions.md "DAgger (issue 14)").
@@ -81,8 +82,11 @@ struct DaggerSpec {
   int epochs = 300;                 // round 0
   int round_epochs = 0;             // rounds >= 1 (warm started); 0: epochs
   int restarts = 3;                 // round 0: best of these fresh starts
-  int round_restarts = 1;           // rounds >= 1: the warm start + (this - 1) fresh ones
-  double goal = 0;                  // training MSE goal (teacher labels are noise-free)
+  // rounds >= 1: candidates, the warm start + (this - 1) fresh starts, each
+  // validated; the round's policy is the candidate best on validation (ties:
+  // the earlier, the warm start first)
+  int round_restarts = 1;
+  double goal = 0;  // training MSE goal (teacher labels are noise-free)
   uint64_t seed = 0;
   int validation_episodes = 20;  // random:V,500000
   bool grid36 = true;            // score every round on grid36 too (the picture)

@@ -14,6 +14,7 @@
 #include "core/status.h"
 #include "envs/common/registry.h"
 #include "learners/dataset.h"
+#include "learners/policy_file.h"
 #include "server/server.h"
 
 namespace demogym {
@@ -137,7 +138,9 @@ TEST_F(DaggerTest, ShortRunBeatsRoundZeroAndWritesEveryRound) {
     EXPECT_EQ(r["validation"]["episodes"], 10);
     labelled += r["samples"].get<int>();
     EXPECT_EQ(r["teacher_labelled_samples"], labelled);
-    EXPECT_TRUE(fs::exists(fs::path(out_) / r["policy"].get<std::string>()));
+    // rounds >= 1 retrain from the previous round's weights
+    const Policy policy = LoadPolicy((fs::path(out_) / r["policy"].get<std::string>()).string());
+    EXPECT_EQ(policy.training["warm_start"], r["round"] != 0);
     const Dataset data = ReadDataset((fs::path(out_) / r["dataset"].get<std::string>()).string());
     EXPECT_EQ(data.total_steps(), r["samples"].get<int>());
     EXPECT_EQ(static_cast<int>(data.episodes.size()), r["episodes"].get<int>());
