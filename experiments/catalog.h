@@ -15,6 +15,8 @@ Experiment CartPoleT1E3();
 Experiment CartPoleT2Fixed5();
 Experiment CartPoleT2Rand5();
 Experiment CartPoleT2Rand10();
+Experiment CartPoleT2Rand10Ts01();   // the disturbance's sample time 0.1 s
+Experiment CartPoleT2Rand10Ts002();  // and 0.02 s (docs/design.md §8)
 // experiments/furuta_bc.cc: issue 6
 Experiment FurutaBc();
 // experiments/muscle_bc.cc: issue 7

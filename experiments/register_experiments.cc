@@ -14,6 +14,8 @@ const ExperimentRegistry& BuiltinExperiments() {
     r->Add(CartPoleT2Fixed5());
     r->Add(CartPoleT2Rand5());
     r->Add(CartPoleT2Rand10());
+    r->Add(CartPoleT2Rand10Ts01());
+    r->Add(CartPoleT2Rand10Ts002());
     r->Add(FurutaBc());
     r->Add(MuscleBc());
     r->Add(SysidFurutaNnarmax());

@@ -27,10 +27,12 @@ TEST(ExperimentRegistryTest, EveryExperimentHasANameKindSourceStepsAndPipeline) 
     (e.kind == ExperimentKind::kImitation ? imitation : identification) += 1;
     EXPECT_EQ(&registry.Find(e.name), &e);
   }
-  // seed 001's six, furuta-bc, muscle-bc; the three of issue 8
-  EXPECT_EQ(imitation, 8);
+  // seed 001's six and the two disturbance sensitivity rows, furuta-bc,
+  // muscle-bc; the three of issue 8
+  EXPECT_EQ(imitation, 10);
   EXPECT_EQ(identification, 3);
-  for (const char* name : {"cartpole-t1-e1", "cartpole-t2-rand10", "furuta-bc", "muscle-bc",
+  for (const char* name : {"cartpole-t1-e1", "cartpole-t2-rand10", "cartpole-t2-rand10-ts0.1",
+                           "cartpole-t2-rand10-ts0.02", "furuta-bc", "muscle-bc",
                            "sysid-furuta-nnarmax", "sysid-muscle", "sysid-mlp-vs-elman"}) {
     EXPECT_EQ(names.count(name), 1u) << name;
   }
