@@ -29,13 +29,15 @@ TEST(ExperimentRegistryTest, EveryExperimentHasANameKindSourceStepsAndPipeline) 
     dagger += e.kind == ExperimentKind::kDagger;
     EXPECT_EQ(&registry.Find(e.name), &e);
   }
-  // seed 001's six, furuta-bc, muscle-bc; the three of issue 8
-  EXPECT_EQ(imitation, 8);
+  // seed 001's six and the two disturbance sensitivity rows, furuta-bc,
+  // muscle-bc; the three of issue 8
+  EXPECT_EQ(imitation, 10);
   EXPECT_EQ(identification, 3);
   // issue 14's two
   EXPECT_EQ(dagger, 2);
   for (const char* name :
-       {"cartpole-t1-e1", "cartpole-t2-rand10", "furuta-bc", "muscle-bc", "sysid-furuta-nnarmax",
+       {"cartpole-t1-e1", "cartpole-t2-rand10", "cartpole-t2-rand10-ts0.1",
+        "cartpole-t2-rand10-ts0.02", "furuta-bc", "muscle-bc", "sysid-furuta-nnarmax",
         "sysid-muscle", "sysid-mlp-vs-elman", "cartpole-t2-dagger", "furuta-dagger"}) {
     EXPECT_EQ(names.count(name), 1u) << name;
   }
