@@ -20,16 +20,6 @@ namespace {
 using nlohmann::json;
 using sysid::IoSequence;
 
-std::vector<std::string> Names(const std::string& text) {
-  std::vector<std::string> names;
-  std::stringstream in(text);
-  std::string name;
-  while (std::getline(in, name, ',')) {
-    if (!name.empty()) names.push_back(name);
-  }
-  return names;
-}
-
 std::string Join(const std::vector<std::string>& names) {
   std::string out;
   for (const std::string& n : names) out += (out.empty() ? "" : ",") + n;
@@ -260,11 +250,11 @@ int RunFit(const std::vector<std::string>& argv) {
   const std::string dir = args.positional()[0];
   const Dataset d = ReadDataset(dir);
   const std::vector<std::string> inputs =
-      args.Has("inputs") ? Names(*args.Get("inputs"))
+      args.Has("inputs") ? SplitNames(*args.Get("inputs"))
                          : ComponentNames(d, "action_names", d.action_space.dim(), "action_");
   const std::vector<std::string> outputs =
       args.Has("outputs")
-          ? Names(*args.Get("outputs"))
+          ? SplitNames(*args.Get("outputs"))
           : ComponentNames(d, "observation_names", d.observation_space.dim(), "obs_");
   if (outputs.empty()) throw UsageError("--outputs names no column");
   const Records rec = LoadRecords(d, inputs, outputs, split);

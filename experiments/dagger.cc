@@ -382,12 +382,8 @@ json RunDaggerExperiment(Client* client, const Experiment& experiment, DaggerSpe
 
 Experiment DaggerExperiment(std::string name, std::string source, std::string seed_result,
                             std::string target_result, DaggerSpec spec) {
-  Experiment e;
-  e.name = std::move(name);
-  e.kind = ExperimentKind::kDagger;
-  e.source = std::move(source);
-  e.seed_result = std::move(seed_result);
-  e.target_result = std::move(target_result);
+  Experiment e = NewExperiment(std::move(name), ExperimentKind::kDagger, std::move(source),
+                               std::move(seed_result), std::move(target_result));
   std::ostringstream summary, collect, train;
   summary << spec.env_id << " " << spec.teacher << ", DAgger: " << spec.init_episodes << " x "
           << spec.init_duration_s << " s " << spec.init << " + up to " << spec.rounds << " x "

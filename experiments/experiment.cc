@@ -1,6 +1,7 @@
 #include "experiments/experiment.h"
 
 #include <filesystem>
+#include <utility>
 
 #include "core/status.h"
 
@@ -31,6 +32,17 @@ nlohmann::json RunExperiment(Client* client, const Experiment& experiment, const
   std::filesystem::create_directories(out_dir, ec);
   if (ec) throw InvalidArgument("cannot create " + out_dir + ": " + ec.message());
   return experiment.pipeline(client, experiment, run, out_dir);
+}
+
+Experiment NewExperiment(std::string name, ExperimentKind kind, std::string source,
+                         std::string seed_result, std::string target_result) {
+  Experiment e;
+  e.name = std::move(name);
+  e.kind = kind;
+  e.source = std::move(source);
+  e.seed_result = std::move(seed_result);
+  e.target_result = std::move(target_result);
+  return e;
 }
 
 }  // namespace demogym

@@ -56,6 +56,11 @@ struct Experiment {
   ExperimentPipeline pipeline;
 };
 
+// A record with its name, kind, source and the source's and the issue's
+// numbers set; the caller adds the summary, the steps and the pipeline.
+Experiment NewExperiment(std::string name, ExperimentKind kind, std::string source,
+                         std::string seed_result, std::string target_result);
+
 // The `demogym experiment --list` line after the name: imitation and dagger "SUMMARY,
 // SOURCE: SEED_RESULT[, target TARGET]", identification "SOURCE: SUMMARY".
 std::string ListLine(const Experiment& experiment);

@@ -384,12 +384,9 @@ std::string Unbiased(const json& correlation) {
 
 Experiment IdentificationExperiment(std::string name, std::string source, std::string summary,
                                     std::string seed_result, IdentificationSpec spec) {
-  Experiment e;
-  e.name = std::move(name);
-  e.kind = ExperimentKind::kIdentification;
-  e.source = std::move(source);
+  Experiment e = NewExperiment(std::move(name), ExperimentKind::kIdentification, std::move(source),
+                               std::move(seed_result), "");
   e.summary = std::move(summary);
-  e.seed_result = std::move(seed_result);
   e.steps = {"collect identification data", "fit the seed's models on the estimation part",
              "validate them on the validation part (1-step, k-step, correlation tests)"};
   e.pipeline = [spec](Client* client, const Experiment& experiment, const ExperimentRun& run,

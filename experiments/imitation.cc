@@ -146,12 +146,8 @@ json TeacherMap(Client* client, const ImitationSpec& spec, const EnvSpec& env,
 
 Experiment ImitationExperiment(std::string name, std::string source, std::string seed_result,
                                std::string target_result, ImitationSpec spec) {
-  Experiment e;
-  e.name = std::move(name);
-  e.kind = ExperimentKind::kImitation;
-  e.source = std::move(source);
-  e.seed_result = std::move(seed_result);
-  e.target_result = std::move(target_result);
+  Experiment e = NewExperiment(std::move(name), ExperimentKind::kImitation, std::move(source),
+                               std::move(seed_result), std::move(target_result));
   std::ostringstream summary;
   summary << spec.env_id << " " << spec.teacher << ", " << spec.demos << " x "
           << spec.demo_duration_s << " s " << spec.init << ", noise " << spec.sensor_noise_deg

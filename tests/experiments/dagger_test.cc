@@ -15,7 +15,7 @@
 #include "envs/common/registry.h"
 #include "learners/dataset.h"
 #include "learners/policy_file.h"
-#include "server/server.h"
+#include "tests/experiments/experiment_fixture.h"
 
 namespace demogym {
 namespace {
@@ -56,22 +56,16 @@ TEST(BetaScheduleTest, BadSchedulesNameTheTextAndTheForms) {
   }
 }
 
-class DaggerTest : public ::testing::Test {
+class DaggerTest : public ExperimentFixture {
  protected:
   void SetUp() override {
-    ServerConfig config;
-    config.bind = "tcp://127.0.0.1:*";
-    config.log = false;
-    server_ = std::make_unique<Server>(config, BuiltinEnvs());
-    server_->Start();
-    client_ = std::make_unique<Client>(server_->endpoint());
+    ExperimentFixture::SetUp();
     out_ =
         (fs::temp_directory_path() / ("demogym_dagger_test_" + std::to_string(getpid()))).string();
     fs::remove_all(out_);
   }
   void TearDown() override {
-    client_.reset();
-    server_->Stop();
+    ExperimentFixture::TearDown();
     fs::remove_all(out_);
   }
 
@@ -99,8 +93,6 @@ class DaggerTest : public ::testing::Test {
     return s;
   }
 
-  std::unique_ptr<Server> server_;
-  std::unique_ptr<Client> client_;
   std::string out_;
 };
 

@@ -13,7 +13,7 @@
 
 #include "envs/common/registry.h"
 #include "experiments/registry.h"
-#include "server/server.h"
+#include "tests/experiments/experiment_fixture.h"
 
 namespace demogym {
 namespace {
@@ -21,21 +21,8 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-class ImitationTest : public ::testing::Test {
+class ImitationTest : public ExperimentFixture {
  protected:
-  void SetUp() override {
-    ServerConfig config;
-    config.bind = "tcp://127.0.0.1:*";
-    config.log = false;
-    server_ = std::make_unique<Server>(config, BuiltinEnvs());
-    server_->Start();
-    client_ = std::make_unique<Client>(server_->endpoint());
-  }
-  void TearDown() override {
-    client_.reset();
-    server_->Stop();
-  }
-
   // A short run of `name` in a fresh directory; checks results.json on disk.
   json RunShort(const std::string& name) {
     const std::string out = (fs::temp_directory_path() /
@@ -54,9 +41,6 @@ class ImitationTest : public ::testing::Test {
     fs::remove_all(out);
     return results;
   }
-
-  std::unique_ptr<Server> server_;
-  std::unique_ptr<Client> client_;
 };
 
 // Every grid36 episode has (T+1) x state_dim states from its start and
