@@ -10,7 +10,9 @@
 //   beside the applied torque; imitating the applied torque, as seed 001,
 //   gives 24-30/36 (30 s demos, seeds 0-2): the held disturbance is
 //   correlated with the state and blurs the law;
-// - 15 s demos (35, 34, 33, 31, 33 for seeds 0-4): with 30 s, 85 % of the
+// - 15 s demos (35, 34, 33, 31, 33 for seeds 0-4, which share 9 of their
+//   10 demonstrations; over independent seeds 0, 1000, ..., 4000: 35, 35,
+//   34, 12, 10, docs/results/seeds.md): with 30 s, 85 % of the
 //   samples are balancing and the swing from near hanging is learnt by
 //   chance (36 and 10 for seeds 0, 1; 20 s: 27, 36);
 // - 10 hidden units (5 reach 0-28/36); alpha and the rates as they are and

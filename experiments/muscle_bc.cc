@@ -10,9 +10,9 @@
 // the pressures hold the integrated history), 5 tansig units, and imitates
 // the teacher's own output with goal 0 (the 500 epochs run out: the clean
 // teacher output has no noise floor to stop at). Over demonstration seeds
-// 0-2: 36, 35, 35 of 36 on grid36 (imitating the applied u with goal = the
-// power: 35, 34, 34; the other configurations tried are in
-// docs/decisions.md).
+// 0-2 (overlapping): 36, 35, 35 of 36 on grid36; over independent seeds 0,
+// 1000, ..., 4000: 36, 28, 31, 28, 26 (docs/results/seeds.md) (imitating the applied u with goal =
+// the power: 35, 34, 34; the other configurations tried are in docs/decisions.md).
 #include <cmath>
 
 #include "experiments/catalog.h"
