@@ -54,10 +54,34 @@ std::string ReadFile(const fs::path& path) {
   return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
 }
 
-std::string ChunkName(int first) {
+// The journal file of episode k: "episode-%08d.pb", a DemonstrateReply
+// holding that episode alone (first_episode = k, the spec).
+std::string EpisodeFileName(int k) {
   char name[32];
-  std::snprintf(name, sizeof(name), "episodes-%08d.pb", first);
+  std::snprintf(name, sizeof(name), "episode-%08d.pb", k);
   return name;
+}
+
+// Journals every episode of `reply` as its own file, each written
+// atomically: a kill loses no episode the client has received.
+void JournalEpisodes(const fs::path& dir, const v1::DemonstrateReply& reply) {
+  v1::DemonstrateReply one;
+  *one.mutable_spec() = reply.spec();
+  for (int i = 0; i < reply.episodes_size(); ++i) {
+    const int k = static_cast<int>(reply.first_episode()) + i;
+    one.set_first_episode(static_cast<uint32_t>(k));
+    one.clear_episodes();
+    *one.add_episodes() = reply.episodes(i);
+    WriteFileAtomically((dir / EpisodeFileName(k)).string(), Serialize(one), "collect journal");
+  }
+}
+
+// With a journal, a request holds at most as many episodes as the server
+// runs at once (ListEnvs' Limits.threads): a kill of the client or the
+// server loses at most the episodes running at that moment, and the split
+// changes no episode (episode k is seeded seed + k in any request).
+int JournalRequestEpisodes(const v1::Limits& limits) {
+  return std::max<int>(1, static_cast<int>(limits.threads()));
 }
 
 // Episodes [0, k) of the journal in `dir` for the job `fingerprint`, as
@@ -94,14 +118,14 @@ std::vector<v1::DemonstrateReply> LoadJournal(const fs::path& dir, const std::st
     StartJournal(dir, fingerprint);
     return chunks;
   }
-  // the complete requests, from episode 0 on without a gap
+  // the complete episodes, from episode 0 on without a gap
   std::map<int, fs::path> files;
   for (const fs::directory_entry& entry : fs::directory_iterator(dir)) {
     const std::string name = entry.path().filename().string();
     int first = 0;
-    if (name.size() == 20 && std::sscanf(name.c_str(), "episodes-%8d.pb", &first) == 1) {
+    if (name.size() == 19 && std::sscanf(name.c_str(), "episode-%8d.pb", &first) == 1) {
       files[first] = entry.path();
-    } else if (name.find(".tmp-") != std::string::npos) {
+    } else if (name.find(".tmp") != std::string::npos) {
       fs::remove(entry.path(), error);  // an interrupted write
     }
   }
@@ -167,6 +191,9 @@ Demonstrations CollectDemonstrations(Client* client, const DemonstrationJob& job
                       std::max(2 * threads, 4)});
   }
   chunk = std::max(1, chunk);
+  if (!job.journal_dir.empty() && job.episodes_per_request <= 0) {
+    chunk = std::min(chunk, JournalRequestEpisodes(list.limits));
+  }
 
   // the request of episodes [first, first + n)
   const auto make_request = [&](int first, int n) {
@@ -212,6 +239,8 @@ Demonstrations CollectDemonstrations(Client* client, const DemonstrationJob& job
       add_episodes(chunk);
     }
     resume_at = std::min(static_cast<int>(out.episodes.size()), job.episodes);
+    out.episodes.resize(resume_at);
+    out.resumed_episodes = resume_at;
     if (resume_at > 0 && job.progress) {
       std::fprintf(stderr, "demonstrate: resuming after %d/%d complete episodes (journal %s)\n",
                    resume_at, job.episodes, journal.c_str());
@@ -224,9 +253,7 @@ Demonstrations CollectDemonstrations(Client* client, const DemonstrationJob& job
     const v1::Request request = make_request(first, n);
     const v1::Reply reply = client->Call(request, CallTimeout(*client, n, job.duration_s));
     const v1::DemonstrateReply& r = reply.demonstrate();
-    if (!job.journal_dir.empty()) {
-      WriteFileAtomically((journal / ChunkName(first)).string(), Serialize(r), "collect journal");
-    }
+    if (!job.journal_dir.empty()) JournalEpisodes(journal, r);
     add_episodes(r);
     if (job.progress) {
       const double wall =

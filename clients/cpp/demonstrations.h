@@ -37,12 +37,15 @@ struct DemonstrationJob {
   double beta = 1.0;
   int episodes_per_request = 0;  // 0: chosen from the server's limits
   bool progress = true;          // a line per request on stderr
-  // Resumable jobs: with a directory, every answered request's episodes are
-  // written there (atomically, one file per request, beside job.pb, the
+  // Resumable jobs: with a directory, every episode received is written
+  // there as its own file (episode-<k>.pb, atomically, beside job.pb, the
   // job's fingerprint) and a job started again with the same fingerprint
-  // resumes after the last complete request; a different job's journal is
-  // discarded. The caller removes it (RemoveJournal) once the dataset is
-  // written.
+  // resumes after the last complete episode; a different job's journal is
+  // discarded. With a journal and episodes_per_request 0, a request holds at
+  // most the server's threads episodes, so that a kill loses only the
+  // episodes running then. The split changes no episode (episode k is seeded
+  // seed + k). The caller removes the journal (RemoveJournal) once the
+  // dataset is written.
   std::string journal_dir;
 };
 
@@ -54,6 +57,7 @@ void RemoveJournal(const std::string& journal_dir);
 struct Demonstrations {
   EnvSpec spec;
   std::vector<Trajectory> episodes;
+  int resumed_episodes = 0;  // episodes [0, this) came from the journal
 };
 
 // Runs the job in as many Demonstrate requests as the server's limits need.

@@ -1,6 +1,6 @@
 """Resumable collection (docs/design.md §11): `demogym collect` killed part-way and
 started again with the same arguments resumes from its journal of complete
-requests and ends with the same dataset as an uninterrupted run."""
+episodes and ends with the same dataset as an uninterrupted run."""
 import filecmp
 import pathlib
 import signal
@@ -46,14 +46,14 @@ def test_interrupted_collect_resumes_to_the_same_dataset(tmp_path, bin_dir, endp
                                stderr=subprocess.PIPE)
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and process.poll() is None:
-        if journal.is_dir() and len(list(journal.glob("episodes-*.pb"))) >= 3:
+        if journal.is_dir() and len(list(journal.glob("episode-*.pb"))) >= 3:
             break
         time.sleep(0.005)
     assert process.poll() is None, "collect finished before it could be interrupted"
     process.send_signal(signal.SIGKILL)
     process.communicate(timeout=30)
     assert process.returncode == -signal.SIGKILL
-    done = len(list(journal.glob("episodes-*.pb")))
+    done = len(list(journal.glob("episode-*.pb")))
     assert 3 <= done < 24
     assert not (out / "data" / "main_data.hdf5").exists()
 
@@ -62,7 +62,7 @@ def test_interrupted_collect_resumes_to_the_same_dataset(tmp_path, bin_dir, endp
     assert again.returncode == 0, again.stderr
     assert "resuming after" in again.stderr, again.stderr
     resumed_from = int(again.stderr.split("resuming after ")[1].split("/")[0])
-    assert resumed_from >= done - 1  # a chunk being renamed at the kill may be missing
+    assert resumed_from >= done - 1  # an episode being renamed at the kill may be missing
     assert not journal.exists(), "the journal outlived the dataset"
 
     # the same data, array for array, byte for byte
@@ -85,7 +85,7 @@ def test_a_different_job_does_not_reuse_the_journal(tmp_path, bin_dir, endpoint)
     journal = pathlib.Path(str(out) + ".journal")
     journal.mkdir()
     (journal / "job.pb").write_bytes(b"another job")
-    (journal / "episodes-00000000.pb").write_bytes(b"junk")
+    (journal / "episode-00000000.pb").write_bytes(b"junk")
     args = collect_args(bin_dir, endpoint, out)
     args[args.index("--episodes") + 1] = "2"
     result = subprocess.run(args, capture_output=True, text=True, timeout=120)
