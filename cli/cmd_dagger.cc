@@ -104,7 +104,11 @@ const char kDaggerUsage[] =
     "                    disturbance and keeps the sensor noise\n"
     "Writes DIR/round_<r>/dataset (the round's new episodes, Minari layout, with\n"
     "infos/acted_by), DIR/round_<r>/policy.json, DIR/policy.json (the chosen\n"
-    "round's) and DIR/rounds.json; --json prints rounds.json's document.\n";
+    "round's) and DIR/rounds.json; --json prints rounds.json's document.\n"
+    "Resumable: a round ends by writing DIR/round_<r>/round.json; started again\n"
+    "with the same arguments (--rounds may grow) it keeps the complete rounds and\n"
+    "continues after the last, the round in progress resuming its collection by\n"
+    "episode (DIR/round_<r>/dataset.journal/).\n";
 
 int RunDaggerCommand(const std::vector<std::string>& argv) {
   std::vector<FlagSpec> flags = CommonFlags();

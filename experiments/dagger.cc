@@ -5,11 +5,13 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <optional>
 #include <sstream>
 #include <utility>
 
 #include "clients/cpp/demonstrations.h"
+#include "core/files.h"
 #include "core/status.h"
 #include "experiments/results_file.h"
 #include "learners/behavioural_cloning.h"
@@ -67,6 +69,209 @@ json OptionNumber(const Options& options, const char* name) {
   const auto it = options.find(name);
   if (it == options.end() || !std::holds_alternative<double>(it->second)) return 0.0;
   return std::get<double>(it->second);
+}
+
+// What a round leaves for the rounds after it and for the result.
+struct RoundOutcome {
+  json record;  // its entry of rounds.json
+  std::shared_ptr<const Policy> policy;
+  std::vector<Trajectory> episodes;  // its new episodes
+  int validation_successes = 0;
+  int samples = 0;  // teacher-labelled, aggregated
+  double train_mse = 0;
+  double train_seconds = 0;
+  int restarts = 1;
+  int epochs = 0;
+};
+
+// The job a DAgger directory holds: every DaggerSpec field that changes a
+// round's files (all but `rounds`, so that more rounds extend a run, and
+// `progress`).
+json JobFingerprint(const DaggerSpec& spec) {
+  return {{"env_id", spec.env_id},
+          {"teacher", spec.teacher},
+          {"env_options", OptionsToJson(spec.env_options)},
+          {"teacher_options", OptionsToJson(spec.teacher_options)},
+          {"init_data_dir", spec.init_data_dir},
+          {"init_episodes", spec.init_episodes},
+          {"init", spec.init},
+          {"init_duration_s", spec.init_duration_s},
+          {"episodes_per_round", spec.episodes_per_round},
+          {"duration_s", spec.duration_s},
+          {"beta_schedule", spec.beta_schedule},
+          {"hidden", spec.hidden},
+          {"inputs", spec.inputs},
+          {"target", spec.target},
+          {"epochs", spec.epochs},
+          {"round_epochs", spec.round_epochs},
+          {"restarts", spec.restarts},
+          {"round_restarts", spec.round_restarts},
+          {"goal", spec.goal},
+          {"seed", spec.seed},
+          {"validation_episodes", spec.validation_episodes},
+          {"grid36", spec.grid36},
+          {"dataset_id", spec.dataset_id}};
+}
+
+// round_<r>/round.json, written last in a round: the job, rounds.json's
+// entry and the training figures the result needs.
+constexpr char kRoundMarker[] = "round.json";
+
+void WriteRoundMarker(const fs::path& dir, const json& job, const RoundOutcome& o) {
+  const json marker = {{"job", job},
+                       {"record", o.record},
+                       {"train_seconds", o.train_seconds},
+                       {"restarts", o.restarts},
+                       {"epochs", o.epochs}};
+  WriteFileAtomically((dir / kRoundMarker).string(), marker.dump() + "\n", "DAgger round");
+}
+
+// The round in `dir` when it is complete and of the job `job`: its marker,
+// dataset and policy read back (the same numbers as when it ran: HDF5 keeps
+// the doubles, policy.json their shortest exact decimal form).
+std::optional<RoundOutcome> LoadCompleteRound(const fs::path& dir, const json& job) {
+  std::ifstream in(dir / kRoundMarker);
+  if (!in) return std::nullopt;
+  const json marker = json::parse(in, nullptr, /*allow_exceptions=*/false);
+  if (marker.is_discarded() || !marker.is_object() || marker.value("job", json()) != job) {
+    return std::nullopt;
+  }
+  try {
+    RoundOutcome o;
+    o.record = marker.at("record");
+    o.train_seconds = marker.at("train_seconds").get<double>();
+    o.restarts = marker.at("restarts").get<int>();
+    o.epochs = marker.at("epochs").get<int>();
+    o.validation_successes = o.record.at("validation").at("successes").get<int>();
+    o.samples = o.record.at("teacher_labelled_samples").get<int>();
+    o.train_mse = o.record.at("train_mse").get<double>();
+    o.episodes = ReadDataset((dir / "dataset").string()).episodes;
+    o.policy = std::make_shared<const Policy>(LoadPolicy((dir / "policy.json").string()));
+    return o;
+  } catch (const std::exception&) {
+    return std::nullopt;  // damaged: the round runs again
+  }
+}
+
+// Runs round r into `dir`: its new episodes (with the round r-1 `pupil`;
+// the collection journalled in dir/dataset.journal, so that a killed run
+// resumes it by episode), the retraining on `previous` + the new episodes
+// and the validation. Writes dir/dataset and dir/policy.json.
+RoundOutcome RunRound(Client* client, const DaggerSpec& spec, const BetaSchedule& schedule, int r,
+                      const fs::path& dir, const std::shared_ptr<const Policy>& pupil,
+                      const std::vector<Trajectory>& previous) {
+  const auto start = Clock::now();
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  const double beta = schedule.Beta(r);
+
+  // 1. this round's new episodes: the initial data, or the pupil in the loop
+  Dataset fresh;
+  if (r == 0 && !spec.init_data_dir.empty()) {
+    fresh = ReadDataset(spec.init_data_dir);
+  } else {
+    DemonstrationJob job;
+    job.env_id = spec.env_id;
+    job.options = spec.env_options;
+    job.teacher_id = spec.teacher;
+    job.teacher_options = spec.teacher_options;
+    job.episodes = r == 0 ? spec.init_episodes : spec.episodes_per_round;
+    job.seed = kCollectionBase * (1 + spec.seed) + kRoundStride * r;
+    job.init = r == 0 ? spec.init : "random";
+    job.duration_s = r == 0 ? spec.init_duration_s : spec.duration_s;
+    job.pupil = r == 0 ? nullptr : pupil;
+    job.beta = r == 0 ? 1.0 : beta;
+    job.progress = false;
+    job.journal_dir = JournalDirFor((dir / "dataset").string());
+    Demonstrations demos = CollectDemonstrations(client, job);
+    if (demos.resumed_episodes > 0 && spec.progress) {
+      std::fprintf(stderr, "dagger: round %d resumed its collection after %d/%d episodes\n", r,
+                   demos.resumed_episodes, job.episodes);
+    }
+    fresh = DatasetOfDemonstrations(spec.dataset_id, job, std::move(demos),
+                                    {{"dagger_round", r},
+                                     {"beta", job.beta},
+                                     {"env_options", OptionsToJson(spec.env_options)}});
+  }
+  WriteDataset((dir / "dataset").string(), fresh);
+  RemoveJournal(JournalDirFor((dir / "dataset").string()));
+  const int samples = fresh.total_steps();
+  const double collect_seconds = SecondsSince(start);
+
+  // 2. retrain on the aggregate: round 0 fresh (best of the restarts by
+  // training MSE); later rounds' candidates are the warm start from round
+  // r-1 and round_restarts - 1 fresh starts, each validated (3.)
+  Dataset all = fresh;
+  all.episodes = previous;
+  all.episodes.insert(all.episodes.end(), fresh.episodes.begin(), fresh.episodes.end());
+  const int candidates = r == 0 ? 1 : spec.round_restarts;
+  const std::string validation = "random:" + std::to_string(spec.validation_episodes) + "," +
+                                 std::to_string(kDaggerValidationSeed);
+  std::optional<BcResult> trained;
+  std::shared_ptr<const Policy> policy;
+  Score v;
+  double train_seconds = 0;
+  for (int c = 0; c < candidates; ++c) {
+    BcOptions bc;
+    bc.hidden = spec.hidden;
+    bc.inputs = spec.inputs;
+    bc.target = spec.target;
+    bc.goal = spec.goal;
+    bc.seed = spec.seed + 100 * static_cast<uint64_t>(r) + static_cast<uint64_t>(c);
+    const bool warm = r > 0 && c == 0;
+    bc.epochs = warm && spec.round_epochs > 0 ? spec.round_epochs : spec.epochs;
+    bc.restarts = r == 0 ? spec.restarts : 1;
+    if (warm) bc.warm_start = &pupil->net;
+    BcResult candidate = TrainBehaviouralCloning(all, bc);
+    train_seconds += candidate.train_seconds;
+    candidate.policy.env_id = spec.env_id;
+    auto candidate_policy = std::make_shared<const Policy>(candidate.policy);
+
+    // 3. validation (chooses the candidate and the round)
+    const Score cv = Evaluate(client, spec, candidate_policy, validation);
+    if (!trained.has_value() || cv.successes > v.successes) {
+      trained = std::move(candidate);
+      policy = std::move(candidate_policy);
+      v = cv;
+    }
+  }
+  SavePolicy((dir / "policy.json").string(), *policy);
+
+  const double seconds = SecondsSince(start);
+  RoundOutcome o;
+  o.record = {{"round", r},
+              {"beta", r == 0 ? 1.0 : beta},
+              {"episodes", fresh.episodes.size()},
+              {"samples", samples},
+              {"teacher_labelled_samples", trained->samples},
+              {"train_mse", trained->training.mse_final},
+              {"validation",
+               {{"protocol", v.protocol}, {"successes", v.successes}, {"episodes", v.episodes}}},
+              {"seconds", seconds},
+              {"policy", "round_" + std::to_string(r) + "/policy.json"},
+              {"dataset", "round_" + std::to_string(r) + "/dataset"}};
+  std::string grid_text;  // grid36 for the picture only: not timed, never chooses
+  if (spec.grid36) {
+    const Score g = Evaluate(client, spec, policy, "grid36");
+    o.record["grid36"] = {{"successes", g.successes}, {"episodes", g.episodes}};
+    grid_text = ", grid36 " + std::to_string(g.successes) + "/" + std::to_string(g.episodes);
+  }
+  if (spec.progress) {
+    std::fprintf(stderr,
+                 "dagger: round %d beta %.3g: %d new samples (%d labelled), collect %.2f s, "
+                 "train %.2f s (mse %.4g), validation %d/%d%s, %.2f s\n",
+                 r, r == 0 ? 1.0 : beta, samples, trained->samples, collect_seconds, train_seconds,
+                 trained->training.mse_final, v.successes, v.episodes, grid_text.c_str(), seconds);
+  }
+  o.policy = policy;
+  o.episodes = std::move(fresh.episodes);
+  o.validation_successes = v.successes;
+  o.samples = trained->samples;
+  o.train_mse = trained->training.mse_final;
+  o.train_seconds = train_seconds;
+  o.restarts = r == 0 ? spec.restarts : candidates;
+  o.epochs = trained->training.epochs;
+  return o;
 }
 
 }  // namespace
@@ -173,126 +378,44 @@ DaggerResult RunDagger(Client* client, const DaggerSpec& spec, const std::string
   std::error_code ec;
   fs::create_directories(out_dir, ec);
   if (ec) throw InvalidArgument("cannot create " + out_dir + ": " + ec.message());
-  const uint64_t base = kCollectionBase * (1 + spec.seed);
-  const std::string validation = "random:" + std::to_string(spec.validation_episodes) + "," +
-                                 std::to_string(kDaggerValidationSeed);
 
+  // the rounds: each complete one of this job in out_dir is kept (a run
+  // started again continues after the last complete round), the rest run
   json rounds = json::array();
   std::vector<Trajectory> aggregate;  // every round's episodes
   std::shared_ptr<const Policy> pupil;
   DaggerResult result;
   int best_successes = -1;
+  const json job = JobFingerprint(spec);
+  bool resuming = true;  // while the rounds in out_dir are complete ones of this job
   for (int r = 0; r <= spec.rounds; ++r) {
-    const auto start = Clock::now();
     const fs::path dir = fs::path(out_dir) / ("round_" + std::to_string(r));
-    fs::create_directories(dir, ec);
-    const double beta = schedule.Beta(r);
-
-    // 1. this round's new episodes: the initial data, or the pupil in the loop
-    Dataset fresh;
-    if (r == 0 && !spec.init_data_dir.empty()) {
-      fresh = ReadDataset(spec.init_data_dir);
-    } else {
-      DemonstrationJob job;
-      job.env_id = spec.env_id;
-      job.options = spec.env_options;
-      job.teacher_id = spec.teacher;
-      job.teacher_options = spec.teacher_options;
-      job.episodes = r == 0 ? spec.init_episodes : spec.episodes_per_round;
-      job.seed = base + kRoundStride * r;
-      job.init = r == 0 ? spec.init : "random";
-      job.duration_s = r == 0 ? spec.init_duration_s : spec.duration_s;
-      job.pupil = r == 0 ? nullptr : pupil;
-      job.beta = r == 0 ? 1.0 : beta;
-      job.progress = false;
-      fresh = DatasetOfDemonstrations(spec.dataset_id, job, CollectDemonstrations(client, job),
-                                      {{"dagger_round", r},
-                                       {"beta", job.beta},
-                                       {"env_options", OptionsToJson(spec.env_options)}});
-    }
-    WriteDataset((dir / "dataset").string(), fresh);
-    const int samples = fresh.total_steps();
-    for (const Trajectory& t : fresh.episodes) aggregate.push_back(t);
-    const double collect_seconds = SecondsSince(start);
-
-    // 2. retrain on the aggregate: round 0 fresh (best of the restarts by
-    // training MSE); later rounds' candidates are the warm start from round
-    // r-1 and round_restarts - 1 fresh starts, each validated (3.)
-    Dataset all = fresh;
-    all.episodes = aggregate;
-    const int candidates = r == 0 ? 1 : spec.round_restarts;
-    std::optional<BcResult> trained;
-    std::shared_ptr<const Policy> policy;
-    Score v;
-    double train_seconds = 0;
-    for (int c = 0; c < candidates; ++c) {
-      BcOptions bc;
-      bc.hidden = spec.hidden;
-      bc.inputs = spec.inputs;
-      bc.target = spec.target;
-      bc.goal = spec.goal;
-      bc.seed = spec.seed + 100 * static_cast<uint64_t>(r) + static_cast<uint64_t>(c);
-      const bool warm = r > 0 && c == 0;
-      bc.epochs = warm && spec.round_epochs > 0 ? spec.round_epochs : spec.epochs;
-      bc.restarts = r == 0 ? spec.restarts : 1;
-      if (warm) bc.warm_start = &pupil->net;
-      BcResult candidate = TrainBehaviouralCloning(all, bc);
-      train_seconds += candidate.train_seconds;
-      candidate.policy.env_id = spec.env_id;
-      auto candidate_policy = std::make_shared<const Policy>(candidate.policy);
-
-      // 3. validation (chooses the candidate and the round)
-      const Score cv = Evaluate(client, spec, candidate_policy, validation);
-      if (!trained.has_value() || cv.successes > v.successes) {
-        trained = std::move(candidate);
-        policy = std::move(candidate_policy);
-        v = cv;
+    std::optional<RoundOutcome> o;
+    if (resuming) o = LoadCompleteRound(dir, job);
+    resuming = o.has_value();
+    if (o.has_value()) {
+      if (spec.progress) {
+        std::fprintf(stderr, "dagger: round %d complete in %s, kept\n", r, dir.c_str());
       }
+    } else {
+      o = RunRound(client, spec, schedule, r, dir, pupil, aggregate);
+      WriteRoundMarker(dir, job, *o);
     }
-    trained->train_seconds = train_seconds;
-    SavePolicy((dir / "policy.json").string(), *policy);
+    aggregate.insert(aggregate.end(), o->episodes.begin(), o->episodes.end());
+    rounds.push_back(o->record);
 
-    const double seconds = SecondsSince(start);
-    json round = {
-        {"round", r},
-        {"beta", r == 0 ? 1.0 : beta},
-        {"episodes", fresh.episodes.size()},
-        {"samples", samples},
-        {"teacher_labelled_samples", trained->samples},
-        {"train_mse", trained->training.mse_final},
-        {"validation",
-         {{"protocol", v.protocol}, {"successes", v.successes}, {"episodes", v.episodes}}},
-        {"seconds", seconds},
-        {"policy", "round_" + std::to_string(r) + "/policy.json"},
-        {"dataset", "round_" + std::to_string(r) + "/dataset"}};
-    std::string grid_text;  // grid36 for the picture only: not timed, never chooses
-    if (spec.grid36) {
-      const Score g = Evaluate(client, spec, policy, "grid36");
-      round["grid36"] = {{"successes", g.successes}, {"episodes", g.episodes}};
-      grid_text = ", grid36 " + std::to_string(g.successes) + "/" + std::to_string(g.episodes);
-    }
-    rounds.push_back(round);
-    if (spec.progress) {
-      std::fprintf(stderr,
-                   "dagger: round %d beta %.3g: %d new samples (%d labelled), collect %.2f s, "
-                   "train %.2f s (mse %.4g), validation %d/%d%s, %.2f s\n",
-                   r, r == 0 ? 1.0 : beta, samples, trained->samples, collect_seconds,
-                   trained->train_seconds, trained->training.mse_final, v.successes, v.episodes,
-                   grid_text.c_str(), seconds);
-    }
-
-    // 4. the best by validation so far (ties: the earlier round)
-    if (v.successes > best_successes) {
-      best_successes = v.successes;
+    // the best by validation so far (ties: the earlier round)
+    if (o->validation_successes > best_successes) {
+      best_successes = o->validation_successes;
       result.chosen_round = r;
-      result.policy = policy;
-      result.samples = trained->samples;
-      result.train_mse = trained->training.mse_final;
-      result.train_seconds = trained->train_seconds;
-      result.restarts = r == 0 ? spec.restarts : candidates;
-      result.epochs = trained->training.epochs;
+      result.policy = o->policy;
+      result.samples = o->samples;
+      result.train_mse = o->train_mse;
+      result.train_seconds = o->train_seconds;
+      result.restarts = o->restarts;
+      result.epochs = o->epochs;
     }
-    pupil = policy;
+    pupil = o->policy;
   }
 
   SavePolicy((fs::path(out_dir) / "policy.json").string(), *result.policy);
