@@ -70,6 +70,22 @@ def collect_args(bin_dir: pathlib.Path, endpoint: str, out: pathlib.Path) -> Lis
             "--timeout", "1", "--tries", "5"]
 
 
+def cpu_ticks(pid: int) -> int:
+    """User + system CPU time of a process, in clock ticks (/proc/PID/stat)."""
+    fields = pathlib.Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return int(fields[11]) + int(fields[12])
+
+
+def progress_seconds(stderr: str) -> dict:
+    """The collect's progress lines "demonstrate: K/N episodes (S s)" as {K: S}."""
+    out = {}
+    for line in stderr.splitlines():
+        if line.startswith("demonstrate: ") and line.endswith(" s)"):
+            k = int(line.split()[1].split("/")[0])
+            out[k] = float(line.rsplit("(", 1)[1].split()[0])
+    return out
+
+
 def journalled(out: pathlib.Path) -> int:
     return len(list(pathlib.Path(str(out) + ".journal").glob("episode-*.pb")))
 
@@ -110,10 +126,15 @@ def test_a_server_killed_and_restarted_mid_collect(tmp_path, bin_dir, reference)
         try:
             collect = subprocess.Popen(collect_args(bin_dir, server.endpoint, out),
                                        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-            done = wait_for_episodes(collect, out, 2)
-            time.sleep(0.3)   # the next request is in the server's hands
-            server.kill()     # and lost with it: the client waits out its try
-            assert collect.poll() is None and journalled(out) < EPISODES
+            wait_for_episodes(collect, out, 2)
+            # the server busy with the second request (50 ms of CPU after the
+            # first reply), which dies with it: the client waits out its try
+            ticks = cpu_ticks(server.process.pid)
+            while cpu_ticks(server.process.pid) < ticks + 5:
+                assert collect.poll() is None and journalled(out) == 2
+                time.sleep(0.002)
+            server.kill()
+            assert collect.poll() is None and journalled(out) == 2
             time.sleep(0.5)
             server.start()    # the same endpoint: the collect's retry reaches it
             stdout, stderr = collect.communicate(timeout=120)
@@ -123,6 +144,10 @@ def test_a_server_killed_and_restarted_mid_collect(tmp_path, bin_dir, reference)
                 collect.kill()
                 collect.wait(timeout=10)
     assert f"wrote {EPISODES} episodes" in stdout
+    # the second request was lost and retried: a whole try (1 s + 3 s) between
+    # the first two replies
+    seconds = progress_seconds(stderr)
+    assert seconds[4] - seconds[2] > 3.5, stderr
     # the restarted server served the same client
     text = log.read_text()
     assert text.count("listening on") == 2
