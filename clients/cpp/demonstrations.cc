@@ -191,9 +191,6 @@ Demonstrations CollectDemonstrations(Client* client, const DemonstrationJob& job
                       std::max(2 * threads, 4)});
   }
   chunk = std::max(1, chunk);
-  if (!job.journal_dir.empty() && job.episodes_per_request <= 0) {
-    chunk = std::min(chunk, JournalRequestEpisodes(list.limits));
-  }
 
   // the request of episodes [first, first + n)
   const auto make_request = [&](int first, int n) {
@@ -247,6 +244,10 @@ Demonstrations CollectDemonstrations(Client* client, const DemonstrationJob& job
     }
   }
 
+  // with a journal, requests of the episodes the server runs at once
+  if (!job.journal_dir.empty() && job.episodes_per_request <= 0) {
+    chunk = std::min(chunk, JournalRequestEpisodes(list.limits));
+  }
   const auto start = std::chrono::steady_clock::now();
   for (int first = resume_at; first < job.episodes; first += chunk) {
     const int n = std::min(chunk, job.episodes - first);
