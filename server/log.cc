@@ -1,5 +1,8 @@
 #include "server/log.h"
 
+#include <google/protobuf/stubs/logging.h>
+
+#include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <ctime>
@@ -23,7 +26,46 @@ std::string Timestamp() {
   return buffer;
 }
 
+// whether protobuf's lines are written (InstallProtobufLogHandler)
+std::atomic<bool> protobuf_log_enabled{true};
+
+// protobuf's message on one line: newlines and tabs become spaces, trailing
+// blanks go
+std::string OneLine(const std::string& message) {
+  std::string line = message;
+  for (char& c : line) {
+    if (c == '\n' || c == '\r' || c == '\t') c = ' ';
+  }
+  while (!line.empty() && line.back() == ' ') line.pop_back();
+  return line;
+}
+
+void ForwardProtobufLog(google::protobuf::LogLevel level, const char*, int,
+                        const std::string& message) {
+  // "String field 'demogym.v1.Make.env_id' contains invalid UTF-8 data when
+  // parsing a protocol buffer. ...": the decode error reply speaks for it
+  if (message.find("invalid UTF-8") != std::string::npos &&
+      message.find("when parsing") != std::string::npos) {
+    return;
+  }
+  static const char* const kLevels[] = {"INFO", "WARNING", "ERROR", "FATAL"};
+  const int index = static_cast<int>(level);
+  const char* name = index >= 0 && index < 4 ? kLevels[index] : "LOG";
+  Logger(protobuf_log_enabled.load())(std::string("protobuf ") + name + ": " + OneLine(message));
+}
+
 }  // namespace
+
+void InstallProtobufLogHandler(Logger log) {
+  // set once: protobuf's handler pointer is not safe to change while a
+  // server on another thread may log
+  protobuf_log_enabled = log.enabled();
+  static const bool installed = [] {
+    google::protobuf::SetLogHandler(&ForwardProtobufLog);
+    return true;
+  }();
+  (void)installed;
+}
 
 void Logger::operator()(const std::string& line) const {
   if (!enabled_) return;

@@ -16,10 +16,19 @@ class Logger {
  public:
   explicit Logger(bool enabled = true) : enabled_(enabled) {}
   void operator()(const std::string& line) const;
+  bool enabled() const { return enabled_; }
 
  private:
   bool enabled_;
 };
+
+// Routes protobuf's own log messages through `log` as one line each
+// ("protobuf ERROR: ..."), instead of protobuf's lines on stderr. The
+// complaint about a string field with invalid UTF-8 while parsing is dropped:
+// the request fails to decode and the server's own error line and
+// INVALID_ARGUMENT reply say so. Process-wide (protobuf keeps one handler):
+// the last server made sets whether the lines are written. Installed once.
+void InstallProtobufLogHandler(Logger log);
 
 // Lower-case hex of `bytes` (client identities in the log).
 std::string Hex(const std::string& bytes);

@@ -86,7 +86,9 @@ class Server::Impl : private Requests::Host {
         log_(config_.log),
         table_(config_),
         replier_(config_, &cache_, log_),
-        requests_(config_, registry_, teachers_, &table_, &cache_, &replier_, this, log_) {}
+        requests_(config_, registry_, teachers_, &table_, &cache_, &replier_, this, log_) {
+    server_internal::InstallProtobufLogHandler(log_);
+  }
   ~Impl() override { Stop(); }
 
   void Start();

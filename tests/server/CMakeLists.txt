@@ -9,7 +9,8 @@ add_executable(server_test
   curve_auth_test.cc
   wire_test.cc
   batch_test.cc
-  main_test.cc)
+  main_test.cc
+  protobuf_log_test.cc)
 demogym_target_defaults(server_test)
 target_link_libraries(server_test PRIVATE demogym_server cppzmq GTest::gtest_main)
 # main_test runs the built server binary as a real process
