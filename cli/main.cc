@@ -1,5 +1,6 @@
 // `demogym`: the command-line client (docs/design.md §9). Exit status 0 on success,
-// 2 on bad usage, 1 on failure.
+// 2 on bad usage (a local one, or an env/teacher option the server refused),
+// 1 on failure.
 #include <iostream>
 #include <string>
 #include <vector>
@@ -35,6 +36,15 @@ bool WantsJson(const std::vector<std::string>& argv) {
     if (word == "--json") return true;
   }
   return false;
+}
+
+// An env or teacher option the server refused (unknown name, wrong type, out
+// of range): the user's --option/--teacher-option (or a flag that sets one)
+// is bad usage, like a malformed flag. Every such message of core/options.cc
+// and teachers/ names "option '<name>'".
+bool IsOptionError(const Error& e) {
+  return e.code() == ErrorCode::kInvalidArgument &&
+         std::string(e.what()).find("option '") != std::string::npos;
 }
 
 // A failure: stderr always, and one JSON object on stdout with --json.
@@ -79,6 +89,11 @@ int Main(const std::vector<std::string>& words) {
   } catch (const TimeoutError& e) {
     return Fail(argv, "", e.what());
   } catch (const Error& e) {
+    if (IsOptionError(e)) {
+      Fail(argv, ErrorCodeName(e.code()), e.what());
+      std::cerr << "\n" << command->usage;
+      return 2;
+    }
     return Fail(argv, ErrorCodeName(e.code()), e.what());
   } catch (const std::exception& e) {
     return Fail(argv, "", e.what());
