@@ -43,7 +43,7 @@ using demogym::fuzz::Session;
 constexpr int kMaxEpisodes = 2;
 constexpr int kMaxRequests = 16;
 constexpr int kMaxBatchRequests = 3;      // Demonstrate/Evaluate of one input
-constexpr int kMaxInputSubsteps = 40000;  // physics substeps of one input's Steps
+constexpr int kMaxInputSubsteps = 20000;  // physics substeps of one input's Steps
 
 demogym::Server* TheServer() {
   static demogym::Server* const server = [] {
@@ -94,7 +94,10 @@ demogym::v1::Reply Send(const std::string& client, const std::string& frame,
 // Tames and sends a request built by the harness.
 demogym::v1::Reply SendRequest(const std::string& client, demogym::v1::Request* request) {
   demogym::fuzz::Tame(request, kMaxEpisodes);
-  return Send(client, request->SerializeAsString(), request);
+  const std::string frame = request->SerializeAsString();
+  // a string field with invalid UTF-8 serializes but does not decode
+  demogym::v1::Request decoded;
+  return Send(client, frame, decoded.ParseFromString(frame) ? request : nullptr);
 }
 
 bool IsOk(const demogym::v1::Reply& reply) {

@@ -348,7 +348,7 @@ void BuildReset(FuzzedDataProvider* in, const Session& s, v1::Reset* r) {
   if (h != nullptr) c.env = BuiltinEnvs().FindSpec(h->env_id);
   ConsumeStates(in, c, n, r->mutable_initial_states());
   if (in->ConsumeIntegralInRange<int>(0, 7) == 0) {
-    ConsumeValue(in, nullptr, c, &(*r->mutable_options())["sensor_noise_deg"]);
+    ConsumeValue(in, nullptr, c, &(*r->mutable_options())[std::string("sensor_noise_deg")]);
   }
 }
 

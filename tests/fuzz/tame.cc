@@ -37,7 +37,7 @@ bool TameOptions(const std::string& env_id, WireOptions* options) {
   const double physics_dt = NumberOf(*options, "physics_dt");
   const double floor = spec->dt / kMaxSubsteps;
   if (!(physics_dt >= 1e-6 && physics_dt < floor)) return false;
-  (*options)["physics_dt"].set_number(floor);
+  (*options)[std::string("physics_dt")].set_number(floor);
   return true;
 }
 

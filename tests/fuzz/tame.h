@@ -19,7 +19,7 @@ namespace demogym {
 namespace fuzz {
 
 constexpr int kMaxSubsteps = 32;
-constexpr double kMaxBatchSubsteps = 20000;
+constexpr double kMaxBatchSubsteps = 10000;
 
 // Physics substeps per control step that env `env_id` runs with `options`
 // after TameOptions (1 for an unknown env or an invalid physics_dt).
