@@ -97,8 +97,10 @@ Env::Env(EnvSpec spec, const Options& options)
 }
 
 void Env::set_success_window_steps(int steps) {
+  // the ring buffer grows with the steps taken (Step), so that a long window
+  // (success_window_s up to 1e6 s) costs memory only for steps really run
   window_steps_ = std::max(1, steps);
-  window_.setZero(window_steps_, spec_.state_dim);
+  window_.setZero(std::min(window_steps_, 1024), spec_.state_dim);
   window_count_ = 0;
   window_next_ = 0;
 }
@@ -186,6 +188,10 @@ void Env::Step(const Eigen::Ref<const Eigen::VectorXd>& action, Eigen::Ref<Eigen
   AdvancePlant(action_buffer_);
   ReadPlantState(state_);
   ++elapsed_steps_;
+  if (window_next_ == window_.rows()) {  // not yet wrapped: room for one more
+    window_.conservativeResize(std::min<Eigen::Index>(2 * window_.rows(), window_steps_),
+                               Eigen::NoChange);
+  }
   window_.row(window_next_) = state_.transpose();
   window_next_ = (window_next_ + 1) % window_steps_;
   window_count_ = std::min(window_count_ + 1, window_steps_);

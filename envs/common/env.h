@@ -156,7 +156,7 @@ class Env {
   Rng task_rng_;
   Eigen::VectorXd state_;
   Eigen::VectorXd action_buffer_;
-  Eigen::MatrixXd window_;  // ring buffer of true states
+  Eigen::MatrixXd window_;  // ring buffer of true states, grown up to window_steps_ rows
   int window_steps_ = 1;
   int window_count_ = 0;
   int window_next_ = 0;
