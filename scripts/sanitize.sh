@@ -3,7 +3,7 @@
 #  1. build-asan/: everything with -DDEMOGYM_SANITIZE=ON (ASan + UBSan, halt
 #     on the first error) and the whole test suite run there;
 #  2. build-fuzz/: the libFuzzer target over request decoding and dispatch
-#     (clang, -DDEMOGYM_FUZZ=ON), run for DEMOGYM_FUZZ_SECONDS (60) seconds.
+#     (clang, -DDEMOGYM_FUZZ=ON), run for DEMOGYM_FUZZ_SECONDS (180) seconds.
 # Each build dir is separate from build/. Fails on the first failure.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -19,6 +19,6 @@ ctest --test-dir "$root/build-asan" --output-on-failure -j2 --timeout 1200
 echo "sanitize: libFuzzer target in build-fuzz/" >&2
 CC=clang CXX=clang++ cmake -S "$root" -B "$root/build-fuzz" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DDEMOGYM_FUZZ=ON -DDEMOGYM_BUILD_TESTS=OFF \
-  -DDEMOGYM_FUZZ_SECONDS="${DEMOGYM_FUZZ_SECONDS:-60}" >&2
+  -DDEMOGYM_FUZZ_SECONDS="${DEMOGYM_FUZZ_SECONDS:-180}" >&2
 cmake --build "$root/build-fuzz" -j"$jobs" --target fuzz_dispatch >&2
 ctest --test-dir "$root/build-fuzz" -R fuzz_dispatch --output-on-failure
