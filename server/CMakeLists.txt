@@ -8,6 +8,7 @@ add_library(demogym_server STATIC
   reply_cache.cc
   replies.cc
   curve_auth.cc
+  connections.cc
   log.cc
   worker.cc
   batch.cc)

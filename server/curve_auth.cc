@@ -2,8 +2,6 @@
 
 #include <cerrno>
 #include <cstdint>
-#include <cstdio>
-#include <cstring>
 #include <iterator>
 #include <utility>
 #include <vector>
@@ -68,7 +66,7 @@ void CurveAuth::LoadKeys(const std::string& secret_key_file, const std::string& 
 }
 
 void CurveAuth::Attach(zmq::socket_t* router) {
-  // the ZAP handler, then CURVE on the ROUTER, then its monitor
+  // the ZAP handler, then CURVE on the ROUTER
   auto zap = std::make_unique<zmq::socket_t>(*context_, zmq::socket_type::rep);
   zap->set(zmq::sockopt::linger, 0);
   try {
@@ -81,24 +79,12 @@ void CurveAuth::Attach(zmq::socket_t* router) {
   router->set(zmq::sockopt::curve_secretkey, secret_key_);
   router->set(zmq::sockopt::zap_domain, "demogym");
 
-  const std::string monitor_endpoint =
-      "inproc://demogym-monitor-" + std::to_string(reinterpret_cast<uintptr_t>(this));
-  if (zmq_socket_monitor(router->handle(), monitor_endpoint.c_str(),
-                         ZMQ_EVENT_HANDSHAKE_FAILED_NO_DETAIL |
-                             ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL |
-                             ZMQ_EVENT_HANDSHAKE_FAILED_AUTH) != 0) {
-    throw Internal(std::string("cannot monitor the ROUTER: ") + zmq_strerror(zmq_errno()));
-  }
-  monitor_ = std::make_unique<zmq::socket_t>(*context_, zmq::socket_type::pair);
-  monitor_->set(zmq::sockopt::linger, 0);
-  monitor_->connect(monitor_endpoint);
   log_("CURVE on: server public key " + public_key_ + ", " + std::to_string(allowed_keys_.size()) +
        " allowed client key(s) from " + allow_keys_file_);
 }
 
 void CurveAuth::Join() {
   if (zap_thread_.joinable()) zap_thread_.join();
-  monitor_.reset();
 }
 
 void CurveAuth::ZapLoop(std::unique_ptr<zmq::socket_t> socket) {
@@ -124,6 +110,8 @@ void CurveAuth::ZapLoop(std::unique_ptr<zmq::socket_t> socket) {
       char key[41] = {};
       zmq_z85_encode(key, static_cast<const uint8_t*>(frames[6].data()), 32);
       if (allowed_keys_.count(key) > 0) {
+        // the key is the User-Id of every message of the connection: the
+        // front end's owner key (docs/design.md §11.7)
         status = "200";
         text = "OK";
         user = key;
@@ -147,32 +135,6 @@ void CurveAuth::ZapLoop(std::unique_ptr<zmq::socket_t> socket) {
     }
   }
   socket.reset();
-}
-
-void CurveAuth::OnMonitorEvents() {
-  // frame 1: uint16 event, uint32 value; frame 2: the peer's address
-  std::vector<zmq::message_t> frames;
-  while (zmq::recv_multipart(*monitor_, std::back_inserter(frames), zmq::recv_flags::dontwait)) {
-    if (frames.size() >= 2 && frames[0].size() >= 6) {
-      uint16_t event = 0;
-      uint32_t value = 0;
-      std::memcpy(&event, frames[0].data(), sizeof(event));
-      std::memcpy(&value, static_cast<const char*>(frames[0].data()) + 2, sizeof(value));
-      const std::string address = FrameText(frames[1]);
-      if (event == ZMQ_EVENT_HANDSHAKE_FAILED_AUTH) {
-        log_("refused a connection on " + address + ": the ZAP handler refused its key (status " +
-             std::to_string(value) + ")");
-      } else {
-        char code[16];
-        std::snprintf(code, sizeof(code), "0x%x", value);
-        log_("refused a connection on " + address + ": the CURVE handshake failed (" +
-             (event == ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL ? "protocol error " : "error ") + code +
-             "): a client without CURVE or with the wrong server key; clients need "
-             "--curve-server-key and --curve-secret-key");
-      }
-    }
-    frames.clear();
-  }
 }
 
 }  // namespace server_internal

@@ -1,8 +1,9 @@
 // Who may talk to the server (docs/design.md §2 remote mode, §11): the bind
 // policy (a non-loopback endpoint needs CURVE or --insecure) and CurveZMQ
 // with a ZAP handler on a thread of its own that admits only the client
-// public keys of the allow list. Refused keys, mechanisms and failed
-// handshakes (the ROUTER's socket monitor) are logged.
+// public keys of the allow list and names each admitted connection's user by
+// its public key (Z85). Refused keys and mechanisms are logged here, failed
+// handshakes by the ROUTER's socket monitor (server/connections.h).
 #ifndef DEMOGYM_SERVER_CURVE_AUTH_H_
 #define DEMOGYM_SERVER_CURVE_AUTH_H_
 
@@ -28,8 +29,7 @@ bool IsLoopbackEndpoint(const std::string& endpoint);
 void CheckBindPolicy(const ServerConfig& config);
 
 // CURVE on one ROUTER socket. Use: LoadKeys, then Attach before the ROUTER
-// binds; the owner polls monitor() and calls OnMonitorEvents when it is
-// readable, and shuts the context down before Join.
+// binds; the owner shuts the context down before Join.
 class CurveAuth {
  public:
   CurveAuth(zmq::context_t* context, Logger log) : context_(context), log_(log) {}
@@ -42,18 +42,12 @@ class CurveAuth {
   // unreadable or malformed file.
   void LoadKeys(const std::string& secret_key_file, const std::string& allow_keys_file);
   // Starts the ZAP handler (bound before the ROUTER accepts its first
-  // connection), turns `router` into a CURVE server and monitors its failed
-  // handshakes.
+  // connection) and turns `router` into a CURVE server.
   void Attach(zmq::socket_t* router);
   // The server's public key (Z85), after LoadKeys.
   const std::string& public_key() const { return public_key_; }
   std::size_t allowed_keys() const { return allowed_keys_.size(); }
-  // The monitor's PAIR socket (null before Attach and after CloseMonitor).
-  zmq::socket_t* monitor() const { return monitor_.get(); }
-  // Logs the failed handshakes the monitor reported (does not block).
-  void OnMonitorEvents();
-  void CloseMonitor() { monitor_.reset(); }
-  // Joins the ZAP thread (it ends with ETERM) and closes the monitor.
+  // Joins the ZAP thread (it ends with ETERM).
   void Join();
 
  private:
@@ -66,7 +60,6 @@ class CurveAuth {
   std::string allow_keys_file_;
   std::set<std::string> allowed_keys_;  // read by the ZAP thread only once it runs
   std::thread zap_thread_;
-  std::unique_ptr<zmq::socket_t> monitor_;
 };
 
 }  // namespace server_internal

@@ -73,7 +73,13 @@ Handle& HandleTable::Lookup(const std::string& client, uint64_t id) {
   const auto it = handles_.find(id);
   if (it == handles_.end()) {
     const auto expired = expired_.find(id);
-    if (expired != expired_.end() && expired->second == client) {
+    if (expired != expired_.end() && expired->second.owner == client) {
+      if (expired->second.why == Expiry::kDisconnected) {
+        throw NotFound("handle " + std::to_string(id) +
+                       " expired: its client disconnected and sent nothing for " +
+                       FormatNumber(config_.disconnect_grace_s) +
+                       " s (--disconnect-grace-s); Make a new one");
+      }
       throw NotFound("handle " + std::to_string(id) + " expired after " +
                      FormatNumber(config_.idle_expiry_s) +
                      " s idle (--idle-expiry-s); Make a new one");
@@ -83,8 +89,8 @@ Handle& HandleTable::Lookup(const std::string& client, uint64_t id) {
   }
   if (it->second->owner != client) {
     throw NotFound("handle " + std::to_string(id) +
-                   " is not one of yours: handles belong to the client connection "
-                   "(ZeroMQ identity) that made them");
+                   " is not one of yours: handles belong to the client that made them "
+                   "(its ZeroMQ routing id and, with CURVE, its key)");
   }
   return *it->second;
 }
@@ -118,8 +124,8 @@ std::vector<Handle*> HandleTable::IdleHandles(Clock::time_point now) const {
   return idle;
 }
 
-void HandleTable::AddTombstone(const Handle& h) {
-  expired_[h.id] = h.owner;
+void HandleTable::AddTombstone(const Handle& h, Expiry why) {
+  expired_[h.id] = Tombstone{h.owner, why};
   expired_order_.push_back(h.id);
   while (expired_order_.size() > config_.expired_tombstones) {
     expired_.erase(expired_order_.front());
@@ -138,6 +144,14 @@ std::vector<std::string> HandleTable::ForgetIdleClients(Clock::time_point now) {
     }
   }
   return forgotten;
+}
+
+bool HandleTable::ForgetClient(const std::string& client) {
+  const auto it = clients_.find(client);
+  if (it == clients_.end()) return true;
+  if (it->second.holds_envs()) return false;
+  clients_.erase(it);
+  return true;
 }
 
 void HandleTable::Clear() { handles_.clear(); }

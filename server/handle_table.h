@@ -25,7 +25,10 @@ namespace server_internal {
 
 using Clock = std::chrono::steady_clock;
 
-// A client connection (ZeroMQ identity).
+// Why a handle was closed behind its owner's back (the tombstone's message).
+enum class Expiry { kIdle, kDisconnected };
+
+// A client: an OwnerKey (server/op.h), its routing id and with CURVE its key.
 struct Client {
   std::set<uint64_t> handles;
   int64_t envs = 0;  // in its handles and in Makes in flight
@@ -96,13 +99,17 @@ class HandleTable {
   // Idle expiry (--idle-expiry-s, none when 0): the handles idle for longer
   // at `now` and not being served, longest idle first (ties: lower id).
   std::vector<Handle*> IdleHandles(Clock::time_point now) const;
-  // Remembers expired handle `h` so that its owner hears "expired" rather
-  // than "never made or closed"; the oldest of more than
+  // Remembers expired handle `h` so that its owner hears "expired" (after
+  // --idle-expiry-s idle or --disconnect-grace-s disconnected) rather than
+  // "never made or closed"; the oldest of more than
   // ServerConfig::expired_tombstones are forgotten.
-  void AddTombstone(const Handle& h);
+  void AddTombstone(const Handle& h, Expiry why = Expiry::kIdle);
   // Forgets the clients without envs that sent nothing for more than
   // kForgetIdleClientS at `now`; returns them.
   std::vector<std::string> ForgetIdleClients(Clock::time_point now);
+  // Forgets `client` if it holds no envs (a client whose connection went,
+  // once its handles are released); true if it is not known now.
+  bool ForgetClient(const std::string& client);
 
   std::size_t num_clients() const { return clients_.size(); }
   std::size_t num_handles() const { return handles_.size(); }
@@ -112,7 +119,11 @@ class HandleTable {
   const ServerConfig& config_;
   std::unordered_map<std::string, Client> clients_;
   std::unordered_map<uint64_t, std::unique_ptr<Handle>> handles_;
-  std::unordered_map<uint64_t, std::string> expired_;  // tombstones: id -> owner
+  struct Tombstone {
+    std::string owner;
+    Expiry why = Expiry::kIdle;
+  };
+  std::unordered_map<uint64_t, Tombstone> expired_;  // id -> owner, why
   std::deque<uint64_t> expired_order_;                 // oldest first
   uint64_t next_handle_ = 1;
 };

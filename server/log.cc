@@ -5,6 +5,8 @@
 #include <ctime>
 #include <sstream>
 
+#include "server/op.h"
+
 namespace demogym {
 namespace server_internal {
 namespace {
@@ -40,6 +42,12 @@ std::string Hex(const std::string& bytes) {
     out.push_back(kDigits[c & 15]);
   }
   return out;
+}
+
+std::string ClientName(bool curve, const std::string& key) {
+  const std::string route = RouteOf(curve, key);
+  if (!curve) return "client " + Hex(route);
+  return "client " + Hex(route) + " key " + key.substr(0, key.size() - route.size() - 1);
 }
 
 std::string FormatNumber(double x) {

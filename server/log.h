@@ -23,6 +23,9 @@ class Logger {
 
 // Lower-case hex of `bytes` (client identities in the log).
 std::string Hex(const std::string& bytes);
+// "client <routing id hex>" for an OwnerKey (server/op.h), with CURVE
+// followed by " key <public key>".
+std::string ClientName(bool curve, const std::string& key);
 // `x` as operator<< prints it ("0.2", "12.5").
 std::string FormatNumber(double x);
 // "Ping", "Make", ... for a request body; "(no body)", "(unsupported body)".

@@ -2,7 +2,8 @@
 //
 //   demogym-server [--bind E] [--threads N] [--max-message-bytes B]
 //                  [--max-envs-per-client N] [--max-batch N] [--max-clients N]
-//                  [--idle-expiry-s S] [--curve-secret-key FILE --allow-keys FILE]
+//                  [--idle-expiry-s S] [--disconnect-grace-s S]
+//                  [--curve-secret-key FILE --allow-keys FILE]
 //                  [--insecure] [--quiet] [--help]
 //
 // Exit status: 0 after SIGINT/SIGTERM, 2 on bad usage, 1 if it cannot start.
@@ -44,7 +45,10 @@ const char kUsage[] =
     "  --max-clients N          clients holding envs at once (default 256)\n"
     "  --max-episodes N         episodes of one Demonstrate/Evaluate (default 256)\n"
     "  --idle-expiry-s S        close handles idle this long and free their envs,\n"
-    "                           0 = never (default 0)\n"
+    "                           0 = never (default 3600)\n"
+    "  --disconnect-grace-s S   free the handles of a client whose connection\n"
+    "                           closed and that sent nothing for S s, 0 = never\n"
+    "                           (default 30)\n"
     "  --curve-secret-key FILE  turn on CurveZMQ with this secret key (a file from\n"
     "                           `demogym keygen --out PREFIX`: PREFIX.key); clients\n"
     "                           pass PREFIX.key.pub as --curve-server-key\n"
@@ -108,7 +112,7 @@ demogym::ServerConfig ParseFlags(int argc, char** argv) {
                        flag == "--max-envs-per-client" || flag == "--max-batch" ||
                        flag == "--max-clients" || flag == "--idle-expiry-s" ||
                        flag == "--max-episodes" || flag == "--curve-secret-key" ||
-                       flag == "--allow-keys";
+                       flag == "--allow-keys" || flag == "--disconnect-grace-s";
     if (!known) UsageError("unknown flag '" + flag + "'");
     if (!has_value) {
       if (i + 1 >= argc) UsageError(flag + " needs a value");
@@ -137,6 +141,8 @@ demogym::ServerConfig ParseFlags(int argc, char** argv) {
       config.allow_keys_file = value;
     } else if (flag == "--idle-expiry-s") {
       config.idle_expiry_s = ParseSeconds(flag, value);
+    } else if (flag == "--disconnect-grace-s") {
+      config.disconnect_grace_s = ParseSeconds(flag, value);
     }
   }
   return config;

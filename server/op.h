@@ -16,8 +16,22 @@
 namespace demogym {
 namespace server_internal {
 
+// Who owns a request (docs/design.md §11.7). Without CURVE: the ZeroMQ routing
+// id the client chose. With CURVE: the client's public key (the ZAP User-Id,
+// 40 Z85 characters, never a NUL), a NUL, then the routing id, so another key
+// that forges a routing id owns nothing of the first's.
+inline std::string OwnerKey(bool curve, const std::string& user_id, const std::string& route) {
+  return curve ? user_id + '\0' + route : route;
+}
+// The routing id of an OwnerKey (the address its replies go to).
+inline std::string RouteOf(bool curve, const std::string& key) {
+  return curve ? key.substr(key.find('\0') + 1) : key;
+}
+
 struct Op {
-  std::string client;      // identity bytes
+  std::string client;      // the owner key (OwnerKey): handles and cached replies
+  std::string route;       // the routing id: where the reply goes
+  int fd = -1;             // the connection it came on (ZMQ_SRCFD), -1 if none
   bool delimiter = false;  // REQ envelope: echo the empty frame
   bool decoded = false;
   // whether the reply is remembered for retries (ReplyCache), in the

@@ -7,8 +7,8 @@
 namespace demogym {
 namespace server_internal {
 
-void SocketReplySink::Send(const std::string& client, bool delimiter, zmq::message_t* body) {
-  zmq::message_t identity(client.data(), client.size());
+void SocketReplySink::Send(const std::string& route, bool delimiter, zmq::message_t* body) {
+  zmq::message_t identity(route.data(), route.size());
   router_->send(identity, zmq::send_flags::sndmore);
   if (delimiter) router_->send(zmq::message_t(), zmq::send_flags::sndmore);
   router_->send(*body, zmq::send_flags::none);
@@ -32,14 +32,23 @@ void Replier::Send(const Op& op, const v1::Reply& reply) {
     log_("test hook: dropped the reply to request_id " + std::to_string(op.request.request_id()));
     return;
   }
-  sink_->Send(op.client, op.delimiter, &body);
+  SendBody(op.client, op.delimiter, &body);
+}
+
+void Replier::SendBody(const std::string& client, bool delimiter, zmq::message_t* body) {
+  const std::string route = RouteOf(curve_, client);
+  if (connections_ != nullptr && !connections_->HoldsRoute(client, route)) {
+    log_("dropped a reply to " + Name(client) +
+         ": another key sent the latest message with its routing id");
+    return;
+  }
+  sink_->Send(route, delimiter, body);
 }
 
 void Replier::SendError(const Op& op, ErrorCode code, const std::string& message) {
   log_(std::string("error ") + ErrorCodeName(code) + " on " +
        (op.decoded ? BodyName(op.request.body_case()) : "undecoded request") + " (request_id " +
-       std::to_string(op.request.request_id()) + ") from client " + Hex(op.client) + ": " +
-       message);
+       std::to_string(op.request.request_id()) + ") from " + Name(op.client) + ": " + message);
   v1::Reply reply;
   reply.set_request_id(op.request.request_id());
   reply.mutable_error()->set_code(ErrorCodeToWire(code));
@@ -55,16 +64,16 @@ bool Replier::AnswerRetry(const Op& op, uint64_t handle) {
       return false;
     case ReplyCache::Status::kInFlight:
       // still being served: its reply goes to this client when it is ready
-      log_("request_id " + std::to_string(request_id) + " from client " + Hex(op.client) +
+      log_("request_id " + std::to_string(request_id) + " from " + Name(op.client) +
            " is a retry of a request still being served; its reply will answer both");
       return true;
     case ReplyCache::Status::kHit:
       break;
   }
   log_("request_id " + std::to_string(request_id) +
-       (handle != 0 ? " on handle " + std::to_string(handle) : std::string()) + " from client " +
-       Hex(op.client) + " is a retry; answered from the reply cache");
-  sink_->Send(op.client, op.delimiter, &answer.reply);
+       (handle != 0 ? " on handle " + std::to_string(handle) : std::string()) + " from " +
+       Name(op.client) + " is a retry; answered from the reply cache");
+  SendBody(op.client, op.delimiter, &answer.reply);
   return true;
 }
 

@@ -11,6 +11,7 @@
 
 #include "core/status.h"
 #include "proto/demogym.pb.h"
+#include "server/connections.h"
 #include "server/log.h"
 #include "server/op.h"
 #include "server/reply_cache.h"
@@ -23,9 +24,9 @@ namespace server_internal {
 class ReplySink {
  public:
   virtual ~ReplySink() = default;
-  // Sends `body` (one frame) to `client`, after an empty delimiter frame
-  // for a REQ client; may take the bytes out of `body`.
-  virtual void Send(const std::string& client, bool delimiter, zmq::message_t* body) = 0;
+  // Sends `body` (one frame) to routing id `route`, after an empty
+  // delimiter frame for a REQ client; may take the bytes out of `body`.
+  virtual void Send(const std::string& route, bool delimiter, zmq::message_t* body) = 0;
 };
 
 // Over a ROUTER socket (not owned): [identity, (empty), body]. The ROUTER
@@ -33,7 +34,7 @@ class ReplySink {
 class SocketReplySink final : public ReplySink {
  public:
   explicit SocketReplySink(zmq::socket_t* router) : router_(router) {}
-  void Send(const std::string& client, bool delimiter, zmq::message_t* body) override;
+  void Send(const std::string& route, bool delimiter, zmq::message_t* body) override;
 
  private:
   zmq::socket_t* router_;
@@ -42,7 +43,7 @@ class SocketReplySink final : public ReplySink {
 // Keeps the reply bodies in order (direct mode: Server::HandleDirect).
 class CollectingReplySink final : public ReplySink {
  public:
-  void Send(const std::string& client, bool delimiter, zmq::message_t* body) override;
+  void Send(const std::string& route, bool delimiter, zmq::message_t* body) override;
   // The replies since the last call.
   std::vector<std::string> Take();
 
@@ -53,12 +54,16 @@ class CollectingReplySink final : public ReplySink {
 // The reply path of every request. Front end thread only.
 class Replier {
  public:
-  // `config` (for the drop_reply_for_testing hook) and `cache` must outlive it.
+  // `config` (CURVE or not, the drop_reply_for_testing hook) and `cache`
+  // must outlive it.
   Replier(const ServerConfig& config, ReplyCache* cache, Logger log)
-      : config_(config), cache_(cache), log_(log) {}
+      : config_(config), curve_(!config.curve_secret_key_file.empty()), cache_(cache), log_(log) {}
 
   // Must be called before the first reply; `sink` must outlive its use.
   void set_sink(ReplySink* sink) { sink_ = sink; }
+  // With a socket: replies go only to a routing id whose latest message came
+  // from the reply's owner (`connections` must outlive its use).
+  void set_connections(const ConnectionTable* connections) { connections_ = connections; }
   // Serializes `reply`, remembers it in the scope of `op` (Op::cached) and
   // sends it, unless ServerConfig::drop_reply_for_testing drops it.
   void Send(const Op& op, const v1::Reply& reply);
@@ -68,16 +73,20 @@ class Replier {
   // (handle == 0) or in the handle's; true if `op` was one (a retry of a
   // request in flight gets no reply of its own: the first one's answers it).
   bool AnswerRetry(const Op& op, uint64_t handle);
-  // Sends an already serialized reply.
-  void SendBody(const std::string& client, bool delimiter, zmq::message_t* body) {
-    sink_->Send(client, delimiter, body);
-  }
+  // Sends an already serialized reply to the owner key `client`'s routing id,
+  // unless another key holds that routing id now (set_connections): then
+  // it is dropped and the owner's retry gets it from the cache.
+  void SendBody(const std::string& client, bool delimiter, zmq::message_t* body);
+  // "client <hex> [key <key>]" for the log.
+  std::string Name(const std::string& client) const { return ClientName(curve_, client); }
 
  private:
   const ServerConfig& config_;
+  const bool curve_;
   ReplyCache* cache_;
   const Logger log_;
   ReplySink* sink_ = nullptr;
+  const ConnectionTable* connections_ = nullptr;
 };
 
 }  // namespace server_internal

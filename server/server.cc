@@ -1,7 +1,8 @@
 // The front end (docs/design.md §2): lifecycle, the poll loop, decoding and
 // routing. The pieces it routes to: requests.h (the request handlers),
 // handle_table.h (clients and handles), reply_cache.h and replies.h (the
-// reply path and retries), curve_auth.h (who may connect).
+// reply path and retries), curve_auth.h (who may connect), connections.h
+// (which clients have gone).
 #include "server/server.h"
 
 #include <algorithm>
@@ -13,6 +14,7 @@
 #include <exception>
 #include <iterator>
 #include <mutex>
+#include <set>
 #include <string>
 #include <thread>
 #include <utility>
@@ -23,6 +25,7 @@
 #include "core/status.h"
 #include "proto/demogym.pb.h"
 #include "server/batch.h"
+#include "server/connections.h"
 #include "server/curve_auth.h"
 #include "server/handle_table.h"
 #include "server/log.h"
@@ -40,10 +43,12 @@ using server_internal::BatchJob;
 using server_internal::BatchRunner;
 using server_internal::Clock;
 using server_internal::CollectingReplySink;
+using server_internal::ConnectionMonitor;
+using server_internal::ConnectionTable;
 using server_internal::CurveAuth;
+using server_internal::Expiry;
 using server_internal::Handle;
 using server_internal::HandleTable;
-using server_internal::Hex;
 using server_internal::Job;
 using server_internal::Logger;
 using server_internal::Op;
@@ -84,6 +89,7 @@ class Server::Impl : private Requests::Host {
         registry_(registry),
         teachers_(teachers),
         log_(config_.log),
+        curve_(!config_.curve_secret_key_file.empty()),
         table_(config_),
         replier_(config_, &cache_, log_),
         requests_(config_, registry_, teachers_, &table_, &cache_, &replier_, this, log_) {}
@@ -116,11 +122,13 @@ class Server::Impl : private Requests::Host {
   void SubmitBatch(std::unique_ptr<Op> op);
   void OnBatchDone(std::unique_ptr<BatchJob> job);
   void Housekeeping(Clock::time_point now);
+  void ReleaseGone(const std::string& client);
 
   const ServerConfig config_;
   const EnvRegistry& registry_;
   const TeacherRegistry& teachers_;
   const Logger log_;
+  const bool curve_;  // owner keys name the client's public key (server/op.h)
   int threads_ = 1;
 
   mutable std::mutex mutex_;
@@ -133,7 +141,8 @@ class Server::Impl : private Requests::Host {
 
   zmq::context_t context_;
   std::unique_ptr<zmq::socket_t> router_;
-  std::unique_ptr<CurveAuth> curve_;  // with CURVE only
+  std::unique_ptr<CurveAuth> curve_auth_;  // with CURVE only
+  std::unique_ptr<ConnectionMonitor> monitor_;
   // worker 0 is the front end thread itself (no hop for the envs placed there)
   Workers workers_;
   // Demonstrate/Evaluate run on the batch thread (none in direct mode: there
@@ -146,6 +155,7 @@ class Server::Impl : private Requests::Host {
   // the front end's state (front end thread only)
   HandleTable table_;
   ReplyCache cache_;
+  ConnectionTable connections_;
   Replier replier_;
   Requests requests_;
   // the ROUTER, or the replies HandleDirect returns (StartDirect)
@@ -166,6 +176,9 @@ void Server::Impl::CheckLimits() const {
   if (!(config_.idle_expiry_s >= 0.0) || !std::isfinite(config_.idle_expiry_s)) {
     throw InvalidArgument("--idle-expiry-s must be a finite number >= 0 (0: never)");
   }
+  if (!(config_.disconnect_grace_s >= 0.0) || !std::isfinite(config_.disconnect_grace_s)) {
+    throw InvalidArgument("--disconnect-grace-s must be a finite number >= 0 (0: never)");
+  }
 }
 
 void Server::Impl::Start() {
@@ -183,15 +196,19 @@ void Server::Impl::Start() {
 
   router_ = std::make_unique<zmq::socket_t>(context_, zmq::socket_type::router);
   router_->set(zmq::sockopt::linger, 0);
-  if (!config_.curve_secret_key_file.empty()) {
-    curve_ = std::make_unique<CurveAuth>(&context_, log_);
-    curve_->LoadKeys(config_.curve_secret_key_file, config_.allow_keys_file);
+  if (curve_) {
+    curve_auth_ = std::make_unique<CurveAuth>(&context_, log_);
+    curve_auth_->LoadKeys(config_.curve_secret_key_file, config_.allow_keys_file);
     {
       std::lock_guard<std::mutex> lock(mutex_);
-      curve_public_key_ = curve_->public_key();
+      curve_public_key_ = curve_auth_->public_key();
     }
-    curve_->Attach(router_.get());
+    curve_auth_->Attach(router_.get());
   }
+  // closed connections (gone clients) and, with CURVE, failed handshakes
+  monitor_ = std::make_unique<ConnectionMonitor>(&context_, log_);
+  monitor_->Attach(router_.get(), curve_);
+  replier_.set_connections(&connections_);
   // a client that reopens its socket (Lazy Pirate retry) keeps its routing
   // id, and with it its handles: the new connection takes the id over
   router_->set(zmq::sockopt::router_handover, 1);
@@ -283,7 +300,8 @@ void Server::Impl::Stop() {
   }
   context_.shutdown();
   if (front_end_.joinable()) front_end_.join();
-  if (curve_ != nullptr) curve_->Join();
+  if (curve_auth_ != nullptr) curve_auth_->Join();
+  if (monitor_ != nullptr) monitor_->Close();
   batch_runner_.reset();  // cancels a running job and joins
   workers_.Stop();
   table_.Clear();
@@ -312,10 +330,12 @@ void Server::Impl::FrontEndLoop() {
   const size_t batch_item = items.size();
   items.push_back({batch_socket_->handle(), 0, ZMQ_POLLIN, 0});
   const size_t monitor_item = items.size();
-  zmq::socket_t* monitor = curve_ != nullptr ? curve_->monitor() : nullptr;
-  if (monitor != nullptr) items.push_back({monitor->handle(), 0, ZMQ_POLLIN, 0});
-  const double period_s =
-      config_.idle_expiry_s > 0 ? std::clamp(config_.idle_expiry_s / 4, 0.01, 1.0) : 1.0;
+  items.push_back({monitor_->socket()->handle(), 0, ZMQ_POLLIN, 0});
+  // a quarter of the shortest expiry, within [0.01 s, 1 s]
+  double period_s = 1.0;
+  for (const double s : {config_.idle_expiry_s, config_.disconnect_grace_s}) {
+    if (s > 0) period_s = std::min(period_s, std::max(s / 4, 0.01));
+  }
   const auto period =
       std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(period_s));
   auto next_housekeeping = Clock::now() + period;
@@ -339,9 +359,7 @@ void Server::Impl::FrontEndLoop() {
           OnBatchDone(std::unique_ptr<BatchJob>(job));
         }
       }
-      if (monitor != nullptr && (items[monitor_item].revents & ZMQ_POLLIN)) {
-        curve_->OnMonitorEvents();
-      }
+      if (items[monitor_item].revents & ZMQ_POLLIN) monitor_->Drain(&connections_, Clock::now());
       if (items[0].revents & ZMQ_POLLIN) {
         for (int n = 0; n < kMaxMessagesPerPoll; ++n) {
           frames.clear();
@@ -371,23 +389,41 @@ void Server::Impl::FrontEndLoop() {
   router_.reset();
   workers_.CloseSockets();
   batch_socket_.reset();
-  if (curve_ != nullptr) curve_->CloseMonitor();
+  monitor_->Close();
   std::lock_guard<std::mutex> lock(mutex_);
   front_end_done_ = true;
   stopped_cv_.notify_all();
 }
 
 void Server::Impl::OnMessage(std::vector<zmq::message_t>* frames) {
-  // envelope: [identity, (empty delimiter from REQ), payload]
+  // envelope: [routing id, (empty delimiter from REQ), payload]
   if (frames->empty()) return;
   auto op = std::make_unique<Op>();
-  op->client.assign(static_cast<const char*>((*frames)[0].data()), (*frames)[0].size());
+  op->route = (*frames)[0].to_string();
   size_t first = 1;
   if (frames->size() >= 3 && (*frames)[1].size() == 0) {
     op->delimiter = true;
     first = 2;
   }
-  if (table_.Touch(op->client, Clock::now())) log_("new client " + Hex(op->client));
+  // the owner: with CURVE the key ZAP admitted the connection with
+  zmq::message_t& last = frames->back();
+  std::string user;
+  if (curve_) {
+    try {
+      user = last.gets("User-Id");
+    } catch (const zmq::error_t&) {
+      user.clear();  // not from a socket (direct mode): no key
+    }
+  }
+  op->client = server_internal::OwnerKey(curve_, user, op->route);
+  // the connection it came on, after the closes that came before it
+  const auto now = Clock::now();
+  if (monitor_ != nullptr) {
+    op->fd = last.get(ZMQ_SRCFD);
+    monitor_->Drain(&connections_, now);
+    if (op->fd >= 0) connections_.OnMessage(op->client, op->route, op->fd, now);
+  }
+  if (table_.Touch(op->client, now)) log_("new " + replier_.Name(op->client));
 
   // exactly one payload frame within the size limit that decodes
   const size_t payloads = frames->size() - first;
@@ -534,8 +570,8 @@ void Server::Impl::OnBatchDone(std::unique_ptr<BatchJob> job) {
   if (job->code != ErrorCode::kOk) {
     log_(std::string("error ") + ErrorCodeName(job->code) + " on " +
          server_internal::BodyName(job->request.body_case()) + " (request_id " +
-         std::to_string(job->request.request_id()) + ") from client " + Hex(job->client) + ": " +
-         job->message);
+         std::to_string(job->request.request_id()) + ") from " + replier_.Name(job->client) +
+         ": " + job->message);
   }
   // the reply bytes move into the message (no copy of a large reply)
   auto* bytes = new std::string(std::move(job->reply));
@@ -555,13 +591,46 @@ void Server::Impl::Housekeeping(Clock::time_point now) {
   // handles
   for (Handle* h : table_.IdleHandles(now)) {
     const double idle = std::chrono::duration<double>(now - h->last_used).count();
-    log_("handle " + std::to_string(h->id) + " of client " + Hex(h->owner) + " expired after " +
+    log_("handle " + std::to_string(h->id) + " of " + replier_.Name(h->owner) + " expired after " +
          server_internal::FormatNumber(idle) + " s idle (--idle-expiry-s " +
          server_internal::FormatNumber(config_.idle_expiry_s) + ")");
     table_.AddTombstone(*h);
     requests_.Release(h);  // its queue is empty: it is not busy
   }
-  for (const std::string& client : table_.ForgetIdleClients(now)) cache_.ForgetClient(client);
+  for (const std::string& client : table_.ForgetIdleClients(now)) {
+    cache_.ForgetClient(client);
+    connections_.Forget(client);
+  }
+  if (config_.disconnect_grace_s > 0) {
+    for (const std::string& client : connections_.Gone(now, config_.disconnect_grace_s)) {
+      ReleaseGone(client);
+    }
+  }
+}
+
+void Server::Impl::ReleaseGone(const std::string& client) {
+  // a client whose connection closed and that sent nothing for
+  // --disconnect-grace-s: free its idle handles (a tombstone answers
+  // "disconnected" if it comes back), then forget it; busy handles and
+  // Makes in flight wait for the next round
+  if (table_.HasClient(client)) {
+    const std::set<uint64_t> handles = table_.client(client).handles;
+    int freed = 0;
+    for (const uint64_t id : handles) {
+      Handle* h = table_.Find(id);
+      if (h == nullptr || h->current != nullptr) continue;
+      table_.AddTombstone(*h, Expiry::kDisconnected);
+      requests_.Release(h);  // its queue is empty: it is not busy
+      ++freed;
+    }
+    if (!table_.ForgetClient(client)) return;
+    cache_.ForgetClient(client);
+    log_(replier_.Name(client) + " disconnected and sent nothing for " +
+         server_internal::FormatNumber(config_.disconnect_grace_s) +
+         " s (--disconnect-grace-s): freed " + std::to_string(freed) +
+         " handle(s) and forgot it");
+  }
+  connections_.Forget(client);
 }
 
 // ---------------------------------------------------------------- Server

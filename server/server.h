@@ -38,7 +38,12 @@ struct ServerConfig {
   int max_envs_per_client = 4096;             // --max-envs-per-client
   int max_batch = 4096;                       // --max-batch (num_envs of one handle)
   int max_clients = 256;                      // --max-clients
-  double idle_expiry_s = 0.0;                 // --idle-expiry-s, 0 = never
+  // Issue 15, owner keys and gone clients (docs/design.md §11.4, §11.7):
+  // handles idle this long are closed (0 = never); a client whose connection
+  // closed and that sent nothing for disconnect_grace_s (0 = never) loses
+  // its handles and is forgotten (no longer counts for --max-clients).
+  double idle_expiry_s = 3600.0;     // --idle-expiry-s
+  double disconnect_grace_s = 30.0;  // --disconnect-grace-s
   int max_episodes = 256;                     // --max-episodes: of one Demonstrate/Evaluate
   // expired handle ids remembered (oldest forgotten first) so that they
   // answer NOT_FOUND "expired" rather than "never made or closed"

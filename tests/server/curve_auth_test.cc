@@ -102,7 +102,6 @@ TEST_F(ServerCurveAuthTest, LoadKeysReadsTheKeysOrRefusesBadFiles) {
   auth.LoadKeys(dir_ + "/server.key", dir_ + "/allowed");
   EXPECT_EQ(auth.public_key(), server_keys_.public_key);
   EXPECT_EQ(auth.allowed_keys(), 1u);
-  EXPECT_EQ(auth.monitor(), nullptr) << "no monitor before Attach";
   CurveAuth missing(&context, Logger(false));
   EXPECT_THROW(missing.LoadKeys(dir_ + "/none.key", dir_ + "/allowed"), Error);
   std::ofstream(dir_ + "/bad") << "not a key\n";
@@ -122,7 +121,6 @@ TEST_F(ServerCurveAuthTest, TheRouterHearsAllowedKeysOnly) {
   router.set(zmq::sockopt::linger, 0);
   auth.LoadKeys(dir_ + "/server.key", dir_ + "/allowed");
   auth.Attach(&router);
-  EXPECT_NE(auth.monitor(), nullptr);
   router.bind("tcp://127.0.0.1:*");
   const std::string endpoint = router.get(zmq::sockopt::last_endpoint);
   const auto heard = [&](std::chrono::milliseconds timeout) {

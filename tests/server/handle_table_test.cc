@@ -145,10 +145,17 @@ TEST(ServerHandleTableTest, IdleHandlesLongestIdleFirstAndNeverWhileBusy) {
   EXPECT_EQ(table.IdleHandles(t0 + seconds(3)), (std::vector<Handle*>{b, a}));
   EXPECT_TRUE(table.IdleHandles(t0 + seconds(1)).empty());
 
-  ServerConfig never;  // idle_expiry_s 0
+  ServerConfig never;
+  never.idle_expiry_s = 0;  // never
   HandleTable forever(never);
   AddHandle(&forever, "a", 1, t0);
   EXPECT_TRUE(forever.IdleHandles(t0 + seconds(100000)).empty());
+
+  const ServerConfig defaults;  // the backstop: an hour
+  HandleTable backstop(defaults);
+  Handle* old = AddHandle(&backstop, "a", 1, t0);
+  EXPECT_TRUE(backstop.IdleHandles(t0 + seconds(3599)).empty());
+  EXPECT_EQ(backstop.IdleHandles(t0 + seconds(3601)), (std::vector<Handle*>{old}));
 }
 
 TEST(ServerHandleTableTest, TombstonesAreBoundedOldestForgottenFirst) {
