@@ -59,7 +59,7 @@ class ConnectionTable {
   void MarkGone(const std::string& key, Clock::time_point now);
 
   std::unordered_map<std::string, Peer> peers_;
-  std::unordered_map<int, std::string> by_fd_;                // fd -> its client
+  std::unordered_map<int, std::string> by_fd_;                 // fd -> its client
   std::unordered_map<std::string, std::string> route_holder_;  // route -> key of its latest message
 };
 

@@ -124,7 +124,7 @@ class HandleTable {
     Expiry why = Expiry::kIdle;
   };
   std::unordered_map<uint64_t, Tombstone> expired_;  // id -> owner, why
-  std::deque<uint64_t> expired_order_;                 // oldest first
+  std::deque<uint64_t> expired_order_;               // oldest first
   uint64_t next_handle_ = 1;
 };
 

@@ -570,8 +570,8 @@ void Server::Impl::OnBatchDone(std::unique_ptr<BatchJob> job) {
   if (job->code != ErrorCode::kOk) {
     log_(std::string("error ") + ErrorCodeName(job->code) + " on " +
          server_internal::BodyName(job->request.body_case()) + " (request_id " +
-         std::to_string(job->request.request_id()) + ") from " + replier_.Name(job->client) +
-         ": " + job->message);
+         std::to_string(job->request.request_id()) + ") from " + replier_.Name(job->client) + ": " +
+         job->message);
   }
   // the reply bytes move into the message (no copy of a large reply)
   auto* bytes = new std::string(std::move(job->reply));
@@ -627,8 +627,7 @@ void Server::Impl::ReleaseGone(const std::string& client) {
     cache_.ForgetClient(client);
     log_(replier_.Name(client) + " disconnected and sent nothing for " +
          server_internal::FormatNumber(config_.disconnect_grace_s) +
-         " s (--disconnect-grace-s): freed " + std::to_string(freed) +
-         " handle(s) and forgot it");
+         " s (--disconnect-grace-s): freed " + std::to_string(freed) + " handle(s) and forgot it");
   }
   connections_.Forget(client);
 }

@@ -38,16 +38,16 @@ struct ServerConfig {
   int max_envs_per_client = 4096;             // --max-envs-per-client
   int max_batch = 4096;                       // --max-batch (num_envs of one handle)
   int max_clients = 256;                      // --max-clients
-  // Issue 15, owner keys and gone clients (docs/design.md §11.4, §11.7):
-  // handles idle this long are closed (0 = never); a client whose connection
-  // closed and that sent nothing for disconnect_grace_s (0 = never) loses
-  // its handles and is forgotten (no longer counts for --max-clients).
-  double idle_expiry_s = 3600.0;     // --idle-expiry-s
-  double disconnect_grace_s = 30.0;  // --disconnect-grace-s
+  double idle_expiry_s = 3600.0;              // --idle-expiry-s, 0 = never (docs/design.md §11.4)
   int max_episodes = 256;                     // --max-episodes: of one Demonstrate/Evaluate
   // expired handle ids remembered (oldest forgotten first) so that they
   // answer NOT_FOUND "expired" rather than "never made or closed"
   std::size_t expired_tombstones = 65536;
+  // A client whose connection closed and that sent nothing for this long
+  // loses its handles and is forgotten, so that it no longer counts for
+  // --max-clients; 0 = never (docs/design.md §11.7).
+  double disconnect_grace_s = 30.0;  // --disconnect-grace-s
+
   bool log = true;  // a line per client connect and per error (stderr)
   // Tests only: called with each decoded request before its reply is sent;
   // returning true drops the reply (it is still kept in the reply cache), as

@@ -7,6 +7,7 @@ add_executable(server_test
   handle_table_test.cc
   reply_cache_test.cc
   curve_auth_test.cc
+  connections_test.cc
   wire_test.cc
   batch_test.cc
   main_test.cc)

@@ -29,9 +29,11 @@ std::vector<double> ToVector(const google::protobuf::RepeatedField<double>& fiel
 
 // ---------------------------------------------------------------- client
 
-TestClient::TestClient(zmq::context_t* context, const std::string& endpoint, zmq::socket_type type)
+TestClient::TestClient(zmq::context_t* context, const std::string& endpoint, zmq::socket_type type,
+                       const std::string& routing_id)
     : socket_(*context, type) {
   socket_.set(zmq::sockopt::linger, 0);
+  if (!routing_id.empty()) socket_.set(zmq::sockopt::routing_id, routing_id);
   socket_.connect(endpoint);
 }
 

@@ -31,8 +31,9 @@ std::vector<double> ToVector(const google::protobuf::RepeatedField<double>& fiel
 // A raw client: sends one Request per frame and waits for the Reply.
 class TestClient {
  public:
+  // `routing_id`: the socket's ZMQ_ROUTING_ID (empty: the ROUTER picks one).
   TestClient(zmq::context_t* context, const std::string& endpoint,
-             zmq::socket_type type = zmq::socket_type::dealer);
+             zmq::socket_type type = zmq::socket_type::dealer, const std::string& routing_id = "");
 
   void SendFrames(const std::vector<std::string>& frames);
   // gives a request without one the next request_id
