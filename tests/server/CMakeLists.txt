@@ -8,6 +8,7 @@ add_executable(server_test
   reply_cache_test.cc
   curve_auth_test.cc
   connections_test.cc
+  ownership_test.cc
   wire_test.cc
   batch_test.cc
   main_test.cc)

@@ -180,8 +180,10 @@ TEST_F(ServerTest, AClientGoneLongerThanTheGraceLosesItsEnvsAndItsPlace) {
   config.max_clients = 1;
   config.disconnect_grace_s = 0.2;
   StartServer(config);
+  TestClient::Options first_id;
+  first_id.routing_id = "dg-first";
   auto first = std::make_unique<TestClient>(&context_, server_->endpoint(),
-                                            zmq::socket_type::dealer, "dg-first");
+                                            zmq::socket_type::dealer, first_id);
   const uint64_t handle = MakeResetHandle(first.get(), 1, 3);
   auto second = Connect();
   ExpectError(second->Call(Make(kEnv, 1, 4)), v1::Error::RESOURCE_EXHAUSTED, "--max-clients");
@@ -195,7 +197,7 @@ TEST_F(ServerTest, AClientGoneLongerThanTheGraceLosesItsEnvsAndItsPlace) {
   ExpectOk(made);
   // the first comes back too late: its handle expired, saying why
   first = std::make_unique<TestClient>(&context_, server_->endpoint(), zmq::socket_type::dealer,
-                                       "dg-first");
+                                       first_id);
   ExpectError(first->Call(Step(handle, {0.0})), v1::Error::NOT_FOUND, "disconnected");
 }
 

@@ -30,10 +30,15 @@ std::vector<double> ToVector(const google::protobuf::RepeatedField<double>& fiel
 // ---------------------------------------------------------------- client
 
 TestClient::TestClient(zmq::context_t* context, const std::string& endpoint, zmq::socket_type type,
-                       const std::string& routing_id)
+                       const Options& options)
     : socket_(*context, type) {
   socket_.set(zmq::sockopt::linger, 0);
-  if (!routing_id.empty()) socket_.set(zmq::sockopt::routing_id, routing_id);
+  if (!options.routing_id.empty()) socket_.set(zmq::sockopt::routing_id, options.routing_id);
+  if (!options.curve_server_key.empty()) {
+    socket_.set(zmq::sockopt::curve_serverkey, options.curve_server_key);
+    socket_.set(zmq::sockopt::curve_publickey, options.curve_public_key);
+    socket_.set(zmq::sockopt::curve_secretkey, options.curve_secret_key);
+  }
   socket_.connect(endpoint);
 }
 

@@ -31,9 +31,14 @@ std::vector<double> ToVector(const google::protobuf::RepeatedField<double>& fiel
 // A raw client: sends one Request per frame and waits for the Reply.
 class TestClient {
  public:
-  // `routing_id`: the socket's ZMQ_ROUTING_ID (empty: the ROUTER picks one).
+  // Socket options beyond the defaults.
+  struct Options {
+    std::string routing_id;  // ZMQ_ROUTING_ID (empty: the ROUTER picks one)
+    // CURVE (Z85) when curve_server_key is set
+    std::string curve_server_key, curve_public_key, curve_secret_key;
+  };
   TestClient(zmq::context_t* context, const std::string& endpoint,
-             zmq::socket_type type = zmq::socket_type::dealer, const std::string& routing_id = "");
+             zmq::socket_type type = zmq::socket_type::dealer, const Options& options = {});
 
   void SendFrames(const std::vector<std::string>& frames);
   // gives a request without one the next request_id
