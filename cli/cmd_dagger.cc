@@ -88,7 +88,7 @@ const char kDaggerUsage[] =
     "the round r-1 pupil in the loop, the teacher's action executed with\n"
     "probability beta_r; the teacher labels every visited state; all rounds'\n"
     "data are aggregated and the net retrained by LM from round r-1's weights.\n"
-    "Every round is scored on random:V,500000 (default V 20; disjoint from\n"
+    "Every round is scored on random:V,500000 (default V 100; disjoint from\n"
     "grid36 and random:100,7) and the best round there is kept (ties: the\n"
     "earlier one); grid36 per round is reported, never used to choose.\n"
     "  --beta            linear:R0  beta_r = max(0, 1 - r/R0) (default linear:3)\n"

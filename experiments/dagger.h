@@ -88,9 +88,9 @@ struct DaggerSpec {
   int round_restarts = 1;
   double goal = 0;  // training MSE goal (teacher labels are noise-free)
   uint64_t seed = 0;
-  int validation_episodes = 20;  // random:V,500000
-  bool grid36 = true;            // score every round on grid36 too (the picture)
-  bool progress = true;          // lines on stderr
+  int validation_episodes = 100;  // random:V,500000 (docs/decisions.md: 20 saturates)
+  bool grid36 = true;             // score every round on grid36 too (the picture)
+  bool progress = true;           // lines on stderr
   std::string dataset_id = "demogym/dagger-v0";
 };
 

@@ -157,7 +157,7 @@ def dagger_args(env_id: str, teacher: str, out: PathLike, *,
         "actuator-noise-power": _number("actuator_noise_power", actuator_noise_power),
         "out": os.fspath(out), "endpoint": endpoint}
     bare: List[str] = []
-    for name, value in more.items():  # further CLI flags: validation_episodes=20, ...
+    for name, value in more.items():  # further CLI flags: validation_episodes=100, ...
         flag = name.replace("_", "-")
         if flag in flags:
             raise InvalidArgumentError(f"use dagger()'s own keyword for --{flag}, not {name!r}")
@@ -188,7 +188,7 @@ def dagger(env_id: str, teacher: str, out: PathLike, *, timeout_s: Optional[floa
     options, --option k=v each), teacher_options (--teacher-option k=v),
     endpoint (a running server; else the CLI starts its own); any other
     keyword becomes --its-name VALUE (True: a bare flag), e.g.
-    validation_episodes=20, round_epochs=100, init_duration=50,
+    validation_episodes=100, round_epochs=100, init_duration=50,
     no_grid36=True."""
     document = run_cli("dagger", dagger_args(env_id, teacher, out, **kwargs), timeout_s,
                        echo_stderr=progress)
