@@ -1,5 +1,8 @@
 #include "proto/policy_wire.h"
 
+#include <algorithm>
+#include <string>
+
 #include "core/status.h"
 
 namespace demogym {
@@ -21,7 +24,28 @@ Scaling ScalingFromWire(const v1::Scaling& s, int dim, const std::string& what) 
   return out;
 }
 
+// the most weights the Mlp implementation takes (learners/mlp.cc)
+constexpr int64_t kMlpMaxWeights = int64_t{1} << 28;
+
 }  // namespace
+
+int64_t DeclaredPolicyWeights(const v1::Mlp& mlp, int64_t cap) {
+  // each term n_l·(n_{l−1} + 1) < 2^32·(2^32 + 1) fits in uint64; the sum saturates at cap + 1
+  const auto& sizes = mlp.layer_sizes();
+  if (sizes.size() < 2) {
+    throw InvalidArgument("Mlp.layer_sizes needs an input and an output layer at least, got " +
+                          std::to_string(sizes.size()) + " sizes");
+  }
+  const uint64_t limit = static_cast<uint64_t>(std::max<int64_t>(cap, 0));
+  uint64_t total = 0;
+  for (int l = 1; l < sizes.size(); ++l) {
+    const uint64_t term =
+        static_cast<uint64_t>(sizes[l]) * (static_cast<uint64_t>(sizes[l - 1]) + 1);
+    if (term > limit - total) return static_cast<int64_t>(limit) + 1;
+    total += term;
+  }
+  return static_cast<int64_t>(total);
+}
 
 void PolicyToWire(const Policy& policy, v1::Mlp* out) {
   const Mlp& net = policy.net;
@@ -37,6 +61,17 @@ void PolicyToWire(const Policy& policy, v1::Mlp* out) {
 }
 
 Policy PolicyFromWire(const v1::Mlp& mlp) {
+  // the declared size first: no network is built for weights the message does not carry
+  const int64_t declared = DeclaredPolicyWeights(mlp, kMlpMaxWeights);
+  if (declared > kMlpMaxWeights) {
+    throw InvalidArgument("Mlp.layer_sizes declare more than " + std::to_string(kMlpMaxWeights) +
+                          " weights, too many for this implementation");
+  }
+  if (mlp.weights_size() != declared) {
+    throw InvalidArgument("Mlp.weights has " + std::to_string(mlp.weights_size()) +
+                          " values; its layer_sizes need " + std::to_string(declared) +
+                          " (n_l·(n_{l-1} + 1) per layer)");
+  }
   std::vector<int> sizes(mlp.layer_sizes().begin(), mlp.layer_sizes().end());
   std::vector<Activation> activations;
   for (const std::string& a : mlp.activations()) activations.push_back(ParseActivation(a));

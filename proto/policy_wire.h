@@ -2,6 +2,7 @@
 #ifndef DEMOGYM_PROTO_POLICY_WIRE_H_
 #define DEMOGYM_PROTO_POLICY_WIRE_H_
 
+#include <cstdint>
 #include <memory>
 #include <vector>
 
@@ -14,8 +15,15 @@
 namespace demogym {
 
 void PolicyToWire(const Policy& policy, v1::Mlp* out);
-// Throws InvalidArgument naming the field for sizes that do not fit or
-// non-finite numbers.
+// The number of weights the layer sizes {n_0, ..., n_L} of `mlp` declare,
+//   W = Σ_{l=1..L} n_l·(n_{l−1} + 1),
+// from the sizes alone (nothing is allocated), or `cap` + 1 as soon as the
+// sum exceeds `cap` (no overflow for any uint32 sizes). Throws
+// InvalidArgument for fewer than two layers.
+int64_t DeclaredPolicyWeights(const v1::Mlp& mlp, int64_t cap);
+// Throws InvalidArgument naming the field for sizes that do not fit (the
+// weights must number what the layer sizes declare, checked before the
+// network is built) or non-finite numbers.
 Policy PolicyFromWire(const v1::Mlp& mlp);
 
 // Runs a policy on an env's observations: computes the features named in
