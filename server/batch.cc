@@ -6,6 +6,7 @@
 
 #include "proto/policy_wire.h"
 #include "proto/wire.h"
+#include "server/log.h"
 #include "teachers/common/evaluation.h"
 #include "teachers/common/mixing.h"
 
@@ -50,14 +51,143 @@ void SetDuration(double duration_s, const Env& probe, Options* options) {
   (*options)["max_episode_steps"] = std::max(1.0, steps);
 }
 
+// bytes of one recorded step on the wire: obs, action, applied action,
+// reward, state, the flags (and who acted)
+double BytesPerStep(const EnvSpec& spec, bool acted_by) {
+  return 8.0 * (spec.observation_space.dim() + 2.0 * spec.action_space.dim() + 1 + spec.state_dim +
+                0.25 + (acted_by ? 0.125 : 0.0));
+}
+
+// the policy's declared size within --max-policy-weights, before it is built
+void CheckPolicySize(const v1::Mlp& mlp, const BatchContext& c, const std::string& what) {
+  const int64_t weights = DeclaredPolicyWeights(mlp, c.max_policy_weights);
+  if (weights > c.max_policy_weights) {
+    throw ResourceExhausted(what + "'s layer_sizes declare more than " +
+                            std::to_string(c.max_policy_weights) +
+                            " weights, the server's limit per policy (--max-policy-weights); "
+                            "send a smaller network or restart the server with a larger "
+                            "--max-policy-weights");
+  }
+}
+
+// episodes x steps within --max-request-steps
+void CheckSteps(const std::string& what, double duration_s, const BatchContext& c,
+                BatchPlan* plan) {
+  plan->steps = static_cast<double>(plan->episodes) * static_cast<double>(plan->steps_per_episode);
+  if (plan->steps > static_cast<double>(c.max_request_steps)) {
+    throw ResourceExhausted(
+        what + " of " + std::to_string(plan->episodes) + " episodes x " +
+        std::to_string(plan->steps_per_episode) + " steps (" + FormatNumber(duration_s) +
+        " s at dt " + FormatNumber(plan->probe->spec().dt) +
+        " s) = " + std::to_string(static_cast<long long>(plan->steps)) +
+        " steps exceeds the server's limit of " + std::to_string(c.max_request_steps) +
+        " per request (--max-request-steps); ask for fewer or shorter episodes per request (the "
+        "demogym client sizes its requests by ListEnvs' limits) or restart the server with a "
+        "larger --max-request-steps");
+  }
+}
+
 }  // namespace
 
-void RunDemonstrate(const v1::Demonstrate& request, const BatchContext& c,
-                    v1::DemonstrateReply* out) {
+BatchPlan PlanDemonstrate(const v1::Demonstrate& request, const BatchContext& c) {
+  // env and options, the pupil's declared size, episodes, steps, reply size
+  BatchPlan plan;
+  plan.options = JobOptions(request.options(), "Demonstrate");
+  plan.probe = ProbeEnv(c, request.env_id(), plan.options);
+  if (request.has_pupil()) CheckPolicySize(request.pupil(), c, "Demonstrate.pupil");
+  if (request.episodes() == 0) {
+    throw InvalidArgument("Demonstrate needs episodes >= 1");
+  }
+  if (request.episodes() > static_cast<uint32_t>(c.max_episodes)) {
+    throw ResourceExhausted("Demonstrate of " + std::to_string(request.episodes()) +
+                            " episodes exceeds the server's limit of " +
+                            std::to_string(c.max_episodes) +
+                            " per request (--max-episodes); split the job into several "
+                            "requests (the demogym client does)");
+  }
+  plan.episodes = static_cast<int>(request.episodes());
+  SetDuration(request.duration_s(), *plan.probe, &plan.options);
+  plan.steps_per_episode =
+      static_cast<int64_t>(std::get<double>(plan.options.at("max_episode_steps")));
+  CheckSteps("Demonstrate", request.duration_s(), c, &plan);
+  // the reply must fit in one message
+  plan.reply_bytes = BytesPerStep(plan.probe->spec(), request.has_pupil()) * plan.steps;
+  if (plan.reply_bytes > static_cast<double>(c.max_reply_bytes)) {
+    throw ResourceExhausted("the reply to " + std::to_string(plan.episodes) + " episodes of " +
+                            std::to_string(request.duration_s()) + " s would be about " +
+                            std::to_string(static_cast<long long>(plan.reply_bytes / 1e6)) +
+                            " MB, above the server's message limit (--max-message-bytes); ask "
+                            "for fewer episodes per request");
+  }
+  return plan;
+}
+
+BatchPlan PlanEvaluate(const v1::Evaluate& request, const BatchContext& c) {
+  // env and options, the policy's declared size, episodes, steps, reply size
+  BatchPlan plan;
+  plan.options = JobOptions(request.options(), "Evaluate");
+  plan.probe = ProbeEnv(c, request.env_id(), plan.options);
+  if (request.controller_case() == v1::Evaluate::kPolicy) {
+    CheckPolicySize(request.policy(), c, "Evaluate.policy");
+  }
+  const ExecutionProtocol protocol =
+      ParseExecutionProtocol(request.protocol().empty() ? "grid36" : request.protocol());
+  if (!protocol.grid && protocol.episodes > c.max_episodes) {
+    throw ResourceExhausted("protocol " + protocol.text + " runs " +
+                            std::to_string(protocol.episodes) +
+                            " episodes, above the server's limit of " +
+                            std::to_string(c.max_episodes) + " per request (--max-episodes)");
+  }
+  plan.episodes =
+      protocol.grid ? static_cast<int>(plan.probe->ExecutionGrid().size()) : protocol.episodes;
+  if (request.duration_s() != 0) SetDuration(request.duration_s(), *plan.probe, &plan.options);
+  const EnvSpec& spec = plan.probe->spec();
+  plan.steps_per_episode =
+      request.duration_s() != 0
+          ? static_cast<int64_t>(std::get<double>(plan.options.at("max_episode_steps")))
+          : spec.max_episode_steps;
+  CheckSteps("Evaluate", plan.steps_per_episode * spec.dt, c, &plan);
+  // an outcome per episode (index, seed, start, flags, steps, reward, final
+  // window mean), and the trajectories when asked; within one message
+  plan.reply_bytes = plan.episodes * (16.0 * spec.state_dim + 64.0) +
+                     (request.return_trajectories() ? BytesPerStep(spec, false) * plan.steps : 0);
+  if (plan.reply_bytes > static_cast<double>(c.max_reply_bytes)) {
+    throw ResourceExhausted("the reply to Evaluate (" + std::to_string(plan.episodes) +
+                            " episodes, trajectories " +
+                            (request.return_trajectories() ? "on" : "off") + ") would be about " +
+                            std::to_string(static_cast<long long>(plan.reply_bytes / 1e6)) +
+                            " MB, above the server's message limit (--max-message-bytes); ask "
+                            "for fewer or shorter episodes or no trajectories");
+  }
+  return plan;
+}
+
+BatchPlan PlanBatchJob(const v1::Request& request, const BatchContext& c) {
+  return request.has_demonstrate() ? PlanDemonstrate(request.demonstrate(), c)
+                                   : PlanEvaluate(request.evaluate(), c);
+}
+
+void CheckReplyBytesInFlight(const v1::Request& request, std::size_t reply_bytes,
+                             std::size_t in_flight, std::size_t limit) {
+  if (reply_bytes <= limit && in_flight <= limit - reply_bytes) return;
+  throw ResourceExhausted(
+      std::string(request.has_demonstrate() ? "Demonstrate" : "Evaluate") + " with a reply of " +
+      "about " + std::to_string(reply_bytes) + " bytes would bring the replies in flight (the " +
+      "Demonstrate/Evaluate jobs of all clients accepted and not yet answered) to " +
+      std::to_string(in_flight + reply_bytes) + " bytes, above the server's limit of " +
+      std::to_string(limit) +
+      " (--max-reply-bytes-in-flight); retry when earlier jobs have been answered, ask for fewer "
+      "episodes per request, or restart the server with a larger --max-reply-bytes-in-flight");
+}
+
+namespace {
+
+void RunDemonstratePlanned(const v1::Demonstrate& request, BatchPlan plan, const BatchContext& c,
+                           v1::DemonstrateReply* out) {
   out->Clear();
-  // validate: env, options, teacher, counts, starts
-  Options options = JobOptions(request.options(), "Demonstrate");
-  std::unique_ptr<Env> probe = ProbeEnv(c, request.env_id(), options);
+  // validate (the plan has checked the env, options and budgets): teacher, pupil, starts
+  Options& options = plan.options;
+  const std::unique_ptr<Env>& probe = plan.probe;
   if (request.teacher_id().empty()) {
     throw InvalidArgument(std::string(request.has_pupil()
                                           ? "Demonstrate with a pupil needs a teacher_id too "
@@ -84,18 +214,7 @@ void RunDemonstrate(const v1::Demonstrate& request, const BatchContext& c,
   }
   const double beta = request.has_beta() ? request.beta() : 1.0;
   CheckMixing(beta, pupil != nullptr);
-  const int n = static_cast<int>(request.episodes());
-  if (request.episodes() == 0) {
-    throw InvalidArgument("Demonstrate needs episodes >= 1");
-  }
-  if (request.episodes() > static_cast<uint32_t>(c.max_episodes)) {
-    throw ResourceExhausted("Demonstrate of " + std::to_string(request.episodes()) +
-                            " episodes exceeds the server's limit of " +
-                            std::to_string(c.max_episodes) +
-                            " per request (--max-episodes); split the job into several "
-                            "requests (the demogym client does)");
-  }
-  SetDuration(request.duration_s(), *probe, &options);
+  const int n = plan.episodes;
   if (request.seeds_size() != 0 && request.seeds_size() != n) {
     throw InvalidArgument(
         "Demonstrate takes no seeds (episode k gets seed + k) or one per "
@@ -126,20 +245,6 @@ void RunDemonstrate(const v1::Demonstrate& request, const BatchContext& c,
                               ")");
       }
     }
-  }
-  // the reply must fit in one message
-  const EnvSpec& spec = probe->spec();
-  const double values_per_step = spec.observation_space.dim() + 2.0 * spec.action_space.dim() + 1 +
-                                 spec.state_dim + 0.25 +
-                                 (pupil != nullptr ? 0.125 : 0.0);  // acted_by
-  const double bytes =
-      8.0 * values_per_step * n * std::get<double>(options.at("max_episode_steps"));
-  if (bytes > static_cast<double>(c.max_reply_bytes)) {
-    throw ResourceExhausted("the reply to " + std::to_string(n) + " episodes of " +
-                            std::to_string(request.duration_s()) + " s would be about " +
-                            std::to_string(static_cast<long long>(bytes / 1e6)) +
-                            " MB, above the server's message limit (--max-message-bytes); ask "
-                            "for fewer episodes per request");
   }
 
   // the episodes: seeds and starts
@@ -181,11 +286,12 @@ void RunDemonstrate(const v1::Demonstrate& request, const BatchContext& c,
   for (const Trajectory& t : episodes) TrajectoryToWire(t, out->add_episodes());
 }
 
-void RunEvaluate(const v1::Evaluate& request, const BatchContext& c, v1::EvaluateReply* out) {
+void RunEvaluatePlanned(const v1::Evaluate& request, BatchPlan plan, const BatchContext& c,
+                        v1::EvaluateReply* out) {
   out->Clear();
-  // validate: env, options, controller, protocol, duration
-  Options options = JobOptions(request.options(), "Evaluate");
-  std::unique_ptr<Env> probe = ProbeEnv(c, request.env_id(), options);
+  // validate (the plan has checked the env, options, protocol and budgets): the controller
+  const Options& options = plan.options;
+  const std::unique_ptr<Env>& probe = plan.probe;
   const Options teacher_options = OptionsFromWire(request.teacher_options());
   ControllerMaker make_controller;
   if (request.controller_case() == v1::Evaluate::kTeacherId) {
@@ -204,13 +310,6 @@ void RunEvaluate(const v1::Evaluate& request, const BatchContext& c, v1::Evaluat
   }
   const ExecutionProtocol protocol =
       ParseExecutionProtocol(request.protocol().empty() ? "grid36" : request.protocol());
-  if (!protocol.grid && protocol.episodes > c.max_episodes) {
-    throw ResourceExhausted("protocol " + protocol.text + " runs " +
-                            std::to_string(protocol.episodes) +
-                            " episodes, above the server's limit of " +
-                            std::to_string(c.max_episodes) + " per request (--max-episodes)");
-  }
-  if (request.duration_s() != 0) SetDuration(request.duration_s(), *probe, &options);
 
   // run the protocol
   const EvaluationResult result = RunExecutionProtocol(
@@ -234,6 +333,17 @@ void RunEvaluate(const v1::Evaluate& request, const BatchContext& c, v1::Evaluat
                                            o.final_window_mean.data() + o.final_window_mean.size());
     if (request.return_trajectories()) TrajectoryToWire(o.trajectory, w->mutable_trajectory());
   }
+}
+
+}  // namespace
+
+void RunDemonstrate(const v1::Demonstrate& request, const BatchContext& c,
+                    v1::DemonstrateReply* out) {
+  RunDemonstratePlanned(request, PlanDemonstrate(request, c), c, out);
+}
+
+void RunEvaluate(const v1::Evaluate& request, const BatchContext& c, v1::EvaluateReply* out) {
+  RunEvaluatePlanned(request, PlanEvaluate(request, c), c, out);
 }
 
 BatchRunner::BatchRunner(zmq::context_t* context, std::string done_endpoint, BatchContext batch)
@@ -266,10 +376,15 @@ void RunBatchJob(BatchJob* job, const BatchContext& context) {
   v1::Reply reply;
   reply.set_request_id(job->request.request_id());
   try {
+    BatchPlan plan =
+        job->plan != nullptr ? std::move(*job->plan) : PlanBatchJob(job->request, context);
+    job->plan.reset();
     if (job->request.has_demonstrate()) {
-      RunDemonstrate(job->request.demonstrate(), context, reply.mutable_demonstrate());
+      RunDemonstratePlanned(job->request.demonstrate(), std::move(plan), context,
+                            reply.mutable_demonstrate());
     } else {
-      RunEvaluate(job->request.evaluate(), context, reply.mutable_evaluate());
+      RunEvaluatePlanned(job->request.evaluate(), std::move(plan), context,
+                         reply.mutable_evaluate());
     }
   } catch (const Error& e) {
     job->code = e.code();

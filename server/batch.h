@@ -8,6 +8,7 @@
 #include <atomic>
 #include <condition_variable>
 #include <cstddef>
+#include <cstdint>
 #include <deque>
 #include <memory>
 #include <mutex>
@@ -27,12 +28,43 @@ struct BatchContext {
   const EnvRegistry* envs = nullptr;
   const TeacherRegistry* teachers = nullptr;
   int threads = 1;
-  int max_episodes = 256;  // per request (--max-episodes)
-  std::size_t max_reply_bytes = 64u << 20;
+  // the per-request budgets (docs/design.md §11), defaults as ServerConfig's
+  int max_episodes = 256;                         // --max-episodes
+  std::size_t max_reply_bytes = 64u << 20;        // --max-message-bytes
+  int64_t max_policy_weights = int64_t{1} << 20;  // --max-policy-weights
+  int64_t max_request_steps = 4000000;            // --max-request-steps
   const std::atomic<bool>* cancel = nullptr;
 };
 
-// Each throws Error (with the code to answer) for a bad request.
+// What one Demonstrate/Evaluate asks of the server, known before it runs
+// (docs/design.md §11).
+struct BatchPlan {
+  Options options;             // the env options, max_episode_steps set from duration_s
+  std::unique_ptr<Env> probe;  // an env made with them (checks the id and options)
+  int episodes = 0;
+  int64_t steps_per_episode = 0;
+  double steps = 0;        // episodes x steps_per_episode
+  double reply_bytes = 0;  // the reply's predicted size
+};
+
+// Check a request against the per-request budgets before anything big is
+// built and return its plan. Throw ResourceExhausted naming the flag
+// (--max-episodes, --max-policy-weights for the declared layer sizes of its
+// policy, --max-request-steps, --max-message-bytes for its reply), or the
+// code of a bad env id, option or duration.
+BatchPlan PlanDemonstrate(const v1::Demonstrate& request, const BatchContext& context);
+BatchPlan PlanEvaluate(const v1::Evaluate& request, const BatchContext& context);
+// The plan of a request holding a Demonstrate or an Evaluate.
+BatchPlan PlanBatchJob(const v1::Request& request, const BatchContext& context);
+
+// The whole server's budget (docs/design.md §11): throws ResourceExhausted
+// naming --max-reply-bytes-in-flight unless a job whose reply is predicted
+// at `reply_bytes` fits beside the `in_flight` bytes of the jobs accepted
+// and not yet answered: in_flight + reply_bytes <= limit.
+void CheckReplyBytesInFlight(const v1::Request& request, std::size_t reply_bytes,
+                             std::size_t in_flight, std::size_t limit);
+
+// Each plans (above), then throws Error (with the code to answer) for a bad request.
 void RunDemonstrate(const v1::Demonstrate& request, const BatchContext& context,
                     v1::DemonstrateReply* out);
 void RunEvaluate(const v1::Evaluate& request, const BatchContext& context, v1::EvaluateReply* out);
@@ -42,13 +74,19 @@ struct BatchJob {
   std::string client;
   bool delimiter = false;
   v1::Request request;
+  // planned by the front end when it accepted the job (RunBatchJob plans
+  // otherwise, and takes it); the predicted reply bytes count in flight
+  // until the job is answered
+  std::unique_ptr<BatchPlan> plan;
+  std::size_t reply_bytes = 0;
   std::string reply;
   ErrorCode code = ErrorCode::kOk;  // for the log
   std::string message;
 };
 
-// Runs `job` on the calling thread: job->reply gets the serialized reply
-// (an error reply for a bad request, with job->code and job->message set).
+// Runs `job` on the calling thread (with its plan, made here if it has
+// none): job->reply gets the serialized reply (an error reply for a bad
+// request, with job->code and job->message set).
 void RunBatchJob(BatchJob* job, const BatchContext& context);
 
 // The batch thread. Finished jobs come back as BatchJob* (ownership passes

@@ -48,6 +48,16 @@ void HandleTable::CheckRoomFor(const std::string& id, int64_t n) const {
                             std::to_string(config_.max_envs_per_client) +
                             " (--max-envs-per-client); Close handles you no longer need");
   }
+  // the whole server's envs, Makes in flight included (docs/design.md §11)
+  int64_t total = 0;
+  for (const auto& c : clients_) total += c.second.envs;
+  if (total + n > config_.max_envs_total) {
+    throw ResourceExhausted("making " + std::to_string(n) + " envs would give the server " +
+                            std::to_string(total + n) + " envs over all clients, above its " +
+                            "limit of " + std::to_string(config_.max_envs_total) +
+                            " (--max-envs-total); retry after handles are closed, or restart "
+                            "the server with a larger --max-envs-total");
+  }
 }
 
 void HandleTable::BeginMake(const std::string& id, int64_t n) {

@@ -73,7 +73,7 @@ class HandleTable {
   // Throws ResourceExhausted naming the flag unless `client` may make a
   // handle of `n` envs: n <= --max-batch, at most --max-clients clients hold
   // envs (counting this one) and the client's envs stay within
-  // --max-envs-per-client.
+  // --max-envs-per-client, and all clients' envs within --max-envs-total.
   void CheckRoomFor(const std::string& client, int64_t n) const;
   // A Make of `n` envs in flight counts against the client's limits ...
   void BeginMake(const std::string& client, int64_t n);

@@ -2,7 +2,9 @@
 //
 //   demogym-server [--bind E] [--threads N] [--max-message-bytes B]
 //                  [--max-envs-per-client N] [--max-batch N] [--max-clients N]
-//                  [--idle-expiry-s S] [--curve-secret-key FILE --allow-keys FILE]
+//                  [--idle-expiry-s S] [--max-envs-total N] [--max-policy-weights N]
+//                  [--max-request-steps N] [--max-reply-bytes-in-flight B]
+//                  [--curve-secret-key FILE --allow-keys FILE]
 //                  [--insecure] [--quiet] [--help]
 //
 // Exit status: 0 after SIGINT/SIGTERM, 2 on bad usage, 1 if it cannot start.
@@ -43,6 +45,14 @@ const char kUsage[] =
     "  --max-batch N            num_envs of one handle (default 4096)\n"
     "  --max-clients N          clients holding envs at once (default 256)\n"
     "  --max-episodes N         episodes of one Demonstrate/Evaluate (default 256)\n"
+    "  --max-envs-total N       envs of all clients together (default 65536)\n"
+    "  --max-policy-weights N   weights of a Demonstrate/Evaluate policy\n"
+    "                           (default 1048576)\n"
+    "  --max-request-steps N    episodes x steps of one Demonstrate/Evaluate\n"
+    "                           (default 4000000)\n"
+    "  --max-reply-bytes-in-flight B\n"
+    "                           predicted reply bytes of the Demonstrate/Evaluate\n"
+    "                           jobs accepted, not yet answered (default 536870912)\n"
     "  --idle-expiry-s S        close handles idle this long and free their envs,\n"
     "                           0 = never (default 0)\n"
     "  --curve-secret-key FILE  turn on CurveZMQ with this secret key (a file from\n"
@@ -109,7 +119,9 @@ demogym::ServerConfig ParseFlags(int argc, char** argv) {
                        flag == "--max-clients" || flag == "--idle-expiry-s" ||
                        flag == "--max-episodes" || flag == "--curve-secret-key" ||
                        flag == "--allow-keys";
-    if (!known) UsageError("unknown flag '" + flag + "'");
+    const bool budget = flag == "--max-envs-total" || flag == "--max-policy-weights" ||
+                        flag == "--max-request-steps" || flag == "--max-reply-bytes-in-flight";
+    if (!known && !budget) UsageError("unknown flag '" + flag + "'");
     if (!has_value) {
       if (i + 1 >= argc) UsageError(flag + " needs a value");
       value = argv[++i];
@@ -129,6 +141,15 @@ demogym::ServerConfig ParseFlags(int argc, char** argv) {
       config.max_clients = static_cast<int>(ParseInteger(flag, value, 1, INT_MAX));
     } else if (flag == "--max-episodes") {
       config.max_episodes = static_cast<int>(ParseInteger(flag, value, 1, 1000000));
+    } else if (flag == "--max-envs-total") {
+      config.max_envs_total = static_cast<int>(ParseInteger(flag, value, 1, INT_MAX));
+    } else if (flag == "--max-policy-weights") {
+      config.max_policy_weights = ParseInteger(flag, value, 1, 1LL << 40);
+    } else if (flag == "--max-request-steps") {
+      config.max_request_steps = ParseInteger(flag, value, 1, 1LL << 50);
+    } else if (flag == "--max-reply-bytes-in-flight") {
+      config.max_reply_bytes_in_flight =
+          static_cast<std::size_t>(ParseInteger(flag, value, 1, 1LL << 50));
     } else if (flag == "--curve-secret-key") {
       if (value.empty()) UsageError("--curve-secret-key needs a key file");
       config.curve_secret_key_file = value;

@@ -18,6 +18,15 @@ constexpr uint32_t kProtocolVersion = 1;
 
 }  // namespace
 
+void CheckBudgets(const ServerConfig& config) {
+  if (config.max_envs_total < 1) throw InvalidArgument("--max-envs-total must be >= 1");
+  if (config.max_policy_weights < 1) throw InvalidArgument("--max-policy-weights must be >= 1");
+  if (config.max_request_steps < 1) throw InvalidArgument("--max-request-steps must be >= 1");
+  if (config.max_reply_bytes_in_flight < 1) {
+    throw InvalidArgument("--max-reply-bytes-in-flight must be >= 1");
+  }
+}
+
 void Requests::SpecToWire(const EnvSpec& spec, v1::EnvSpec* out) const {
   EnvSpecToWire(spec, out);
   out->clear_teachers();
@@ -45,6 +54,10 @@ void Requests::ListEnvs(const Op& op) {
   limits->set_threads(static_cast<uint32_t>(threads()));
   limits->set_idle_expiry_s(config_.idle_expiry_s);
   limits->set_max_episodes(static_cast<uint32_t>(config_.max_episodes));
+  limits->set_max_envs_total(static_cast<uint32_t>(config_.max_envs_total));
+  limits->set_max_policy_weights(static_cast<uint64_t>(config_.max_policy_weights));
+  limits->set_max_request_steps(static_cast<uint64_t>(config_.max_request_steps));
+  limits->set_max_reply_bytes_in_flight(config_.max_reply_bytes_in_flight);
   replier_->Send(op, reply);
 }
 

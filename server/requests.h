@@ -25,6 +25,10 @@
 namespace demogym {
 namespace server_internal {
 
+// Throws InvalidArgument naming the flag for a budget of the whole server
+// (docs/design.md §11) that is not a positive number.
+void CheckBudgets(const ServerConfig& config);
+
 class Requests {
  public:
   // What the handlers need from the front end.

@@ -37,6 +37,7 @@ namespace {
 
 using server_internal::BatchContext;
 using server_internal::BatchJob;
+using server_internal::BatchPlan;
 using server_internal::BatchRunner;
 using server_internal::Clock;
 using server_internal::CollectingReplySink;
@@ -141,6 +142,9 @@ class Server::Impl : private Requests::Host {
   BatchContext batch_;
   std::unique_ptr<zmq::socket_t> batch_socket_;
   std::unique_ptr<BatchRunner> batch_runner_;
+  // the predicted reply bytes of the jobs accepted and not yet answered
+  // (--max-reply-bytes-in-flight; front end thread only)
+  std::size_t reply_bytes_in_flight_ = 0;
   std::thread front_end_;
 
   // the front end's state (front end thread only)
@@ -166,6 +170,7 @@ void Server::Impl::CheckLimits() const {
   if (!(config_.idle_expiry_s >= 0.0) || !std::isfinite(config_.idle_expiry_s)) {
     throw InvalidArgument("--idle-expiry-s must be a finite number >= 0 (0: never)");
   }
+  server_internal::CheckBudgets(config_);
 }
 
 void Server::Impl::Start() {
@@ -240,6 +245,8 @@ void Server::Impl::StartThreads() {
   batch_.threads = threads_;
   batch_.max_episodes = config_.max_episodes;
   batch_.max_reply_bytes = config_.max_message_bytes;
+  batch_.max_policy_weights = config_.max_policy_weights;
+  batch_.max_request_steps = config_.max_request_steps;
   batch_runner_ = std::make_unique<BatchRunner>(&context_, batch_endpoint, batch_);
   front_end_ = std::thread(&Impl::FrontEndLoop, this);
 }
@@ -258,6 +265,8 @@ void Server::Impl::StartDirect() {
   batch_.threads = 1;
   batch_.max_episodes = config_.max_episodes;
   batch_.max_reply_bytes = config_.max_message_bytes;
+  batch_.max_policy_weights = config_.max_policy_weights;
+  batch_.max_request_steps = config_.max_request_steps;
   direct_sink_ = std::make_unique<CollectingReplySink>();
   replier_.set_sink(direct_sink_.get());
 }
@@ -510,19 +519,37 @@ void Server::Impl::DrainCompleted() {
 }
 
 void Server::Impl::SubmitBatch(std::unique_ptr<Op> op) {
+  // plan it (the per-request budgets; a bad request is answered here), count
+  // its reply in flight (the whole server's budget), then run or queue it
   auto job = std::make_unique<BatchJob>();
   job->client = op->client;
   job->delimiter = op->delimiter;
   job->request = op->request;
+  try {
+    job->plan = std::make_unique<BatchPlan>(server_internal::PlanBatchJob(job->request, batch_));
+    job->reply_bytes = static_cast<std::size_t>(std::ceil(job->plan->reply_bytes));
+    server_internal::CheckReplyBytesInFlight(job->request, job->reply_bytes, reply_bytes_in_flight_,
+                                             config_.max_reply_bytes_in_flight);
+  } catch (const Error& e) {
+    replier_.SendError(*op, e.code(), e.what());  // `op` is ours: ProcessOp cannot answer it
+    return;
+  } catch (const std::exception& e) {
+    replier_.SendError(*op, ErrorCode::kInternal,
+                       std::string("internal error planning a batch job: ") + e.what());
+    return;
+  }
+  reply_bytes_in_flight_ += job->reply_bytes;
   if (batch_runner_ == nullptr) {
     // direct mode: no batch thread, the job runs here and now
     RunBatchJob(job.get(), batch_);
     OnBatchDone(std::move(job));
     return;
   }
+  const std::size_t reply_bytes = job->reply_bytes;
   if (batch_runner_->Submit(std::move(job), kMaxQueuedBatchJobs)) {
     cache_.MarkInFlight(op->client, op->request.request_id());
   } else {
+    reply_bytes_in_flight_ -= reply_bytes;
     replier_.SendError(*op, ErrorCode::kResourceExhausted,
                        std::to_string(kMaxQueuedBatchJobs) +
                            " Demonstrate/Evaluate jobs are already waiting; retry when one "
@@ -531,6 +558,7 @@ void Server::Impl::SubmitBatch(std::unique_ptr<Op> op) {
 }
 
 void Server::Impl::OnBatchDone(std::unique_ptr<BatchJob> job) {
+  reply_bytes_in_flight_ -= job->reply_bytes;
   if (job->code != ErrorCode::kOk) {
     log_(std::string("error ") + ErrorCodeName(job->code) + " on " +
          server_internal::BodyName(job->request.body_case()) + " (request_id " +

@@ -40,6 +40,16 @@ struct ServerConfig {
   int max_clients = 256;                      // --max-clients
   double idle_expiry_s = 0.0;                 // --idle-expiry-s, 0 = never
   int max_episodes = 256;                     // --max-episodes: of one Demonstrate/Evaluate
+  // Budgets of the whole server (docs/design.md §11), each refusal a
+  // RESOURCE_EXHAUSTED naming its flag: envs of all clients together (Makes
+  // in flight count), the weights of one Demonstrate/Evaluate policy, the
+  // episodes x ceil(duration_s / dt) of one Demonstrate/Evaluate, and the
+  // predicted reply bytes of the Demonstrate/Evaluate jobs accepted and not
+  // yet answered (queued and running).
+  int max_envs_total = 65536;                          // --max-envs-total
+  int64_t max_policy_weights = int64_t{1} << 20;       // --max-policy-weights
+  int64_t max_request_steps = 4000000;                 // --max-request-steps
+  std::size_t max_reply_bytes_in_flight = 512u << 20;  // --max-reply-bytes-in-flight
   // expired handle ids remembered (oldest forgotten first) so that they
   // answer NOT_FOUND "expired" rather than "never made or closed"
   std::size_t expired_tombstones = 65536;

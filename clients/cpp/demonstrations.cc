@@ -158,13 +158,24 @@ Demonstrations CollectDemonstrations(Client* client, const DemonstrationJob& job
   const double values_per_step = spec.observation_space.dim() + 2.0 * spec.action_space.dim() + 1 +
                                  spec.state_dim + 0.25 +
                                  (job.pupil != nullptr ? 0.125 : 0.0);  // acted_by
-  const double episode_bytes = 8.0 * values_per_step * std::ceil(job.duration_s / spec.dt);
+  const double episode_steps = std::ceil(job.duration_s / spec.dt);
+  const double episode_bytes = 8.0 * values_per_step * episode_steps;
   int chunk = job.episodes_per_request;
   if (chunk <= 0) {
-    const int by_size = static_cast<int>(0.5 * list.limits.max_message_bytes() / episode_bytes);
+    // the reply within half a message (and the replies in flight), the
+    // steps within --max-request-steps (limits of 0: an older server)
+    double room = static_cast<double>(list.limits.max_message_bytes());
+    if (list.limits.max_reply_bytes_in_flight() > 0) {
+      room = std::min(room, static_cast<double>(list.limits.max_reply_bytes_in_flight()));
+    }
+    const int by_size = static_cast<int>(std::min(1e9, 0.5 * room / episode_bytes));
+    const double max_steps = list.limits.max_request_steps() > 0
+                                 ? static_cast<double>(list.limits.max_request_steps())
+                                 : 1e18;
+    const int by_steps = static_cast<int>(std::min(1e9, max_steps / episode_steps));
     const int threads = std::max<int>(1, list.limits.threads());
-    chunk = std::min({std::max(by_size, 1), static_cast<int>(list.limits.max_episodes()),
-                      std::max(2 * threads, 4)});
+    chunk = std::min({std::max(by_size, 1), std::max(by_steps, 1),
+                      static_cast<int>(list.limits.max_episodes()), std::max(2 * threads, 4)});
   }
   chunk = std::max(1, chunk);
 
