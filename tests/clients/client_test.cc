@@ -16,6 +16,7 @@
 #include "core/status.h"
 #include "envs/common/registry.h"
 #include "server/server.h"
+#include "tests/clients/loopback_server.h"
 
 namespace demogym {
 namespace {
@@ -26,11 +27,7 @@ constexpr char kCartPoleHome[] = "CartPoleSwingUpHome-v0";
 class ClientTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    ServerConfig config;
-    config.bind = "tcp://127.0.0.1:*";
-    config.log = false;
-    server_ = std::make_unique<Server>(config, BuiltinEnvs());
-    server_->Start();
+    server_ = StartLoopbackServer();
     ClientConfig client_config;
     client_config.timeout_s = 10.0;
     client_ = std::make_unique<Client>(server_->endpoint(), client_config);

@@ -8,6 +8,7 @@
 #include "learners/behavioural_cloning.h"
 #include "proto/policy_wire.h"
 #include "server/server.h"
+#include "tests/clients/loopback_server.h"
 
 namespace demogym {
 namespace {
@@ -16,12 +17,9 @@ class DemonstrationsTest : public ::testing::Test {
  protected:
   void SetUp() override {
     ServerConfig config;
-    config.bind = "tcp://127.0.0.1:*";
     config.threads = 2;
-    config.log = false;
     config.max_episodes = 3;  // forces the client to split jobs
-    server_ = std::make_unique<Server>(config, BuiltinEnvs());
-    server_->Start();
+    server_ = StartLoopbackServer(config);
     client_ = std::make_unique<Client>(server_->endpoint());
   }
   std::unique_ptr<Server> server_;

@@ -18,6 +18,7 @@
 #include "teachers/common/evaluation.h"
 #include "teachers/common/rollout.h"
 #include "teachers/common/teacher.h"
+#include "tests/clients/loopback_server.h"
 
 namespace demogym {
 namespace {
@@ -34,11 +35,8 @@ class FurutaRemoteTest : public ::testing::Test {
  protected:
   void SetUp() override {
     ServerConfig config;
-    config.bind = "tcp://127.0.0.1:*";
     config.threads = 2;
-    config.log = false;
-    server_ = std::make_unique<Server>(config, BuiltinEnvs());
-    server_->Start();
+    server_ = StartLoopbackServer(config);
     ClientConfig client_config;
     client_config.timeout_s = 60.0;
     client_ = std::make_unique<Client>(server_->endpoint(), client_config);

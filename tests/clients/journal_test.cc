@@ -11,6 +11,7 @@
 #include "clients/cpp/demonstrations.h"
 #include "envs/common/registry.h"
 #include "server/server.h"
+#include "tests/clients/loopback_server.h"
 
 namespace demogym {
 namespace {
@@ -21,11 +22,8 @@ class JournalTest : public ::testing::Test {
  protected:
   void SetUp() override {
     ServerConfig config;
-    config.bind = "tcp://127.0.0.1:*";
     config.threads = 2;
-    config.log = false;
-    server_ = std::make_unique<Server>(config, BuiltinEnvs());
-    server_->Start();
+    server_ = StartLoopbackServer(config);
     client_ = std::make_unique<Client>(server_->endpoint());
     journal_ =
         (fs::temp_directory_path() / ("demogym_journal_test_" + std::to_string(getpid()))).string();
