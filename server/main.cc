@@ -5,6 +5,7 @@
 //                  [--idle-expiry-s S] [--disconnect-grace-s S]
 //                  [--max-envs-total N] [--max-policy-weights N]
 //                  [--max-request-steps N] [--max-reply-bytes-in-flight B]
+//                  [--max-cached-reply-bytes B]
 //                  [--curve-secret-key FILE --allow-keys FILE]
 //                  [--insecure] [--quiet] [--help]
 //
@@ -54,6 +55,9 @@ const char kUsage[] =
     "  --max-reply-bytes-in-flight B\n"
     "                           predicted reply bytes of the Demonstrate/Evaluate\n"
     "                           jobs accepted, not yet answered (default 536870912)\n"
+    "  --max-cached-reply-bytes B\n"
+    "                           Demonstrate/Evaluate reply bytes kept for retries,\n"
+    "                           least recently answered dropped first (default 1073741824)\n"
     "  --idle-expiry-s S        close handles idle this long and free their envs,\n"
     "                           0 = never (default 3600)\n"
     "  --disconnect-grace-s S   free the handles of a client whose connection\n"
@@ -124,7 +128,8 @@ demogym::ServerConfig ParseFlags(int argc, char** argv) {
                        flag == "--max-episodes" || flag == "--curve-secret-key" ||
                        flag == "--allow-keys" || flag == "--disconnect-grace-s";
     const bool budget = flag == "--max-envs-total" || flag == "--max-policy-weights" ||
-                        flag == "--max-request-steps" || flag == "--max-reply-bytes-in-flight";
+                        flag == "--max-request-steps" || flag == "--max-reply-bytes-in-flight" ||
+                        flag == "--max-cached-reply-bytes";
     if (!known && !budget) UsageError("unknown flag '" + flag + "'");
     if (!has_value) {
       if (i + 1 >= argc) UsageError(flag + " needs a value");
@@ -153,6 +158,9 @@ demogym::ServerConfig ParseFlags(int argc, char** argv) {
       config.max_request_steps = ParseInteger(flag, value, 1, 1LL << 50);
     } else if (flag == "--max-reply-bytes-in-flight") {
       config.max_reply_bytes_in_flight =
+          static_cast<std::size_t>(ParseInteger(flag, value, 1, 1LL << 50));
+    } else if (flag == "--max-cached-reply-bytes") {
+      config.max_cached_reply_bytes =
           static_cast<std::size_t>(ParseInteger(flag, value, 1, 1LL << 50));
     } else if (flag == "--curve-secret-key") {
       if (value.empty()) UsageError("--curve-secret-key needs a key file");

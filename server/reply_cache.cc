@@ -32,7 +32,7 @@ void ReplyCache::MarkInFlight(const std::string& client, uint64_t request_id) {
 }
 
 void ReplyCache::Remember(const std::string& client, uint64_t handle, uint64_t request_id,
-                          zmq::message_t* reply) {
+                          zmq::message_t* reply, bool droppable) {
   // zmq_msg_copy shares the bytes (reference counted) instead of copying them
   if (request_id == 0) return;
   if (handle != 0) {
@@ -43,15 +43,43 @@ void ReplyCache::Remember(const std::string& client, uint64_t handle, uint64_t r
     scope.reply.copy(*reply);
     return;
   }
+  // client scope: replace its reply, then keep the large ones within budget
   ClientScope& scope = clients_[client];
+  Unaccount(&scope);
   scope.in_flight.erase(request_id);
   scope.request_id = request_id;
   scope.reply.copy(*reply);
+  if (!droppable || scope.reply.size() < kEvictableBytes) return;
+  scope.stamp = next_stamp_++;
+  evictable_.emplace(scope.stamp, client);
+  evictable_bytes_ += scope.reply.size();
+  while (evictable_bytes_ > max_evictable_bytes_ && !evictable_.empty()) {
+    ClientScope& oldest = clients_[evictable_.begin()->second];
+    Unaccount(&oldest);
+    oldest.request_id = 0;  // its retry is a miss: it runs again
+    oldest.reply.rebuild();
+  }
+}
+
+void ReplyCache::Unaccount(ClientScope* scope) {
+  if (scope->stamp == 0) return;
+  evictable_.erase(scope->stamp);
+  evictable_bytes_ -= scope->reply.size();
+  scope->stamp = 0;
+}
+
+void ReplyCache::ForgetClient(const std::string& client) {
+  const auto it = clients_.find(client);
+  if (it == clients_.end()) return;
+  Unaccount(&it->second);
+  clients_.erase(it);
 }
 
 void ReplyCache::Clear() {
   handles_.clear();
   clients_.clear();
+  evictable_.clear();
+  evictable_bytes_ = 0;
 }
 
 }  // namespace server_internal

@@ -25,6 +25,9 @@ void CheckBudgets(const ServerConfig& config) {
   if (config.max_reply_bytes_in_flight < 1) {
     throw InvalidArgument("--max-reply-bytes-in-flight must be >= 1");
   }
+  if (config.max_cached_reply_bytes < 1) {
+    throw InvalidArgument("--max-cached-reply-bytes must be >= 1");
+  }
 }
 
 void Requests::SpecToWire(const EnvSpec& spec, v1::EnvSpec* out) const {

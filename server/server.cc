@@ -92,6 +92,7 @@ class Server::Impl : private Requests::Host {
         log_(config_.log),
         curve_(!config_.curve_secret_key_file.empty()),
         table_(config_),
+        cache_(config_.max_cached_reply_bytes),
         replier_(config_, &cache_, log_),
         requests_(config_, registry_, teachers_, &table_, &cache_, &replier_, this, log_) {
     server_internal::InstallProtobufLogHandler(log_);
@@ -610,7 +611,7 @@ void Server::Impl::OnBatchDone(std::unique_ptr<BatchJob> job) {
       [](void*, void* hint) { delete static_cast<std::string*>(hint); }, bytes);
   // a client forgotten meanwhile (idle) has no cache to remember it in
   if (table_.HasClient(job->client)) {
-    cache_.Remember(job->client, 0, job->request.request_id(), &body);
+    cache_.Remember(job->client, 0, job->request.request_id(), &body, /*droppable=*/true);
   }
   replier_.SendBody(job->client, job->delimiter, &body);
 }

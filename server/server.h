@@ -50,6 +50,10 @@ struct ServerConfig {
   int64_t max_policy_weights = int64_t{1} << 20;       // --max-policy-weights
   int64_t max_request_steps = 4000000;                 // --max-request-steps
   std::size_t max_reply_bytes_in_flight = 512u << 20;  // --max-reply-bytes-in-flight
+  // The bytes of Demonstrate/Evaluate replies the reply cache keeps for
+  // retries, all clients together; beyond it the least recently answered
+  // are dropped (a retry of a dropped one runs again, to the same bytes).
+  std::size_t max_cached_reply_bytes = std::size_t{1} << 30;  // --max-cached-reply-bytes
   // expired handle ids remembered (oldest forgotten first) so that they
   // answer NOT_FOUND "expired" rather than "never made or closed"
   std::size_t expired_tombstones = 65536;

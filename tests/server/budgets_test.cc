@@ -1,5 +1,6 @@
 // The whole server's budgets (docs/design.md §11): --max-envs-total,
-// --max-policy-weights, --max-request-steps and --max-reply-bytes-in-flight.
+// --max-policy-weights, --max-request-steps, --max-reply-bytes-in-flight and
+// --max-cached-reply-bytes.
 // For each: the request at the budget is served, the one just over it is
 // refused with RESOURCE_EXHAUSTED naming the flag, and the server keeps
 // answering the others. Plus the flags' checks at Start, ListEnvs' limits and
@@ -23,6 +24,7 @@
 #include "learners/mlp.h"
 #include "proto/policy_wire.h"
 #include "server/batch.h"
+#include "server/reply_cache.h"
 #include "server/server.h"
 #include "tests/server/server_fixture.h"
 
@@ -156,6 +158,31 @@ TEST_F(BudgetsTest, EachBudgetIsCheckedAtStart) {
   c = ServerConfig();
   c.max_reply_bytes_in_flight = 0;
   expect_refused(c, "--max-reply-bytes-in-flight");
+  c = ServerConfig();
+  c.max_cached_reply_bytes = 0;
+  expect_refused(c, "--max-cached-reply-bytes");
+}
+
+TEST_F(BudgetsTest, ARetryOfAReplyDroppedFromTheCacheRunsAgainToTheSameBytes) {
+  // --max-cached-reply-bytes 1: no large reply is kept, so the retry (same
+  // request_id) runs again; Demonstrate is seeded per episode, so its reply
+  // is the first one's bytes
+  ServerConfig config;
+  config.log = false;
+  config.max_cached_reply_bytes = 1;
+  Server server(config, BuiltinEnvs());
+  server.StartDirect();
+  v1::Request request = Demonstrate(4, 5.0);
+  request.set_request_id(7);
+  const std::vector<std::string> first = server.HandleDirect("a", request.SerializeAsString());
+  const std::vector<std::string> retry = server.HandleDirect("a", request.SerializeAsString());
+  ASSERT_EQ(first.size(), 1u);
+  ASSERT_EQ(retry.size(), 1u);
+  ASSERT_GE(first[0].size(), server_internal::ReplyCache::kEvictableBytes);
+  v1::Reply reply;
+  ASSERT_TRUE(reply.ParseFromString(first[0]));
+  ExpectServed(reply);
+  EXPECT_TRUE(first[0] == retry[0]) << "the retry's reply differs from the first";
 }
 
 TEST_F(BudgetsTest, ListEnvsReportsTheBudgets) {

@@ -102,6 +102,39 @@ TEST(ServerReplyCacheTest, ForgottenScopesMiss) {
   EXPECT_EQ(cache.Lookup("a", 0, 11).status, Status::kMiss);
 }
 
+TEST(ServerReplyCacheTest, LargeRepliesBeyondTheBudgetAreDroppedOldestFirst) {
+  // a budget of 2.5 large droppable replies: the third drops the first;
+  // small ones and those not droppable (a large Make) stay
+  const std::size_t large = ReplyCache::kEvictableBytes;
+  ReplyCache cache(2 * large + large / 2);
+  zmq::message_t a(large), b(large), c(large), made(large), small = Message("small");
+  cache.Remember("a", 0, 1, &a, true);
+  cache.Remember("s", 0, 1, &small, true);
+  cache.Remember("m", 0, 1, &made);
+  cache.Remember("b", 0, 1, &b, true);
+  EXPECT_EQ(cache.evictable_bytes(), 2 * large);
+  EXPECT_EQ(cache.Lookup("a", 0, 1).status, Status::kHit);
+  cache.Remember("c", 0, 1, &c, true);
+  EXPECT_EQ(cache.evictable_bytes(), 2 * large);
+  EXPECT_EQ(cache.Lookup("a", 0, 1).status, Status::kMiss) << "the oldest large reply goes";
+  EXPECT_EQ(cache.Lookup("b", 0, 1).status, Status::kHit);
+  EXPECT_EQ(cache.Lookup("c", 0, 1).status, Status::kHit);
+  EXPECT_EQ(cache.Lookup("s", 0, 1).status, Status::kHit) << "small replies never go";
+  EXPECT_EQ(cache.Lookup("m", 0, 1).status, Status::kHit) << "nor those not droppable";
+  // a client's next reply replaces its large one in the books; forgetting frees it
+  zmq::message_t b2 = Message("small now");
+  cache.Remember("b", 0, 2, &b2, true);
+  EXPECT_EQ(cache.evictable_bytes(), large);
+  cache.ForgetClient("c");
+  EXPECT_EQ(cache.evictable_bytes(), 0u);
+  // one reply larger than the whole budget is not kept at all
+  ReplyCache tiny(large / 2);
+  zmq::message_t d(large);
+  tiny.Remember("d", 0, 1, &d, true);
+  EXPECT_EQ(tiny.Lookup("d", 0, 1).status, Status::kMiss);
+  EXPECT_EQ(d.size(), large) << "the message to send keeps its bytes";
+}
+
 // ---------------------------------------------------------------- over the wire
 
 TEST_F(ServerTest, DuplicateStepIsAnsweredFromTheCacheAndAppliedOnce) {
