@@ -8,6 +8,11 @@ Protobuf protocol (docs/design.md §2).
     obs, reward, terminated, truncated, info = env.step([0.0])
     env.close()
 
+With Gymnasium, `import demogym` registers the built-in envs as
+`demogym/<EnvId>`: gymnasium.make("demogym/CartPoleSwingUp-v0") and
+gymnasium.make_vec(...) work; env.spec is Gymnasium's EnvSpec and
+env.unwrapped.demogym_spec demogym's own (names, units, options, teachers).
+
 Without an endpoint, an embedded demogym-server ($DEMOGYM_SERVER, else
 <repo>/build/bin/demogym-server) is started on a free loopback port.
 `demogym.sysid` fits and validates identification models (the C++ CLI);
@@ -26,6 +31,9 @@ from demogym.loop import DaggerResult, dagger
 from demogym.policies import MlpPolicy, evaluate, evaluate_remote
 from demogym.spaces import HAVE_GYMNASIUM, Box
 from demogym import statistics, sysid
+from demogym.registration import register_envs
+
+register_envs()  # demogym/<EnvId> for gymnasium.make, when Gymnasium is importable
 
 __version__ = "0.1.0"
 

@@ -137,10 +137,13 @@ class Limits:
 
 def info_from_wire(info: Any) -> Dict[str, Any]:
     """One Info message as a dict; `success` only on an episode's final step,
-    `teacher_action`/`applied_action` only when the server sent them."""
+    `teacher_action`/`applied_action` only when the server sent them.
+    `episode_seed` is a numpy uint64 (seeds use all 64 bits: Gymnasium's
+    vector envs batch it into a uint64 array, a Python int would overflow
+    their int64 one)."""
     out: Dict[str, Any] = {
         "action_clipped": bool(info.action_clipped),
-        "episode_seed": int(info.episode_seed),
+        "episode_seed": np.uint64(info.episode_seed),
         "elapsed_steps": int(info.elapsed_steps),
         "state": np.array(info.state, dtype=np.float64),
     }

@@ -10,6 +10,7 @@ from demogym._proto import pb
 from demogym.client import DEFAULT_TIMEOUT_S, Client, EnvSpec, info_from_wire, \
     options_to_wire, spec_from_wire
 from demogym.errors import DemogymError
+from demogym.registration import gymnasium_spec
 from demogym.spaces import HAVE_GYMNASIUM, batch_box, gymnasium
 
 # Close on a vanished server delays by at most this much.
@@ -130,6 +131,18 @@ class _Remote:
             raise
         self.num_envs = num_envs
         self.options = dict(options)
+        # the constructor's arguments that differ from their defaults, for EnvSpec.kwargs
+        given = {"endpoint": endpoint, "seed": seed or None,
+                 "timeout_s": None if timeout_s == DEFAULT_TIMEOUT_S else timeout_s,
+                 "label_with_teacher": label_with_teacher, "teacher_options": teacher_options}
+        self._kwargs = {k: v for k, v in given.items() if v is not None}
+        self._kwargs.update(options)
+
+    @property
+    def demogym_spec(self) -> EnvSpec:
+        """demogym's own spec of the env (names, units, options, teachers,
+        execution grid); `spec` is Gymnasium's EnvSpec."""
+        return self._spec
 
     def _close(self) -> None:
         client = getattr(self, "client", None)
@@ -180,8 +193,10 @@ class RemoteEnv(_Remote, _EnvBase):
     """One env on a demogym-server with Gymnasium's API.
 
     reset(seed=None, options=None) -> (obs, info); options may hold
-    'initial_state' (the full state, EnvSpec.state_names). step(action) ->
-    (obs, reward, terminated, truncated, info). Observations are float64
+    'initial_state' (the full state, demogym_spec.state_names). `spec` is a
+    gymnasium EnvSpec (id demogym/<EnvId>; None without Gymnasium),
+    `demogym_spec` demogym's own (names, units, options, teachers, grid).
+    step(action) -> (obs, reward, terminated, truncated, info). Observations are float64
     arrays; info has action_clipped, episode_seed, elapsed_steps, state (true,
     noise-free), success (final step only), applied_action, teacher_action
     (with label_with_teacher)."""
@@ -192,7 +207,7 @@ class RemoteEnv(_Remote, _EnvBase):
         self._open(env_id, 1, endpoint, seed, timeout_s, label_with_teacher, teacher_options,
                    options)
         spec = self._spec
-        self.spec = spec
+        self.spec = gymnasium_spec(env_id, spec.max_episode_steps, self._kwargs)
         self.env_id = spec.id
         self.dt = spec.dt
         self.max_episode_steps = spec.max_episode_steps
@@ -273,7 +288,8 @@ class RemoteVectorEnv(_Remote, _VectorEnvBase):
         self._open(env_id, int(num_envs), endpoint, seed, timeout_s, label_with_teacher,
                    teacher_options, options)
         spec = self._spec
-        self.spec = spec
+        self.spec = gymnasium_spec(env_id, spec.max_episode_steps,
+                                   {"num_envs": self.num_envs, **self._kwargs}, vector=True)
         self.env_id = spec.id
         self.dt = spec.dt
         self.max_episode_steps = spec.max_episode_steps

@@ -167,5 +167,5 @@ def collect_client_side(env_id: str, teacher: str, policy: Pupil, beta: float, e
                 last = now
                 print(f"demonstrate (client-side pupil): {k + 1}/{episodes} episodes "
                       f"({now - started:.1f} s)", file=sys.stderr, flush=True)
-        spec = env.spec
+        spec = env.demogym_spec
     return result, spec

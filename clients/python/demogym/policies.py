@@ -234,10 +234,12 @@ class MlpPolicy:
 
     def bind(self, observation_names: Union[Sequence[str], EnvSpec, Any]) -> "MlpPolicy":
         """Sets the env's observation component names (a list, an EnvSpec or
-        anything with .spec.observation_names) used to compute the inputs."""
+        an env: its unwrapped.demogym_spec.observation_names) used to compute
+        the inputs."""
         names = getattr(observation_names, "observation_names", None)
-        if names is None and hasattr(observation_names, "spec"):
-            names = getattr(observation_names.spec, "observation_names", None)
+        if names is None and hasattr(observation_names, "unwrapped"):
+            spec = getattr(observation_names.unwrapped, "demogym_spec", None)
+            names = getattr(spec, "observation_names", None)
         if names is None:
             names = observation_names
         self._features = parse_features(self.observation_layout, list(names))
@@ -344,7 +346,7 @@ def evaluate(policy: Union[MlpPolicy, Callable[[np.ndarray], Any]], env_id: str,
             # the grid may depend on the options: take it from an env made with them
             with RemoteEnv(env_id, endpoint=client.endpoint, timeout_s=timeout_s,
                            **env_options) as probe:
-                spec = probe.spec
+                spec = probe.demogym_spec
         if duration_s is not None:
             if not (duration_s > 0 and math.isfinite(duration_s)):
                 raise ValueError(f"duration_s must be a positive number of seconds, got "

@@ -30,12 +30,13 @@ def test_spaces_are_valid_boxes(env):
 
 
 def test_spec_and_metadata(env):
-    assert env.spec.id == ENV and env.spec.max_episode_steps == 3000 and env.spec.dt == 0.01
+    spec = env.demogym_spec
+    assert spec.id == ENV and spec.max_episode_steps == 3000 and spec.dt == 0.01
     assert env.max_episode_steps == 3000 and env.dt == 0.01
-    assert env.spec.observation_names == ["x", "x_dot", "theta", "theta_dot"]
-    assert env.spec.state_names == env.spec.observation_names and env.spec.state_dim == 4
-    assert "bangbang-pd" in env.spec.teachers
-    assert env.spec.options["sensor_noise_deg"] == 0.0  # the default
+    assert env.demogym_spec.observation_names == ["x", "x_dot", "theta", "theta_dot"]
+    assert spec.state_names == spec.observation_names and spec.state_dim == 4
+    assert "bangbang-pd" in env.demogym_spec.teachers
+    assert env.demogym_spec.options["sensor_noise_deg"] == 0.0  # the default
     assert isinstance(env.metadata, dict) and env.metadata["render_fps"] == 100
     assert env.unwrapped is env
 
@@ -119,7 +120,7 @@ def test_close_twice(endpoint):
 
 def test_truncation_then_step_needs_reset(endpoint):
     with demogym.make(ENV, endpoint=endpoint, max_episode_steps=3) as e:
-        assert e.spec.max_episode_steps == 3
+        assert e.demogym_spec.max_episode_steps == 3
         e.reset(seed=0)
         flags = [e.step([0.0])[3] for _ in range(3)]
         assert flags == [False, False, True]

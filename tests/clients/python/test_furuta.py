@@ -38,7 +38,7 @@ def test_the_grid_follows_the_env_options(endpoint):
     # a made env's spec carries the grid for its own options
     with demogym.make(ENV, endpoint=endpoint, T_max=0.4) as env:
         assert env.action_space.high[0] == pytest.approx(0.4)
-        assert len(env.spec.execution_grid) == 36
+        assert len(env.demogym_spec.execution_grid) == 36
 
 
 def test_client_evaluate_equals_server_evaluate_grid36(trained, endpoint):

@@ -17,9 +17,9 @@ NOISE_DEG = 0.5  # the demonstration level (docs/decisions.md)
 
 def test_make_reset_step(endpoint):
     with demogym.make(ENV, endpoint=endpoint) as env:
-        assert env.spec.observation_names == ["theta", "theta_dot", "p1", "p2", "theta_ref"]
-        assert env.spec.action_names == ["u"]
-        assert len(env.spec.execution_grid) == 36
+        assert env.demogym_spec.observation_names == ["theta", "theta_dot", "p1", "p2", "theta_ref"]
+        assert env.demogym_spec.action_names == ["u"]
+        assert len(env.demogym_spec.execution_grid) == 36
         obs, info = env.reset(seed=5)
         assert obs.shape == (5,)
         assert obs[0] == 0.0 and obs[1] == 0.0 and obs[2] == pytest.approx(3.0)
