@@ -5,6 +5,10 @@ Generated code is never committed. At import, this module looks for
 cache directory keyed by a hash of the schema (``$DEMOGYM_CACHE_DIR``, else
 ``$XDG_CACHE_HOME/demogym``, else ``~/.cache/demogym``); if there is none, it
 runs Debian's ``protoc --python_out`` once and keeps the result there.
+
+The schema is ``$DEMOGYM_PROTO``, else the copy ``demogym/demogym.proto`` that
+``pip install ./clients/python`` puts in the installed package (setup.py),
+else ``<repo>/proto/demogym.proto`` of a checkout.
 """
 from __future__ import annotations
 
@@ -21,7 +25,17 @@ from types import ModuleType
 PACKAGE_DIR = pathlib.Path(__file__).resolve().parent
 # <repo>/clients/python/demogym -> <repo>
 REPO_ROOT = PACKAGE_DIR.parents[2]
-PROTO_FILE = pathlib.Path(os.environ.get("DEMOGYM_PROTO", REPO_ROOT / "proto" / "demogym.proto"))
+
+
+def _schema() -> pathlib.Path:
+    explicit = os.environ.get("DEMOGYM_PROTO")
+    if explicit:
+        return pathlib.Path(explicit)
+    installed = PACKAGE_DIR / "demogym.proto"
+    return installed if installed.is_file() else REPO_ROOT / "proto" / "demogym.proto"
+
+
+PROTO_FILE = _schema()
 
 
 def cache_root() -> pathlib.Path:

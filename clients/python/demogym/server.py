@@ -9,6 +9,7 @@ import ctypes
 import os
 import pathlib
 import selectors
+import shutil
 import signal
 import subprocess
 import threading
@@ -31,13 +32,18 @@ def first_executable(candidates: List[pathlib.Path], missing: str) -> pathlib.Pa
 
 
 def server_binary() -> pathlib.Path:
-    """$DEMOGYM_SERVER, else <repo>/build/bin/demogym-server."""
+    """$DEMOGYM_SERVER, else <repo>/build/bin/demogym-server (a checkout),
+    else demogym-server on PATH (an installed server)."""
     explicit = os.environ.get("DEMOGYM_SERVER")
     candidates = [pathlib.Path(explicit)] if explicit else []
     candidates.append(REPO_ROOT / "build" / "bin" / "demogym-server")
+    on_path = shutil.which("demogym-server")
+    if on_path:
+        candidates.append(pathlib.Path(on_path))
     return first_executable(candidates, (
         "no demogym-server binary to start an embedded server: looked at "
-        f"$DEMOGYM_SERVER ({explicit or 'unset'}) and {candidates[-1]}; build it with "
+        f"$DEMOGYM_SERVER ({explicit or 'unset'}), {REPO_ROOT / 'build' / 'bin'} and PATH; "
+        "build it with "
         "`bash scripts/setup.sh`, set DEMOGYM_SERVER, or pass endpoint='tcp://HOST:PORT'"))
 
 
@@ -133,6 +139,16 @@ class EmbeddedServer:
 _lock = threading.Lock()
 _server: Optional[EmbeddedServer] = None
 _users = 0
+_owner_pid = os.getpid()
+
+
+def _forget_if_forked() -> None:
+    """In a forked child (AsyncVectorEnv's workers), the parent's server is
+    the parent's to stop: the child forgets it and starts its own. Call
+    with _lock held."""
+    global _server, _users, _owner_pid
+    if _owner_pid != os.getpid():
+        _server, _users, _owner_pid = None, 0, os.getpid()
 
 
 def acquire(timeout_s: float = 30.0) -> str:
@@ -140,6 +156,7 @@ def acquire(timeout_s: float = 30.0) -> str:
     every call with release()."""
     global _server, _users
     with _lock:
+        _forget_if_forked()
         if _server is not None and not _server.alive():
             _server.stop()
             _server = None
@@ -153,6 +170,7 @@ def release() -> None:
     """Drops one user; the last one stops the server."""
     global _server, _users
     with _lock:
+        _forget_if_forked()
         _users = max(0, _users - 1)
         if _users == 0 and _server is not None:
             _server.stop()
@@ -169,6 +187,7 @@ def shutdown() -> None:
     """Stops the shared server whatever its users (atexit)."""
     global _server, _users
     with _lock:
+        _forget_if_forked()
         if _server is not None:
             _server.stop()
         _server = None
