@@ -36,14 +36,14 @@ def server_binary() -> pathlib.Path:
     else demogym-server on PATH (an installed server)."""
     explicit = os.environ.get("DEMOGYM_SERVER")
     candidates = [pathlib.Path(explicit)] if explicit else []
-    candidates.append(REPO_ROOT / "build" / "bin" / "demogym-server")
+    built = REPO_ROOT / "build" / "bin" / "demogym-server"
+    candidates.append(built)
     on_path = shutil.which("demogym-server")
     if on_path:
         candidates.append(pathlib.Path(on_path))
     return first_executable(candidates, (
         "no demogym-server binary to start an embedded server: looked at "
-        f"$DEMOGYM_SERVER ({explicit or 'unset'}), {REPO_ROOT / 'build' / 'bin'} and PATH; "
-        "build it with "
+        f"$DEMOGYM_SERVER ({explicit or 'unset'}), {built} and PATH; build it with "
         "`bash scripts/setup.sh`, set DEMOGYM_SERVER, or pass endpoint='tcp://HOST:PORT'"))
 
 

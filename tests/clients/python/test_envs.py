@@ -30,6 +30,8 @@ def test_spaces_are_valid_boxes(env):
 
 
 def test_spec_and_metadata(env):
+    assert env.spec is None or (env.spec.id == "demogym/" + ENV and
+                                not env.spec.nondeterministic)  # Gymnasium's EnvSpec
     spec = env.demogym_spec
     assert spec.id == ENV and spec.max_episode_steps == 3000 and spec.dt == 0.01
     assert env.max_episode_steps == 3000 and env.dt == 0.01
