@@ -14,6 +14,7 @@ packages=(
   nlohmann-json3-dev libhdf5-dev
   python3-pytest python3-numpy python3-h5py python3-sklearn
   python3-zmq python3-protobuf python3-matplotlib
+  python3-pip python3-setuptools python3-venv python3-pil
   clang libclang-rt-dev
 )
 
