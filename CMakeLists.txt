@@ -46,7 +46,9 @@ find_package(nlohmann_json 3 REQUIRED)
 # Our own code builds with warnings on and must build without any.
 function(demogym_target_defaults target)
   target_compile_options(${target} PRIVATE -Wall -Wextra)
-  target_include_directories(${target} PUBLIC ${PROJECT_SOURCE_DIR})
+  # installed headers keep their paths under include/demogym (cmake/install.cmake)
+  target_include_directories(${target} PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
+                                              $<INSTALL_INTERFACE:include/demogym>)
 endfunction()
 
 # The floors, lowest first (docs/design.md §1); a floor includes only those
@@ -67,6 +69,9 @@ add_custom_target(demogym_layering ALL
   COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/check_layers.py
   COMMENT "Checking the floors (docs/design.md §1)"
   VERBATIM)
+
+# cmake --install, find_package(demogym), demogym.pc, cpack -G DEB
+include(cmake/install.cmake)
 
 if(DEMOGYM_BUILD_TESTS)
   find_package(GTest REQUIRED)

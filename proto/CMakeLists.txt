@@ -4,7 +4,8 @@ protobuf_generate(
   LANGUAGE cpp
   IMPORT_DIRS ${PROJECT_SOURCE_DIR}
   PROTOC_OUT_DIR ${PROJECT_BINARY_DIR}/proto)
-target_include_directories(demogym_proto SYSTEM PUBLIC ${PROJECT_BINARY_DIR})
+target_include_directories(demogym_proto SYSTEM PUBLIC $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}>
+                                                    $<INSTALL_INTERFACE:include/demogym>)
 target_link_libraries(demogym_proto PUBLIC protobuf::libprotobuf)
 
 # Wire <-> C++ conversions shared by the server and the clients: specs,

@@ -7,6 +7,7 @@ add_subdirectory(server)
 add_subdirectory(clients)
 add_subdirectory(cli)
 add_subdirectory(experiments)
+add_subdirectory(packaging)
 
 # Python checks (Debian's /usr/bin/python3 with python3-pytest, -h5py, -numpy)
 add_test(NAME pytest
