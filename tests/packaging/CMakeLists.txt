@@ -1,6 +1,9 @@
 # The C++ package (cmake/install.cmake): install into a temporary prefix, build
 # a consumer with find_package and with pkg-config, run it, build the .deb.
-add_test(NAME packaging
-  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/package_check.py
-          ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
-set_tests_properties(packaging PROPERTIES TIMEOUT 240)
+# Not in the sanitizer build: its libraries need -fsanitize in every consumer.
+if(NOT DEMOGYM_SANITIZE)
+  add_test(NAME packaging
+    COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/package_check.py
+            ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+  set_tests_properties(packaging PROPERTIES TIMEOUT 240)
+endif()

@@ -81,7 +81,7 @@ def main(build: Path, source: Path) -> None:
         prefix = temp / "prefix"
         run(["cmake", "--install", str(build), "--prefix", str(prefix)])
         unit = (prefix / "lib/systemd/system/demogym-server.service").read_text()
-        if f"ExecStart={prefix}/bin/demogym-server " not in unit:
+        if f"\nExecStart={prefix}/bin/demogym-server " not in unit:
             sys.exit("FAILED: the installed unit's ExecStart is not the installed server")
 
         # find_package(demogym CONFIG) and demogym::client
@@ -123,6 +123,10 @@ def main(build: Path, source: Path) -> None:
         absent = [name for name in DEB_DEPENDS if name not in depends]
         if "Package: demogym" not in info or absent:
             sys.exit(f"FAILED: the .deb's control lacks {absent or 'Package: demogym'}:\n{info}")
+        unit = run(["sh", "-c", f"dpkg-deb --fsys-tarfile {debs[0]} | "
+                    "tar -xO ./usr/lib/systemd/system/demogym-server.service"])
+        if "\nExecStart=/usr/bin/demogym-server " not in unit:
+            sys.exit("FAILED: the .deb's unit does not start /usr/bin/demogym-server")
         print(f"OK: {debs[0].name}, {depends.strip()}")
 
 
