@@ -1,0 +1,59 @@
+"""The drawing machinery every plant's drawer shares: a 600x400 RGB canvas
+(Pillow's ImageDraw) with a metres-to-pixels view, and the frame as a
+(400, 600, 3) uint8 numpy array."""
+from __future__ import annotations
+
+from typing import Sequence, Tuple
+
+import numpy as np
+from PIL import Image, ImageDraw
+
+WIDTH, HEIGHT = 600, 400
+BACKGROUND = (255, 255, 255)
+Color = Tuple[int, int, int]
+
+
+class View:
+    """World (x right, y up, metres) to pixels (column right, row down):
+    px = cx + scale x, py = cy - scale y."""
+
+    def __init__(self, cx: float, cy: float, scale: float) -> None:
+        self.cx, self.cy, self.scale = cx, cy, scale
+
+    def px(self, x: float, y: float) -> Tuple[float, float]:
+        return self.cx + self.scale * x, self.cy - self.scale * y
+
+
+class Canvas:
+    """One frame being drawn; `frame()` hands it back as an array."""
+
+    def __init__(self) -> None:
+        self.image = Image.new("RGB", (WIDTH, HEIGHT), BACKGROUND)
+        self.draw = ImageDraw.Draw(self.image)
+
+    def line(self, view: View, a: Sequence[float], b: Sequence[float], color: Color,
+             width: int = 2) -> None:
+        self.draw.line([view.px(*a), view.px(*b)], fill=color, width=width)
+
+    def disc(self, view: View, c: Sequence[float], radius_px: float, color: Color,
+             outline: Color = (0, 0, 0)) -> None:
+        x, y = view.px(*c)
+        self.draw.ellipse([x - radius_px, y - radius_px, x + radius_px, y + radius_px],
+                          fill=color, outline=outline)
+
+    def box(self, view: View, lo: Sequence[float], hi: Sequence[float], color: Color,
+            outline: Color = (0, 0, 0)) -> None:
+        (x0, y1), (x1, y0) = view.px(*lo), view.px(*hi)
+        self.draw.rectangle([x0, y0, x1, y1], fill=color, outline=outline)
+
+    def text(self, xy: Tuple[float, float], text: str, color: Color = (0, 0, 0)) -> None:
+        self.draw.text(xy, text, fill=color)
+
+    def frame(self) -> np.ndarray:
+        return np.asarray(self.image, dtype=np.uint8)
+
+
+def pressure_color(p_bar: float, p_max_bar: float = 6.0) -> Color:
+    """Blue (0 bar gauge) to red (p_max_bar), linearly."""
+    f = float(np.clip(p_bar / p_max_bar, 0.0, 1.0))
+    return int(40 + 215 * f), 60, int(255 - 215 * f)
