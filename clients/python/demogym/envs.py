@@ -67,6 +67,22 @@ else:
     _VectorEnvBase = object
 
 
+def _render_modes() -> List[str]:
+    """rgb_array always; human where a window can be shown (so that
+    gymnasium's check_env, which makes the env in every listed mode, passes
+    without a display)."""
+    from demogym import render  # Pillow only where frames are drawn
+    return ["rgb_array", "human"] if render.human.missing() is None else ["rgb_array"]
+
+
+def _check_render_mode(render_mode: Optional[str]) -> None:
+    if render_mode not in (None, "rgb_array", "human"):
+        raise ValueError(f"render_mode must be None, 'rgb_array' or 'human', got {render_mode!r}")
+    if render_mode == "human":
+        from demogym import render
+        render.human.check()
+
+
 def _check_seed(seed: Any) -> Optional[int]:
     if seed is None:
         return None
@@ -188,7 +204,9 @@ class RemoteEnv(_Remote, _EnvBase):
 
     def __init__(self, env_id: str, endpoint: Optional[str] = None, seed: int = 0,
                  timeout_s: float = DEFAULT_TIMEOUT_S, label_with_teacher: Optional[str] = None,
-                 teacher_options: Optional[Mapping[str, Any]] = None, **options: Any) -> None:
+                 teacher_options: Optional[Mapping[str, Any]] = None,
+                 render_mode: Optional[str] = None, **options: Any) -> None:
+        _check_render_mode(render_mode)
         self._open(env_id, 1, endpoint, seed, timeout_s, label_with_teacher, teacher_options,
                    options)
         spec = self._spec
@@ -198,9 +216,11 @@ class RemoteEnv(_Remote, _EnvBase):
         self.max_episode_steps = spec.max_episode_steps
         self.observation_space = spec.observation_space
         self.action_space = spec.action_space
-        self.metadata = {"render_modes": [], "render_fps": 1.0 / spec.dt, "dt": spec.dt,
-                         "env_id": spec.id}
-        self.render_mode = None
+        self.metadata = {"render_modes": _render_modes(), "render_fps": 1.0 / spec.dt,
+                         "dt": spec.dt, "env_id": spec.id}
+        self.render_mode = render_mode
+        self._state = np.zeros(spec.state_dim)  # the true state render() draws
+        self._window: Any = None
 
     @property
     def endpoint(self) -> str:
@@ -212,18 +232,45 @@ class RemoteEnv(_Remote, _EnvBase):
         super().reset(seed=seed)  # seeds self.np_random as gymnasium does
         reply = self._reset_request([] if seed is None else [seed], options)
         obs = np.array(reply.obs, dtype=np.float64)
-        return obs, info_from_wire(reply.infos[0]) if len(reply.infos) else {}
+        info = info_from_wire(reply.infos[0]) if len(reply.infos) else {}
+        self._rendered(info)
+        return obs, info
 
     def step(self, action: Any) -> Tuple[np.ndarray, float, bool, bool, Dict[str, Any]]:
         actions = self._actions(action)
         reply = self.client.call("step", pb.Step(handle=self.handle, actions=actions.tolist()))
         obs = np.array(reply.obs, dtype=np.float64)
         info = info_from_wire(reply.infos[0]) if len(reply.infos) else {}
+        self._rendered(info)
         return (obs, float(reply.rewards[0]), bool(reply.terminated[0]),
                 bool(reply.truncated[0]), info)
 
+    def render(self) -> Optional[np.ndarray]:
+        """rgb_array: the (400, 600, 3) uint8 frame of the last true state
+        (info['state']); human: shows it in a window; None: nothing."""
+        if self.render_mode is None:
+            return None
+        from demogym import render
+        frame = render.draw(self.env_id, self._state)
+        if self.render_mode == "rgb_array":
+            return frame
+        if self._window is None:
+            self._window = render.Window(self.env_id, self.metadata["render_fps"])
+        self._window.show(frame)
+        return None
+
+    def _rendered(self, info: Dict[str, Any]) -> None:
+        """Keeps the true state for render(); human mode shows every step."""
+        if "state" in info and len(info["state"]) == len(self._state):
+            self._state = info["state"]
+        if self.render_mode == "human":
+            self.render()
+
     def close(self) -> None:
         """Frees the server-side env; idempotent."""
+        if getattr(self, "_window", None) is not None:
+            self._window.close()
+            self._window = None
         self._close()
 
     def __repr__(self) -> str:
@@ -369,14 +416,17 @@ class RemoteVectorEnv(_Remote, _VectorEnvBase):
 
 
 def make(env_id: str, endpoint: Optional[str] = None, seed: int = 0,
-         timeout_s: float = DEFAULT_TIMEOUT_S, **options: Any) -> RemoteEnv:
+         timeout_s: float = DEFAULT_TIMEOUT_S, render_mode: Optional[str] = None,
+         **options: Any) -> RemoteEnv:
     """One remote env. Without `endpoint`, the process's embedded
     demogym-server is used (started on a free loopback port if needed).
     `seed` starts the env's episode-seed stream (resets without a seed draw
     from it); `options` are env options (sensor_noise_deg=1,
     max_episode_steps=..., ...). `label_with_teacher='T'` (and
-    `teacher_options`) adds the teacher's action to every info."""
-    return RemoteEnv(env_id, endpoint=endpoint, seed=seed, timeout_s=timeout_s, **options)
+    `teacher_options`) adds the teacher's action to every info.
+    `render_mode`: None, 'rgb_array' or 'human' (demogym.render)."""
+    return RemoteEnv(env_id, endpoint=endpoint, seed=seed, timeout_s=timeout_s,
+                     render_mode=render_mode, **options)
 
 
 def make_vec(env_id: str, num_envs: int, endpoint: Optional[str] = None, seed: int = 0,

@@ -35,8 +35,8 @@ def run_dir(tmp_path_factory) -> pathlib.Path:
 
 def test_every_picture_is_rendered(run_dir):
     paths = report.render(run_dir)
-    names = {p.name for p in paths}
-    assert names == set(report.FIGURES) | {"index.md"}
+    names = {p.name for p in paths} - {"executions.mp4"}  # the MP4 where ffmpeg exists
+    assert names == set(report.FIGURES) | {"index.md", report.VIDEO}
     for name, (w_in, h_in) in report.FIGURES.items():
         width, height, size = png_size(run_dir / name)
         assert (width, height) == (w_in * report.DPI, h_in * report.DPI), name
@@ -83,7 +83,8 @@ def test_the_report_needs_no_server(run_dir, muscle_bc_run, monkeypatch):
     for run, figures in ((run_dir, report.FIGURES), (muscle_bc_run, report.MUSCLE_FIGURES)):
         for name in figures:
             (run / name).unlink(missing_ok=True)
-        assert {p.name for p in report.render(run)} == set(figures) | {"index.md"}
+        names = {p.name for p in report.render(run)} - {"executions.mp4"}
+        assert names == set(figures) | {"index.md", report.VIDEO}
     # and as the command scripts/main.sh runs, with the server pointing nowhere
     env = dict(os.environ, DEMOGYM_SERVER="/nonexistent/demogym-server",
                PYTHONPATH=str(pathlib.Path(report.__file__).resolve().parents[2]))
@@ -102,7 +103,8 @@ def test_missing_run_is_a_usage_error(tmp_path, capsys):
 
 def test_muscle_run_gets_its_own_pictures(muscle_bc_run):
     paths = report.render(muscle_bc_run)
-    assert {p.name for p in paths} == set(report.MUSCLE_FIGURES) | {"index.md"}
+    names = {p.name for p in paths} - {"executions.mp4"}
+    assert names == set(report.MUSCLE_FIGURES) | {"index.md", report.VIDEO}
     for name, (w_in, h_in) in report.MUSCLE_FIGURES.items():
         width, height, size = png_size(muscle_bc_run / name)
         assert (width, height) == (w_in * report.DPI, h_in * report.DPI), name

@@ -25,10 +25,15 @@ class View:
 
 
 class Canvas:
-    """One frame being drawn; `frame()` hands it back as an array."""
+    """One frame being drawn; `frame()` hands it back as an array. Pillow
+    draws straight into a numpy RGBX buffer (Image.frombuffer shares it):
+    Image.tobytes, the usual way out, costs more than the drawing."""
 
     def __init__(self) -> None:
-        self.image = Image.new("RGB", (WIDTH, HEIGHT), BACKGROUND)
+        self._pixels = np.empty((HEIGHT, WIDTH, 4), dtype=np.uint8)
+        self._pixels[:, :, :3] = BACKGROUND
+        self.image = Image.frombuffer("RGBX", (WIDTH, HEIGHT), self._pixels, "raw", "RGBX", 0, 1)
+        self.image.readonly = False  # draw into the shared buffer, not a copy of it
         self.draw = ImageDraw.Draw(self.image)
 
     def line(self, view: View, a: Sequence[float], b: Sequence[float], color: Color,
@@ -50,7 +55,7 @@ class Canvas:
         self.draw.text(xy, text, fill=color)
 
     def frame(self) -> np.ndarray:
-        return np.asarray(self.image, dtype=np.uint8)
+        return np.ascontiguousarray(self._pixels[:, :, :3])
 
 
 def pressure_color(p_bar: float, p_max_bar: float = 6.0) -> Color:

@@ -9,7 +9,8 @@ component names). It dispatches on results.json's "kind":
 
 - "imitation": a pendulum run (cart-pole, Furuta; demogym.report.imitation:
   io_maps.png, execution_phase.png, success_polar.png, training_mse.png,
-  forces.png) or, when the env's state names a reach task (theta, theta_dot,
+  forces.png, and executions.gif, a few grid36 episodes drawn by
+  demogym.render: demogym.report.video) or, when the env's state names a reach task (theta, theta_dot,
   p1, p2, theta_ref), a muscle-arm run (demogym.report.muscle);
 - "sysid": an identification run (demogym.report.sysid:
   predictions_<model>.png, kstep.png, correlation_<model>.png);
@@ -39,10 +40,11 @@ from demogym.report.dagger import DAGGER_FIGURES
 from demogym.report.imitation import FIGURES
 from demogym.report.muscle import MUSCLE_FIGURES, PWM_FIGURES, pwm_statistics, render_dataset
 from demogym.report.sysid import sysid_figure_names
+from demogym.report.video import VIDEO
 
 __all__ = ["DAGGER_FIGURES", "DPI", "FIGURES", "MUSCLE_FIGURES", "PWM_FIGURES", "ReportError", "load_dataset",
            "main", "plot_training", "pwm_statistics", "render", "render_dataset",
-           "sysid_figure_names"]
+           "sysid_figure_names", "VIDEO"]
 
 
 def render(run_dir: pathlib.Path) -> List[pathlib.Path]:

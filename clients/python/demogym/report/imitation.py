@@ -11,6 +11,7 @@ cart-pole, beta / beta_dot for the Furuta pendulum):
 - success_polar.png: success by initial angle on a polar chart;
 - training_mse.png: the training MSE per epoch with the goal;
 - forces.png: demonstrated vs approximated actuator force (fig. 5.5);
+- executions.gif: a few of those executions drawn (demogym.report.video);
 - index.md: the results row and links to the pictures.
 """
 from __future__ import annotations
@@ -22,6 +23,7 @@ from typing import Any, Dict, List, Sequence
 import matplotlib.pyplot as plt
 import numpy as np
 
+from demogym.report import video
 from demogym.report.common import (DPI, Execution, ImitationRun, TeacherMap, column, plot_training,
                                    results_table, save, write_index)
 
@@ -39,6 +41,7 @@ CAPTIONS = {
     "success_polar.png": "Success by initial angle",
     "training_mse.png": "Training MSE per epoch",
     "forces.png": "Demonstrated vs approximated actuator force (fig. 5.5)",
+    video.VIDEO: video.CAPTION,
 }
 COLUMNS = ["experiment", "teacher", "demos", "sensor_noise_deg", "actuator_noise_power",
            "seed_result", "grid36", "random:100,7", "final_mse", "train_seconds"]
@@ -137,6 +140,7 @@ def render(run_dir: pathlib.Path, run: ImitationRun) -> List[pathlib.Path]:
                   run.provenance.get("env_options", {}).get("actuator_noise_power"),
                   size=FIGURES[paths[3].name])
     plot_forces(paths[4], run)
+    videos = video.write(run_dir, results["env_id"], executions, run.dt)
     index = write_index(run_dir, results_table(results["experiment"], results["row"], COLUMNS),
-                        paths, CAPTIONS)
-    return paths + [index]
+                        paths + videos[:1], CAPTIONS)
+    return paths + videos + [index]

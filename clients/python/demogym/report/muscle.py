@@ -9,7 +9,8 @@ plot assume a pendulum angle, so a reach run gets its own pictures:
 - execution.png: the grid36 executions: theta and theta - theta_ref in time;
 - success_targets.png: final-window error and success by target;
 - training_mse.png, controls.png (applied, teacher and network u of
-  demonstration 1), pwm_signature.png (u, p1, p2 and theta in time).
+  demonstration 1), pwm_signature.png (u, p1, p2 and theta in time);
+- executions.gif: a few grid36 executions drawn (demogym.report.video).
 
 A reach dataset (`demogym collect MuscleArmReach-v0 --teacher muscle-mlprs
 --episodes 1 --out DIR`, no results.json) gets the PWM signature of its
@@ -25,6 +26,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from demogym.datasets import load_dataset
+from demogym.report import video
 from demogym.report.common import (DPI, Execution, ImitationRun, ReportError, TeacherMap, column,
                                    plot_training, results_table, save, write_index)
 
@@ -269,5 +271,7 @@ def render(run_dir: pathlib.Path, run: ImitationRun) -> List[pathlib.Path]:
         "pwm_signature.png": f"Demonstration 1: u, p1, p2 and θ against time (corr(θ, u) = "
                              f"{stats['corr_theta_u']:.2f}, corr(θ, p1 − p2) = "
                              f"{stats['corr_theta_dp']:.2f})",
+        video.VIDEO: video.CAPTION,
     }
-    return paths + [write_index(run_dir, header, paths, captions)]
+    videos = video.write(run_dir, results["env_id"], executions, run.dt)
+    return paths + videos + [write_index(run_dir, header, paths + videos[:1], captions)]
