@@ -1,8 +1,9 @@
 """executions.gif: a few grid36 execution episodes of an imitation run drawn
 by demogym.render from the true states results.json stores (no server):
 up to MAX_EPISODES episodes, half successes and half failures where there
-are both, one after the other, downsampled to FPS frames a second, each
-frame half size (300x200) with the episode's outcome written on it. Also
+are both, one after the other, their first MAX_SECONDS (the swing-up or the
+reach) downsampled to FPS frames a second, each frame half size (300x200)
+in the 216-colour web palette with the episode's outcome written on it. Also
 executions.mp4 where ffmpeg exists (optional)."""
 from __future__ import annotations
 
@@ -19,7 +20,9 @@ from demogym.report.common import Execution
 VIDEO = "executions.gif"
 MAX_EPISODES = 4
 FPS = 10.0
-CAPTION = "grid36 executions of the network (up to 4 episodes: successes and failures)"
+MAX_SECONDS = 12.0
+CAPTION = ("grid36 executions of the network (up to 4 episodes, successes and failures, "
+           "their first 12 s)")
 
 
 def pick(episodes: Sequence[Execution], n: int = MAX_EPISODES) -> List[Execution]:
@@ -33,17 +36,20 @@ def pick(episodes: Sequence[Execution], n: int = MAX_EPISODES) -> List[Execution
 
 
 def frames(env_id: str, episodes: Sequence[Execution], dt: float) -> List[Image.Image]:
-    """The episodes' frames, every round(1 / (FPS dt))-th state, half size."""
+    """The episodes' frames, every round(1 / (FPS dt))-th state of their
+    first MAX_SECONDS, half size, in the web palette (one for every frame and
+    every plant's colours, so that frames differ only where the plant moved)."""
     step = max(1, int(round(1.0 / (FPS * dt))))
+    last = int(round(MAX_SECONDS / dt))
     out: List[Image.Image] = []
     for k, e in enumerate(episodes):
         label = f"episode {k + 1}/{len(episodes)}: {'success' if e.success else 'failure'}"
         color = (0, 140, 0) if e.success else (200, 0, 0)
-        for state in e.states[::step]:
+        for state in e.states[:last + 1:step]:
             image = Image.fromarray(render.draw(env_id, state)).resize(
                 (render.WIDTH // 2, render.HEIGHT // 2), Image.BILINEAR)
             ImageDraw.Draw(image).text((6, 185), label, fill=color)
-            out.append(image.quantize(colors=32))
+            out.append(image.convert("P", palette=Image.Palette.WEB, dither=Image.Dither.NONE))
     return out
 
 
