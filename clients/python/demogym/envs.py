@@ -202,6 +202,10 @@ class RemoteEnv(_Remote, _EnvBase):
     noise-free), success (final step only), applied_action, teacher_action
     (with label_with_teacher)."""
 
+    # what gymnasium.make reads off the class: it passes render_mode on;
+    # an instance lists human only where a window can be shown
+    metadata: Dict[str, Any] = {"render_modes": ["rgb_array", "human"]}
+
     def __init__(self, env_id: str, endpoint: Optional[str] = None, seed: int = 0,
                  timeout_s: float = DEFAULT_TIMEOUT_S, label_with_teacher: Optional[str] = None,
                  teacher_options: Optional[Mapping[str, Any]] = None,
