@@ -21,11 +21,12 @@ GYM_CARTPOLE = "demogym/" + CARTPOLE
 
 def _quiet_check_env(env: Any) -> None:
     """check_env, its advice about unbounded observation spaces and
-    asymmetric action bounds silenced (the envs' spaces are physical);
-    the render check is skipped (demogym's envs do not render yet)."""
+    asymmetric action bounds silenced (the envs' spaces are physical).
+    The render check runs: check_env re-makes the env in every listed
+    render mode (rgb_array; human only where a window can be shown)."""
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", message=".*(infinity|symmetric and normalized).*")
-        check_env(env, skip_render_check=True)
+        check_env(env)
 
 
 def check_env_every_env(endpoint: str) -> None:
