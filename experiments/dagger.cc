@@ -13,6 +13,7 @@
 #include "clients/cpp/demonstrations.h"
 #include "core/files.h"
 #include "core/status.h"
+#include "experiments/imitation.h"
 #include "experiments/results_file.h"
 #include "learners/behavioural_cloning.h"
 #include "learners/dataset.h"
@@ -52,17 +53,30 @@ struct Score {
   std::string protocol;
   int successes = 0;
   int episodes = 0;
+  nlohmann::json per_episode;  // with `env`: the outcomes and their trajectories
 };
 
+// With `env`, the episodes' trajectories too (the report's video).
 Score Evaluate(Client* client, const DaggerSpec& spec, std::shared_ptr<const Policy> policy,
-               const std::string& protocol) {
+               const std::string& protocol, const EnvSpec* env = nullptr) {
   EvaluationJob eval;
   eval.env_id = spec.env_id;
   eval.options = ExecutionOptions(spec.env_options);
   eval.policy = std::move(policy);
   eval.protocol = protocol;
+  eval.return_trajectories = env != nullptr;
   const v1::EvaluateReply r = EvaluateOnServer(client, eval);
-  return {protocol, static_cast<int>(r.successes()), static_cast<int>(r.episodes())};
+  Score s{protocol, static_cast<int>(r.successes()), static_cast<int>(r.episodes()), nullptr};
+  if (env != nullptr) s.per_episode = OutcomesToJson(r, env->state_dim, env->action_space.dim());
+  return s;
+}
+
+// The spec of `env_id` as the server lists it.
+EnvSpec ListedSpec(Client* client, const std::string& env_id) {
+  for (EnvSpec& spec : client->ListEnvs().envs) {
+    if (spec.id == env_id) return spec;
+  }
+  throw NotFound("the server does not list env '" + env_id + "'");
 }
 
 json OptionNumber(const Options& options, const char* name) {
@@ -473,12 +487,16 @@ json RunDaggerExperiment(Client* client, const Experiment& experiment, DaggerSpe
               {"samples", d.samples},
               {"chosen_round", d.chosen_round},
               {"beta_schedule", spec.beta_schedule}};
+  // grid36 with its trajectories, for the report's video
+  const EnvSpec env = ListedSpec(client, spec.env_id);
   json evaluations = json::object();
   for (const std::string& protocol : run.protocols) {
-    const Score s = Evaluate(client, spec, d.policy, protocol);
+    const Score s =
+        Evaluate(client, spec, d.policy, protocol, protocol == "grid36" ? &env : nullptr);
     evaluations[protocol] = {{"episodes", s.episodes},
                              {"successes", s.successes},
                              {"success_rate", static_cast<double>(s.successes) / s.episodes}};
+    if (!s.per_episode.is_null()) evaluations[protocol]["per_episode"] = s.per_episode;
     row[protocol] = std::to_string(s.successes) + "/" + std::to_string(s.episodes);
     if (run.progress) {
       std::fprintf(stderr, "evaluate %s: %s\n", protocol.c_str(),
@@ -489,6 +507,11 @@ json RunDaggerExperiment(Client* client, const Experiment& experiment, DaggerSpe
                   {"experiment", experiment.name},
                   {"source", experiment.source},
                   {"env_id", spec.env_id},
+                  {"env",
+                   {{"dt", env.dt},
+                    {"state_names", env.state_names},
+                    {"observation_names", env.observation_space.names},
+                    {"action_names", env.action_space.names}}},
                   {"row", row},
                   {"evaluations", evaluations},
                   {"rounds", d.rounds},

@@ -15,17 +15,9 @@
 #include "learners/policy_file.h"
 
 namespace demogym {
-namespace {
 
-namespace fs = std::filesystem;
 using nlohmann::json;
 
-constexpr int kMapChunk = 2048;        // envs per Make, within the server's default --max-batch
-constexpr double kMapTimeoutS = 60.0;  // one Make or Reset of a chunk
-
-// Per-episode outcomes; with `state_dim` > 0 (the reply has trajectories)
-// each entry also has "trajectory": "states" (T+1) x state_dim and
-// "actions" T x act_dim, the applied actions.
 json OutcomesToJson(const v1::EvaluateReply& r, int state_dim, int act_dim) {
   json out = json::array();
   for (const v1::EpisodeOutcome& o : r.outcomes()) {
@@ -48,6 +40,13 @@ json OutcomesToJson(const v1::EvaluateReply& r, int state_dim, int act_dim) {
   }
   return out;
 }
+
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr int kMapChunk = 2048;        // envs per Make, within the server's default --max-batch
+constexpr double kMapTimeoutS = 60.0;  // one Make or Reset of a chunk
 
 std::string Fraction(const v1::EvaluateReply& r) {
   return std::to_string(r.successes()) + "/" + std::to_string(r.episodes());

@@ -17,6 +17,7 @@
 #include "clients/cpp/client.h"
 #include "core/options.h"
 #include "experiments/experiment.h"
+#include "proto/demogym.pb.h"
 
 namespace demogym {
 
@@ -64,6 +65,11 @@ struct ImitationSpec {
 // and RunImitation as its pipeline.
 Experiment ImitationExperiment(std::string name, std::string source, std::string seed_result,
                                std::string target_result, ImitationSpec spec);
+
+// Per-episode outcomes of an Evaluate reply as JSON; with `state_dim` > 0
+// (the reply has trajectories) each entry also has "trajectory": "states"
+// (T+1) x state_dim and "actions" T x act_dim, the applied actions.
+nlohmann::json OutcomesToJson(const v1::EvaluateReply& r, int state_dim, int act_dim);
 
 // Runs the pipeline against `client`'s server and writes DIR/dataset,
 // DIR/policy.json and DIR/results.json: "kind": "imitation", "env" (its

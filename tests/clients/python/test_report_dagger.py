@@ -7,6 +7,7 @@ import pathlib
 import struct
 import sys
 
+import numpy as np
 import pytest
 
 from demogym import report
@@ -108,3 +109,26 @@ def test_rounds_list_in_results_and_missing_outcomes(tmp_path):
 
 if __name__ == "__main__":
     sys.exit(pytest.main([__file__, "-q"]))
+
+
+def test_an_experiment_run_with_grid36_trajectories_gets_its_video(tmp_path):
+    # `demogym experiment` DAgger runs record grid36's trajectories and the env's dt
+    from PIL import Image
+    run = tmp_path / "run"
+    steps = 200
+    theta = np.linspace(np.pi, 0.0, steps + 1)
+    states = np.stack([np.linspace(0, 1, steps + 1), np.zeros(steps + 1), theta,
+                       np.zeros(steps + 1)], axis=1)
+    per_episode = [{"initial_state": states[0].tolist(), "success": k != 1,
+                    "final_window_mean": [0.0, 0.0],
+                    "trajectory": {"states": states.tolist(), "actions": [[0.0]] * steps}}
+                   for k in range(3)]
+    write(run / "results.json", {
+        "kind": "dagger", "experiment": "cartpole-dagger", "rounds": ROUNDS, "chosen_round": 2,
+        "env_id": "CartPoleSwingUp-v0", "env": {"dt": 0.01},
+        "evaluations": {"grid36": {"episodes": 3, "successes": 2, "per_episode": per_episode}}})
+    names = [p.name for p in report.render(run)]
+    assert names == ["dagger.png", report.VIDEO, "index.md"]
+    with Image.open(run / report.VIDEO) as gif:
+        assert gif.n_frames >= 3 * 20  # 3 episodes of 2 s at 10 frames a second
+    assert f"]({report.VIDEO})" in (run / "index.md").read_text()

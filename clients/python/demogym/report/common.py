@@ -63,6 +63,21 @@ class Execution:
     actions: np.ndarray
 
 
+def grid36_executions(results: Dict[str, Any]) -> List[Execution]:
+    """grid36's episodes with their trajectories, as an imitation or DAgger
+    run's results.json has them; ReportError when it has none."""
+    episodes = results.get("evaluations", {}).get("grid36", {}).get("per_episode", [])
+    if not episodes or "trajectory" not in episodes[0]:
+        raise ReportError("results.json has no grid36 trajectories; run `demogym experiment "
+                          f"{results.get('experiment', 'NAME')} --out DIR` again")
+    return [Execution(initial_state=np.asarray(e["initial_state"], dtype=float),
+                      success=bool(e["success"]),
+                      final_window_mean=np.asarray(e["final_window_mean"], dtype=float),
+                      states=np.asarray(e["trajectory"]["states"], dtype=float),
+                      actions=np.asarray(e["trajectory"]["actions"], dtype=float))
+            for e in episodes]
+
+
 @dataclasses.dataclass
 class TeacherMap:
     """The teacher's first action component at every (x, y) of two state
@@ -99,16 +114,7 @@ class ImitationRun:
 
     def executions(self) -> List[Execution]:
         """grid36's episodes with their trajectories, as results.json has them."""
-        episodes = self.results.get("evaluations", {}).get("grid36", {}).get("per_episode", [])
-        if not episodes or "trajectory" not in episodes[0]:
-            raise ReportError("results.json has no grid36 trajectories; run `demogym experiment "
-                              f"{self.results.get('experiment', 'NAME')} --out DIR` again")
-        return [Execution(initial_state=np.asarray(e["initial_state"], dtype=float),
-                          success=bool(e["success"]),
-                          final_window_mean=np.asarray(e["final_window_mean"], dtype=float),
-                          states=np.asarray(e["trajectory"]["states"], dtype=float),
-                          actions=np.asarray(e["trajectory"]["actions"], dtype=float))
-                for e in episodes]
+        return grid36_executions(self.results)
 
     def teacher_map(self) -> TeacherMap:
         m = self.results.get("teacher_map")

@@ -24,7 +24,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from demogym import statistics
-from demogym.report.common import DPI, ReportError, save, write_index
+from demogym.report import video
+from demogym.report.common import DPI, ReportError, grid36_executions, save, write_index
 
 DAGGER_FIGURES = {"dagger.png": (9, 5.5)}  # name: (width, height) in inches
 CAPTION = "Success against teacher-labelled samples, round by round (β beside each round), " \
@@ -169,7 +170,9 @@ def _cell(r: Dict[str, Any], key: str) -> str:
 
 
 def render(run_dir: pathlib.Path, results: Dict[str, Any]) -> List[pathlib.Path]:
-    """dagger.png and index.md of a DAgger run; returns the paths."""
+    """dagger.png, executions.gif (when results.json has grid36's
+    trajectories: `demogym experiment` runs) and index.md of a DAgger run;
+    returns the paths."""
     doc = dagger_document(results)
     names = [str(n) for n in doc.get("bc_experiments", [])]
     bc, missing = bc_points(run_dir, names)
@@ -197,4 +200,13 @@ def render(run_dir: pathlib.Path, results: Dict[str, Any]) -> List[pathlib.Path]
     if not names:
         header.append("No BC experiments listed (results.json's \"bc_experiments\").")
     header.append("")
-    return [path, write_index(run_dir, header, [path], {path.name: CAPTION})]
+    videos: List[pathlib.Path] = []
+    dt = results.get("env", {}).get("dt")
+    if dt and video.supported(str(results.get("env_id"))):
+        try:
+            videos = video.write(run_dir, str(results["env_id"]), grid36_executions(results),
+                                 float(dt))
+        except ReportError:
+            videos = []  # a `demogym dagger` run: no grid36 trajectories
+    captions = {path.name: CAPTION, video.VIDEO: video.CAPTION}
+    return [path, *videos, write_index(run_dir, header, [path, *videos[:1]], captions)]
