@@ -117,6 +117,7 @@ class Server::Impl : private Requests::Host {
  private:
   void CheckLimits() const;
   void StartThreads();
+  void ConfigureBatch();
   void FrontEndLoop();
   void OnMessage(std::vector<zmq::message_t>* frames);
   void ProcessOp(std::unique_ptr<Op> op) override;
@@ -260,6 +261,14 @@ void Server::Impl::StartThreads() {
   batch_socket_->set(zmq::sockopt::linger, 0);
   batch_socket_->set(zmq::sockopt::rcvhwm, 0);
   batch_socket_->bind(batch_endpoint);
+  ConfigureBatch();
+  batch_runner_ = std::make_unique<BatchRunner>(&context_, batch_endpoint, batch_);
+  front_end_ = std::thread(&Impl::FrontEndLoop, this);
+}
+
+void Server::Impl::ConfigureBatch() {
+  // what Demonstrate/Evaluate run with: the registries, threads_ and the
+  // per-request budgets
   batch_.envs = &registry_;
   batch_.teachers = &teachers_;
   batch_.threads = threads_;
@@ -267,8 +276,6 @@ void Server::Impl::StartThreads() {
   batch_.max_reply_bytes = config_.max_message_bytes;
   batch_.max_policy_weights = config_.max_policy_weights;
   batch_.max_request_steps = config_.max_request_steps;
-  batch_runner_ = std::make_unique<BatchRunner>(&context_, batch_endpoint, batch_);
-  front_end_ = std::thread(&Impl::FrontEndLoop, this);
 }
 
 void Server::Impl::StartDirect() {
@@ -280,13 +287,7 @@ void Server::Impl::StartDirect() {
   threads_ = 1;  // worker 0 only: this thread
   requests_.SetThreads(1);
   workers_.Start(&context_, 1);
-  batch_.envs = &registry_;
-  batch_.teachers = &teachers_;
-  batch_.threads = 1;
-  batch_.max_episodes = config_.max_episodes;
-  batch_.max_reply_bytes = config_.max_message_bytes;
-  batch_.max_policy_weights = config_.max_policy_weights;
-  batch_.max_request_steps = config_.max_request_steps;
+  ConfigureBatch();
   direct_sink_ = std::make_unique<CollectingReplySink>();
   replier_.set_sink(direct_sink_.get());
 }
