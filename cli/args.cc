@@ -248,11 +248,14 @@ Session::Session(const Args& args) {
   }
   const std::optional<std::string> endpoint = args.Get("endpoint");
   if (endpoint.has_value()) {
-    if (endpoint->find("://") == std::string::npos) {
-      throw UsageError("--endpoint: '" + *endpoint +
-                       "' is not an endpoint like tcp://127.0.0.1:5555");
+    // one endpoint, or several servers behind one client: A,B,C (docs/design.md §11.10)
+    for (const std::string& one : SplitCommas(*endpoint)) {
+      if (one.find("://") == std::string::npos) {
+        throw UsageError("--endpoint: '" + one +
+                         "' is not an endpoint like tcp://127.0.0.1:5555 (several: A,B,C)");
+      }
+      endpoint_ += (endpoint_.empty() ? "" : ",") + one;
     }
-    endpoint_ = *endpoint;
   } else {
     // an embedded server on a free loopback port, quiet
     ServerConfig server_config;

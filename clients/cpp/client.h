@@ -1,7 +1,8 @@
 // C++ client of demogym-server (docs/design.md §2).
 //
-// `Client` owns one DEALER socket connected to the server and turns each
-// request into one round trip with a timeout, retried Lazy Pirate style. `RemoteEnv`
+// `Client` owns one DEALER socket per server (one, or several behind one
+// client: "A,B,C", docs/design.md §11.10) and turns each request into one
+// round trip with a timeout, retried Lazy Pirate style. `RemoteEnv`
 // and `RemoteVectorEnv` wrap a server-side handle with a Gymnasium-like
 // interface. None of these classes is thread-safe; use one Client per thread.
 //
@@ -14,6 +15,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -64,18 +66,38 @@ struct MadeHandle {
   EnvSpec spec;
 };
 
+// Stateless requests spread over the servers of a Client (CallSpread): request
+// i (0 <= i < count) is built by request(i) when it is first sent, waits at
+// most timeout_s(i) per try, and its reply goes to on_reply(i, reply, server)
+// in order i = 0, 1, ... whichever server answered. Only for requests whose
+// reply does not depend on the server or on what ran before (Demonstrate,
+// Evaluate: seeded per episode, docs/design.md §2.6).
+struct SpreadJob {
+  int count = 0;
+  std::function<v1::Request(int)> request;
+  std::function<double(int)> timeout_s;
+  int per_server = 1;  // requests in flight on one server at once
+  std::function<void(int, const v1::Reply&, int)> on_reply;
+};
+
 class Client {
  public:
-  // Connects (lazily, as ZeroMQ does) to `endpoint`, e.g.
-  // "tcp://127.0.0.1:5555". Never blocks.
-  explicit Client(std::string endpoint, ClientConfig config = ClientConfig());
+  // Connects (lazily, as ZeroMQ does) to `endpoints`: one endpoint, e.g.
+  // "tcp://127.0.0.1:5555", or several separated by commas, one DEALER each
+  // (docs/design.md §11.10). With CURVE every server has the same key.
+  // Never blocks.
+  explicit Client(std::string endpoints, ClientConfig config = ClientConfig());
   ~Client();
   Client(const Client&) = delete;
   Client& operator=(const Client&) = delete;
 
   // One round trip. Sets a fresh request_id, waits at most the configured
   // timeout per try, max_tries tries (TimeoutError after that) and throws demogym::Error with the
-  // server's code and message when the reply carries an error.
+  // server's code and message when the reply carries an error. With several
+  // servers, Reset/Step/Close go to the server that made the handle; other
+  // requests go round-robin to the servers still answering, and a server
+  // that does not answer within the tries is dropped and the request sent
+  // to the next one.
   v1::Reply Call(v1::Request request);
   // As Call with an explicit timeout for this call only.
   v1::Reply Call(v1::Request request, double timeout_s);
@@ -92,18 +114,40 @@ class Client {
   // `max_tries` <= 0 the configured tries.
   void CloseHandle(uint64_t handle, double timeout_s = 0.0, int max_tries = 0);
 
+  // Runs `job` over every server still answering, at most job.per_server
+  // requests in flight on each. A server that gives no reply within the
+  // tries (its oldest request's timeout, counted from its last reply) is
+  // dropped and its requests go to the others; TimeoutError when none is
+  // left. One server and per_server 1: one Call after the other.
+  void CallSpread(const SpreadJob& job);
+
+  // The endpoints as given ("A,B,C"), and one by one.
   const std::string& endpoint() const { return endpoint_; }
+  int num_endpoints() const { return static_cast<int>(peers_.size()); }
+  const std::string& endpoint(int server) const;
+  // The server (0-based) that made a handle returned by Make: its top 16 bits.
+  static int ServerOfHandle(uint64_t handle) { return static_cast<int>(handle >> kServerShift); }
   double timeout_s() const { return config_.timeout_s; }
 
  private:
   class Socket;
-  // One try: sends send_buffer_ and waits for the reply to `request_id`;
-  // false after `timeout_s` without it.
-  bool TryOnce(uint64_t request_id, v1::Reply* reply, double timeout_s);
+  struct Peer;
+  // Make's handles carry the server in bits 48..63 (0 with one server, so
+  // the server's own handle); Reset/Step/Close strip it.
+  static constexpr int kServerShift = 48;
+  // One try on `peer`: sends `bytes` and waits for the reply to
+  // `request_id`; false after `timeout_s` without it.
+  bool TryOnce(Peer& peer, const std::string& bytes, uint64_t request_id, v1::Reply* reply,
+               double timeout_s);
+  // Every try of one request on `peer` (reopening its socket in between);
+  // false when none was answered.
+  bool TryAll(Peer& peer, uint64_t request_id, v1::Reply* reply, double timeout_s, int tries);
+  [[noreturn]] void ThrowTimeout(const std::string& who, double timeout_s, int tries) const;
 
   std::string endpoint_;
   ClientConfig config_;
-  std::unique_ptr<Socket> socket_;
+  std::vector<std::unique_ptr<Peer>> peers_;
+  int next_peer_ = 0;  // round-robin of the requests not bound to a handle
   uint64_t next_request_id_ = 1;
   std::string send_buffer_;
 };

@@ -259,21 +259,36 @@ Demonstrations CollectDemonstrations(Client* client, const DemonstrationJob& job
   if (!job.journal_dir.empty() && job.episodes_per_request <= 0) {
     chunk = std::min(chunk, JournalRequestEpisodes(list.limits));
   }
+  // several servers: at least two requests each, two in flight on each
+  // (docs/design.md §11.10); the split changes no episode
+  const int servers = client->num_endpoints();
+  if (servers > 1 && job.episodes_per_request <= 0) {
+    chunk =
+        std::min(chunk, std::max(1, (job.episodes - resume_at + 2 * servers - 1) / (2 * servers)));
+  }
   const auto start = std::chrono::steady_clock::now();
-  for (int first = resume_at; first < job.episodes; first += chunk) {
-    const int n = std::min(chunk, job.episodes - first);
-    const v1::Request request = make_request(first, n);
-    const v1::Reply reply = client->Call(request, CallTimeout(*client, n, job.duration_s));
+  SpreadJob spread;
+  spread.count = (job.episodes - resume_at + chunk - 1) / chunk;
+  const auto episodes_of = [&](int i) {
+    return std::min(chunk, job.episodes - resume_at - i * chunk);
+  };
+  spread.request = [&](int i) { return make_request(resume_at + i * chunk, episodes_of(i)); };
+  spread.timeout_s = [&](int i) { return CallTimeout(*client, episodes_of(i), job.duration_s); };
+  spread.per_server = servers > 1 ? 2 : 1;
+  spread.on_reply = [&](int, const v1::Reply& reply, int server) {
     const v1::DemonstrateReply& r = reply.demonstrate();
     if (!job.journal_dir.empty()) JournalEpisodes(journal, r);
     add_episodes(r);
     if (job.progress) {
       const double wall =
           std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-      std::fprintf(stderr, "demonstrate: %d/%d episodes (%.1f s)\n",
-                   static_cast<int>(out.episodes.size()), job.episodes, wall);
+      std::fprintf(stderr, "demonstrate: %d/%d episodes (%.1f s)%s%s\n",
+                   static_cast<int>(out.episodes.size()), job.episodes, wall,
+                   servers > 1 ? " from " : "",
+                   servers > 1 ? client->endpoint(server).c_str() : "");
     }
-  }
+  };
+  client->CallSpread(spread);
   return out;
 }
 
