@@ -7,7 +7,7 @@ import itertools
 import math
 import os
 import time
-from typing import Any, Dict, List, Mapping, Optional, Tuple
+from typing import Any, Callable, Dict, List, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
 import zmq
@@ -20,6 +20,8 @@ from demogym.spaces import box
 
 DEFAULT_TIMEOUT_S = 2.5  # per try
 DEFAULT_TRIES = 3
+_SERVER_SHIFT = 48  # Make's handles carry the server in bits 48..63 (docs/design.md §11.10)
+_HANDLE_BODIES = ("reset", "step", "close")  # pinned to the server that made the handle
 
 
 # ---------------------------------------------------------------- options
@@ -193,9 +195,26 @@ def _load_curve(server_key: Optional[str], secret_key: Optional[str]) -> Any:
 _CODE_NAMES = {v: k for k, v in pb.Error.Code.items()}
 
 
+class _Peer:
+    """One server of a Client: its endpoint, DEALER socket and pollers."""
+
+    def __init__(self, endpoint: str) -> None:
+        self.endpoint = endpoint
+        self.socket: Optional[zmq.Socket] = None
+        self.poll_out: Any = None
+        self.poll_in: Any = None
+        self.dropped = False  # no reply within the tries: skipped while another answers
+
+
 class Client:
-    """One DEALER socket to one server. Every call has a deadline: a server
+    """One DEALER socket per server. Every call has a deadline: a server
     that does not answer raises ServerUnavailableError, never hangs.
+
+    `endpoint` may name several servers ("A,B,C" or a list, docs/design.md
+    §11.10): Reset/Step/Close go to the server that made the handle (Make's
+    handle carries it in bits 48..63), other requests round-robin over the
+    servers still answering, a server silent for all tries is dropped and the
+    request goes to the next; with CURVE every server has the same key.
 
     Calls are retried the Lazy Pirate way (ZeroMQ guide, ch. 4): after
     `timeout_s` without a reply the socket is closed and reopened (same
@@ -206,7 +225,7 @@ class Client:
     Without `endpoint`, the process's embedded server is used (started if
     needed, released by close()). Not thread-safe: one Client per thread."""
 
-    def __init__(self, endpoint: Optional[str] = None,
+    def __init__(self, endpoint: Union[None, str, Sequence[str]] = None,
                  timeout_s: float = DEFAULT_TIMEOUT_S, tries: int = DEFAULT_TRIES,
                  curve_server_key: Optional[str] = None,
                  curve_secret_key: Optional[str] = None) -> None:
@@ -218,24 +237,38 @@ class Client:
         self.tries = int(tries)
         self._curve = _load_curve(curve_server_key, curve_secret_key)
         self._embedded = endpoint is None
-        self.endpoint = _server.acquire(max(timeout_s, 30.0)) if endpoint is None else endpoint
+        if endpoint is None:
+            endpoint = _server.acquire(max(timeout_s, 30.0))
+        names = endpoint.split(",") if isinstance(endpoint, str) else list(endpoint)
+        self.endpoint = ",".join(e.strip() for e in names)
+        self._peers = [_Peer(e.strip()) for e in names]
+        self._next_peer = 0
         self._ids = itertools.count(1)
         self._routing_id = b"dg" + os.urandom(8).hex().encode()
         self._socket: Optional[zmq.Socket] = None
         self._pid = os.getpid()
-        try:
-            self._open()
-        except zmq.ZMQError as e:
-            self.close()
-            raise InvalidArgumentError(
-                f"cannot connect to '{self.endpoint}': {e}; use an endpoint like "
-                "tcp://127.0.0.1:5555") from e
+        for i, peer in enumerate(self._peers):
+            try:
+                self._open(i)
+            except zmq.ZMQError as e:
+                self.close()
+                raise InvalidArgumentError(
+                    f"cannot connect to '{peer.endpoint}': {e}; use an endpoint like "
+                    "tcp://127.0.0.1:5555") from e
+        self._use(0)
 
-    def _open(self) -> None:
-        """(Re)opens the DEALER socket with this client's routing id."""
-        if self._socket is not None:
-            self._socket.close(linger=0)
-            self._socket = None
+    def _use(self, i: int) -> None:
+        """Makes server i's socket the one _try_once uses."""
+        peer = self._peers[i]
+        self._socket, self._poll_out, self._poll_in = peer.socket, peer.poll_out, peer.poll_in
+
+    def _open(self, i: int = -1) -> None:
+        """(Re)opens server i's DEALER socket (-1: the one in use) with this
+        client's routing id."""
+        peer = next(p for p in self._peers if p.socket is self._socket) if i < 0 else self._peers[i]
+        if peer.socket is not None:
+            peer.socket.close(linger=0)
+            peer.socket = None
         socket = zmq.Context.instance().socket(zmq.DEALER)
         socket.setsockopt(zmq.LINGER, 0)
         socket.setsockopt(zmq.ROUTING_ID, self._routing_id)
@@ -244,12 +277,14 @@ class Client:
             socket.curve_serverkey = server_public
             socket.curve_publickey = public
             socket.curve_secretkey = secret
-        self._socket = socket
-        self._poll_out = zmq.Poller()
-        self._poll_out.register(socket, zmq.POLLOUT)
-        self._poll_in = zmq.Poller()
-        self._poll_in.register(socket, zmq.POLLIN)
-        socket.connect(self.endpoint)
+        peer.socket = socket
+        peer.poll_out = zmq.Poller()
+        peer.poll_out.register(socket, zmq.POLLOUT)
+        peer.poll_in = zmq.Poller()
+        peer.poll_in.register(socket, zmq.POLLIN)
+        socket.connect(peer.endpoint)
+        if i < 0:
+            self._use(self._peers.index(peer))
 
     @property
     def closed(self) -> bool:
@@ -261,8 +296,11 @@ class Client:
 
     def close(self) -> None:
         """Closes the socket and releases the embedded server; idempotent."""
-        if self._socket is not None:
-            self._socket.close(linger=0)
+        if self._socket is not None or any(p.socket is not None for p in self._peers):
+            for peer in self._peers:
+                if peer.socket is not None:
+                    peer.socket.close(linger=0)
+                    peer.socket = None
             self._socket = None
             if self._embedded:
                 _server.release()
@@ -285,17 +323,23 @@ class Client:
         tries = self.tries if tries is None else max(1, int(tries))
         request = pb.Request(request_id=next(self._ids))
         getattr(request, body).CopyFrom(message)
+        servers = self._route(body, request)
         payload = request.SerializeToString()
-        for attempt in range(1, tries + 1):
-            reply = self._try_once(payload, request.request_id, timeout)
+        for server in servers:
+            reply = self._try_server(server, payload, request.request_id, timeout, tries)
             if reply is not None:
                 break
-            if attempt == tries:
-                raise ServerUnavailableError(
-                    f"no reply from {self.endpoint} within {timeout:g} s, {tries} "
-                    f"{'try' if tries == 1 else 'tries'}; is demogym-server running there? "
-                    "(raise timeout_s if requests are slow)")
-            self._open()  # Lazy Pirate: a fresh socket, the same request
+        else:
+            where = self._peers[servers[0]].endpoint if len(servers) == 1 else \
+                f"any of {self.endpoint}"
+            raise ServerUnavailableError(
+                f"no reply from {where} within {timeout:g} s, {tries} "
+                f"{'try' if tries == 1 else 'tries'}; is demogym-server running there? "
+                "(raise timeout_s if requests are slow)")
+        if body not in _HANDLE_BODIES:
+            self._next_peer = (server + 1) % len(self._peers)
+        if body == "make" and server > 0:
+            reply.make.handle |= server << _SERVER_SHIFT
         if reply.HasField("error") and reply.error.code != pb.Error.OK:
             raise error_from_server(_CODE_NAMES.get(reply.error.code, "INTERNAL"),
                                     reply.error.message)
@@ -306,6 +350,38 @@ class Client:
                 f"{reply.WhichOneof('body') or 'nothing'}; is {self.endpoint} a "
                 "demogym-server of protocol version 1?")
         return getattr(reply, expected)
+
+    def _route(self, body: str, request: Any) -> List[int]:
+        """The servers to try for `request`, in order: a handle's own server
+        (its bits are stripped from the request), else round-robin over the
+        servers still answering (all when none is)."""
+        if body in _HANDLE_BODIES:
+            inner = getattr(request, body)
+            server = inner.handle >> _SERVER_SHIFT
+            if server >= len(self._peers):
+                from demogym.errors import NotFoundError
+                raise NotFoundError(f"handle {inner.handle} was not made by this client")
+            inner.handle &= (1 << _SERVER_SHIFT) - 1
+            return [server]
+        n = len(self._peers)
+        order = [(self._next_peer + i) % n for i in range(n)]
+        return [i for i in order if not self._peers[i].dropped] or order
+
+    def _try_server(self, server: int, payload: bytes, request_id: int, timeout: float,
+                    tries: int) -> Any:
+        """Every try of one request on `server` (Lazy Pirate: a fresh socket,
+        the same request); the reply, or None (the server is then dropped)."""
+        self._use(server)
+        for attempt in range(1, tries + 1):
+            reply = self._try_once(payload, request_id, timeout)
+            if reply is not None:
+                self._peers[server].dropped = False
+                return reply
+            if attempt < tries:
+                self._open(server)
+                self._use(server)
+        self._peers[server].dropped = True
+        return None
 
     def _try_once(self, payload: bytes, request_id: int, timeout: float) -> Any:
         """Sends `payload` once; the reply to `request_id`, or None after
