@@ -9,25 +9,31 @@
 namespace demogym {
 namespace bench {
 
+bool Selects(const BenchEntry& entry, const std::string& name) {
+  return entry.name == name || (!entry.group.empty() && entry.group == name);
+}
+
 const std::vector<BenchEntry>& BenchEntries() {
   // one line per benchmark
   static const std::vector<BenchEntry>* const entries = new std::vector<BenchEntry>{
       {"step_latency",
        "single-env Step round trip / raw ZeroMQ ping-pong of the same "
        "payload",
-       RunStepLatency},
+       RunStepLatency, ""},
       {"batch_throughput",
        "env-steps/s of 256 envs through the server / the same envs "
        "in-process",
-       RunBatchThroughput},
+       RunBatchThroughput, ""},
       {"demonstration_speed",
        "simulated seconds of teacher demonstrations per wall second per core",
-       RunDemonstrationSpeed},
+       RunDemonstrationSpeed, ""},
       {"training",
        "LM on cartpole-t2-rand10's data / scikit-learn MLPRegressor (lbfgs) to the same MSE",
-       RunTraining},
+       RunTraining, ""},
       {"load", "32 concurrent clients stepping their own vector envs: errors, p50/p99 latency",
-       RunLoad},
+       RunLoad, ""},
+      {"scale_throughput", "Demonstrate throughput of 2 servers behind one client / 1 server",
+       RunScaleThroughput, "scale"},
   };
   return *entries;
 }
@@ -38,7 +44,7 @@ std::vector<std::pair<std::string, BenchResult>> RunBenchmarks(
   const std::vector<BenchEntry>& entries = BenchEntries();
   for (const std::string& name : names) {
     const bool known = std::any_of(entries.begin(), entries.end(),
-                                   [&](const BenchEntry& entry) { return entry.name == name; });
+                                   [&](const BenchEntry& entry) { return Selects(entry, name); });
     if (!known) {
       std::string list;
       for (const BenchEntry& entry : entries) list += " " + entry.name;
@@ -47,7 +53,9 @@ std::vector<std::pair<std::string, BenchResult>> RunBenchmarks(
   }
   std::vector<std::pair<std::string, BenchResult>> results;
   for (const BenchEntry& entry : entries) {
-    if (!names.empty() && std::find(names.begin(), names.end(), entry.name) == names.end()) {
+    if (!names.empty() && std::none_of(names.begin(), names.end(), [&](const std::string& name) {
+          return Selects(entry, name);
+        })) {
       continue;
     }
     Progress(context, "running " + entry.name + " (" + entry.description + ")");

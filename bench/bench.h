@@ -33,12 +33,15 @@ struct BenchEntry {
   std::string name;  // key in the JSON output, e.g. "step_latency"
   std::string description;
   std::function<BenchResult(const BenchContext&)> run;
+  std::string group;  // --only GROUP runs every entry of the group (e.g. "scale")
 };
 
+// True when `--only name` selects `entry`: its name or its group.
+bool Selects(const BenchEntry& entry, const std::string& name);
 // Every benchmark, in report order.
 const std::vector<BenchEntry>& BenchEntries();
 
-// Runs the entries named in `names` (all when empty) in report order and
+// Runs the entries named in `names` (by name or group; all when empty) in report order and
 // returns (name, result) pairs. Throws NotFound on an unknown name.
 std::vector<std::pair<std::string, BenchResult>> RunBenchmarks(
     const BenchContext& context, const std::vector<std::string>& names = {});
@@ -60,6 +63,10 @@ BenchResult RunTraining(const BenchContext& context);
 // 32 clients, each stepping its own 4-env vector handle for 10 s (2 s
 // quick): errors (0 expected), Step p50/p99, and p50 ÷ one client's p50.
 BenchResult RunLoad(const BenchContext& context);
+
+// Demonstrate throughput of 2 servers (1 thread each) behind one client ÷ 1
+// server (group "scale").
+BenchResult RunScaleThroughput(const BenchContext& context);
 
 // ---- helpers shared by entries ----
 double Median(std::vector<double> values);

@@ -23,7 +23,10 @@ extern const char kBenchUsage[] =
     "  load              32 clients each stepping its own 4-env vector handle\n"
     "                    for 10 s (2 s with --quick): errors (target 0), Step\n"
     "                    p50/p99, p50 / one client's p50 in the same run\n"
-    "  --only NAME       run only this benchmark (repeatable)\n";
+    "  scale_throughput  Demonstrate throughput of 2 servers (1 thread each)\n"
+    "                    behind one client / 1 server (target >= 1.8)\n"
+    "  --only NAME       run only this benchmark or group, e.g. scale\n"
+    "                    (repeatable)\n";
 
 int RunBench(const std::vector<std::string>& argv) {
   std::vector<FlagSpec> flags = CommonFlags();
@@ -37,7 +40,7 @@ int RunBench(const std::vector<std::string>& argv) {
   for (const std::string& name : only) {
     bool known = false;
     for (const bench::BenchEntry& entry : bench::BenchEntries()) {
-      known = known || entry.name == name;
+      known = known || bench::Selects(entry, name);
     }
     if (!known) throw UsageError("--only: unknown benchmark '" + name + "'");
   }
