@@ -351,6 +351,106 @@ class Client:
                 "demogym-server of protocol version 1?")
         return getattr(reply, expected)
 
+    @property
+    def num_servers(self) -> int:
+        return len(self._peers)
+
+    def server_endpoint(self, server: int) -> str:
+        return self._peers[server].endpoint
+
+    def call_spread(self, body: str, count: int, build: Callable[[int], Any],
+                    timeout_s: Callable[[int], float],
+                    on_reply: Callable[[int, Any, int], None], per_server: int = 2) -> None:
+        """Requests 0..count-1 of one stateless kind (Demonstrate: seeded per
+        episode) spread over the servers still answering, at most `per_server`
+        in flight on each; on_reply(i, reply body, server) in order i = 0, 1, ...
+        A server silent for all tries (its oldest request's timeout, counted
+        from its last reply) is dropped and its requests go to the others.
+        With one server: one call after the other (docs/design.md §11.10)."""
+        n = len(self._peers)
+        if n == 1:
+            for i in range(count):
+                on_reply(i, self.call(body, build(i), timeout_s=timeout_s(i)), 0)
+            return
+        if all(p.dropped for p in self._peers):
+            for p in self._peers:
+                p.dropped = False
+        lanes: List[List[Tuple[int, int, bytes, float]]] = [[] for _ in range(n)]
+        since, tries = [0.0] * n, [0] * n
+        requeued: Dict[int, Tuple[int, int, bytes, float]] = {}
+        answered: Dict[int, Tuple[Any, int]] = {}
+        next_new = next_out = 0
+        window = 2 * max(1, per_server) * n  # bounds `answered`
+
+        def send(s: int, entry: Tuple[int, int, bytes, float]) -> None:
+            try:
+                self._peers[s].socket.send(entry[2], zmq.NOBLOCK)
+            except zmq.Again:
+                pass  # a full queue: the try times out
+
+        while next_out < count:
+            for s in range(n):  # fill every live server
+                while not self._peers[s].dropped and len(lanes[s]) < max(1, per_server):
+                    if requeued:
+                        entry = requeued.pop(min(requeued))
+                    elif next_new < min(count, next_out + window):
+                        request = pb.Request(request_id=next(self._ids))
+                        getattr(request, body).CopyFrom(build(next_new))
+                        entry = (next_new, request.request_id, request.SerializeToString(),
+                                 float(timeout_s(next_new)))
+                        next_new += 1
+                    else:
+                        break
+                    if not lanes[s]:
+                        since[s], tries[s] = time.monotonic(), 1
+                    send(s, entry)
+                    lanes[s].append(entry)
+            busy = [s for s in range(n) if lanes[s]]
+            if not busy:
+                raise ServerUnavailableError(
+                    f"no reply from any of {self.endpoint} within {self.tries} tries; is "
+                    "demogym-server running there? (raise timeout_s if requests are slow)")
+            poller = zmq.Poller()
+            for s in busy:
+                poller.register(self._peers[s].socket, zmq.POLLIN)
+            first = min(since[s] + lanes[s][0][3] for s in busy)
+            ready = dict(poller.poll(max(0.0, first - time.monotonic()) * 1000 + 1))
+            for s in busy:  # take every reply that arrived
+                socket = self._peers[s].socket
+                while socket in ready:
+                    try:
+                        frames = socket.recv_multipart(zmq.NOBLOCK)
+                    except zmq.Again:
+                        break
+                    reply = pb.Reply()
+                    reply.ParseFromString(frames[-1])
+                    k = next((j for j, e in enumerate(lanes[s]) if e[1] == reply.request_id), -1)
+                    if k < 0:
+                        continue  # a late reply to an earlier try
+                    if reply.HasField("error") and reply.error.code != pb.Error.OK:
+                        raise error_from_server(_CODE_NAMES.get(reply.error.code, "INTERNAL"),
+                                                reply.error.message)
+                    answered[lanes[s].pop(k)[0]] = (getattr(reply, body), s)
+                    since[s], tries[s] = time.monotonic(), 1
+            while next_out in answered:  # hand over in order
+                value, s = answered.pop(next_out)
+                on_reply(next_out, value, s)
+                next_out += 1
+            now = time.monotonic()
+            for s in busy:  # past the deadline: try again, or drop the server
+                if not lanes[s] or now < since[s] + lanes[s][0][3]:
+                    continue
+                if tries[s] < self.tries:
+                    self._open(s)
+                    self._use(s)
+                    for entry in lanes[s]:
+                        send(s, entry)
+                    since[s], tries[s] = now, tries[s] + 1
+                else:
+                    self._peers[s].dropped = True
+                    requeued.update((e[0], e) for e in lanes[s])
+                    lanes[s] = []
+
     def _route(self, body: str, request: Any) -> List[int]:
         """The servers to try for `request`, in order: a handle's own server
         (its bits are stripped from the request), else round-robin over the

@@ -263,10 +263,16 @@ def _collect_on_server(env_id: str, teacher: str, episodes: int, seed: int, init
             chunk = min(max(by_size, 1), limits.max_episodes, max(2 * max(1, limits.threads), 4))
         chunk = max(1, min(chunk, limits.max_episodes))
 
+        servers = client.num_servers
+        if servers > 1 and episodes_per_request <= 0:  # every server works (§11.10)
+            chunk = min(chunk, max(1, math.ceil(episodes / (2 * servers))))
         spec: Optional[EnvSpec] = None
         result: List[Episode] = []
         start = time.monotonic()
-        for first in range(0, episodes, chunk):
+        firsts = list(range(0, episodes, chunk))
+
+        def build(i: int) -> Any:
+            first = firsts[i]
             n = min(chunk, episodes - first)
             d = pb.Demonstrate(env_id=env_id, teacher_id=teacher, episodes=n, seed=seed,
                                init_mode=init_mode, duration_s=duration_s,
@@ -280,16 +286,24 @@ def _collect_on_server(env_id: str, teacher: str, episodes: int, seed: int, init
             if states is not None:
                 rows = states if states.shape[0] == 1 else states[first:first + n]
                 d.initial_states.extend(pb.State(values=r.tolist()) for r in rows)
-            reply = client.call("demonstrate", d,
-                                timeout_s=client.timeout_s + n * duration_s / 100.0)
+            return d
+
+        def on_reply(i: int, reply: Any, server: int) -> None:
+            nonlocal spec
             if spec is None:
                 spec = spec_from_wire(reply.spec)
             for e in reply.episodes:
                 result.append(episode_from_wire(e, spec.obs_dim, spec.act_dim, spec.state_dim,
                                                 len(result)))
             if progress:
+                where = f" from {client.server_endpoint(server)}" if servers > 1 else ""
                 print(f"demonstrate: {len(result)}/{episodes} episodes "
-                      f"({time.monotonic() - start:.1f} s)", file=sys.stderr, flush=True)
+                      f"({time.monotonic() - start:.1f} s){where}", file=sys.stderr, flush=True)
+
+        client.call_spread(
+            "demonstrate", len(firsts), build,
+            lambda i: client.timeout_s + min(chunk, episodes - firsts[i]) * duration_s / 100.0,
+            on_reply)
     assert spec is not None
     return result, spec
 

@@ -2,7 +2,7 @@
 processes: `demogym collect --endpoint A,B` writes the one-server dataset byte
 for byte with both servers working, also when one is SIGKILLed in the middle
 of the job; handles made through a two-server Python client stay on their
-server. Every process is killed by PID in a finally, also on failure."""
+server, and the Python collect spreads its requests the same way. Every process is killed by PID in a finally, also on failure."""
 import contextlib
 import pathlib
 import subprocess
@@ -11,6 +11,9 @@ from typing import Iterator, List, Tuple
 
 import pytest
 
+import numpy as np
+
+from demogym import collect as collect_py
 from demogym._proto import pb
 from demogym.client import Client
 from demogym.errors import ServerUnavailableError
@@ -122,3 +125,21 @@ def test_handles_stay_on_the_server_that_made_them(tmp_path, bin_dir) -> None:
             assert client.ping()  # b is dropped: Ping goes to a
         finally:
             client.close()
+
+
+def test_python_collect_spreads_over_both(tmp_path, bin_dir, capfd) -> None:
+    with two_servers(bin_dir, tmp_path) as (a, b):
+        kwargs = dict(episodes=6, duration_s=5.0, seed=2, init="random", sensor_noise_deg=0.5)
+        one = collect_py(ENV, "bangbang-pd", endpoint=a.endpoint, progress=False, **kwargs)
+        two = collect_py(ENV, "bangbang-pd", endpoint=f"{a.endpoint},{b.endpoint}", **kwargs)
+        stderr = capfd.readouterr().err
+        # a port nobody listens on: its requests time out and move to a
+        silent = f"tcp://127.0.0.1:{free_port()}"
+        moved = collect_py(ENV, "bangbang-pd", endpoint=f"{silent},{a.endpoint}", timeout_s=0.3,
+                           progress=False, **kwargs)
+    assert answered_by(stderr, a.endpoint) > 0 and answered_by(stderr, b.endpoint) > 0, stderr
+    assert len(one.episodes) == len(two.episodes) == 6
+    for x, y, z in zip(one.episodes, two.episodes, moved.episodes):
+        np.testing.assert_array_equal(x.observations, y.observations)
+        np.testing.assert_array_equal(x.actions, y.actions)
+        np.testing.assert_array_equal(x.observations, z.observations)
