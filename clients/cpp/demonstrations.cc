@@ -192,7 +192,9 @@ Demonstrations CollectDemonstrations(Client* client, const DemonstrationJob& job
     if (list.limits.max_reply_bytes_in_flight() > 0) {
       room = std::min(room, static_cast<double>(list.limits.max_reply_bytes_in_flight()));
     }
-    const int by_size = static_cast<int>(std::min(1e9, 0.5 * room / episode_bytes));
+    // several servers: two requests in flight on each (docs/design.md §11.10)
+    const double share = client->num_endpoints() > 1 ? 0.25 : 0.5;
+    const int by_size = static_cast<int>(std::min(1e9, share * room / episode_bytes));
     const double max_steps = list.limits.max_request_steps() > 0
                                  ? static_cast<double>(list.limits.max_request_steps())
                                  : 1e18;

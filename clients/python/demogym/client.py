@@ -262,10 +262,9 @@ class Client:
         peer = self._peers[i]
         self._socket, self._poll_out, self._poll_in = peer.socket, peer.poll_out, peer.poll_in
 
-    def _open(self, i: int = -1) -> None:
-        """(Re)opens server i's DEALER socket (-1: the one in use) with this
-        client's routing id."""
-        peer = next(p for p in self._peers if p.socket is self._socket) if i < 0 else self._peers[i]
+    def _open(self, i: int) -> None:
+        """(Re)opens server i's DEALER socket with this client's routing id."""
+        peer = self._peers[i]
         if peer.socket is not None:
             peer.socket.close(linger=0)
             peer.socket = None
@@ -283,8 +282,6 @@ class Client:
         peer.poll_in = zmq.Poller()
         peer.poll_in.register(socket, zmq.POLLIN)
         socket.connect(peer.endpoint)
-        if i < 0:
-            self._use(self._peers.index(peer))
 
     @property
     def closed(self) -> bool:

@@ -259,7 +259,8 @@ def _collect_on_server(env_id: str, teacher: str, episodes: int, seed: int, init
         episode_bytes = 8.0 * values_per_step * math.ceil(duration_s / spec0.dt)
         chunk = int(episodes_per_request)
         if chunk <= 0:
-            by_size = int(0.5 * limits.max_message_bytes / episode_bytes)
+            share = 0.25 if client.num_servers > 1 else 0.5  # 2 in flight per server
+            by_size = int(share * limits.max_message_bytes / episode_bytes)
             chunk = min(max(by_size, 1), limits.max_episodes, max(2 * max(1, limits.threads), 4))
         chunk = max(1, min(chunk, limits.max_episodes))
 
