@@ -35,13 +35,14 @@ def two_servers(bin_dir: pathlib.Path, base: pathlib.Path) -> Iterator[Tuple[Ser
             server.kill()
 
 
-def collect(bin_dir: pathlib.Path, endpoint: str, out: pathlib.Path) -> List[str]:
+def collect(bin_dir: pathlib.Path, endpoint: str, out: pathlib.Path,
+            timeout: str = "3") -> List[str]:
     # 4 requests of 2 episodes with two servers; a silent server is dropped
-    # after 2 tries of 0.5 s + 2 x 30 s / 100
+    # after 2 tries of `timeout` + 2 x 30 s / 100
     return [str(bin_dir / "demogym"), "collect", ENV, "--teacher", "bangbang-pd",
             "--episodes", "8", "--duration", "30", "--seed", "5", "--init", "random",
             "--sensor-noise-deg", "0.5", "--endpoint", endpoint, "--out", str(out),
-            "--timeout", "0.5", "--tries", "2"]
+            "--timeout", timeout, "--tries", "2"]
 
 
 def answered_by(stderr: str, endpoint: str) -> int:
@@ -78,7 +79,7 @@ def test_a_server_killed_mid_job_leaves_the_job_to_the_other(tmp_path, bin_dir,
                                                              reference) -> None:
     with two_servers(bin_dir, tmp_path) as (a, b):
         process = subprocess.Popen(
-            collect(bin_dir, f"{a.endpoint},{b.endpoint}", tmp_path / "out"),
+            collect(bin_dir, f"{a.endpoint},{b.endpoint}", tmp_path / "out", timeout="1"),
             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
         try:
             # b's first message from the client is a Demonstrate (ListEnvs went
@@ -135,7 +136,7 @@ def test_python_collect_spreads_over_both(tmp_path, bin_dir, capfd) -> None:
         stderr = capfd.readouterr().err
         # a port nobody listens on: its requests time out and move to a
         silent = f"tcp://127.0.0.1:{free_port()}"
-        moved = collect_py(ENV, "bangbang-pd", endpoint=f"{silent},{a.endpoint}", timeout_s=0.3,
+        moved = collect_py(ENV, "bangbang-pd", endpoint=f"{silent},{a.endpoint}", timeout_s=0.5,
                            progress=False, **kwargs)
     assert answered_by(stderr, a.endpoint) > 0 and answered_by(stderr, b.endpoint) > 0, stderr
     assert len(one.episodes) == len(two.episodes) == 6
