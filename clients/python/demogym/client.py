@@ -135,29 +135,6 @@ class Limits:
     max_episodes: int
 
 
-def info_from_wire(info: Any) -> Dict[str, Any]:
-    """One Info message as a dict; `success` only on an episode's final step,
-    `teacher_action`/`applied_action` only when the server sent them.
-    `episode_seed` is a numpy uint64 (seeds use all 64 bits: Gymnasium's
-    vector envs batch it into a uint64 array, a Python int would overflow
-    their int64 one)."""
-    out: Dict[str, Any] = {
-        "action_clipped": bool(info.action_clipped),
-        "episode_seed": np.uint64(info.episode_seed),
-        "elapsed_steps": int(info.elapsed_steps),
-        "state": np.array(info.state, dtype=np.float64),
-    }
-    if info.has_success:
-        out["success"] = bool(info.success)
-    if info.autoreset:
-        out["autoreset"] = True
-    if len(info.teacher_action):
-        out["teacher_action"] = np.array(info.teacher_action, dtype=np.float64)
-    if len(info.applied_action):
-        out["applied_action"] = np.array(info.applied_action, dtype=np.float64)
-    return out
-
-
 # ---------------------------------------------------------------- client
 
 def _read_key_file(path: str, what: str) -> bytes:
@@ -205,6 +182,8 @@ class Client:
 
     Without `endpoint`, the process's embedded server is used (started if
     needed, released by close()). Not thread-safe: one Client per thread."""
+
+    reply_type: Any = pb.Reply  # what replies are parsed into (envs: demogym._wire.Reply)
 
     def __init__(self, endpoint: Optional[str] = None,
                  timeout_s: float = DEFAULT_TIMEOUT_S, tries: int = DEFAULT_TRIES,
@@ -327,7 +306,7 @@ class Client:
             frames = socket.recv_multipart(zmq.NOBLOCK)
             if not frames:
                 continue
-            reply = pb.Reply()
+            reply = self.reply_type()
             try:
                 reply.ParseFromString(frames[-1])
             except Exception as e:  # google.protobuf.message.DecodeError

@@ -7,8 +7,8 @@ from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
 import numpy as np
 
 from demogym._proto import pb
-from demogym.client import DEFAULT_TIMEOUT_S, Client, EnvSpec, info_from_wire, \
-    options_to_wire, spec_from_wire
+from demogym._wire import Batch, Reply, step_message
+from demogym.client import DEFAULT_TIMEOUT_S, Client, EnvSpec, options_to_wire, spec_from_wire
 from demogym.errors import DemogymError
 from demogym.registration import gymnasium_spec
 from demogym.spaces import HAVE_GYMNASIUM, batch_box, gymnasium
@@ -138,6 +138,7 @@ class _Remote:
               timeout_s: float, label_with_teacher: Optional[str],
               teacher_options: Optional[Mapping[str, Any]], options: Mapping[str, Any]) -> None:
         self.client = Client(endpoint, timeout_s)
+        self.client.reply_type = Reply  # Step/Reset replies decoded into numpy (_wire)
         self.handle = 0
         try:
             self.handle, self._spec = _make(self.client, env_id, num_envs, seed, options,
@@ -178,7 +179,7 @@ class _Remote:
         client = getattr(self, "client", None)
         return client is None or client.closed
 
-    def _reset_request(self, seeds: List[int], options: Optional[Mapping[str, Any]]) -> Any:
+    def _reset_request(self, seeds: List[int], options: Optional[Mapping[str, Any]]) -> Batch:
         states, rest = _initial_states(options, self.num_envs, self._spec.state_dim)
         reset = pb.Reset(handle=self.handle, seeds=seeds, initial_states=states)
         options_to_wire(rest, reset.options)
@@ -250,18 +251,15 @@ class RemoteEnv(_Remote, _EnvBase):
         seed = _check_seed(seed)
         super().reset(seed=seed)  # seeds self.np_random as gymnasium does
         reply = self._reset_request([] if seed is None else [seed], options)
-        obs = np.array(reply.obs, dtype=np.float64)
-        info = info_from_wire(reply.infos[0]) if len(reply.infos) else {}
+        info = reply.info(0) if reply.n else {}
         self._rendered(info)
-        return obs, info
+        return reply.obs, info
 
     def step(self, action: Any) -> Tuple[np.ndarray, float, bool, bool, Dict[str, Any]]:
-        actions = self._actions(action)
-        reply = self.client.call("step", pb.Step(handle=self.handle, actions=actions.tolist()))
-        obs = np.array(reply.obs, dtype=np.float64)
-        info = info_from_wire(reply.infos[0]) if len(reply.infos) else {}
+        reply = self.client.call("step", step_message(self.handle, self._actions(action)))
+        info = reply.info(0) if reply.n else {}
         self._rendered(info)
-        return (obs, float(reply.rewards[0]), bool(reply.terminated[0]),
+        return (reply.obs, float(reply.rewards[0]), bool(reply.terminated[0]),
                 bool(reply.truncated[0]), info)
 
     def render(self) -> Optional[np.ndarray]:
@@ -294,31 +292,6 @@ class RemoteEnv(_Remote, _EnvBase):
 
     def __repr__(self) -> str:
         return f"RemoteEnv<{self._spec.id}>"
-
-
-def _batch_infos(infos: Sequence[Dict[str, Any]]) -> Dict[str, Any]:
-    """Gymnasium's vector info layout: key -> array over envs, '_key' -> mask."""
-    n = len(infos)
-    out: Dict[str, Any] = {}
-    keys: List[str] = []
-    for info in infos:
-        keys.extend(k for k in info if k not in keys)
-    for key in keys:
-        mask = np.array([key in info for info in infos], dtype=bool)
-        sample = next(info[key] for info in infos if key in info)
-        if isinstance(sample, np.ndarray):
-            values = np.zeros((n,) + sample.shape, dtype=sample.dtype)
-            for i, info in enumerate(infos):
-                if key in info and info[key].shape == sample.shape:
-                    values[i] = info[key]
-            out[key] = values
-        else:
-            values = [info.get(key, type(sample)()) for info in infos]
-            dtype = bool if isinstance(sample, bool) else \
-                np.uint64 if key == "episode_seed" else np.int64  # seeds are 64-bit unsigned
-            out[key] = np.array(values, dtype=dtype)
-        out["_" + key] = mask
-    return out
 
 
 class RemoteVectorEnv(_Remote, _VectorEnvBase):
@@ -384,8 +357,7 @@ class RemoteVectorEnv(_Remote, _VectorEnvBase):
             self._np_random = np.random.default_rng(seeds[0])
         reply = self._reset_request(seeds, options)
         self._episode_over = False
-        obs = np.array(reply.obs, dtype=np.float64).reshape(self.num_envs, self._spec.obs_dim)
-        return obs, _batch_infos([info_from_wire(i) for i in reply.infos])
+        return reply.obs.reshape(self.num_envs, self._spec.obs_dim), reply.infos()
 
     def step(self, actions: Any) -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray,
                                           Dict[str, Any]]:
@@ -396,19 +368,15 @@ class RemoteVectorEnv(_Remote, _VectorEnvBase):
             # the next episode seed from the env's stream, as the server does
             reply = self.client.call("reset", pb.Reset(handle=self.handle))
             self._episode_over = False
-            infos = [info_from_wire(i) for i in reply.infos]
-            for info in infos:
-                info["autoreset"] = True
-            return (np.array(reply.obs, dtype=np.float64).reshape(n, d), np.zeros(n),
-                    np.zeros(n, dtype=bool), np.zeros(n, dtype=bool), _batch_infos(infos))
-        reply = self.client.call("step", pb.Step(handle=self.handle, actions=flat.tolist()))
-        obs = np.array(reply.obs, dtype=np.float64).reshape(n, d)
-        terminated = np.array(reply.terminated, dtype=bool)
-        truncated = np.array(reply.truncated, dtype=bool)
+            infos = reply.infos()
+            infos["autoreset"], infos["_autoreset"] = np.ones(n, dtype=bool), np.ones(n, dtype=bool)
+            return (reply.obs.reshape(n, d), np.zeros(n), np.zeros(n, dtype=bool),
+                    np.zeros(n, dtype=bool), infos)
+        reply = self.client.call("step", step_message(self.handle, flat))
         if n == 1:
-            self._episode_over = bool(terminated[0] or truncated[0])
-        return (obs, np.array(reply.rewards, dtype=np.float64), terminated, truncated,
-                _batch_infos([info_from_wire(i) for i in reply.infos]))
+            self._episode_over = bool(reply.terminated[0] or reply.truncated[0])
+        return (reply.obs.reshape(n, d), reply.rewards, reply.terminated, reply.truncated,
+                reply.infos())
 
     def close(self, **kwargs: Any) -> None:
         """Frees the server-side envs; idempotent."""
