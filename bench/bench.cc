@@ -28,6 +28,10 @@ const std::vector<BenchEntry>& BenchEntries() {
        RunTraining},
       {"load", "32 concurrent clients stepping their own vector envs: errors, p50/p99 latency",
        RunLoad},
+      {"client_step", "the C++ client's env-steps/s of 16 and 256 envs, single Step",
+       RunClientStep},
+      {"python", "the Python client / the C++ client and Gymnasium (bench/python_bench.py)",
+       RunPython},
   };
   return *entries;
 }

@@ -60,6 +60,11 @@ BenchResult RunTraining(const BenchContext& context);
 // 32 clients, each stepping its own 4-env vector handle for 10 s (2 s
 // quick): errors (0 expected), Step p50/p99, and p50 ÷ one client's p50.
 BenchResult RunLoad(const BenchContext& context);
+// The C++ client's env-steps/s of 16- and 256-env handles and its single
+// Step round trip (the baseline of bench/python_bench.py).
+BenchResult RunClientStep(const BenchContext& context);
+// bench/python_bench.py: the Python client ÷ the C++ client and Gymnasium.
+BenchResult RunPython(const BenchContext& context);
 
 // ---- helpers shared by entries ----
 double Median(std::vector<double> values);

@@ -23,6 +23,8 @@ extern const char kBenchUsage[] =
     "  load              32 clients each stepping its own 4-env vector handle\n"
     "                    for 10 s (2 s with --quick): errors (target 0), Step\n"
     "                    p50/p99, p50 / one client's p50 in the same run\n"
+    "  python            the Python client / the C++ client (client_step) and\n"
+    "                    Gymnasium's SyncVectorEnv (bench/python_bench.py)\n"
     "  --only NAME       run only this benchmark (repeatable)\n";
 
 int RunBench(const std::vector<std::string>& argv) {
