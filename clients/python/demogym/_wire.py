@@ -134,24 +134,28 @@ def _gather(B: np.ndarray, data: np.ndarray, present: np.ndarray, size: int,
 
 def _row_columns(buf: bytes, rows: List[Tuple[Any, ...]]) -> Dict[str, Any]:
     """The raw columns of Infos read env by env."""
+    n = len(rows)
     fields = list(zip(*rows))
-    raw: Dict[str, Tuple[np.ndarray, Optional[np.ndarray]]] = {}
-    for name, values in zip(_NAMES[:4], fields[:4]):
-        raw[name] = (np.array(values, dtype=bool), None)
-    raw["episode_seed"] = (np.array(fields[4], dtype=np.uint64), None)
-    raw["elapsed_steps"] = (np.array(fields[5], dtype=np.uint64), None)
-    B = np.frombuffer(buf, dtype=np.uint8)
+    scalars = np.array(fields[:6], dtype=np.uint64)  # the bools, seeds and steps
+    flags = scalars[:4] != 0
+    raw: Dict[str, Tuple[np.ndarray, Optional[np.ndarray]]] = {
+        name: (flags[k], None) for k, name in enumerate(_NAMES[:4])}
+    raw["episode_seed"] = (scalars[4], None)
+    raw["elapsed_steps"] = (scalars[5], None)
     for name, spans in zip(_NAMES[6:], fields[6:]):
-        present = np.array([s is not None for s in spans], dtype=bool)
-        sizes = {s[1] for s in spans if s is not None}
-        if not sizes:
-            raw[name] = (np.zeros(len(rows), dtype=bool), None)
+        missing = spans.count(None)
+        if missing == n:
+            raw[name] = (np.zeros(n, dtype=bool), None)
             continue
-        if len(sizes) > 1:
+        sizes = {s[1] for s in spans if s is not None}
+        size = sizes.pop()
+        if sizes or size % 8:
             raise _Slow  # ragged: the slow path's zero rows
-        data = np.array([s[0] if s is not None else 0 for s in spans], dtype=np.int64)
-        raw[name] = (_gather(B, data, present, sizes.pop(), len(data) - spans.count(None)),
-                     present)
+        zero = bytes(size)
+        data = bytearray().join([buf[s[0]:s[0] + size] if s else zero for s in spans])
+        present = np.array([s is not None for s in spans], dtype=bool) if missing else \
+            np.ones(n, dtype=bool)
+        raw[name] = (np.frombuffer(data, dtype=_F8).reshape(n, size // 8), present)
     return raw
 
 
