@@ -85,7 +85,7 @@ BenchResult RunClientStep(const BenchContext& context) {
 
 BenchResult RunPython(const BenchContext& context) {
   // bench/python_bench.py against the same server, with this binary as its
-  // C++ side; its last line is the JSON object
+  // C++ side; it prints its JSON object last
   const std::string self = std::filesystem::read_symlink("/proc/self/exe").string();
   const std::string command = "/usr/bin/python3 " + std::string(DEMOGYM_SOURCE_DIR) +
                               "/bench/python_bench.py --json --demogym '" + self +
