@@ -18,6 +18,7 @@ from __future__ import annotations
 from typing import Any, Dict, List, Optional, Tuple
 
 import numpy as np
+from numpy.lib.stride_tricks import as_strided
 
 from demogym._proto import pb
 
@@ -34,7 +35,7 @@ _INFO_TAG[[tag for tag, _, _ in _INFO_FIELDS]] = True
 _BODY_TAGS = {0x6A: "reset", 0x72: "step"}
 _STEP_PACKED = (0x12, 0x1A, 0x22)  # StepReply's rewards, terminated, truncated
 _PAD = 16  # zero bytes after the reply, so that a 10-byte varint window never runs off
-_AR10 = np.arange(10)
+_AR10 = np.arange(10)  # byte positions in a varint
 _SHIFTS = (7 * np.arange(10)).astype(np.uint64)
 _F8 = np.dtype("<f8")
 _ROWS_MAX = 64  # Infos of at most this many envs are read env by env
@@ -120,14 +121,20 @@ def _doubles_at(buf: bytes, span: Optional[Tuple[int, int]]) -> np.ndarray:
     return np.frombuffer(buf, dtype=_F8, count=size // 8, offset=offset).copy()
 
 
+def _windows(B: np.ndarray, width: int) -> np.ndarray:
+    """The read-only view of every `width` consecutive bytes of B, one row
+    per start: B[pos] rows gathered without an index array."""
+    return as_strided(B, (len(B) - width + 1, width), (1, 1), writeable=False)
+
+
 def _gather(B: np.ndarray, data: np.ndarray, present: np.ndarray, size: int,
             count: int) -> np.ndarray:
     """Rows of size // 8 doubles at B[data] of the present envs, zero elsewhere."""
     if size % 8 or size == 0:
         raise _Slow
     if count == len(present):
-        return B[data[:, None] + np.arange(size)].view(_F8)
-    rows = B[np.where(present, data, 0)[:, None] + np.arange(size)].view(_F8)
+        return _windows(B, size)[data].view(_F8)
+    rows = _windows(B, size)[np.where(present, data, 0)].view(_F8)
     rows[~present] = 0.0
     return rows
 
@@ -164,7 +171,7 @@ def _varints(B: np.ndarray, pos: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
     first = B[pos]
     if np.count_nonzero(first >= 0x80) == 0:  # all one byte
         return first.astype(np.uint64), np.ones(len(pos), dtype=np.int64)
-    W = B[pos[:, None] + _AR10]
+    W = _windows(B, 10)[pos]
     last = W < 0x80
     nbytes = last.argmax(axis=1) + 1
     if np.count_nonzero(last[np.arange(len(pos)), nbytes - 1]) != len(pos):
