@@ -3,15 +3,17 @@
 
 A StepReply of n envs holds packed `obs`, `rewards`, `terminated`,
 `truncated` (read with one numpy.frombuffer each) and n `Info` messages.
-The Infos are split by one walk over their length prefixes; their fields are
-then read for all envs at once: field by field, in field-number order (the
+The Infos of a few envs (up to _ROWS_MAX) are read env by env and batched
+with one array per field. Those of more envs are split at once (_info_run)
+and read for all envs together: field by field, in field-number order (the
 order every Protobuf serializer writes), one cursor per env, with vectorized
 varint decoding. Anything else a valid encoder may write (unpacked repeated
-fields, other field orders, unknown fields, an error) takes the slow path,
-the Protobuf runtime's own parser, with the same result.
+fields, other field orders, unknown fields, ragged arrays, an error) takes
+the slow path, the Protobuf runtime's own parser, with the same result.
 
-`Reply` stands in for `pb.Reply` in `Client._try_once`: Step and Reset bodies
-become `Batch`es, every other reply is the Protobuf message itself.
+`Reply` stands in for `pb.Reply` in `Client._try_once` (Client.reply_type):
+Step and Reset bodies become `Batch`es, every other reply is the Protobuf
+message itself.
 """
 from __future__ import annotations
 
@@ -29,9 +31,9 @@ _INFO_FIELDS = ((0x08, "action_clipped", _BOOL), (0x10, "has_success", _BOOL),
                 (0x28, "episode_seed", _VARINT), (0x30, "elapsed_steps", _VARINT),
                 (0x3A, "state", _DOUBLES), (0x42, "teacher_action", _DOUBLES),
                 (0x4A, "applied_action", _DOUBLES))
-# Reply body tags (field << 3 | 2) of the bodies decoded here
 _INFO_TAG = np.zeros(256, dtype=bool)  # the bytes that can start an Info
 _INFO_TAG[[tag for tag, _, _ in _INFO_FIELDS]] = True
+# Reply body tags (field << 3 | 2) of the bodies decoded here
 _BODY_TAGS = {0x6A: "reset", 0x72: "step"}
 _STEP_PACKED = (0x12, 0x1A, 0x22)  # StepReply's rewards, terminated, truncated
 _PAD = 16  # zero bytes after the reply, so that a 10-byte varint window never runs off

@@ -15,11 +15,9 @@ prints GOLDEN for the envs of build/bin/demogym-server.
 import hashlib
 import os
 import pathlib
-import sys
 from typing import Any, Dict
 
 import numpy as np
-import pytest
 
 # digests recorded from main at 25b9028 (the old protobuf-object decoding)
 GOLDEN: Dict[str, str] = {
