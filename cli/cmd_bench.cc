@@ -25,6 +25,8 @@ extern const char kBenchUsage[] =
     "                    p50/p99, p50 / one client's p50 in the same run\n"
     "  scale_throughput  Demonstrate throughput of 2 servers (1 thread each)\n"
     "                    behind one client / 1 server (target >= 1.8)\n"
+    "  python            the Python client / the C++ client (client_step) and\n"
+    "                    Gymnasium's SyncVectorEnv (bench/python_bench.py)\n"
     "  --only NAME       run only this benchmark or group, e.g. scale\n"
     "                    (repeatable)\n";
 
