@@ -7,6 +7,9 @@ add_library(demogym_envs STATIC
   cartpole.cc
   furuta_reference.cc
   furuta.cc
+  flexarm_kinematics.cc
+  flexarm_reference.cc
+  flexarm.cc
   muscle_pneumatics.cc
   muscle_arm.cc
   register_envs.cc)

@@ -1,6 +1,7 @@
 // The built-in envs: one registration line each.
 #include "envs/cartpole.h"
 #include "envs/common/registry.h"
+#include "envs/flexarm.h"
 #include "envs/furuta.h"
 #include "envs/muscle_arm.h"
 
@@ -13,6 +14,7 @@ const EnvRegistry& BuiltinEnvs() {
     r->Add("CartPoleSwingUpHome-v0", &MakeCartPoleSwingUpHome);
     r->Add("FurutaSwingUp-v0", &MakeFurutaSwingUp);
     r->Add("MuscleArmReach-v0", &MakeMuscleArmReach);
+    r->Add("FlexArm-v0", &MakeFlexArm);
     return r;
   }();
   return *registry;

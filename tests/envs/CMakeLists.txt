@@ -2,6 +2,7 @@ add_executable(envs_test
   env_contract_test.cc
   cartpole_test.cc
   furuta_test.cc
+  flexarm_reference_test.cc
   muscle_arm_test.cc
   common/noise_test.cc)
 demogym_target_defaults(envs_test)

@@ -57,6 +57,10 @@ const PlantFacts* FindPlantFacts(const std::string& id) {
     m["CartPoleSwingUpHome-v0"] = {upright, 1.0, Eigen::Vector4d(2.3, 2.0, M_PI, 0)};
     m["FurutaSwingUp-v0"] = {upright, 1.0, {}};
     m["MuscleArmReach-v0"] = {on_target, 0.0, {}};
+    // [q; qd] with 6 segments a link: hub 1 turning at 0.1 rad/s counts as excited
+    Eigen::VectorXd turning = Eigen::VectorXd::Zero(28);
+    turning[14] = 0.1;
+    m["FlexArm-v0"] = {turning, 0.0, {}};
     return m;
   }();
   auto it = facts.find(id);

@@ -19,6 +19,7 @@ BUILTIN_ENVS: Dict[str, int] = {
     "CartPoleSwingUpHome-v0": 4000,
     "FurutaSwingUp-v0": 1000,
     "MuscleArmReach-v0": 100,
+    "FlexArm-v0": 900,
 }
 
 

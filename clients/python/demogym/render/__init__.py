@@ -9,7 +9,7 @@ from typing import Callable, Dict
 
 import numpy as np
 
-from demogym.render import cartpole, furuta, muscle_arm
+from demogym.render import cartpole, flexarm, furuta, muscle_arm
 from demogym.render.canvas import HEIGHT, WIDTH
 from demogym.render.human import RenderError, Window
 
@@ -20,6 +20,7 @@ DRAWERS: Dict[str, Drawer] = {
     "CartPoleSwingUpHome-v0": cartpole.draw,
     "FurutaSwingUp-v0": furuta.draw,
     "MuscleArmReach-v0": muscle_arm.draw,
+    "FlexArm-v0": flexarm.draw,
 }
 
 __all__ = ["DRAWERS", "HEIGHT", "WIDTH", "RenderError", "Window", "draw"]

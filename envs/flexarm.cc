@@ -1,0 +1,283 @@
+#include "envs/flexarm.h"
+
+#include <BulletDynamics/Featherstone/btMultiBody.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+#include <string>
+
+#include "core/status.h"
+
+namespace demogym {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr double kVoltageLimit = 5.0;           // drive input range [V]
+constexpr double kVoltPerMps2 = 0.1 / 9.80665;  // accelerometer sensitivity 100 mV/g
+constexpr double kExcitedRate = 0.05;           // hub rate that counts as excited [rad/s]
+constexpr double kStopDeg = 90.0;
+
+std::vector<OptionSpec> PlantOptions() {
+  return {
+      {"segments", 6.0, "rigid segments N per link (2..16); 2N + 2 joints, 4N + 4 states"},
+      {"link1_length", 0.5, "link 1 length L1 [m]"},
+      {"link2_length", 0.5, "link 2 length L2 [m]"},
+      {"link1_thickness", 0.002, "link 1 thickness in the plane [m] (seed 002: 2 mm)"},
+      {"link2_thickness", 0.001, "link 2 thickness in the plane [m] (seed 002: 1 mm)"},
+      {"link_width", 0.04, "link width, vertical [m]"},
+      {"youngs_modulus", 69e9, "Young's modulus E [Pa] (aluminium)"},
+      {"density", 2700.0, "density [kg/m^3] (aluminium)"},
+      {"hub1_inertia", 1.2e-4, "hub-1 (direct drive) inertia J_h1 [kg m^2]"},
+      {"motor2_mass", 0.40, "motor-2 assembly mass m_h2 on the link-1 tip [kg]"},
+      {"motor2_inertia", 2.0e-4, "motor-2 assembly inertia J_h2 about its axis [kg m^2]"},
+      {"hub2_inertia", 5.4e-5, "motor-2 rotor inertia J_r2, turning with link 2 [kg m^2]"},
+      {"accel_mass", 0.01, "accelerometer mass at each tip [kg]"},
+      {"hub1_friction", 5e-3, "hub-1 viscous friction b1 [N m s/rad]"},
+      {"hub2_friction", 1e-3, "hub-2 viscous friction b2 [N m s/rad]"},
+      {"hub1_coulomb", 0.0, "hub-1 Coulomb friction [N m] (tanh, 0.01 rad/s)"},
+      {"hub2_coulomb", 0.0, "hub-2 Coulomb friction [N m] (tanh, 0.01 rad/s)"},
+      {"damping_ratio", 0.02, "structural damping ratio zeta at damping_frequency_hz"},
+      {"damping_frequency_hz", 11.25,
+       "frequency of the stiffness-proportional damping c = beta k, beta = 2 zeta / omega_d [Hz]"},
+      {"stop_deg", kStopDeg, "joint-2 stop at +-stop_deg [deg] (seed 002: +-90)"},
+      {"stop_stiffness", 20.0, "joint-2 stop penalty stiffness [N m/rad]"},
+      {"stop_damping", 0.2, "joint-2 stop penalty damping [N m s/rad]"},
+      {"torque_constant1", 0.15, "drive 1 current-mode gain tau1 = Kt1 u1 [N m/V]"},
+      {"torque_constant2", 0.026, "drive 2 current-mode gain tau2 = Kt2 u2 [N m/V]"},
+      {"encoder_cpr", 2000.0,
+       "encoder counts per turn quantising theta1, theta2 (HEDL-5540 in quadrature); 0 = exact"},
+      {"accel_noise_std", 0.02, "accelerometer noise std [m/s^2]"},
+      {"accel_units", std::string("mps2"), "accelerometer unit: mps2 (m/s^2) or volt (100 mV/g)"},
+      {"observe_deflection", false, "append the tip deflections [w1, w2] [m] to the observation"},
+  };
+}
+
+// The spec for `options` (the state and observation sizes follow
+// `segments` and `observe_deflection`).
+EnvSpec MakeSpec(const Options& options) {
+  EnvSpec spec;
+  spec.id = "FlexArm-v0";
+  spec.description =
+      "Planar double-link flexible manipulator, horizontal, two current-driven hubs, tip "
+      "accelerometers; excite it with bang-bang inputs without hitting the joint-2 stop (seed "
+      "002)";
+  spec.source =
+      "seed 002 rig (L37, L52); lumped rigid-finite-element chain M(q)qdd + C qd + K q + D qd = "
+      "B tau - F - tau_stop (docs/design.md §4.4)";
+  spec.dt = 0.01;
+  spec.options = PlantOptions();
+  for (OptionSpec& o : CommonOptionSpecs(900, 0.0002)) spec.options.push_back(o);
+  const OptionReader reader(spec.id, spec.options, options);
+  const double segments = reader.GetNumberIn("segments", 2, 16);
+  if (segments != std::floor(segments)) {
+    throw InvalidArgument("option 'segments' of FlexArm-v0 must be a whole number in [2, 16]");
+  }
+  const int n = static_cast<int>(segments);
+  const bool deflection = reader.GetFlag("observe_deflection");
+  const bool volt = reader.GetChoice("accel_units", {"mps2", "volt"}) == "volt";
+
+  // state [q; qd]
+  std::vector<std::string> q_names = {"theta1"};
+  for (int j = 1; j <= n; ++j) q_names.push_back("phi" + std::to_string(j));
+  q_names.push_back("theta2");
+  for (int j = 1; j <= n; ++j) q_names.push_back("psi" + std::to_string(j));
+  spec.state_names = q_names;
+  for (const std::string& s : q_names) spec.state_names.push_back(s + "_dot");
+  spec.state_dim = static_cast<int>(spec.state_names.size());
+
+  const std::string a_unit = volt ? "V" : "m/s^2";
+  spec.observation_space.names = {"theta1", "theta1_dot", "theta2", "theta2_dot", "a1", "a2"};
+  spec.observation_space.units = {"rad", "rad/s", "rad", "rad/s", a_unit, a_unit};
+  if (deflection) {
+    spec.observation_space.names.insert(spec.observation_space.names.end(), {"w1", "w2"});
+    spec.observation_space.units.insert(spec.observation_space.units.end(), {"m", "m"});
+  }
+  const int n_obs = static_cast<int>(spec.observation_space.names.size());
+  spec.observation_space.low = Eigen::VectorXd::Constant(n_obs, -kInf);
+  spec.observation_space.high = Eigen::VectorXd::Constant(n_obs, kInf);
+  spec.action_space.low = Eigen::Vector2d::Constant(-kVoltageLimit);
+  spec.action_space.high = Eigen::Vector2d::Constant(kVoltageLimit);
+  spec.action_space.names = {"u1", "u2"};
+  spec.action_space.units = {"V", "V"};
+  spec.teachers = {"bangbang-excite"};
+  spec.tasks = {"excite"};
+  return spec;
+}
+
+}  // namespace
+
+FlexArmEnv::FlexArmEnv(const Options& options) : Env(MakeSpec(options), options) {
+  // parameters (docs/design.md §4.4)
+  const OptionReader& o = this->options();
+  FlexArmParams p;
+  p.segments = static_cast<int>(o.GetNumber("segments"));
+  p.length1 = o.GetNumberIn("link1_length", 1e-3, 1e2);
+  p.length2 = o.GetNumberIn("link2_length", 1e-3, 1e2);
+  const double width = o.GetNumberIn("link_width", 1e-5, 10);
+  const double e = o.GetNumberIn("youngs_modulus", 1e3, 1e13);
+  const double rho = o.GetNumberIn("density", 1, 1e5);
+  const double h1 = o.GetNumberIn("link1_thickness", 1e-5, 1);
+  const double h2 = o.GetNumberIn("link2_thickness", 1e-5, 1);
+  p.mass_per_length1 = rho * width * h1;
+  p.mass_per_length2 = rho * width * h2;
+  p.bending_stiffness1 = e * width * h1 * h1 * h1 / 12;
+  p.bending_stiffness2 = e * width * h2 * h2 * h2 / 12;
+  p.hub1_inertia = o.GetNumberIn("hub1_inertia", 1e-9, 1e3);
+  p.motor2_mass = o.GetNumberIn("motor2_mass", 0, 1e3);
+  p.motor2_inertia = o.GetNumberIn("motor2_inertia", 0, 1e3);
+  p.hub2_inertia = o.GetNumberIn("hub2_inertia", 1e-9, 1e3);
+  p.tip1_mass = p.tip2_mass = o.GetNumberIn("accel_mass", 0, 1e3);
+  p.friction1 = o.GetNumberIn("hub1_friction", 0, 1e3);
+  p.friction2 = o.GetNumberIn("hub2_friction", 0, 1e3);
+  p.coulomb1 = o.GetNumberIn("hub1_coulomb", 0, 1e3);
+  p.coulomb2 = o.GetNumberIn("hub2_coulomb", 0, 1e3);
+  const double zeta = o.GetNumberIn("damping_ratio", 0, 10);
+  const double fd = o.GetNumberIn("damping_frequency_hz", 1e-3, 1e6);
+  p.damping_beta = 2 * zeta / (2 * M_PI * fd);
+  p.stop_angle = o.GetNumberIn("stop_deg", 1, 180) * M_PI / 180;
+  p.stop_stiffness = o.GetNumberIn("stop_stiffness", 0, 1e9);
+  p.stop_damping = o.GetNumberIn("stop_damping", 0, 1e9);
+  torque_constants_ << o.GetNumberIn("torque_constant1", 0, 1e3),
+      o.GetNumberIn("torque_constant2", 0, 1e3);
+  const double cpr = o.GetNumberIn("encoder_cpr", 0, 1e9);
+  encoder_step_ = cpr > 0 ? 2 * M_PI / cpr : 0.0;
+  accel_noise_std_ = o.GetNumberIn("accel_noise_std", 0, 1e6);
+  accel_scale_ = o.GetChoice("accel_units", {"mps2", "volt"}) == "volt" ? kVoltPerMps2 : 1.0;
+  observe_deflection_ = o.GetFlag("observe_deflection");
+  model_ = std::make_unique<FlexArmModel>(p);
+  n_ = p.dofs();
+  set_success_window_steps(spec().max_episode_steps);
+
+  // explicit springs: the stiffest mode must satisfy omega_max h <= 0.5
+  const double omega_max = model_->MaxAngularFrequency();
+  if (omega_max * physics_dt() > 0.5) {
+    std::ostringstream msg;
+    msg << "FlexArm-v0: physics_dt = " << physics_dt() << " s is too long for the stiffest "
+        << "mode omega_max = " << omega_max << " rad/s (segments = " << p.segments
+        << "): explicit springs need omega_max * physics_dt <= 0.5, so the largest allowed "
+        << "step is " << 0.5 / omega_max << " s (and it must divide dt = 0.01 s)";
+    throw InvalidArgument(msg.str());
+  }
+
+  world_ = MakeFlexArmWorld(*model_);
+  q_ = qd_ = qd_next_ = qdd_ = tau_ = Eigen::VectorXd::Zero(n_);
+}
+
+void FlexArmEnv::SetPlantState(const Eigen::Ref<const Eigen::VectorXd>& state) {
+  q_ = state.head(n_);
+  qd_ = state.tail(n_);
+  world_->SetJointState(q_, qd_);
+  // the accelerometers read the unforced acceleration until the first step
+  qdd_ = model_->Acceleration(q_, qd_, Eigen::Vector2d::Zero());
+  stop_hit_ = std::abs(q_[params().theta2_index()]) > params().stop_angle;
+}
+
+void FlexArmEnv::ComputeJointTorques(const Eigen::Vector2d& tau) {
+  tau_ = model_->AppliedForces(q_, qd_, tau);
+}
+
+void FlexArmEnv::AdvancePlant(const Eigen::Ref<const Eigen::VectorXd>& action) {
+  const double h = physics_dt();
+  const Eigen::Vector2d tau = torque_constants_.cwiseProduct(action.head<2>());
+  const int i2 = params().theta2_index();
+  for (int s = 0; s < substeps(); ++s) {
+    // springs, dampers, friction, stop and drives as joint torques, then one
+    // semi-implicit Euler step: qd += h qdd(q, qd), q += h qd
+    world_->GetJointState(q_, qd_);
+    ComputeJointTorques(tau);
+    world_->Step(tau_, h);
+    world_->GetJointState(q_, qd_next_);
+    qdd_ = (qd_next_ - qd_) / h;
+    qd_ = qd_next_;
+    stop_hit_ = stop_hit_ || std::abs(q_[i2]) > params().stop_angle;
+  }
+}
+
+void FlexArmEnv::ReadPlantState(Eigen::Ref<Eigen::VectorXd> state) const {
+  Eigen::VectorXd q(n_), qd(n_);
+  world_->GetJointState(q, qd);
+  state.head(n_) = q;
+  state.tail(n_) = qd;
+}
+
+void FlexArmEnv::Observe(const Eigen::Ref<const Eigen::VectorXd>& state,
+                         Eigen::Ref<Eigen::VectorXd> obs) const {
+  const FlexArmParams& p = params();
+  const int i1 = p.theta1_index(), i2 = p.theta2_index();
+  auto encoder = [&](double angle) {
+    return encoder_step_ > 0 ? encoder_step_ * std::round(angle / encoder_step_) : angle;
+  };
+  const Eigen::VectorXd q = state.head(n_), qd = state.tail(n_);
+  obs[0] = encoder(q[i1]);
+  obs[1] = qd[i1];
+  obs[2] = encoder(q[i2]);
+  obs[3] = qd[i2];
+  const Eigen::Vector2d a = FlexArmTipAccelerations(p, model_->chain(), q, qd, qdd_);
+  for (int k = 0; k < 2; ++k) {
+    const double noise = accel_noise_std_ > 0 ? accel_noise_std_ * accel_rng_.Normal() : 0.0;
+    obs[4 + k] = accel_scale_ * (a[k] + noise);
+  }
+  if (observe_deflection_) obs.segment<2>(6) = FlexArmTipDeflections(p, model_->chain(), q);
+}
+
+double FlexArmEnv::Reward(const Eigen::Ref<const Eigen::VectorXd>& state,
+                          const Eigen::Ref<const Eigen::VectorXd>& /*action*/) const {
+  return -std::max(0.0, std::abs(state[params().theta2_index()]) - params().stop_angle);
+}
+
+bool FlexArmEnv::IsSuccess(const Eigen::Ref<const Eigen::MatrixXd>& window) const {
+  if (window.rows() == 0 || stop_hit_) return false;
+  const int i1 = n_ + params().theta1_index(), i2 = n_ + params().theta2_index();
+  const double peak =
+      std::max(window.col(i1).cwiseAbs().maxCoeff(), window.col(i2).cwiseAbs().maxCoeff());
+  return peak >= kExcitedRate;
+}
+
+Eigen::VectorXd FlexArmEnv::SampleInitialState(Rng* rng) const {
+  Eigen::VectorXd s = Eigen::VectorXd::Zero(2 * n_);
+  s[params().theta1_index()] = rng->Uniform(-M_PI, M_PI);
+  s[params().theta2_index()] = rng->Uniform(-20, 20) * M_PI / 180;
+  return s;
+}
+
+void FlexArmEnv::OnEpisodeStart(Rng* task_rng) { accel_rng_ = Rng(task_rng->NextU64()); }
+
+Eigen::VectorXd FlexArmEnv::FixedInitialState() const { return Eigen::VectorXd::Zero(2 * n_); }
+
+std::vector<Eigen::VectorXd> FlexArmEnv::ExecutionGrid() const {
+  std::vector<Eigen::VectorXd> grid;
+  for (int k = 0; k < 36; ++k) {
+    Eigen::VectorXd s = FixedInitialState();
+    s[params().theta1_index()] = k * M_PI / 18;
+    grid.push_back(s);
+  }
+  return grid;
+}
+
+std::unique_ptr<BulletWorld> MakeFlexArmWorld(const FlexArmModel& model) {
+  const std::vector<PlanarBody>& chain = model.chain();
+  const int n = static_cast<int>(chain.size());
+  auto body = std::make_unique<btMultiBody>(n, 0.0, btVector3(0, 0, 0), true, false);
+  body->setBaseWorldTransform(btTransform::getIdentity());
+  for (int i = 0; i < n; ++i) {
+    const PlanarBody& b = chain[i];
+    const double parent_com = i == 0 ? 0.0 : chain[i - 1].com;
+    // a planar body: only the z inertia acts; x, y get the same positive value
+    const double inertia = std::max(b.inertia, 1e-12);
+    body->setupRevolute(i, std::max(b.mass, 1e-9), btVector3(inertia, inertia, inertia), i - 1,
+                        btQuaternion::getIdentity(), btVector3(0, 0, 1),
+                        btVector3(b.joint_offset - parent_com, 0, 0), btVector3(b.com, 0, 0), true);
+  }
+  body->finalizeMultiDof();
+  auto world = std::make_unique<BulletWorld>(0.0);
+  world->AddMultiBody(std::move(body));
+  return world;
+}
+
+std::unique_ptr<Env> MakeFlexArm(const Options& options) {
+  return std::make_unique<FlexArmEnv>(options);
+}
+
+}  // namespace demogym

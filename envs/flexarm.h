@@ -1,0 +1,121 @@
+// FlexArm-v0: the planar double-link flexible manipulator of seed 002 (Jamali
+// et al., JVE 20(2), 2018: two motor-driven hubs, link 1 2 mm and link 2 1 mm
+// thick, joint 2 moving within +-90 deg, an accelerometer at each link end,
+// bang-bang excitation, 9 s records sampled at 0.01 s). The seed gives no
+// dimensions; the parameters are docs/design.md §4.4's (options, defaults):
+// aluminium links L1 = L2 = 0.5 m, 40 mm wide set vertical (rhoA = 0.216 /
+// 0.108 kg/m, EI = 1.84 / 0.23 N m^2), hub 1 J_h1 = 1.2e-4 kg m^2, motor-2
+// assembly m_h2 = 0.40 kg, J_h2 = 2e-4 kg m^2 on the link-1 tip, hub-2 rotor
+// J_r2 = 5.4e-5 kg m^2, 0.01 kg accelerometers, viscous hub friction
+// b = 5e-3 / 1e-3 N m s/rad (Coulomb 0), stiffness-proportional structural
+// damping c = beta k with beta = 2 zeta / omega_d (zeta = 0.02 at 11.25 Hz),
+// a joint-2 stop at +-90 deg (penalty 20 N m/rad, 0.2 N m s/rad), and
+// current-mode drives tau_i = Kt_i u_i with Kt = 0.15 / 0.026 N m/V.
+//
+// Model: each link a chain of rigid segments joined by rotational springs
+// k = EI / l (option `segments` = N, 2..16, default 6: 2N + 2 joints), in a
+// horizontal plane (no gravity torque); the chain and its kinematics are in
+// flexarm_kinematics.h, the equation of motion
+//   M(q) qdd + C(q, qd) qd + K q + D qd = B tau - F_fric - tau_stop
+// and its Eigen reference in flexarm_reference.h.
+// Bullet: fixed-base btMultiBody of 2N + 2 revolute-z links, no colliders,
+// gravity 0, link damping 0, no velocity clamp, never asleep
+// (envs/common/bullet_world.h). Before every internal step the spring,
+// damper, friction, stop and motor torques are applied as joint torques
+// (Bullet clears them each step), then one semi-implicit Euler step of the
+// articulated-body algorithm. Explicit springs need omega_max h <= 0.5:
+// physics_dt = 0.2 ms by default (50 substeps; omega_max = 2465 rad/s for
+// N = 6, so omega_max h = 0.49); Make() refuses a step the stiffest mode
+// cannot take (N = 8 needs 0.1 ms, N = 4 allows 0.5 ms).
+//
+// State:       [q; qd] with q = [theta1, phi_1..N, theta2, psi_1..N] (rad,
+//              relative angles; theta2 from the last link-1 segment), 4N + 4 values.
+// Action:      [u1, u2] drive voltages in [-5, 5] V (clipped).
+// Observation: [theta1, theta1_dot, theta2, theta2_dot, a1, a2]: hub angles
+//              quantised to the encoder (encoder_cpr = 2000 counts/turn, the
+//              HEDL-5540 in quadrature; 0 = exact), hub rates, and the tip
+//              accelerations normal to the tip segments
+//              a_k = n_tip . (J qdd + Jdot qd) [m/s^2] (qdd of the last
+//              internal step), with Gaussian noise accel_noise_std = 0.02
+//              m/s^2 drawn from the episode's task stream; accel_units = volt
+//              reports 100 mV/g instead. observe_deflection appends the tip
+//              deflections [w1, w2] [m] from the line of each hub.
+// Start:       fixed: at rest, straight links, hubs at 0. Random: at rest,
+//              straight, theta1 ~ U(-pi, pi), theta2 ~ U(-20, 20) deg.
+//              grid36: theta1 = k * 10 deg, k = 0..35, the rest 0 (theta1 is
+//              a symmetry of the horizontal arm; the grid follows
+//              docs/design.md §8's convention).
+// Reward:      -(stop penetration) [rad]: 0 unless joint 2 is past the stop.
+// Termination: never.
+// Truncation:  after max_episode_steps = 900 (9 s, the seed's record).
+// Success:     task `excite`: the arm was excited (a hub rate reached
+//              0.05 rad/s at some control step) and the joint-2 stop was
+//              never hit (|theta2| > stop angle at no internal step). The
+//              env layer has no per-episode outcome fields, so "stop hit"
+//              is reported as failure; "not excited" keeps doing nothing
+//              from counting as an excitation experiment.
+#ifndef DEMOGYM_ENVS_FLEXARM_H_
+#define DEMOGYM_ENVS_FLEXARM_H_
+
+#include <memory>
+#include <vector>
+
+#include "envs/common/bullet_world.h"
+#include "envs/common/env.h"
+#include "envs/flexarm_kinematics.h"
+#include "envs/flexarm_reference.h"
+
+namespace demogym {
+
+class FlexArmEnv : public Env {
+ public:
+  explicit FlexArmEnv(const Options& options);
+
+  const FlexArmParams& params() const { return model_->params(); }
+  const FlexArmModel& model() const { return *model_; }
+  Eigen::Vector2d torque_constants() const { return torque_constants_; }
+  // True once joint 2 went past the stop in this episode.
+  bool stop_hit() const { return stop_hit_; }
+  // At rest, straight links, hub angles 0.
+  Eigen::VectorXd FixedInitialState() const override;
+  // theta1 = k * 10 deg, k = 0..35, other states 0.
+  std::vector<Eigen::VectorXd> ExecutionGrid() const override;
+
+ protected:
+  void SetPlantState(const Eigen::Ref<const Eigen::VectorXd>& state) override;
+  void AdvancePlant(const Eigen::Ref<const Eigen::VectorXd>& action) override;
+  void ReadPlantState(Eigen::Ref<Eigen::VectorXd> state) const override;
+  void Observe(const Eigen::Ref<const Eigen::VectorXd>& state,
+               Eigen::Ref<Eigen::VectorXd> obs) const override;
+  double Reward(const Eigen::Ref<const Eigen::VectorXd>& state,
+                const Eigen::Ref<const Eigen::VectorXd>& action) const override;
+  bool IsSuccess(const Eigen::Ref<const Eigen::MatrixXd>& window) const override;
+  Eigen::VectorXd SampleInitialState(Rng* rng) const override;
+  void OnEpisodeStart(Rng* task_rng) override;
+
+ private:
+  // Generalised joint torques at (q, qd) under hub torques tau (everything but inertia).
+  void ComputeJointTorques(const Eigen::Vector2d& tau);
+
+  std::unique_ptr<FlexArmModel> model_;
+  Eigen::Vector2d torque_constants_;
+  double encoder_step_ = 0;  // [rad], 0 = no quantisation
+  double accel_noise_std_ = 0.02;
+  double accel_scale_ = 1.0;  // m/s^2 -> reported unit
+  bool observe_deflection_ = false;
+  bool stop_hit_ = false;
+  std::unique_ptr<BulletWorld> world_;
+  int n_ = 0;
+  Eigen::VectorXd q_, qd_, qd_next_, qdd_, tau_;
+  mutable Rng accel_rng_;
+};
+
+// The Bullet multibody of `model`'s chain: one revolute-z link per body,
+// gravity 0 (the env's plant; the tests step it by hand).
+std::unique_ptr<BulletWorld> MakeFlexArmWorld(const FlexArmModel& model);
+
+std::unique_ptr<Env> MakeFlexArm(const Options& options);
+
+}  // namespace demogym
+
+#endif  // DEMOGYM_ENVS_FLEXARM_H_
