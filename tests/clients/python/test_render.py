@@ -23,6 +23,7 @@ STATES = {  # two different states of every drawn env
     "CartPoleSwingUpHome-v0": ([0.0, 0.0, 0.0, 0.0], [-1.5, 0.0, 2.0, 0.0]),
     "FurutaSwingUp-v0": ([0.0, 0.0, np.pi, 0.0], [1.0, 0.0, 0.3, 0.0]),
     "MuscleArmReach-v0": ([0.0, 0.0, 3.0, 3.0, 0.5], [0.4, 0.0, 5.5, 0.5, -0.5]),
+    "FlexArm-v0": ([0.0] * 28, [0.5] + [0.03] * 6 + [0.4] + [0.05] * 6 + [0.0] * 14),
 }
 CART = (60, 60, 200)  # the cart's fill colour (demogym.render.cartpole)
 
