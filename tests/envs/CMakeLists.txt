@@ -3,6 +3,7 @@ add_executable(envs_test
   cartpole_test.cc
   furuta_test.cc
   flexarm_reference_test.cc
+  flexarm_test.cc
   muscle_arm_test.cc
   common/noise_test.cc)
 demogym_target_defaults(envs_test)
