@@ -8,6 +8,8 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
 #include <cmath>
 #include <cstdio>
 #include <functional>
@@ -168,6 +170,128 @@ TEST(FlexArmReferenceTest, FullArmModesMatchTheDesignTable) {
       EXPECT_NEAR(model.MaxAngularFrequency(), 2465, 25);
     }
   }
+}
+
+// The rigid two-link arm (k -> infinity: zero flex, zero flex rates) from the
+// textbook: with link 1's inertia about hub 1 I_a = J_h1 + rhoA_1 L1^3 / 3 +
+// (m_h2 + m_a) L1^2 + J_h2, link 2's mass m_b = rhoA_2 L2 + m_a, its COM
+// distance c_b = (rhoA_2 L2^2 / 2 + m_a L2) / m_b and inertia about hub 2
+// I_b = J_r2 + rhoA_2 L2^3 / 3 + m_a L2^2:
+//   M11 = I_a + I_b + m_b L1^2 + 2 m_b L1 c_b cos th2, M12 = I_b + m_b L1 c_b cos th2, M22 = I_b,
+//   h1 = -m_b L1 c_b sin th2 (2 th1' th2' + th2'^2), h2 = m_b L1 c_b sin th2 th1'^2,
+// and the tip accelerations normal to the links
+//   a1 = L1 th1'', a2 = L1 th1'' cos th2 + L1 th1'^2 sin th2 + L2 (th1'' + th2'').
+TEST(FlexArmReferenceTest, RigidLimitIsTheTextbookTwoLinkArm) {
+  const FlexArmParams p;
+  const FlexArmModel model(p);
+  const int n = model.dofs(), i2 = p.theta2_index();
+  const double l1 = p.length1, l2 = p.length2;
+  const double ia = p.hub1_inertia + p.mass_per_length1 * std::pow(l1, 3) / 3 +
+                    (p.motor2_mass + p.tip1_mass) * l1 * l1 + p.motor2_inertia;
+  const double mb = p.mass_per_length2 * l2 + p.tip2_mass;
+  const double cb = (p.mass_per_length2 * l2 * l2 / 2 + p.tip2_mass * l2) / mb;
+  const double ib =
+      p.hub2_inertia + p.mass_per_length2 * std::pow(l2, 3) / 3 + p.tip2_mass * l2 * l2;
+  std::printf("rigid inertia at theta2 = 0: J1 = %.5f, J2 = %.5f kg m^2\n",
+              ia + ib + mb * l1 * l1 + 2 * mb * l1 * cb, ib);
+  double worst_m = 0, worst_h = 0, worst_a = 0;
+  for (int trial = 0; trial < 20; ++trial) {
+    const Eigen::Vector4d r = RandomVector(4, 1.0, 10 + trial);  // th1, th2, th1', th2'
+    Eigen::VectorXd q = Eigen::VectorXd::Zero(n), qd = Eigen::VectorXd::Zero(n);
+    q[0] = 3 * r[0];
+    q[i2] = 1.5 * r[1];
+    qd[0] = 2 * r[2];
+    qd[i2] = 3 * r[3];
+    const double c2 = std::cos(q[i2]), s2 = std::sin(q[i2]);
+    Eigen::Matrix2d m_book;
+    m_book << ia + ib + mb * l1 * l1 + 2 * mb * l1 * cb * c2, ib + mb * l1 * cb * c2,
+        ib + mb * l1 * cb * c2, ib;
+    const Eigen::Vector2d h_book(-mb * l1 * cb * s2 * (2 * qd[0] * qd[i2] + qd[i2] * qd[i2]),
+                                 mb * l1 * cb * s2 * qd[0] * qd[0]);
+    const Eigen::MatrixXd m = model.MassMatrix(q);
+    const Eigen::VectorXd bias = model.InverseDynamics(q, qd, Eigen::VectorXd::Zero(n));
+    Eigen::Matrix2d m_hubs;
+    m_hubs << m(0, 0), m(0, i2), m(i2, 0), m(i2, i2);
+    worst_m = std::max(worst_m, (m_hubs - m_book).cwiseAbs().maxCoeff() / m_book.norm());
+    worst_h =
+        std::max(worst_h, (Eigen::Vector2d(bias[0], bias[i2]) - h_book).cwiseAbs().maxCoeff() /
+                              (1e-3 + h_book.norm()));
+    // accelerometers under hub accelerations only
+    Eigen::VectorXd qdd = Eigen::VectorXd::Zero(n);
+    qdd[0] = 5 * r[1];
+    qdd[i2] = -7 * r[2];
+    const Eigen::Vector2d a = FlexArmTipAccelerations(p, model.chain(), q, qd, qdd);
+    const Eigen::Vector2d a_book(
+        l1 * qdd[0], l1 * qdd[0] * c2 + l1 * qd[0] * qd[0] * s2 + l2 * (qdd[0] + qdd[i2]));
+    worst_a = std::max(worst_a, (a - a_book).cwiseAbs().maxCoeff() / (1 + a_book.norm()));
+  }
+  std::printf("rigid limit vs textbook: M %.1e, h %.1e, a %.1e (relative)\n", worst_m, worst_h,
+              worst_a);
+  EXPECT_LE(worst_m, 1e-9);
+  EXPECT_LE(worst_h, 1e-9);
+  EXPECT_LE(worst_a, 1e-9);
+}
+
+// x0: modes 1 and 2 of the free-hub arm bent by `amp` and the hubs turning
+// against each other at `rate` [rad/s].
+Eigen::VectorXd BentAndTurning(const FlexArmModel& model, double amp, double rate) {
+  const FlexArmLinearModel lin = model.Linearise(0.0);
+  Eigen::GeneralizedSelfAdjointEigenSolver<Eigen::MatrixXd> eig(lin.K, lin.M);
+  const int n = model.dofs();
+  Eigen::VectorXd x = Eigen::VectorXd::Zero(2 * n);
+  for (int k = 2; k < 4; ++k) {
+    const Eigen::VectorXd v = eig.eigenvectors().col(k);
+    x.head(n) += amp * v / v.cwiseAbs().maxCoeff();
+  }
+  x[n] = rate;
+  x[n + model.params().theta2_index()] = -rate;
+  return x;
+}
+
+TEST(FlexArmReferenceTest, Rk4ConservesEnergyAndConvergesAtFourthOrder) {
+  FlexArmParams p;
+  p.damping_beta = 0;
+  p.friction1 = p.friction2 = 0;
+  const FlexArmModel model(p);
+  // undamped, unforced, 20 s at h = 0.4 ms
+  Eigen::VectorXd x = BentAndTurning(model, 0.02, 0.5);
+  const double e0 = model.Energy(x);
+  double worst = 0;
+  for (int s = 1; s <= 50000; ++s) {
+    x = model.Rk4Step(x, {0, 0}, 4e-4);
+    if (s % 100 == 0) worst = std::max(worst, std::abs(model.Energy(x) / e0 - 1));
+  }
+  std::printf("RK4 undamped 20 s (h = 0.4 ms): max |E/E0 - 1| = %.2e\n", worst);
+  EXPECT_LE(worst, 1e-6);
+  // step convergence over 0.2 s under torque, against h = 25 us
+  const FlexArmModel damped{FlexArmParams()};
+  const Eigen::Vector2d tau(0.1, -0.013);
+  auto run = [&](double h) {
+    Eigen::VectorXd s = BentAndTurning(damped, 0.02, 0.5);
+    for (int k = 0; k < static_cast<int>(std::lround(0.2 / h)); ++k) s = damped.Rk4Step(s, tau, h);
+    return s;
+  };
+  const Eigen::VectorXd truth = run(2.5e-5);
+  const double e1 = (run(4e-4) - truth).cwiseAbs().maxCoeff();
+  const double e2 = (run(2e-4) - truth).cwiseAbs().maxCoeff();
+  std::printf("RK4 error after 0.2 s: %.2e (0.4 ms), %.2e (0.2 ms), ratio %.1f\n", e1, e2, e1 / e2);
+  EXPECT_GE(e1 / e2, 12.0);
+  EXPECT_LE(e1 / e2, 20.0);
+}
+
+TEST(FlexArmReferenceTest, LinearModelIsTheNonlinearOneNearEquilibrium) {
+  const FlexArmModel model{FlexArmParams()};
+  const int n = model.dofs();
+  const double theta2 = 0.4;
+  const FlexArmLinearModel lin = model.Linearise(theta2);
+  Eigen::VectorXd q = RandomVector(n, 1e-6, 3), qd = RandomVector(n, 1e-6, 4);
+  q[model.params().theta2_index()] += theta2;
+  Eigen::VectorXd dq = q;
+  dq[model.params().theta2_index()] -= theta2;
+  const Eigen::Vector2d tau(1e-6, -2e-6);
+  const Eigen::VectorXd qdd = model.Acceleration(q, qd, tau);
+  const Eigen::VectorXd qdd_lin = lin.M.ldlt().solve(lin.B * tau - lin.K * dq - lin.D * qd);
+  EXPECT_LT((qdd - qdd_lin).norm(), 1e-4 * qdd_lin.norm());
 }
 
 }  // namespace
