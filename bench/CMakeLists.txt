@@ -8,7 +8,8 @@ add_library(demogym_bench STATIC
   batch_throughput.cc
   demonstration_speed.cc
   training.cc
-  load.cc)
+  load.cc
+  flexarm_speed.cc)
 demogym_target_defaults(demogym_bench)
 target_link_libraries(demogym_bench PUBLIC demogym_client nlohmann_json::nlohmann_json
   PRIVATE demogym_server demogym_envs demogym_teachers demogym_learners Threads::Threads)

@@ -28,6 +28,9 @@ const std::vector<BenchEntry>& BenchEntries() {
        RunTraining},
       {"load", "32 concurrent clients stepping their own vector envs: errors, p50/p99 latency",
        RunLoad},
+      {"flexarm_speed",
+       "FlexArm-v0 env-steps/s in-process beside the cart-pole's, 900-step episode wall time",
+       RunFlexArmSpeed},
   };
   return *entries;
 }

@@ -60,6 +60,9 @@ BenchResult RunTraining(const BenchContext& context);
 // 32 clients, each stepping its own 4-env vector handle for 10 s (2 s
 // quick): errors (0 expected), Step p50/p99, and p50 ÷ one client's p50.
 BenchResult RunLoad(const BenchContext& context);
+// FlexArm-v0 env-steps/s in-process ÷ CartPoleSwingUp-v0's, and the wall
+// time of one 900-step episode (target < 0.5 s).
+BenchResult RunFlexArmSpeed(const BenchContext& context);
 
 // ---- helpers shared by entries ----
 double Median(std::vector<double> values);
