@@ -101,7 +101,6 @@ EnvSpec MakeSpec(const Options& options) {
   spec.action_space.high = Eigen::Vector2d::Constant(kVoltageLimit);
   spec.action_space.names = {"u1", "u2"};
   spec.action_space.units = {"V", "V"};
-  spec.teachers = {"bangbang-excite"};
   spec.tasks = {"excite"};
   return spec;
 }
