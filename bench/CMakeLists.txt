@@ -10,7 +10,8 @@ add_library(demogym_bench STATIC
   training.cc
   load.cc
   scale_throughput.cc
-  client_step.cc)
+  client_step.cc
+  flexarm_speed.cc)
 demogym_target_defaults(demogym_bench)
 target_link_libraries(demogym_bench PUBLIC demogym_client nlohmann_json::nlohmann_json
   PRIVATE demogym_server demogym_envs demogym_teachers demogym_learners Threads::Threads)

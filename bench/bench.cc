@@ -38,6 +38,9 @@ const std::vector<BenchEntry>& BenchEntries() {
        ""},
       {"python", "the Python client / the C++ client and Gymnasium (bench/python_bench.py)",
        RunPython, ""},
+      {"flexarm_speed",
+       "FlexArm-v0 env-steps/s in-process beside the cart-pole's, 900-step episode wall time",
+       RunFlexArmSpeed, ""},
   };
   return *entries;
 }

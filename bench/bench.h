@@ -72,6 +72,9 @@ BenchResult RunPython(const BenchContext& context);
 // Demonstrate throughput of 2 servers (1 thread each) behind one client ÷ 1
 // server (group "scale").
 BenchResult RunScaleThroughput(const BenchContext& context);
+// FlexArm-v0 env-steps/s in-process ÷ CartPoleSwingUp-v0's, and the wall
+// time of one 900-step episode (target < 0.5 s).
+BenchResult RunFlexArmSpeed(const BenchContext& context);
 
 // ---- helpers shared by entries ----
 double Median(std::vector<double> values);
