@@ -20,6 +20,7 @@
 #include "server/server.h"
 
 namespace demogym {
+struct Shard;  // learners/dataset_merge.h
 namespace cli {
 
 // Bad usage: exit status 2, the message and the subcommand's usage.
@@ -138,6 +139,10 @@ int RunExperimentCommand(const std::vector<std::string>& argv);
 int RunSysid(const std::vector<std::string>& argv);
 int RunKeygen(const std::vector<std::string>& argv);
 int RunDaggerCommand(const std::vector<std::string>& argv);
+int RunMerge(const std::vector<std::string>& argv);
+
+// cmd_merge.cc: --shard I/N over `total` episodes (UsageError naming --shard).
+Shard ShardFlag(const Args& args, int total);
 
 // Env options (args.cc) from --option name=value and the noise shortcuts
 // (--sensor-noise-deg, --actuator-noise-power, --actuator-noise-hold);
@@ -160,6 +165,7 @@ std::string ExperimentUsage();
 extern const char kSysidUsage[];
 extern const char kKeygenUsage[];
 extern const char kDaggerUsage[];
+extern const char kMergeUsage[];
 
 }  // namespace cli
 }  // namespace demogym

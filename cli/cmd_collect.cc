@@ -7,6 +7,7 @@
 #include "clients/cpp/demonstrations.h"
 #include "experiments/results_file.h"
 #include "learners/dataset.h"
+#include "learners/dataset_merge.h"
 
 namespace demogym {
 namespace cli {
@@ -33,7 +34,7 @@ const char kCollectUsage[] =
     "           [--init fixed|random] [--duration S] [--sensor-noise-deg X]\n"
     "           [--actuator-noise-power P] [--actuator-noise-hold S]\n"
     "           [--option name=value ...] [--teacher-option name=value ...]\n"
-    "           [--dataset-id NS/NAME-vN] [--endpoint E] [--json]\n"
+    "           [--dataset-id NS/NAME-vN] [--shard I/N] [--endpoint E] [--json]\n"
     "\n"
     "Runs the teacher server-side and writes a Minari-layout dataset to DIR\n"
     "(DIR/data/main_data.hdf5 + metadata.json), atomically: a crash leaves the\n"
@@ -50,13 +51,22 @@ const char kCollectUsage[] =
     "                    random: the task's start distribution (default fixed)\n"
     "  --duration S      seconds per demonstration (default 50)\n"
     "  noise flags       as env options sensor_noise_deg, actuator_noise_power,\n"
-    "                    actuator_noise_hold_s (default off)\n";
+    "                    actuator_noise_hold_s (default off)\n"
+    "  --shard I/N       only shard I (0 <= I < N <= N_episodes) of the job: the\n"
+    "                    contiguous block of episodes k = floor(I*N_ep/N) ..\n"
+    "                    floor((I+1)*N_ep/N) - 1, each seeded S + k and started\n"
+    "                    as in the whole job, so the data do not depend on N;\n"
+    "                    the metadata's demogym.shard records I, N and the block.\n"
+    "                    `demogym merge --out DIR SHARD...` joins the N shards\n"
+    "                    into the dataset the whole job writes, byte for byte.\n"
+    "Episodes are written to the HDF5 file as they arrive (memory holds one\n"
+    "request's episodes, not the dataset).\n";
 
 int RunCollect(const std::vector<std::string>& argv) {
   std::vector<FlagSpec> flags = CommonFlags();
-  for (const char* name :
-       {"teacher", "episodes", "out", "seed", "init", "duration", "sensor-noise-deg",
-        "actuator-noise-power", "actuator-noise-hold", "dataset-id", "episodes-per-request"}) {
+  for (const char* name : {"teacher", "episodes", "out", "seed", "init", "duration",
+                           "sensor-noise-deg", "actuator-noise-power", "actuator-noise-hold",
+                           "dataset-id", "episodes-per-request", "shard"}) {
     flags.push_back({name, true, false});
   }
   flags.push_back({"option", true, true});
@@ -85,31 +95,43 @@ int RunCollect(const std::vector<std::string>& argv) {
   job.episodes_per_request = static_cast<int>(args.GetInt("episodes-per-request", 0));
   const std::string out_dir = *args.Get("out");
   job.journal_dir = JournalDirFor(out_dir);
+  nlohmann::json provenance = {{"env_options", OptionsToJson(job.options)},
+                               {"teacher_options", OptionsToJson(job.teacher_options)}};
+  if (args.Has("shard")) {
+    // shard I of N: a contiguous block of the job's episodes (learners/dataset_merge.h)
+    const Shard shard = ShardFlag(args, job.episodes);
+    provenance["episodes"] = job.episodes;
+    provenance["shard"] = ShardToJson(shard);
+    job.first_episode = shard.first_episode;
+    job.episodes = shard.episodes;
+  }
 
-  // collect, then write the dataset in one atomic step
+  // collect, streaming every episode into the dataset; it replaces DIR at the end
   Session session(args);
-  Demonstrations demos = CollectDemonstrations(&session.client(), job);
+  DatasetWriter writer(out_dir);
+  int successes = 0;
+  Demonstrations demos =
+      CollectDemonstrations(&session.client(), job, [&](int, Trajectory&& episode) {
+        successes += episode.success;
+        writer.Append(episode);
+      });
   const Dataset dataset = DatasetOfDemonstrations(
       args.Get("dataset-id").value_or(DefaultDatasetId(job.env_id, job.teacher_id)), job,
-      std::move(demos),
-      {{"env_options", OptionsToJson(job.options)},
-       {"teacher_options", OptionsToJson(job.teacher_options)}});
-  WriteDataset(out_dir, dataset);
+      std::move(demos), provenance);
+  writer.Finish(dataset);
   RemoveJournal(job.journal_dir);
 
-  int successes = 0;
-  for (const Trajectory& t : dataset.episodes) successes += t.success;
   if (args.Has("json")) {
     nlohmann::json out = {{"out", out_dir},
                           {"dataset_id", dataset.dataset_id},
                           {"env_id", job.env_id},
                           {"teacher", job.teacher_id},
-                          {"episodes", dataset.episodes.size()},
-                          {"total_steps", dataset.total_steps()},
+                          {"episodes", writer.episodes()},
+                          {"total_steps", writer.total_steps()},
                           {"successes", successes}};
     std::cout << out.dump() << std::endl;
   } else {
-    std::cout << "wrote " << dataset.episodes.size() << " episodes (" << dataset.total_steps()
+    std::cout << "wrote " << writer.episodes() << " episodes (" << writer.total_steps()
               << " steps, " << successes << " successful) of " << job.teacher_id << " on "
               << job.env_id << " to " << out_dir << " as " << dataset.dataset_id << "\n";
   }

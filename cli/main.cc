@@ -116,6 +116,8 @@ const std::vector<Command>& Commands() {
        RunExperimentCommand},
       {"sysid", "identification: fit and validate NNARX/NNARMAX/NNOE/LNU/QNU/Elman", kSysidUsage,
        RunSysid},
+      {"merge", "join collect, evaluate or experiment shards into one result", kMergeUsage,
+       RunMerge},
       {"bench", "benchmarks as ratios against same-run baselines", kBenchUsage, RunBench},
       {"keygen", "a CurveZMQ key pair for remote mode", kKeygenUsage, RunKeygen},
   };

@@ -1,5 +1,6 @@
 add_library(demogym_learners STATIC
   dataset.cc
+  dataset_merge.cc
   levenberg_marquardt.cc
   mlp.cc
   json_file.cc

@@ -12,6 +12,8 @@
 
 #include "core/status.h"
 
+static_assert(sizeof(hid_t) == sizeof(int64_t), "DatasetWriter keeps a hid_t in an int64_t");
+
 namespace demogym {
 namespace fs = std::filesystem;
 namespace {
@@ -172,43 +174,36 @@ BoxSpace SpaceFromJson(const nlohmann::json& text) {
   return s;
 }
 
-void WriteHdf5(const fs::path& file, const Dataset& d) {
-  H5Handle fcpl(UntimedCreationProperties(H5P_FILE_CREATE), H5Pclose,
-                "make file creation properties");
+// Episode `i` as group episode_{i} of the open file `f` (docs/design.md §6.1).
+void WriteEpisode(hid_t f, int i, const Trajectory& t) {
   H5Handle gcpl(UntimedCreationProperties(H5P_GROUP_CREATE), H5Pclose,
                 "make group creation properties");
   H5Handle dcpl(UntimedCreationProperties(H5P_DATASET_CREATE), H5Pclose,
                 "make dataset creation properties");
-  H5Handle f(H5Fcreate(file.c_str(), H5F_ACC_TRUNC, fcpl.get(), H5P_DEFAULT), H5Fclose,
-             "create " + file.string());
-  for (size_t i = 0; i < d.episodes.size(); ++i) {
-    const Trajectory& t = d.episodes[i];
-    const std::string name = "episode_" + std::to_string(i);
-    H5Handle g(H5Gcreate2(f.get(), name.c_str(), H5P_DEFAULT, gcpl.get(), H5P_DEFAULT), H5Gclose,
-               "create group " + name);
-    WriteMatrix(g.get(), "observations", t.observations, false, dcpl.get());
-    WriteMatrix(g.get(), "actions", t.actions, false, dcpl.get());
-    WriteMatrix(g.get(), "rewards", t.rewards, true, dcpl.get());
-    WriteFlags(g.get(), "terminations", t.terminations, dcpl.get());
-    WriteFlags(g.get(), "truncations", t.truncations, dcpl.get());
-    H5Handle infos(H5Gcreate2(g.get(), "infos", H5P_DEFAULT, gcpl.get(), H5P_DEFAULT), H5Gclose,
-                   "create group infos");
-    WriteMatrix(infos.get(), "teacher_action", t.controller_actions, false, dcpl.get());
-    if (!t.acted_by.empty()) WriteBytes(infos.get(), "acted_by", t.acted_by, dcpl.get());
-    const int64_t id = static_cast<int64_t>(i), steps = t.steps();
-    WriteScalarAttribute(g.get(), "id", H5T_NATIVE_INT64, &id);
-    WriteScalarAttribute(g.get(), "total_steps", H5T_NATIVE_INT64, &steps);
-    if (t.seed <= static_cast<uint64_t>(std::numeric_limits<int64_t>::max())) {
-      const int64_t seed = static_cast<int64_t>(t.seed);
-      WriteScalarAttribute(g.get(), "seed", H5T_NATIVE_INT64, &seed);
-    } else {
-      WriteScalarAttribute(g.get(), "seed", H5T_NATIVE_UINT64, &t.seed);
-    }
-    WriteVectorAttribute(g.get(), "initial_state", t.initial_state);
-    const int8_t success = t.success;
-    WriteScalarAttribute(g.get(), "success", H5T_NATIVE_INT8, &success);
+  const std::string name = "episode_" + std::to_string(i);
+  H5Handle g(H5Gcreate2(f, name.c_str(), H5P_DEFAULT, gcpl.get(), H5P_DEFAULT), H5Gclose,
+             "create group " + name);
+  WriteMatrix(g.get(), "observations", t.observations, false, dcpl.get());
+  WriteMatrix(g.get(), "actions", t.actions, false, dcpl.get());
+  WriteMatrix(g.get(), "rewards", t.rewards, true, dcpl.get());
+  WriteFlags(g.get(), "terminations", t.terminations, dcpl.get());
+  WriteFlags(g.get(), "truncations", t.truncations, dcpl.get());
+  H5Handle infos(H5Gcreate2(g.get(), "infos", H5P_DEFAULT, gcpl.get(), H5P_DEFAULT), H5Gclose,
+                 "create group infos");
+  WriteMatrix(infos.get(), "teacher_action", t.controller_actions, false, dcpl.get());
+  if (!t.acted_by.empty()) WriteBytes(infos.get(), "acted_by", t.acted_by, dcpl.get());
+  const int64_t id = i, steps = t.steps();
+  WriteScalarAttribute(g.get(), "id", H5T_NATIVE_INT64, &id);
+  WriteScalarAttribute(g.get(), "total_steps", H5T_NATIVE_INT64, &steps);
+  if (t.seed <= static_cast<uint64_t>(std::numeric_limits<int64_t>::max())) {
+    const int64_t seed = static_cast<int64_t>(t.seed);
+    WriteScalarAttribute(g.get(), "seed", H5T_NATIVE_INT64, &seed);
+  } else {
+    WriteScalarAttribute(g.get(), "seed", H5T_NATIVE_UINT64, &t.seed);
   }
-  Check(H5Fflush(f.get(), H5F_SCOPE_GLOBAL), "flush " + file.string());
+  WriteVectorAttribute(g.get(), "initial_state", t.initial_state);
+  const int8_t success = t.success;
+  WriteScalarAttribute(g.get(), "success", H5T_NATIVE_INT8, &success);
 }
 
 void SyncFile(const fs::path& path) {
@@ -227,7 +222,7 @@ int Dataset::total_steps() const {
   return n;
 }
 
-void WriteDataset(const std::string& dir, const Dataset& d) {
+DatasetWriter::DatasetWriter(const std::string& dir) {
   // the target's parent must exist and be writable
   const fs::path target = fs::absolute(fs::path(dir)).lexically_normal();
   const fs::path parent = target.parent_path();
@@ -251,7 +246,7 @@ void WriteDataset(const std::string& dir, const Dataset& d) {
     if (name.rfind(target.filename().string() + ".partial-", 0) == 0) fs::remove_all(e.path(), ec);
   }
 
-  // write everything into a sibling temp directory
+  // everything goes into a sibling temp directory
   const fs::path temp = parent / (target.filename().string() + ".partial-" +
                                   std::to_string(static_cast<long>(getpid())));
   fs::remove_all(temp, ec);
@@ -260,44 +255,80 @@ void WriteDataset(const std::string& dir, const Dataset& d) {
                           (temp / "data").string() + " (" + ec.message() +
                           "); choose another --out");
   }
-  try {
-    WriteHdf5(temp / "data" / "main_data.hdf5", d);
-    nlohmann::json meta;
-    meta["dataset_id"] = d.dataset_id;
-    meta["total_episodes"] = d.episodes.size();
-    meta["total_steps"] = d.total_steps();
-    meta["data_format"] = "hdf5";
-    meta["observation_space"] = SpaceJson(d.observation_space);
-    meta["action_space"] = SpaceJson(d.action_space);
-    meta["minari_version"] = kMinariVersion;
-    meta["author"] = "demogym";
-    meta["algorithm_name"] = d.provenance.value("teacher", std::string("teacher"));
-    meta["demogym"] = d.provenance;
-    meta["demogym"]["env_id"] = d.env_id;
-    std::ofstream out(temp / "data" / "metadata.json");
-    out << meta.dump(2) << "\n";
-    out.close();
-    if (!out) throw Internal("could not write " + (temp / "data" / "metadata.json").string());
-    SyncFile(temp / "data" / "main_data.hdf5");
-    SyncFile(temp / "data" / "metadata.json");
-  } catch (...) {
+  target_ = target.string();
+  temp_ = temp.string();
+  const fs::path file = temp / "data" / "main_data.hdf5";
+  H5Handle fcpl(UntimedCreationProperties(H5P_FILE_CREATE), H5Pclose,
+                "make file creation properties");
+  file_ = H5Fcreate(file.c_str(), H5F_ACC_TRUNC, fcpl.get(), H5P_DEFAULT);
+  if (file_ < 0) {
     fs::remove_all(temp, ec);
-    throw;
+    throw Internal("HDF5 failed to create " + file.string());
   }
+}
+
+DatasetWriter::~DatasetWriter() {
+  if (file_ >= 0) H5Fclose(file_);
+  if (!temp_.empty()) {
+    std::error_code ec;
+    fs::remove_all(temp_, ec);
+  }
+}
+
+void DatasetWriter::Append(const Trajectory& episode) {
+  if (file_ < 0) throw Internal("DatasetWriter::Append after Finish");
+  WriteEpisode(file_, episodes_, episode);
+  ++episodes_;
+  total_steps_ += episode.steps();
+}
+
+void DatasetWriter::Finish(const Dataset& header, const nlohmann::json& extra) {
+  if (file_ < 0) throw Internal("DatasetWriter::Finish called twice");
+  const fs::path temp = temp_, target = target_;
+  Check(H5Fflush(file_, H5F_SCOPE_GLOBAL), "flush " + (temp / "data/main_data.hdf5").string());
+  const herr_t closed = H5Fclose(file_);
+  file_ = -1;
+  Check(closed, "close " + (temp / "data/main_data.hdf5").string());
+  nlohmann::json meta;
+  meta["dataset_id"] = header.dataset_id;
+  meta["total_episodes"] = episodes_;
+  meta["total_steps"] = total_steps_;
+  meta["data_format"] = "hdf5";
+  meta["observation_space"] = SpaceJson(header.observation_space);
+  meta["action_space"] = SpaceJson(header.action_space);
+  meta["minari_version"] = kMinariVersion;
+  meta["author"] = "demogym";
+  meta["algorithm_name"] = header.provenance.value("teacher", std::string("teacher"));
+  meta["demogym"] = header.provenance;
+  meta["demogym"]["env_id"] = header.env_id;
+  for (const auto& [key, value] : extra.items()) meta[key] = value;
+  std::ofstream out(temp / "data" / "metadata.json");
+  out << meta.dump(2) << "\n";
+  out.close();
+  if (!out) throw Internal("could not write " + (temp / "data" / "metadata.json").string());
+  SyncFile(temp / "data" / "main_data.hdf5");
+  SyncFile(temp / "data" / "metadata.json");
 
   // swap it in: one atomic exchange with the old dataset, or a rename
+  std::error_code ec;
   if (fs::exists(target)) {
     if (renameat2(AT_FDCWD, temp.c_str(), AT_FDCWD, target.c_str(), RENAME_EXCHANGE) != 0) {
-      fs::remove_all(temp, ec);
       throw Internal("could not replace " + target.string() + " atomically");
     }
     fs::remove_all(temp, ec);  // now holds the old dataset
   } else {
     fs::rename(temp, target);
   }
+  temp_.clear();
 }
 
-Dataset ReadDataset(const std::string& dir) {
+void WriteDataset(const std::string& dir, const Dataset& d) {
+  DatasetWriter writer(dir);
+  for (const Trajectory& t : d.episodes) writer.Append(t);
+  writer.Finish(d);
+}
+
+DatasetReader::DatasetReader(const std::string& dir) : dir_(dir) {
   const fs::path data = fs::path(dir) / "data";
   if (!fs::is_directory(dir)) {
     throw NotFound("dataset directory " + dir + " does not exist (demogym collect writes one)");
@@ -307,75 +338,92 @@ Dataset ReadDataset(const std::string& dir) {
                           " is not a Minari-layout dataset: expected data/metadata.json "
                           "and data/main_data.hdf5");
   }
-  Dataset d;
-  nlohmann::json meta;
+  Dataset& d = header_;
   try {
     std::ifstream in(data / "metadata.json");
-    meta = nlohmann::json::parse(in);
-    d.dataset_id = meta.at("dataset_id").get<std::string>();
-    d.observation_space = SpaceFromJson(meta.at("observation_space"));
-    d.action_space = SpaceFromJson(meta.at("action_space"));
-    if (meta.contains("demogym")) {
-      d.provenance = meta["demogym"];
+    metadata_ = nlohmann::json::parse(in);
+    d.dataset_id = metadata_.at("dataset_id").get<std::string>();
+    d.observation_space = SpaceFromJson(metadata_.at("observation_space"));
+    d.action_space = SpaceFromJson(metadata_.at("action_space"));
+    if (metadata_.contains("demogym")) {
+      d.provenance = metadata_["demogym"];
       d.env_id = d.provenance.value("env_id", std::string());
     }
+    episodes_ = metadata_.value("total_episodes", 0);
   } catch (const nlohmann::json::exception& e) {
     throw InvalidArgument((data / "metadata.json").string() +
                           " is not valid Minari metadata: " + e.what());
   }
-  const int episodes = meta.value("total_episodes", 0);
-  const int obs_dim = d.observation_space.dim(), act_dim = d.action_space.dim();
-  H5Handle f(H5Fopen((data / "main_data.hdf5").c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose,
-             "open " + (data / "main_data.hdf5").string());
-  for (int i = 0; i < episodes; ++i) {
-    const std::string name = "episode_" + std::to_string(i);
-    if (H5Lexists(f.get(), name.c_str(), H5P_DEFAULT) <= 0) {
-      throw InvalidArgument(dir + ": metadata lists " + std::to_string(episodes) +
-                            " episodes but " + name + " is missing");
-    }
-    H5Handle g(H5Gopen2(f.get(), name.c_str(), H5P_DEFAULT), H5Gclose, "open " + name);
-    Trajectory t;
-    t.observations = ReadMatrix(g.get(), "observations", obs_dim);
-    t.actions = ReadMatrix(g.get(), "actions", act_dim);
-    t.rewards = ReadMatrix(g.get(), "rewards", 1).col(0);
-    t.terminations = ReadFlags(g.get(), "terminations");
-    t.truncations = ReadFlags(g.get(), "truncations");
-    if (H5Lexists(g.get(), "infos", H5P_DEFAULT) > 0) {
-      H5Handle infos(H5Gopen2(g.get(), "infos", H5P_DEFAULT), H5Gclose, "open infos");
-      if (H5Lexists(infos.get(), "teacher_action", H5P_DEFAULT) > 0) {
-        t.controller_actions = ReadMatrix(infos.get(), "teacher_action", act_dim);
-      }
-      if (H5Lexists(infos.get(), "acted_by", H5P_DEFAULT) > 0) {
-        t.acted_by = ReadFlags(infos.get(), "acted_by");
-      }
-    }
-    if (H5Aexists(g.get(), "seed") > 0) {
-      H5Handle a(H5Aopen(g.get(), "seed", H5P_DEFAULT), H5Aclose, "open attribute seed");
-      Check(H5Aread(a.get(), H5T_NATIVE_UINT64, &t.seed), "read attribute seed");
-    }
-    if (H5Aexists(g.get(), "initial_state") > 0) {
-      H5Handle a(H5Aopen(g.get(), "initial_state", H5P_DEFAULT), H5Aclose, "open initial_state");
-      H5Handle space(H5Aget_space(a.get()), H5Sclose, "read initial_state");
-      hsize_t n = 0;
-      H5Sget_simple_extent_dims(space.get(), &n, nullptr);
-      t.initial_state.resize(n);
-      Check(H5Aread(a.get(), H5T_NATIVE_DOUBLE, t.initial_state.data()), "read initial_state");
-    }
-    if (t.observations.rows() != t.actions.rows() + 1 || t.observations.cols() != obs_dim ||
-        t.actions.cols() != act_dim) {
-      throw InvalidArgument(
-          dir + ": " + name + " has observations " + std::to_string(t.observations.rows()) + "x" +
-          std::to_string(t.observations.cols()) + " and actions " +
-          std::to_string(t.actions.rows()) + "x" + std::to_string(t.actions.cols()) +
-          "; expected (T+1) x obs_dim and T x act_dim");
-    }
-    if (!t.acted_by.empty() && static_cast<int64_t>(t.acted_by.size()) != t.actions.rows()) {
-      throw InvalidArgument(dir + ": " + name + " has " + std::to_string(t.acted_by.size()) +
-                            " infos/acted_by entries for " + std::to_string(t.actions.rows()) +
-                            " steps; expected one per step");
-    }
-    d.episodes.push_back(std::move(t));
+  file_ = H5Fopen((data / "main_data.hdf5").c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  if (file_ < 0) throw Internal("HDF5 failed to open " + (data / "main_data.hdf5").string());
+}
+
+DatasetReader::~DatasetReader() {
+  if (file_ >= 0) H5Fclose(file_);
+}
+
+Trajectory DatasetReader::Read(int i) const {
+  const std::string& dir = dir_;
+  const int obs_dim = header_.observation_space.dim(), act_dim = header_.action_space.dim();
+  const std::string name = "episode_" + std::to_string(i);
+  if (H5Lexists(file_, name.c_str(), H5P_DEFAULT) <= 0) {
+    throw InvalidArgument(dir + ": metadata lists " + std::to_string(episodes_) + " episodes but " +
+                          name + " is missing");
   }
+  H5Handle g(H5Gopen2(file_, name.c_str(), H5P_DEFAULT), H5Gclose, "open " + name);
+  Trajectory t;
+  t.observations = ReadMatrix(g.get(), "observations", obs_dim);
+  t.actions = ReadMatrix(g.get(), "actions", act_dim);
+  t.rewards = ReadMatrix(g.get(), "rewards", 1).col(0);
+  t.terminations = ReadFlags(g.get(), "terminations");
+  t.truncations = ReadFlags(g.get(), "truncations");
+  if (H5Lexists(g.get(), "infos", H5P_DEFAULT) > 0) {
+    H5Handle infos(H5Gopen2(g.get(), "infos", H5P_DEFAULT), H5Gclose, "open infos");
+    if (H5Lexists(infos.get(), "teacher_action", H5P_DEFAULT) > 0) {
+      t.controller_actions = ReadMatrix(infos.get(), "teacher_action", act_dim);
+    }
+    if (H5Lexists(infos.get(), "acted_by", H5P_DEFAULT) > 0) {
+      t.acted_by = ReadFlags(infos.get(), "acted_by");
+    }
+  }
+  if (H5Aexists(g.get(), "seed") > 0) {
+    H5Handle a(H5Aopen(g.get(), "seed", H5P_DEFAULT), H5Aclose, "open attribute seed");
+    Check(H5Aread(a.get(), H5T_NATIVE_UINT64, &t.seed), "read attribute seed");
+  }
+  if (H5Aexists(g.get(), "initial_state") > 0) {
+    H5Handle a(H5Aopen(g.get(), "initial_state", H5P_DEFAULT), H5Aclose, "open initial_state");
+    H5Handle space(H5Aget_space(a.get()), H5Sclose, "read initial_state");
+    hsize_t n = 0;
+    H5Sget_simple_extent_dims(space.get(), &n, nullptr);
+    t.initial_state.resize(n);
+    Check(H5Aread(a.get(), H5T_NATIVE_DOUBLE, t.initial_state.data()), "read initial_state");
+  }
+  if (H5Aexists(g.get(), "success") > 0) {
+    H5Handle a(H5Aopen(g.get(), "success", H5P_DEFAULT), H5Aclose, "open attribute success");
+    int8_t success = 0;
+    Check(H5Aread(a.get(), H5T_NATIVE_INT8, &success), "read attribute success");
+    t.success = success != 0;
+  }
+  if (t.observations.rows() != t.actions.rows() + 1 || t.observations.cols() != obs_dim ||
+      t.actions.cols() != act_dim) {
+    throw InvalidArgument(
+        dir + ": " + name + " has observations " + std::to_string(t.observations.rows()) + "x" +
+        std::to_string(t.observations.cols()) + " and actions " + std::to_string(t.actions.rows()) +
+        "x" + std::to_string(t.actions.cols()) + "; expected (T+1) x obs_dim and T x act_dim");
+  }
+  if (!t.acted_by.empty() && static_cast<int64_t>(t.acted_by.size()) != t.actions.rows()) {
+    throw InvalidArgument(dir + ": " + name + " has " + std::to_string(t.acted_by.size()) +
+                          " infos/acted_by entries for " + std::to_string(t.actions.rows()) +
+                          " steps; expected one per step");
+  }
+  return t;
+}
+
+Dataset ReadDataset(const std::string& dir) {
+  const DatasetReader reader(dir);
+  Dataset d = reader.header();
+  d.episodes.reserve(reader.episodes());
+  for (int i = 0; i < reader.episodes(); ++i) d.episodes.push_back(reader.Read(i));
   return d;
 }
 

@@ -17,6 +17,7 @@
 #ifndef DEMOGYM_LEARNERS_DATASET_H_
 #define DEMOGYM_LEARNERS_DATASET_H_
 
+#include <cstdint>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -35,6 +36,62 @@ struct Dataset {
   std::vector<Trajectory> episodes;  // controller_actions = the teacher's actions
 
   int total_steps() const;
+};
+
+// Streams a dataset to `dir` (docs/design.md §6.5): each Append goes
+// straight to the HDF5 file in the sibling temp directory DIR.partial-<pid>,
+// so memory holds one episode, not the dataset; Finish writes metadata.json,
+// fsyncs and swaps the directory in (as WriteDataset). A writer destroyed
+// unfinished removes its temp directory. The same episodes appended give the
+// same file bytes as WriteDataset (one sequence of HDF5 calls).
+class DatasetWriter {
+ public:
+  // Throws InvalidArgument when dir's parent does not exist or is not
+  // writable (the message names the path).
+  explicit DatasetWriter(const std::string& dir);
+  ~DatasetWriter();
+  DatasetWriter(const DatasetWriter&) = delete;
+  DatasetWriter& operator=(const DatasetWriter&) = delete;
+
+  // Writes `episode` as episode_{episodes()}.
+  void Append(const Trajectory& episode);
+  int episodes() const { return episodes_; }
+  int total_steps() const { return total_steps_; }
+  // Writes the metadata of `header` (id, env, spaces, provenance; its
+  // episodes are ignored: the counts are the appended ones), with `extra`'s
+  // keys added at the top level, and swaps the dataset into place.
+  void Finish(const Dataset& header, const nlohmann::json& extra = nlohmann::json::object());
+
+ private:
+  std::string target_, temp_;
+  int64_t file_ = -1;  // hid_t of the open HDF5 file
+  int episodes_ = 0;
+  int total_steps_ = 0;
+};
+
+// Reads a dataset one episode at a time (merge, streaming readers).
+// Throws as ReadDataset.
+class DatasetReader {
+ public:
+  explicit DatasetReader(const std::string& dir);
+  ~DatasetReader();
+  DatasetReader(const DatasetReader&) = delete;
+  DatasetReader& operator=(const DatasetReader&) = delete;
+
+  // id, env, spaces and provenance; no episodes
+  const Dataset& header() const { return header_; }
+  // the whole metadata.json
+  const nlohmann::json& metadata() const { return metadata_; }
+  int episodes() const { return episodes_; }
+  // Episode i (0 <= i < episodes()); InvalidArgument for a damaged one.
+  Trajectory Read(int i) const;
+
+ private:
+  std::string dir_;
+  Dataset header_;
+  nlohmann::json metadata_;
+  int64_t file_ = -1;  // hid_t
+  int episodes_ = 0;
 };
 
 // Writes `dataset` to `dir` atomically. Throws InvalidArgument when dir's

@@ -103,7 +103,7 @@ void StartJournal(const fs::path& dir, const std::string& fingerprint) {
 }
 
 std::vector<v1::DemonstrateReply> LoadJournal(const fs::path& dir, const std::string& fingerprint,
-                                              bool progress) {
+                                              int first_episode, bool progress) {
   std::vector<v1::DemonstrateReply> chunks;
   std::error_code error;
   if (!fs::exists(dir / "job.pb", error)) {
@@ -118,7 +118,7 @@ std::vector<v1::DemonstrateReply> LoadJournal(const fs::path& dir, const std::st
     StartJournal(dir, fingerprint);
     return chunks;
   }
-  // the complete episodes, from episode 0 on without a gap
+  // the complete episodes, from the job's first on without a gap
   std::map<int, fs::path> files;
   for (const fs::directory_entry& entry : fs::directory_iterator(dir)) {
     const std::string name = entry.path().filename().string();
@@ -129,8 +129,9 @@ std::vector<v1::DemonstrateReply> LoadJournal(const fs::path& dir, const std::st
       fs::remove(entry.path(), error);  // an interrupted write
     }
   }
-  int next = 0;
+  int next = first_episode;
   for (const auto& [first, path] : files) {
+    if (first < first_episode) continue;
     v1::DemonstrateReply chunk;
     if (first != next || !chunk.ParseFromString(ReadFile(path)) ||
         chunk.first_episode() != static_cast<uint32_t>(first) || chunk.episodes_size() == 0) {
@@ -155,7 +156,8 @@ void RemoveJournal(const std::string& journal_dir) {
   fs::remove_all(journal_dir, error);
 }
 
-Demonstrations CollectDemonstrations(Client* client, const DemonstrationJob& job) {
+Demonstrations CollectDemonstrations(Client* client, const DemonstrationJob& job,
+                                     const EpisodeSink& sink) {
   // check the job before the first request
   if (job.episodes < 1) {
     throw InvalidArgument("--episodes must be at least 1, got " + std::to_string(job.episodes));
@@ -175,6 +177,7 @@ Demonstrations CollectDemonstrations(Client* client, const DemonstrationJob& job
   } else if (job.init != "fixed") {
     throw InvalidArgument("--init must be fixed or random, got '" + job.init + "'");
   }
+  if (job.first_episode < 0) throw InvalidArgument("first_episode must be at least 0");
   const EnvList list = client->ListEnvs();
   const EnvSpec& spec = FindSpec(list, job.env_id);
 
@@ -203,7 +206,8 @@ Demonstrations CollectDemonstrations(Client* client, const DemonstrationJob& job
   }
   chunk = std::max(1, chunk);
 
-  // the request of episodes [first, first + n)
+  // the request of episodes [first, first + n) (global indices)
+  const int begin = job.first_episode, end = job.first_episode + job.episodes;
   const auto make_request = [&](int first, int n) {
     v1::Request request;
     v1::Demonstrate* d = request.mutable_demonstrate();
@@ -217,7 +221,7 @@ Demonstrations CollectDemonstrations(Client* client, const DemonstrationJob& job
     if (mode == v1::Demonstrate::INIT_EXPLICIT) {
       for (int i = 0; i < n; ++i) {
         const Eigen::VectorXd& s =
-            job.initial_states[job.initial_states.size() == 1 ? 0 : first + i];
+            job.initial_states[job.initial_states.size() == 1 ? 0 : first - begin + i];
         d->add_initial_states()->mutable_values()->Assign(s.data(), s.data() + s.size());
       }
     }
@@ -230,28 +234,38 @@ Demonstrations CollectDemonstrations(Client* client, const DemonstrationJob& job
   };
 
   Demonstrations out;
-  const auto add_episodes = [&out](const v1::DemonstrateReply& r) {
-    if (out.episodes.empty()) out.spec = EnvSpecFromWire(r.spec());
+  int received = 0;  // episodes of the job so far
+  bool have_spec = false;
+  const auto add_episodes = [&](const v1::DemonstrateReply& r) {
+    if (!have_spec) out.spec = EnvSpecFromWire(r.spec());
+    have_spec = true;
     for (const v1::Episode& e : r.episodes()) {
-      out.episodes.push_back(TrajectoryFromWire(e, out.spec.observation_space.dim(),
-                                                out.spec.action_space.dim(), out.spec.state_dim));
+      if (received >= job.episodes) return;
+      Trajectory t = TrajectoryFromWire(e, out.spec.observation_space.dim(),
+                                        out.spec.action_space.dim(), out.spec.state_dim);
+      if (sink) {
+        sink(begin + received, std::move(t));
+      } else {
+        out.episodes.push_back(std::move(t));
+      }
+      ++received;
     }
   };
-  int resume_at = 0;
+  int resume_at = begin;
   const fs::path journal = job.journal_dir;
   if (!job.journal_dir.empty()) {
     // the fingerprint: the whole job as one request (all episodes, all starts)
-    v1::Request whole = make_request(0, job.episodes);
+    v1::Request whole = make_request(begin, job.episodes);
     const std::string fingerprint = Serialize(whole);
-    for (const v1::DemonstrateReply& chunk : LoadJournal(journal, fingerprint, job.progress)) {
+    for (const v1::DemonstrateReply& chunk :
+         LoadJournal(journal, fingerprint, begin, job.progress)) {
       add_episodes(chunk);
     }
-    resume_at = std::min(static_cast<int>(out.episodes.size()), job.episodes);
-    out.episodes.resize(resume_at);
-    out.resumed_episodes = resume_at;
-    if (resume_at > 0 && job.progress) {
+    out.resumed_episodes = received;
+    resume_at = begin + received;
+    if (received > 0 && job.progress) {
       std::fprintf(stderr, "demonstrate: resuming after %d/%d complete episodes (journal %s)\n",
-                   resume_at, job.episodes, journal.c_str());
+                   received, job.episodes, journal.c_str());
     }
   }
 
@@ -260,8 +274,8 @@ Demonstrations CollectDemonstrations(Client* client, const DemonstrationJob& job
     chunk = std::min(chunk, JournalRequestEpisodes(list.limits));
   }
   const auto start = std::chrono::steady_clock::now();
-  for (int first = resume_at; first < job.episodes; first += chunk) {
-    const int n = std::min(chunk, job.episodes - first);
+  for (int first = resume_at; first < end; first += chunk) {
+    const int n = std::min(chunk, end - first);
     const v1::Request request = make_request(first, n);
     const v1::Reply reply = client->Call(request, CallTimeout(*client, n, job.duration_s));
     const v1::DemonstrateReply& r = reply.demonstrate();
@@ -270,8 +284,7 @@ Demonstrations CollectDemonstrations(Client* client, const DemonstrationJob& job
     if (job.progress) {
       const double wall =
           std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-      std::fprintf(stderr, "demonstrate: %d/%d episodes (%.1f s)\n",
-                   static_cast<int>(out.episodes.size()), job.episodes, wall);
+      std::fprintf(stderr, "demonstrate: %d/%d episodes (%.1f s)\n", received, job.episodes, wall);
     }
   }
   return out;

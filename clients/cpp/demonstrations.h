@@ -6,6 +6,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -25,7 +26,11 @@ struct DemonstrationJob {
   std::string teacher_id;
   Options teacher_options;
   int episodes = 1;
-  uint64_t seed = 0;                            // episode k is seeded seed + k
+  uint64_t seed = 0;  // episode k is seeded seed + k
+  // A shard of a larger job (docs/design.md §6.5): this job's episodes are
+  // episodes [first_episode, first_episode + episodes) of it, each seeded and
+  // started by its global index k, so the data do not depend on the split.
+  int first_episode = 0;
   std::string init = "fixed";                   // fixed | random | explicit
   std::vector<Eigen::VectorXd> initial_states;  // explicit: one, or one per episode
   double duration_s = 50.0;
@@ -56,14 +61,21 @@ void RemoveJournal(const std::string& journal_dir);
 
 struct Demonstrations {
   EnvSpec spec;
-  std::vector<Trajectory> episodes;
-  int resumed_episodes = 0;  // episodes [0, this) came from the journal
+  std::vector<Trajectory> episodes;  // empty when streamed to a sink
+  int resumed_episodes = 0;          // the job's first this many came from the journal
 };
+
+// Streaming: receives every episode of the job in order (global index k,
+// the episode), journalled ones first; the caller writes it out
+// (DatasetWriter) and memory holds only a request's episodes.
+using EpisodeSink = std::function<void(int k, Trajectory&& episode)>;
 
 // Runs the job in as many Demonstrate requests as the server's limits need.
 // Bad jobs fail before the first request (InvalidArgument) or with the
 // server's error.
-Demonstrations CollectDemonstrations(Client* client, const DemonstrationJob& job);
+// With a `sink`, episodes go to it and Demonstrations.episodes stays empty.
+Demonstrations CollectDemonstrations(Client* client, const DemonstrationJob& job,
+                                     const EpisodeSink& sink = nullptr);
 
 struct EvaluationJob {
   std::string env_id;
