@@ -5,18 +5,58 @@
 
 #include "cli/cli.h"
 #include "clients/cpp/demonstrations.h"
+#include "core/files.h"
 #include "core/statistics.h"
+#include "learners/dataset_merge.h"
 #include "learners/policy_file.h"
+#include "teachers/common/evaluation.h"
 
 namespace demogym {
 namespace cli {
+namespace {
+
+ExecutionProtocol ParseProtocolFlag(const std::string& text) {
+  try {
+    return ParseExecutionProtocol(text);
+  } catch (const Error& e) {
+    throw UsageError(e.what());
+  }
+}
+
+// the --json result
+nlohmann::json EvaluationToJson(const std::string& env_id, const std::string& teacher,
+                                const v1::EvaluateReply& r, const Interval& wilson) {
+  nlohmann::json per_episode = nlohmann::json::array();
+  for (const v1::EpisodeOutcome& o : r.outcomes()) {
+    per_episode.push_back(
+        {{"index", o.index()},
+         {"seed", o.seed()},
+         {"initial_state", std::vector<double>(o.initial_state().begin(), o.initial_state().end())},
+         {"success", o.success()},
+         {"terminated", o.terminated()},
+         {"steps", o.steps()},
+         {"total_reward", o.total_reward()},
+         {"final_window_mean",
+          std::vector<double>(o.final_window_mean().begin(), o.final_window_mean().end())}});
+  }
+  return {{"env_id", env_id},
+          {"teacher", teacher},
+          {"protocol", r.protocol()},
+          {"episodes", r.episodes()},
+          {"successes", r.successes()},
+          {"success_rate", r.success_rate()},
+          {"wilson95", {wilson.low, wilson.high}},
+          {"per_episode", per_episode}};
+}
+
+}  // namespace
 
 const char kEvaluateUsage[] =
     "usage: demogym evaluate ENV (--policy POLICY.json | --teacher T)\n"
     "           [--protocol grid36|random:N,SEED]\n"
     "           [--duration S] [--sensor-noise-deg X] [--seed S]\n"
     "           [--option name=value ...] [--teacher-option name=value ...]\n"
-    "           [--endpoint E] [--json]\n"
+    "           [--shard I/N --out OUTCOMES.json] [--endpoint E] [--json]\n"
     "\n"
     "Scores a controller server-side with the execution protocol of docs/design.md §8:\n"
     "grid36 starts at theta0 = k*10 deg (k = 0..35, other states 0), episode k\n"
@@ -24,12 +64,19 @@ const char kEvaluateUsage[] =
     "random:N,SEED draws N starts from the task's distribution. No actuator\n"
     "disturbance unless asked. --duration defaults to the env's episode length.\n"
     "The result carries the Wilson 95 % interval of the success rate (--json:\n"
-    "\"wilson95\": [low, high]).\n";
+    "\"wilson95\": [low, high]).\n"
+    "  --out FILE        also write the --json result to FILE (atomically)\n"
+    "  --shard I/N       only shard I of random:N,SEED's episodes, the contiguous\n"
+    "                    block k = floor(I*N/Ns) .. floor((I+1)*N/Ns) - 1 (each\n"
+    "                    seeded SEED + k as in the whole protocol); needs --out;\n"
+    "                    `demogym merge --evaluations --out FILE PART...` sums\n"
+    "                    the parts into the whole protocol's result. grid36 runs\n"
+    "                    in one request and has no shards.\n";
 
 int RunEvaluate(const std::vector<std::string>& argv) {
   std::vector<FlagSpec> flags = CommonFlags();
   for (const char* name : {"teacher", "policy", "protocol", "duration", "sensor-noise-deg", "seed",
-                           "actuator-noise-power", "actuator-noise-hold"}) {
+                           "actuator-noise-power", "actuator-noise-hold", "shard", "out"}) {
     flags.push_back({name, true, false});
   }
   flags.push_back({"option", true, true});
@@ -54,35 +101,36 @@ int RunEvaluate(const std::vector<std::string>& argv) {
   job.options = EnvOptionsFromFlags(args);
   job.teacher_options = TeacherOptionsFromFlags(args);
 
+  // a shard of random:N,SEED is random:n,SEED+first (episode k seeded SEED + k)
+  nlohmann::json shard_json;
+  int first = 0;
+  if (args.Has("shard")) {
+    if (!args.Has("out")) throw UsageError("--shard needs --out OUTCOMES.json");
+    const ExecutionProtocol whole = ParseProtocolFlag(job.protocol);
+    if (whole.grid) {
+      throw UsageError("--shard needs a random:N,SEED protocol; grid36 runs in one request");
+    }
+    const Shard shard = ShardFlag(args, whole.episodes);
+    first = shard.first_episode;
+    shard_json = ShardToJson(shard);
+    job.protocol = "random:" + std::to_string(shard.episodes) + "," +
+                   std::to_string(whole.seed + static_cast<uint64_t>(first));
+  }
+
   Session session(args);
-  const v1::EvaluateReply r = EvaluateOnServer(&session.client(), job);
+  v1::EvaluateReply r = EvaluateOnServer(&session.client(), job);
+  if (args.Has("shard")) {
+    r.set_protocol(args.Get("protocol").value_or("grid36"));
+    for (v1::EpisodeOutcome& o : *r.mutable_outcomes()) o.set_index(o.index() + first);
+  }
   // no episodes: the rate is unknown, its interval the whole [0, 1]
   const Interval wilson = r.episodes() > 0 ? WilsonInterval(static_cast<int>(r.successes()),
                                                             static_cast<int>(r.episodes()))
                                            : Interval{0.0, 1.0};
+  nlohmann::json out = EvaluationToJson(job.env_id, job.teacher_id, r, wilson);
+  if (!shard_json.is_null()) out["shard"] = shard_json;
+  if (args.Has("out")) WriteFileAtomically(*args.Get("out"), out.dump(1) + "\n", "evaluate");
   if (args.Has("json")) {
-    nlohmann::json per_episode = nlohmann::json::array();
-    for (const v1::EpisodeOutcome& o : r.outcomes()) {
-      per_episode.push_back(
-          {{"index", o.index()},
-           {"seed", o.seed()},
-           {"initial_state",
-            std::vector<double>(o.initial_state().begin(), o.initial_state().end())},
-           {"success", o.success()},
-           {"terminated", o.terminated()},
-           {"steps", o.steps()},
-           {"total_reward", o.total_reward()},
-           {"final_window_mean",
-            std::vector<double>(o.final_window_mean().begin(), o.final_window_mean().end())}});
-    }
-    nlohmann::json out = {{"env_id", job.env_id},
-                          {"teacher", job.teacher_id},
-                          {"protocol", r.protocol()},
-                          {"episodes", r.episodes()},
-                          {"successes", r.successes()},
-                          {"success_rate", r.success_rate()},
-                          {"wilson95", {wilson.low, wilson.high}},
-                          {"per_episode", per_episode}};
     std::cout << out.dump() << std::endl;
   } else {
     for (const v1::EpisodeOutcome& o : r.outcomes()) {

@@ -102,7 +102,8 @@ std::string ExperimentUsage() {
   }
   names.back() = ';';
   return "usage: demogym experiment NAME [--out DIR] [--seed S] [--epochs E] [--quick] [--json]\n"
-         "       demogym experiment NAME --seeds K [--seed S] [--out DIR] [--epochs E] [--json]\n"
+         "       demogym experiment NAME --seeds K [--seed-index I] [--seed S] [--out DIR]\n"
+         "                                [--epochs E] [--json]\n"
          "       demogym experiment --list\n"
          "\n"
          "Runs an experiment end to end (docs/design.md §8) and prints its table\n"
@@ -118,13 +119,18 @@ std::string ExperimentUsage() {
          "repeats one), in DIR/seed_<s>/, and\n"
          "prints every seed's row and, per protocol, the median [min-max] and the\n"
          "interquartile mean of the successes and a Wilson 95 % interval on the\n"
-         "pooled episodes; DIR/summary.json holds them.\n" +
+         "pooled episodes; DIR/summary.json holds them.\n"
+         "--seed-index I (with --seeds K) runs seed I's run alone, in DIR/seed_<s>/ as the\n"
+         "sweep would (one Slurm array task); `demogym merge --experiments --out DIR\n"
+         "DIR/seed_*` writes the sweep's summary from the K parts.\n" +
          names + " --list describes them.\n";
 }
 
 int RunExperimentCommand(const std::vector<std::string>& argv) {
   std::vector<FlagSpec> flags = CommonFlags();
-  for (const char* name : {"out", "seed", "seeds", "epochs"}) flags.push_back({name, true, false});
+  for (const char* name : {"out", "seed", "seeds", "epochs", "seed-index"}) {
+    flags.push_back({name, true, false});
+  }
   flags.push_back({"list", false, false});
   flags.push_back({"quick", false, false});
   const Args args(argv, flags);
@@ -162,7 +168,30 @@ int RunExperimentCommand(const std::vector<std::string>& argv) {
   }
   run.epochs = static_cast<int>(epochs);
   const std::string out = args.Get("out").value_or("out/" + experiment.name);
+  if (args.Has("seed-index") && !args.Has("seeds")) {
+    throw UsageError("--seed-index I needs --seeds K (seed I of a K-seed sweep)");
+  }
+  const int64_t seed_index = args.GetInt("seed-index", 0);
+  if (args.Has("seed-index") && (seed_index < 0 || seed_index >= seeds)) {
+    throw UsageError("--seed-index must be in [0, K) for --seeds K");
+  }
   Session session(args);
+  if (args.Has("seed-index")) {
+    // one seed of the sweep, where the sweep writes it; merge --experiments sums them
+    const SeedRun r = RunSweepSeed(&session.client(), experiment, run, static_cast<int>(seed_index),
+                                   static_cast<int>(seeds), out);
+    if (args.Has("json")) {
+      std::cout << r.results.dump() << std::endl;
+      return 0;
+    }
+    std::cout << experiment.name << " seed " << r.seed << " (" << seed_index + 1 << " of " << seeds
+              << "):";
+    for (const std::string& protocol : run.protocols) {
+      std::cout << " " << protocol << " " << r.results["row"].value(protocol, "-");
+    }
+    std::cout << "; results in " << r.out_dir << "/results.json\n";
+    return 0;
+  }
   if (args.Has("seeds")) {
     RunSweep(&session.client(), experiment, run, static_cast<int>(seeds), out, args.Has("json"));
     return 0;

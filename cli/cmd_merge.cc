@@ -1,17 +1,25 @@
 // `demogym merge`: the parts of a job run in shards (Slurm array tasks)
 // joined into the result of the whole job (docs/design.md §6.5).
 #include <chrono>
+#include <fstream>
 #include <iostream>
+#include <map>
 
 #include "cli/cli.h"
+#include "core/files.h"
+#include "core/statistics.h"
 #include "core/status.h"
+#include "experiments/seed_sweep.h"
 #include "learners/dataset_merge.h"
+#include "learners/json_file.h"
 
 namespace demogym {
 namespace cli {
 
 const char kMergeUsage[] =
     "usage: demogym merge --out DIR SHARD_DIR...\n"
+    "       demogym merge --evaluations --out FILE.json PART.json...\n"
+    "       demogym merge --experiments --out DIR SEED_DIR...\n"
     "\n"
     "Joins the N datasets of `demogym collect ... --shard I/N` (I = 0..N-1, in\n"
     "any order) into the dataset at DIR that the same collect without --shard\n"
@@ -20,7 +28,80 @@ const char kMergeUsage[] =
     "directories in order). Written atomically, one episode at a time.\n"
     "Refused, naming the field, when the shards disagree on the env, spaces,\n"
     "options, teacher, noise, seed or any other metadata; refused when a\n"
-    "shard is missing (naming its index) or two overlap (the same index).\n";
+    "shard is missing (naming its index) or two overlap (the same index).\n"
+    "--evaluations: the outcome files of `demogym evaluate ... --shard I/N --out\n"
+    "PART.json` summed into the whole protocol's result (evaluate --json's object:\n"
+    "the episodes in order, successes, rate, Wilson 95 % interval) in FILE.json.\n"
+    "--experiments: the seed_<s> directories of `demogym experiment NAME --seeds K\n"
+    "--seed-index I` summarised into DIR/summary.json as --seeds K writes it.\n";
+
+namespace {
+
+// evaluate --shard parts summed into evaluate --json's object
+nlohmann::json MergeEvaluations(const std::vector<std::string>& files) {
+  std::map<int, nlohmann::json> parts;
+  std::map<int, std::string> names;
+  int count = 0;
+  nlohmann::json first;
+  for (const std::string& file : files) {
+    nlohmann::json part = ReadJsonFile(file, "evaluation part",
+                                       "write one with `demogym evaluate ... --shard I/N --out`");
+    if (!part.contains("shard") || !part.contains("per_episode")) {
+      throw InvalidArgument("cannot merge " + file +
+                            ": not an evaluate shard (no \"shard\"; evaluate --shard I/N "
+                            "--out writes one)");
+    }
+    const Shard s = ShardFromJson(part["shard"], file);
+    if (first.is_null()) {
+      first = part;
+      count = s.count;
+    }
+    for (const char* field : {"env_id", "teacher", "protocol"}) {
+      if (part[field] != first[field]) {
+        throw InvalidArgument("cannot merge: the shards disagree on " + std::string(field) + ": " +
+                              files.front() + " has " + first[field].dump() + ", " + file +
+                              " has " + part[field].dump());
+      }
+    }
+    if (s.count != count) {
+      throw InvalidArgument("cannot merge: the shards disagree on shard.count: " + files.front() +
+                            " is one of " + std::to_string(count) + ", " + file + " one of " +
+                            std::to_string(s.count));
+    }
+    if (parts.count(s.index) > 0) {
+      throw InvalidArgument("cannot merge overlapping shards: " + names[s.index] + " and " + file +
+                            " are both shard " + std::to_string(s.index) + "/" +
+                            std::to_string(count));
+    }
+    names[s.index] = file;
+    parts[s.index] = std::move(part);
+  }
+  nlohmann::json per_episode = nlohmann::json::array();
+  int successes = 0;
+  for (int i = 0; i < count; ++i) {
+    if (parts.count(i) == 0) {
+      throw InvalidArgument("cannot merge: shard " + std::to_string(i) + "/" +
+                            std::to_string(count) + " is missing (give all " +
+                            std::to_string(count) + " shards)");
+    }
+    for (const nlohmann::json& o : parts[i]["per_episode"]) {
+      successes += o["success"].get<bool>();
+      per_episode.push_back(o);
+    }
+  }
+  const int episodes = static_cast<int>(per_episode.size());
+  const Interval wilson = WilsonInterval(successes, episodes);
+  nlohmann::json out = first;
+  out.erase("shard");
+  out["episodes"] = episodes;
+  out["successes"] = successes;
+  out["success_rate"] = static_cast<double>(successes) / episodes;
+  out["wilson95"] = {wilson.low, wilson.high};
+  out["per_episode"] = per_episode;
+  return out;
+}
+
+}  // namespace
 
 Shard ShardFlag(const Args& args, int total) {
   try {
@@ -33,22 +114,51 @@ Shard ShardFlag(const Args& args, int total) {
 int RunMerge(const std::vector<std::string>& argv) {
   std::vector<FlagSpec> flags = CommonFlags();
   flags.push_back({"out", true, false});
+  flags.push_back({"evaluations", false, false});
+  flags.push_back({"experiments", false, false});
   const Args args(argv, flags);
   if (!args.Has("out")) throw UsageError("--out is required");
   if (args.positional().empty()) throw UsageError("merge takes one or more SHARD directories");
+  if (args.Has("evaluations") && args.Has("experiments")) {
+    throw UsageError("give one of --evaluations and --experiments");
+  }
   const std::string out_dir = *args.Get("out");
+  const std::vector<std::string>& parts = args.positional();
+
+  if (args.Has("evaluations")) {
+    const nlohmann::json out = MergeEvaluations(parts);
+    WriteFileAtomically(out_dir, out.dump(1) + "\n", "merge");
+    if (args.Has("json")) {
+      std::cout << out.dump() << std::endl;
+    } else {
+      std::cout << "merged " << parts.size() << " evaluation shards: " << out["successes"] << "/"
+                << out["episodes"] << " successes, Wilson 95 % [" << out["wilson95"][0] << ", "
+                << out["wilson95"][1] << "] to " << out_dir << "\n";
+    }
+    return 0;
+  }
+  if (args.Has("experiments")) {
+    const SeedSweep sweep = SummariseSeedParts(parts, ExperimentRun().protocols, out_dir);
+    if (args.Has("json")) {
+      std::cout << sweep.document.dump() << std::endl;
+    } else {
+      std::cout << FormatSeedTable(sweep.runs, sweep.summaries) << "summary in " << out_dir
+                << "/summary.json\n";
+    }
+    return 0;
+  }
 
   const auto start = std::chrono::steady_clock::now();
-  const MergeResult r = MergeDatasets(args.positional(), out_dir);
+  const MergeResult r = MergeDatasets(parts, out_dir);
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (args.Has("json")) {
-    const nlohmann::json out = {{"out", out_dir},         {"shards", args.positional().size()},
+    const nlohmann::json out = {{"out", out_dir},         {"shards", parts.size()},
                                 {"episodes", r.episodes}, {"total_steps", r.total_steps},
                                 {"bytes", r.bytes},       {"seconds", seconds}};
     std::cout << out.dump() << std::endl;
   } else {
-    std::cout << "merged " << args.positional().size() << " shards: " << r.episodes << " episodes ("
+    std::cout << "merged " << parts.size() << " shards: " << r.episodes << " episodes ("
               << r.total_steps << " steps) to " << out_dir << "\n";
   }
   return 0;

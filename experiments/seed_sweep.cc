@@ -3,10 +3,13 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <map>
 #include <sstream>
 
 #include "core/status.h"
+#include "experiments/registry.h"
 #include "experiments/results_file.h"
+#include "learners/json_file.h"
 
 namespace demogym {
 namespace {
@@ -153,40 +156,123 @@ json SweepToJson(const Experiment& experiment, const std::vector<SeedRun>& runs,
           {"out", out_dir}};
 }
 
-SeedSweep RunSeedSweep(Client* client, const Experiment& experiment, const ExperimentRun& run,
-                       int seeds, const std::string& out_dir,
-                       const std::function<void(const SeedRun&)>& on_seed) {
+SeedRun RunSweepSeed(Client* client, const Experiment& experiment, const ExperimentRun& run,
+                     int index, int seeds, const std::string& out_dir) {
   if (seeds < 1) throw InvalidArgument("a seed sweep needs at least one seed");
+  if (index < 0 || index >= seeds) {
+    throw InvalidArgument("--seed-index " + std::to_string(index) + " is not one of the " +
+                          std::to_string(seeds) + " seeds 0.." + std::to_string(seeds - 1));
+  }
   if (experiment.kind == ExperimentKind::kIdentification) {
     throw InvalidArgument("'" + experiment.name +
                           "' is an identification experiment: its rows are model errors, not "
                           "success counts, so there is nothing to pool over seeds");
   }
+  // one whole pipeline per seed: collection and training seeded s
+  ExperimentRun seeded = run;
+  seeded.seed = run.seed + static_cast<uint64_t>(index) * kSeedStride;
+  SeedRun r;
+  r.seed = seeded.seed;
+  r.out_dir = (fs::path(out_dir) / ("seed_" + std::to_string(r.seed))).string();
+  if (run.progress) {
+    std::fprintf(stderr, "seeds: %s seed %llu (%d of %d)\n", experiment.name.c_str(),
+                 static_cast<unsigned long long>(r.seed), index + 1, seeds);
+  }
+  const auto start = std::chrono::steady_clock::now();
+  r.results = RunExperiment(client, experiment, seeded, r.out_dir);
+  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (!r.results.contains("row") || !r.results["row"].is_object()) {
+    throw InvalidArgument("'" + experiment.name + "' gives no results row to summarise");
+  }
+  SummariseSeeds({r.results["row"]}, run.protocols);  // a row without fractions fails early
+  WriteResults((fs::path(r.out_dir) / kSeedRunFile).string(), {{"experiment", experiment.name},
+                                                               {"seeds", seeds},
+                                                               {"seed_index", index},
+                                                               {"seed", r.seed},
+                                                               {"out", r.out_dir},
+                                                               {"seconds", r.seconds}});
+  return r;
+}
+
+SeedSweep RunSeedSweep(Client* client, const Experiment& experiment, const ExperimentRun& run,
+                       int seeds, const std::string& out_dir,
+                       const std::function<void(const SeedRun&)>& on_seed) {
+  if (seeds < 1) throw InvalidArgument("a seed sweep needs at least one seed");
   SeedSweep sweep;
   std::vector<json> rows;
   for (int i = 0; i < seeds; ++i) {
-    // one whole pipeline per seed: collection and training seeded s
-    ExperimentRun seeded = run;
-    seeded.seed = run.seed + static_cast<uint64_t>(i) * kSeedStride;
-    SeedRun r;
-    r.seed = seeded.seed;
-    r.out_dir = (fs::path(out_dir) / ("seed_" + std::to_string(r.seed))).string();
-    if (run.progress) {
-      std::fprintf(stderr, "seeds: %s seed %llu (%d of %d)\n", experiment.name.c_str(),
-                   static_cast<unsigned long long>(r.seed), i + 1, seeds);
-    }
-    const auto start = std::chrono::steady_clock::now();
-    r.results = RunExperiment(client, experiment, seeded, r.out_dir);
-    r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    if (!r.results.contains("row") || !r.results["row"].is_object()) {
-      throw InvalidArgument("'" + experiment.name + "' gives no results row to summarise");
-    }
-    rows.push_back(r.results["row"]);
-    if (i == 0) SummariseSeeds(rows, run.protocols);  // a row without fractions fails early
-    sweep.runs.push_back(std::move(r));
+    sweep.runs.push_back(RunSweepSeed(client, experiment, run, i, seeds, out_dir));
+    rows.push_back(sweep.runs.back().results["row"]);
     if (on_seed) on_seed(sweep.runs.back());
   }
   sweep.summaries = SummariseSeeds(rows, run.protocols);
+  sweep.document = SweepToJson(experiment, sweep.runs, sweep.summaries, out_dir);
+  WriteResults((fs::path(out_dir) / "summary.json").string(), sweep.document);
+  return sweep;
+}
+
+SeedSweep SummariseSeedParts(const std::vector<std::string>& part_dirs,
+                             const std::vector<std::string>& protocols,
+                             const std::string& out_dir) {
+  if (part_dirs.empty()) throw InvalidArgument("a seed summary needs at least one part");
+  // every part by its seed index
+  std::map<int, std::pair<json, std::string>> parts;
+  std::string name;
+  int seeds = 0;
+  for (const std::string& dir : part_dirs) {
+    const fs::path file = fs::path(dir) / kSeedRunFile;
+    const json part = ReadJsonFile(file.string(), "seed part",
+                                   "run `demogym experiment NAME --seeds K --seed-index I`");
+    if (!part.contains("seed_index") || !part.contains("seeds") || !part.contains("experiment")) {
+      throw InvalidArgument(file.string() + " is not a seed sweep's part file");
+    }
+    if (parts.empty()) {
+      name = part["experiment"].get<std::string>();
+      seeds = part["seeds"].get<int>();
+    }
+    for (const auto& [field, value] : {std::pair<const char*, json>{"experiment", json(name)},
+                                       std::pair<const char*, json>{"seeds", json(seeds)}}) {
+      if (part[field] != value) {
+        throw InvalidArgument("cannot merge: the parts disagree on " + std::string(field) + ": " +
+                              part_dirs.front() + " has " + value.dump() + ", " + dir + " has " +
+                              part[field].dump());
+      }
+    }
+    const int index = part["seed_index"].get<int>();
+    const auto [it, fresh] = parts.emplace(index, std::make_pair(part, dir));
+    if (!fresh) {
+      throw InvalidArgument("cannot merge overlapping parts: " + it->second.second + " and " + dir +
+                            " are both seed index " + std::to_string(index));
+    }
+  }
+  for (int i = 0; i < seeds; ++i) {
+    if (parts.count(i) == 0) {
+      throw InvalidArgument("cannot merge: seed index " + std::to_string(i) + " of " +
+                            std::to_string(seeds) + " is missing");
+    }
+  }
+  if (static_cast<int>(parts.size()) != seeds) {
+    throw InvalidArgument("cannot merge: a seed index beyond the sweep's " + std::to_string(seeds) +
+                          " seeds");
+  }
+  // the runs in seed order, as RunSeedSweep keeps them
+  SeedSweep sweep;
+  std::vector<json> rows;
+  for (const auto& [index, part] : parts) {
+    SeedRun r;
+    r.seed = part.first["seed"].get<uint64_t>();
+    r.out_dir = part.first["out"].get<std::string>();
+    r.seconds = part.first["seconds"].get<double>();
+    r.results = ReadJsonFile((fs::path(part.second) / "results.json").string(), "results file",
+                             "the seed's run writes it");
+    rows.push_back(r.results.at("row"));
+    sweep.runs.push_back(std::move(r));
+  }
+  sweep.summaries = SummariseSeeds(rows, protocols);
+  Experiment experiment;
+  experiment.name = name;
+  const ExperimentRegistry& registry = BuiltinExperiments();
+  if (const Experiment* found = registry.FindOrNull(name)) experiment = *found;
   sweep.document = SweepToJson(experiment, sweep.runs, sweep.summaries, out_dir);
   WriteResults((fs::path(out_dir) / "summary.json").string(), sweep.document);
   return sweep;

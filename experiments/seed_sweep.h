@@ -107,6 +107,28 @@ SeedSweep RunSeedSweep(Client* client, const Experiment& experiment, const Exper
                        int seeds, const std::string& out_dir,
                        const std::function<void(const SeedRun&)>& on_seed = nullptr);
 
+// The part file every seed's run writes beside its results.json:
+// OUT/seed_<s>/seed_run.json = {"experiment", "seeds", "seed_index", "seed",
+// "out", "seconds"}.
+constexpr char kSeedRunFile[] = "seed_run.json";
+
+// Seed `index` (0 <= index < seeds) of the sweep alone (`demogym experiment
+// NAME --seeds K --seed-index I`, one Slurm array task): run i's pipeline at
+// s = run.seed + i kSeedStride in OUT/seed_<s>/ with its part file, exactly
+// as RunSeedSweep runs it. InvalidArgument as RunSeedSweep, or for an index
+// out of range.
+SeedRun RunSweepSeed(Client* client, const Experiment& experiment, const ExperimentRun& run,
+                     int index, int seeds, const std::string& out_dir);
+
+// The sweep from its parts (`demogym merge --experiments --out OUT PART...`,
+// each PART a seed_<s> directory with seed_run.json and results.json): the
+// runs in seed order, summarised over `protocols`, SweepToJson's document
+// written to OUT/summary.json (as RunSeedSweep writes it). InvalidArgument
+// when the parts disagree on the experiment or K, overlap (an index twice)
+// or miss a seed (naming its index).
+SeedSweep SummariseSeedParts(const std::vector<std::string>& part_dirs,
+                             const std::vector<std::string>& protocols, const std::string& out_dir);
+
 }  // namespace demogym
 
 #endif  // DEMOGYM_EXPERIMENTS_SEED_SWEEP_H_

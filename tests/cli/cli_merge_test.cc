@@ -124,5 +124,36 @@ TEST_F(CliMergeTest, MismatchedMissingAndOverlappingShardsAreRefused) {
   EXPECT_NE(many.err.find("8 shards"), std::string::npos) << many.err;
 }
 
+TEST_F(CliMergeTest, EvaluateShardsSummedEqualTheWholeEvaluation) {
+  const std::string job =
+      "evaluate CartPoleSwingUp-v0 --teacher bangbang-pd --protocol random:7,7 --duration 1 "
+      "--sensor-noise-deg 1";
+  const CliResult whole = Run(job + " --json");
+  ASSERT_EQ(whole.exit_code, 0) << whole.err;
+  std::vector<std::string> parts;
+  for (int i = 0; i < 3; ++i) {
+    parts.push_back(root_ + "/part" + std::to_string(i) + ".json");
+    const CliResult r = Run(job + " --shard " + std::to_string(i) + "/3 --out " + parts.back());
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+  }
+  const json part1 = json::parse(ReadFile(parts[1]));
+  EXPECT_EQ(part1["shard"]["first_episode"], 2);
+  EXPECT_EQ(part1["per_episode"][0]["index"], 2);
+  const std::string out = root_ + "/evaluation.json";
+  const CliResult merged = RunCli("merge --evaluations --json --out " + out + " " + parts[2] + " " +
+                                  parts[0] + " " + parts[1]);
+  ASSERT_EQ(merged.exit_code, 0) << merged.err;
+  EXPECT_EQ(json::parse(merged.out), json::parse(whole.out));
+  EXPECT_EQ(json::parse(ReadFile(out)), json::parse(whole.out));
+  const CliResult missing =
+      RunCli("merge --evaluations --out " + out + " " + parts[0] + " " + parts[2]);
+  EXPECT_EQ(missing.exit_code, 1);
+  EXPECT_NE(missing.err.find("shard 1/3 is missing"), std::string::npos) << missing.err;
+  const CliResult grid = Run(
+      "evaluate CartPoleSwingUp-v0 --teacher bangbang-pd --shard 0/2 --out " + root_ + "/g.json");
+  EXPECT_EQ(grid.exit_code, 2);
+  EXPECT_NE(grid.err.find("random:N,SEED"), std::string::npos) << grid.err;
+}
+
 }  // namespace
 }  // namespace demogym

@@ -72,6 +72,36 @@ TEST(CliSeedsTest, ShortSweepWritesEachSeedAndTheSummaryItsFirstSeedThePlainRun)
     EXPECT_DOUBLE_EQ(s["wilson95"][1].get<double>(), w.high);
   }
 
+  // --seed-index 1 runs seed 1000 alone, as the sweep does; merge --experiments
+  // summarises it with the sweep's seed 0 into the sweep's summary
+  const std::string part = TempPath("part");
+  fs::remove_all(part);
+  const CliResult one = RunCli(
+      "experiment cartpole-t1-e3 --epochs 5 --seeds 2 --seed-index 1 --out " + part + " --json");
+  ASSERT_EQ(one.exit_code, 0) << one.err;
+  // a row without its wall times
+  const auto timeless = [](json row) {
+    row.erase("train_seconds");
+    row.erase("train_seconds_per_restart");
+    return row;
+  };
+  EXPECT_EQ(timeless(json::parse(one.out)["row"]), timeless(sweep["runs"][1]["row"]));
+  const CliResult merged = RunCli("merge --experiments --json --out " + part + " " + out +
+                                  "/seed_0 " + part + "/seed_1000");
+  ASSERT_EQ(merged.exit_code, 0) << merged.err;
+  const json parts = json::parse(merged.out);
+  EXPECT_EQ(json::parse(ReadFile(part + "/summary.json")), parts);
+  for (const char* key : {"experiment", "kind", "seeds", "protocols", "summary"}) {
+    EXPECT_EQ(parts[key], sweep[key]) << key;
+  }
+  for (size_t i = 0; i < 2; ++i) {
+    EXPECT_EQ(timeless(parts["runs"][i]["row"]), timeless(sweep["runs"][i]["row"]));
+  }
+  const CliResult missing = RunCli("merge --experiments --out " + part + " " + part + "/seed_1000");
+  EXPECT_EQ(missing.exit_code, 1);
+  EXPECT_NE(missing.err.find("seed index 0 of 2 is missing"), std::string::npos) << missing.err;
+  fs::remove_all(part);
+
   // seed 0 is the plain run: the same policy, so the same successes
   const CliResult p = RunCli("experiment cartpole-t1-e3 --epochs 5 --json --out " + plain);
   ASSERT_EQ(p.exit_code, 0) << p.err;
