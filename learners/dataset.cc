@@ -260,7 +260,21 @@ DatasetWriter::DatasetWriter(const std::string& dir) {
   const fs::path file = temp / "data" / "main_data.hdf5";
   H5Handle fcpl(UntimedCreationProperties(H5P_FILE_CREATE), H5Pclose,
                 "make file creation properties");
-  file_ = H5Fcreate(file.c_str(), H5F_ACC_TRUNC, fcpl.get(), H5P_DEFAULT);
+  // a small metadata cache: streaming many episodes keeps memory flat (the
+  // adaptive cache would grow towards 32 MB); the file bytes do not change
+  H5Handle fapl(H5Pcreate(H5P_FILE_ACCESS), H5Pclose, "make file access properties");
+  H5AC_cache_config_t cache;
+  cache.version = H5AC__CURR_CACHE_CONFIG_VERSION;
+  Check(H5Pget_mdc_config(fapl.get(), &cache), "read the metadata cache configuration");
+  cache.set_initial_size = true;
+  cache.initial_size = 1 << 20;
+  cache.min_size = 1 << 20;
+  cache.max_size = 1 << 20;
+  cache.incr_mode = H5C_incr__off;
+  cache.flash_incr_mode = H5C_flash_incr__off;
+  cache.decr_mode = H5C_decr__off;
+  Check(H5Pset_mdc_config(fapl.get(), &cache), "limit the metadata cache");
+  file_ = H5Fcreate(file.c_str(), H5F_ACC_TRUNC, fcpl.get(), fapl.get());
   if (file_ < 0) {
     fs::remove_all(temp, ec);
     throw Internal("HDF5 failed to create " + file.string());
