@@ -1,5 +1,7 @@
 // `demogym merge`: the parts of a job run in shards (Slurm array tasks)
 // joined into the result of the whole job (docs/design.md §6.5).
+#include <malloc.h>
+
 #include <chrono>
 #include <fstream>
 #include <iostream>
@@ -148,6 +150,10 @@ int RunMerge(const std::vector<std::string>& argv) {
     return 0;
   }
 
+  // the episode buffers reused from the heap, not mapped and faulted in anew
+  // for every episode (glibc would return them to the system each time)
+  mallopt(M_MMAP_THRESHOLD, 64 << 20);
+  mallopt(M_TRIM_THRESHOLD, 256 << 20);
   const auto start = std::chrono::steady_clock::now();
   const MergeResult r = MergeDatasets(parts, out_dir);
   const double seconds =
