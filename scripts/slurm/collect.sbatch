@@ -37,8 +37,9 @@ mkdir -p "$out"
 
 index="$SLURM_ARRAY_TASK_ID"
 shards="${DEMOGYM_SHARDS:-${SLURM_ARRAY_TASK_COUNT:-}}"
-[ -n "$shards" ] && [ "$index" -lt "$shards" ] ||
+if [ -z "$shards" ] || [ "$index" -ge "$shards" ]; then
   die "task $index is outside DEMOGYM_SHARDS=$shards (the array must be 0-(N-1))"
+fi
 
 # the embedded server sized to the allocation, when this demogym can be told
 threads=()
@@ -46,10 +47,10 @@ if [ -n "${SLURM_CPUS_PER_TASK:-}" ] && "$bin" collect --help 2>&1 | grep -q -- 
   threads=(--threads "$SLURM_CPUS_PER_TASK")
 fi
 
-# shellcheck disable=SC2086  # DEMOGYM_COLLECT_ARGS is a list of flags
+read -ra extra <<<"${DEMOGYM_COLLECT_ARGS:-}"  # a list of flags
 set -x
 exec "$bin" collect "${DEMOGYM_ENV:-CartPoleSwingUp-v0}" \
   --teacher "${DEMOGYM_TEACHER:-bangbang-pd}" --episodes "${DEMOGYM_EPISODES:-100}" \
   --seed "${DEMOGYM_SEED:-0}" --duration "${DEMOGYM_DURATION:-50}" --init "${DEMOGYM_INIT:-fixed}" \
-  ${DEMOGYM_COLLECT_ARGS:-} "${threads[@]}" \
+  "${extra[@]}" "${threads[@]}" \
   --shard "$index/$shards" --out "$out/shard-$index"

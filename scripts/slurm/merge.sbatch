@@ -29,7 +29,7 @@ bin="${DEMOGYM_BIN:-$(command -v demogym || echo "${SLURM_SUBMIT_DIR:-$PWD}/buil
 [ -x "$bin" ] || die "no demogym binary at '$bin': set DEMOGYM_BIN (a path every node sees)"
 out="${DEMOGYM_OUT:-${SLURM_SUBMIT_DIR:-$PWD}/demogym-out}"
 shards="${DEMOGYM_SHARDS:-}"
-[ -n "$shards" ] && [ "$shards" -ge 1 ] || die "set DEMOGYM_SHARDS to the array's task count"
+[[ "$shards" =~ ^[1-9][0-9]*$ ]] || die "set DEMOGYM_SHARDS to the array's task count"
 
 case "${DEMOGYM_MERGE:-dataset}" in
   dataset) part=shard; merged="${DEMOGYM_MERGED:-$out/dataset}"; kind=() ;;

@@ -21,9 +21,11 @@ usage() { sed -n '2,17p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//' >&2; exit 2;
 what="$1"
 shift
 
-export DEMOGYM_OUT="$(realpath -m "${DEMOGYM_OUT:-$PWD/demogym-out}")"
+DEMOGYM_OUT="$(realpath -m "${DEMOGYM_OUT:-$PWD/demogym-out}")"
+export DEMOGYM_OUT
 if [ -z "${DEMOGYM_BIN:-}" ] && [ -x "$here/../../build/bin/demogym" ]; then
-  export DEMOGYM_BIN="$(realpath "$here/../../build/bin/demogym")"
+  DEMOGYM_BIN="$(realpath "$here/../../build/bin/demogym")"
+  export DEMOGYM_BIN
 fi
 mkdir -p "$DEMOGYM_OUT/logs"
 logs="$DEMOGYM_OUT/logs"

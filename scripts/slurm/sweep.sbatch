@@ -32,16 +32,17 @@ mkdir -p "$out"
 
 index="$SLURM_ARRAY_TASK_ID"
 seeds="${DEMOGYM_SEEDS:-${SLURM_ARRAY_TASK_COUNT:-}}"
-[ -n "$seeds" ] && [ "$index" -lt "$seeds" ] ||
+if [ -z "$seeds" ] || [ "$index" -ge "$seeds" ]; then
   die "task $index is outside DEMOGYM_SEEDS=$seeds (the array must be 0-(K-1))"
+fi
 
 threads=()
 if [ -n "${SLURM_CPUS_PER_TASK:-}" ] && "$bin" experiment --help 2>&1 | grep -q -- '--threads'; then
   threads=(--threads "$SLURM_CPUS_PER_TASK")
 fi
 
-# shellcheck disable=SC2086  # DEMOGYM_EXPERIMENT_ARGS is a list of flags
+read -ra extra <<<"${DEMOGYM_EXPERIMENT_ARGS:-}"  # a list of flags
 set -x
 exec "$bin" experiment "${DEMOGYM_EXPERIMENT:-cartpole-t1-e1}" --seed "${DEMOGYM_SEED:-0}" \
-  ${DEMOGYM_EXPERIMENT_ARGS:-} "${threads[@]}" \
+  "${extra[@]}" "${threads[@]}" \
   --seeds "$seeds" --seed-index "$index" --out "$out/part-$index"

@@ -74,9 +74,10 @@ merge_id="$(awk '$1 == "merge" {print $2}' <<<"$ids")"
 say "submitted collect array $collect_id, merge $merge_id"
 
 # the reference, unsharded, while the jobs run
+read -ra extra <<<"$DEMOGYM_COLLECT_ARGS"
 "$bin" collect "$DEMOGYM_ENV" --teacher "$DEMOGYM_TEACHER" --episodes "$DEMOGYM_EPISODES" \
   --seed "$DEMOGYM_SEED" --duration "$DEMOGYM_DURATION" --init "$DEMOGYM_INIT" \
-  $DEMOGYM_COLLECT_ARGS --out "$work/reference" >/dev/null
+  "${extra[@]}" --out "$work/reference" >/dev/null
 wait_jobs 90 "$collect_id" "$merge_id"
 say "collect + merge done after $((SECONDS - start_s)) s"
 
