@@ -85,9 +85,11 @@ say "collect + merge done after $((SECONDS - start_s)) s"
 merged="$DEMOGYM_OUT/dataset"
 cmp "$work/reference/data/main_data.hdf5" "$merged/data/main_data.hdf5" ||
   { say "FAIL: merged main_data.hdf5 differs from the unsharded collect's"; exit 1; }
-/usr/bin/python3 - "$work/reference/data/metadata.json" "$merged/data/metadata.json" <<'PY' ||
+/usr/bin/python3 - "$work/reference" "$merged" "$DEMOGYM_OUT"/shard-{0,1,2,3} <<'PY' ||
 import json, sys
-reference, merged = (json.load(open(p)) for p in sys.argv[1:])
+reference, merged, *shards = (json.load(open(d + "/data/metadata.json")) for d in sys.argv[1:])
+if [s["total_episodes"] for s in shards] != [2, 2, 2, 2]:
+    sys.exit(f"shards hold {[s['total_episodes'] for s in shards]} episodes, not 2 each")
 merged.pop("combined_datasets", None)
 sys.exit(0 if merged == reference else f"metadata differ: {reference} vs {merged}")
 PY
