@@ -7,14 +7,17 @@
 #     collect.sbatch -> $DEMOGYM_OUT/dataset, byte-identical
 #     (data/main_data.hdf5) to one unsharded collect of the same arguments;
 #     metadata.json the same but for a `combined_datasets` list.
-#   DEMOGYM_MERGE=experiments: $DEMOGYM_OUT/part-0 .. part-(K-1) of
-#     sweep.sbatch -> $DEMOGYM_OUT/sweep (`demogym merge --experiments`: the
-#     seeds' runs and the summary over them, as `experiment --seeds K`).
+#   DEMOGYM_MERGE=evaluations: $DEMOGYM_OUT/evaluation-0.json .. -(N-1).json
+#     of evaluate.sbatch -> $DEMOGYM_OUT/evaluation.json, the whole protocol's
+#     result (`demogym merge --evaluations`).
+#   DEMOGYM_MERGE=experiments: the $DEMOGYM_OUT/seed_<s>/ runs of sweep.sbatch
+#     -> $DEMOGYM_OUT/summary.json, as `experiment --seeds K` writes it
+#     (`demogym merge --experiments`, which refuses a missing or extra seed).
 #
 # Parameters (environment): DEMOGYM_OUT, DEMOGYM_BIN as in collect.sbatch;
 #   DEMOGYM_SHARDS  N, the array's task count (required: it names the parts,
 #                   so a missing part fails the merge instead of shrinking it)
-#   DEMOGYM_MERGED  where the merge goes [$DEMOGYM_OUT/dataset or $DEMOGYM_OUT/sweep]
+#   DEMOGYM_MERGED  where the merge goes [as above]
 # The merge writes under a temporary name and renames, so a requeued merge
 # just runs again.
 #SBATCH --job-name=demogym-merge
@@ -31,16 +34,28 @@ out="${DEMOGYM_OUT:-${SLURM_SUBMIT_DIR:-$PWD}/demogym-out}"
 shards="${DEMOGYM_SHARDS:-}"
 [[ "$shards" =~ ^[1-9][0-9]*$ ]] || die "set DEMOGYM_SHARDS to the array's task count"
 
-case "${DEMOGYM_MERGE:-dataset}" in
-  dataset) part=shard; merged="${DEMOGYM_MERGED:-$out/dataset}"; kind=() ;;
-  experiments) part=part; merged="${DEMOGYM_MERGED:-$out/sweep}"; kind=(--experiments) ;;
-  *) die "DEMOGYM_MERGE is dataset or experiments, not '$DEMOGYM_MERGE'" ;;
-esac
 parts=()
-for ((i = 0; i < shards; i++)); do
-  [ -d "$out/$part-$i" ] || die "missing $out/$part-$i: did task $i of the array fail?"
-  parts+=("$out/$part-$i")
-done
+case "${DEMOGYM_MERGE:-dataset}" in
+  dataset | evaluations)
+    if [ "${DEMOGYM_MERGE:-dataset}" = dataset ]; then
+      kind=() part=shard- suffix="" merged="${DEMOGYM_MERGED:-$out/dataset}"
+    else
+      kind=(--evaluations) part=evaluation- suffix=.json
+      merged="${DEMOGYM_MERGED:-$out/evaluation.json}"
+    fi
+    for ((i = 0; i < shards; i++)); do
+      [ -e "$out/$part$i$suffix" ] || die "missing $out/$part$i$suffix: did task $i of the array fail?"
+      parts+=("$out/$part$i$suffix")
+    done
+    ;;
+  experiments)
+    # the seeds' directories; merge checks that they are the K of one sweep
+    kind=(--experiments) merged="${DEMOGYM_MERGED:-$out}"
+    for d in "$out"/seed_*/; do [ -d "$d" ] && parts+=("${d%/}"); done
+    [ ${#parts[@]} -eq "$shards" ] || die "$out holds ${#parts[@]} seed_<s> runs, not the sweep's $shards"
+    ;;
+  *) die "DEMOGYM_MERGE is dataset, evaluations or experiments, not '$DEMOGYM_MERGE'" ;;
+esac
 
 set -x
 exec "$bin" merge "${kind[@]}" --out "$merged" "${parts[@]}"

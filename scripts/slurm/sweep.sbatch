@@ -1,10 +1,11 @@
 #!/bin/bash
 # An experiment over K seeds as a Slurm job array: task I runs seed I of K
 # (`demogym experiment NAME --seeds K --seed-index I`, its collection and
-# training seeded S + 1000 I as in `--seeds K`) with its own embedded server
-# into $DEMOGYM_OUT/part-I. merge.sbatch with DEMOGYM_MERGE=experiments,
+# training seeded s = S + 1000 I as in `--seeds K`) with its own embedded
+# server into $DEMOGYM_OUT/seed_<s>/. merge.sbatch with DEMOGYM_MERGE=experiments,
 # queued afterok, writes the summary over the seeds (median, range, Wilson
-# interval) to $DEMOGYM_OUT/sweep.
+# interval) to $DEMOGYM_OUT/summary.json: the layout of `--seeds K` on one
+# machine. Use a fresh DEMOGYM_OUT per sweep.
 #
 #   DEMOGYM_OUT=/shared/sweep1 DEMOGYM_EXPERIMENT=cartpole-t1-e1 \
 #     sbatch --array=0-9 scripts/slurm/sweep.sbatch
@@ -14,7 +15,8 @@
 #   DEMOGYM_EXPERIMENT [cartpole-t1-e1]  DEMOGYM_SEED S [0]
 #   DEMOGYM_SEEDS K [the array's task count]
 #   DEMOGYM_EXPERIMENT_ARGS  more experiment flags, e.g. "--epochs 200" []
-# A requeued task runs its seed again from the start; the part is the same.
+# A requeued task runs its seed again from the start: the same results (its
+# timings aside).
 #SBATCH --job-name=demogym-sweep
 #SBATCH --array=0-4
 #SBATCH --cpus-per-task=2
@@ -45,4 +47,4 @@ read -ra extra <<<"${DEMOGYM_EXPERIMENT_ARGS:-}"  # a list of flags
 set -x
 exec "$bin" experiment "${DEMOGYM_EXPERIMENT:-cartpole-t1-e1}" --seed "${DEMOGYM_SEED:-0}" \
   "${extra[@]}" "${threads[@]}" \
-  --seeds "$seeds" --seed-index "$index" --out "$out/part-$index"
+  --seeds "$seeds" --seed-index "$index" --out "$out"

@@ -7,7 +7,10 @@
 #     arguments: data/main_data.hdf5 byte for byte (cmp), metadata.json equal
 #     but for merge's `combined_datasets`;
 #  3. `scontrol requeue` of one finished task: it runs again and its shard
-#     has the same bytes.
+#     has the same bytes;
+#  4. submit.sh evaluate (submitted with 1.): a 4-task evaluate.sbatch array
+#     over random:8,7 and `merge --evaluations`, equal to one unsharded
+#     `demogym evaluate --json`.
 # Stops everything it started (trap on EXIT: jobs, slurmd, slurmctld, munged
 # by PID). Needs build/bin/demogym (scripts/test.sh builds it; or
 # DEMOGYM_BIN). Exit 0 pass, 1 fail, 77 skip (not root, no apt-get: the
@@ -71,15 +74,22 @@ export DEMOGYM_OUT="$work/out" DEMOGYM_BIN="$bin" DEMOGYM_SHARDS=4 \
 ids="$("$slurm/submit.sh" collect --cpus-per-task=1)"
 collect_id="$(awk '$1 == "collect" {print $2}' <<<"$ids")"
 merge_id="$(awk '$1 == "merge" {print $2}' <<<"$ids")"
-say "submitted collect array $collect_id, merge $merge_id"
+export DEMOGYM_PROTOCOL=random:8,7 DEMOGYM_EVALUATE_ARGS="--duration 5 --sensor-noise-deg 1"
+ids="$("$slurm/submit.sh" evaluate --cpus-per-task=1)"
+evaluate_id="$(awk '$1 == "evaluate" {print $2}' <<<"$ids")"
+evaluate_merge_id="$(awk '$1 == "merge" {print $2}' <<<"$ids")"
+say "submitted collect array $collect_id, merge $merge_id; evaluate $evaluate_id, merge $evaluate_merge_id"
 
-# the reference, unsharded, while the jobs run
+# the references, unsharded, while the jobs run
 read -ra extra <<<"$DEMOGYM_COLLECT_ARGS"
 "$bin" collect "$DEMOGYM_ENV" --teacher "$DEMOGYM_TEACHER" --episodes "$DEMOGYM_EPISODES" \
   --seed "$DEMOGYM_SEED" --duration "$DEMOGYM_DURATION" --init "$DEMOGYM_INIT" \
   "${extra[@]}" --out "$work/reference" >/dev/null
-wait_jobs 90 "$collect_id" "$merge_id"
-say "collect + merge done after $((SECONDS - start_s)) s"
+read -ra extra <<<"$DEMOGYM_EVALUATE_ARGS"
+"$bin" evaluate "$DEMOGYM_ENV" --teacher "$DEMOGYM_TEACHER" --protocol "$DEMOGYM_PROTOCOL" \
+  "${extra[@]}" --json >"$work/evaluation.json"
+wait_jobs 90 "$collect_id" "$merge_id" "$evaluate_id" "$evaluate_merge_id"
+say "collect, evaluate and their merges done after $((SECONDS - start_s)) s"
 
 # 2. byte-identity with the unsharded collect
 merged="$DEMOGYM_OUT/dataset"
@@ -105,5 +115,14 @@ restarts="$(scontrol -o show job "${collect_id}_2" | grep -o 'Restarts=[0-9]*')"
 [ "$restarts" = Restarts=1 ] || { say "FAIL: task 2 was not requeued ($restarts)"; exit 1; }
 cmp "$work/shard-2.before" "$shard" || { say "FAIL: requeued task 2 wrote other bytes"; exit 1; }
 say "requeued task 2 ran again to the same bytes"
+
+# 4. the evaluation's parts sum to the unsharded evaluation
+/usr/bin/python3 - "$work/evaluation.json" "$DEMOGYM_OUT/evaluation.json" <<'PY' ||
+import json, sys
+reference, merged = (json.load(open(p)) for p in sys.argv[1:])
+sys.exit(0 if merged == reference else f"evaluations differ: {reference} vs {merged}")
+PY
+  { say "FAIL: merged evaluation.json differs from the unsharded evaluate --json"; exit 1; }
+say "merged evaluation = unsharded evaluate --json"
 
 say "PASS in $((SECONDS - start_s)) s"
