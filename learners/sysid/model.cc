@@ -471,10 +471,10 @@ SysidModel::SysidModel(ModelType type, ModelOrders orders, int num_inputs, int n
   const int n = num_regressors();
   for (int i = 0; i < num_outputs_; ++i) {
     if (type_.unit == UnitKind::kElman) {
-      if (hidden_.size() != 1) {
-        throw InvalidArgument("an Elman network has one hidden layer: give one size");
+      if (hidden_.size() != 1 && hidden_.size() != 2) {
+        throw InvalidArgument("an Elman network has one or two hidden layers: give their sizes");
       }
-      elman_.emplace_back(n, hidden_[0]);
+      elman_.emplace_back(n, hidden_);
     } else {
       units_.emplace_back(type_.unit, n,
                           type_.unit == UnitKind::kMlp ? hidden_ : std::vector<int>{});

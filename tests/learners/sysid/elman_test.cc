@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <vector>
+
 #include "core/random.h"
 #include "core/status.h"
 
@@ -23,28 +25,52 @@ void SimpleSequence(int n, uint64_t seed, Eigen::MatrixXd* phi, Eigen::VectorXd*
   }
 }
 
-TEST(ElmanTest, BpttGradientMatchesFiniteDifferences) {
-  ElmanNetwork net(2, 3);
-  net.Initialize(7);
+// The BPTT gradient of `net` against central differences of perf.
+void ExpectGradientMatchesFiniteDifferences(ElmanNetwork* net) {
   std::vector<Eigen::MatrixXd> phis(2);
   std::vector<Eigen::VectorXd> targets(2);
   SimpleSequence(30, 1, &phis[0], &targets[0]);
   SimpleSequence(20, 2, &phis[1], &targets[1]);
   const std::vector<int> first{3, 0};
   Eigen::VectorXd g;
-  net.Gradient(phis, targets, first, &g);
-  const Eigen::VectorXd w0 = net.weights();
+  net->Gradient(phis, targets, first, &g);
+  const Eigen::VectorXd w0 = net->weights();
   const double h = 1e-6;
-  for (int k = 0; k < net.num_weights(); ++k) {
+  for (int k = 0; k < net->num_weights(); ++k) {
     Eigen::VectorXd w = w0;
     w(k) += h;
-    net.set_weights(w);
-    const double up = net.Gradient(phis, targets, first, nullptr);
+    net->set_weights(w);
+    const double up = net->Gradient(phis, targets, first, nullptr);
     w(k) -= 2 * h;
-    net.set_weights(w);
-    const double down = net.Gradient(phis, targets, first, nullptr);
+    net->set_weights(w);
+    const double down = net->Gradient(phis, targets, first, nullptr);
     EXPECT_NEAR(g(k), (up - down) / (2 * h), 1e-7) << "weight " << k;
   }
+  net->set_weights(w0);
+}
+
+TEST(ElmanTest, BpttGradientMatchesFiniteDifferences) {
+  ElmanNetwork net(2, 3);
+  net.Initialize(7);
+  EXPECT_EQ(net.num_weights(), 3 * 2 + 3 * 3 + 3 + 3 + 1);
+  ExpectGradientMatchesFiniteDifferences(&net);
+}
+
+// seed 002's [2 2 1] ENN: context on hidden layer 1, a second tansig layer.
+TEST(ElmanTest, TwoHiddenLayersGradientMatchesFiniteDifferences) {
+  ElmanNetwork net(2, std::vector<int>{3, 2});
+  net.Initialize(7);
+  EXPECT_EQ(net.hidden(), 3);  // the state is hidden layer 1
+  EXPECT_EQ(net.num_weights(), 3 * 2 + 3 * 3 + 3 + 2 * 3 + 2 + 2 + 1);
+  ExpectGradientMatchesFiniteDifferences(&net);
+  // Step agrees with the forward pass of Gradient: perf of a one-sample sequence
+  const Eigen::Vector2d phi(0.3, -0.7);
+  Eigen::VectorXd h;
+  const double y = net.Step(phi, Eigen::VectorXd::Zero(3), &h);
+  const double perf = net.Gradient({phi}, {Eigen::VectorXd::Constant(1, y + 0.5)}, {0}, nullptr);
+  EXPECT_NEAR(perf, 0.25, 1e-12);
+  EXPECT_THROW(ElmanNetwork(2, std::vector<int>{2, 2, 2}), Error);
+  EXPECT_THROW(ElmanNetwork(2, std::vector<int>{}), Error);
 }
 
 TEST(ElmanTest, TraingdxReducesTheMse) {
