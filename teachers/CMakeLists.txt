@@ -9,6 +9,7 @@ add_library(demogym_teachers STATIC
   furuta_energy_lqr.cc
   muscle_pid.cc
   muscle_mlprs.cc
+  bangbang_excite.cc
   register_teachers.cc)
 demogym_target_defaults(demogym_teachers)
 target_link_libraries(demogym_teachers PUBLIC demogym_envs PRIVATE Threads::Threads)

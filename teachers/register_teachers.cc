@@ -1,4 +1,5 @@
 // The built-in teachers: one registration line each.
+#include "teachers/bangbang_excite.h"
 #include "teachers/bangbang_pd.h"
 #include "teachers/common/teacher.h"
 #include "teachers/energy_lqr.h"
@@ -16,6 +17,7 @@ const TeacherRegistry& BuiltinTeachers() {
     r->Add(FurutaEnergyLqrSpec(), &MakeFurutaEnergyLqr);
     r->Add(MusclePidSpec(), &MakeMusclePid);
     r->Add(MuscleMlprsSpec(), &MakeMuscleMlprs);
+    r->Add(BangBangExciteSpec(), &MakeBangBangExcite);
     return r;
   }();
   return *registry;

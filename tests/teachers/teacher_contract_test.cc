@@ -80,6 +80,7 @@ const GridTargets* FindGridTargets(const std::string& teacher) {
         1000}},
       {"muscle-pid", {{{{"sensor_noise_deg", 0.0}}, {{"sensor_noise_deg", 0.5}}}, 1000000}},
       {"muscle-mlprs", {{}, 0}},
+      {"bangbang-excite", {{}, 0}},
   };
   auto it = targets.find(teacher);
   return it == targets.end() ? nullptr : &it->second;
