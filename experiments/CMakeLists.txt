@@ -15,7 +15,7 @@ add_library(demogym_experiments STATIC
   muscle_bc.cc
   sysid_furuta_nnarmax.cc
   sysid_muscle.cc
-  sysid_mlp_vs_elman.cc
+  sysid_flexarm.cc
   dagger.cc
   cartpole_dagger.cc
   furuta_dagger.cc)

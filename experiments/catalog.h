@@ -21,10 +21,10 @@ Experiment CartPoleT2Rand10Ts002();  // and 0.02 s (docs/design.md §8)
 Experiment FurutaBc();
 // experiments/muscle_bc.cc: issue 7
 Experiment MuscleBc();
-// experiments/sysid_furuta_nnarmax.cc, sysid_muscle.cc, sysid_mlp_vs_elman.cc: issue 8
+// experiments/sysid_furuta_nnarmax.cc, sysid_muscle.cc: issue 8; sysid_flexarm.cc: issue 17
 Experiment SysidFurutaNnarmax();
 Experiment SysidMuscle();
-Experiment SysidMlpVsElman();
+Experiment SysidFlexArm();
 // experiments/cartpole_dagger.cc, furuta_dagger.cc: issue 14 (DAgger)
 Experiment CartPoleT2Dagger();
 Experiment FurutaDagger();

@@ -8,6 +8,7 @@
 #include <fstream>
 #include <iomanip>
 #include <limits>
+#include <optional>
 #include <sstream>
 #include <utility>
 
@@ -129,6 +130,54 @@ void Split(const std::vector<IoSequence>& all, int cut, std::vector<IoSequence>*
   }
 }
 
+// Scales every input and output row of `records` to [-1, 1] over all of
+// them (mapminmax; a constant row is left as it is); returns the ranges.
+json ScaleToUnitRange(std::vector<IoSequence>* records, const IdentificationPlan& plan) {
+  json ranges = json::object();
+  const auto scale = [&](Eigen::MatrixXd IoSequence::*part, const std::vector<std::string>& names) {
+    for (size_t i = 0; i < names.size(); ++i) {
+      double lo = INFINITY, hi = -INFINITY;
+      for (const IoSequence& s : *records) {
+        lo = std::min(lo, (s.*part).row(i).minCoeff());
+        hi = std::max(hi, (s.*part).row(i).maxCoeff());
+      }
+      ranges[names[i]] = {lo, hi};
+      if (!(hi > lo)) continue;
+      for (IoSequence& s : *records) {
+        (s.*part).row(i) = ((s.*part).row(i).array() - lo) * (2.0 / (hi - lo)) - 1.0;
+      }
+    }
+  };
+  scale(&IoSequence::u, plan.inputs);
+  scale(&IoSequence::y, plan.outputs);
+  return ranges;
+}
+
+// The indices in `all` of the names in `pick` (every index when empty).
+std::vector<int> PickRows(const std::vector<std::string>& all,
+                          const std::vector<std::string>& pick) {
+  std::vector<int> rows;
+  for (size_t i = 0; i < (pick.empty() ? all : pick).size(); ++i) {
+    rows.push_back(pick.empty() ? static_cast<int>(i) : NameIndex(all, pick[i]));
+  }
+  return rows;
+}
+
+// The records with only the given input and output rows.
+std::vector<IoSequence> SelectRows(const std::vector<IoSequence>& part, const std::vector<int>& u,
+                                   const std::vector<int>& y) {
+  std::vector<IoSequence> out;
+  for (const IoSequence& s : part) {
+    IoSequence r;
+    r.u.resize(static_cast<Eigen::Index>(u.size()), s.size());
+    r.y.resize(static_cast<Eigen::Index>(y.size()), s.size());
+    for (size_t j = 0; j < u.size(); ++j) r.u.row(j) = s.u.row(u[j]);
+    for (size_t i = 0; i < y.size(); ++i) r.y.row(i) = s.y.row(y[i]);
+    out.push_back(std::move(r));
+  }
+  return out;
+}
+
 // ------------------------------------------------------------ evaluation
 
 json MetricsJson(const Eigen::Ref<const Eigen::MatrixXd>& measured,
@@ -229,9 +278,33 @@ struct Evaluated {
   json predictions;  // predictions.json's model entry
 };
 
+// Sum over outputs of the one-step MSE on `part`.
+double OneStepMse(const sysid::SysidModel& model, const std::vector<IoSequence>& part) {
+  std::vector<Eigen::MatrixXd> y, one;
+  for (const IoSequence& s : part) {
+    y.push_back(s.y);
+    one.push_back(sysid::PredictOneStep(model, s));
+  }
+  const int t0 = model.orders().first_sample();
+  const double mse =
+      sysid::ComputeMetrics(sysid::StackFrom(y, t0), sysid::StackFrom(one, t0)).mse.sum();
+  return std::isfinite(mse) ? mse : std::numeric_limits<double>::infinity();
+}
+
 Evaluated FitAndEvaluate(const ModelPlan& plan, const IdentificationPlan& experiment,
-                         const std::vector<IoSequence>& est, const std::vector<IoSequence>& val,
-                         const std::string& out_dir, bool progress) {
+                         const std::vector<IoSequence>& all_est,
+                         const std::vector<IoSequence>& all_val, const std::string& out_dir,
+                         bool progress) {
+  // this model's inputs and outputs
+  const std::vector<int> u_rows = PickRows(experiment.inputs, plan.inputs);
+  const std::vector<int> y_rows = PickRows(experiment.outputs, plan.outputs);
+  std::vector<std::string> inputs, outputs;
+  for (int j : u_rows) inputs.push_back(experiment.inputs[j]);
+  for (int i : y_rows) outputs.push_back(experiment.outputs[i]);
+  const std::vector<IoSequence> est = SelectRows(all_est, u_rows, y_rows);
+  const std::vector<IoSequence> val = SelectRows(all_val, u_rows, y_rows);
+
+  // fit, `restarts` times: keep the least validation one-step MSE
   sysid::SysidOptions options = plan.options;
   if (progress) {
     const std::string label = plan.label;
@@ -243,9 +316,31 @@ Evaluated FitAndEvaluate(const ModelPlan& plan, const IdentificationPlan& experi
     };
   }
   sysid::FitReport fit;
-  sysid::SysidModel model = sysid::FitModel(est, options, &fit);
-  model.input_names = experiment.inputs;
-  model.output_names = experiment.outputs;
+  std::optional<sysid::SysidModel> best_model;
+  json restarts = {{"count", std::max(1, plan.restarts)},
+                   {"seeds", json::array()},
+                   {"validation_mse", json::array()},
+                   {"train_seconds", json::array()}};
+  double best = std::numeric_limits<double>::infinity();
+  for (int r = 0; r < std::max(1, plan.restarts); ++r) {
+    options.seed = plan.options.seed + 1000 * static_cast<uint64_t>(r);
+    sysid::FitReport trial_fit;
+    sysid::SysidModel trial = sysid::FitModel(est, options, &trial_fit);
+    const double mse = OneStepMse(trial, val);
+    restarts["seeds"].push_back(options.seed);
+    restarts["validation_mse"].push_back(std::isfinite(mse) ? json(mse) : json());
+    restarts["train_seconds"].push_back(trial_fit.seconds);
+    if (r == 0 || mse < best) {
+      best = mse;
+      best_model = std::move(trial);
+      fit = std::move(trial_fit);
+      restarts["best"] = r;
+    }
+  }
+  options.seed = restarts["seeds"][restarts["best"].get<int>()].get<uint64_t>();
+  sysid::SysidModel model = std::move(*best_model);
+  model.input_names = inputs;
+  model.output_names = outputs;
   json stages = json::array();
   for (size_t s = 0; s < fit.stages.size(); ++s) {
     stages.push_back({{"stage", fit.stages[s]},
@@ -283,33 +378,36 @@ Evaluated FitAndEvaluate(const ModelPlan& plan, const IdentificationPlan& experi
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   const sysid::ModelOrders& o = model.orders();
   Evaluated r;
-  r.report = {
-      {"key", plan.key},
-      {"label", plan.label},
-      {"model", sysid::ModelName(model.type())},
-      {"unit", sysid::UnitKindName(model.type().unit)},
-      {"structure", sysid::StructureName(model.type().structure)},
-      {"orders", {{"na", o.na}, {"nb", o.nb}, {"nk", o.nk}, {"nc", o.nc}}},
-      {"t0", o.first_sample()},
-      {"hidden", model.hidden()},
-      {"weights", model.num_weights()},
-      {"file", file},
-      {"training", training},
-      {"train_seconds", fit.seconds},
-      {"eval_seconds", eval_seconds},
-      {"estimation",
-       {{"one_step", MetricsJson(pe.measured, pe.one_step)},
-        {"simulation", MetricsJson(pe.measured, pe.simulation)}}},
-      {"validation",
-       {{"one_step", MetricsJson(pv.measured, pv.one_step)},
-        {"k_step", MetricsJson(pv.measured, pv.k_plot)},
-        {"one_step_records", per_record},
-        {"simulation", MetricsJson(pv.measured, pv.simulation)}}},
-      {"k_plot", experiment.k_plot},
-      {"k_curve", k_curve},
-      {"correlation", CorrelationJson(pv.measured, pv.one_step, pv.inputs, experiment.outputs)}};
-  const int rows = static_cast<int>(experiment.outputs.size());
-  r.predictions = {{"one_step", ConcatSeries(pe.one_step_series, pv.one_step_series, rows)},
+  r.report = {{"key", plan.key},
+              {"label", plan.label},
+              {"inputs", inputs},
+              {"outputs", outputs},
+              {"restarts", restarts},
+              {"model", sysid::ModelName(model.type())},
+              {"unit", sysid::UnitKindName(model.type().unit)},
+              {"structure", sysid::StructureName(model.type().structure)},
+              {"orders", {{"na", o.na}, {"nb", o.nb}, {"nk", o.nk}, {"nc", o.nc}}},
+              {"t0", o.first_sample()},
+              {"hidden", model.hidden()},
+              {"weights", model.num_weights()},
+              {"file", file},
+              {"training", training},
+              {"train_seconds", fit.seconds},
+              {"eval_seconds", eval_seconds},
+              {"estimation",
+               {{"one_step", MetricsJson(pe.measured, pe.one_step)},
+                {"simulation", MetricsJson(pe.measured, pe.simulation)}}},
+              {"validation",
+               {{"one_step", MetricsJson(pv.measured, pv.one_step)},
+                {"k_step", MetricsJson(pv.measured, pv.k_plot)},
+                {"one_step_records", per_record},
+                {"simulation", MetricsJson(pv.measured, pv.simulation)}}},
+              {"k_plot", experiment.k_plot},
+              {"k_curve", k_curve},
+              {"correlation", CorrelationJson(pv.measured, pv.one_step, pv.inputs, outputs)}};
+  const int rows = static_cast<int>(outputs.size());
+  r.predictions = {{"outputs", outputs},
+                   {"one_step", ConcatSeries(pe.one_step_series, pv.one_step_series, rows)},
                    {"k_step", ConcatSeries(pe.k_plot_series, pv.k_plot_series, rows)},
                    {"k", experiment.k_plot}};
   return r;
@@ -415,6 +513,7 @@ json RunIdentification(Client* client, const Experiment& experiment, const Ident
   int turns = 0;
   IdentificationData data;
   data.all = Records(dataset, plan, &turns);
+  const json ranges = plan.minmax ? ScaleToUnitRange(&data.all, plan) : json();
   Split(data.all, plan.estimation_samples, &data.estimation, &data.validation);
   const std::vector<IoSequence>& est = data.estimation;
   const std::vector<IoSequence>& val = data.validation;
@@ -490,6 +589,7 @@ json RunIdentification(Client* client, const Experiment& experiment, const Ident
                     {"estimation_samples", est_n},
                     {"validation_samples", val_n},
                     {"unwrap_corrections", turns},
+                    {"minmax", ranges},
                     {"notes", plan.notes}}},
                   {"scaling", scaling},
                   {"models", models},

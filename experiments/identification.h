@@ -26,6 +26,12 @@ struct ModelPlan {
   std::string key;    // model file stem and key in predictions.json
   std::string label;  // table name (the seed's where it has one)
   sysid::SysidOptions options;
+  // The plan's inputs and outputs this model maps (empty: all of them), e.g.
+  // one SISO model per input/output pair.
+  std::vector<std::string> inputs, outputs;
+  // Fits with seeds options.seed + 1000 r, r < restarts, and keeps the one
+  // with the least validation one-step MSE (summed over its outputs).
+  int restarts = 1;
 };
 
 // A model plan: `model` as sysid::ParseModelName reads it, orders na, nb,
@@ -44,6 +50,10 @@ struct IdentificationPlan {
   std::vector<std::string> unwrap;   // outputs unwrapped per record (angles that wrap)
   int phase_cut = 0;                 // > 0: each episode is two records, cut here
   int estimation_samples = 0;        // the first samples (episode order) estimate
+  // Scale every input and output to [-1, 1] over all records before the split
+  // (MATLAB's mapminmax): x' = 2 (x - min) / (max - min) - 1; the metrics and
+  // predictions.json are then in these units (the dataset stays raw).
+  bool minmax = false;
   std::vector<ModelPlan> models;
   std::vector<int> ks = {1, 2, 3, 4, 5, 6, 8, 10, 12, 15, 20};  // k-step curve
   int k_plot = 10;                                              // k of the plotted k-step series

@@ -20,7 +20,7 @@ const ExperimentRegistry& BuiltinExperiments() {
     r->Add(MuscleBc());
     r->Add(SysidFurutaNnarmax());
     r->Add(SysidMuscle());
-    r->Add(SysidMlpVsElman());
+    r->Add(SysidFlexArm());
     r->Add(CartPoleT2Dagger());
     r->Add(FurutaDagger());
     return r;

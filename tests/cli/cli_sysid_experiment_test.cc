@@ -3,11 +3,13 @@
 // properties of the identified models that a broken pipeline would miss.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <utility>
 
 #include "tests/cli/cli_runner.h"
 
@@ -48,7 +50,7 @@ double ValidationOneStep(const json& m, const char* what, int output = 0) {
 TEST(CliSysidExperimentTest, ListNamesTheIdentificationExperiments) {
   const CliResult r = RunCli("experiment --list");
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  for (const char* name : {"sysid-furuta-nnarmax", "sysid-muscle", "sysid-mlp-vs-elman"}) {
+  for (const char* name : {"sysid-furuta-nnarmax", "sysid-muscle", "sysid-flexarm"}) {
     EXPECT_NE(r.out.find(name), std::string::npos) << name;
   }
   EXPECT_EQ(RunCli("experiment cartpole-t1-e3 --quick").exit_code, 2);
@@ -92,18 +94,47 @@ TEST(CliSysidExperimentTest, MuscleUnitsRankAsExpected) {
   EXPECT_GT(ValidationOneStep(m.at("DMLP"), "r2"), ValidationOneStep(m.at("DLNU"), "r2"));
 }
 
-TEST(CliSysidExperimentTest, MlpBeatsElman) {
-  const json results = RunQuick("sysid-mlp-vs-elman", TempPath("sysid_elman"));
+// seed 002's Table 1 on FlexArm-v0: four SISO outputs, an MLP and an ENN each.
+TEST(CliSysidExperimentTest, FlexArmTableShapeAndMlpBeatsElmanOnTheHubs) {
+  const json results = RunQuick("sysid-flexarm", TempPath("sysid_flexarm"));
   EXPECT_EQ(results["data"]["estimation_samples"], 675);
   EXPECT_EQ(results["data"]["validation_samples"], 225);
+  EXPECT_EQ(results["data"]["minmax"]["u1"], json({-0.7, 0.7}));  // the teacher's levels
   const auto m = ByLabel(results);
-  EXPECT_EQ(m.at("MLP")["hidden"], json({2, 2}));
-  EXPECT_LT(ValidationOneStep(m.at("MLP"), "mse"), ValidationOneStep(m.at("ENN"), "mse"));
-  // seed 002: the Elman residuals are correlated with themselves (biased)
-  EXPECT_FALSE(m.at("ENN")["correlation"]["outputs"][0]["verdicts"]["ee"].get<bool>());
-  const json& tests = m.at("MLP")["correlation"]["outputs"][0]["tests"];
-  ASSERT_FALSE(tests.empty());
-  EXPECT_NEAR(tests[0]["band"].get<double>(), 1.96 / std::sqrt(225.0 - 8.0), 1e-9);
+  ASSERT_EQ(m.size(), 8u);
+  // MLP [2 2 1] delay 8 (hubs), [8 8 1] delay 6 (accelerations); ENN [2 2 1] delay 5 / 8
+  const std::map<std::string, std::pair<std::string, int>> mlp = {
+      {"theta1", {"u1", 8}}, {"theta2", {"u2", 8}}, {"a1", {"u1", 6}}, {"a2", {"u2", 6}}};
+  for (const auto& [out, io] : mlp) {
+    SCOPED_TRACE(out);
+    const json& n = m.at("MLP " + out);
+    const json& e = m.at("ENN " + out);
+    EXPECT_EQ(n["inputs"], json({io.first}));
+    EXPECT_EQ(n["outputs"], json({out}));
+    EXPECT_EQ(n["orders"]["na"], io.second);
+    EXPECT_EQ(n["hidden"], io.second == 8 ? json({2, 2}) : json({8, 8}));
+    EXPECT_EQ(e["model"], "elman");
+    EXPECT_EQ(e["hidden"], json({2, 2}));
+    EXPECT_EQ(e["orders"]["nb"], io.second == 8 ? 5 : 8);
+    EXPECT_EQ(n["restarts"]["validation_mse"].size(), 2u);
+    // the kept start is the best of them
+    double least = 1e300;
+    for (const json& v : n["restarts"]["validation_mse"]) least = std::min(least, v.get<double>());
+    EXPECT_DOUBLE_EQ(ValidationOneStep(n, "mse"), least);
+    // one input: five tests over lags 0-20, band 1.96 / sqrt(225 - delay)
+    const json& tests = n["correlation"]["outputs"][0]["tests"];
+    ASSERT_EQ(tests.size(), 5u);
+    EXPECT_NEAR(tests[0]["band"].get<double>(), 1.96 / std::sqrt(225.0 - io.second), 1e-9);
+  }
+  // the hub angles already show the seed's ranking in the short run
+  for (const char* out : {"theta1", "theta2"}) {
+    EXPECT_LT(ValidationOneStep(m.at(std::string("MLP ") + out), "mse"),
+              ValidationOneStep(m.at(std::string("ENN ") + out), "mse"))
+        << out;
+  }
+  // Table 1 beside ours: 4 rows per model and 4 target rows
+  EXPECT_EQ(results["rows"].size(), 8u * 4 + 4);
+  EXPECT_EQ(results["rows"][1]["seed"], "0.0000685");
 }
 
 }  // namespace

@@ -38,7 +38,7 @@ TEST(ExperimentRegistryTest, EveryExperimentHasANameKindSourceStepsAndPipeline) 
   for (const char* name :
        {"cartpole-t1-e1", "cartpole-t2-rand10", "cartpole-t2-rand10-ts0.1",
         "cartpole-t2-rand10-ts0.02", "furuta-bc", "muscle-bc", "sysid-furuta-nnarmax",
-        "sysid-muscle", "sysid-mlp-vs-elman", "cartpole-t2-dagger", "furuta-dagger"}) {
+        "sysid-muscle", "sysid-flexarm", "cartpole-t2-dagger", "furuta-dagger"}) {
     EXPECT_EQ(names.count(name), 1u) << name;
   }
 }
@@ -51,8 +51,8 @@ TEST(ExperimentRegistryTest, ListLinesKeepTheirFormat) {
   EXPECT_EQ(ListLine(registry.Find("furuta-bc")),
             "FurutaSwingUp-v0 furuta-energy-lqr, 10 x 15 s random, noise 1 deg / 0.0004 (action "
             "unit)^2, issue 6 (seed 000 system, seed 001 recipe): -, target >= 30/36");
-  const Experiment& elman = registry.Find("sysid-mlp-vs-elman");
-  EXPECT_EQ(ListLine(elman), "seed 002: " + elman.summary);
+  const Experiment& flexarm = registry.Find("sysid-flexarm");
+  EXPECT_EQ(ListLine(flexarm), "seed 002: " + flexarm.summary);
 }
 
 TEST(ExperimentRegistryTest, UnknownNamesAreNotFoundWithTheList) {
@@ -64,7 +64,7 @@ TEST(ExperimentRegistryTest, UnknownNamesAreNotFoundWithTheList) {
   } catch (const Error& e) {
     EXPECT_EQ(e.code(), ErrorCode::kNotFound);
     EXPECT_NE(std::string(e.what()).find("cartpole-t1-e1, "), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("sysid-mlp-vs-elman"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("sysid-flexarm"), std::string::npos) << e.what();
   }
 }
 

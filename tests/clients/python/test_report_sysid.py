@@ -19,8 +19,8 @@ def png_size(path: pathlib.Path):
 
 @pytest.fixture(scope="module")
 def run_dir(tmp_path_factory, bin_dir) -> pathlib.Path:
-    out = tmp_path_factory.mktemp("run") / "sysid-mlp-vs-elman"
-    subprocess.run([str(bin_dir / "demogym"), "experiment", "sysid-mlp-vs-elman", "--quick",
+    out = tmp_path_factory.mktemp("run") / "sysid-flexarm"
+    subprocess.run([str(bin_dir / "demogym"), "experiment", "sysid-flexarm", "--quick",
                     "--out", str(out)], check=True, capture_output=True, timeout=120)
     return out
 
@@ -31,14 +31,16 @@ def test_every_sysid_picture_is_rendered(run_dir: pathlib.Path) -> None:
     names = {p.name for p in paths}
     expected = set(report.sysid_figure_names(results))
     assert names == expected | {"index.md"}
-    assert {"predictions_mlp.png", "predictions_elman.png", "kstep.png",
-            "correlation_mlp.png", "correlation_elman.png"} == expected
+    # four SISO outputs, an MLP and an ENN each
+    keys = [f"{net}_{out}" for out in ("theta1", "theta2", "a1", "a2") for net in ("mlp", "elman")]
+    assert ({f"predictions_{k}.png" for k in keys} | {"kstep.png"} |
+            {f"correlation_{k}.png" for k in keys}) == expected
     for name in expected:
         width, height, size = png_size(run_dir / name)
         assert width >= 700 and height >= 250, name
         assert size > 10_000, f"{name} looks empty ({size} bytes)"
     index = (run_dir / "index.md").read_text()
-    assert "| MLP | correlation test | Unbiased |" in index
+    assert "| MLP theta1 | Hub 1: correlation test | Unbiased |" in index
     for name in expected:
         assert f"]({name})" in index
 

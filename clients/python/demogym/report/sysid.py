@@ -38,9 +38,15 @@ def _series(values: Sequence[Optional[float]]) -> np.ndarray:
     return np.array([np.nan if v is None else v for v in values], dtype=float)
 
 
+def model_outputs(model: Dict[str, Any], outputs: List[str]) -> List[str]:
+    """The outputs a model predicts: its own list (a SISO model of an
+    experiment with several) or, without one, all of the experiment's."""
+    return list(model.get("outputs", outputs))
+
+
 def plot_sysid_predictions(path: pathlib.Path, pred: Dict[str, Any], model: Dict[str, Any]) -> None:
     """Measured vs 1-step (and k-step) predictions of one model, split marked."""
-    outputs: List[str] = pred["outputs"]
+    outputs = model_outputs(model, pred["outputs"])
     dt = float(pred["dt"])
     w, h = SYSID_SIZES["predictions"]
     fig, axes = plt.subplots(2 * len(outputs), 1, figsize=(w, h * len(outputs)), dpi=DPI,
@@ -50,7 +56,7 @@ def plot_sysid_predictions(path: pathlib.Path, pred: Dict[str, Any], model: Dict
     split_t = pred["split"] * dt
     recurrent = model["structure"] == "oe"
     for i, name in enumerate(outputs):
-        measured = _series(pred["measured"][i])
+        measured = _series(pred["measured"][pred["outputs"].index(name)])
         one = _series(series["one_step"][i])
         t = np.arange(len(measured)) * dt
         ax, err = axes[2 * i, 0], axes[2 * i + 1, 0]
@@ -87,8 +93,12 @@ def plot_sysid_kstep(path: pathlib.Path, results: Dict[str, Any]) -> None:
     for i, name in enumerate(outputs):
         ax = axes[i, 0]
         for m in results["models"]:
+            own = model_outputs(m, outputs)
+            if name not in own:
+                continue
+            j = own.index(name)
             ks = m["k_curve"]["k"]
-            rmse = [np.nan if r[i] is None else r[i] for r in m["k_curve"]["rmse"]]
+            rmse = [np.nan if r[j] is None else r[j] for r in m["k_curve"]["rmse"]]
             style = "--" if m["structure"] == "oe" else "-"
             ax.semilogy(ks, rmse, style, marker="o", ms=3, label=m["label"])
         ax.set_ylabel(f"RMSE of {name}")
