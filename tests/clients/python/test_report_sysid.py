@@ -1,9 +1,12 @@
 #!/usr/bin/python3
 """demogym.report renders the pictures of an identification run (issue 8)."""
+import contextlib
+import io
 import json
 import pathlib
 import struct
 import subprocess
+from typing import List
 
 import pytest
 
@@ -25,10 +28,18 @@ def run_dir(tmp_path_factory, bin_dir) -> pathlib.Path:
     return out
 
 
-def test_every_sysid_picture_is_rendered(run_dir: pathlib.Path) -> None:
+@pytest.fixture(scope="module")
+def printed(run_dir: pathlib.Path) -> List[str]:
+    """report.main renders the run once (17 pictures); what it printed."""
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        assert report.main([str(run_dir)]) == 0
+    return out.getvalue().split()
+
+
+def test_every_sysid_picture_is_rendered(run_dir: pathlib.Path, printed: List[str]) -> None:
     results = json.loads((run_dir / "results.json").read_text())
-    paths = report.render(run_dir)
-    names = {p.name for p in paths}
+    names = {pathlib.Path(p).name for p in printed}
     expected = set(report.sysid_figure_names(results))
     assert names == expected | {"index.md"}
     # four SISO outputs, an MLP and an ENN each
@@ -45,7 +56,5 @@ def test_every_sysid_picture_is_rendered(run_dir: pathlib.Path) -> None:
         assert f"]({name})" in index
 
 
-def test_report_main_prints_the_paths(run_dir: pathlib.Path, capsys) -> None:
-    assert report.main([str(run_dir)]) == 0
-    printed = capsys.readouterr().out.split()
+def test_report_main_prints_the_paths(run_dir: pathlib.Path, printed: List[str]) -> None:
     assert str(run_dir / "kstep.png") in printed
