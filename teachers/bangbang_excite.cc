@@ -69,7 +69,7 @@ TeacherSpec BangBangExciteSpec() {
           {{"amplitude1", 0.7, "hub 1 level |u1| [V], in (0, 5]"},
            {"amplitude2", 0.5, "hub 2 level |u2| [V], in (0, 5]"},
            {"pattern", std::string("doublets"),
-            "doublets (hub 1 at 0.5, 3.5, 6.5 s, hub 2 at 1, 3, 5, 7 s) or single (+A on "
+            "doublets (hub 1 at 0.3, 3.0, 6.8 s, hub 2 at 1.5, 4.2, 8.0 s) or single (+A on "
             "[0.5, 1.5) s, -A on [1.5, 2.5) s)"}}};
 }
 
@@ -87,7 +87,7 @@ std::unique_ptr<Controller> MakeBangBangExcite(const Env& env, const Options& op
   if (pattern == "single") {
     hubs = {Doublets({0.5}, 1.0, 1.0, dt), Doublets({0.5}, 1.0, 1.0, dt)};
   } else {
-    hubs = {Doublets({0.5, 3.5, 6.5}, 0.5, 1.0, dt), Doublets({1.0, 3.0, 5.0, 7.0}, 0.4, 1.0, dt)};
+    hubs = {Doublets({0.3, 3.0, 6.8}, 0.5, 1.0, dt), Doublets({1.5, 4.2, 8.0}, 0.4, 1.0, dt)};
   }
   return std::make_unique<BangBangExcite>(std::move(hubs), std::vector<double>{a1, a2});
 }

@@ -41,30 +41,29 @@ TEST(BangBangExciteTest, DoubletLevelsAndSwitchingTimes) {
   ASSERT_DOUBLE_EQ(env->spec().dt, 0.01);
   std::unique_ptr<Controller> c = BuiltinTeachers().Make("bangbang-excite", *env, {});
   const Eigen::MatrixXd u = Signal(c.get(), 900);
-  // hub 1: ±0.7 V, T = 0.5 s doublets at 0.5 (+-), 3.5 (-+), 6.5 s (+-)
+  // hub 1: ±0.7 V, T = 0.5 s doublets at 0.3 (+-), 3.0 (-+), 6.8 s (+-)
   using Sw = std::vector<std::pair<int, double>>;
-  EXPECT_EQ(Switches(u, 0), Sw({{50, 0.7},
-                                {100, -0.7},
-                                {150, 0.0},
-                                {350, -0.7},
-                                {400, 0.7},
-                                {450, 0.0},
-                                {650, 0.7},
-                                {700, -0.7},
-                                {750, 0.0}}));
-  // hub 2: ±0.5 V, T = 0.4 s doublets at 1, 3, 5, 7 s, alternating
-  EXPECT_EQ(Switches(u, 1), Sw({{100, 0.5},
-                                {140, -0.5},
-                                {180, 0.0},
-                                {300, -0.5},
-                                {340, 0.5},
-                                {380, 0.0},
-                                {500, 0.5},
-                                {540, -0.5},
-                                {580, 0.0},
-                                {700, -0.5},
-                                {740, 0.5},
+  EXPECT_EQ(Switches(u, 0), Sw({{30, 0.7},
+                                {80, -0.7},
+                                {130, 0.0},
+                                {300, -0.7},
+                                {350, 0.7},
+                                {400, 0.0},
+                                {680, 0.7},
+                                {730, -0.7},
                                 {780, 0.0}}));
+  // hub 2: ±0.5 V, T = 0.4 s doublets at 1.5 (+-), 4.2 (-+), 8.0 s (+-)
+  EXPECT_EQ(Switches(u, 1), Sw({{150, 0.5},
+                                {190, -0.5},
+                                {230, 0.0},
+                                {420, -0.5},
+                                {460, 0.5},
+                                {500, 0.0},
+                                {800, 0.5},
+                                {840, -0.5},
+                                {880, 0.0}}));
+  // the hubs are never driven at the same step
+  for (int k = 0; k < 900; ++k) EXPECT_FALSE(u(0, k) != 0.0 && u(1, k) != 0.0) << k;
   // the validation part (samples 675-899) is excited on both hubs
   for (int i = 0; i < 2; ++i) EXPECT_GT(u.row(i).tail(225).cwiseAbs().maxCoeff(), 0.0);
   // Reset starts the signal again; the seed does not change it
