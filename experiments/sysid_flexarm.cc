@@ -41,8 +41,15 @@ std::string Structure(const std::vector<int>& hidden, int delay) {
          std::to_string(delay);
 }
 
+// trainlm's default early stopping (MATLAB divides the data it is given 70 /
+// 15 / 15 at random): 15 % of the 675 - delay estimation regressors are held
+// out at random and LM stops after 6 epochs in a row above their best MSE,
+// keeping the best epoch's weights (docs/decisions.md "Issue 17: sysid-flexarm").
+constexpr double kEarlyStopFraction = 0.15;
+
 // 900 samples at 0.01 s, 675 estimate / 225 validate, mapminmax to [-1, 1];
-// na = nb = delay, nk = 1; best of 10 initialisations by validation MSE.
+// na = nb = delay, nk = 1; best of 10 initialisations by validation MSE; the
+// MLPs stop early on a held-out part of the estimation data.
 IdentificationPlan FlexArmPlan(const ExperimentRun& run) {
   IdentificationPlan p;
   p.job.env_id = "FlexArm-v0";
@@ -60,6 +67,7 @@ IdentificationPlan FlexArmPlan(const ExperimentRun& run) {
     const std::string out = c.output;
     ModelPlan mlp = MakeModelPlan("mlp_" + out, "MLP " + out, "nnarx", c.mlp_delay, c.mlp_delay, 0,
                                   c.mlp_hidden, PlanEpochs(run, 300, 30));
+    mlp.options.validation_fraction = kEarlyStopFraction;
     ModelPlan enn = MakeModelPlan("elman_" + out, "ENN " + out, "elman", c.enn_delay, c.enn_delay,
                                   0, {2, 2}, PlanEpochs(run, 1000, 100));
     for (ModelPlan* m : {&mlp, &enn}) {
@@ -75,6 +83,9 @@ IdentificationPlan FlexArmPlan(const ExperimentRun& run) {
              {"scaling", "every input and output mapped to [-1, 1] over the 900 samples"},
              {"restarts", std::to_string(restarts) + " initialisations per model, the least "
                                                      "validation one-step MSE kept"},
+             {"early_stopping",
+              "MLP (trainlm): 15 % of the estimation regressors held out at random, "
+              "max_fail 6, the best held-out epoch kept"},
              {"elman",
               "context on hidden layer 1 of [2 2 1] (two tansig layers, purelin output), "
               "traingdx with MATLAB's defaults"}};

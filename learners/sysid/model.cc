@@ -335,8 +335,10 @@ void TrainArx(SysidModel* model, const std::vector<IoSequence>& scaled, const Sy
     unit.Initialize(o.seed + static_cast<uint64_t>(i), Ranges(phi));
     const std::string stage = "arx y" + std::to_string(i);
     if (unit.kind() == UnitKind::kMlp) {
-      Record(report, stage,
-             TrainLevenbergMarquardt(unit.mutable_mlp(), phi, target, MakeLmOptions(o, stage)));
+      LmOptions lm = MakeLmOptions(o, stage);
+      lm.validation_fraction = o.validation_fraction;
+      lm.split_seed = o.seed + static_cast<uint64_t>(i);
+      Record(report, stage, TrainLevenbergMarquardt(unit.mutable_mlp(), phi, target, lm));
       continue;
     }
     // ŷ = F w: e = F w − t, J = F

@@ -141,6 +141,11 @@ struct SysidOptions {
   int skip = 0;                   // first samples of every sequence out of the criterion
   uint64_t seed = 0;              // initial weights of output i use seed + i
   bool truncated_jacobian = false;
+  // NNARX MLP (series-parallel LM): this fraction of the estimation
+  // regressors is held out by a seeded random split (seed) for trainlm's
+  // early stopping (max_fail = 6, the best held-out epoch's weights kept);
+  // 0 = none. The other models and stages ignore it.
+  double validation_fraction = 0.0;
   // ARMAX: the bound of ResidualGainBound is kept at most this (> 0) during
   // and after the recurrent training, so that the predictor's residual
   // recursion is a contraction; 0 = unconstrained. Not applied to QNU units.
