@@ -236,8 +236,8 @@ int RunFit(const std::vector<std::string>& argv) {
   o.orders.nk = IntFlag(args, "nk", 1, 0);
   o.orders.nc = IntFlag(args, "nc", o.type.structure == sysid::Structure::kArmax ? 1 : 0, 0);
   o.hidden = ParseSizes(args.Get("hidden").value_or("5"));
-  if (o.type.unit == sysid::UnitKind::kElman && o.hidden.size() != 1) {
-    throw UsageError("an Elman network takes one hidden layer: --hidden H");
+  if (o.type.unit == sysid::UnitKind::kElman && (o.hidden.empty() || o.hidden.size() > 2)) {
+    throw UsageError("an Elman network takes one or two hidden layers: --hidden H[,H2]");
   }
   o.epochs = IntFlag(args, "epochs", o.type.unit == sysid::UnitKind::kElman ? 1000 : 300, 0);
   o.weight_decay = args.GetDouble("weight-decay", 0.0);
@@ -392,7 +392,7 @@ const char kSysidUsage[] =
     "002's 675/225) estimates, the rest validates. One MISO network per output on\n"
     "phi = [y(t-1..t-na) of every output, u(t-nk..t-nk-nb+1), eps(t-1..t-nc)]\n"
     "(nk default 1, nc default 1 for nnarmax). --hidden: tansig layers, purelin\n"
-    "output, 0 = linear (default 5); Elman: one layer. Signals are scaled to zero\n"
+    "output, 0 = linear (default 5); Elman: H or H,H2. Signals are scaled to zero\n"
     "mean / unit variance. LM (trainlm) with weight decay W (seed 000: 1e-3, default\n"
     "0) and the first S samples skipped; NNARMAX/NNOE by LM on the recurrent\n"
     "Jacobian (--truncated-jacobian: seed 003's variant); Elman by traingdx.\n"
