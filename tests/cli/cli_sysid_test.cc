@@ -98,6 +98,12 @@ TEST(CliSysidTest, FitAndValidateAnArxDataset) {
              model);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("inputs u,z, outputs y"), std::string::npos) << r.out;
+
+  // seed 002's [2 2 1] Elman network: two hidden layers
+  r = RunCli("sysid fit " + dir + " --model elman --na 2 --nb 2 --hidden 2,2 --outputs y " +
+             "--epochs 5 --out " + model + " --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(nlohmann::json::parse(ReadFile(model))["hidden"], nlohmann::json({2, 2}));
   fs::remove_all(dir);
   std::remove(model.c_str());
 }
@@ -119,6 +125,9 @@ TEST(CliSysidTest, BadUsageGivesClearErrors) {
   r = RunCli("sysid fit " + dir + " --model lnu --na 500 --nb 2 --outputs y --out " + model);
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("lags"), std::string::npos) << r.err;
+  r = RunCli("sysid fit " + dir + " --model elman --na 2 --nb 2 --hidden 2,2,2 --out " + model);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("one or two hidden layers"), std::string::npos) << r.err;
   r = RunCli("sysid fit " + dir + " --model lnu --na 2 --nb 2 --split 1.5 --out " + model);
   EXPECT_EQ(r.exit_code, 2);
   r = RunCli("sysid validate " + dir + " --model /nonexistent/m.json --json");
