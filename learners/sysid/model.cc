@@ -335,8 +335,10 @@ void TrainArx(SysidModel* model, const std::vector<IoSequence>& scaled, const Sy
     unit.Initialize(o.seed + static_cast<uint64_t>(i), Ranges(phi));
     const std::string stage = "arx y" + std::to_string(i);
     if (unit.kind() == UnitKind::kMlp) {
-      Record(report, stage,
-             TrainLevenbergMarquardt(unit.mutable_mlp(), phi, target, MakeLmOptions(o, stage)));
+      LmOptions lm = MakeLmOptions(o, stage);
+      lm.validation_fraction = o.validation_fraction;
+      lm.split_seed = o.seed + static_cast<uint64_t>(i);
+      Record(report, stage, TrainLevenbergMarquardt(unit.mutable_mlp(), phi, target, lm));
       continue;
     }
     // ŷ = F w: e = F w − t, J = F
@@ -471,10 +473,10 @@ SysidModel::SysidModel(ModelType type, ModelOrders orders, int num_inputs, int n
   const int n = num_regressors();
   for (int i = 0; i < num_outputs_; ++i) {
     if (type_.unit == UnitKind::kElman) {
-      if (hidden_.size() != 1) {
-        throw InvalidArgument("an Elman network has one hidden layer: give one size");
+      if (hidden_.size() != 1 && hidden_.size() != 2) {
+        throw InvalidArgument("an Elman network has one or two hidden layers: give their sizes");
       }
-      elman_.emplace_back(n, hidden_[0]);
+      elman_.emplace_back(n, hidden_);
     } else {
       units_.emplace_back(type_.unit, n,
                           type_.unit == UnitKind::kMlp ? hidden_ : std::vector<int>{});
