@@ -274,6 +274,13 @@ DatasetWriter::DatasetWriter(const std::string& dir) {
   cache.flash_incr_mode = H5C_flash_incr__off;
   cache.decr_mode = H5C_decr__off;
   Check(H5Pset_mdc_config(fapl.get(), &cache), "limit the metadata cache");
+  // Closed objects leave the cache: the cache counts an object header by
+  // its ~300 bytes in the file, but a new one holds ~2 KB of decoded
+  // messages in memory, so 1 MB of closed headers cost ~9 MB. A closed
+  // object is complete, so writing it out at its close gives the same bytes;
+  // a smaller cache would not (the root group's index, evicted while it
+  // grows, would leave stale names in its freed space).
+  Check(H5Pset_evict_on_close(fapl.get(), true), "evict closed objects");
   file_ = H5Fcreate(file.c_str(), H5F_ACC_TRUNC, fcpl.get(), fapl.get());
   if (file_ < 0) {
     fs::remove_all(temp, ec);
