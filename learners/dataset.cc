@@ -19,6 +19,8 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr const char* kMinariVersion = "0.5.1";
+// DatasetWriter starts the disk's writeback after this many bytes appended
+constexpr int64_t kWritebackBytes = 8 << 20;
 using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
 // hid_t owner that closes with the right H5*close.
@@ -66,29 +68,27 @@ hid_t UntimedCreationProperties(hid_t cls) {
   return plist;
 }
 
-void WriteMatrix(hid_t group, const char* name, const Eigen::MatrixXd& m, bool as_vector,
-                 hid_t dcpl) {
-  const RowMatrix rows = m;
-  hsize_t dims[2] = {static_cast<hsize_t>(m.rows()), static_cast<hsize_t>(m.cols())};
-  H5Handle space(H5Screate_simple(as_vector ? 1 : 2, dims, nullptr), H5Sclose,
+void WriteArray(hid_t group, const char* name, const EpisodeArrays::Array& a, hid_t dcpl) {
+  hsize_t dims[2] = {static_cast<hsize_t>(a.rows), static_cast<hsize_t>(a.cols)};
+  H5Handle space(H5Screate_simple(a.as_vector ? 1 : 2, dims, nullptr), H5Sclose,
                  std::string("describe ") + name);
   H5Handle set(H5Dcreate2(group, name, H5T_IEEE_F64LE, space.get(), H5P_DEFAULT, dcpl, H5P_DEFAULT),
                H5Dclose, std::string("create ") + name);
-  if (m.size() > 0) {
-    Check(H5Dwrite(set.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, rows.data()),
+  if (a.rows * a.cols > 0) {
+    Check(H5Dwrite(set.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, a.values.data()),
           std::string("write ") + name);
   }
 }
 
+// 0/1 bytes as h5py's bool (the enum's int8 values are the same bytes)
 void WriteFlags(hid_t group, const char* name, const std::vector<uint8_t>& flags, hid_t dcpl) {
   hsize_t dims[1] = {flags.size()};
   H5Handle type(BoolType(), H5Tclose, "make the bool type");
   H5Handle space(H5Screate_simple(1, dims, nullptr), H5Sclose, std::string("describe ") + name);
   H5Handle set(H5Dcreate2(group, name, type.get(), space.get(), H5P_DEFAULT, dcpl, H5P_DEFAULT),
                H5Dclose, std::string("create ") + name);
-  std::vector<int8_t> values(flags.begin(), flags.end());
-  if (!values.empty()) {
-    Check(H5Dwrite(set.get(), type.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()),
+  if (!flags.empty()) {
+    Check(H5Dwrite(set.get(), type.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, flags.data()),
           std::string("write ") + name);
   }
 }
@@ -112,7 +112,7 @@ void WriteScalarAttribute(hid_t object, const char* name, hid_t type, const void
   Check(H5Awrite(attr.get(), type, value), std::string("write attribute ") + name);
 }
 
-void WriteVectorAttribute(hid_t object, const char* name, const Eigen::VectorXd& v) {
+void WriteVectorAttribute(hid_t object, const char* name, const std::vector<double>& v) {
   hsize_t dims[1] = {static_cast<hsize_t>(v.size())};
   H5Handle space(H5Screate_simple(1, dims, nullptr), H5Sclose, "describe an attribute");
   H5Handle attr(H5Acreate2(object, name, H5T_IEEE_F64LE, space.get(), H5P_DEFAULT, H5P_DEFAULT),
@@ -120,7 +120,8 @@ void WriteVectorAttribute(hid_t object, const char* name, const Eigen::VectorXd&
   Check(H5Awrite(attr.get(), H5T_NATIVE_DOUBLE, v.data()), std::string("write attribute ") + name);
 }
 
-Eigen::MatrixXd ReadMatrix(hid_t group, const std::string& name, int cols_if_vector) {
+// A 1-D or 2-D float array into `a` (a 1-D one as rows of `cols_if_vector`).
+void ReadArray(hid_t group, const std::string& name, int cols_if_vector, EpisodeArrays::Array* a) {
   H5Handle set(H5Dopen2(group, name.c_str(), H5P_DEFAULT), H5Dclose, "open " + name);
   H5Handle space(H5Dget_space(set.get()), H5Sclose, "read the shape of " + name);
   hsize_t dims[2] = {0, 1};
@@ -128,27 +129,45 @@ Eigen::MatrixXd ReadMatrix(hid_t group, const std::string& name, int cols_if_vec
   if (rank < 1 || rank > 2) throw InvalidArgument(name + " must be a 1-D or 2-D array");
   H5Sget_simple_extent_dims(space.get(), dims, nullptr);
   const hsize_t cols = rank == 1 ? static_cast<hsize_t>(cols_if_vector) : dims[1];
-  const hsize_t rows = rank == 1 ? dims[0] / cols : dims[0];
-  RowMatrix m(rows, cols);
-  if (m.size() > 0) {
-    Check(H5Dread(set.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, m.data()),
+  a->rows = static_cast<int64_t>(rank == 1 ? dims[0] / cols : dims[0]);
+  a->cols = static_cast<int64_t>(cols);
+  a->as_vector = false;
+  a->values.resize(a->rows * a->cols);
+  if (!a->values.empty()) {
+    Check(H5Dread(set.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, a->values.data()),
           "read " + name);
   }
-  return m;
 }
 
-// a 1-D array of bools or small integers, as 0/1 bytes
-std::vector<uint8_t> ReadFlags(hid_t group, const std::string& name) {
+// a 1-D array of bools or small integers, as 0/1 bytes; h5py's bools are
+// read as they are (no conversion), other types converted to int8
+void ReadFlags(hid_t group, const std::string& name, std::vector<uint8_t>* values) {
   H5Handle set(H5Dopen2(group, name.c_str(), H5P_DEFAULT), H5Dclose, "open " + name);
   H5Handle space(H5Dget_space(set.get()), H5Sclose, "read the shape of " + name);
+  H5Handle stored(H5Dget_type(set.get()), H5Tclose, "read the type of " + name);
+  H5Handle bool_type(BoolType(), H5Tclose, "make the bool type");
   hsize_t n = 0;
   H5Sget_simple_extent_dims(space.get(), &n, nullptr);
-  std::vector<int8_t> values(n);
+  values->resize(n);
+  const hid_t memory =
+      H5Tequal(stored.get(), bool_type.get()) > 0 ? bool_type.get() : H5T_NATIVE_INT8;
   if (n > 0) {
-    Check(H5Dread(set.get(), H5T_NATIVE_INT8, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()),
+    Check(H5Dread(set.get(), memory, H5S_ALL, H5S_ALL, H5P_DEFAULT, values->data()),
           "read " + name);
   }
-  return std::vector<uint8_t>(values.begin(), values.end());
+}
+
+// column-major Eigen <-> row-major arrays
+void ToArray(const Eigen::Ref<const Eigen::MatrixXd>& m, bool as_vector, EpisodeArrays::Array* a) {
+  a->rows = m.rows();
+  a->cols = m.cols();
+  a->as_vector = as_vector;
+  a->values.resize(m.size());
+  Eigen::Map<RowMatrix>(a->values.data(), m.rows(), m.cols()) = m;
+}
+
+Eigen::MatrixXd FromArray(const EpisodeArrays::Array& a) {
+  return Eigen::Map<const RowMatrix>(a.values.data(), a.rows, a.cols);
 }
 
 nlohmann::json SpaceJson(const BoxSpace& s) { return s.ToMinariJson(); }
@@ -175,7 +194,7 @@ BoxSpace SpaceFromJson(const nlohmann::json& text) {
 }
 
 // Episode `i` as group episode_{i} of the open file `f` (docs/design.md §6.1).
-void WriteEpisode(hid_t f, int i, const Trajectory& t) {
+void WriteEpisode(hid_t f, int i, const EpisodeArrays& t) {
   H5Handle gcpl(UntimedCreationProperties(H5P_GROUP_CREATE), H5Pclose,
                 "make group creation properties");
   H5Handle dcpl(UntimedCreationProperties(H5P_DATASET_CREATE), H5Pclose,
@@ -183,16 +202,16 @@ void WriteEpisode(hid_t f, int i, const Trajectory& t) {
   const std::string name = "episode_" + std::to_string(i);
   H5Handle g(H5Gcreate2(f, name.c_str(), H5P_DEFAULT, gcpl.get(), H5P_DEFAULT), H5Gclose,
              "create group " + name);
-  WriteMatrix(g.get(), "observations", t.observations, false, dcpl.get());
-  WriteMatrix(g.get(), "actions", t.actions, false, dcpl.get());
-  WriteMatrix(g.get(), "rewards", t.rewards, true, dcpl.get());
+  WriteArray(g.get(), "observations", t.observations, dcpl.get());
+  WriteArray(g.get(), "actions", t.actions, dcpl.get());
+  WriteArray(g.get(), "rewards", t.rewards, dcpl.get());
   WriteFlags(g.get(), "terminations", t.terminations, dcpl.get());
   WriteFlags(g.get(), "truncations", t.truncations, dcpl.get());
   H5Handle infos(H5Gcreate2(g.get(), "infos", H5P_DEFAULT, gcpl.get(), H5P_DEFAULT), H5Gclose,
                  "create group infos");
-  WriteMatrix(infos.get(), "teacher_action", t.controller_actions, false, dcpl.get());
+  WriteArray(infos.get(), "teacher_action", t.teacher_action, dcpl.get());
   if (!t.acted_by.empty()) WriteBytes(infos.get(), "acted_by", t.acted_by, dcpl.get());
-  const int64_t id = i, steps = t.steps();
+  const int64_t id = i, steps = t.rewards.rows;
   WriteScalarAttribute(g.get(), "id", H5T_NATIVE_INT64, &id);
   WriteScalarAttribute(g.get(), "total_steps", H5T_NATIVE_INT64, &steps);
   if (t.seed <= static_cast<uint64_t>(std::numeric_limits<int64_t>::max())) {
@@ -296,11 +315,41 @@ DatasetWriter::~DatasetWriter() {
   }
 }
 
-void DatasetWriter::Append(const Trajectory& episode) {
+void DatasetWriter::Append(const Trajectory& t) {
+  // the file's row-major arrays, in buffers reused between episodes
+  EpisodeArrays& a = scratch_;
+  ToArray(t.observations, false, &a.observations);
+  ToArray(t.actions, false, &a.actions);
+  ToArray(t.rewards, true, &a.rewards);
+  ToArray(t.controller_actions, false, &a.teacher_action);
+  a.terminations = t.terminations;
+  a.truncations = t.truncations;
+  a.acted_by = t.acted_by;
+  a.seed = t.seed;
+  a.initial_state.assign(t.initial_state.data(), t.initial_state.data() + t.initial_state.size());
+  a.success = t.success;
+  Append(a);
+}
+
+void DatasetWriter::Append(const EpisodeArrays& episode) {
   if (file_ < 0) throw Internal("DatasetWriter::Append after Finish");
   WriteEpisode(file_, episodes_, episode);
   ++episodes_;
-  total_steps_ += episode.steps();
+  total_steps_ += static_cast<int>(episode.rewards.rows);
+  // Start the disk writing what is written so far (no wait), so Finish's
+  // fsync has only the last part left: the disk works while this writes on.
+  // The bytes are the same; only their way to the disk starts earlier.
+  unsynced_bytes_ +=
+      8 * static_cast<int64_t>(episode.observations.values.size() + episode.actions.values.size() +
+                               episode.teacher_action.values.size());
+  if (unsynced_bytes_ >= kWritebackBytes) {
+    int* fd = nullptr;
+    if (H5Fget_vfd_handle(file_, H5P_DEFAULT, reinterpret_cast<void**>(&fd)) >= 0 &&
+        fd != nullptr) {
+      sync_file_range(*fd, 0, 0, SYNC_FILE_RANGE_WRITE);
+    }
+    unsynced_bytes_ = 0;
+  }
 }
 
 void DatasetWriter::Finish(const Dataset& header, const nlohmann::json& extra) {
@@ -383,7 +432,7 @@ DatasetReader::~DatasetReader() {
   if (file_ >= 0) H5Fclose(file_);
 }
 
-Trajectory DatasetReader::Read(int i) const {
+void DatasetReader::Read(int i, EpisodeArrays* out) const {
   const std::string& dir = dir_;
   const int obs_dim = header_.observation_space.dim(), act_dim = header_.action_space.dim();
   const std::string name = "episode_" + std::to_string(i);
@@ -392,25 +441,37 @@ Trajectory DatasetReader::Read(int i) const {
                           name + " is missing");
   }
   H5Handle g(H5Gopen2(file_, name.c_str(), H5P_DEFAULT), H5Gclose, "open " + name);
-  Trajectory t;
-  t.observations = ReadMatrix(g.get(), "observations", obs_dim);
-  t.actions = ReadMatrix(g.get(), "actions", act_dim);
-  t.rewards = ReadMatrix(g.get(), "rewards", 1).col(0);
-  t.terminations = ReadFlags(g.get(), "terminations");
-  t.truncations = ReadFlags(g.get(), "truncations");
+  EpisodeArrays& t = *out;
+  ReadArray(g.get(), "observations", obs_dim, &t.observations);
+  ReadArray(g.get(), "actions", act_dim, &t.actions);
+  ReadArray(g.get(), "rewards", 1, &t.rewards);
+  if (t.rewards.cols > 1) {  // a 2-D array's first column
+    const Eigen::VectorXd first =
+        Eigen::Map<const RowMatrix>(t.rewards.values.data(), t.rewards.rows, t.rewards.cols).col(0);
+    t.rewards.values.assign(first.data(), first.data() + first.size());
+    t.rewards.cols = 1;
+  }
+  t.rewards.as_vector = true;
+  ReadFlags(g.get(), "terminations", &t.terminations);
+  ReadFlags(g.get(), "truncations", &t.truncations);
+  t.teacher_action.rows = t.teacher_action.cols = 0;
+  t.teacher_action.values.clear();
+  t.acted_by.clear();
   if (H5Lexists(g.get(), "infos", H5P_DEFAULT) > 0) {
     H5Handle infos(H5Gopen2(g.get(), "infos", H5P_DEFAULT), H5Gclose, "open infos");
     if (H5Lexists(infos.get(), "teacher_action", H5P_DEFAULT) > 0) {
-      t.controller_actions = ReadMatrix(infos.get(), "teacher_action", act_dim);
+      ReadArray(infos.get(), "teacher_action", act_dim, &t.teacher_action);
     }
     if (H5Lexists(infos.get(), "acted_by", H5P_DEFAULT) > 0) {
-      t.acted_by = ReadFlags(infos.get(), "acted_by");
+      ReadFlags(infos.get(), "acted_by", &t.acted_by);
     }
   }
+  t.seed = 0;
   if (H5Aexists(g.get(), "seed") > 0) {
     H5Handle a(H5Aopen(g.get(), "seed", H5P_DEFAULT), H5Aclose, "open attribute seed");
     Check(H5Aread(a.get(), H5T_NATIVE_UINT64, &t.seed), "read attribute seed");
   }
+  t.initial_state.clear();
   if (H5Aexists(g.get(), "initial_state") > 0) {
     H5Handle a(H5Aopen(g.get(), "initial_state", H5P_DEFAULT), H5Aclose, "open initial_state");
     H5Handle space(H5Aget_space(a.get()), H5Sclose, "read initial_state");
@@ -419,24 +480,42 @@ Trajectory DatasetReader::Read(int i) const {
     t.initial_state.resize(n);
     Check(H5Aread(a.get(), H5T_NATIVE_DOUBLE, t.initial_state.data()), "read initial_state");
   }
+  t.success = false;
   if (H5Aexists(g.get(), "success") > 0) {
     H5Handle a(H5Aopen(g.get(), "success", H5P_DEFAULT), H5Aclose, "open attribute success");
     int8_t success = 0;
     Check(H5Aread(a.get(), H5T_NATIVE_INT8, &success), "read attribute success");
     t.success = success != 0;
   }
-  if (t.observations.rows() != t.actions.rows() + 1 || t.observations.cols() != obs_dim ||
-      t.actions.cols() != act_dim) {
+  if (t.observations.rows != t.actions.rows + 1 || t.observations.cols != obs_dim ||
+      t.actions.cols != act_dim) {
     throw InvalidArgument(
-        dir + ": " + name + " has observations " + std::to_string(t.observations.rows()) + "x" +
-        std::to_string(t.observations.cols()) + " and actions " + std::to_string(t.actions.rows()) +
-        "x" + std::to_string(t.actions.cols()) + "; expected (T+1) x obs_dim and T x act_dim");
+        dir + ": " + name + " has observations " + std::to_string(t.observations.rows) + "x" +
+        std::to_string(t.observations.cols) + " and actions " + std::to_string(t.actions.rows) +
+        "x" + std::to_string(t.actions.cols) + "; expected (T+1) x obs_dim and T x act_dim");
   }
-  if (!t.acted_by.empty() && static_cast<int64_t>(t.acted_by.size()) != t.actions.rows()) {
+  if (!t.acted_by.empty() && static_cast<int64_t>(t.acted_by.size()) != t.actions.rows) {
     throw InvalidArgument(dir + ": " + name + " has " + std::to_string(t.acted_by.size()) +
-                          " infos/acted_by entries for " + std::to_string(t.actions.rows()) +
+                          " infos/acted_by entries for " + std::to_string(t.actions.rows) +
                           " steps; expected one per step");
   }
+}
+
+Trajectory DatasetReader::Read(int i) const {
+  EpisodeArrays a;
+  Read(i, &a);
+  Trajectory t;
+  t.observations = FromArray(a.observations);
+  t.actions = FromArray(a.actions);
+  t.rewards = Eigen::Map<const Eigen::VectorXd>(a.rewards.values.data(), a.rewards.rows);
+  t.terminations = std::move(a.terminations);
+  t.truncations = std::move(a.truncations);
+  t.controller_actions = FromArray(a.teacher_action);
+  t.acted_by = std::move(a.acted_by);
+  t.seed = a.seed;
+  t.initial_state =
+      Eigen::Map<const Eigen::VectorXd>(a.initial_state.data(), a.initial_state.size());
+  t.success = a.success;
   return t;
 }
 

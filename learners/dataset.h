@@ -38,6 +38,23 @@ struct Dataset {
   int total_steps() const;
 };
 
+// One episode as the HDF5 file holds it (the layout above): row-major arrays
+// with their shapes, so that a merge copies episodes without converting them
+// (docs/design.md §6.5). The vectors keep their capacity when reused.
+struct EpisodeArrays {
+  struct Array {
+    std::vector<double> values;  // rows x cols, row-major
+    int64_t rows = 0, cols = 0;
+    bool as_vector = false;  // written 1-D (rewards)
+  };
+  Array observations, actions, rewards, teacher_action;  // teacher_action 0 x 0 when absent
+  std::vector<uint8_t> terminations, truncations;
+  std::vector<uint8_t> acted_by;  // empty: no infos/acted_by
+  uint64_t seed = 0;
+  std::vector<double> initial_state;
+  bool success = false;
+};
+
 // Streams a dataset to `dir` (docs/design.md §6.5): each Append goes
 // straight to the HDF5 file in the sibling temp directory DIR.partial-<pid>,
 // so memory holds one episode, not the dataset; Finish writes metadata.json,
@@ -55,6 +72,7 @@ class DatasetWriter {
 
   // Writes `episode` as episode_{episodes()}.
   void Append(const Trajectory& episode);
+  void Append(const EpisodeArrays& episode);
   int episodes() const { return episodes_; }
   int total_steps() const { return total_steps_; }
   // Writes the metadata of `header` (id, env, spaces, provenance; its
@@ -67,6 +85,8 @@ class DatasetWriter {
   int64_t file_ = -1;  // hid_t of the open HDF5 file
   int episodes_ = 0;
   int total_steps_ = 0;
+  int64_t unsynced_bytes_ = 0;  // written since the last writeback was started
+  EpisodeArrays scratch_;       // Append(Trajectory)'s row-major copy
 };
 
 // Reads a dataset one episode at a time (merge, streaming readers).
@@ -85,6 +105,8 @@ class DatasetReader {
   int episodes() const { return episodes_; }
   // Episode i (0 <= i < episodes()); InvalidArgument for a damaged one.
   Trajectory Read(int i) const;
+  // The same into `out`'s arrays as they lie in the file (no states).
+  void Read(int i, EpisodeArrays* out) const;
 
  private:
   std::string dir_;

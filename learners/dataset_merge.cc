@@ -164,9 +164,13 @@ MergeResult MergeDatasets(const std::vector<std::string>& shard_dirs, const std:
   // the episodes in global order, one at a time
   DatasetWriter writer(out_dir);
   json combined = json::array();
+  EpisodeArrays episode;  // as the files hold it, buffers reused
   for (const auto& [index, i] : by_index) {
     const DatasetReader& reader = *readers[i];
-    for (int e = 0; e < reader.episodes(); ++e) writer.Append(reader.Read(e));
+    for (int e = 0; e < reader.episodes(); ++e) {
+      reader.Read(e, &episode);
+      writer.Append(episode);
+    }
     combined.push_back(shard_dirs[i]);
   }
   Dataset header = readers[first]->header();
