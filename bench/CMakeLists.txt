@@ -10,6 +10,7 @@ add_library(demogym_bench STATIC
   training.cc
   load.cc
   scale_throughput.cc
+  merge_speed.cc
   client_step.cc
   flexarm_speed.cc)
 demogym_target_defaults(demogym_bench)

@@ -34,6 +34,8 @@ const std::vector<BenchEntry>& BenchEntries() {
        RunLoad, ""},
       {"scale_throughput", "Demonstrate throughput of 2 servers behind one client / 1 server",
        RunScaleThroughput, "scale"},
+      {"merge_speed", "demogym merge of 4 shards in MB/s, fsync included / a plain write + fsync",
+       RunMergeSpeed, "scale"},
       {"client_step", "the C++ client's env-steps/s of 16 and 256 envs, single Step", RunClientStep,
        ""},
       {"python", "the Python client / the C++ client and Gymnasium (bench/python_bench.py)",

@@ -72,6 +72,9 @@ BenchResult RunPython(const BenchContext& context);
 // Demonstrate throughput of 2 servers (1 thread each) behind one client ÷ 1
 // server (group "scale").
 BenchResult RunScaleThroughput(const BenchContext& context);
+// MB/s of MergeDatasets over 4 shards of 200 cart-pole-sized episodes, fsync
+// included, beside a plain write + fsync of the same bytes (group "scale").
+BenchResult RunMergeSpeed(const BenchContext& context);
 // FlexArm-v0 env-steps/s in-process ÷ CartPoleSwingUp-v0's, and the wall
 // time of one 900-step episode (target < 0.5 s).
 BenchResult RunFlexArmSpeed(const BenchContext& context);
