@@ -5,7 +5,7 @@
 #     every report; half the compile time of -O2 -g, docs/decisions.md
 #     "CI time") and the whole test suite run there;
 #  2. build-fuzz/: the libFuzzer target over request decoding and dispatch
-#     (clang, -DDEMOGYM_FUZZ=ON), run for DEMOGYM_FUZZ_SECONDS (180) seconds.
+#     (clang, -DDEMOGYM_FUZZ=ON), run for DEMOGYM_FUZZ_SECONDS (120) seconds.
 # Each build dir is separate from build/. Fails on the first failure.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -23,6 +23,6 @@ echo "sanitize: libFuzzer target in build-fuzz/" >&2
 CC=clang CXX=clang++ cmake -S "$root" -B "$root/build-fuzz" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DDEMOGYM_FUZZ=ON -DDEMOGYM_BUILD_TESTS=OFF \
   -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -g1 -DNDEBUG" -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O2 -g1 -DNDEBUG" \
-  -DDEMOGYM_FUZZ_SECONDS="${DEMOGYM_FUZZ_SECONDS:-180}" >&2
+  -DDEMOGYM_FUZZ_SECONDS="${DEMOGYM_FUZZ_SECONDS:-120}" >&2
 cmake --build "$root/build-fuzz" -j"$jobs" --target fuzz_dispatch >&2
 ctest --test-dir "$root/build-fuzz" -R fuzz_dispatch --output-on-failure

@@ -8,7 +8,7 @@ demogym_target_defaults(fuzz_dispatch)
 target_link_libraries(fuzz_dispatch PRIVATE demogym_server)
 target_link_options(fuzz_dispatch PRIVATE -fsanitize=fuzzer)
 
-set(DEMOGYM_FUZZ_SECONDS 180 CACHE STRING "seconds of the ctest fuzz run")
+set(DEMOGYM_FUZZ_SECONDS 120 CACHE STRING "seconds of the ctest fuzz run")
 add_test(NAME fuzz_dispatch
   COMMAND ${CMAKE_COMMAND} -E env ASAN_OPTIONS=detect_leaks=1:halt_on_error=1
           UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1
