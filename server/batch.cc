@@ -130,16 +130,20 @@ BatchPlan PlanEvaluate(const v1::Evaluate& request, const BatchContext& c) {
   if (request.controller_case() == v1::Evaluate::kPolicy) {
     CheckPolicySize(request.policy(), c, "Evaluate.policy");
   }
+  // the episodes: the request's range of the protocol's list
   const ExecutionProtocol protocol =
       ParseExecutionProtocol(request.protocol().empty() ? "grid36" : request.protocol());
-  if (!protocol.grid && protocol.episodes > c.max_episodes) {
-    throw ResourceExhausted("protocol " + protocol.text + " runs " +
-                            std::to_string(protocol.episodes) +
-                            " episodes, above the server's limit of " +
-                            std::to_string(c.max_episodes) + " per request (--max-episodes)");
+  const EpisodeRange range = ResolveEpisodeRange(protocol, ProtocolEpisodes(protocol, *plan.probe),
+                                                 request.first_episode(), request.episodes());
+  if (!protocol.grid && range.count > c.max_episodes) {
+    throw ResourceExhausted("protocol " + protocol.text + " runs " + std::to_string(range.count) +
+                            " episodes" +
+                            (range.count < protocol.episodes ? " in this range" : "") +
+                            ", above the server's limit of " + std::to_string(c.max_episodes) +
+                            " per request (--max-episodes); ask for a smaller episode range "
+                            "(first_episode, episodes)");
   }
-  plan.episodes =
-      protocol.grid ? static_cast<int>(plan.probe->ExecutionGrid().size()) : protocol.episodes;
+  plan.episodes = range.count;
   if (request.duration_s() != 0) SetDuration(request.duration_s(), *plan.probe, &plan.options);
   const EnvSpec& spec = plan.probe->spec();
   plan.steps_per_episode =
@@ -314,7 +318,8 @@ void RunEvaluatePlanned(const v1::Evaluate& request, BatchPlan plan, const Batch
   // run the protocol
   const EvaluationResult result = RunExecutionProtocol(
       [&] { return c.envs->Make(request.env_id(), options); }, make_controller, protocol,
-      request.seed(), c.threads, request.return_trajectories(), c.cancel);
+      request.seed(), c.threads, request.return_trajectories(), c.cancel,
+      {static_cast<int>(request.first_episode()), static_cast<int>(request.episodes())});
   out->set_protocol(protocol.text);
   out->set_episodes(static_cast<uint32_t>(result.outcomes.size()));
   out->set_successes(static_cast<uint32_t>(result.successes));

@@ -45,17 +45,42 @@ std::vector<Trajectory> RunEpisodes(const EnvMaker& make_env,
   return RunMixedEpisodes(make_env, make_controller, nullptr, 1.0, starts, threads, cancel);
 }
 
+int ProtocolEpisodes(const ExecutionProtocol& protocol, const Env& env) {
+  return protocol.grid ? static_cast<int>(env.ExecutionGrid().size()) : protocol.episodes;
+}
+
+EpisodeRange ResolveEpisodeRange(const ExecutionProtocol& protocol, int total, uint64_t first,
+                                 uint64_t count) {
+  const uint64_t n = static_cast<uint64_t>(std::max(0, total));
+  const uint64_t end = count == 0 ? n : first + count;
+  if (first >= n || end > n) {
+    throw InvalidArgument("the episode range [" + std::to_string(first) + ", " +
+                          (count == 0 ? "end" : std::to_string(first + count)) +
+                          ") is outside protocol " + protocol.text + "'s " + std::to_string(n) +
+                          " episodes (0.." + std::to_string(n == 0 ? 0 : n - 1) + ")");
+  }
+  return {static_cast<int>(first), static_cast<int>(end - first)};
+}
+
 EvaluationResult RunExecutionProtocol(const EnvMaker& make_env,
                                       const ControllerMaker& make_controller,
                                       const ExecutionProtocol& protocol, uint64_t seed, int threads,
-                                      bool keep_trajectories, const std::atomic<bool>* cancel) {
-  // the episodes: grid starts seeded seed + k, or random starts seeded SEED + k
+                                      bool keep_trajectories, const std::atomic<bool>* cancel,
+                                      EpisodeRange range) {
+  // the episodes k of the range: grid starts seeded seed + k, or random
+  // starts seeded SEED + k
+  std::vector<Eigen::VectorXd> grid;
+  if (protocol.grid) grid = make_env()->ExecutionGrid();
+  const int total = protocol.grid ? static_cast<int>(grid.size()) : protocol.episodes;
+  range = ResolveEpisodeRange(protocol, total, static_cast<uint64_t>(range.first),
+                              static_cast<uint64_t>(range.count));
   std::vector<EpisodeStart> starts;
-  if (protocol.grid) {
-    const std::vector<Eigen::VectorXd> grid = make_env()->ExecutionGrid();
-    for (size_t k = 0; k < grid.size(); ++k) starts.push_back({seed + k, true, grid[k]});
-  } else {
-    for (int k = 0; k < protocol.episodes; ++k) starts.push_back({protocol.seed + k, false, {}});
+  for (int k = range.first; k < range.first + range.count; ++k) {
+    if (protocol.grid) {
+      starts.push_back({seed + k, true, grid[k]});
+    } else {
+      starts.push_back({protocol.seed + k, false, {}});
+    }
   }
   std::vector<Trajectory> trajectories =
       RunEpisodes(make_env, make_controller, starts, threads, cancel);
@@ -67,7 +92,7 @@ EvaluationResult RunExecutionProtocol(const EnvMaker& make_env,
   for (size_t k = 0; k < starts.size(); ++k) {
     Trajectory& t = trajectories[k];
     EpisodeOutcome& o = result.outcomes[k];
-    o.index = static_cast<int>(k);
+    o.index = range.first + static_cast<int>(k);
     o.seed = starts[k].seed;
     o.initial_state = t.initial_state;
     o.success = t.success;

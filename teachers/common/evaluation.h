@@ -68,13 +68,32 @@ std::vector<Trajectory> RunEpisodes(const EnvMaker& make_env,
                                     const std::vector<EpisodeStart>& starts, int threads,
                                     const std::atomic<bool>* cancel = nullptr);
 
+// Episodes [first, first + count) of a protocol's episode list (count 0:
+// the rest of it, from first).
+struct EpisodeRange {
+  int first = 0;
+  int count = 0;
+};
+
+// The episode list's length: the env's grid for grid36, N for random:N,SEED.
+int ProtocolEpisodes(const ExecutionProtocol& protocol, const Env& env);
+
+// The range resolved against `total` episodes (count 0 -> total - first);
+// InvalidArgument naming the range and the protocol's episode count when it
+// is empty or reaches past the list.
+EpisodeRange ResolveEpisodeRange(const ExecutionProtocol& protocol, int total, uint64_t first,
+                                 uint64_t count);
+
 // Runs the protocol on `threads` threads; the result does not depend on the
-// thread count.
+// thread count. With a range, only those episodes, each with the seed and
+// start it has in the whole run and its global index, so outcomes are the
+// same however the list is split (docs/design.md §2, §6.5).
 EvaluationResult RunExecutionProtocol(const EnvMaker& make_env,
                                       const ControllerMaker& make_controller,
                                       const ExecutionProtocol& protocol, uint64_t seed, int threads,
                                       bool keep_trajectories = false,
-                                      const std::atomic<bool>* cancel = nullptr);
+                                      const std::atomic<bool>* cancel = nullptr,
+                                      EpisodeRange range = EpisodeRange());
 
 }  // namespace demogym
 

@@ -414,6 +414,11 @@ void BuildEvaluate(FuzzedDataProvider* in, v1::Evaluate* e) {
   e->set_seed(ConsumeSeed(in));
   e->set_duration_s(ConsumeDuration(in));
   e->set_return_trajectories(in->ConsumeBool());
+  // the episode range: inside, at the edges and past the protocol's list
+  if (in->ConsumeBool()) {
+    e->set_first_episode(in->PickValueInArray<uint32_t>({0, 1, 2, 35, 36, 0xFFFFFFFFu}));
+    e->set_episodes(in->PickValueInArray<uint32_t>({0, 1, 2, 36, 37, 0xFFFFFFFFu}));
+  }
 }
 
 }  // namespace

@@ -198,6 +198,58 @@ TEST(EvaluateTest, TeacherOnGrid36AndRandomStarts) {
   EXPECT_EQ(CodeOf([&] { RunEvaluate(e, Context(), &r); }), ErrorCode::kResourceExhausted);
 }
 
+TEST(EvaluateTest, AnEpisodeRangeRunsThoseEpisodesAsInTheWholeRun) {
+  v1::Evaluate e;
+  e.set_env_id("CartPoleSwingUp-v0");
+  e.set_teacher_id("bangbang-pd");
+  e.set_seed(1000);
+  e.set_duration_s(0.3);
+  for (const char* protocol : {"grid36", "random:6,7"}) {
+    e.set_protocol(protocol);
+    e.clear_first_episode();
+    e.clear_episodes();
+    v1::EvaluateReply whole, part;
+    RunEvaluate(e, Context(), &whole);
+    const uint32_t n = whole.episodes();
+    e.set_first_episode(n - 3);
+    e.set_episodes(2);
+    RunEvaluate(e, Context(), &part);
+    ASSERT_EQ(part.episodes(), 2u) << protocol;
+    EXPECT_EQ(part.protocol(), protocol);
+    for (int i = 0; i < 2; ++i) {
+      EXPECT_EQ(part.outcomes(i).SerializeAsString(),
+                whole.outcomes(static_cast<int>(n) - 3 + i).SerializeAsString())
+          << protocol;
+    }
+    e.set_episodes(0);  // the rest of the list
+    RunEvaluate(e, Context(), &part);
+    EXPECT_EQ(part.episodes(), 3u);
+    EXPECT_EQ(part.outcomes(2).index(), n - 1);
+    // past the list: InvalidArgument naming the range and the count
+    e.set_first_episode(n - 1);
+    e.set_episodes(2);
+    try {
+      RunEvaluate(e, Context(), &part);
+      ADD_FAILURE() << "no error";
+    } catch (const Error& error) {
+      EXPECT_EQ(error.code(), ErrorCode::kInvalidArgument);
+      EXPECT_NE(std::string(error.what()).find(std::to_string(n) + " episodes"), std::string::npos)
+          << error.what();
+    }
+    e.set_first_episode(n);
+    e.set_episodes(0);
+    EXPECT_EQ(CodeOf([&] { RunEvaluate(e, Context(), &part); }), ErrorCode::kInvalidArgument);
+  }
+  // a range of a protocol longer than --max-episodes fits the limit
+  e.set_protocol("random:50,1");
+  e.set_first_episode(40);
+  e.set_episodes(2);
+  v1::EvaluateReply r;
+  RunEvaluate(e, Context(), &r);
+  EXPECT_EQ(r.outcomes(1).seed(), 42u);
+  EXPECT_EQ(r.outcomes(1).index(), 41u);
+}
+
 // ---------------------------------------------------------------- server
 
 class BatchServerTest : public ::testing::Test {
