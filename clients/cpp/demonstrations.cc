@@ -17,6 +17,7 @@
 #include "core/files.h"
 #include "proto/policy_wire.h"
 #include "proto/wire.h"
+#include "teachers/common/evaluation.h"
 
 namespace demogym {
 namespace {
@@ -304,23 +305,75 @@ Demonstrations CollectDemonstrations(Client* client, const DemonstrationJob& job
   return out;
 }
 
+int ProtocolEpisodesOnServer(Client* client, const std::string& env_id,
+                             const std::string& protocol) {
+  const ExecutionProtocol p = ParseExecutionProtocol(protocol.empty() ? "grid36" : protocol);
+  if (!p.grid) return p.episodes;
+  return static_cast<int>(FindSpec(client->ListEnvs(), env_id).execution_grid.size());
+}
+
 v1::EvaluateReply EvaluateOnServer(Client* client, const EvaluationJob& job) {
-  v1::Request request;
-  v1::Evaluate* e = request.mutable_evaluate();
-  e->set_env_id(job.env_id);
-  OptionsToWire(job.options, e->mutable_options());
-  if (job.policy != nullptr) {
-    PolicyToWire(*job.policy, e->mutable_policy());
-  } else {
-    e->set_teacher_id(job.teacher_id);
+  if (job.first_episode < 0 || job.episodes < 0) {
+    throw InvalidArgument("an evaluation's first_episode and episodes must be at least 0");
   }
-  OptionsToWire(job.teacher_options, e->mutable_teacher_options());
-  e->set_protocol(job.protocol);
-  e->set_seed(job.seed);
-  e->set_duration_s(job.duration_s);
-  e->set_return_trajectories(job.return_trajectories);
+  // the request of episodes [first, first + n) (n 0: the rest)
+  const auto make_request = [&](int first, int n) {
+    v1::Request request;
+    v1::Evaluate* e = request.mutable_evaluate();
+    e->set_env_id(job.env_id);
+    OptionsToWire(job.options, e->mutable_options());
+    if (job.policy != nullptr) {
+      PolicyToWire(*job.policy, e->mutable_policy());
+    } else {
+      e->set_teacher_id(job.teacher_id);
+    }
+    OptionsToWire(job.teacher_options, e->mutable_teacher_options());
+    e->set_protocol(job.protocol);
+    e->set_seed(job.seed);
+    e->set_duration_s(job.duration_s);
+    e->set_return_trajectories(job.return_trajectories);
+    e->set_first_episode(static_cast<uint32_t>(first));
+    e->set_episodes(static_cast<uint32_t>(n));
+    return request;
+  };
   const double duration = job.duration_s > 0 ? job.duration_s : 60.0;
-  return client->Call(request, CallTimeout(*client, 100, duration)).evaluate();
+  const int servers = client->num_endpoints();
+  if (servers <= 1) {
+    return client
+        ->Call(make_request(job.first_episode, job.episodes), CallTimeout(*client, 100, duration))
+        .evaluate();
+  }
+
+  // several servers: the range cut into two blocks per server, two in flight
+  // on each (docs/design.md §11.10); every episode keeps its seed and start
+  const int total = ProtocolEpisodesOnServer(client, job.env_id, job.protocol);
+  const int begin = job.first_episode;
+  const int end = job.episodes > 0 ? begin + job.episodes : total;
+  if (begin >= end || end > total) {
+    // the server's own message for a range outside the protocol
+    return client
+        ->Call(make_request(job.first_episode, job.episodes), CallTimeout(*client, 100, duration))
+        .evaluate();
+  }
+  const int chunk = std::max(1, (end - begin + 2 * servers - 1) / (2 * servers));
+  v1::EvaluateReply out;
+  SpreadJob spread;
+  spread.count = (end - begin + chunk - 1) / chunk;
+  const auto episodes_of = [&](int i) { return std::min(chunk, end - begin - i * chunk); };
+  spread.request = [&](int i) { return make_request(begin + i * chunk, episodes_of(i)); };
+  spread.timeout_s = [&](int i) { return CallTimeout(*client, episodes_of(i), duration); };
+  spread.per_server = 2;
+  spread.on_reply = [&](int, const v1::Reply& reply, int) {
+    const v1::EvaluateReply& r = reply.evaluate();
+    out.set_protocol(r.protocol());
+    out.set_episodes(out.episodes() + r.episodes());
+    out.set_successes(out.successes() + r.successes());
+    for (const v1::EpisodeOutcome& o : r.outcomes()) *out.add_outcomes() = o;
+  };
+  client->CallSpread(spread);
+  out.set_success_rate(out.episodes() == 0 ? 0.0
+                                           : static_cast<double>(out.successes()) / out.episodes());
+  return out;
 }
 
 }  // namespace demogym

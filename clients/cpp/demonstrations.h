@@ -87,8 +87,23 @@ struct EvaluationJob {
   uint64_t seed = 1000000;  // fresh sensor-noise seeds, apart from collect's
   double duration_s = 0;    // 0: the env's default episode length
   bool return_trajectories = false;
+  // A range of the protocol's episode list (docs/design.md §2, §6.5):
+  // episodes [first_episode, first_episode + episodes), each seeded and
+  // started as in the whole run, with global indices; episodes 0: the rest.
+  int first_episode = 0;
+  int episodes = 0;
 };
 
+// The length of `protocol`'s episode list for `env_id` on the client's
+// servers: N for random:N,SEED, the env's execution grid (ListEnvs) for
+// grid36. InvalidArgument for an unknown protocol, NotFound for an unknown env.
+int ProtocolEpisodesOnServer(Client* client, const std::string& env_id,
+                             const std::string& protocol);
+
+// Runs the job's episodes (its range, or the whole protocol) server-side.
+// With several endpoints the episodes are split into ranges spread over the
+// servers (Client::CallSpread, docs/design.md §11.10) and the replies joined
+// in episode order: the reply equals the one-server reply.
 v1::EvaluateReply EvaluateOnServer(Client* client, const EvaluationJob& job);
 
 }  // namespace demogym

@@ -1,8 +1,9 @@
-// Several servers behind one Client (docs/design.md §11.10): Demonstrate jobs
-// spread over both and give the one-server episodes, a server that does not
+// Several servers behind one Client (docs/design.md §11.10): Demonstrate and
+// Evaluate jobs spread over both and give the one-server episodes, a server that does not
 // answer is dropped, handles stay on the server that made them.
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <set>
 
 #include "clients/cpp/client.h"
@@ -79,6 +80,54 @@ TEST_F(EndpointsTest, DemonstrateSpreadsOverBothAndEqualsOneServer) {
   EXPECT_EQ(order, (std::vector<int>{0, 1, 2, 3, 4, 5}));
   EXPECT_GT(servers.count(0), 0u);
   EXPECT_GT(servers.count(1), 0u);
+}
+
+TEST(EndpointsEvaluateTest, EvaluateSpreadsOverBothAndEqualsOneServer) {
+  // two servers whose teacher "counted" (bangbang-pd) counts the controllers
+  // each server makes
+  std::atomic<int> made[2] = {0, 0};
+  TeacherRegistry teachers[2] = {BuiltinTeachers(), BuiltinTeachers()};
+  std::unique_ptr<Server> servers[2];
+  for (int s = 0; s < 2; ++s) {
+    TeacherSpec spec = *BuiltinTeachers().Find("bangbang-pd");
+    spec.id = "counted";
+    teachers[s].Add(spec, [&made, s](const Env& env, const Options& options) {
+      ++made[s];
+      return BuiltinTeachers().Make("bangbang-pd", env, options);
+    });
+    ServerConfig config;
+    config.bind = "tcp://127.0.0.1:*";
+    config.log = false;
+    config.threads = 1;
+    servers[s] = std::make_unique<Server>(config, BuiltinEnvs(), teachers[s]);
+    servers[s]->Start();
+  }
+  Client one(servers[0]->endpoint());
+  Client both(servers[0]->endpoint() + "," + servers[1]->endpoint());
+  EvaluationJob job;
+  job.env_id = "CartPoleSwingUp-v0";
+  job.options = {{"sensor_noise_deg", 1.0}};
+  job.teacher_id = "counted";
+  job.duration_s = 0.3;
+  for (const char* protocol : {"grid36", "random:5,9"}) {
+    job.protocol = protocol;
+    const v1::EvaluateReply reference = EvaluateOnServer(&one, job);
+    made[0] = made[1] = 0;
+    const v1::EvaluateReply spread = EvaluateOnServer(&both, job);
+    EXPECT_EQ(spread.SerializeAsString(), reference.SerializeAsString()) << protocol;
+    EXPECT_GT(made[0].load(), 0) << protocol;  // both servers ran episodes
+    EXPECT_GT(made[1].load(), 0) << protocol;
+  }
+  // a range of grid36, spread: the whole run's episodes 30..35
+  job.protocol = "grid36";
+  const v1::EvaluateReply whole = EvaluateOnServer(&one, job);
+  job.first_episode = 30;
+  job.episodes = 6;
+  const v1::EvaluateReply part = EvaluateOnServer(&both, job);
+  ASSERT_EQ(part.outcomes_size(), 6);
+  for (int i = 0; i < 6; ++i) {
+    EXPECT_EQ(part.outcomes(i).SerializeAsString(), whole.outcomes(30 + i).SerializeAsString());
+  }
 }
 
 TEST_F(EndpointsTest, ASilentServerIsDroppedAndTheJobEndsOnTheOther) {
