@@ -57,6 +57,12 @@ std::vector<FlagSpec> CommonFlags() {
   };
 }
 
+std::vector<FlagSpec> SessionFlags() {
+  std::vector<FlagSpec> flags = CommonFlags();
+  flags.push_back({"threads", true, false});
+  return flags;
+}
+
 Args::Args(const std::vector<std::string>& argv, std::vector<FlagSpec> flags)
     : flags_(std::move(flags)) {
   // walk the words: "--name value", "--name=value", switches, positionals
@@ -247,6 +253,15 @@ Session::Session(const Args& args) {
     config.curve_secret_key = ReadCurveKeyFile(*secret_key, "client secret key");
   }
   const std::optional<std::string> endpoint = args.Get("endpoint");
+  const int64_t threads = args.GetInt("threads", 0);
+  if (args.Has("threads") && (threads < 1 || threads > 4096)) {
+    throw UsageError("--threads: must be a whole number in [1, 4096]");
+  }
+  if (args.Has("threads") && endpoint.has_value()) {
+    throw UsageError(
+        "--threads sizes the embedded server; with --endpoint start the server with "
+        "demogym-server --threads N");
+  }
   if (endpoint.has_value()) {
     // one endpoint, or several servers behind one client: A,B,C (docs/design.md §11.10)
     for (const std::string& one : SplitCommas(*endpoint)) {
@@ -261,6 +276,7 @@ Session::Session(const Args& args) {
     ServerConfig server_config;
     server_config.bind = "tcp://127.0.0.1:*";
     server_config.log = false;
+    server_config.threads = static_cast<int>(threads);  // 0: one per core
     server_ = std::make_unique<Server>(server_config, BuiltinEnvs());
     server_->Start();
     endpoint_ = server_->endpoint();

@@ -46,6 +46,9 @@ struct FlagSpec {
 // The flags every subcommand takes: --endpoint, --timeout, --tries,
 // --curve-server-key, --curve-secret-key, --json, --help.
 std::vector<FlagSpec> CommonFlags();
+// The flags of a command that talks to a server (a Session): CommonFlags and
+// --threads N, the embedded server's worker threads (default: one per core).
+std::vector<FlagSpec> SessionFlags();
 
 // Parsed arguments of one subcommand: `--flag value`, `--flag=value`,
 // switches and positional arguments. Unknown flags are a UsageError.

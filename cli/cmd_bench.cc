@@ -12,6 +12,7 @@ namespace cli {
 extern const char kBenchUsage[] =
     "usage: demogym bench [--quick] [--only NAME ...] [--json]\n"
     "           [--endpoint tcp://HOST:PORT] [--timeout S]\n"
+    "           [--threads N]  the embedded server's worker threads (default: one per core)\n"
     "\n"
     "Runs the benchmarks (a few seconds; --quick for a shorter run) against\n"
     "the embedded server or --endpoint and reports each as a ratio against a\n"
@@ -31,7 +32,7 @@ extern const char kBenchUsage[] =
     "                    (repeatable)\n";
 
 int RunBench(const std::vector<std::string>& argv) {
-  std::vector<FlagSpec> flags = CommonFlags();
+  std::vector<FlagSpec> flags = SessionFlags();
   flags.push_back({"quick", false, false});
   flags.push_back({"only", true, true});
   const Args args(argv, flags);

@@ -35,6 +35,7 @@ const char kCollectUsage[] =
     "           [--actuator-noise-power P] [--actuator-noise-hold S]\n"
     "           [--option name=value ...] [--teacher-option name=value ...]\n"
     "           [--dataset-id NS/NAME-vN] [--shard I/N] [--endpoint E] [--json]\n"
+    "           [--threads N]  the embedded server's worker threads (default: one per core)\n"
     "\n"
     "Runs the teacher server-side and writes a Minari-layout dataset to DIR\n"
     "(DIR/data/main_data.hdf5 + metadata.json), atomically: a crash leaves the\n"
@@ -63,7 +64,7 @@ const char kCollectUsage[] =
     "request's episodes, not the dataset).\n";
 
 int RunCollect(const std::vector<std::string>& argv) {
-  std::vector<FlagSpec> flags = CommonFlags();
+  std::vector<FlagSpec> flags = SessionFlags();
   for (const char* name : {"teacher", "episodes", "out", "seed", "init", "duration",
                            "sensor-noise-deg", "actuator-noise-power", "actuator-noise-hold",
                            "dataset-id", "episodes-per-request", "shard"}) {

@@ -80,6 +80,7 @@ const char kDaggerUsage[] =
     "           [--sensor-noise-deg X] [--actuator-noise-power P]\n"
     "           [--actuator-noise-hold S] [--option name=value ...]\n"
     "           [--teacher-option name=value ...] [--endpoint E] [--json]\n"
+    "           [--threads N]  the embedded server's worker threads (default: one per core)\n"
     "\n"
     "DAgger (Ross, Gordon & Bagnell 2011) with the server's teacher. Round 0:\n"
     "behavioural cloning of the initial data (a dataset of ENV, or N teacher\n"
@@ -111,7 +112,7 @@ const char kDaggerUsage[] =
     "episode (DIR/round_<r>/dataset.journal/).\n";
 
 int RunDaggerCommand(const std::vector<std::string>& argv) {
-  std::vector<FlagSpec> flags = CommonFlags();
+  std::vector<FlagSpec> flags = SessionFlags();
   for (const char* name : {"teacher",
                            "out",
                            "init-data",

@@ -65,6 +65,8 @@ extern const char kEnvsUsage[] =
     "max_episode_steps, options with defaults, teachers and tasks.\n"
     "  --json       one JSON object {\"envs\": [...], \"limits\": {...}}\n"
     "  --endpoint   a running demogym-server (default: an embedded server)\n"
+    "  --threads N  the embedded server's worker threads (default: one per core);\n"
+    "               every command that talks to a server takes it, without --endpoint\n"
     "  --timeout    seconds to wait for the reply of one try (default 2.5)\n"
     "  --tries      tries of a request before giving up; each retry reopens the\n"
     "               socket and resends the same request (default 3)\n"
@@ -74,7 +76,7 @@ extern const char kEnvsUsage[] =
     "               every command takes them, with --endpoint\n";
 
 int RunEnvs(const std::vector<std::string>& argv) {
-  const Args args(argv, CommonFlags());
+  const Args args(argv, SessionFlags());
   if (!args.positional().empty()) {
     throw UsageError("unexpected argument '" + args.positional().front() + "'");
   }

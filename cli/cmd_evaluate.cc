@@ -57,6 +57,7 @@ const char kEvaluateUsage[] =
     "           [--duration S] [--sensor-noise-deg X] [--seed S]\n"
     "           [--option name=value ...] [--teacher-option name=value ...]\n"
     "           [--shard I/N --out OUTCOMES.json] [--endpoint E] [--json]\n"
+    "           [--threads N]  the embedded server's worker threads (default: one per core)\n"
     "\n"
     "Scores a controller server-side with the execution protocol of docs/design.md §8:\n"
     "grid36 starts at theta0 = k*10 deg (k = 0..35, other states 0), episode k\n"
@@ -66,15 +67,17 @@ const char kEvaluateUsage[] =
     "The result carries the Wilson 95 % interval of the success rate (--json:\n"
     "\"wilson95\": [low, high]).\n"
     "  --out FILE        also write the --json result to FILE (atomically)\n"
-    "  --shard I/N       only shard I of random:N,SEED's episodes, the contiguous\n"
-    "                    block k = floor(I*N/Ns) .. floor((I+1)*N/Ns) - 1 (each\n"
-    "                    seeded SEED + k as in the whole protocol); needs --out;\n"
+    "  --shard I/N       only shard I of the protocol's K episodes (grid36: the\n"
+    "                    grid's, random:N,SEED: N), the contiguous block\n"
+    "                    k = floor(I*K/N) .. floor((I+1)*K/N) - 1, each seeded and\n"
+    "                    started as in the whole protocol; needs --out;\n"
     "                    `demogym merge --evaluations --out FILE PART...` sums\n"
-    "                    the parts into the whole protocol's result. grid36 runs\n"
-    "                    in one request and has no shards.\n";
+    "                    the parts into the whole protocol's result.\n"
+    "With several servers (--endpoint A,B) the episodes are spread over them\n"
+    "and the result is the one-server result.\n";
 
 int RunEvaluate(const std::vector<std::string>& argv) {
-  std::vector<FlagSpec> flags = CommonFlags();
+  std::vector<FlagSpec> flags = SessionFlags();
   for (const char* name : {"teacher", "policy", "protocol", "duration", "sensor-noise-deg", "seed",
                            "actuator-noise-power", "actuator-noise-hold", "shard", "out"}) {
     flags.push_back({name, true, false});
@@ -101,28 +104,22 @@ int RunEvaluate(const std::vector<std::string>& argv) {
   job.options = EnvOptionsFromFlags(args);
   job.teacher_options = TeacherOptionsFromFlags(args);
 
-  // a shard of random:N,SEED is random:n,SEED+first (episode k seeded SEED + k)
-  nlohmann::json shard_json;
-  int first = 0;
-  if (args.Has("shard")) {
-    if (!args.Has("out")) throw UsageError("--shard needs --out OUTCOMES.json");
-    const ExecutionProtocol whole = ParseProtocolFlag(job.protocol);
-    if (whole.grid) {
-      throw UsageError("--shard needs a random:N,SEED protocol; grid36 runs in one request");
-    }
-    const Shard shard = ShardFlag(args, whole.episodes);
-    first = shard.first_episode;
-    shard_json = ShardToJson(shard);
-    job.protocol = "random:" + std::to_string(shard.episodes) + "," +
-                   std::to_string(whole.seed + static_cast<uint64_t>(first));
+  // a shard: a contiguous block of the protocol's episode list (each episode
+  // seeded and started as in the whole run)
+  if (args.Has("shard") && !args.Has("out")) {
+    throw UsageError("--shard needs --out OUTCOMES.json");
   }
-
+  if (args.Has("shard")) ParseProtocolFlag(job.protocol);
   Session session(args);
-  v1::EvaluateReply r = EvaluateOnServer(&session.client(), job);
+  nlohmann::json shard_json;
   if (args.Has("shard")) {
-    r.set_protocol(args.Get("protocol").value_or("grid36"));
-    for (v1::EpisodeOutcome& o : *r.mutable_outcomes()) o.set_index(o.index() + first);
+    const Shard shard =
+        ShardFlag(args, ProtocolEpisodesOnServer(&session.client(), job.env_id, job.protocol));
+    job.first_episode = shard.first_episode;
+    job.episodes = shard.episodes;
+    shard_json = ShardToJson(shard);
   }
+  const v1::EvaluateReply r = EvaluateOnServer(&session.client(), job);
   // no episodes: the rate is unknown, its interval the whole [0, 1]
   const Interval wilson = r.episodes() > 0 ? WilsonInterval(static_cast<int>(r.successes()),
                                                             static_cast<int>(r.episodes()))

@@ -105,6 +105,7 @@ std::string ExperimentUsage() {
          "       demogym experiment NAME --seeds K [--seed-index I] [--seed S] [--out DIR]\n"
          "                                [--epochs E] [--json]\n"
          "       demogym experiment --list\n"
+         "           [--threads N]  the embedded server's worker threads (default: one per core)\n"
          "\n"
          "Runs an experiment end to end (docs/design.md §8) and prints its table\n"
          "row(s) beside the source's numbers; writes DIR/dataset and DIR/results.json\n"
@@ -127,7 +128,7 @@ std::string ExperimentUsage() {
 }
 
 int RunExperimentCommand(const std::vector<std::string>& argv) {
-  std::vector<FlagSpec> flags = CommonFlags();
+  std::vector<FlagSpec> flags = SessionFlags();
   for (const char* name : {"out", "seed", "seeds", "epochs", "seed-index"}) {
     flags.push_back({name, true, false});
   }

@@ -97,6 +97,7 @@ extern const char kRolloutUsage[] =
     "           [--steps N] [--seed S] [--option name=value ...]\n"
     "           [--sensor-noise-deg X] [--actuator-noise-power P]\n"
     "           [--json] [--endpoint tcp://HOST:PORT] [--timeout S]\n"
+    "           [--threads N]  the embedded server's worker threads (default: one per core)\n"
     "\n"
     "Runs one episode; stops early when it terminates or is truncated.\n"
     "  --initial-state    full initial state (state_dim values)\n"
@@ -110,7 +111,7 @@ extern const char kRolloutUsage[] =
     "                     rewards, terminated, truncated (T), final_info\n";
 
 int RunRollout(const std::vector<std::string>& argv) {
-  std::vector<FlagSpec> flags = CommonFlags();
+  std::vector<FlagSpec> flags = SessionFlags();
   flags.push_back({"initial-state", true, false});
   flags.push_back({"constant-action", true, false});
   flags.push_back({"actions", true, false});

@@ -1,7 +1,8 @@
 // `demogym collect --shard I/N` and `demogym merge` as real processes
 // (docs/design.md §6.5): the merge of 1, 2, 3 and 4 shards equals the
 // unsharded collect byte for byte (data/main_data.hdf5; metadata.json but
-// for "combined_datasets"), and mismatched, missing or overlapping shards are
+// for "combined_datasets"), evaluate shards (random:N and grid36) merge into
+// the whole evaluation, and mismatched, missing or overlapping shards are
 // refused naming the field or the index.
 #include <gtest/gtest.h>
 
@@ -149,10 +150,34 @@ TEST_F(CliMergeTest, EvaluateShardsSummedEqualTheWholeEvaluation) {
       RunCli("merge --evaluations --out " + out + " " + parts[0] + " " + parts[2]);
   EXPECT_EQ(missing.exit_code, 1);
   EXPECT_NE(missing.err.find("shard 1/3 is missing"), std::string::npos) << missing.err;
-  const CliResult grid = Run(
-      "evaluate CartPoleSwingUp-v0 --teacher bangbang-pd --shard 0/2 --out " + root_ + "/g.json");
-  EXPECT_EQ(grid.exit_code, 2);
-  EXPECT_NE(grid.err.find("random:N,SEED"), std::string::npos) << grid.err;
+}
+
+TEST_F(CliMergeTest, Grid36ShardsSummedEqualTheWholeEvaluation) {
+  // grid36's 36 starts in 3 blocks of 12
+  const std::string job =
+      "evaluate CartPoleSwingUp-v0 --teacher bangbang-pd --duration 0.3 --sensor-noise-deg 1";
+  const CliResult whole = Run(job + " --json");
+  ASSERT_EQ(whole.exit_code, 0) << whole.err;
+  std::vector<std::string> parts;
+  for (int i = 0; i < 3; ++i) {
+    parts.push_back(root_ + "/grid" + std::to_string(i) + ".json");
+    const std::string shard = " --shard " + std::to_string(i) + "/3 --out " + parts.back();
+    // shard 0 on an embedded server of 1 thread, the others on the fixture's
+    const CliResult r = i == 0 ? RunCli(job + " --threads 1" + shard) : Run(job + shard);
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+  }
+  const json part2 = json::parse(ReadFile(parts[2]));
+  EXPECT_EQ(part2["shard"]["first_episode"], 24);
+  EXPECT_EQ(part2["per_episode"][0]["index"], 24);
+  EXPECT_EQ(part2["protocol"], "grid36");
+  const std::string out = root_ + "/grid.json";
+  const CliResult merged = RunCli("merge --evaluations --json --out " + out + " " + parts[1] + " " +
+                                  parts[0] + " " + parts[2]);
+  ASSERT_EQ(merged.exit_code, 0) << merged.err;
+  EXPECT_EQ(json::parse(merged.out), json::parse(whole.out));
+  const CliResult many = Run(job + " --shard 0/37 --out " + root_ + "/bad.json");
+  EXPECT_EQ(many.exit_code, 2);
+  EXPECT_NE(many.err.find("36 episodes"), std::string::npos) << many.err;
 }
 
 }  // namespace
