@@ -257,11 +257,6 @@ Session::Session(const Args& args) {
   if (args.Has("threads") && (threads < 1 || threads > 4096)) {
     throw UsageError("--threads: must be a whole number in [1, 4096]");
   }
-  if (args.Has("threads") && endpoint.has_value()) {
-    throw UsageError(
-        "--threads sizes the embedded server; with --endpoint start the server with "
-        "demogym-server --threads N");
-  }
   if (endpoint.has_value()) {
     // one endpoint, or several servers behind one client: A,B,C (docs/design.md §11.10)
     for (const std::string& one : SplitCommas(*endpoint)) {
@@ -276,7 +271,9 @@ Session::Session(const Args& args) {
     ServerConfig server_config;
     server_config.bind = "tcp://127.0.0.1:*";
     server_config.log = false;
-    server_config.threads = static_cast<int>(threads);  // 0: one per core
+    // --threads: this server's workers (0: one per core); with --endpoint the
+    // servers' own --threads count (scripts/slurm pass it either way)
+    server_config.threads = static_cast<int>(threads);
     server_ = std::make_unique<Server>(server_config, BuiltinEnvs());
     server_->Start();
     endpoint_ = server_->endpoint();
