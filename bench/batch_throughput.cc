@@ -29,10 +29,6 @@ using Clock = std::chrono::steady_clock;
 constexpr char kEnvId[] = "CartPoleSwingUp-v0";
 constexpr int kNumEnvs = 256;
 
-double SecondsSince(Clock::time_point start) {
-  return std::chrono::duration<double>(Clock::now() - start).count();
-}
-
 // Fixed pseudo-random actions inside the action box, one row per env.
 Eigen::MatrixXd MakeActions(const EnvSpec& spec, int num_envs) {
   Rng rng(12345);

@@ -5,6 +5,7 @@
 #ifndef DEMOGYM_BENCH_BENCH_H_
 #define DEMOGYM_BENCH_BENCH_H_
 
+#include <chrono>
 #include <functional>
 #include <nlohmann/json.hpp>
 #include <ostream>
@@ -85,6 +86,8 @@ double Median(std::vector<double> values);
 void Progress(const BenchContext& context, const std::string& line);
 // Fixed-point rendering with `digits` decimals.
 std::string FormatFixed(double value, int digits);
+// Wall seconds since `start` on the steady clock.
+double SecondsSince(std::chrono::steady_clock::time_point start);
 
 }  // namespace bench
 }  // namespace demogym

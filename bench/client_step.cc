@@ -23,10 +23,6 @@ using Clock = std::chrono::steady_clock;
 
 constexpr char kEnvId[] = "CartPoleSwingUp-v0";
 
-double SecondsSince(Clock::time_point start) {
-  return std::chrono::duration<double>(Clock::now() - start).count();
-}
-
 // Env-steps/s of `num_envs` envs in one handle stepped for about `seconds`,
 // with fixed uniform actions inside the action box.
 double VectorRate(Client* client, int num_envs, double seconds) {

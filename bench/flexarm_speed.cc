@@ -20,10 +20,6 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-double SecondsSince(Clock::time_point start) {
-  return std::chrono::duration<double>(Clock::now() - start).count();
-}
-
 // Steps `id` for about `seconds` with a slow sine on every action
 // (resetting at the episode end); returns env-steps/s.
 double StepsPerSecond(const std::string& id, double seconds) {
