@@ -25,6 +25,9 @@ GOLDEN: Dict[str, str] = {
     "CartPoleSwingUpHome-v0": "8bb31d71f3772a23c4c9cd6a5009c2d9d6aa840473e541f1c0cfa44c380c2517",
     "FurutaSwingUp-v0": "a468881317f1a68b44d503a6a141803ace2b2f256d39560145153538e61176b4",
     "MuscleArmReach-v0": "966328ef519c689ad495b375cab1352f278e74aef5c411673feb26e78c602177",
+    # recorded when FlexArm-v0 landed (issue 17), with the new decoding, whose
+    # digests of the four envs above equal main's
+    "FlexArm-v0": "f82b7ad3a498e26ec4730942b79ed119bbff68be48de01d2e33c41d704c9fec5",
 }
 
 STEPS = 20
