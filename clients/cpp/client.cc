@@ -258,9 +258,11 @@ void Client::CallInto(v1::Request* request_ptr, v1::Reply* reply, double timeout
     if (server >= n) {
       throw NotFound("handle " + std::to_string(handle) + " was not made by this client");
     }
-    SetHandle(&request, handle & ((uint64_t{1} << kServerShift) - 1));
+    // the server sees its own handle (server 0's handles are already its own)
+    const uint64_t local = handle & ((uint64_t{1} << kServerShift) - 1);
+    if (local != handle) SetHandle(&request, local);
     const bool serialized = request.SerializeToString(&send_buffer_);
-    SetHandle(&request, handle);
+    if (local != handle) SetHandle(&request, handle);
     if (!serialized) throw Internal("cannot serialize the request");
     if (!TryAll(*peers_[server], request_id, reply, timeout_s, tries)) {
       peers_[server]->dropped = true;
