@@ -11,6 +11,7 @@ add_library(demogym_server STATIC
   connections.cc
   log.cc
   worker.cc
+  step_wire.cc
   batch.cc)
 demogym_target_defaults(demogym_server)
 target_link_libraries(demogym_server

@@ -38,6 +38,14 @@ struct Client {
 };
 
 // A handle: the envs of one Make, split into shards over the workers.
+// A Step's outputs, num_envs rows, written by the workers in place.
+struct StepBuffers {
+  std::vector<double> obs;  // num_envs x obs_dim
+  std::vector<double> rewards;
+  std::unique_ptr<bool[]> terminated;
+  std::unique_ptr<bool[]> truncated;
+};
+
 struct Handle {
   uint64_t id = 0;
   std::string owner;
@@ -53,10 +61,10 @@ struct Handle {
   std::unique_ptr<Op> current;
   int pending = 0;
   std::deque<std::unique_ptr<Op>> queue;
-  // replies reused across requests (no allocation on the step path)
-  v1::Reply step_reply;
+  // outputs reused across requests (no allocation on the step path but
+  // the reply's message)
+  StepBuffers step_out;
   v1::Reply reset_reply;
-  std::vector<v1::Info*> step_infos;  // the infos of step_reply
   std::vector<v1::Info*> reset_infos;
 };
 

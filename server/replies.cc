@@ -27,12 +27,16 @@ std::vector<std::string> CollectingReplySink::Take() {
 void Replier::Send(const Op& op, const v1::Reply& reply) {
   zmq::message_t body(reply.ByteSizeLong());
   reply.SerializeWithCachedSizesToArray(static_cast<uint8_t*>(body.data()));
-  if (op.cached) cache_->Remember(op.client, op.cache_handle, op.request.request_id(), &body);
+  SendSerialized(op, &body);
+}
+
+void Replier::SendSerialized(const Op& op, zmq::message_t* body) {
+  if (op.cached) cache_->Remember(op.client, op.cache_handle, op.request.request_id(), body);
   if (op.decoded && config_.drop_reply_for_testing && config_.drop_reply_for_testing(op.request)) {
     log_("test hook: dropped the reply to request_id " + std::to_string(op.request.request_id()));
     return;
   }
-  SendBody(op.client, op.delimiter, &body);
+  SendBody(op.client, op.delimiter, body);
 }
 
 void Replier::SendBody(const std::string& client, bool delimiter, zmq::message_t* body) {

@@ -67,6 +67,8 @@ class Replier {
   // Serializes `reply`, remembers it in the scope of `op` (Op::cached) and
   // sends it, unless ServerConfig::drop_reply_for_testing drops it.
   void Send(const Op& op, const v1::Reply& reply);
+  // The same for a reply already serialized into `body`.
+  void SendSerialized(const Op& op, zmq::message_t* body);
   // Logs and sends an error reply to `op`.
   void SendError(const Op& op, ErrorCode code, const std::string& message);
   // Answers a retry of `op` from the cache, in the client's scope

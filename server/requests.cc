@@ -8,6 +8,7 @@
 
 #include "core/status.h"
 #include "proto/wire.h"
+#include "server/step_wire.h"
 
 namespace demogym {
 namespace server_internal {
@@ -256,29 +257,23 @@ void Requests::BeginStep(Handle* h, std::unique_ptr<Op>* op) {
     throw FailedPrecondition(what() + ": episode is over; call Reset");
   }
 
-  v1::StepReply* out = h->step_reply.mutable_step();
-  if (out->rewards_size() != n) {
-    out->mutable_obs()->Resize(n * h->obs_dim, 0.0);
-    out->mutable_rewards()->Resize(n, 0.0);
-    out->mutable_terminated()->Resize(n, false);
-    out->mutable_truncated()->Resize(n, false);
-    h->step_infos.clear();
-    for (int i = 0; i < n; ++i) h->step_infos.push_back(out->add_infos());
+  // the workers write the outputs in place and their Info records (the
+  // reply's bytes are put together in FinishHandleOp)
+  StepBuffers& out = h->step_out;
+  if (out.rewards.size() != static_cast<size_t>(n)) {
+    out.obs.assign(static_cast<size_t>(n) * h->obs_dim, 0.0);
+    out.rewards.assign(n, 0.0);
+    out.terminated.reset(new bool[n]());
+    out.truncated.reset(new bool[n]());
   }
-  double* obs = out->mutable_obs()->mutable_data();
-  double* rewards = out->mutable_rewards()->mutable_data();
-  bool* terminated = out->mutable_terminated()->mutable_data();
-  bool* truncated = out->mutable_truncated()->mutable_data();
-  v1::Info** infos = h->step_infos.data();
   for (Job& job : h->jobs) {
     job.kind = JobKind::kStep;
     job.actions = actions + job.begin * h->act_dim;
     job.autoreset = n > 1;
-    job.obs = obs + job.begin * h->obs_dim;
-    job.rewards = rewards + job.begin;
-    job.terminated = terminated + job.begin;
-    job.truncated = truncated + job.begin;
-    job.infos = infos + job.begin;
+    job.obs = out.obs.data() + job.begin * h->obs_dim;
+    job.rewards = out.rewards.data() + job.begin;
+    job.terminated = out.terminated.get() + job.begin;
+    job.truncated = out.truncated.get() + job.begin;
   }
   h->current = std::move(*op);
   h->pending = static_cast<int>(h->jobs.size());
@@ -301,10 +296,30 @@ void Requests::FinishHandleOp(Handle* h) {
     h->reset_reply.set_request_id(op->request.request_id());
     replier_->Send(*op, h->reset_reply);
   } else {
-    h->step_reply.set_request_id(op->request.request_id());
-    replier_->Send(*op, h->step_reply);
+    SendStepReply(*h, *op);
   }
   DrainQueue(h->id);
+}
+
+void Requests::SendStepReply(const Handle& h, const Op& op) {
+  // the packed arrays and the shards' Info records, in env order, into one
+  // message (server/step_wire.h)
+  const StepBuffers& out = h.step_out;
+  info_parts_.clear();
+  for (const Job& job : h.jobs) info_parts_.push_back(&job.info_records);
+  StepReplyParts parts;
+  parts.request_id = op.request.request_id();
+  parts.num_envs = h.num_envs;
+  parts.obs_dim = h.obs_dim;
+  parts.obs = out.obs.data();
+  parts.rewards = out.rewards.data();
+  parts.terminated = out.terminated.get();
+  parts.truncated = out.truncated.get();
+  parts.info_parts = info_parts_.data();
+  parts.num_parts = static_cast<int>(info_parts_.size());
+  zmq::message_t body(StepReplySize(parts));
+  WriteStepReply(parts, static_cast<uint8_t*>(body.data()));
+  replier_->SendSerialized(op, &body);
 }
 
 void Requests::DrainQueue(uint64_t id) {
@@ -361,7 +376,11 @@ void Requests::OnJobDone(Job* job) {
     case JobKind::kReset:
     case JobKind::kStep: {
       Handle* h = static_cast<Handle*>(job->owner);
-      if (--h->pending == 0) FinishHandleOp(h);
+      if (--h->pending == 0) {
+        FinishHandleOp(h);
+      } else if (job->worker == 0) {
+        awaiting_shards_ = true;  // this thread's share is done, others run
+      }
       return;
     }
   }

@@ -71,6 +71,14 @@ class Requests {
   void Close(Handle* h, std::unique_ptr<Op>* op);
   // A job is back from its worker: finishes its request once all are.
   void OnJobDone(Job* job);
+  // True (once) if this thread's share of a Reset/Step finished while
+  // shards on worker threads still run: the front end may spin on them
+  // for a moment instead of sleeping (Workers::AwaitCompletion).
+  bool TakeAwaitingShards() {
+    const bool awaiting = awaiting_shards_;
+    awaiting_shards_ = false;
+    return awaiting;
+  }
   // Takes `h` out of the table, has its shards freed by their workers and
   // returns the requests that waited on it.
   std::deque<std::unique_ptr<Op>> Release(Handle* h);
@@ -80,6 +88,7 @@ class Requests {
  private:
   void FinishMake(Op* op);
   void FinishHandleOp(Handle* h);
+  void SendStepReply(const Handle& h, const Op& op);
   void DrainQueue(uint64_t id);
   void SendDetachedClose(int worker, Shard* shard);
   void SpecToWire(const EnvSpec& spec, v1::EnvSpec* out) const;
@@ -107,6 +116,8 @@ class Requests {
   std::vector<int64_t> worker_load_;  // envs per worker
   std::unordered_map<Op*, std::unique_ptr<Op>> pending_makes_;
   std::unordered_map<Job*, std::unique_ptr<Job>> detached_jobs_;
+  std::vector<const std::string*> info_parts_;  // SendStepReply's, reused
+  bool awaiting_shards_ = false;
 };
 
 }  // namespace server_internal

@@ -5,6 +5,8 @@
 // (which clients have gone).
 #include "server/server.h"
 
+#include <poll.h>
+
 #include <algorithm>
 #include <cerrno>
 #include <chrono>
@@ -66,6 +68,9 @@ constexpr size_t kMaxQueuedPerHandle = 64;
 constexpr size_t kMaxQueuedBatchJobs = 16;
 // Messages read from the ROUTER before the worker results are looked at.
 constexpr int kMaxMessagesPerPoll = 64;
+// The longest the front end spins on a split Step's other shards before it
+// sleeps in poll (docs/design.md §10).
+constexpr std::chrono::microseconds kSpinOnShards{1000};
 
 // request_id of a serialized Request without parsing it (field 1 comes
 // first in any standard serialization); 0 if it is not there
@@ -124,6 +129,8 @@ class Server::Impl : private Requests::Host {
   void RouteHandleOp(std::unique_ptr<Op>* op);
   void Dispatch(Job* job) override { workers_.Dispatch(job); }
   void DrainCompleted();
+  void DrainBatchDone();
+  bool MonitorSignals() const;
   void SubmitBatch(std::unique_ptr<Op> op);
   void OnBatchDone(std::unique_ptr<BatchJob> job);
   void Housekeeping(Clock::time_point now);
@@ -148,6 +155,7 @@ class Server::Impl : private Requests::Host {
   std::unique_ptr<zmq::socket_t> router_;
   std::unique_ptr<CurveAuth> curve_auth_;  // with CURVE only
   std::unique_ptr<ConnectionMonitor> monitor_;
+  int monitor_fd_ = -1;  // its PAIR's ZMQ_FD (front end thread)
   // worker 0 is the front end thread itself (no hop for the envs placed there)
   Workers workers_;
   // Demonstrate/Evaluate run on the batch thread (none in direct mode: there
@@ -254,7 +262,7 @@ void Server::Impl::Start() {
 void Server::Impl::StartThreads() {
   // the workers, the batch thread, then the front end
   requests_.SetThreads(threads_);
-  workers_.Start(&context_, threads_);
+  workers_.Start(threads_);
   const std::string batch_endpoint =
       "inproc://demogym-batch-" + std::to_string(reinterpret_cast<uintptr_t>(this));
   batch_socket_ = std::make_unique<zmq::socket_t>(context_, zmq::socket_type::pair);
@@ -286,7 +294,7 @@ void Server::Impl::StartDirect() {
   }
   threads_ = 1;  // worker 0 only: this thread
   requests_.SetThreads(1);
-  workers_.Start(&context_, 1);
+  workers_.Start(1);
   ConfigureBatch();
   direct_sink_ = std::make_unique<CollectingReplySink>();
   replier_.set_sink(direct_sink_.get());
@@ -320,7 +328,6 @@ void Server::Impl::Stop() {
   table_.Clear();
   requests_.Clear();
   router_.reset();
-  workers_.CloseSockets();
   batch_socket_.reset();
   context_.close();
   stopped_cv_.notify_all();
@@ -334,16 +341,18 @@ void Server::Impl::Wait() {
 // ---------------------------------------------------------------- front end
 
 void Server::Impl::FrontEndLoop() {
-  // poll the ROUTER and the workers; run housekeeping about once a second
-  std::vector<zmq::pollitem_t> items;
-  items.push_back({router_->handle(), 0, ZMQ_POLLIN, 0});
-  for (int k = 1; k < threads_; ++k) {
-    items.push_back({workers_.socket(k).handle(), 0, ZMQ_POLLIN, 0});
-  }
-  const size_t batch_item = items.size();
-  items.push_back({batch_socket_->handle(), 0, ZMQ_POLLIN, 0});
-  const size_t monitor_item = items.size();
-  items.push_back({monitor_->socket()->handle(), 0, ZMQ_POLLIN, 0});
+  // Poll the ROUTER (a ZeroMQ socket) and, as raw fds that cost nothing per
+  // poll on this path (docs/design.md §10): the workers' eventfd and the
+  // ZMQ_FDs of the batch and monitor PAIRs. A ZMQ_FD signals pending
+  // commands only; each is drained until EAGAIN when it signals (and at the
+  // start and every housekeeping), which re-arms it. Housekeeping runs
+  // about once a second.
+  const int batch_fd = batch_socket_->get(zmq::sockopt::fd);
+  monitor_fd_ = monitor_->socket()->get(zmq::sockopt::fd);
+  std::vector<zmq::pollitem_t> items = {{router_->handle(), 0, ZMQ_POLLIN, 0},
+                                        {nullptr, workers_.completion_fd(), ZMQ_POLLIN, 0},
+                                        {nullptr, batch_fd, ZMQ_POLLIN, 0},
+                                        {nullptr, monitor_fd_, ZMQ_POLLIN, 0}};
   // a quarter of the shortest expiry, within [0.01 s, 1 s]
   double period_s = 1.0;
   for (const double s : {config_.idle_expiry_s, config_.disconnect_grace_s}) {
@@ -353,26 +362,29 @@ void Server::Impl::FrontEndLoop() {
       std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(period_s));
   auto next_housekeeping = Clock::now() + period;
   std::vector<zmq::message_t> frames;
+  bool drain_pairs = true;
   for (;;) {
     try {
+      if (drain_pairs) {
+        DrainBatchDone();
+        monitor_->Drain(&connections_, Clock::now());
+        drain_pairs = false;
+      }
+      // a split Reset/Step whose share on this thread is done: its other
+      // shards end within microseconds, so spin rather than sleep
+      if (requests_.TakeAwaitingShards() && workers_.AwaitCompletion(kSpinOnShards)) {
+        DrainCompleted();
+        continue;
+      }
       const auto wait =
           std::chrono::duration_cast<std::chrono::milliseconds>(next_housekeeping - Clock::now());
-      zmq::poll(items, std::max(wait, std::chrono::milliseconds(0)));
-      for (int k = 1; k < threads_; ++k) {
-        if ((items[k].revents & ZMQ_POLLIN) == 0) continue;
-        while (Job* job = workers_.Receive(k)) {
-          requests_.OnJobDone(job);
-          DrainCompleted();
-        }
-      }
-      if (items[batch_item].revents & ZMQ_POLLIN) {
-        BatchJob* job = nullptr;
-        while (batch_socket_->recv(zmq::mutable_buffer(&job, sizeof(job)),
-                                   zmq::recv_flags::dontwait)) {
-          OnBatchDone(std::unique_ptr<BatchJob>(job));
-        }
-      }
-      if (items[monitor_item].revents & ZMQ_POLLIN) monitor_->Drain(&connections_, Clock::now());
+      const bool may_sleep = workers_.PrepareToSleep();
+      zmq::poll(items, may_sleep ? std::max(wait, std::chrono::milliseconds(0))
+                                 : std::chrono::milliseconds(0));
+      workers_.Woke((items[1].revents & ZMQ_POLLIN) != 0);
+      DrainCompleted();
+      if (items[2].revents & ZMQ_POLLIN) DrainBatchDone();
+      if (items[3].revents & ZMQ_POLLIN) monitor_->Drain(&connections_, Clock::now());
       if (items[0].revents & ZMQ_POLLIN) {
         for (int n = 0; n < kMaxMessagesPerPoll; ++n) {
           frames.clear();
@@ -388,6 +400,7 @@ void Server::Impl::FrontEndLoop() {
       if (now >= next_housekeeping) {
         Housekeeping(now);
         DrainCompleted();
+        drain_pairs = true;
         next_housekeeping = now + period;
       }
     } catch (const zmq::error_t& e) {
@@ -400,7 +413,6 @@ void Server::Impl::FrontEndLoop() {
     }
   }
   router_.reset();
-  workers_.CloseSockets();
   batch_socket_.reset();
   monitor_->Close();
   std::lock_guard<std::mutex> lock(mutex_);
@@ -433,7 +445,7 @@ void Server::Impl::OnMessage(std::vector<zmq::message_t>* frames) {
   const auto now = Clock::now();
   if (monitor_ != nullptr) {
     op->fd = last.get(ZMQ_SRCFD);
-    monitor_->Drain(&connections_, now);
+    if (MonitorSignals()) monitor_->Drain(&connections_, now);
     if (op->fd >= 0) connections_.OnMessage(op->client, op->route, op->fd, now);
   }
   if (table_.Touch(op->client, now)) log_("new " + replier_.Name(op->client));
@@ -556,6 +568,22 @@ void Server::Impl::RouteHandleOp(std::unique_ptr<Op>* op) {
 void Server::Impl::DrainCompleted() {
   // the jobs worker 0 ran inline, finished in order
   while (Job* job = workers_.TakeCompleted()) requests_.OnJobDone(job);
+}
+
+void Server::Impl::DrainBatchDone() {
+  // until EAGAIN (which re-arms the PAIR's ZMQ_FD)
+  BatchJob* job = nullptr;
+  while (batch_socket_->recv(zmq::mutable_buffer(&job, sizeof(job)), zmq::recv_flags::dontwait)) {
+    OnBatchDone(std::unique_ptr<BatchJob>(job));
+  }
+}
+
+bool Server::Impl::MonitorSignals() const {
+  // one poll(2) of the monitor's ZMQ_FD instead of a failing receive (two
+  // system calls) per message; -1 before the front end runs: drain always
+  if (monitor_fd_ < 0) return true;
+  pollfd item{monitor_fd_, POLLIN, 0};
+  return ::poll(&item, 1, 0) != 0;
 }
 
 void Server::Impl::SubmitBatch(std::unique_ptr<Op> op) {

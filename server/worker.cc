@@ -1,11 +1,18 @@
 #include "server/worker.h"
 
+#include <sys/eventfd.h>
+#include <unistd.h>
+
 #include <Eigen/Core>
+#include <algorithm>
 #include <cerrno>
+#include <cstdint>
 #include <exception>
 #include <utility>
 
+#include "core/status.h"
 #include "proto/wire.h"
+#include "server/step_wire.h"
 
 namespace demogym {
 namespace server_internal {
@@ -87,9 +94,11 @@ void RunReset(Job* job) {
 }
 
 // steps every env of the shard; with autoreset, an env whose episode ended
-// on the previous step is reset instead (Gymnasium's NEXT_STEP mode)
+// on the previous step is reset instead (Gymnasium's NEXT_STEP mode); each
+// env's Info goes out as its serialized record
 void RunStep(Job* job) {
   Shard& shard = *job->shard;
+  job->info_records.clear();
   const int obs_dim = shard.envs.front()->obs_dim();
   const int act_dim = shard.envs.front()->act_dim();
   for (size_t j = 0; j < shard.envs.size(); ++j) {
@@ -108,19 +117,7 @@ void RunStep(Job* job) {
       env.Step(action, obs, &job->rewards[j], &job->terminated[j], &job->truncated[j], &info);
       Label(&shard, j, obs, false, &info);
     }
-    InfoToWire(info, job->infos[j]);
-  }
-}
-
-// a blocking ZeroMQ call, repeated if a signal interrupted it
-template <typename Call>
-auto RetryOnSignal(Call call) {
-  for (;;) {
-    try {
-      return call();
-    } catch (const zmq::error_t& e) {
-      if (e.num() != EINTR) throw;
-    }
+    AppendInfoRecord(info, &job->info_records);
   }
 }
 
@@ -158,87 +155,135 @@ void RunJob(Job* job, WorkerState* state) {
   }
 }
 
-WorkerThread::WorkerThread(zmq::context_t* context, std::string endpoint)
-    : thread_(&WorkerThread::Run, this, context, std::move(endpoint)) {}
+WorkerThread::WorkerThread(Workers* workers)
+    : workers_(workers), thread_(&WorkerThread::Run, this) {}
 
-WorkerThread::~WorkerThread() {
+WorkerThread::~WorkerThread() { Stop(); }
+
+void WorkerThread::Push(Job* job) {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    inbox_.push_back(job);
+  }
+  wake_.notify_one();
+}
+
+void WorkerThread::Stop() {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    stop_ = true;
+  }
+  wake_.notify_one();
   if (thread_.joinable()) thread_.join();
 }
 
-void WorkerThread::Run(zmq::context_t* context, const std::string& endpoint) {
-  // serve jobs until the context is shut down; then `state` frees the envs
-  // on this thread
+void WorkerThread::Run() {
+  // serve jobs until Stop; then `state` frees the envs on this thread
   WorkerState state;
-  try {
-    zmq::socket_t socket(*context, zmq::socket_type::pair);
-    socket.set(zmq::sockopt::linger, 0);
-    socket.set(zmq::sockopt::sndhwm, 0);
-    socket.set(zmq::sockopt::rcvhwm, 0);
-    socket.connect(endpoint);
-    for (;;) {
-      Job* job = nullptr;
-      const auto got =
-          RetryOnSignal([&] { return socket.recv(zmq::mutable_buffer(&job, sizeof(job))); });
-      if (!got || got->size != sizeof(job) || job == nullptr) continue;
-      job->handoff.load(std::memory_order_acquire);
-      RunJob(job, &state);
-      job->handoff.store(2, std::memory_order_release);
-      RetryOnSignal(
-          [&] { return socket.send(zmq::const_buffer(&job, sizeof(job)), zmq::send_flags::none); });
+  for (;;) {
+    Job* job = nullptr;
+    {
+      std::unique_lock<std::mutex> lock(mutex_);
+      wake_.wait(lock, [this] { return stop_ || !inbox_.empty(); });
+      if (stop_) return;
+      job = inbox_.front();
+      inbox_.pop_front();
     }
-  } catch (const zmq::error_t&) {
-    // ETERM: the server is shutting down
+    RunJob(job, &state);
+    workers_->Return(job);
   }
 }
 
-void Workers::Start(zmq::context_t* context, int threads) {
-  // workers 1.. get a thread and an inproc PAIR each
-  sockets_.resize(threads);
-  for (int k = 1; k < threads; ++k) {
-    const std::string endpoint = "inproc://demogym-worker-" +
-                                 std::to_string(reinterpret_cast<uintptr_t>(this)) + "-" +
-                                 std::to_string(k);
-    auto socket = std::make_unique<zmq::socket_t>(*context, zmq::socket_type::pair);
-    socket->set(zmq::sockopt::linger, 0);
-    socket->set(zmq::sockopt::sndhwm, 0);
-    socket->set(zmq::sockopt::rcvhwm, 0);
-    socket->bind(endpoint);
-    sockets_[k] = std::move(socket);
-    threads_.push_back(std::make_unique<WorkerThread>(context, endpoint));
+void Workers::Start(int threads) {
+  // workers 1.. get a thread each; one eventfd wakes the front end
+  size_ = threads;
+  completion_fd_ = eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC);
+  if (completion_fd_ < 0) {
+    throw Internal("could not make an eventfd for the worker threads: errno " +
+                   std::to_string(errno));
   }
+  for (int k = 1; k < threads; ++k) threads_.push_back(std::make_unique<WorkerThread>(this));
 }
 
 void Workers::Dispatch(Job* job) {
-  // worker 0 runs on this thread; its results are taken by TakeCompleted
+  // worker 0 runs on this thread
   if (job->worker == 0) {
     RunJob(job, &inline_state_);
     completed_.push_back(job);
     return;
   }
-  job->handoff.store(1, std::memory_order_release);
-  sockets_[job->worker]->send(zmq::const_buffer(&job, sizeof(job)), zmq::send_flags::none);
+  threads_[job->worker - 1]->Push(job);
 }
 
-Job* Workers::Receive(int k) {
-  Job* job = nullptr;
-  if (!sockets_[k]->recv(zmq::mutable_buffer(&job, sizeof(job)), zmq::recv_flags::dontwait)) {
-    return nullptr;
+void Workers::Return(Job* job) {
+  // into the outbox; wake the front end only if it may be asleep (see
+  // PrepareToSleep: one of the two sees the other's store)
+  {
+    std::lock_guard<std::mutex> lock(outbox_mutex_);
+    outbox_.push_back(job);
+    returned_.fetch_add(1, std::memory_order_seq_cst);
   }
-  job->handoff.load(std::memory_order_acquire);
-  return job;
+  if (sleeping_.load(std::memory_order_seq_cst)) {
+    const uint64_t one = 1;
+    [[maybe_unused]] const ssize_t written = write(completion_fd_, &one, sizeof(one));
+  }
 }
 
 Job* Workers::TakeCompleted() {
-  if (completed_.empty()) return nullptr;
-  Job* job = completed_.front();
-  completed_.pop_front();
+  // worker 0's first, then the outbox's in the order they came back
+  if (!completed_.empty()) {
+    Job* job = completed_.front();
+    completed_.pop_front();
+    return job;
+  }
+  if (outbox_taken_.empty() && returned_.load(std::memory_order_acquire) != taken_) {
+    std::lock_guard<std::mutex> lock(outbox_mutex_);
+    outbox_taken_.swap(outbox_);
+    taken_ = returned_.load(std::memory_order_relaxed);
+    std::reverse(outbox_taken_.begin(), outbox_taken_.end());
+  }
+  if (outbox_taken_.empty()) return nullptr;
+  Job* job = outbox_taken_.back();
+  outbox_taken_.pop_back();
   return job;
 }
 
+bool Workers::PrepareToSleep() {
+  sleeping_.store(true, std::memory_order_seq_cst);
+  if (returned_.load(std::memory_order_seq_cst) == taken_ && outbox_taken_.empty() &&
+      completed_.empty()) {
+    return true;
+  }
+  sleeping_.store(false, std::memory_order_relaxed);
+  return false;
+}
+
+void Workers::Woke(bool fd_readable) {
+  sleeping_.store(false, std::memory_order_relaxed);
+  if (!fd_readable) return;
+  uint64_t count = 0;
+  [[maybe_unused]] const ssize_t got = read(completion_fd_, &count, sizeof(count));
+}
+
+bool Workers::AwaitCompletion(std::chrono::microseconds limit) const {
+  const auto deadline = std::chrono::steady_clock::now() + limit;
+  for (int spins = 0;; ++spins) {
+    if (returned_.load(std::memory_order_acquire) != taken_) return true;
+    if ((spins & 63) == 63 && std::chrono::steady_clock::now() >= deadline) return false;
+#if defined(__x86_64__) || defined(__i386__)
+    __builtin_ia32_pause();
+#endif
+  }
+}
+
 void Workers::Stop() {
-  threads_.clear();
+  threads_.clear();  // each joins and frees its shards
   completed_.clear();
+  outbox_.clear();
+  outbox_taken_.clear();
   inline_state_.shards.clear();
+  if (completion_fd_ >= 0) close(completion_fd_);
+  completion_fd_ = -1;
 }
 
 }  // namespace server_internal

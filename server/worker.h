@@ -2,21 +2,26 @@
 //
 // A handle's envs are split into contiguous shards; each shard lives on one
 // worker and is only ever touched by that worker's thread. The front end
-// passes a `Job*` (an 8-byte message over an inproc PAIR socket) and gets the
-// same pointer back when the job is done; inputs are read from, and outputs
-// written into, buffers the front end owns and does not touch meanwhile.
+// pushes a `Job*` into the worker's inbox (a mutex and a condition variable)
+// and gets the same pointer back in the shared outbox when the job is done
+// (the mutexes order the two threads' reads and writes of the job); inputs
+// are read from, and outputs written into, buffers the front end owns and
+// does not touch meanwhile. An eventfd wakes the front end's poll when it
+// sleeps, and it may spin briefly instead (docs/design.md §10).
 #ifndef DEMOGYM_SERVER_WORKER_H_
 #define DEMOGYM_SERVER_WORKER_H_
 
 #include <atomic>
+#include <chrono>
+#include <condition_variable>
 #include <cstdint>
 #include <deque>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <thread>
 #include <unordered_map>
 #include <vector>
-#include <zmq.hpp>
 
 #include "core/random.h"
 #include "core/status.h"
@@ -64,18 +69,15 @@ struct Job {
   const double* actions = nullptr;
   bool autoreset = false;  // vector handles: NEXT_STEP autoreset
 
-  // Outputs, already offset to this shard's first env.
+  // Outputs, already offset to this shard's first env. Reset fills the
+  // Info messages `infos`; Step appends each env's serialized Info record
+  // to `info_records` instead (server/step_wire.h), cleared first and reused.
   double* obs = nullptr;
   double* rewards = nullptr;
   bool* terminated = nullptr;
   bool* truncated = nullptr;
   v1::Info** infos = nullptr;
-
-  // Hand-over flag: stored (release) by the sender right before the pointer
-  // goes out and loaded (acquire) by the receiver right after it arrives.
-  // ZeroMQ already orders the two threads; this states it in C++ terms (and
-  // lets ThreadSanitizer see it).
-  std::atomic<int> handoff{0};
+  std::string info_records;
 
   // Result.
   ErrorCode code = ErrorCode::kOk;
@@ -92,54 +94,84 @@ struct WorkerState {
 // failure is reported in job->code and job->message.
 void RunJob(Job* job, WorkerState* state);
 
-// A worker thread serving jobs from an inproc PAIR socket bound at
-// `endpoint` by the front end. Ends when the context is shut down and then
-// frees the envs it owns.
+class Workers;
+
+// A worker thread: runs the jobs of its inbox in order, returns each to
+// `workers`' outbox and, on Stop, frees the envs it owns on its own thread.
 class WorkerThread {
  public:
-  WorkerThread(zmq::context_t* context, std::string endpoint);
-  ~WorkerThread();  // joins; the context must have been shut down
+  explicit WorkerThread(Workers* workers);
+  ~WorkerThread();  // stops and joins
   WorkerThread(const WorkerThread&) = delete;
   WorkerThread& operator=(const WorkerThread&) = delete;
 
- private:
-  void Run(zmq::context_t* context, const std::string& endpoint);
+  void Push(Job* job);
+  void Stop();
 
+ private:
+  void Run();
+
+  Workers* workers_;
+  std::mutex mutex_;
+  std::condition_variable wake_;
+  std::deque<Job*> inbox_;
+  bool stop_ = false;
   std::thread thread_;
 };
 
 // The workers of one front end. Worker 0 is the front end thread itself:
-// its jobs run at once inside Dispatch and come back from TakeCompleted.
-// Workers 1.. are WorkerThreads behind inproc PAIR sockets the front end
-// polls. Front end thread only.
+// its jobs run at once inside Dispatch. Workers 1.. are WorkerThreads.
+// Every finished job comes back from TakeCompleted. Front end thread only,
+// except Return (the worker threads).
 class Workers {
  public:
   Workers() = default;
-  ~Workers() { Stop(); }  // the context must have been shut down
+  ~Workers() { Stop(); }
   Workers(const Workers&) = delete;
   Workers& operator=(const Workers&) = delete;
 
-  // Starts `threads` workers (threads - 1 threads) in `context`.
-  void Start(zmq::context_t* context, int threads);
-  int size() const { return static_cast<int>(sockets_.size()); }
-  // The PAIR socket of worker k >= 1, to poll.
-  zmq::socket_t& socket(int k) { return *sockets_[k]; }
+  // Starts `threads` workers (threads - 1 threads) and the eventfd.
+  void Start(int threads);
+  int size() const { return size_; }
   // Runs a job of worker 0 now, or hands the job to its worker's thread.
   void Dispatch(Job* job);
-  // A job worker k >= 1 has finished, without blocking; nullptr if none.
-  Job* Receive(int k);
-  // The oldest job worker 0 has run and nobody has taken yet; nullptr if none.
+  // The oldest finished job nobody has taken yet; nullptr if none.
   Job* TakeCompleted();
-  void CloseSockets() { sockets_.clear(); }
-  // Joins the threads (they end once the context is shut down) and frees
-  // worker 0's shards and what is left.
+
+  // Waking the front end. Readable (poll it as a raw fd) after a worker
+  // thread finished a job while the front end was about to sleep; the
+  // handshake: PrepareToSleep() before polling (false: a job finished
+  // meanwhile, do not sleep) and Woke() after, with whether the fd polled
+  // readable.
+  int completion_fd() const { return completion_fd_; }
+  bool PrepareToSleep();
+  void Woke(bool fd_readable);
+  // Spins until a worker thread has finished a job the front end has not
+  // taken, or `limit` passes; true if one has. For the few microseconds a
+  // split Step waits on its other shards (cheaper than sleeping and being
+  // woken on this machine, docs/design.md §10).
+  bool AwaitCompletion(std::chrono::microseconds limit) const;
+
+  // Joins the threads (each frees its shards) and frees worker 0's shards
+  // and what is left. Idempotent.
   void Stop();
 
+  // Worker threads: hands a finished job back.
+  void Return(Job* job);
+
  private:
-  std::vector<std::unique_ptr<zmq::socket_t>> sockets_;  // [0] unused
-  std::vector<std::unique_ptr<WorkerThread>> threads_;
+  int size_ = 0;
+  std::vector<std::unique_ptr<WorkerThread>> threads_;  // [k - 1]: worker k
   WorkerState inline_state_;
-  std::deque<Job*> completed_;
+  std::deque<Job*> completed_;  // front end only: finished, not taken yet
+  // the outbox the worker threads fill, and how many jobs went into it
+  std::mutex outbox_mutex_;
+  std::vector<Job*> outbox_;
+  std::vector<Job*> outbox_taken_;  // front end only: swapped out of outbox_
+  std::atomic<uint64_t> returned_{0};
+  uint64_t taken_ = 0;  // front end only: returned_ when the outbox was last swapped
+  std::atomic<bool> sleeping_{false};
+  int completion_fd_ = -1;
 };
 
 }  // namespace server_internal

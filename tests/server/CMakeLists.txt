@@ -10,6 +10,7 @@ add_executable(server_test
   connections_test.cc
   ownership_test.cc
   wire_test.cc
+  step_wire_test.cc
   batch_test.cc
   main_test.cc
   protobuf_log_test.cc)
