@@ -1,5 +1,7 @@
 #include "server/connections.h"
 
+#include <poll.h>
+
 #include <algorithm>
 #include <cstdint>
 #include <cstdio>
@@ -101,6 +103,13 @@ void ConnectionMonitor::Attach(zmq::socket_t* router, bool curve) {
   socket_->set(zmq::sockopt::linger, 0);
   socket_->set(zmq::sockopt::rcvhwm, 0);
   socket_->connect(endpoint);
+  fd_ = socket_->get(zmq::sockopt::fd);
+}
+
+bool ConnectionMonitor::MaySignal() const {
+  if (fd_ < 0) return true;
+  pollfd item{fd_, POLLIN, 0};
+  return ::poll(&item, 1, 0) != 0;
 }
 
 void ConnectionMonitor::Drain(ConnectionTable* table, Clock::time_point now) {

@@ -64,8 +64,10 @@ class ConnectionTable {
 };
 
 // The ROUTER's socket monitor. Use: Attach before the ROUTER binds; poll
-// socket() and Drain when it is readable (and before using a message's fd);
-// Close before the context is closed.
+// fd() (its PAIR's ZMQ_FD, as a raw fd) and Drain when it is readable, and
+// Drain before using a message's fd when MaySignal(); Close before the
+// context is closed. A ZMQ_FD signals pending commands only, so every Drain
+// reads until EAGAIN, which re-arms it.
 class ConnectionMonitor {
  public:
   ConnectionMonitor(zmq::context_t* context, Logger log) : context_(context), log_(log) {}
@@ -75,15 +77,24 @@ class ConnectionMonitor {
   void Attach(zmq::socket_t* router, bool curve);
   // The monitor's PAIR socket (null before Attach and after Close).
   zmq::socket_t* socket() const { return socket_.get(); }
+  // Its ZMQ_FD; -1 before Attach.
+  int fd() const { return fd_; }
+  // Whether an event may be waiting: one poll(2) of fd(), cheaper than the
+  // two system calls of a failing receive. True before Attach.
+  bool MaySignal() const;
   // Reads the waiting events without blocking: logs failed handshakes and
   // tells `table` (if not null) which connections closed at `now`.
   void Drain(ConnectionTable* table, Clock::time_point now);
-  void Close() { socket_.reset(); }
+  void Close() {
+    socket_.reset();
+    fd_ = -1;
+  }
 
  private:
   zmq::context_t* context_;
   const Logger log_;
   std::unique_ptr<zmq::socket_t> socket_;
+  int fd_ = -1;
 };
 
 }  // namespace server_internal

@@ -5,8 +5,6 @@
 // (which clients have gone).
 #include "server/server.h"
 
-#include <poll.h>
-
 #include <algorithm>
 #include <cerrno>
 #include <chrono>
@@ -70,7 +68,7 @@ constexpr size_t kMaxQueuedBatchJobs = 16;
 constexpr int kMaxMessagesPerPoll = 64;
 // The longest the front end spins on a split Step's other shards before it
 // sleeps in poll (docs/design.md §10).
-constexpr std::chrono::microseconds kSpinOnShards{1000};
+constexpr std::chrono::microseconds kSpinOnShards{500};
 
 // request_id of a serialized Request without parsing it (field 1 comes
 // first in any standard serialization); 0 if it is not there
@@ -130,7 +128,6 @@ class Server::Impl : private Requests::Host {
   void Dispatch(Job* job) override { workers_.Dispatch(job); }
   void DrainCompleted();
   void DrainBatchDone();
-  bool MonitorSignals() const;
   void SubmitBatch(std::unique_ptr<Op> op);
   void OnBatchDone(std::unique_ptr<BatchJob> job);
   void Housekeeping(Clock::time_point now);
@@ -155,7 +152,6 @@ class Server::Impl : private Requests::Host {
   std::unique_ptr<zmq::socket_t> router_;
   std::unique_ptr<CurveAuth> curve_auth_;  // with CURVE only
   std::unique_ptr<ConnectionMonitor> monitor_;
-  int monitor_fd_ = -1;  // its PAIR's ZMQ_FD (front end thread)
   // worker 0 is the front end thread itself (no hop for the envs placed there)
   Workers workers_;
   // Demonstrate/Evaluate run on the batch thread (none in direct mode: there
@@ -348,11 +344,10 @@ void Server::Impl::FrontEndLoop() {
   // start and every housekeeping), which re-arms it. Housekeeping runs
   // about once a second.
   const int batch_fd = batch_socket_->get(zmq::sockopt::fd);
-  monitor_fd_ = monitor_->socket()->get(zmq::sockopt::fd);
   std::vector<zmq::pollitem_t> items = {{router_->handle(), 0, ZMQ_POLLIN, 0},
                                         {nullptr, workers_.completion_fd(), ZMQ_POLLIN, 0},
                                         {nullptr, batch_fd, ZMQ_POLLIN, 0},
-                                        {nullptr, monitor_fd_, ZMQ_POLLIN, 0}};
+                                        {nullptr, monitor_->fd(), ZMQ_POLLIN, 0}};
   // a quarter of the shortest expiry, within [0.01 s, 1 s]
   double period_s = 1.0;
   for (const double s : {config_.idle_expiry_s, config_.disconnect_grace_s}) {
@@ -445,7 +440,7 @@ void Server::Impl::OnMessage(std::vector<zmq::message_t>* frames) {
   const auto now = Clock::now();
   if (monitor_ != nullptr) {
     op->fd = last.get(ZMQ_SRCFD);
-    if (MonitorSignals()) monitor_->Drain(&connections_, now);
+    if (monitor_->MaySignal()) monitor_->Drain(&connections_, now);
     if (op->fd >= 0) connections_.OnMessage(op->client, op->route, op->fd, now);
   }
   if (table_.Touch(op->client, now)) log_("new " + replier_.Name(op->client));
@@ -576,14 +571,6 @@ void Server::Impl::DrainBatchDone() {
   while (batch_socket_->recv(zmq::mutable_buffer(&job, sizeof(job)), zmq::recv_flags::dontwait)) {
     OnBatchDone(std::unique_ptr<BatchJob>(job));
   }
-}
-
-bool Server::Impl::MonitorSignals() const {
-  // one poll(2) of the monitor's ZMQ_FD instead of a failing receive (two
-  // system calls) per message; -1 before the front end runs: drain always
-  if (monitor_fd_ < 0) return true;
-  pollfd item{monitor_fd_, POLLIN, 0};
-  return ::poll(&item, 1, 0) != 0;
 }
 
 void Server::Impl::SubmitBatch(std::unique_ptr<Op> op) {
