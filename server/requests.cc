@@ -1,6 +1,7 @@
 #include "server/requests.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <numeric>
 #include <string>
@@ -16,6 +17,10 @@ namespace {
 
 constexpr char kServerName[] = "demogym-server 0.1.0";
 constexpr uint32_t kProtocolVersion = 1;
+// A split Reset/Step whose share on the front end thread took this long is
+// worth spinning on (its other shards end about as late); a shorter one is
+// not: meanwhile the front end serves other clients (docs/design.md §10).
+constexpr std::chrono::microseconds kSpinWorthyShare{100};
 
 }  // namespace
 
@@ -378,8 +383,8 @@ void Requests::OnJobDone(Job* job) {
       Handle* h = static_cast<Handle*>(job->owner);
       if (--h->pending == 0) {
         FinishHandleOp(h);
-      } else if (job->worker == 0) {
-        awaiting_shards_ = true;  // this thread's share is done, others run
+      } else if (job->worker == 0 && job->run_time >= kSpinWorthyShare) {
+        awaiting_shards_ = true;  // this thread's large share is done, others run
       }
       return;
     }

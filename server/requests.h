@@ -71,9 +71,10 @@ class Requests {
   void Close(Handle* h, std::unique_ptr<Op>* op);
   // A job is back from its worker: finishes its request once all are.
   void OnJobDone(Job* job);
-  // True (once) if this thread's share of a Reset/Step finished while
-  // shards on worker threads still run: the front end may spin on them
-  // for a moment instead of sleeping (Workers::AwaitCompletion).
+  // True (once) if this thread's share of a Reset/Step finished, after at
+  // least kSpinWorthyShare, while shards on worker threads still run: the
+  // front end may spin on them for a moment instead of sleeping
+  // (Workers::AwaitCompletion).
   bool TakeAwaitingShards() {
     const bool awaiting = awaiting_shards_;
     awaiting_shards_ = false;

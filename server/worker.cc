@@ -124,6 +124,7 @@ void RunStep(Job* job) {
 }  // namespace
 
 void RunJob(Job* job, WorkerState* state) {
+  const auto start = std::chrono::steady_clock::now();
   job->code = ErrorCode::kOk;
   job->message.clear();
   try {
@@ -153,6 +154,7 @@ void RunJob(Job* job, WorkerState* state) {
   if (job->shard != nullptr && !job->shard->envs.empty()) {
     job->episode_over = job->shard->envs.front()->episode_over();
   }
+  job->run_time = std::chrono::steady_clock::now() - start;
 }
 
 WorkerThread::WorkerThread(Workers* workers)

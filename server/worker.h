@@ -82,7 +82,8 @@ struct Job {
   // Result.
   ErrorCode code = ErrorCode::kOk;
   std::string message;
-  bool episode_over = false;  // of the shard's first env, after the job
+  bool episode_over = false;                       // of the shard's first env, after the job
+  std::chrono::steady_clock::duration run_time{};  // how long RunJob took
 };
 
 // The shards one worker owns; only that worker's thread touches it.
