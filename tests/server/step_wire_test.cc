@@ -83,7 +83,7 @@ void ExpectSameBytes(uint64_t request_id, int num_envs, int obs_dim, int num_par
       << num_envs << " envs, " << obs_dim << " obs, " << num_parts << " parts";
 }
 
-TEST(StepWireTest, MatchesProtobufSerialization) {
+TEST(StepReplyWriterTest, MatchesProtobufSerialization) {
   Rng rng(7);
   ExpectSameBytes(1, 1, 4, 1, &rng);
   ExpectSameBytes(0, 1, 6, 1, &rng);  // request_id 0 is left out
@@ -94,7 +94,7 @@ TEST(StepWireTest, MatchesProtobufSerialization) {
   ExpectSameBytes(99, 2000, 6, 4, &rng);
 }
 
-TEST(StepWireTest, EveryInfoPatternMatches) {
+TEST(StepReplyWriterTest, EveryInfoPatternMatches) {
   // each of the 1024 default/non-default combinations on its own
   Rng rng(11);
   for (int pattern = 0; pattern < 1024; ++pattern) {
