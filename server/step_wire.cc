@@ -1,11 +1,15 @@
 #include "server/step_wire.h"
 
+#include <google/protobuf/io/coded_stream.h>
+
 #include <algorithm>
 #include <cstring>
 
 namespace demogym {
 namespace server_internal {
 namespace {
+
+using google::protobuf::io::CodedOutputStream;
 
 // wire types and the tags this file writes: (field << 3) | wire type
 constexpr uint8_t kVarint = 0;
@@ -14,22 +18,10 @@ constexpr uint8_t Tag(int field, uint8_t wire_type) {
   return static_cast<uint8_t>((field << 3) | wire_type);
 }
 
-std::size_t VarintSize(uint64_t value) {
-  std::size_t size = 1;
-  while (value >= 0x80) {
-    value >>= 7;
-    ++size;
-  }
-  return size;
-}
+std::size_t VarintSize(uint64_t value) { return CodedOutputStream::VarintSize64(value); }
 
 uint8_t* WriteVarint(uint64_t value, uint8_t* out) {
-  while (value >= 0x80) {
-    *out++ = static_cast<uint8_t>(value | 0x80);
-    value >>= 7;
-  }
-  *out++ = static_cast<uint8_t>(value);
-  return out;
+  return CodedOutputStream::WriteVarint64ToArray(value, out);
 }
 
 void AppendVarint(uint64_t value, std::string* out) {
