@@ -40,6 +40,7 @@ _PAD = 16  # zero bytes after the reply, so that a 10-byte varint window never r
 _AR10 = np.arange(10)  # byte positions in a varint
 _SHIFTS = (7 * np.arange(10)).astype(np.uint64)
 _F8 = np.dtype("<f8")
+WIRE_F8 = _F8  # the wire's doubles: little-endian float64
 _ROWS_MAX = 64  # Infos of at most this many envs are read env by env
 _RUN_BYTES = 2048  # Infos taking more bytes are split at once (_info_run)
 
@@ -74,11 +75,28 @@ def _encode_varint(value: int) -> bytes:
     return bytes(out)
 
 
-def step_message(handle: int, actions: np.ndarray) -> Any:
-    """Step{handle, actions} built from the actions' bytes (no Python floats)."""
-    data = np.ascontiguousarray(actions, dtype=_F8).tobytes()
-    return pb.Step.FromString(b"\x08" + _encode_varint(handle) + b"\x12" +
-                              _encode_varint(len(data)) + data)
+def request_id_bytes(request_id: int) -> bytes:
+    """Request's first field, request_id (tag and varint), as the Protobuf
+    serializer writes it (left out when 0)."""
+    if request_id < 0x80:
+        return _ID_BYTES[request_id]
+    return b"\x08" + _encode_varint(request_id)
+
+
+def step_prefix(handle: int, nbytes: int) -> bytes:
+    """The bytes of a Request holding Step{handle, actions of `nbytes`
+    bytes} that follow request_id and precede the actions' bytes: the body's
+    tag and length, Step's handle and the actions' tag and length, as the
+    Protobuf serializer writes them (fields of value 0 left out), so that
+    request_id_bytes(id) + step_prefix(h, n) + actions is
+    Request(request_id=id, step=Step(handle=h, actions=...)).SerializeToString()."""
+    inner = (b"\x08" + _encode_varint(handle) if handle else b"") + \
+        (b"\x12" + _encode_varint(nbytes) if nbytes else b"")
+    return _STEP_TAG + _encode_varint(len(inner) + nbytes) + inner
+
+
+_ID_BYTES = [b""] + [bytes((0x08, i)) for i in range(1, 0x80)]
+_STEP_TAG = b"\x72"  # Request.step: field 14, length-delimited
 
 
 # Info's fields as `_read_info` returns them

@@ -12,6 +12,7 @@ from typing import Any, Callable, Dict, List, Mapping, Optional, Sequence, Tuple
 import numpy as np
 import zmq
 
+from demogym import _wire
 from demogym import server as _server
 from demogym._proto import pb
 from demogym.errors import InternalError, InvalidArgumentError, ServerUnavailableError, \
@@ -22,6 +23,15 @@ DEFAULT_TIMEOUT_S = 2.5  # per try
 DEFAULT_TRIES = 3
 _SERVER_SHIFT = 48  # Make's handles carry the server in bits 48..63 (docs/design.md §11.10)
 _HANDLE_BODIES = ("reset", "step", "close")  # pinned to the server that made the handle
+# pyzmq's Cython socket calls, without the Python layer of zmq.Socket's send
+_send = zmq.backend.Socket.send
+_recv = zmq.backend.Socket.recv
+_get = zmq.backend.Socket.get
+_set = zmq.backend.Socket.set
+# os.fork()s into this process so far: a Client made before a fork refuses to
+# work in the child (checked without a getpid system call per request)
+_FORKS = [0]
+os.register_at_fork(after_in_child=lambda: _FORKS.__setitem__(0, _FORKS[0] + 1))
 
 
 # ---------------------------------------------------------------- options
@@ -173,13 +183,13 @@ _CODE_NAMES = {v: k for k, v in pb.Error.Code.items()}
 
 
 class _Peer:
-    """One server of a Client: its endpoint, DEALER socket and pollers."""
+    """One server of a Client: its endpoint, DEALER socket and send poller."""
 
     def __init__(self, endpoint: str) -> None:
         self.endpoint = endpoint
         self.socket: Optional[zmq.Socket] = None
         self.poll_out: Any = None
-        self.poll_in: Any = None
+        self.rcvtimeo = -1  # the socket's ZMQ_RCVTIMEO (ms), set only when it changes
         self.dropped = False  # no reply within the tries: skipped while another answers
 
 
@@ -197,7 +207,10 @@ class Client:
     `timeout_s` without a reply the socket is closed and reopened (same
     routing id) and the same request, with the same request_id, is sent
     again, `tries` times in all. The server answers a retry from its reply
-    cache, so a retried Step is applied once.
+    cache, so a retried Step is applied once. A reply is awaited by one
+    blocking receive with ZMQ_RCVTIMEO (the C++ client's way: fewer system
+    calls than poll and a non-blocking receive); replies to older request
+    ids are dropped.
 
     Without `endpoint`, the process's embedded server is used (started if
     needed, released by close()). Not thread-safe: one Client per thread."""
@@ -225,7 +238,12 @@ class Client:
         self._ids = itertools.count(1)
         self._routing_id = b"dg" + os.urandom(8).hex().encode()
         self._socket: Optional[zmq.Socket] = None
-        self._pid = os.getpid()
+        self._peer = self._peers[0]
+        self._forks = _FORKS[0]
+        # step()'s request template: (handle, action bytes) -> server, bytes after request_id
+        self._step_key: Tuple[int, int] = (-1, -1)
+        self._step_server = 0
+        self._step_prefix = b""
         for i, peer in enumerate(self._peers):
             try:
                 self._open(i)
@@ -239,7 +257,7 @@ class Client:
     def _use(self, i: int) -> None:
         """Makes server i's socket the one _try_once uses."""
         peer = self._peers[i]
-        self._socket, self._poll_out, self._poll_in = peer.socket, peer.poll_out, peer.poll_in
+        self._peer, self._socket, self._poll_out = peer, peer.socket, peer.poll_out
 
     def _open(self, i: int) -> None:
         """(Re)opens server i's DEALER socket with this client's routing id."""
@@ -258,8 +276,7 @@ class Client:
         peer.socket = socket
         peer.poll_out = zmq.Poller()
         peer.poll_out.register(socket, zmq.POLLOUT)
-        peer.poll_in = zmq.Poller()
-        peer.poll_in.register(socket, zmq.POLLIN)
+        peer.rcvtimeo = -1
         socket.connect(peer.endpoint)
 
     @property
@@ -291,18 +308,46 @@ class Client:
              tries: Optional[int] = None) -> Any:
         """Sends Request{`body`: message} and returns the reply's matching
         field (Pong for ping); server errors raise DemogymError subclasses."""
-        if self._socket is None:
-            raise InvalidArgumentError("the client is closed")
-        if os.getpid() != self._pid:
-            raise InvalidArgumentError("a demogym client cannot be used after fork; make a new one")
+        self._check_usable()
         timeout = self.timeout_s if timeout_s is None else float(timeout_s)
         tries = self.tries if tries is None else max(1, int(tries))
         request = pb.Request(request_id=next(self._ids))
         getattr(request, body).CopyFrom(message)
         servers = self._route(body, request)
-        payload = request.SerializeToString()
+        return self._exchange(body, servers, request.SerializeToString(), request.request_id,
+                              timeout, tries)
+
+    def step(self, handle: int, actions: np.ndarray) -> Any:
+        """call("step", Step{handle, actions}) with the request's bytes built
+        directly: request_id's varint, a template kept for the last (handle,
+        action count) and the actions' float64 bytes, the bytes
+        pb.Request.SerializeToString writes (the template strips the
+        handle's server bits, as _route does)."""
+        self._check_usable()
+        data = np.ascontiguousarray(actions, dtype=_wire.WIRE_F8)
+        key = (handle, data.nbytes)
+        if key != self._step_key:
+            server = self._handle_server(handle)
+            self._step_prefix = _wire.step_prefix(handle & ((1 << _SERVER_SHIFT) - 1),
+                                                  data.nbytes)
+            self._step_key, self._step_server = key, server
+        request_id = next(self._ids)
+        payload = b"".join((_wire.request_id_bytes(request_id), self._step_prefix, data))
+        return self._exchange("step", [self._step_server], payload, request_id, self.timeout_s,
+                              self.tries)
+
+    def _check_usable(self) -> None:
+        if self._socket is None:
+            raise InvalidArgumentError("the client is closed")
+        if _FORKS[0] != self._forks:
+            raise InvalidArgumentError("a demogym client cannot be used after fork; make a new one")
+
+    def _exchange(self, body: str, servers: List[int], payload: bytes, request_id: int,
+                  timeout: float, tries: int) -> Any:
+        """Sends the serialized request to the first of `servers` that
+        answers (every try on each); the reply's `body` field, checked."""
         for server in servers:
-            reply = self._try_server(server, payload, request.request_id, timeout, tries)
+            reply = self._try_server(server, payload, request_id, timeout, tries)
             if reply is not None:
                 break
         else:
@@ -433,15 +478,20 @@ class Client:
         servers still answering (all when none is)."""
         if body in _HANDLE_BODIES:
             inner = getattr(request, body)
-            server = inner.handle >> _SERVER_SHIFT
-            if server >= len(self._peers):
-                from demogym.errors import NotFoundError
-                raise NotFoundError(f"handle {inner.handle} was not made by this client")
+            server = self._handle_server(inner.handle)
             inner.handle &= (1 << _SERVER_SHIFT) - 1
             return [server]
         n = len(self._peers)
         order = [(self._next_peer + i) % n for i in range(n)]
         return [i for i in order if not self._peers[i].dropped] or order
+
+    def _handle_server(self, handle: int) -> int:
+        """The server that made `handle` (its bits 48..63)."""
+        server = handle >> _SERVER_SHIFT
+        if server >= len(self._peers):
+            from demogym.errors import NotFoundError
+            raise NotFoundError(f"handle {handle} was not made by this client")
+        return server
 
     def _try_server(self, server: int, payload: bytes, request_id: int, timeout: float,
                     tries: int) -> Any:
@@ -461,33 +511,47 @@ class Client:
 
     def _try_once(self, payload: bytes, request_id: int, timeout: float) -> Any:
         """Sends `payload` once; the reply to `request_id`, or None after
-        `timeout` seconds."""
+        `timeout` seconds. The payload is a message's last frame (a REQ-style
+        empty delimiter may precede it)."""
         deadline = time.monotonic() + timeout
-        socket = self._socket
-        while True:
-            try:
-                socket.send(payload, zmq.NOBLOCK)
-                break
-            except zmq.Again:
+        socket, peer = self._socket, self._peer
+        wait = int(timeout * 1000) + 1  # ms; the send below does not block
+        try:
+            _send(socket, payload, zmq.NOBLOCK)
+        except zmq.Again:  # no connection yet, or a full queue
+            while True:
                 remaining = deadline - time.monotonic()
                 if remaining <= 0 or not self._poll_out.poll(remaining * 1000 + 1):
                     return None
+                try:
+                    _send(socket, payload, zmq.NOBLOCK)
+                    break
+                except zmq.Again:
+                    pass
+            wait = int((deadline - time.monotonic()) * 1000) + 1
         while True:
-            remaining = deadline - time.monotonic()
-            if remaining <= 0 or not self._poll_in.poll(remaining * 1000 + 1):
+            if wait != peer.rcvtimeo:
+                _set(socket, zmq.RCVTIMEO, wait)
+                peer.rcvtimeo = wait
+            try:
+                frame = _recv(socket)
+                while _get(socket, zmq.RCVMORE):
+                    frame = _recv(socket)
+            except zmq.Again:
                 return None
-            frames = socket.recv_multipart(zmq.NOBLOCK)
-            if not frames:
-                continue
             reply = self.reply_type()
             try:
-                reply.ParseFromString(frames[-1])
+                reply.ParseFromString(frame)
             except Exception as e:  # google.protobuf.message.DecodeError
                 raise InternalError(
                     f"malformed reply from {self.endpoint}; is it a demogym-server?") from e
-            if reply.request_id != request_id:
-                continue  # a late reply to an earlier, timed-out request
-            return reply
+            if reply.request_id == request_id:
+                return reply
+            # a late reply to an earlier, timed-out request: wait on for ours
+            remaining = deadline - time.monotonic()
+            if remaining <= 0:
+                return None
+            wait = int(remaining * 1000) + 1
 
     # convenience calls
 

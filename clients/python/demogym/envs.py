@@ -7,7 +7,7 @@ from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
 import numpy as np
 
 from demogym._proto import pb
-from demogym._wire import Batch, Reply, step_message
+from demogym._wire import Batch, Reply
 from demogym.client import DEFAULT_TIMEOUT_S, Client, EnvSpec, options_to_wire, spec_from_wire
 from demogym.errors import DemogymError
 from demogym.registration import gymnasium_spec
@@ -256,7 +256,7 @@ class RemoteEnv(_Remote, _EnvBase):
         return reply.obs, info
 
     def step(self, action: Any) -> Tuple[np.ndarray, float, bool, bool, Dict[str, Any]]:
-        reply = self.client.call("step", step_message(self.handle, self._actions(action)))
+        reply = self.client.step(self.handle, self._actions(action))
         info = reply.info(0) if reply.n else {}
         self._rendered(info)
         return (reply.obs, float(reply.rewards[0]), bool(reply.terminated[0]),
@@ -372,7 +372,7 @@ class RemoteVectorEnv(_Remote, _VectorEnvBase):
             infos["autoreset"], infos["_autoreset"] = np.ones(n, dtype=bool), np.ones(n, dtype=bool)
             return (reply.obs.reshape(n, d), np.zeros(n), np.zeros(n, dtype=bool),
                     np.zeros(n, dtype=bool), infos)
-        reply = self.client.call("step", step_message(self.handle, flat))
+        reply = self.client.step(self.handle, flat)
         if n == 1:
             self._episode_over = bool(reply.terminated[0] or reply.truncated[0])
         return (reply.obs.reshape(n, d), reply.rewards, reply.terminated, reply.truncated,
