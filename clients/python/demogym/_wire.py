@@ -397,15 +397,16 @@ def _decode_body(buf: bytes, p: int, end: int, kind: str) -> Batch:
     obs = _doubles_at(buf, packed.get(0x0A))
     if kind == "reset":
         return Batch(n, obs, None, None, None, columns, buf, rows, kind)
-    flags = []
-    for tag in (0x1A, 0x22):
-        offset, size = packed.get(tag, (0, 0))
-        values = np.frombuffer(buf, dtype=np.uint8, count=size, offset=offset)
-        if np.count_nonzero(values >= 0x80):
-            raise _Slow
-        flags.append(values != 0)
-    return Batch(n, obs, _doubles_at(buf, packed.get(0x12)), flags[0], flags[1], columns, buf,
-                 rows, kind)
+    return Batch(n, obs, _doubles_at(buf, packed.get(0x12)), _bools_at(buf, packed.get(0x1A)),
+                 _bools_at(buf, packed.get(0x22)), columns, buf, rows, kind)
+
+
+def _bools_at(buf: bytes, span: Optional[Tuple[int, int]]) -> np.ndarray:
+    """Packed bools, each byte 0 or 1 (any other encoding: the slow path)."""
+    offset, size = span or (0, 0)
+    if buf[offset:offset + size].translate(None, b"\x00\x01"):
+        raise _Slow
+    return np.frombuffer(buf, dtype=bool, count=size, offset=offset).copy()
 
 
 # ---------------------------------------------------------------- slow path
