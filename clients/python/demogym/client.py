@@ -26,8 +26,8 @@ _HANDLE_BODIES = ("reset", "step", "close")  # pinned to the server that made th
 # pyzmq's Cython socket calls, without the Python layer of zmq.Socket's send
 _send = zmq.backend.Socket.send
 _recv = zmq.backend.Socket.recv
-_get = zmq.backend.Socket.get
 _set = zmq.backend.Socket.set
+_NOBLOCK, _RCVTIMEO = int(zmq.NOBLOCK), int(zmq.RCVTIMEO)
 # os.fork()s into this process so far: a Client made before a fork refuses to
 # work in the child (checked without a getpid system call per request)
 _FORKS = [0]
@@ -180,6 +180,11 @@ def _load_curve(server_key: Optional[str], secret_key: Optional[str]) -> Any:
 
 
 _CODE_NAMES = {v: k for k, v in pb.Error.Code.items()}
+
+
+def _wait_ms(seconds: float) -> int:
+    """A ZMQ_RCVTIMEO that ends after `seconds`: whole ms rounded up, at most 2^30."""
+    return min(int(seconds * 1000) + 1, 1 << 30)
 
 
 class _Peer:
@@ -511,47 +516,46 @@ class Client:
 
     def _try_once(self, payload: bytes, request_id: int, timeout: float) -> Any:
         """Sends `payload` once; the reply to `request_id`, or None after
-        `timeout` seconds. The payload is a message's last frame (a REQ-style
-        empty delimiter may precede it)."""
+        `timeout` seconds. The server answers a DEALER with one frame; an
+        empty frame (a REQ-style delimiter) is skipped, not parsed."""
         deadline = time.monotonic() + timeout
         socket, peer = self._socket, self._peer
-        wait = int(timeout * 1000) + 1  # ms; the send below does not block
+        wait = _wait_ms(timeout)  # the send below does not block
         try:
-            _send(socket, payload, zmq.NOBLOCK)
+            _send(socket, payload, _NOBLOCK)
         except zmq.Again:  # no connection yet, or a full queue
             while True:
                 remaining = deadline - time.monotonic()
                 if remaining <= 0 or not self._poll_out.poll(remaining * 1000 + 1):
                     return None
                 try:
-                    _send(socket, payload, zmq.NOBLOCK)
+                    _send(socket, payload, _NOBLOCK)
                     break
                 except zmq.Again:
                     pass
-            wait = int((deadline - time.monotonic()) * 1000) + 1
+            wait = _wait_ms(deadline - time.monotonic())
         while True:
             if wait != peer.rcvtimeo:
-                _set(socket, zmq.RCVTIMEO, wait)
+                _set(socket, _RCVTIMEO, wait)
                 peer.rcvtimeo = wait
             try:
                 frame = _recv(socket)
-                while _get(socket, zmq.RCVMORE):
-                    frame = _recv(socket)
             except zmq.Again:
-                return None
-            reply = self.reply_type()
-            try:
-                reply.ParseFromString(frame)
-            except Exception as e:  # google.protobuf.message.DecodeError
-                raise InternalError(
-                    f"malformed reply from {self.endpoint}; is it a demogym-server?") from e
-            if reply.request_id == request_id:
-                return reply
+                frame = None  # the wait is over (capped waits: perhaps not the deadline)
+            if frame:  # else an empty delimiter: the payload follows
+                reply = self.reply_type()
+                try:
+                    reply.ParseFromString(frame)
+                except Exception as e:  # google.protobuf.message.DecodeError
+                    raise InternalError(
+                        f"malformed reply from {self.endpoint}; is it a demogym-server?") from e
+                if reply.request_id == request_id:
+                    return reply
             # a late reply to an earlier, timed-out request: wait on for ours
             remaining = deadline - time.monotonic()
             if remaining <= 0:
                 return None
-            wait = int(remaining * 1000) + 1
+            wait = _wait_ms(remaining)
 
     # convenience calls
 
