@@ -17,6 +17,7 @@ message itself.
 """
 from __future__ import annotations
 
+import struct
 from typing import Any, Dict, List, Optional, Tuple
 
 import numpy as np
@@ -41,6 +42,7 @@ _AR10 = np.arange(10)  # byte positions in a varint
 _SHIFTS = (7 * np.arange(10)).astype(np.uint64)
 _F8 = np.dtype("<f8")
 WIRE_F8 = _F8  # the wire's doubles: little-endian float64
+_unpack_f8 = struct.Struct("<d").unpack_from
 _ROWS_MAX = 64  # Infos of at most this many envs are read env by env
 _RUN_BYTES = 2048  # Infos taking more bytes are split at once (_info_run)
 
@@ -273,18 +275,53 @@ class Batch:
     the Infos as `columns` (built on first use): `columns[name] = (values
     over envs, mask of the envs whose Info has the field, or None for all)`,
     in Info's field order, without the fields no env has (has_success is
-    folded into success's mask). Every array is fresh and writable."""
+    folded into success's mask). Every array is fresh and writable.
+    A StepReply read from its bytes keeps the spans of rewards, terminated
+    and truncated (checked) and builds their arrays on first use; outcome(i)
+    reads env i's without them."""
 
-    __slots__ = ("n", "obs", "rewards", "terminated", "truncated", "_columns", "_buf", "_rows",
-                 "_kind")
+    __slots__ = ("n", "obs", "_rewards", "_terminated", "_truncated", "_spans", "_columns",
+                 "_buf", "_rows", "_kind")
 
     def __init__(self, n: int, obs: np.ndarray, rewards: Optional[np.ndarray],
                  terminated: Optional[np.ndarray], truncated: Optional[np.ndarray],
                  columns: Optional[Dict[str, Any]], buf: bytes = b"",
-                 rows: Optional[List[Tuple[Any, ...]]] = None, kind: str = "step") -> None:
-        self.n, self.obs, self.rewards = n, obs, rewards
-        self.terminated, self.truncated = terminated, truncated
+                 rows: Optional[List[Tuple[Any, ...]]] = None, kind: str = "step",
+                 spans: Optional[Tuple[Tuple[int, int], ...]] = None) -> None:
+        self.n, self.obs, self._rewards = n, obs, rewards
+        self._terminated, self._truncated, self._spans = terminated, truncated, spans
         self._columns, self._buf, self._rows, self._kind = columns, buf, rows, kind
+
+    @property
+    def rewards(self) -> Optional[np.ndarray]:
+        if self._rewards is None and self._spans is not None:
+            self._rewards = _doubles_at(self._buf, self._spans[0])
+        return self._rewards
+
+    @property
+    def terminated(self) -> Optional[np.ndarray]:
+        if self._terminated is None and self._spans is not None:
+            self._terminated = _bools_at(self._buf, self._spans[1])
+        return self._terminated
+
+    @property
+    def truncated(self) -> Optional[np.ndarray]:
+        if self._truncated is None and self._spans is not None:
+            self._truncated = _bools_at(self._buf, self._spans[2])
+        return self._truncated
+
+    def outcome(self, i: int = 0) -> Tuple[float, bool, bool]:
+        """(reward, terminated, truncated) of env i as Python values (a
+        step's; IndexError where the arrays would raise it)."""
+        spans = self._spans
+        if spans is None or i < 0:
+            return float(self.rewards[i]), bool(self.terminated[i]), bool(self.truncated[i])
+        (rp, rs), (tp, ts), (up, us) = spans
+        if i >= rs // 8 or i >= ts or i >= us:
+            raise IndexError(f"env {i} of a reply of {rs // 8} rewards, {ts} terminated, "
+                             f"{us} truncated")
+        buf = self._buf
+        return _unpack_f8(buf, rp + 8 * i)[0], buf[tp + i] == 1, buf[up + i] == 1
 
     @property
     def columns(self) -> Dict[str, Tuple[np.ndarray, Optional[np.ndarray]]]:
@@ -397,15 +434,18 @@ def _decode_body(buf: bytes, p: int, end: int, kind: str) -> Batch:
     obs = _doubles_at(buf, packed.get(0x0A))
     if kind == "reset":
         return Batch(n, obs, None, None, None, columns, buf, rows, kind)
-    return Batch(n, obs, _doubles_at(buf, packed.get(0x12)), _bools_at(buf, packed.get(0x1A)),
-                 _bools_at(buf, packed.get(0x22)), columns, buf, rows, kind)
-
-
-def _bools_at(buf: bytes, span: Optional[Tuple[int, int]]) -> np.ndarray:
-    """Packed bools, each byte 0 or 1 (any other encoding: the slow path)."""
-    offset, size = span or (0, 0)
-    if buf[offset:offset + size].translate(None, b"\x00\x01"):
+    spans = (packed.get(0x12, (0, 0)), packed.get(0x1A, (0, 0)), packed.get(0x22, (0, 0)))
+    (_, rewards), (t, terminated), (u, truncated) = spans
+    # the checks of the arrays built on first use: whole doubles, bools of 0 or 1
+    if rewards % 8 or buf[t:t + terminated].translate(None, b"\x00\x01") or \
+            buf[u:u + truncated].translate(None, b"\x00\x01"):
         raise _Slow
+    return Batch(n, obs, None, None, None, columns, buf, rows, kind, spans)
+
+
+def _bools_at(buf: bytes, span: Tuple[int, int]) -> np.ndarray:
+    """Packed bools, each byte 0 or 1 (checked by _decode_body)."""
+    offset, size = span
     return np.frombuffer(buf, dtype=bool, count=size, offset=offset).copy()
 
 
@@ -490,6 +530,11 @@ class Reply:
             raise _Slow
         self._batch = _decode_body(buf, body[0], body[1], kind)
         self.request_id, self._kind, self._message = request_id, kind, None
+
+    def batch(self, kind: str) -> Optional[Batch]:
+        """The body if it is a `kind` ('step' or 'reset') read by the fast
+        path (so without an error), else None: then ask as of a pb.Reply."""
+        return self._batch if self._message is None and self._kind == kind else None
 
     def HasField(self, name: str) -> bool:  # noqa: N802
         return self._message is not None and self._message.HasField(name)

@@ -362,6 +362,10 @@ class Client:
                 f"no reply from {where} within {timeout:g} s, {tries} "
                 f"{'try' if tries == 1 else 'tries'}; is demogym-server running there? "
                 "(raise timeout_s if requests are slow)")
+        if type(reply) is _wire.Reply:
+            batch = reply.batch(body)
+            if batch is not None:
+                return batch
         if body not in _HANDLE_BODIES:
             self._next_peer = (server + 1) % len(self._peers)
         if body == "make" and server > 0:

@@ -259,8 +259,8 @@ class RemoteEnv(_Remote, _EnvBase):
         reply = self.client.step(self.handle, self._actions(action))
         info = reply.info(0) if reply.n else {}
         self._rendered(info)
-        return (reply.obs, float(reply.rewards[0]), bool(reply.terminated[0]),
-                bool(reply.truncated[0]), info)
+        reward, terminated, truncated = reply.outcome(0)
+        return reply.obs, reward, terminated, truncated, info
 
     def render(self) -> Optional[np.ndarray]:
         """rgb_array: the (400, 600, 3) uint8 frame of the last true state
@@ -374,7 +374,8 @@ class RemoteVectorEnv(_Remote, _VectorEnvBase):
                     np.zeros(n, dtype=bool), infos)
         reply = self.client.step(self.handle, flat)
         if n == 1:
-            self._episode_over = bool(reply.terminated[0] or reply.truncated[0])
+            _, terminated, truncated = reply.outcome(0)
+            self._episode_over = terminated or truncated
         return (reply.obs.reshape(n, d), reply.rewards, reply.terminated, reply.truncated,
                 reply.infos())
 
