@@ -123,13 +123,25 @@ def _read_info(buf: bytes, p: int, e: int) -> Tuple[Any, ...]:
     if p < e and buf[p] == 0x30:
         steps, p = _varint(buf, p + 1)
     if p < e and buf[p] == 0x3A:
-        size, p = _varint(buf, p + 1)
+        size = buf[p + 1]
+        if size < 0x80:  # a one-byte length: no call
+            p += 2
+        else:
+            size, p = _varint(buf, p + 1)
         state, p = (p, size), p + size
     if p < e and buf[p] == 0x42:
-        size, p = _varint(buf, p + 1)
+        size = buf[p + 1]
+        if size < 0x80:  # a one-byte length: no call
+            p += 2
+        else:
+            size, p = _varint(buf, p + 1)
         teacher, p = (p, size) if size else None, p + size
     if p < e and buf[p] == 0x4A:
-        size, p = _varint(buf, p + 1)
+        size = buf[p + 1]
+        if size < 0x80:  # a one-byte length: no call
+            p += 2
+        else:
+            size, p = _varint(buf, p + 1)
         applied, p = (p, size) if size else None, p + size
     if p != e:
         raise _Slow  # unknown fields, another field order or multi-byte bools
@@ -417,7 +429,11 @@ def _decode_body(buf: bytes, p: int, end: int, kind: str) -> Batch:
                     break
                 p += 1
         elif tag not in packed and (tag == 0x0A or (kind == "step" and tag in _STEP_PACKED)):
-            size, p = _varint(buf, p)
+            size = buf[p]
+            if size < 0x80:  # one byte: no call
+                p += 1
+            else:
+                size, p = _varint(buf, p)
             packed[tag] = (p, size)
             p += size
         else:
