@@ -183,8 +183,9 @@ _CODE_NAMES = {v: k for k, v in pb.Error.Code.items()}
 
 
 def _wait_ms(seconds: float) -> int:
-    """A ZMQ_RCVTIMEO that ends after `seconds`: whole ms rounded up, at most 2^30."""
-    return min(int(seconds * 1000) + 1, 1 << 30)
+    """A ZMQ_RCVTIMEO that ends after `seconds`: whole ms rounded up, 1 ms to
+    2^30 ms (never 0, no wait, or -1, no end)."""
+    return max(1, min(int(seconds * 1000) + 1, 1 << 30))
 
 
 class _Peer:

@@ -162,3 +162,9 @@ def test_a_client_refuses_to_work_after_fork(fake):
         _, status = os.waitpid(pid, 0)
         assert os.waitstatus_to_exitcode(status) == 0
         assert client.ping() == "x"  # the parent's client still works
+
+
+def test_receive_waits_are_bounded():
+    from demogym.client import _wait_ms
+    assert _wait_ms(2.5) == 2501 and _wait_ms(0.0004) == 1
+    assert _wait_ms(-0.002) == 1 and _wait_ms(1e9) == 1 << 30
