@@ -17,6 +17,7 @@ message itself.
 """
 from __future__ import annotations
 
+import struct
 from typing import Any, Dict, List, Optional, Tuple
 
 import numpy as np
@@ -40,6 +41,8 @@ _PAD = 16  # zero bytes after the reply, so that a 10-byte varint window never r
 _AR10 = np.arange(10)  # byte positions in a varint
 _SHIFTS = (7 * np.arange(10)).astype(np.uint64)
 _F8 = np.dtype("<f8")
+WIRE_F8 = _F8  # the wire's doubles: little-endian float64
+_unpack_f8 = struct.Struct("<d").unpack_from
 _ROWS_MAX = 64  # Infos of at most this many envs are read env by env
 _RUN_BYTES = 2048  # Infos taking more bytes are split at once (_info_run)
 
@@ -74,11 +77,28 @@ def _encode_varint(value: int) -> bytes:
     return bytes(out)
 
 
-def step_message(handle: int, actions: np.ndarray) -> Any:
-    """Step{handle, actions} built from the actions' bytes (no Python floats)."""
-    data = np.ascontiguousarray(actions, dtype=_F8).tobytes()
-    return pb.Step.FromString(b"\x08" + _encode_varint(handle) + b"\x12" +
-                              _encode_varint(len(data)) + data)
+def request_id_bytes(request_id: int) -> bytes:
+    """Request's first field, request_id (tag and varint), as the Protobuf
+    serializer writes it (left out when 0)."""
+    if request_id < 0x80:
+        return _ID_BYTES[request_id]
+    return b"\x08" + _encode_varint(request_id)
+
+
+def step_prefix(handle: int, nbytes: int) -> bytes:
+    """The bytes of a Request holding Step{handle, actions of `nbytes`
+    bytes} that follow request_id and precede the actions' bytes: the body's
+    tag and length, Step's handle and the actions' tag and length, as the
+    Protobuf serializer writes them (fields of value 0 left out), so that
+    request_id_bytes(id) + step_prefix(h, n) + actions is
+    Request(request_id=id, step=Step(handle=h, actions=...)).SerializeToString()."""
+    inner = (b"\x08" + _encode_varint(handle) if handle else b"") + \
+        (b"\x12" + _encode_varint(nbytes) if nbytes else b"")
+    return _STEP_TAG + _encode_varint(len(inner) + nbytes) + inner
+
+
+_ID_BYTES = [b""] + [bytes((0x08, i)) for i in range(1, 0x80)]
+_STEP_TAG = b"\x72"  # Request.step: field 14, length-delimited
 
 
 # Info's fields as `_read_info` returns them
@@ -103,13 +123,25 @@ def _read_info(buf: bytes, p: int, e: int) -> Tuple[Any, ...]:
     if p < e and buf[p] == 0x30:
         steps, p = _varint(buf, p + 1)
     if p < e and buf[p] == 0x3A:
-        size, p = _varint(buf, p + 1)
+        size = buf[p + 1]
+        if size < 0x80:  # a one-byte length: no call
+            p += 2
+        else:
+            size, p = _varint(buf, p + 1)
         state, p = (p, size), p + size
     if p < e and buf[p] == 0x42:
-        size, p = _varint(buf, p + 1)
+        size = buf[p + 1]
+        if size < 0x80:  # a one-byte length: no call
+            p += 2
+        else:
+            size, p = _varint(buf, p + 1)
         teacher, p = (p, size) if size else None, p + size
     if p < e and buf[p] == 0x4A:
-        size, p = _varint(buf, p + 1)
+        size = buf[p + 1]
+        if size < 0x80:  # a one-byte length: no call
+            p += 2
+        else:
+            size, p = _varint(buf, p + 1)
         applied, p = (p, size) if size else None, p + size
     if p != e:
         raise _Slow  # unknown fields, another field order or multi-byte bools
@@ -255,18 +287,53 @@ class Batch:
     the Infos as `columns` (built on first use): `columns[name] = (values
     over envs, mask of the envs whose Info has the field, or None for all)`,
     in Info's field order, without the fields no env has (has_success is
-    folded into success's mask). Every array is fresh and writable."""
+    folded into success's mask). Every array is fresh and writable.
+    A StepReply read from its bytes keeps the spans of rewards, terminated
+    and truncated (checked) and builds their arrays on first use; outcome(i)
+    reads env i's without them."""
 
-    __slots__ = ("n", "obs", "rewards", "terminated", "truncated", "_columns", "_buf", "_rows",
-                 "_kind")
+    __slots__ = ("n", "obs", "_rewards", "_terminated", "_truncated", "_spans", "_columns",
+                 "_buf", "_rows", "_kind")
 
     def __init__(self, n: int, obs: np.ndarray, rewards: Optional[np.ndarray],
                  terminated: Optional[np.ndarray], truncated: Optional[np.ndarray],
                  columns: Optional[Dict[str, Any]], buf: bytes = b"",
-                 rows: Optional[List[Tuple[Any, ...]]] = None, kind: str = "step") -> None:
-        self.n, self.obs, self.rewards = n, obs, rewards
-        self.terminated, self.truncated = terminated, truncated
+                 rows: Optional[List[Tuple[Any, ...]]] = None, kind: str = "step",
+                 spans: Optional[Tuple[Tuple[int, int], ...]] = None) -> None:
+        self.n, self.obs, self._rewards = n, obs, rewards
+        self._terminated, self._truncated, self._spans = terminated, truncated, spans
         self._columns, self._buf, self._rows, self._kind = columns, buf, rows, kind
+
+    @property
+    def rewards(self) -> Optional[np.ndarray]:
+        if self._rewards is None and self._spans is not None:
+            self._rewards = _doubles_at(self._buf, self._spans[0])
+        return self._rewards
+
+    @property
+    def terminated(self) -> Optional[np.ndarray]:
+        if self._terminated is None and self._spans is not None:
+            self._terminated = _bools_at(self._buf, self._spans[1])
+        return self._terminated
+
+    @property
+    def truncated(self) -> Optional[np.ndarray]:
+        if self._truncated is None and self._spans is not None:
+            self._truncated = _bools_at(self._buf, self._spans[2])
+        return self._truncated
+
+    def outcome(self, i: int = 0) -> Tuple[float, bool, bool]:
+        """(reward, terminated, truncated) of env i as Python values (a
+        step's; IndexError where the arrays would raise it)."""
+        spans = self._spans
+        if spans is None or i < 0:
+            return float(self.rewards[i]), bool(self.terminated[i]), bool(self.truncated[i])
+        (rp, rs), (tp, ts), (up, us) = spans
+        if i >= rs // 8 or i >= ts or i >= us:
+            raise IndexError(f"env {i} of a reply of {rs // 8} rewards, {ts} terminated, "
+                             f"{us} truncated")
+        buf = self._buf
+        return _unpack_f8(buf, rp + 8 * i)[0], buf[tp + i] == 1, buf[up + i] == 1
 
     @property
     def columns(self) -> Dict[str, Tuple[np.ndarray, Optional[np.ndarray]]]:
@@ -362,7 +429,11 @@ def _decode_body(buf: bytes, p: int, end: int, kind: str) -> Batch:
                     break
                 p += 1
         elif tag not in packed and (tag == 0x0A or (kind == "step" and tag in _STEP_PACKED)):
-            size, p = _varint(buf, p)
+            size = buf[p]
+            if size < 0x80:  # one byte: no call
+                p += 1
+            else:
+                size, p = _varint(buf, p)
             packed[tag] = (p, size)
             p += size
         else:
@@ -379,15 +450,19 @@ def _decode_body(buf: bytes, p: int, end: int, kind: str) -> Batch:
     obs = _doubles_at(buf, packed.get(0x0A))
     if kind == "reset":
         return Batch(n, obs, None, None, None, columns, buf, rows, kind)
-    flags = []
-    for tag in (0x1A, 0x22):
-        offset, size = packed.get(tag, (0, 0))
-        values = np.frombuffer(buf, dtype=np.uint8, count=size, offset=offset)
-        if np.count_nonzero(values >= 0x80):
-            raise _Slow
-        flags.append(values != 0)
-    return Batch(n, obs, _doubles_at(buf, packed.get(0x12)), flags[0], flags[1], columns, buf,
-                 rows, kind)
+    spans = (packed.get(0x12, (0, 0)), packed.get(0x1A, (0, 0)), packed.get(0x22, (0, 0)))
+    (_, rewards), (t, terminated), (u, truncated) = spans
+    # the checks of the arrays built on first use: whole doubles, bools of 0 or 1
+    if rewards % 8 or buf[t:t + terminated].translate(None, b"\x00\x01") or \
+            buf[u:u + truncated].translate(None, b"\x00\x01"):
+        raise _Slow
+    return Batch(n, obs, None, None, None, columns, buf, rows, kind, spans)
+
+
+def _bools_at(buf: bytes, span: Tuple[int, int]) -> np.ndarray:
+    """Packed bools, each byte 0 or 1 (checked by _decode_body)."""
+    offset, size = span
+    return np.frombuffer(buf, dtype=bool, count=size, offset=offset).copy()
 
 
 # ---------------------------------------------------------------- slow path
@@ -471,6 +546,11 @@ class Reply:
             raise _Slow
         self._batch = _decode_body(buf, body[0], body[1], kind)
         self.request_id, self._kind, self._message = request_id, kind, None
+
+    def batch(self, kind: str) -> Optional[Batch]:
+        """The body if it is a `kind` ('step' or 'reset') read by the fast
+        path (so without an error), else None: then ask as of a pb.Reply."""
+        return self._batch if self._message is None and self._kind == kind else None
 
     def HasField(self, name: str) -> bool:  # noqa: N802
         return self._message is not None and self._message.HasField(name)
