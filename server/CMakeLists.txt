@@ -11,7 +11,8 @@ add_library(demogym_server STATIC
   connections.cc
   log.cc
   worker.cc
-  batch.cc)
+  batch.cc
+  episode_wire.cc)
 demogym_target_defaults(demogym_server)
 target_link_libraries(demogym_server
   PUBLIC demogym_wire demogym_envs demogym_teachers

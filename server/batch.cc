@@ -2,10 +2,13 @@
 
 #include <cmath>
 #include <memory>
+#include <string>
 #include <utility>
+#include <vector>
 
 #include "proto/policy_wire.h"
 #include "proto/wire.h"
+#include "server/episode_wire.h"
 #include "server/log.h"
 #include "teachers/common/evaluation.h"
 #include "teachers/common/mixing.h"
@@ -186,8 +189,10 @@ void CheckReplyBytesInFlight(const v1::Request& request, std::size_t reply_bytes
 
 namespace {
 
+// The reply of a Demonstrate as its header (spec, first_episode) and each
+// episode's bytes (an Episode message), encoded on the episode's thread.
 void RunDemonstratePlanned(const v1::Demonstrate& request, BatchPlan plan, const BatchContext& c,
-                           v1::DemonstrateReply* out) {
+                           v1::DemonstrateReply* out, std::vector<std::string>* episodes) {
   out->Clear();
   // validate (the plan has checked the env, options and budgets): teacher, pupil, starts
   Options& options = plan.options;
@@ -278,21 +283,28 @@ void RunDemonstratePlanned(const v1::Demonstrate& request, BatchPlan plan, const
       return std::make_unique<PolicyController>(*pupil, env.spec());
     };
   }
-  const std::vector<Trajectory> episodes = RunMixedEpisodes(
+  episodes->assign(n, std::string());
+  RunEpisodesEach(
       [&] { return c.envs->Make(request.env_id(), options); },
       [&](const Env& env) { return c.teachers->Make(request.teacher_id(), env, teacher_options); },
-      make_pupil, beta, starts, c.threads, c.cancel);
-  EnvSpecToWire(c.envs->Make(request.env_id(), options)->spec(), out->mutable_spec());
+      make_pupil, beta, starts, c.threads, c.cancel,
+      [&](int k, Trajectory&& t) { (*episodes)[k] = EpisodeBytes(t); });
+  // the spec of the episodes' envs: the probe's with their episode length
+  EnvSpec spec = probe->spec();
+  spec.max_episode_steps = static_cast<int>(plan.steps_per_episode);
+  EnvSpecToWire(spec, out->mutable_spec());
   for (const std::string& t : c.teachers->TeachersFor(request.env_id())) {
     out->mutable_spec()->add_teachers(t);
   }
   out->set_first_episode(request.first_episode());
-  for (const Trajectory& t : episodes) TrajectoryToWire(t, out->add_episodes());
 }
 
+// The reply of an Evaluate with outcomes but no trajectories, and (when
+// asked) each outcome's trajectory bytes, encoded on the episode's thread.
 void RunEvaluatePlanned(const v1::Evaluate& request, BatchPlan plan, const BatchContext& c,
-                        v1::EvaluateReply* out) {
+                        v1::EvaluateReply* out, std::vector<std::string>* trajectories) {
   out->Clear();
+  trajectories->clear();
   // validate (the plan has checked the env, options, protocol and budgets): the controller
   const Options& options = plan.options;
   const std::unique_ptr<Env>& probe = plan.probe;
@@ -316,10 +328,15 @@ void RunEvaluatePlanned(const v1::Evaluate& request, BatchPlan plan, const Batch
       ParseExecutionProtocol(request.protocol().empty() ? "grid36" : request.protocol());
 
   // run the protocol
+  std::vector<std::string> encoded(plan.episodes);
   const EvaluationResult result = RunExecutionProtocol(
       [&] { return c.envs->Make(request.env_id(), options); }, make_controller, protocol,
-      request.seed(), c.threads, request.return_trajectories(), c.cancel,
-      {static_cast<int>(request.first_episode()), static_cast<int>(request.episodes())});
+      request.seed(), c.threads, false, c.cancel,
+      {static_cast<int>(request.first_episode()), static_cast<int>(request.episodes())},
+      [&](int i, const Trajectory& t) {
+        if (request.return_trajectories()) encoded[i] = EpisodeBytes(t);
+      });
+  if (request.return_trajectories()) *trajectories = std::move(encoded);
   out->set_protocol(protocol.text);
   out->set_episodes(static_cast<uint32_t>(result.outcomes.size()));
   out->set_successes(static_cast<uint32_t>(result.successes));
@@ -336,7 +353,6 @@ void RunEvaluatePlanned(const v1::Evaluate& request, BatchPlan plan, const Batch
     w->set_total_reward(o.total_reward);
     w->mutable_final_window_mean()->Assign(o.final_window_mean.data(),
                                            o.final_window_mean.data() + o.final_window_mean.size());
-    if (request.return_trajectories()) TrajectoryToWire(o.trajectory, w->mutable_trajectory());
   }
 }
 
@@ -344,11 +360,24 @@ void RunEvaluatePlanned(const v1::Evaluate& request, BatchPlan plan, const Batch
 
 void RunDemonstrate(const v1::Demonstrate& request, const BatchContext& c,
                     v1::DemonstrateReply* out) {
-  RunDemonstratePlanned(request, PlanDemonstrate(request, c), c, out);
+  // the episodes parsed from the bytes the server would send
+  std::vector<std::string> episodes;
+  RunDemonstratePlanned(request, PlanDemonstrate(request, c), c, out, &episodes);
+  for (const std::string& e : episodes) {
+    if (!out->add_episodes()->ParseFromString(e)) throw Internal("an episode did not parse");
+  }
 }
 
 void RunEvaluate(const v1::Evaluate& request, const BatchContext& c, v1::EvaluateReply* out) {
-  RunEvaluatePlanned(request, PlanEvaluate(request, c), c, out);
+  std::vector<std::string> trajectories;
+  RunEvaluatePlanned(request, PlanEvaluate(request, c), c, out, &trajectories);
+  for (size_t i = 0; i < trajectories.size(); ++i) {
+    if (!out->mutable_outcomes(static_cast<int>(i))
+             ->mutable_trajectory()
+             ->ParseFromString(trajectories[i])) {
+      throw Internal("a trajectory did not parse");
+    }
+  }
 }
 
 BatchRunner::BatchRunner(zmq::context_t* context, std::string done_endpoint, BatchContext batch)
@@ -378,18 +407,23 @@ bool BatchRunner::Submit(std::unique_ptr<BatchJob> job, std::size_t max_queued) 
 }
 
 void RunBatchJob(BatchJob* job, const BatchContext& context) {
-  v1::Reply reply;
-  reply.set_request_id(job->request.request_id());
+  // the reply: its header, then the episodes' bytes as they were encoded
+  const uint64_t request_id = job->request.request_id();
   try {
     BatchPlan plan =
         job->plan != nullptr ? std::move(*job->plan) : PlanBatchJob(job->request, context);
     job->plan.reset();
+    std::vector<std::string> episodes;
     if (job->request.has_demonstrate()) {
-      RunDemonstratePlanned(job->request.demonstrate(), std::move(plan), context,
-                            reply.mutable_demonstrate());
+      v1::DemonstrateReply header;
+      RunDemonstratePlanned(job->request.demonstrate(), std::move(plan), context, &header,
+                            &episodes);
+      job->reply = DemonstrateReplyBytes(request_id, header, episodes);
     } else {
-      RunEvaluatePlanned(job->request.evaluate(), std::move(plan), context,
-                         reply.mutable_evaluate());
+      v1::EvaluateReply header;
+      RunEvaluatePlanned(job->request.evaluate(), std::move(plan), context, &header, &episodes);
+      job->reply = EvaluateReplyBytes(
+          request_id, header, job->request.evaluate().return_trajectories() ? &episodes : nullptr);
     }
   } catch (const Error& e) {
     job->code = e.code();
@@ -399,12 +433,12 @@ void RunBatchJob(BatchJob* job, const BatchContext& context) {
     job->message = std::string("internal error in a batch job: ") + e.what();
   }
   if (job->code != ErrorCode::kOk) {
-    reply.Clear();
-    reply.set_request_id(job->request.request_id());
+    v1::Reply reply;
+    reply.set_request_id(request_id);
     reply.mutable_error()->set_code(ErrorCodeToWire(job->code));
     reply.mutable_error()->set_message(job->message);
+    job->reply = reply.SerializeAsString();
   }
-  job->reply = reply.SerializeAsString();
 }
 
 void BatchRunner::Run(zmq::context_t* context, const std::string& done_endpoint) {

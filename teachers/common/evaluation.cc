@@ -1,9 +1,12 @@
 #include "teachers/common/evaluation.h"
 
 #include <algorithm>
+#include <exception>
+#include <thread>
 
 #include "core/status.h"
 #include "teachers/common/mixing.h"
+#include "teachers/common/rollout.h"
 
 namespace demogym {
 
@@ -45,6 +48,42 @@ std::vector<Trajectory> RunEpisodes(const EnvMaker& make_env,
   return RunMixedEpisodes(make_env, make_controller, nullptr, 1.0, starts, threads, cancel);
 }
 
+void RunEpisodesEach(const EnvMaker& make_env, const ControllerMaker& make_teacher,
+                     const ControllerMaker& make_pupil, double beta,
+                     const std::vector<EpisodeStart>& starts, int threads,
+                     const std::atomic<bool>* cancel, const EpisodeDone& done) {
+  CheckMixing(beta, static_cast<bool>(make_pupil));
+  const int n = static_cast<int>(starts.size());
+  // episodes are independent: hand them out to the threads in order
+  std::atomic<int> next{0};
+  std::atomic<bool> failed{false};
+  std::exception_ptr failure;
+  auto work = [&] {
+    try {
+      std::unique_ptr<Env> env = make_env();
+      std::unique_ptr<Controller> teacher = make_teacher(*env);
+      std::unique_ptr<Controller> pupil = make_pupil ? make_pupil(*env) : nullptr;
+      for (int k = next++; k < n && !failed; k = next++) {
+        if (cancel != nullptr && cancel->load()) {
+          throw FailedPrecondition("the job was cancelled (server shutting down)");
+        }
+        const EpisodeStart& s = starts[k];
+        const Eigen::VectorXd* state = s.has_state ? &s.state : nullptr;
+        done(k, pupil ? RunMixedEpisode(env.get(), teacher.get(), pupil.get(), beta, s.seed, state)
+                      : RunEpisode(env.get(), teacher.get(), s.seed, state));
+      }
+    } catch (...) {
+      if (!failed.exchange(true)) failure = std::current_exception();
+    }
+  };
+  const int workers = std::max(1, std::min(threads, n));
+  std::vector<std::thread> pool;
+  for (int i = 1; i < workers; ++i) pool.emplace_back(work);
+  work();
+  for (std::thread& t : pool) t.join();
+  if (failure) std::rethrow_exception(failure);
+}
+
 int ProtocolEpisodes(const ExecutionProtocol& protocol, const Env& env) {
   return protocol.grid ? static_cast<int>(env.ExecutionGrid().size()) : protocol.episodes;
 }
@@ -62,15 +101,16 @@ EpisodeRange ResolveEpisodeRange(const ExecutionProtocol& protocol, int total, u
   return {static_cast<int>(first), static_cast<int>(end - first)};
 }
 
-EvaluationResult RunExecutionProtocol(const EnvMaker& make_env,
-                                      const ControllerMaker& make_controller,
-                                      const ExecutionProtocol& protocol, uint64_t seed, int threads,
-                                      bool keep_trajectories, const std::atomic<bool>* cancel,
-                                      EpisodeRange range) {
+EvaluationResult RunExecutionProtocol(
+    const EnvMaker& make_env, const ControllerMaker& make_controller,
+    const ExecutionProtocol& protocol, uint64_t seed, int threads, bool keep_trajectories,
+    const std::atomic<bool>* cancel, EpisodeRange range,
+    const std::function<void(int i, const Trajectory& episode)>& on_trajectory) {
   // the episodes k of the range: grid starts seeded seed + k, or random
   // starts seeded SEED + k
+  std::unique_ptr<Env> probe = make_env();
   std::vector<Eigen::VectorXd> grid;
-  if (protocol.grid) grid = make_env()->ExecutionGrid();
+  if (protocol.grid) grid = probe->ExecutionGrid();
   const int total = protocol.grid ? static_cast<int>(grid.size()) : protocol.episodes;
   range = ResolveEpisodeRange(protocol, total, static_cast<uint64_t>(range.first),
                               static_cast<uint64_t>(range.count));
@@ -82,28 +122,28 @@ EvaluationResult RunExecutionProtocol(const EnvMaker& make_env,
       starts.push_back({protocol.seed + k, false, {}});
     }
   }
-  std::vector<Trajectory> trajectories =
-      RunEpisodes(make_env, make_controller, starts, threads, cancel);
 
-  // outcomes
-  const int window = make_env()->success_window_steps();
+  // run, and score each episode on its thread as it ends
+  const int window = probe->success_window_steps();
+  probe.reset();
   EvaluationResult result;
   result.outcomes.resize(starts.size());
-  for (size_t k = 0; k < starts.size(); ++k) {
-    Trajectory& t = trajectories[k];
-    EpisodeOutcome& o = result.outcomes[k];
-    o.index = range.first + static_cast<int>(k);
-    o.seed = starts[k].seed;
-    o.initial_state = t.initial_state;
-    o.success = t.success;
-    o.terminated = !t.terminations.empty() && t.terminations.back();
-    o.steps = t.steps();
-    o.total_reward = t.rewards.sum();
-    const int w = std::max(1, std::min(window, t.steps()));
-    o.final_window_mean = t.states.bottomRows(w).colwise().mean().transpose();
-    if (keep_trajectories) o.trajectory = std::move(t);
-    result.successes += o.success;
-  }
+  RunEpisodesEach(make_env, make_controller, nullptr, 1.0, starts, threads, cancel,
+                  [&](int i, Trajectory&& t) {
+                    if (on_trajectory) on_trajectory(i, t);
+                    EpisodeOutcome& o = result.outcomes[i];
+                    o.index = range.first + i;
+                    o.seed = starts[i].seed;
+                    o.initial_state = t.initial_state;
+                    o.success = t.success;
+                    o.terminated = !t.terminations.empty() && t.terminations.back();
+                    o.steps = t.steps();
+                    o.total_reward = t.rewards.sum();
+                    const int w = std::max(1, std::min(window, t.steps()));
+                    o.final_window_mean = t.states.bottomRows(w).colwise().mean().transpose();
+                    if (keep_trajectories) o.trajectory = std::move(t);
+                  });
+  for (const EpisodeOutcome& o : result.outcomes) result.successes += o.success;
   result.success_rate =
       starts.empty() ? 0.0 : static_cast<double>(result.successes) / starts.size();
   return result;

@@ -68,6 +68,20 @@ std::vector<Trajectory> RunEpisodes(const EnvMaker& make_env,
                                     const std::vector<EpisodeStart>& starts, int threads,
                                     const std::atomic<bool>* cancel = nullptr);
 
+// Episode k's trajectory, handed over on the thread that ran it.
+using EpisodeDone = std::function<void(int k, Trajectory&& episode)>;
+
+// As RunMixedEpisodes (teachers/common/mixing.h: an empty `make_pupil` runs
+// the teacher alone, beta 1), but each episode goes to `done` as soon as it
+// ends, on the thread that ran it, instead of being returned: episodes end
+// in any order and `done` runs on several threads at once (for different k).
+// The thread's env and controllers then run its next episode while the
+// caller encodes or scores this one.
+void RunEpisodesEach(const EnvMaker& make_env, const ControllerMaker& make_teacher,
+                     const ControllerMaker& make_pupil, double beta,
+                     const std::vector<EpisodeStart>& starts, int threads,
+                     const std::atomic<bool>* cancel, const EpisodeDone& done);
+
 // Episodes [first, first + count) of a protocol's episode list (count 0:
 // the rest of it, from first).
 struct EpisodeRange {
@@ -87,13 +101,14 @@ EpisodeRange ResolveEpisodeRange(const ExecutionProtocol& protocol, int total, u
 // Runs the protocol on `threads` threads; the result does not depend on the
 // thread count. With a range, only those episodes, each with the seed and
 // start it has in the whole run and its global index, so outcomes are the
-// same however the list is split (docs/design.md §2, §6.5).
-EvaluationResult RunExecutionProtocol(const EnvMaker& make_env,
-                                      const ControllerMaker& make_controller,
-                                      const ExecutionProtocol& protocol, uint64_t seed, int threads,
-                                      bool keep_trajectories = false,
-                                      const std::atomic<bool>* cancel = nullptr,
-                                      EpisodeRange range = EpisodeRange());
+// same however the list is split (docs/design.md §2, §6.5). Each episode
+// is scored on the thread that ran it; `on_trajectory` (if set) sees its
+// trajectory there too, with the episode's position in the range (0..).
+EvaluationResult RunExecutionProtocol(
+    const EnvMaker& make_env, const ControllerMaker& make_controller,
+    const ExecutionProtocol& protocol, uint64_t seed, int threads, bool keep_trajectories = false,
+    const std::atomic<bool>* cancel = nullptr, EpisodeRange range = EpisodeRange(),
+    const std::function<void(int i, const Trajectory& episode)>& on_trajectory = nullptr);
 
 }  // namespace demogym
 

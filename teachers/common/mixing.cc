@@ -75,37 +75,9 @@ std::vector<Trajectory> RunMixedEpisodes(const EnvMaker& make_env,
                                          const ControllerMaker& make_pupil, double beta,
                                          const std::vector<EpisodeStart>& starts, int threads,
                                          const std::atomic<bool>* cancel) {
-  CheckMixing(beta, static_cast<bool>(make_pupil));
-  const int n = static_cast<int>(starts.size());
-  std::vector<Trajectory> out(n);
-  // episodes are independent: hand them out to the threads in order
-  std::atomic<int> next{0};
-  std::atomic<bool> failed{false};
-  std::exception_ptr failure;
-  auto work = [&] {
-    try {
-      std::unique_ptr<Env> env = make_env();
-      std::unique_ptr<Controller> teacher = make_teacher(*env);
-      std::unique_ptr<Controller> pupil = make_pupil ? make_pupil(*env) : nullptr;
-      for (int k = next++; k < n && !failed; k = next++) {
-        if (cancel != nullptr && cancel->load()) {
-          throw FailedPrecondition("the job was cancelled (server shutting down)");
-        }
-        const EpisodeStart& s = starts[k];
-        const Eigen::VectorXd* state = s.has_state ? &s.state : nullptr;
-        out[k] = pupil ? RunMixedEpisode(env.get(), teacher.get(), pupil.get(), beta, s.seed, state)
-                       : RunEpisode(env.get(), teacher.get(), s.seed, state);
-      }
-    } catch (...) {
-      if (!failed.exchange(true)) failure = std::current_exception();
-    }
-  };
-  const int workers = std::max(1, std::min(threads, n));
-  std::vector<std::thread> pool;
-  for (int i = 1; i < workers; ++i) pool.emplace_back(work);
-  work();
-  for (std::thread& t : pool) t.join();
-  if (failure) std::rethrow_exception(failure);
+  std::vector<Trajectory> out(starts.size());
+  RunEpisodesEach(make_env, make_teacher, make_pupil, beta, starts, threads, cancel,
+                  [&](int k, Trajectory&& t) { out[k] = std::move(t); });
   return out;
 }
 

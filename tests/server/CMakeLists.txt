@@ -11,6 +11,7 @@ add_executable(server_test
   ownership_test.cc
   wire_test.cc
   batch_test.cc
+  episode_wire_test.cc
   main_test.cc
   protobuf_log_test.cc)
 demogym_target_defaults(server_test)
