@@ -239,13 +239,18 @@ Demonstrations CollectDemonstrations(Client* client, const DemonstrationJob& job
   Demonstrations out;
   int received = 0;  // episodes of the job so far
   bool have_spec = false;
-  const auto add_episodes = [&](const v1::DemonstrateReply& r) {
+  // The reply's episodes in order. With `owned` (the reply itself, ours to
+  // change) each episode's wire arrays are freed once it is converted, so
+  // that the next episode's matrices reuse that memory rather than fresh
+  // pages (a first touch of a page costs ~10 us on small VMs: ~10 ms for a
+  // 4 MB reply).
+  const auto add_episodes = [&](const v1::DemonstrateReply& r, v1::DemonstrateReply* owned) {
     if (!have_spec) out.spec = EnvSpecFromWire(r.spec());
     have_spec = true;
-    for (const v1::Episode& e : r.episodes()) {
-      if (received >= job.episodes) return;
-      Trajectory t = TrajectoryFromWire(e, out.spec.observation_space.dim(),
+    for (int i = 0; i < r.episodes_size() && received < job.episodes; ++i) {
+      Trajectory t = TrajectoryFromWire(r.episodes(i), out.spec.observation_space.dim(),
                                         out.spec.action_space.dim(), out.spec.state_dim);
+      if (owned != nullptr) v1::Episode().Swap(owned->mutable_episodes(i));
       if (sink) {
         sink(begin + received, std::move(t));
       } else {
@@ -260,9 +265,8 @@ Demonstrations CollectDemonstrations(Client* client, const DemonstrationJob& job
     // the fingerprint: the whole job as one request (all episodes, all starts)
     v1::Request whole = make_request(begin, job.episodes);
     const std::string fingerprint = Serialize(whole);
-    for (const v1::DemonstrateReply& chunk :
-         LoadJournal(journal, fingerprint, begin, job.progress)) {
-      add_episodes(chunk);
+    for (v1::DemonstrateReply& chunk : LoadJournal(journal, fingerprint, begin, job.progress)) {
+      add_episodes(chunk, &chunk);
     }
     out.resumed_episodes = received;
     resume_at = begin + received;
@@ -289,10 +293,11 @@ Demonstrations CollectDemonstrations(Client* client, const DemonstrationJob& job
   spread.request = [&](int i) { return make_request(resume_at + i * chunk, episodes_of(i)); };
   spread.timeout_s = [&](int i) { return CallTimeout(*client, episodes_of(i), job.duration_s); };
   spread.per_server = servers > 1 ? 2 : 1;
-  spread.on_reply = [&](int, const v1::Reply& reply, int server) {
+  // a reply: journalled, converted (freeing its arrays when `owned`), reported
+  const auto on_reply = [&](const v1::Reply& reply, v1::Reply* owned, int server) {
     const v1::DemonstrateReply& r = reply.demonstrate();
     if (!job.journal_dir.empty()) JournalEpisodes(journal, r);
-    add_episodes(r);
+    add_episodes(r, owned != nullptr ? owned->mutable_demonstrate() : nullptr);
     if (job.progress) {
       const double wall =
           std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -301,7 +306,21 @@ Demonstrations CollectDemonstrations(Client* client, const DemonstrationJob& job
                    servers > 1 ? client->endpoint(server).c_str() : "");
     }
   };
-  client->CallSpread(spread);
+  if (servers > 1) {
+    spread.on_reply = [&](int, const v1::Reply& reply, int server) {
+      on_reply(reply, nullptr, server);
+    };
+    client->CallSpread(spread);
+    return out;
+  }
+  // one server: one request after the other (as CallSpread does), each
+  // parsed into a reply of ours
+  v1::Reply reply;
+  for (int i = 0; i < spread.count; ++i) {
+    v1::Request request = spread.request(i);
+    client->CallInto(&request, &reply, spread.timeout_s(i));
+    on_reply(reply, &reply, 0);
+  }
   return out;
 }
 

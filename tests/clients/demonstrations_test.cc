@@ -8,6 +8,8 @@
 #include "learners/behavioural_cloning.h"
 #include "proto/policy_wire.h"
 #include "server/server.h"
+#include "teachers/common/evaluation.h"
+#include "teachers/common/teacher.h"
 #include "tests/clients/loopback_server.h"
 
 namespace demogym {
@@ -46,6 +48,55 @@ TEST_F(DemonstrationsTest, SplitJobsEqualOneJob) {
   }
   job.episodes_per_request = 4;  // over the server's --max-episodes
   EXPECT_THROW(CollectDemonstrations(client_.get(), job), Error);
+}
+
+// every recorded array of two episodes, bit for bit
+void ExpectSameEpisode(const Trajectory& a, const Trajectory& b) {
+  EXPECT_EQ(a.seed, b.seed);
+  EXPECT_EQ(a.initial_state, b.initial_state);
+  EXPECT_EQ(a.observations, b.observations);
+  EXPECT_EQ(a.actions, b.actions);
+  EXPECT_EQ(a.controller_actions, b.controller_actions);
+  EXPECT_EQ(a.rewards, b.rewards);
+  EXPECT_EQ(a.terminations, b.terminations);
+  EXPECT_EQ(a.truncations, b.truncations);
+  EXPECT_EQ(a.states, b.states);
+  EXPECT_EQ(a.acted_by, b.acted_by);
+  EXPECT_EQ(a.success, b.success);
+}
+
+TEST_F(DemonstrationsTest, OneServerTwoServersAndASinkGiveTheSameEpisodes) {
+  // one server (its own reply, freed as it is converted), two servers
+  // (CallSpread), and a sink: the same episodes, the episodes run in-process
+  DemonstrationJob job;
+  job.env_id = "CartPoleSwingUp-v0";
+  job.options = {{"sensor_noise_deg", 1.0}};
+  job.teacher_id = "bangbang-pd";
+  job.episodes = 5;
+  job.duration_s = 0.5;
+  job.seed = 3;
+  job.progress = false;
+  const Demonstrations one = CollectDemonstrations(client_.get(), job);  // 3 + 2
+  std::unique_ptr<Server> other = StartLoopbackServer(ServerConfig());
+  Client both(server_->endpoint() + "," + other->endpoint());
+  const Demonstrations two = CollectDemonstrations(&both, job);
+  std::vector<Trajectory> sunk(5);
+  CollectDemonstrations(client_.get(), job, [&](int k, Trajectory&& t) { sunk[k] = std::move(t); });
+  Options options = job.options;
+  options["max_episode_steps"] = 50.0;
+  std::vector<EpisodeStart> starts;
+  for (int k = 0; k < 5; ++k) starts.push_back({3u + k, true, Eigen::Vector4d(0, 0, M_PI, 0)});
+  const std::vector<Trajectory> local = RunEpisodes(
+      [&] { return BuiltinEnvs().Make(job.env_id, options); },
+      [&](const Env& env) { return BuiltinTeachers().Make(job.teacher_id, env, {}); }, starts, 1);
+  ASSERT_EQ(one.episodes.size(), 5u);
+  ASSERT_EQ(two.episodes.size(), 5u);
+  EXPECT_EQ(one.spec.max_episode_steps, 50);
+  for (int k = 0; k < 5; ++k) {
+    ExpectSameEpisode(one.episodes[k], local[k]);
+    ExpectSameEpisode(two.episodes[k], local[k]);
+    ExpectSameEpisode(sunk[k], local[k]);
+  }
 }
 
 TEST_F(DemonstrationsTest, ServerSideEvaluationEqualsSteppingThroughRemoteEnv) {
