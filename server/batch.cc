@@ -334,8 +334,12 @@ void RunEvaluatePlanned(const v1::Evaluate& request, BatchPlan plan, const Batch
       request.seed(), c.threads, false, c.cancel,
       {static_cast<int>(request.first_episode()), static_cast<int>(request.episodes())},
       [&](int i, const Trajectory& t) {
-        if (request.return_trajectories()) encoded[i] = EpisodeBytes(t);
+        if (request.return_trajectories() && i < plan.episodes) encoded[i] = EpisodeBytes(t);
       });
+  if (result.outcomes.size() != encoded.size()) {
+    throw Internal("Evaluate ran " + std::to_string(result.outcomes.size()) +
+                   " episodes, planned " + std::to_string(encoded.size()));
+  }
   if (request.return_trajectories()) *trajectories = std::move(encoded);
   out->set_protocol(protocol.text);
   out->set_episodes(static_cast<uint32_t>(result.outcomes.size()));
