@@ -189,11 +189,11 @@ void CheckReplyBytesInFlight(const v1::Request& request, std::size_t reply_bytes
 
 namespace {
 
-// The reply of a Demonstrate as its header (spec, first_episode) and each
-// episode's bytes (an Episode message), encoded on the episode's thread.
-void RunDemonstratePlanned(const v1::Demonstrate& request, BatchPlan plan, const BatchContext& c,
-                           v1::DemonstrateReply* out, std::vector<std::string>* episodes) {
-  out->Clear();
+// The serialized v1::Reply (request_id, demonstrate) of a Demonstrate:
+// each episode is encoded straight into the reply by the thread that ran
+// it, as it ends.
+std::string RunDemonstratePlanned(const v1::Demonstrate& request, BatchPlan plan,
+                                  const BatchContext& c, uint64_t request_id) {
   // validate (the plan has checked the env, options and budgets): teacher, pupil, starts
   Options& options = plan.options;
   const std::unique_ptr<Env>& probe = plan.probe;
@@ -283,20 +283,31 @@ void RunDemonstratePlanned(const v1::Demonstrate& request, BatchPlan plan, const
       return std::make_unique<PolicyController>(*pupil, env.spec());
     };
   }
-  episodes->assign(n, std::string());
+  // the reply's header: the spec of the episodes' envs (the probe's with
+  // their episode length) and first_episode
+  v1::DemonstrateReply header;
+  EnvSpec spec = probe->spec();
+  spec.max_episode_steps = static_cast<int>(plan.steps_per_episode);
+  EnvSpecToWire(spec, header.mutable_spec());
+  for (const std::string& t : c.teachers->TeachersFor(request.env_id())) {
+    header.mutable_spec()->add_teachers(t);
+  }
+  header.set_first_episode(request.first_episode());
+  std::vector<uint64_t> seeds(n);
+  for (int i = 0; i < n; ++i) seeds[i] = starts[i].seed;
+  EpisodeShape shape;
+  shape.obs_dim = static_cast<size_t>(spec.observation_space.dim());
+  shape.act_dim = static_cast<size_t>(spec.action_space.dim());
+  shape.state_dim = static_cast<size_t>(spec.state_dim);
+  shape.max_steps = plan.steps_per_episode;
+  shape.acted_by = pupil != nullptr;
+  DemonstrateReplyWriter reply(request_id, header, seeds, shape);
   RunEpisodesEach(
       [&] { return c.envs->Make(request.env_id(), options); },
       [&](const Env& env) { return c.teachers->Make(request.teacher_id(), env, teacher_options); },
       make_pupil, beta, starts, c.threads, c.cancel,
-      [&](int k, Trajectory&& t) { (*episodes)[k] = EpisodeBytes(t); });
-  // the spec of the episodes' envs: the probe's with their episode length
-  EnvSpec spec = probe->spec();
-  spec.max_episode_steps = static_cast<int>(plan.steps_per_episode);
-  EnvSpecToWire(spec, out->mutable_spec());
-  for (const std::string& t : c.teachers->TeachersFor(request.env_id())) {
-    out->mutable_spec()->add_teachers(t);
-  }
-  out->set_first_episode(request.first_episode());
+      [&](int k, Trajectory&& t) { reply.Write(k, t); });
+  return reply.Finish();
 }
 
 // The reply of an Evaluate with outcomes but no trajectories, and (when
@@ -364,12 +375,12 @@ void RunEvaluatePlanned(const v1::Evaluate& request, BatchPlan plan, const Batch
 
 void RunDemonstrate(const v1::Demonstrate& request, const BatchContext& c,
                     v1::DemonstrateReply* out) {
-  // the episodes parsed from the bytes the server would send
-  std::vector<std::string> episodes;
-  RunDemonstratePlanned(request, PlanDemonstrate(request, c), c, out, &episodes);
-  for (const std::string& e : episodes) {
-    if (!out->add_episodes()->ParseFromString(e)) throw Internal("an episode did not parse");
+  // parsed from the bytes the server would send
+  v1::Reply reply;
+  if (!reply.ParseFromString(RunDemonstratePlanned(request, PlanDemonstrate(request, c), c, 0))) {
+    throw Internal("a Demonstrate reply did not parse");
   }
+  out->Swap(reply.mutable_demonstrate());
 }
 
 void RunEvaluate(const v1::Evaluate& request, const BatchContext& c, v1::EvaluateReply* out) {
@@ -417,14 +428,12 @@ void RunBatchJob(BatchJob* job, const BatchContext& context) {
     BatchPlan plan =
         job->plan != nullptr ? std::move(*job->plan) : PlanBatchJob(job->request, context);
     job->plan.reset();
-    std::vector<std::string> episodes;
     if (job->request.has_demonstrate()) {
-      v1::DemonstrateReply header;
-      RunDemonstratePlanned(job->request.demonstrate(), std::move(plan), context, &header,
-                            &episodes);
-      job->reply = DemonstrateReplyBytes(request_id, header, episodes);
+      job->reply =
+          RunDemonstratePlanned(job->request.demonstrate(), std::move(plan), context, request_id);
     } else {
       v1::EvaluateReply header;
+      std::vector<std::string> episodes;
       RunEvaluatePlanned(job->request.evaluate(), std::move(plan), context, &header, &episodes);
       job->reply = EvaluateReplyBytes(
           request_id, header, job->request.evaluate().return_trajectories() ? &episodes : nullptr);

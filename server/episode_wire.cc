@@ -124,44 +124,176 @@ std::string ReplyBytes(uint64_t request_id, uint32_t body_field, const std::stri
   return out;
 }
 
+// The value counts of an episode's fields, which give its size on the wire.
+struct EpisodeCounts {
+  uint64_t seed = 0;
+  uint64_t steps = 0;
+  size_t initial = 0, observations = 0, actions = 0, teacher_actions = 0, rewards = 0;
+  size_t terminations = 0, truncations = 0, states = 0, acted_by = 0;
+  bool success = false;
+};
+
+EpisodeCounts CountsOf(const Trajectory& t) {
+  EpisodeCounts c;
+  c.seed = t.seed;
+  c.steps = static_cast<uint32_t>(t.steps());
+  c.initial = static_cast<size_t>(t.initial_state.size());
+  c.observations = static_cast<size_t>(t.observations.size());
+  c.actions = static_cast<size_t>(t.actions.size());
+  c.teacher_actions = static_cast<size_t>(t.controller_actions.size());
+  c.rewards = static_cast<size_t>(t.rewards.size());
+  c.terminations = t.terminations.size();
+  c.truncations = t.truncations.size();
+  c.states = static_cast<size_t>(t.states.size());
+  c.acted_by = t.acted_by.size();
+  c.success = t.success;
+  return c;
+}
+
+// bytes of a v1::Episode with these counts
+size_t EpisodeSize(const EpisodeCounts& c) {
+  return VarintFieldSize(kSeed, c.seed) + PackedSize(kInitialState, 8 * c.initial) +
+         VarintFieldSize(kSteps, c.steps) + PackedSize(kObservations, 8 * c.observations) +
+         PackedSize(kActions, 8 * c.actions) + PackedSize(kTeacherActions, 8 * c.teacher_actions) +
+         PackedSize(kRewards, 8 * c.rewards) + PackedSize(kTerminations, c.terminations) +
+         PackedSize(kTruncations, c.truncations) + VarintFieldSize(kSuccess, c.success ? 1 : 0) +
+         PackedSize(kStates, 8 * c.states) + PackedSize(kActedBy, c.acted_by);
+}
+
+// every field of `t` in number order
+void WriteEpisode(const Trajectory& t, Writer* w) {
+  w->VarintField(kSeed, t.seed);
+  w->Doubles(kInitialState, t.initial_state);
+  w->VarintField(kSteps, static_cast<uint32_t>(t.steps()));
+  w->Rows(kObservations, t.observations);
+  w->Rows(kActions, t.actions);
+  w->Rows(kTeacherActions, t.controller_actions);
+  w->Doubles(kRewards, t.rewards);
+  w->Bools(kTerminations, t.terminations);
+  w->Bools(kTruncations, t.truncations);
+  w->VarintField(kSuccess, t.success ? 1 : 0);
+  w->Rows(kStates, t.states);
+  w->Bools(kActedBy, t.acted_by);
+}
+
+constexpr uint32_t kEpisodes = 3;      // DemonstrateReply.episodes
+constexpr uint32_t kDemonstrate = 16;  // Reply.demonstrate
+
 }  // namespace
 
 std::string EpisodeBytes(const Trajectory& t) {
-  // the size first, then every field in number order
-  const auto doubles = [](Eigen::Index n) { return 8 * static_cast<size_t>(n); };
-  const size_t size =
-      VarintFieldSize(kSeed, t.seed) + PackedSize(kInitialState, doubles(t.initial_state.size())) +
-      VarintFieldSize(kSteps, static_cast<uint32_t>(t.steps())) +
-      PackedSize(kObservations, doubles(t.observations.size())) +
-      PackedSize(kActions, doubles(t.actions.size())) +
-      PackedSize(kTeacherActions, doubles(t.controller_actions.size())) +
-      PackedSize(kRewards, doubles(t.rewards.size())) +
-      PackedSize(kTerminations, t.terminations.size()) +
-      PackedSize(kTruncations, t.truncations.size()) +
-      VarintFieldSize(kSuccess, t.success ? 1 : 0) + PackedSize(kStates, doubles(t.states.size())) +
-      PackedSize(kActedBy, t.acted_by.size());
-  std::string out(size, '\0');
+  std::string out(EpisodeSize(CountsOf(t)), '\0');
   Writer w(reinterpret_cast<uint8_t*>(out.data()));
-  w.VarintField(kSeed, t.seed);
-  w.Doubles(kInitialState, t.initial_state);
-  w.VarintField(kSteps, static_cast<uint32_t>(t.steps()));
-  w.Rows(kObservations, t.observations);
-  w.Rows(kActions, t.actions);
-  w.Rows(kTeacherActions, t.controller_actions);
-  w.Doubles(kRewards, t.rewards);
-  w.Bools(kTerminations, t.terminations);
-  w.Bools(kTruncations, t.truncations);
-  w.VarintField(kSuccess, t.success ? 1 : 0);
-  w.Rows(kStates, t.states);
-  w.Bools(kActedBy, t.acted_by);
+  WriteEpisode(t, &w);
   return out;
+}
+
+DemonstrateReplyWriter::DemonstrateReplyWriter(uint64_t request_id,
+                                               const v1::DemonstrateReply& header,
+                                               const std::vector<uint64_t>& seeds,
+                                               const EpisodeShape& shape)
+    : request_id_(request_id), header_(header) {
+  // each episode's room: its record at the full length (the largest it can be)
+  const int n = static_cast<int>(seeds.size());
+  room_.resize(n);
+  used_.assign(n, 0);
+  size_.assign(n, 0);
+  overflow_.resize(n);
+  size_t records = 0;
+  for (int k = 0; k < n; ++k) {
+    EpisodeCounts c;
+    const size_t steps = static_cast<size_t>(shape.max_steps);
+    c.seed = seeds[k];
+    c.steps = steps;
+    c.initial = shape.state_dim;
+    c.observations = (steps + 1) * shape.obs_dim;
+    c.actions = steps * shape.act_dim;
+    c.teacher_actions = (steps + 1) * shape.act_dim;
+    c.rewards = c.terminations = c.truncations = steps;
+    c.states = (steps + 1) * shape.state_dim;
+    c.acted_by = shape.acted_by ? steps : 0;
+    c.success = true;
+    room_[k] = MessageFieldSize(kEpisodes, EpisodeSize(c));
+    records += room_[k];
+  }
+  // the reply at the full length: request_id, the body's header, the rooms
+  const std::string head = header_.SerializeAsString();
+  bytes_.assign(
+      VarintFieldSize(1, request_id) + MessageFieldSize(kDemonstrate, head.size() + records), '\0');
+  Writer w(reinterpret_cast<uint8_t*>(bytes_.data()));
+  w.VarintField(1, request_id);
+  w.Header(kDemonstrate, head.size() + records);
+  w.Bytes(head.data(), head.size());
+  offset_.resize(n);
+  size_t at = static_cast<size_t>(w.at() - reinterpret_cast<uint8_t*>(bytes_.data()));
+  prefix_ = at - head.size();
+  head_size_ = head.size();
+  for (int k = 0; k < n; ++k) {
+    offset_[k] = at;
+    at += room_[k];
+  }
+}
+
+void DemonstrateReplyWriter::Write(int k, const Trajectory& t) {
+  // in its room when it fits (it does unless the shape was wrong), else aside
+  const size_t size = EpisodeSize(CountsOf(t));
+  const size_t record = MessageFieldSize(kEpisodes, size);
+  if (record > room_[k]) {
+    overflow_[k] = EpisodeBytes(t);
+    used_[k] = 0;
+    return;
+  }
+  Writer w(reinterpret_cast<uint8_t*>(bytes_.data()) + offset_[k]);
+  w.Header(kEpisodes, size);
+  WriteEpisode(t, &w);
+  used_[k] = record;
+  size_[k] = size;
+}
+
+std::string DemonstrateReplyWriter::Finish() {
+  // every episode at the full length: the bytes as they are
+  const int n = static_cast<int>(room_.size());
+  bool full = true, fits = true;
+  size_t records = 0;
+  for (int k = 0; k < n; ++k) {
+    full = full && used_[k] == room_[k];
+    fits = fits && used_[k] > 0;
+    records += used_[k];
+  }
+  if (full) return std::move(bytes_);
+  if (!fits) {
+    // an episode larger than its room: the episodes' bytes, then the reply from them
+    std::vector<std::string> episodes(n);
+    for (int k = 0; k < n; ++k) {
+      if (used_[k] == 0) {
+        episodes[k] = std::move(overflow_[k]);
+        continue;
+      }
+      // the record's tag and length, then the episode's bytes
+      episodes[k] = bytes_.substr(offset_[k] + used_[k] - size_[k], size_[k]);
+    }
+    return DemonstrateReplyBytes(request_id_, header_, episodes);
+  }
+  // shorter episodes: a new prefix, the records moved down over the gaps
+  uint8_t* base = reinterpret_cast<uint8_t*>(bytes_.data());
+  const std::string head = bytes_.substr(prefix_, head_size_);
+  Writer w(base);
+  w.VarintField(1, request_id_);
+  w.Header(kDemonstrate, head.size() + records);
+  w.Bytes(head.data(), head.size());
+  size_t at = static_cast<size_t>(w.at() - base);
+  for (int k = 0; k < n; ++k) {
+    std::memmove(base + at, base + offset_[k], used_[k]);
+    at += used_[k];
+  }
+  bytes_.resize(at);
+  return std::move(bytes_);
 }
 
 std::string DemonstrateReplyBytes(uint64_t request_id, const v1::DemonstrateReply& header,
                                   const std::vector<std::string>& episodes) {
   // DemonstrateReply.episodes (3) is its last field: the header's fields,
   // then an episode record after the other
-  constexpr uint32_t kEpisodes = 3, kDemonstrate = 16;
   size_t records = 0;
   for (const std::string& e : episodes) records += MessageFieldSize(kEpisodes, e.size());
   return ReplyBytes(request_id, kDemonstrate, header.SerializeAsString(), records, [&](Writer* w) {

@@ -118,6 +118,44 @@ TEST(EpisodeWireTest, ReplyBytesAreProtobufsSerialization) {
   }
 }
 
+TEST(EpisodeWireTest, RepliesWrittenInPlaceEqualTheReplyFromEpisodeBytes) {
+  // rooms for 40 steps: all full (the bytes as written), some shorter or
+  // failed (moved down), one longer than its room (set aside), in any order
+  v1::DemonstrateReply header;
+  EnvSpecToWire(BuiltinEnvs().Make("CartPoleSwingUp-v0", {})->spec(), header.mutable_spec());
+  header.set_first_episode(3);
+  server_internal::EpisodeShape shape;
+  shape.obs_dim = 5;
+  shape.act_dim = 1;
+  shape.state_dim = 4;
+  shape.max_steps = 40;
+  const std::vector<std::vector<Trajectory>> cases = {
+      {MakeTrajectory(40, 3, true, false), MakeTrajectory(40, 1ull << 50, true, false)},
+      {MakeTrajectory(40, 3, false, false), MakeTrajectory(7, 4, true, false),
+       MakeTrajectory(0, 0, false, false), MakeTrajectory(40, 6, true, false)},
+      {MakeTrajectory(40, 3, true, false), MakeTrajectory(41, 4, true, false),
+       MakeTrajectory(12, 5, false, false)},
+      {},
+  };
+  for (const bool acted_by : {false, true}) {
+    shape.acted_by = acted_by;
+    for (std::vector<Trajectory> episodes : cases) {
+      std::vector<uint64_t> seeds;
+      std::vector<std::string> bytes;
+      for (Trajectory& t : episodes) {
+        if (!acted_by) t.acted_by.clear();
+        if (acted_by) t.acted_by.assign(t.steps(), 1);
+        seeds.push_back(t.seed);
+        bytes.push_back(EpisodeBytes(t));
+      }
+      server_internal::DemonstrateReplyWriter writer(77, header, seeds, shape);
+      for (int k = static_cast<int>(episodes.size()) - 1; k >= 0; --k) writer.Write(k, episodes[k]);
+      EXPECT_EQ(writer.Finish(), DemonstrateReplyBytes(77, header, bytes))
+          << episodes.size() << " episodes, acted_by " << acted_by;
+    }
+  }
+}
+
 BatchContext Context() {
   BatchContext c;
   c.envs = &BuiltinEnvs();
