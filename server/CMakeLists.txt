@@ -12,7 +12,8 @@ add_library(demogym_server STATIC
   log.cc
   worker.cc
   step_wire.cc
-  batch.cc)
+  batch.cc
+  episode_wire.cc)
 demogym_target_defaults(demogym_server)
 target_link_libraries(demogym_server
   PUBLIC demogym_wire demogym_envs demogym_teachers

@@ -2,10 +2,13 @@
 
 #include <cmath>
 #include <memory>
+#include <string>
 #include <utility>
+#include <vector>
 
 #include "proto/policy_wire.h"
 #include "proto/wire.h"
+#include "server/episode_wire.h"
 #include "server/log.h"
 #include "teachers/common/evaluation.h"
 #include "teachers/common/mixing.h"
@@ -186,9 +189,11 @@ void CheckReplyBytesInFlight(const v1::Request& request, std::size_t reply_bytes
 
 namespace {
 
-void RunDemonstratePlanned(const v1::Demonstrate& request, BatchPlan plan, const BatchContext& c,
-                           v1::DemonstrateReply* out) {
-  out->Clear();
+// The serialized v1::Reply (request_id, demonstrate) of a Demonstrate:
+// each episode is encoded straight into the reply by the thread that ran
+// it, as it ends.
+std::string RunDemonstratePlanned(const v1::Demonstrate& request, BatchPlan plan,
+                                  const BatchContext& c, uint64_t request_id) {
   // validate (the plan has checked the env, options and budgets): teacher, pupil, starts
   Options& options = plan.options;
   const std::unique_ptr<Env>& probe = plan.probe;
@@ -278,21 +283,39 @@ void RunDemonstratePlanned(const v1::Demonstrate& request, BatchPlan plan, const
       return std::make_unique<PolicyController>(*pupil, env.spec());
     };
   }
-  const std::vector<Trajectory> episodes = RunMixedEpisodes(
+  // the reply's header: the spec of the episodes' envs (the probe's with
+  // their episode length) and first_episode
+  v1::DemonstrateReply header;
+  EnvSpec spec = probe->spec();
+  spec.max_episode_steps = static_cast<int>(plan.steps_per_episode);
+  EnvSpecToWire(spec, header.mutable_spec());
+  for (const std::string& t : c.teachers->TeachersFor(request.env_id())) {
+    header.mutable_spec()->add_teachers(t);
+  }
+  header.set_first_episode(request.first_episode());
+  std::vector<uint64_t> seeds(n);
+  for (int i = 0; i < n; ++i) seeds[i] = starts[i].seed;
+  EpisodeShape shape;
+  shape.obs_dim = static_cast<size_t>(spec.observation_space.dim());
+  shape.act_dim = static_cast<size_t>(spec.action_space.dim());
+  shape.state_dim = static_cast<size_t>(spec.state_dim);
+  shape.max_steps = plan.steps_per_episode;
+  shape.acted_by = pupil != nullptr;
+  DemonstrateReplyWriter reply(request_id, header, seeds, shape);
+  RunEpisodesEach(
       [&] { return c.envs->Make(request.env_id(), options); },
       [&](const Env& env) { return c.teachers->Make(request.teacher_id(), env, teacher_options); },
-      make_pupil, beta, starts, c.threads, c.cancel);
-  EnvSpecToWire(c.envs->Make(request.env_id(), options)->spec(), out->mutable_spec());
-  for (const std::string& t : c.teachers->TeachersFor(request.env_id())) {
-    out->mutable_spec()->add_teachers(t);
-  }
-  out->set_first_episode(request.first_episode());
-  for (const Trajectory& t : episodes) TrajectoryToWire(t, out->add_episodes());
+      make_pupil, beta, starts, c.threads, c.cancel,
+      [&](int k, Trajectory&& t) { reply.Write(k, t); });
+  return reply.Finish();
 }
 
+// The reply of an Evaluate with outcomes but no trajectories, and (when
+// asked) each outcome's trajectory bytes, encoded on the episode's thread.
 void RunEvaluatePlanned(const v1::Evaluate& request, BatchPlan plan, const BatchContext& c,
-                        v1::EvaluateReply* out) {
+                        v1::EvaluateReply* out, std::vector<std::string>* trajectories) {
   out->Clear();
+  trajectories->clear();
   // validate (the plan has checked the env, options, protocol and budgets): the controller
   const Options& options = plan.options;
   const std::unique_ptr<Env>& probe = plan.probe;
@@ -316,10 +339,19 @@ void RunEvaluatePlanned(const v1::Evaluate& request, BatchPlan plan, const Batch
       ParseExecutionProtocol(request.protocol().empty() ? "grid36" : request.protocol());
 
   // run the protocol
+  std::vector<std::string> encoded(plan.episodes);
   const EvaluationResult result = RunExecutionProtocol(
       [&] { return c.envs->Make(request.env_id(), options); }, make_controller, protocol,
-      request.seed(), c.threads, request.return_trajectories(), c.cancel,
-      {static_cast<int>(request.first_episode()), static_cast<int>(request.episodes())});
+      request.seed(), c.threads, false, c.cancel,
+      {static_cast<int>(request.first_episode()), static_cast<int>(request.episodes())},
+      [&](int i, const Trajectory& t) {
+        if (request.return_trajectories() && i < plan.episodes) encoded[i] = EpisodeBytes(t);
+      });
+  if (result.outcomes.size() != encoded.size()) {
+    throw Internal("Evaluate ran " + std::to_string(result.outcomes.size()) +
+                   " episodes, planned " + std::to_string(encoded.size()));
+  }
+  if (request.return_trajectories()) *trajectories = std::move(encoded);
   out->set_protocol(protocol.text);
   out->set_episodes(static_cast<uint32_t>(result.outcomes.size()));
   out->set_successes(static_cast<uint32_t>(result.successes));
@@ -336,7 +368,6 @@ void RunEvaluatePlanned(const v1::Evaluate& request, BatchPlan plan, const Batch
     w->set_total_reward(o.total_reward);
     w->mutable_final_window_mean()->Assign(o.final_window_mean.data(),
                                            o.final_window_mean.data() + o.final_window_mean.size());
-    if (request.return_trajectories()) TrajectoryToWire(o.trajectory, w->mutable_trajectory());
   }
 }
 
@@ -344,11 +375,24 @@ void RunEvaluatePlanned(const v1::Evaluate& request, BatchPlan plan, const Batch
 
 void RunDemonstrate(const v1::Demonstrate& request, const BatchContext& c,
                     v1::DemonstrateReply* out) {
-  RunDemonstratePlanned(request, PlanDemonstrate(request, c), c, out);
+  // parsed from the bytes the server would send
+  v1::Reply reply;
+  if (!reply.ParseFromString(RunDemonstratePlanned(request, PlanDemonstrate(request, c), c, 0))) {
+    throw Internal("a Demonstrate reply did not parse");
+  }
+  out->Swap(reply.mutable_demonstrate());
 }
 
 void RunEvaluate(const v1::Evaluate& request, const BatchContext& c, v1::EvaluateReply* out) {
-  RunEvaluatePlanned(request, PlanEvaluate(request, c), c, out);
+  std::vector<std::string> trajectories;
+  RunEvaluatePlanned(request, PlanEvaluate(request, c), c, out, &trajectories);
+  for (size_t i = 0; i < trajectories.size(); ++i) {
+    if (!out->mutable_outcomes(static_cast<int>(i))
+             ->mutable_trajectory()
+             ->ParseFromString(trajectories[i])) {
+      throw Internal("a trajectory did not parse");
+    }
+  }
 }
 
 BatchRunner::BatchRunner(zmq::context_t* context, std::string done_endpoint, BatchContext batch)
@@ -378,18 +422,21 @@ bool BatchRunner::Submit(std::unique_ptr<BatchJob> job, std::size_t max_queued) 
 }
 
 void RunBatchJob(BatchJob* job, const BatchContext& context) {
-  v1::Reply reply;
-  reply.set_request_id(job->request.request_id());
+  // the reply: its header, then the episodes' bytes as they were encoded
+  const uint64_t request_id = job->request.request_id();
   try {
     BatchPlan plan =
         job->plan != nullptr ? std::move(*job->plan) : PlanBatchJob(job->request, context);
     job->plan.reset();
     if (job->request.has_demonstrate()) {
-      RunDemonstratePlanned(job->request.demonstrate(), std::move(plan), context,
-                            reply.mutable_demonstrate());
+      job->reply =
+          RunDemonstratePlanned(job->request.demonstrate(), std::move(plan), context, request_id);
     } else {
-      RunEvaluatePlanned(job->request.evaluate(), std::move(plan), context,
-                         reply.mutable_evaluate());
+      v1::EvaluateReply header;
+      std::vector<std::string> episodes;
+      RunEvaluatePlanned(job->request.evaluate(), std::move(plan), context, &header, &episodes);
+      job->reply = EvaluateReplyBytes(
+          request_id, header, job->request.evaluate().return_trajectories() ? &episodes : nullptr);
     }
   } catch (const Error& e) {
     job->code = e.code();
@@ -399,12 +446,12 @@ void RunBatchJob(BatchJob* job, const BatchContext& context) {
     job->message = std::string("internal error in a batch job: ") + e.what();
   }
   if (job->code != ErrorCode::kOk) {
-    reply.Clear();
-    reply.set_request_id(job->request.request_id());
+    v1::Reply reply;
+    reply.set_request_id(request_id);
     reply.mutable_error()->set_code(ErrorCodeToWire(job->code));
     reply.mutable_error()->set_message(job->message);
+    job->reply = reply.SerializeAsString();
   }
-  job->reply = reply.SerializeAsString();
 }
 
 void BatchRunner::Run(zmq::context_t* context, const std::string& done_endpoint) {

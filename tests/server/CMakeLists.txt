@@ -12,6 +12,7 @@ add_executable(server_test
   wire_test.cc
   step_wire_test.cc
   batch_test.cc
+  episode_wire_test.cc
   main_test.cc
   protobuf_log_test.cc)
 demogym_target_defaults(server_test)
