@@ -205,7 +205,7 @@ BenchResult RunBatchThroughput(const BenchContext& context) {
       {"server_steps_per_s", server_rate},
       {"inprocess_steps_per_s", local_rate},
       {"ratio", ratio},
-      {"target", ">=0.8"},
+      {"target", ">=0.9"},
       {"num_envs", kNumEnvs},
       {"env_id", kEnvId},
       {"threads", threads},
@@ -214,7 +214,7 @@ BenchResult RunBatchThroughput(const BenchContext& context) {
   result.summary = {
       "batch throughput: server " + FormatFixed(server_rate, 0) + " env-steps/s, in-process " +
           FormatFixed(local_rate, 0) + " env-steps/s, ratio " + FormatFixed(ratio, 2) +
-          " (target >= 0.8; " + std::to_string(kNumEnvs) + " envs, " + std::to_string(threads) +
+          " (target >= 0.9; " + std::to_string(kNumEnvs) + " envs, " + std::to_string(threads) +
           " threads)",
   };
   return result;

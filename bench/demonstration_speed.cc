@@ -76,7 +76,7 @@ BenchResult RunDemonstrationSpeed(const BenchContext& context) {
   result.json = {{"server_sim_s_per_wall_s_per_core", server_speed},
                  {"inprocess_sim_s_per_wall_s_per_core", local_speed},
                  {"ratio", server_speed / local_speed},
-                 {"target", ">=500 sim s per wall s per core"},
+                 {"target", ">=500 sim s per wall s per core, ratio >=0.9"},
                  {"episodes", job.episodes},
                  {"duration_s", duration_s},
                  {"cores", threads},
@@ -84,7 +84,7 @@ BenchResult RunDemonstrationSpeed(const BenchContext& context) {
   result.summary.push_back(
       "demonstration speed: " + FormatFixed(server_speed, 0) +
       " simulated s per wall s per core through the server, " + FormatFixed(local_speed, 0) +
-      " in-process, ratio " + FormatFixed(server_speed / local_speed, 2) + " (target >= 500; " +
+      " in-process, ratio " + FormatFixed(server_speed / local_speed, 2) + " (target >= 500, ratio >= 0.9; " +
       std::to_string(job.episodes) + " x " + FormatFixed(duration_s, 0) + " s, " +
       std::to_string(threads) + " cores, median of " + std::to_string(rounds) + " rounds)");
   return result;

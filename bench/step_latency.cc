@@ -147,7 +147,7 @@ BenchResult RunStepLatency(const BenchContext& context) {
       {"server_us", server_median},
       {"raw_zmq_us", raw_median},
       {"ratio", ratio},
-      {"target", "<=1.5"},
+      {"target", "<=1.15"},
       {"env_id", kEnvId},
       {"request_bytes", request_bytes},
       {"reply_bytes", reply_bytes},
@@ -156,7 +156,7 @@ BenchResult RunStepLatency(const BenchContext& context) {
   };
   result.summary = {
       "step latency: server " + FormatFixed(server_median, 1) + " us, raw ZeroMQ " +
-          FormatFixed(raw_median, 1) + " us, ratio " + FormatFixed(ratio, 2) + " (target <= 1.5; " +
+          FormatFixed(raw_median, 1) + " us, ratio " + FormatFixed(ratio, 2) + " (target <= 1.15; " +
           std::to_string(request_bytes) + " B out, " + std::to_string(reply_bytes) + " B back, " +
           std::to_string(server_us.size()) + " samples)",
   };
