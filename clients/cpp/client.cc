@@ -10,6 +10,7 @@
 #include <zmq.hpp>
 #include <zmq_addon.hpp>
 
+#include "clients/cpp/step_wire.h"
 #include "proto/curve_keys.h"
 #include "proto/wire.h"
 
@@ -18,54 +19,10 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-// Destructors close their handle with at most this timeout, so that a
-// vanished server delays the exit by little.
-constexpr double kDestructorCloseTimeoutS = 1.0;
-
 std::string FormatSeconds(double seconds) {
   std::ostringstream out;
   out << seconds;
   return out.str();
-}
-
-// Throws Internal unless the reply carries the expected body.
-void ExpectBody(const v1::Reply& reply, v1::Reply::BodyCase body, const char* what) {
-  if (reply.body_case() != body) {
-    throw Internal(std::string("the server answered a ") + what +
-                   " request with a different reply; is the endpoint a "
-                   "demogym-server of protocol version 1?");
-  }
-}
-
-void PackRow(const Eigen::Ref<const Eigen::VectorXd>& row,
-             google::protobuf::RepeatedField<double>* out) {
-  for (Eigen::Index i = 0; i < row.size(); ++i) out->Add(row[i]);
-}
-
-// Copies a packed row-major (rows x cols) array into a matrix.
-Eigen::MatrixXd UnpackMatrix(const google::protobuf::RepeatedField<double>& data, int rows,
-                             int cols, const char* what) {
-  if (data.size() != rows * cols) {
-    std::ostringstream message;
-    message << "the server sent " << data.size() << " " << what << " values, expected " << rows
-            << " x " << cols;
-    throw Internal(message.str());
-  }
-  Eigen::MatrixXd out(rows, cols);
-  for (int r = 0; r < rows; ++r) {
-    for (int c = 0; c < cols; ++c) out(r, c) = data.Get(r * cols + c);
-  }
-  return out;
-}
-
-std::vector<StepInfo> UnpackInfos(const google::protobuf::RepeatedPtrField<v1::Info>& infos,
-                                  int count) {
-  std::vector<StepInfo> out;
-  out.reserve(count);
-  for (const v1::Info& info : infos) out.push_back(InfoFromWire(info));
-  // Older or leaner servers may omit infos; keep one per env regardless.
-  out.resize(count);
-  return out;
 }
 
 }  // namespace
@@ -95,8 +52,15 @@ class Client::Socket {
       socket_->set(zmq::sockopt::curve_secretkey, curve_secret_key_);
     }
     socket_->connect(endpoint_);
+    receive_timeout_ms_ = -1;  // ZeroMQ's default
   }
   zmq::socket_t& get() { return *socket_; }
+  // Sets ZMQ_RCVTIMEO unless it has that value already.
+  void SetReceiveTimeout(int ms) {
+    if (ms == receive_timeout_ms_) return;
+    socket_->set(zmq::sockopt::rcvtimeo, ms);
+    receive_timeout_ms_ = ms;
+  }
 
  private:
   zmq::context_t context_;
@@ -106,6 +70,7 @@ class Client::Socket {
   std::string curve_public_key_;
   std::string curve_secret_key_;
   std::unique_ptr<zmq::socket_t> socket_;
+  int receive_timeout_ms_ = -1;
 };
 
 namespace {
@@ -130,6 +95,7 @@ struct Client::Peer {
   std::string endpoint;
   std::unique_ptr<Socket> socket;
   bool dropped = false;
+  zmq::message_t frame;  // the last frame received, reused
 };
 
 namespace {
@@ -229,13 +195,13 @@ void Client::ThrowTimeout(const std::string& who, double timeout_s, int tries) c
                      "--timeout, if requests are slow)");
 }
 
-bool Client::TryAll(Peer& peer, uint64_t request_id, v1::Reply* reply, double timeout_s,
-                    int tries) {
+bool Client::TryAll(Peer& peer, uint64_t request_id, v1::Reply* reply, double timeout_s, int tries,
+                    const WireDecoder* decode, bool* decoded) {
   // Lazy Pirate: try, and after a timeout reopen the socket and resend the
   // same bytes (same request_id: the server answers a retry from its reply
   // cache instead of running the request again)
   for (int attempt = 1;; ++attempt) {
-    if (TryOnce(peer, send_buffer_, request_id, reply, timeout_s)) {
+    if (TryOnce(peer, send_buffer_, request_id, reply, timeout_s, decode, decoded)) {
       peer.dropped = false;
       return true;
     }
@@ -244,8 +210,19 @@ bool Client::TryAll(Peer& peer, uint64_t request_id, v1::Reply* reply, double ti
   }
 }
 
-void Client::CallInto(v1::Request* request_ptr, v1::Reply* reply, double timeout_s, int max_tries) {
+void Client::CallInto(v1::Request* request, v1::Reply* reply, double timeout_s, int max_tries) {
+  CallWith(request, reply, timeout_s, max_tries, nullptr);
+}
+
+bool Client::CallDecoded(v1::Request* request, v1::Reply* reply, double timeout_s,
+                         const WireDecoder& decode) {
+  return CallWith(request, reply, timeout_s, 0, &decode);
+}
+
+bool Client::CallWith(v1::Request* request_ptr, v1::Reply* reply, double timeout_s, int max_tries,
+                      const WireDecoder* decode) {
   v1::Request& request = *request_ptr;
+  bool decoded = false;
   const uint64_t request_id = next_request_id_++;
   request.set_request_id(request_id);
   const int tries = max_tries > 0 ? max_tries : config_.max_tries;
@@ -264,11 +241,11 @@ void Client::CallInto(v1::Request* request_ptr, v1::Reply* reply, double timeout
     const bool serialized = request.SerializeToString(&send_buffer_);
     if (local != handle) SetHandle(&request, handle);
     if (!serialized) throw Internal("cannot serialize the request");
-    if (!TryAll(*peers_[server], request_id, reply, timeout_s, tries)) {
+    if (!TryAll(*peers_[server], request_id, reply, timeout_s, tries, decode, &decoded)) {
       peers_[server]->dropped = true;
       ThrowTimeout(peers_[server]->endpoint, timeout_s, tries);
     }
-    return;
+    return decoded;
   }
   if (!request.SerializeToString(&send_buffer_)) {
     throw Internal("cannot serialize the request");
@@ -283,13 +260,13 @@ void Client::CallInto(v1::Request* request_ptr, v1::Reply* reply, double timeout
     }
   }
   for (int server : order) {
-    if (TryAll(*peers_[server], request_id, reply, timeout_s, tries)) {
+    if (TryAll(*peers_[server], request_id, reply, timeout_s, tries, decode, &decoded)) {
       next_peer_ = (server + 1) % n;
-      if (reply->has_make() && server > 0) {
+      if (!decoded && reply->has_make() && server > 0) {
         reply->mutable_make()->set_handle(reply->make().handle() |
                                           (static_cast<uint64_t>(server) << kServerShift));
       }
-      return;
+      return decoded;
     }
     peers_[server]->dropped = true;
   }
@@ -297,7 +274,7 @@ void Client::CallInto(v1::Request* request_ptr, v1::Reply* reply, double timeout
 }
 
 bool Client::TryOnce(Peer& peer, const std::string& bytes, uint64_t request_id, v1::Reply* reply,
-                     double timeout_s) {
+                     double timeout_s, const WireDecoder* decode, bool* decoded) {
   zmq::socket_t& socket = peer.socket->get();
   const Clock::time_point deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(
                                                         std::chrono::duration<double>(timeout_s));
@@ -318,23 +295,31 @@ bool Client::TryOnce(Peer& peer, const std::string& bytes, uint64_t request_id, 
 
   // wait for the reply with our id; replies to earlier, timed-out requests
   // may still arrive and are dropped
-  std::vector<zmq::message_t> frames;
+  zmq::message_t& payload = peer.frame;
   while (true) {
     const auto remaining =
         std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now());
     if (remaining.count() < 0) return false;
     // a blocking receive with a timeout is cheaper than poll + receive
     const int64_t wait_ms = std::min<int64_t>(remaining.count() + 1, 1 << 30);
-    socket.set(zmq::sockopt::rcvtimeo, static_cast<int>(wait_ms));
-    frames.clear();
-    if (!zmq::recv_multipart(socket, std::back_inserter(frames))) {
-      continue;
+    peer.socket->SetReceiveTimeout(static_cast<int>(wait_ms));
+    if (!socket.recv(payload)) continue;
+    // the payload is the last frame (a REQ-style empty delimiter may precede;
+    // the frames of a message arrive together)
+    bool whole = true;
+    while (whole && payload.more()) whole = socket.recv(payload).has_value();
+    if (!whole) continue;
+    const char* data = static_cast<const char*>(payload.data());
+    WireReply wire;
+    if (decode != nullptr && ReadWireReply(data, payload.size(), &wire)) {
+      // a Step or Reset reply read straight from its bytes (no error in it)
+      if (wire.request_id != request_id) continue;
+      if ((*decode)(wire)) {
+        *decoded = true;
+        return true;
+      }
     }
-    if (frames.empty()) continue;
-    // the payload is the last frame (a REQ-style empty delimiter may precede)
-    const zmq::message_t& payload = frames.back();
-    // parsing into a reused message keeps its sub-messages' memory
-    if (!reply->ParseFromArray(payload.data(), static_cast<int>(payload.size()))) {
+    if (!reply->ParseFromArray(data, static_cast<int>(payload.size()))) {
       throw Internal("malformed reply from " + peer.endpoint +
                      "; is the endpoint a demogym-server?");
     }
@@ -529,165 +514,6 @@ void Client::CloseHandle(uint64_t handle, double timeout_s, int max_tries) {
   v1::Reply reply;
   CallInto(&request, &reply, timeout_s > 0.0 ? timeout_s : config_.timeout_s, max_tries);
   ExpectBody(reply, v1::Reply::kClose, "Close");
-}
-
-// ------------------------------------------------------------- RemoteEnv
-
-RemoteEnv::RemoteEnv(Client* client, const std::string& env_id, const Options& options,
-                     uint64_t seed)
-    : client_(client) {
-  MadeHandle made = client_->Make(env_id, options, 1, seed);
-  spec_ = std::move(made.spec);
-  handle_ = made.handle;
-  open_ = true;
-}
-
-RemoteEnv::~RemoteEnv() {
-  if (!open_) return;
-  open_ = false;
-  try {
-    client_->CloseHandle(handle_, std::min(kDestructorCloseTimeoutS, client_->timeout_s()), 1);
-  } catch (...) {
-    // the server may be gone; the handle expires there
-  }
-}
-
-RemoteEnv::ResetResult RemoteEnv::Reset(std::optional<uint64_t> seed,
-                                        const std::optional<Eigen::VectorXd>& initial_state) {
-  // one Reset message for the single env
-  v1::Request request;
-  v1::Reset* reset = request.mutable_reset();
-  reset->set_handle(handle_);
-  if (seed.has_value()) reset->add_seeds(*seed);
-  if (initial_state.has_value()) {
-    PackRow(*initial_state, reset->add_initial_states()->mutable_values());
-  }
-  v1::Reply reply = client_->Call(std::move(request));
-  ExpectBody(reply, v1::Reply::kReset, "Reset");
-
-  ResetResult out;
-  const v1::ResetReply& body = reply.reset();
-  out.obs = UnpackMatrix(body.obs(), 1, obs_dim(), "observation").row(0);
-  std::vector<StepInfo> infos = UnpackInfos(body.infos(), 1);
-  out.info = std::move(infos[0]);
-  return out;
-}
-
-RemoteEnv::StepResult RemoteEnv::Step(const Eigen::Ref<const Eigen::VectorXd>& action) {
-  // one Step message; the server validates the action
-  v1::Request request;
-  v1::Step* step = request.mutable_step();
-  step->set_handle(handle_);
-  PackRow(action, step->mutable_actions());
-  client_->CallInto(&request, &step_reply_, client_->timeout_s());
-  ExpectBody(step_reply_, v1::Reply::kStep, "Step");
-
-  const v1::StepReply& body = step_reply_.step();
-  if (body.rewards_size() != 1 || body.terminated_size() != 1 || body.truncated_size() != 1) {
-    throw Internal("the server sent a Step reply for " + std::to_string(body.rewards_size()) +
-                   " envs to a single-env handle");
-  }
-  StepResult out;
-  out.obs = UnpackMatrix(body.obs(), 1, obs_dim(), "observation").row(0);
-  out.reward = body.rewards(0);
-  out.terminated = body.terminated(0);
-  out.truncated = body.truncated(0);
-  std::vector<StepInfo> infos = UnpackInfos(body.infos(), 1);
-  out.info = std::move(infos[0]);
-  return out;
-}
-
-void RemoteEnv::Close() {
-  if (!open_) return;
-  open_ = false;
-  client_->CloseHandle(handle_);
-}
-
-// ------------------------------------------------------- RemoteVectorEnv
-
-RemoteVectorEnv::RemoteVectorEnv(Client* client, const std::string& env_id, int num_envs,
-                                 const Options& options, uint64_t seed)
-    : client_(client) {
-  MadeHandle made = client_->Make(env_id, options, num_envs, seed);
-  spec_ = std::move(made.spec);
-  handle_ = made.handle;
-  num_envs_ = made.num_envs;
-  open_ = true;
-}
-
-RemoteVectorEnv::~RemoteVectorEnv() {
-  if (!open_) return;
-  open_ = false;
-  try {
-    client_->CloseHandle(handle_, std::min(kDestructorCloseTimeoutS, client_->timeout_s()), 1);
-  } catch (...) {
-    // the server may be gone; the handle expires there
-  }
-}
-
-RemoteVectorEnv::ResetResult RemoteVectorEnv::Reset(
-    const std::vector<uint64_t>& seeds, const std::vector<Eigen::VectorXd>& initial_states) {
-  // one Reset message for all envs
-  v1::Request request;
-  v1::Reset* reset = request.mutable_reset();
-  reset->set_handle(handle_);
-  for (uint64_t seed : seeds) reset->add_seeds(seed);
-  for (const Eigen::VectorXd& state : initial_states) {
-    PackRow(state, reset->add_initial_states()->mutable_values());
-  }
-  v1::Reply reply = client_->Call(std::move(request));
-  ExpectBody(reply, v1::Reply::kReset, "Reset");
-
-  ResetResult out;
-  out.obs = UnpackMatrix(reply.reset().obs(), num_envs_, obs_dim(), "observation");
-  out.infos = UnpackInfos(reply.reset().infos(), num_envs_);
-  return out;
-}
-
-RemoteVectorEnv::StepResult RemoteVectorEnv::Step(
-    const Eigen::Ref<const Eigen::MatrixXd>& actions) {
-  if (actions.rows() != num_envs_) {
-    throw InvalidArgument("actions has " + std::to_string(actions.rows()) +
-                          " rows, expected num_envs = " + std::to_string(num_envs_));
-  }
-  // pack row-major (env by env) into one Step message
-  v1::Request request;
-  v1::Step* step = request.mutable_step();
-  step->set_handle(handle_);
-  google::protobuf::RepeatedField<double>* packed = step->mutable_actions();
-  packed->Reserve(static_cast<int>(actions.size()));
-  for (Eigen::Index r = 0; r < actions.rows(); ++r) {
-    for (Eigen::Index c = 0; c < actions.cols(); ++c) {
-      packed->AddAlreadyReserved(actions(r, c));
-    }
-  }
-  client_->CallInto(&request, &step_reply_, client_->timeout_s());
-  ExpectBody(step_reply_, v1::Reply::kStep, "Step");
-
-  const v1::StepReply& body = step_reply_.step();
-  if (body.rewards_size() != num_envs_ || body.terminated_size() != num_envs_ ||
-      body.truncated_size() != num_envs_) {
-    throw Internal("the server sent a Step reply for " + std::to_string(body.rewards_size()) +
-                   " envs, expected " + std::to_string(num_envs_));
-  }
-  StepResult out;
-  out.obs = UnpackMatrix(body.obs(), num_envs_, obs_dim(), "observation");
-  out.rewards.resize(num_envs_);
-  out.terminated.resize(num_envs_);
-  out.truncated.resize(num_envs_);
-  for (int i = 0; i < num_envs_; ++i) {
-    out.rewards[i] = body.rewards(i);
-    out.terminated[i] = body.terminated(i);
-    out.truncated[i] = body.truncated(i);
-  }
-  out.infos = UnpackInfos(body.infos(), num_envs_);
-  return out;
-}
-
-void RemoteVectorEnv::Close() {
-  if (!open_) return;
-  open_ = false;
-  client_->CloseHandle(handle_);
 }
 
 }  // namespace demogym

@@ -28,6 +28,11 @@
 
 namespace demogym {
 
+struct WireReply;  // clients/cpp/step_wire.h
+// Reads a Step or Reset reply straight from its bytes; false leaves it to
+// the Protobuf parser. May throw (the call then throws it).
+using WireDecoder = std::function<bool(const WireReply&)>;
+
 // Thrown when the server does not answer within the client's timeout. It is
 // a demogym::Error (code INTERNAL) so that one catch handles every failure.
 class TimeoutError : public Error {
@@ -105,6 +110,13 @@ class Client {
   // memory, which matters for big vector Step replies).
   // `max_tries` <= 0 uses the configured number.
   void CallInto(v1::Request* request, v1::Reply* reply, double timeout_s, int max_tries = 0);
+  // As CallInto, but a reply to this request that ReadWireReply
+  // (clients/cpp/step_wire.h) accepts goes to `decode` first: when that
+  // returns true, the call is done and returns true, `*reply` untouched;
+  // otherwise the reply is parsed into `*reply` (false). Used by RemoteEnv
+  // and RemoteVectorEnv for their Reset and Step replies.
+  bool CallDecoded(v1::Request* request, v1::Reply* reply, double timeout_s,
+                   const WireDecoder& decode);
 
   // Server identification ("demogym-server <version>").
   std::string Ping();
@@ -137,11 +149,18 @@ class Client {
   static constexpr int kServerShift = 48;
   // One try on `peer`: sends `bytes` and waits for the reply to
   // `request_id`; false after `timeout_s` without it.
+  // `decode` (may be null) as in CallDecoded, `*decoded` set when it read
+  // the reply.
   bool TryOnce(Peer& peer, const std::string& bytes, uint64_t request_id, v1::Reply* reply,
-               double timeout_s);
+               double timeout_s, const WireDecoder* decode, bool* decoded);
   // Every try of one request on `peer` (reopening its socket in between);
   // false when none was answered.
-  bool TryAll(Peer& peer, uint64_t request_id, v1::Reply* reply, double timeout_s, int tries);
+  bool TryAll(Peer& peer, uint64_t request_id, v1::Reply* reply, double timeout_s, int tries,
+              const WireDecoder* decode, bool* decoded);
+  // CallInto and CallDecoded (`decode` null for CallInto); true when
+  // `decode` read the reply.
+  bool CallWith(v1::Request* request, v1::Reply* reply, double timeout_s, int max_tries,
+                const WireDecoder* decode);
   [[noreturn]] void ThrowTimeout(const std::string& who, double timeout_s, int tries) const;
 
   std::string endpoint_;
