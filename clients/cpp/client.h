@@ -213,7 +213,8 @@ class RemoteEnv {
   EnvSpec spec_;
   uint64_t handle_ = 0;
   bool open_ = false;
-  v1::Reply step_reply_;  // reused by Step
+  v1::Request step_request_;  // reused by Step (keeps its actions' memory)
+  v1::Reply step_reply_;      // reused by Reset and Step
 };
 
 // num_envs envs of one id behind one server handle; each Reset/Step is one
@@ -261,7 +262,8 @@ class RemoteVectorEnv {
   uint64_t handle_ = 0;
   int num_envs_ = 0;
   bool open_ = false;
-  v1::Reply step_reply_;  // reused by Step
+  v1::Request step_request_;  // reused by Step (keeps its actions' memory)
+  v1::Reply step_reply_;      // reused by Reset and Step
 };
 
 }  // namespace demogym

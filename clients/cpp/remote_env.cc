@@ -141,12 +141,12 @@ RemoteEnv::ResetResult RemoteEnv::Reset(std::optional<uint64_t> seed,
 
 RemoteEnv::StepResult RemoteEnv::Step(const Eigen::Ref<const Eigen::VectorXd>& action) {
   // one Step message; the server validates the action
-  v1::Request request;
-  v1::Step* step = request.mutable_step();
+  v1::Step* step = step_request_.mutable_step();
   step->set_handle(handle_);
+  step->mutable_actions()->Clear();
   PackRow(action, step->mutable_actions());
   Batch batch;
-  CallBatch(client_, &request, &step_reply_, 1, obs_dim(), true, &batch);
+  CallBatch(client_, &step_request_, &step_reply_, 1, obs_dim(), true, &batch);
   StepResult out;
   out.obs = batch.obs.row(0);
   out.reward = batch.rewards[0];
@@ -209,10 +209,10 @@ RemoteVectorEnv::StepResult RemoteVectorEnv::Step(
                           " rows, expected num_envs = " + std::to_string(num_envs_));
   }
   // pack row-major (env by env) into one Step message
-  v1::Request request;
-  v1::Step* step = request.mutable_step();
+  v1::Step* step = step_request_.mutable_step();
   step->set_handle(handle_);
   google::protobuf::RepeatedField<double>* packed = step->mutable_actions();
+  packed->Clear();
   packed->Reserve(static_cast<int>(actions.size()));
   for (Eigen::Index r = 0; r < actions.rows(); ++r) {
     for (Eigen::Index c = 0; c < actions.cols(); ++c) {
@@ -220,7 +220,7 @@ RemoteVectorEnv::StepResult RemoteVectorEnv::Step(
     }
   }
   StepResult out;
-  CallBatch(client_, &request, &step_reply_, num_envs_, obs_dim(), false, &out);
+  CallBatch(client_, &step_request_, &step_reply_, num_envs_, obs_dim(), false, &out);
   return out;
 }
 
