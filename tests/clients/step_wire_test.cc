@@ -453,6 +453,33 @@ TEST(StepWireTest, RealServerRepliesEqualTheParsersReading) {
     }
     client.CloseHandle(twin.handle);
   }
+  {
+    // the server's own bytes (not re-encoded) are read by the wire readers
+    zmq::context_t context(1);
+    zmq::socket_t dealer(context, zmq::socket_type::dealer);
+    dealer.set(zmq::sockopt::linger, 0);
+    dealer.set(zmq::sockopt::rcvtimeo, 10000);
+    dealer.connect(server->endpoint());
+    const auto round_trip = [&](v1::Request request, uint64_t id) {
+      request.set_request_id(id);
+      dealer.send(zmq::buffer(request.SerializeAsString()), zmq::send_flags::none);
+      std::vector<zmq::message_t> frames;
+      EXPECT_TRUE(zmq::recv_multipart(dealer, std::back_inserter(frames)));
+      return frames.empty() ? std::string() : frames.back().to_string();
+    };
+    v1::Request make;
+    make.mutable_make()->set_env_id(kCartPole);
+    make.mutable_make()->set_num_envs(3);
+    v1::Reply made;
+    ASSERT_TRUE(made.ParseFromString(round_trip(make, 1)));
+    v1::Request reset;
+    reset.mutable_reset()->set_handle(made.make().handle());
+    EXPECT_TRUE(ReadAndCompare(round_trip(reset, 2)));
+    v1::Request step;
+    step.mutable_step()->set_handle(made.make().handle());
+    for (int i = 0; i < 3; ++i) step.mutable_step()->add_actions(25.0);  // clipped
+    EXPECT_TRUE(ReadAndCompare(round_trip(step, 3)));
+  }
   server->Stop();
 }
 
