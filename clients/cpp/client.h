@@ -264,6 +264,9 @@ class RemoteVectorEnv {
   bool open_ = false;
   v1::Request step_request_;  // reused by Step (keeps its actions' memory)
   v1::Reply step_reply_;      // reused by Reset and Step
+  // Info vectors made before each Step's large allocations
+  // (clients/cpp/remote_env.cc FillSpares)
+  std::vector<Eigen::VectorXd> spares_;
 };
 
 }  // namespace demogym

@@ -69,19 +69,36 @@ void UnpackInfos(const google::protobuf::RepeatedPtrField<v1::Info>& infos,
   for (const v1::Info& info : infos) out->push_back(InfoFromWire(info));
 }
 
+// Makes `*spares` hold, from the back, a state (state_dim) and an
+// applied_action (act_dim) vector per env for ReadBatchBody. Allocated
+// before the large arrays of a Step (the frame sent, infos, obs), these
+// small vectors reuse the memory the caller's last result freed; after
+// them, glibc's malloc first consolidates that memory, which made them cost
+// twice as much (about 12 us against 6 us per 256-env Step).
+void FillSpares(int num_envs, int state_dim, int act_dim, std::vector<Eigen::VectorXd>* spares) {
+  spares->resize(2 * num_envs);
+  for (int i = 0; i < num_envs; ++i) {
+    Eigen::VectorXd& applied = (*spares)[2 * i];
+    Eigen::VectorXd& state = (*spares)[2 * i + 1];
+    if (applied.size() != act_dim) applied.resize(act_dim);
+    if (state.size() != state_dim) state.resize(state_dim);
+  }
+}
+
 // One Reset or Step round trip (`request`) of a handle of num_envs envs:
-// the reply read straight from its bytes into `*out`, or parsed into
-// `*reply` and unpacked from there. Older or leaner servers may omit
-// infos; `out->infos` has one per env regardless.
+// the reply read straight from its bytes into `*out` (its Info arrays
+// taken from `*spares` when not null), or parsed into `*reply` and
+// unpacked from there. Older or leaner servers may omit infos;
+// `out->infos` has one per env regardless.
 void CallBatch(Client* client, v1::Request* request, v1::Reply* reply, int num_envs, int obs_dim,
-               bool single, Batch* out) {
+               bool single, Batch* out, std::vector<Eigen::VectorXd>* spares = nullptr) {
   const bool step = request->has_step();
   const v1::Reply::BodyCase body = step ? v1::Reply::kStep : v1::Reply::kReset;
   out->infos.reserve(num_envs);
   const bool decoded =
       client->CallDecoded(request, reply, client->timeout_s(), [&](const WireReply& wire) {
         BatchArrays arrays;
-        if (wire.body != body || !ReadBatchBody(wire, &arrays, &out->infos)) return false;
+        if (wire.body != body || !ReadBatchBody(wire, &arrays, &out->infos, spares)) return false;
         UnpackArrays(arrays, step, num_envs, obs_dim, single, out);
         return true;
       });
@@ -211,6 +228,7 @@ RemoteVectorEnv::StepResult RemoteVectorEnv::Step(
   // pack row-major (env by env) into one Step message
   v1::Step* step = step_request_.mutable_step();
   step->set_handle(handle_);
+  FillSpares(num_envs_, spec_.state_dim, act_dim(), &spares_);
   google::protobuf::RepeatedField<double>* packed = step->mutable_actions();
   packed->Clear();
   packed->Reserve(static_cast<int>(actions.size()));
@@ -220,7 +238,7 @@ RemoteVectorEnv::StepResult RemoteVectorEnv::Step(
     }
   }
   StepResult out;
-  CallBatch(client_, &step_request_, &step_reply_, num_envs_, obs_dim(), false, &out);
+  CallBatch(client_, &step_request_, &step_reply_, num_envs_, obs_dim(), false, &out, &spares_);
   return out;
 }
 

@@ -64,18 +64,24 @@ class Reader {
 };
 
 // Packed doubles into `out` (which must be empty: a repeated packed field
-// is concatenated by Protobuf, left to it here).
-bool ReadDoubles(Reader* reader, Eigen::VectorXd* out) {
+// is concatenated by Protobuf, left to it here), in spares->back() when it
+// has their length.
+bool ReadDoubles(Reader* reader, Eigen::VectorXd* out, std::vector<Eigen::VectorXd>* spares) {
   const char* begin = nullptr;
   int size = 0;
   if (!reader->Bytes(&begin, &size) || size % 8 != 0 || out->size() != 0) return false;
-  out->resize(size / 8);
+  if (spares != nullptr && !spares->empty() && spares->back().size() == size / 8) {
+    out->swap(spares->back());
+    spares->pop_back();
+  } else {
+    out->resize(size / 8);
+  }
   if (size > 0) std::memcpy(out->data(), begin, size);
   return true;
 }
 
 // One Info message, fields in any order.
-bool ReadInfo(const char* begin, int size, StepInfo* info) {
+bool ReadInfo(const char* begin, int size, StepInfo* info, std::vector<Eigen::VectorXd>* spares) {
   Reader reader(begin, begin + size);
   uint64_t tag = 0, value = 0;
   while (!reader.done()) {
@@ -96,13 +102,13 @@ bool ReadInfo(const char* begin, int size, StepInfo* info) {
         if (tag == 0x30) info->elapsed_steps = static_cast<int>(static_cast<uint32_t>(value));
         break;
       case 0x3A:  // state, teacher_action, applied_action: packed doubles
-        if (!ReadDoubles(&reader, &info->state)) return false;
+        if (!ReadDoubles(&reader, &info->state, spares)) return false;
         break;
       case 0x42:
-        if (!ReadDoubles(&reader, &info->teacher_action)) return false;
+        if (!ReadDoubles(&reader, &info->teacher_action, spares)) return false;
         break;
       case 0x4A:
-        if (!ReadDoubles(&reader, &info->applied_action)) return false;
+        if (!ReadDoubles(&reader, &info->applied_action, spares)) return false;
         break;
       default:  // unknown fields, unpacked doubles: left to Protobuf
         return false;
@@ -133,7 +139,8 @@ bool ReadWireReply(const char* data, std::size_t size, WireReply* out) {
   return out->begin != nullptr;
 }
 
-bool ReadBatchBody(const WireReply& reply, BatchArrays* arrays, std::vector<StepInfo>* infos) {
+bool ReadBatchBody(const WireReply& reply, BatchArrays* arrays, std::vector<StepInfo>* infos,
+                   std::vector<Eigen::VectorXd>* spares) {
   // StepReply: obs 1, rewards 2, terminated 3, truncated 4 (packed), infos 5;
   // ResetReply: obs 1, infos 2
   const bool step = reply.body == v1::Reply::kStep;
@@ -152,7 +159,7 @@ bool ReadBatchBody(const WireReply& reply, BatchArrays* arrays, std::vector<Step
     if (tag == infos_tag) {
       if (!reader.Bytes(&begin, &size)) return false;
       infos->emplace_back();
-      if (!ReadInfo(begin, size, &infos->back())) return false;
+      if (!ReadInfo(begin, size, &infos->back(), spares)) return false;
       continue;
     }
     const uint64_t field = tag >> 3;

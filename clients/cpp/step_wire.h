@@ -52,8 +52,11 @@ bool ReadWireReply(const char* data, std::size_t size, WireReply* out);
 // any order (the last of a repeated scalar wins, as in Protobuf). Sets
 // `*arrays` and `*infos` (one StepInfo per Info, in order); false when the
 // body is laid out otherwise, with `*arrays` and `*infos` unspecified.
-// Never throws (but for std::bad_alloc).
-bool ReadBatchBody(const WireReply& reply, BatchArrays* arrays, std::vector<StepInfo>* infos);
+// An Info array of the length of `spares->back()` takes that vector
+// (popped) instead of allocating one; `spares` may be null. Never throws
+// (but for std::bad_alloc).
+bool ReadBatchBody(const WireReply& reply, BatchArrays* arrays, std::vector<StepInfo>* infos,
+                   std::vector<Eigen::VectorXd>* spares = nullptr);
 
 // The arrays of a parsed body (the Protobuf path); `infos` are read
 // separately with InfoFromWire.
