@@ -21,6 +21,17 @@ constexpr double kDestructorCloseTimeoutS = 1.0;
 // rewards, terminated, truncated stay empty).
 using Batch = RemoteVectorEnv::StepResult;
 
+// A destructor's Close of `handle` when `*open`: a short timeout, one try,
+// errors ignored (the server may be gone; the handle expires there).
+void CloseAtExit(Client* client, uint64_t handle, bool* open) {
+  if (!*open) return;
+  *open = false;
+  try {
+    client->CloseHandle(handle, std::min(kDestructorCloseTimeoutS, client->timeout_s()), 1);
+  } catch (...) {
+  }
+}
+
 void PackRow(const Eigen::Ref<const Eigen::VectorXd>& row,
              google::protobuf::RepeatedField<double>* out) {
   for (Eigen::Index i = 0; i < row.size(); ++i) out->Add(row[i]);
@@ -128,15 +139,7 @@ RemoteEnv::RemoteEnv(Client* client, const std::string& env_id, const Options& o
   open_ = true;
 }
 
-RemoteEnv::~RemoteEnv() {
-  if (!open_) return;
-  open_ = false;
-  try {
-    client_->CloseHandle(handle_, std::min(kDestructorCloseTimeoutS, client_->timeout_s()), 1);
-  } catch (...) {
-    // the server may be gone; the handle expires there
-  }
-}
+RemoteEnv::~RemoteEnv() { CloseAtExit(client_, handle_, &open_); }
 
 RemoteEnv::ResetResult RemoteEnv::Reset(std::optional<uint64_t> seed,
                                         const std::optional<Eigen::VectorXd>& initial_state) {
@@ -191,15 +194,7 @@ RemoteVectorEnv::RemoteVectorEnv(Client* client, const std::string& env_id, int 
   open_ = true;
 }
 
-RemoteVectorEnv::~RemoteVectorEnv() {
-  if (!open_) return;
-  open_ = false;
-  try {
-    client_->CloseHandle(handle_, std::min(kDestructorCloseTimeoutS, client_->timeout_s()), 1);
-  } catch (...) {
-    // the server may be gone; the handle expires there
-  }
-}
+RemoteVectorEnv::~RemoteVectorEnv() { CloseAtExit(client_, handle_, &open_); }
 
 RemoteVectorEnv::ResetResult RemoteVectorEnv::Reset(
     const std::vector<uint64_t>& seeds, const std::vector<Eigen::VectorXd>& initial_states) {
