@@ -1,0 +1,119 @@
+"""The layout-template reader of many envs' Infos (demogym._wire._template_columns):
+the same columns as the Protobuf runtime's parser when every Info has env 0's
+layout, and the field-by-field reader (_vector_columns) when one does not."""
+from __future__ import annotations
+
+from typing import Any, Callable, Dict, List, Optional
+
+import numpy as np
+import pytest
+
+
+def _reply(rng: np.random.Generator, n: int, kind: str, width: int,
+           edit: Optional[Callable[[Any, int], None]] = None) -> bytes:
+    """A reply of n envs whose Infos share one layout (bools, seeds of 9 or
+    10 bytes, steps of 1 or 2 bytes, state of `width` doubles, teacher and
+    applied actions), with `edit(info, i)` applied to each."""
+    from demogym._proto import pb
+    reply = pb.Reply(request_id=int(rng.integers(1, 2**40)))
+    body = getattr(reply, kind)
+    body.obs.extend(rng.normal(size=3 * n).tolist())
+    if kind == "step":
+        body.rewards.extend(rng.normal(size=n).tolist())
+        body.terminated.extend((rng.random(n) < 0.3).tolist())
+        body.truncated.extend((rng.random(n) < 0.3).tolist())
+    for i in range(n):
+        info = body.infos.add()
+        info.action_clipped = info.has_success = True
+        info.success = True  # a false bool is not written: its presence is its value
+        info.episode_seed = int(rng.integers(2**56, 2**63)) * int(rng.choice([1, 2]))
+        info.elapsed_steps = int(rng.choice([3, 200]))
+        info.state.extend(rng.normal(size=width).tolist())
+        info.teacher_action.extend(rng.normal(size=2).tolist())
+        info.applied_action.append(float(rng.normal()))
+        if edit is not None:
+            edit(info, i)
+    return reply.SerializeToString()
+
+
+def _plain(info: Any, i: int) -> None:
+    """Only seed, steps and state, as the CartPole envs send them."""
+    info.action_clipped = info.has_success = info.success = False
+    info.ClearField("teacher_action")
+    info.ClearField("applied_action")
+
+
+def _check(buf: bytes, kind: str) -> None:
+    from demogym import _wire
+    from demogym._proto import pb
+    fast = _wire.Reply()
+    fast.ParseFromString(buf)
+    ours = getattr(fast, kind)
+    slow = _wire._slow_batch(getattr(pb.Reply.FromString(buf), kind), kind)
+    assert list(ours.columns) == list(slow.columns)
+    for key, (values, mask) in ours.columns.items():
+        assert values.dtype == slow.columns[key][0].dtype, key
+        assert values.shape == slow.columns[key][0].shape, key
+        assert np.array_equal(values, slow.columns[key][0]), key
+        assert np.array_equal(ours.infos()["_" + key], slow.infos()["_" + key]), key
+        assert values.flags.writeable, key
+
+
+EDITS: Dict[str, Optional[Callable[[Any, int], None]]] = {
+    "uniform": None,
+    "plain": _plain,
+    "autoreset in all": lambda info, i: setattr(info, "autoreset", True),
+    "no seeds": lambda info, i: setattr(info, "episode_seed", 0),
+    "no steps": lambda info, i: setattr(info, "elapsed_steps", 0),
+    "seed 0 in env 0": lambda info, i: setattr(info, "episode_seed", i),
+    "steps 0 in env 9": lambda info, i: setattr(info, "elapsed_steps", i != 9),
+}
+# layouts that differ from env 0's in one env (the 7th): the template is refused
+MISMATCHES: Dict[str, Callable[[Any, int], None]] = {
+    "extra bool": lambda info, i: setattr(info, "autoreset", i == 7),
+    "missing bool": lambda info, i: setattr(info, "action_clipped", i != 7),
+    "extra bool after no bools": lambda info, i: _plain(info, i) or
+    setattr(info, "autoreset", i == 7),
+    "longer state": lambda info, i: info.state.append(1.0) if i == 7 else None,
+    "missing teacher": lambda info, i: info.ClearField("teacher_action") if i == 7 else None,
+}
+
+
+@pytest.mark.parametrize("name", list(EDITS))
+def test_template_reads_uniform_layouts(name: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    from demogym import _wire
+    used: List[bool] = []
+    real = _wire._template_columns
+    monkeypatch.setattr(_wire, "_template_columns",
+                        lambda *a: used.append((r := real(*a)) is not None) or r)
+    rng = np.random.default_rng(7)
+    for n, kind, width in [(65, "step", 4), (300, "reset", 4), (256, "step", 20)]:
+        _check(_reply(rng, n, kind, width, EDITS[name]), kind)
+    assert used == [True, True, True]
+
+
+@pytest.mark.parametrize("name", list(MISMATCHES))
+def test_template_mismatch_falls_back(name: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    from demogym import _wire
+    used: List[bool] = []
+    real = _wire._template_columns
+    monkeypatch.setattr(_wire, "_template_columns",
+                        lambda *a: used.append((r := real(*a)) is not None) or r)
+    rng = np.random.default_rng(11)
+    for n, kind, width in [(100, "step", 4), (256, "step", 20)]:
+        _check(_reply(rng, n, kind, width, MISMATCHES[name]), kind)
+    assert used == [False, False]
+
+
+def test_template_without_state_or_in_another_layout() -> None:
+    """Env 0 without a state, or with its fields out of order: no template."""
+    from demogym import _wire
+    from demogym._proto import pb
+    info = pb.Info(episode_seed=5, elapsed_steps=2)
+    buf = info.SerializeToString()
+    assert _wire._template(buf, 0, len(buf)) is None
+    info.state.extend([1.0, 2.0])
+    buf = info.SerializeToString()
+    assert _wire._template(buf, 0, len(buf)) is not None
+    swapped = buf[2:] + buf[:2]  # the seed after the state
+    assert _wire._template(swapped, 0, len(swapped)) is None
