@@ -531,6 +531,31 @@ def _info_run(buf: bytes, p: int, end: int, tag: int) -> Optional[Tuple[np.ndarr
     return p + q + 2, p + nxt
 
 
+# the last split _info_run found: (start, end, tag, starts, ends, the record
+# heads' positions and bytes (tag, one-byte length))
+_LAST_SPLIT: List[Tuple[Any, ...]] = []
+
+
+def _split(buf: bytes, p: int, end: int, tag: int) -> Optional[Tuple[np.ndarray, ...]]:
+    """_info_run's split of buf[p:end], or the last one when the records'
+    heads are at the same places again: each a tag and its record's
+    one-byte length, chained from p to end, is the true split."""
+    if _LAST_SPLIT:
+        last = _LAST_SPLIT[0]
+        if last[0] == p and last[1] == end and last[2] == tag and \
+                np.frombuffer(buf, np.uint8)[last[5]].tobytes() == last[6]:
+            return last[3], last[4]
+    run = _info_run(buf, p, end, tag)
+    if run is not None:
+        starts, ends = run
+        heads = np.empty(2 * len(starts), dtype=np.int64)
+        heads[0::2], heads[1::2] = starts - 2, starts - 1
+        starts.flags.writeable = ends.flags.writeable = False  # shared by the Batches
+        _LAST_SPLIT[:] = [(p, end, tag, starts, ends, heads,
+                           np.frombuffer(buf, np.uint8)[heads].tobytes())]
+    return run
+
+
 def _decode_body(buf: bytes, p: int, end: int, kind: str) -> Batch:
     """A StepReply (kind 'step') or ResetReply ('reset') at buf[p:end]."""
     # packed fields by tag; Infos' (start, end) of their bytes
@@ -542,7 +567,7 @@ def _decode_body(buf: bytes, p: int, end: int, kind: str) -> Batch:
         tag = buf[p]
         p += 1
         if tag == info_tag:
-            run = _info_run(buf, p - 1, end, tag) if end - p > _RUN_BYTES and not starts \
+            run = _split(buf, p - 1, end, tag) if end - p > _RUN_BYTES and not starts \
                 else None
             if run is not None:
                 starts, ends = run

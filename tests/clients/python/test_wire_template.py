@@ -117,3 +117,28 @@ def test_template_without_state_or_in_another_layout() -> None:
     assert _wire._template(buf, 0, len(buf)) is not None
     swapped = buf[2:] + buf[:2]  # the seed after the state
     assert _wire._template(swapped, 0, len(swapped)) is None
+
+
+def test_split_reused_only_where_the_records_are_the_same(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    """Two replies of the same size whose records split differently (env 3's
+    seed a byte longer, env 4's steps a byte shorter): each is read right,
+    the last split is reused only for the same layout."""
+    from demogym import _wire
+    found: List[int] = []
+    real = _wire._info_run
+    monkeypatch.setattr(_wire, "_info_run", lambda *a: found.append(1) or real(*a))
+    monkeypatch.setattr(_wire, "_LAST_SPLIT", [])
+
+    def make(seed3: int, steps4: int) -> bytes:
+        def edit(info: Any, i: int) -> None:
+            _plain(info, i)
+            info.episode_seed, info.elapsed_steps = (i + 1, 5) if i not in (3, 4) else \
+                ((seed3, 5) if i == 3 else (i, steps4))
+        return _reply(np.random.default_rng(5), 200, "step", 4, edit)
+
+    a, b = make(5, 200), make(300, 5)
+    assert len(a) == len(b) and a != b
+    for buf in (a, b, a, a, b):
+        _check(buf, "step")
+    assert len(found) == 4  # split found for a, b, a, b; the second a in a row reused it
