@@ -3,7 +3,7 @@ the same columns as the Protobuf runtime's parser when every Info has env 0's
 layout, and the field-by-field reader (_vector_columns) when one does not."""
 from __future__ import annotations
 
-from typing import Any, Callable, Dict, List, Optional
+from typing import Any, Callable, Dict, List, Optional, Tuple
 
 import numpy as np
 import pytest
@@ -88,8 +88,10 @@ def test_template_reads_uniform_layouts(name: str, monkeypatch: pytest.MonkeyPat
                         lambda *a: used.append((r := real(*a)) is not None) or r)
     rng = np.random.default_rng(7)
     for n, kind, width in [(65, "step", 4), (300, "reset", 4), (256, "step", 20)]:
-        _check(_reply(rng, n, kind, width, EDITS[name]), kind)
-    assert used == [True, True, True]
+        buf = _reply(rng, n, kind, width, EDITS[name])
+        _check(buf, kind)
+        _check(buf, kind)  # the varints' layout of the last reply again
+    assert used == [True] * 6
 
 
 @pytest.mark.parametrize("name", list(MISMATCHES))
@@ -142,3 +144,28 @@ def test_split_reused_only_where_the_records_are_the_same(
     for buf in (a, b, a, a, b):
         _check(buf, "step")
     assert len(found) == 4  # split found for a, b, a, b; the second a in a row reused it
+
+
+def test_varints_layout_reused_only_where_it_is_the_same(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    """Replies of the same split: new varint values in the same bytes reuse
+    the last layout; env 3's steps (2 bytes, no seed) turned into a seed of
+    2 bytes (no steps) are read again."""
+    from demogym import _template, _wire
+    kept: List[int] = []
+    real = _template._remember_middle
+    monkeypatch.setattr(_template, "_remember_middle", lambda *a: kept.append(1) or real(*a))
+    monkeypatch.setattr(_template, "_LAST_MIDDLE", [])
+    monkeypatch.setattr(_wire, "_LAST_SPLIT", [])
+
+    def make(offset: int, env3: Tuple[int, int]) -> bytes:
+        def edit(info: Any, i: int) -> None:
+            _plain(info, i)
+            info.episode_seed, info.elapsed_steps = env3 if i == 3 else \
+                (2**20 + i + offset, 7 + offset)
+        return _reply(np.random.default_rng(offset), 150, "step", 4, edit)
+
+    a, a2, b = make(0, (0, 200)), make(1, (0, 201)), make(0, (300, 0))
+    for buf in (a, a2, b, a, a2):
+        _check(buf, "step")
+    assert len(kept) == 3  # a; b; a again: a2 after a reused the layout
