@@ -48,7 +48,8 @@ def _layout(buf: bytes, p: int, e: int) -> Tuple[Tuple[int, int, int, int], ...]
     return tuple(out)
 
 
-# head bytes, mask, values; tail bytes, mask, values; fields (tag, offset, value offset, size)
+# head bytes, mask, values; tail bytes, the tail's checked columns (tags, lengths) and their bytes;
+# fields (tag, offset, value offset, size)
 # of the head and tail, offsets from the start of each
 _Template = Tuple[int, np.ndarray, np.ndarray, int, np.ndarray, np.ndarray, Tuple[Any, ...]]
 _TEMPLATES: Dict[Tuple[Any, ...], Optional[_Template]] = {}
@@ -83,7 +84,8 @@ def _template(buf: bytes, p: int, e: int) -> Optional[_Template]:
             tmask[at - tail0:value_at - tail0] = 0xFF
             tvalue[at - tail0:value_at - tail0] = np.frombuffer(
                 buf, np.uint8, value_at - at, p + at)
-        template = (head, hmask, hvalue, tail, tmask, tvalue, tuple(bools) + tuple(
+        tcols = np.flatnonzero(tmask)  # the tags' and lengths' bytes
+        template = (head, hmask, hvalue, tail, tcols, tvalue[tcols], tuple(bools) + tuple(
             (tag, at - tail0, value_at - tail0, size) for tag, at, value_at, size in doubles))
     if len(_TEMPLATES) < 64:
         _TEMPLATES[key] = template
@@ -100,10 +102,10 @@ def _template_columns(buf: bytes, B: np.ndarray, starts: np.ndarray,
     template = _template(buf, int(starts[0]), int(ends[0]))
     if template is None:
         return None
-    head, hmask, hvalue, tail, tmask, tvalue, fields = template
+    head, hmask, hvalue, tail, tcols, tvalue, fields = template
     n = len(starts)
     Tw = _windows(B, tail)[ends - tail]
-    if np.count_nonzero((Tw & tmask) != tvalue):
+    if np.count_nonzero(Tw[:, tcols] != tvalue):
         return None
     Hw = _windows(B, head)[starts] if head else None
     if Hw is not None and np.count_nonzero((Hw & hmask) != hvalue):
@@ -118,13 +120,29 @@ def _template_columns(buf: bytes, B: np.ndarray, starts: np.ndarray,
         if kind == _VARINT:
             raw[name] = (varints[tag == 0x30], None)
         elif field is None:
-            raw[name] = (np.zeros(n, dtype=bool), None)
+            # only action_clipped's array is returned (see _columns)
+            raw[name] = (np.zeros(n, dtype=bool) if tag == 0x08 else _absent(n), None)
         elif kind == _BOOL:
             raw[name] = (Hw[:, field[2]] != 0, None)
         else:
             rows = Tw[:, field[2]:field[2] + field[3]].copy().view(_F8)
-            raw[name] = (rows, np.ones(n, dtype=bool))
+            raw[name] = (rows, _absent(n, True) if tag == 0x3A else np.ones(n, dtype=bool))
     return raw
+
+
+_ABSENT: Dict[Tuple[int, bool], np.ndarray] = {}
+
+
+def _absent(n: int, value: bool = False) -> np.ndarray:
+    """A shared read-only array of n `value`s, for the raw columns that
+    _columns reads but does not return (absent flags, state's presence)."""
+    out = _ABSENT.get((n, value))
+    if out is None:
+        out = np.full(n, value, dtype=bool)
+        out.flags.writeable = False
+        if len(_ABSENT) < 16:
+            _ABSENT[(n, value)] = out
+    return out
 
 
 # the varints' layout last read by _middle_varints: (starts, template, positions of
