@@ -79,13 +79,19 @@ MISMATCHES: Dict[str, Callable[[Any, int], None]] = {
 }
 
 
-@pytest.mark.parametrize("name", list(EDITS))
-def test_template_reads_uniform_layouts(name: str, monkeypatch: pytest.MonkeyPatch) -> None:
+def _spy_template(monkeypatch: pytest.MonkeyPatch) -> List[bool]:
+    """Whether each call of _template_columns read the Infos (else fell back)."""
     from demogym import _wire
     used: List[bool] = []
     real = _wire._template_columns
     monkeypatch.setattr(_wire, "_template_columns",
                         lambda *a: used.append((r := real(*a)) is not None) or r)
+    return used
+
+
+@pytest.mark.parametrize("name", list(EDITS))
+def test_template_reads_uniform_layouts(name: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    used = _spy_template(monkeypatch)
     rng = np.random.default_rng(7)
     for n, kind, width in [(65, "step", 4), (300, "reset", 4), (256, "step", 20)]:
         buf = _reply(rng, n, kind, width, EDITS[name])
@@ -96,11 +102,7 @@ def test_template_reads_uniform_layouts(name: str, monkeypatch: pytest.MonkeyPat
 
 @pytest.mark.parametrize("name", list(MISMATCHES))
 def test_template_mismatch_falls_back(name: str, monkeypatch: pytest.MonkeyPatch) -> None:
-    from demogym import _wire
-    used: List[bool] = []
-    real = _wire._template_columns
-    monkeypatch.setattr(_wire, "_template_columns",
-                        lambda *a: used.append((r := real(*a)) is not None) or r)
+    used = _spy_template(monkeypatch)
     rng = np.random.default_rng(11)
     for n, kind, width in [(100, "step", 4), (256, "step", 20)]:
         _check(_reply(rng, n, kind, width, MISMATCHES[name]), kind)
