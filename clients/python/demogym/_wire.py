@@ -37,6 +37,7 @@ _INFO_TAG[[tag for tag, _, _ in _INFO_FIELDS]] = True
 _BODY_TAGS = {0x6A: "reset", 0x72: "step"}
 _STEP_PACKED = (0x12, 0x1A, 0x22)  # StepReply's rewards, terminated, truncated
 _PAD = 16  # zero bytes after the reply, so that a 10-byte varint window never runs off
+_PAD_BYTES = bytes(_PAD)
 _AR10 = np.arange(10)  # byte positions in a varint
 _SHIFTS = (7 * np.arange(10)).astype(np.uint64)
 _F8 = np.dtype("<f8")
@@ -229,8 +230,7 @@ def _vector_columns(buf: bytes, starts: Any, ends: Any) -> Dict[str, Any]:
     past the Info's end, which the final check catches."""
     n = len(starts)
     zero = len(buf)
-    B = np.zeros(len(buf) + _PAD, dtype=np.uint8)
-    B[:zero] = np.frombuffer(buf, dtype=np.uint8)
+    B = np.frombuffer(buf + _PAD_BYTES, dtype=np.uint8)  # read-only
     c = np.asarray(starts, dtype=np.int64)
     if _USE_TEMPLATE:
         raw = _template_columns(buf, B, c, np.asarray(ends, dtype=np.int64))
