@@ -175,6 +175,9 @@ def _middle_varints(B: np.ndarray, starts: np.ndarray, ends: np.ndarray, head: i
                         out.append(values)
                 return out[0], out[1]
     c = starts + head
+    first = B[c]  # a varint's tag, or the tail (no varints): else give up before reading
+    if np.count_nonzero((first != 0x28) & (first != 0x30) & (c != ends - tail)):
+        return None
     zero = len(B) - _PAD  # a zero byte in B's padding: the value of an absent varint
     out, found = [], []
     for tag in (0x28, 0x30):  # optional in every env: present where its tag is under the cursor
