@@ -44,8 +44,8 @@ _F8 = np.dtype("<f8")
 WIRE_F8 = _F8  # the wire's doubles: little-endian float64
 _unpack_f8 = struct.Struct("<d").unpack_from
 _ROWS_MAX = 64  # Infos of at most this many envs are read env by env
-_RUN_BYTES = 2048
-_USE_TEMPLATE = True  # read the Infos of many envs by a layout template (_template_columns)  # Infos taking more bytes are split at once (_info_run)
+_RUN_BYTES = 2048  # Infos taking more bytes are split at once (_info_run)
+_USE_TEMPLATE = True  # read the Infos of many envs by a layout template (_template_columns)
 
 
 class _Slow(Exception):
