@@ -21,7 +21,6 @@ import struct
 from typing import Any, Dict, List, Optional, Tuple
 
 import numpy as np
-from numpy.lib.stride_tricks import as_strided
 
 from demogym._proto import pb
 
@@ -38,6 +37,7 @@ _INFO_TAG[[tag for tag, _, _ in _INFO_FIELDS]] = True
 _BODY_TAGS = {0x6A: "reset", 0x72: "step"}
 _STEP_PACKED = (0x12, 0x1A, 0x22)  # StepReply's rewards, terminated, truncated
 _PAD = 16  # zero bytes after the reply, so that a 10-byte varint window never runs off
+_PAD_BYTES = bytes(_PAD)
 _AR10 = np.arange(10)  # byte positions in a varint
 _SHIFTS = (7 * np.arange(10)).astype(np.uint64)
 _F8 = np.dtype("<f8")
@@ -45,6 +45,7 @@ WIRE_F8 = _F8  # the wire's doubles: little-endian float64
 _unpack_f8 = struct.Struct("<d").unpack_from
 _ROWS_MAX = 64  # Infos of at most this many envs are read env by env
 _RUN_BYTES = 2048  # Infos taking more bytes are split at once (_info_run)
+_USE_TEMPLATE = True  # read the Infos of many envs by a layout template (_template_columns)
 
 
 class _Slow(Exception):
@@ -158,7 +159,9 @@ def _doubles_at(buf: bytes, span: Optional[Tuple[int, int]]) -> np.ndarray:
 def _windows(B: np.ndarray, width: int) -> np.ndarray:
     """The read-only view of every `width` consecutive bytes of B, one row
     per start: B[pos] rows gathered without an index array."""
-    return as_strided(B, (len(B) - width + 1, width), (1, 1), writeable=False)
+    windows = np.ndarray((len(B) - width + 1, width), np.uint8, B, 0, (1, 1))
+    windows.flags.writeable = False
+    return windows
 
 
 def _gather(B: np.ndarray, data: np.ndarray, present: np.ndarray, size: int,
@@ -203,8 +206,14 @@ def _row_columns(buf: bytes, rows: List[Tuple[Any, ...]]) -> Dict[str, Any]:
 def _varints(B: np.ndarray, pos: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
     """(values as uint64, byte counts) of the varints at B[pos]."""
     first = B[pos]
-    if np.count_nonzero(first >= 0x80) == 0:  # all one byte
+    long = first >= 0x80
+    if np.count_nonzero(long) == 0:  # all one byte
         return first.astype(np.uint64), np.ones(len(pos), dtype=np.int64)
+    second = B[pos + 1]
+    if np.count_nonzero(long & (second >= 0x80)) == 0:  # all one or two bytes
+        values = first.astype(np.uint64)
+        values[long] += (second[long].astype(np.uint64) << np.uint64(7)) - np.uint64(0x80)
+        return values, long + 1
     W = _windows(B, 10)[pos]
     last = W < 0x80
     nbytes = last.argmax(axis=1) + 1
@@ -221,9 +230,12 @@ def _vector_columns(buf: bytes, starts: Any, ends: Any) -> Dict[str, Any]:
     past the Info's end, which the final check catches."""
     n = len(starts)
     zero = len(buf)
-    B = np.zeros(len(buf) + _PAD, dtype=np.uint8)
-    B[:zero] = np.frombuffer(buf, dtype=np.uint8)
+    B = np.frombuffer(buf + _PAD_BYTES, dtype=np.uint8)  # read-only
     c = np.asarray(starts, dtype=np.int64)
+    if _USE_TEMPLATE:
+        raw = _template_columns(buf, B, c, np.asarray(ends, dtype=np.int64))
+        if raw is not None:
+            return raw
     raw: Dict[str, Tuple[np.ndarray, Optional[np.ndarray]]] = {}
     here = B[c]  # the tag under each cursor; tags only grow, so below `low` no env has one
     low = int(here.min())
@@ -399,6 +411,31 @@ def _info_run(buf: bytes, p: int, end: int, tag: int) -> Optional[Tuple[np.ndarr
     return p + q + 2, p + nxt
 
 
+# the last split _info_run found: (start, end, tag, starts, ends, the record
+# heads' positions and bytes (tag, one-byte length))
+_LAST_SPLIT: List[Tuple[Any, ...]] = []
+
+
+def _split(buf: bytes, p: int, end: int, tag: int) -> Optional[Tuple[np.ndarray, ...]]:
+    """_info_run's split of buf[p:end], or the last one when the records'
+    heads are at the same places again: each a tag and its record's
+    one-byte length, chained from p to end, is the true split."""
+    if _LAST_SPLIT:
+        last = _LAST_SPLIT[0]
+        if last[0] == p and last[1] == end and last[2] == tag and \
+                np.frombuffer(buf, np.uint8)[last[5]].tobytes() == last[6]:
+            return last[3], last[4]
+    run = _info_run(buf, p, end, tag)
+    if run is not None:
+        starts, ends = run
+        heads = np.empty(2 * len(starts), dtype=np.int64)
+        heads[0::2], heads[1::2] = starts - 2, starts - 1
+        starts.flags.writeable = ends.flags.writeable = False  # shared by the Batches
+        _LAST_SPLIT[:] = [(p, end, tag, starts, ends, heads,
+                           np.frombuffer(buf, np.uint8)[heads].tobytes())]
+    return run
+
+
 def _decode_body(buf: bytes, p: int, end: int, kind: str) -> Batch:
     """A StepReply (kind 'step') or ResetReply ('reset') at buf[p:end]."""
     # packed fields by tag; Infos' (start, end) of their bytes
@@ -410,7 +447,7 @@ def _decode_body(buf: bytes, p: int, end: int, kind: str) -> Batch:
         tag = buf[p]
         p += 1
         if tag == info_tag:
-            run = _info_run(buf, p - 1, end, tag) if end - p > _RUN_BYTES and not starts \
+            run = _split(buf, p - 1, end, tag) if end - p > _RUN_BYTES and not starts \
                 else None
             if run is not None:
                 starts, ends = run
@@ -566,3 +603,7 @@ class Reply:
         if message is None:
             raise AttributeError(name)
         return getattr(message, name)
+
+
+# the layout-template reader of many envs' Infos (imported last: it uses the above)
+from demogym._template import _template, _template_columns  # noqa: E402,F401
