@@ -7,11 +7,24 @@
 namespace demogym {
 namespace server_internal {
 
+uint64_t PeekRequestId(const zmq::message_t& payload) {
+  const auto* p = static_cast<const unsigned char*>(payload.data());
+  const size_t size = payload.size();
+  if (size < 2 || p[0] != 0x08) return 0;
+  uint64_t value = 0;
+  for (size_t i = 1; i < size && i <= 10; ++i) {
+    value |= static_cast<uint64_t>(p[i] & 0x7f) << (7 * (i - 1));
+    if ((p[i] & 0x80) == 0) return value;
+  }
+  return 0;
+}
+
 void SocketReplySink::Send(const std::string& route, bool delimiter, zmq::message_t* body) {
   zmq::message_t identity(route.data(), route.size());
   router_->send(identity, zmq::send_flags::sndmore);
   if (delimiter) router_->send(zmq::message_t(), zmq::send_flags::sndmore);
   router_->send(*body, zmq::send_flags::none);
+  sent_ = true;
 }
 
 void CollectingReplySink::Send(const std::string&, bool, zmq::message_t* body) {

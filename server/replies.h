@@ -21,6 +21,10 @@ namespace demogym {
 namespace server_internal {
 
 // Where serialized replies go.
+// The request_id of a serialized Request without parsing it (field 1 comes
+// first in any standard serialization); 0 if it is not there.
+uint64_t PeekRequestId(const zmq::message_t& payload);
+
 class ReplySink {
  public:
   virtual ~ReplySink() = default;
@@ -35,9 +39,18 @@ class SocketReplySink final : public ReplySink {
  public:
   explicit SocketReplySink(zmq::socket_t* router) : router_(router) {}
   void Send(const std::string& route, bool delimiter, zmq::message_t* body) override;
+  // Whether anything was sent since the last call: a send may process the
+  // ROUTER's pending commands and so consume its ZMQ_FD's signal of a
+  // waiting message (the front end then checks ZMQ_EVENTS before it sleeps).
+  bool TakeSent() {
+    const bool sent = sent_;
+    sent_ = false;
+    return sent;
+  }
 
  private:
   zmq::socket_t* router_;
+  bool sent_ = false;
 };
 
 // Keeps the reply bodies in order (direct mode: Server::HandleDirect).

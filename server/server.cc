@@ -53,6 +53,7 @@ using server_internal::HandleTable;
 using server_internal::Job;
 using server_internal::Logger;
 using server_internal::Op;
+using server_internal::PeekRequestId;
 using server_internal::Replier;
 using server_internal::ReplyCache;
 using server_internal::ReplySink;
@@ -69,20 +70,6 @@ constexpr int kMaxMessagesPerPoll = 64;
 // The longest the front end spins on a split Step's other shards before it
 // sleeps in poll (docs/design.md §10).
 constexpr std::chrono::microseconds kSpinOnShards{500};
-
-// request_id of a serialized Request without parsing it (field 1 comes
-// first in any standard serialization); 0 if it is not there
-uint64_t PeekRequestId(const zmq::message_t& payload) {
-  const auto* p = static_cast<const unsigned char*>(payload.data());
-  const size_t size = payload.size();
-  if (size < 2 || p[0] != 0x08) return 0;
-  uint64_t value = 0;
-  for (size_t i = 1; i < size && i <= 10; ++i) {
-    value |= static_cast<uint64_t>(p[i] & 0x7f) << (7 * (i - 1));
-    if ((p[i] & 0x80) == 0) return value;
-  }
-  return 0;
-}
 
 }  // namespace
 
@@ -171,7 +158,7 @@ class Server::Impl : private Requests::Host {
   Replier replier_;
   Requests requests_;
   // the ROUTER, or the replies HandleDirect returns (StartDirect)
-  std::unique_ptr<ReplySink> socket_sink_;
+  std::unique_ptr<SocketReplySink> socket_sink_;
   std::unique_ptr<CollectingReplySink> direct_sink_;
 };
 
@@ -337,14 +324,17 @@ void Server::Impl::Wait() {
 // ---------------------------------------------------------------- front end
 
 void Server::Impl::FrontEndLoop() {
-  // Poll the ROUTER (a ZeroMQ socket) and, as raw fds that cost nothing per
-  // poll on this path (docs/design.md §10): the workers' eventfd and the
-  // ZMQ_FDs of the batch and monitor PAIRs. A ZMQ_FD signals pending
-  // commands only; each is drained until EAGAIN when it signals (and at the
-  // start and every housekeeping), which re-arms it. Housekeeping runs
-  // about once a second.
+  // Poll raw fds only (docs/design.md §2.9): the ROUTER's and the batch and
+  // monitor PAIRs' ZMQ_FDs and the workers' eventfd. A ZMQ_FD signals
+  // pending commands only: each socket is read until EAGAIN when it
+  // signals (and at the start and every housekeeping), which re-arms it,
+  // and since a send on the ROUTER may consume its signal, the ROUTER's
+  // ZMQ_EVENTS is checked before sleeping after a send or a partial drain.
+  // Housekeeping runs about once a second.
   const int batch_fd = batch_socket_->get(zmq::sockopt::fd);
-  std::vector<zmq::pollitem_t> items = {{router_->handle(), 0, ZMQ_POLLIN, 0},
+  const int router_fd = router_->get(zmq::sockopt::fd);
+  bool check_router = true;
+  std::vector<zmq::pollitem_t> items = {{nullptr, router_fd, ZMQ_POLLIN, 0},
                                         {nullptr, workers_.completion_fd(), ZMQ_POLLIN, 0},
                                         {nullptr, batch_fd, ZMQ_POLLIN, 0},
                                         {nullptr, monitor_->fd(), ZMQ_POLLIN, 0}};
@@ -371,31 +361,39 @@ void Server::Impl::FrontEndLoop() {
         DrainCompleted();
         continue;
       }
+      if (socket_sink_->TakeSent()) check_router = true;
+      const bool router_ready =
+          check_router && (router_->get(zmq::sockopt::events) & ZMQ_POLLIN) != 0;
+      check_router = false;
       const auto wait =
           std::chrono::duration_cast<std::chrono::milliseconds>(next_housekeeping - Clock::now());
-      const bool may_sleep = workers_.PrepareToSleep();
+      const bool may_sleep = !router_ready && workers_.PrepareToSleep();
       zmq::poll(items, may_sleep ? std::max(wait, std::chrono::milliseconds(0))
                                  : std::chrono::milliseconds(0));
       workers_.Woke((items[1].revents & ZMQ_POLLIN) != 0);
       DrainCompleted();
       if (items[2].revents & ZMQ_POLLIN) DrainBatchDone();
       if (items[3].revents & ZMQ_POLLIN) monitor_->Drain(&connections_, Clock::now());
-      if (items[0].revents & ZMQ_POLLIN) {
+      if (router_ready || (items[0].revents & ZMQ_POLLIN) != 0) {
+        check_router = true;  // unless the drain below reaches EAGAIN
         for (int n = 0; n < kMaxMessagesPerPoll; ++n) {
           frames.clear();
           if (!zmq::recv_multipart(*router_, std::back_inserter(frames),
                                    zmq::recv_flags::dontwait)) {
+            check_router = false;
             break;
           }
           OnMessage(&frames);
           DrainCompleted();
         }
+        socket_sink_->TakeSent();  // sent before the EAGAIN that re-armed the fd
       }
       const auto now = Clock::now();
       if (now >= next_housekeeping) {
         Housekeeping(now);
         DrainCompleted();
         drain_pairs = true;
+        check_router = true;
         next_housekeeping = now + period;
       }
     } catch (const zmq::error_t& e) {
