@@ -1,25 +1,14 @@
 #include "server/episode_wire.h"
 
-#include <google/protobuf/io/coded_stream.h>
-
 #include <cstring>
 #include <functional>
 
 #include "core/status.h"
+#include "server/wire_writer.h"
 
 namespace demogym {
 namespace server_internal {
 namespace {
-
-using google::protobuf::io::CodedOutputStream;
-
-static_assert(sizeof(double) == 8, "doubles go on the wire as 8 bytes");
-
-// wire types of a field's tag: (field << 3) | type
-constexpr uint32_t kVarint = 0;
-constexpr uint32_t kLengthDelimited = 2;
-
-constexpr uint32_t Tag(uint32_t field, uint32_t type) { return (field << 3) | type; }
 
 // Episode's fields (proto/demogym.proto)
 enum EpisodeField : uint32_t {
@@ -37,83 +26,15 @@ enum EpisodeField : uint32_t {
   kActedBy = 12,
 };
 
-// bytes of a packed field of `payload` bytes (none when empty, as proto3)
-size_t PackedSize(uint32_t field, size_t payload) {
-  if (payload == 0) return 0;
-  return CodedOutputStream::VarintSize32(Tag(field, kLengthDelimited)) +
-         CodedOutputStream::VarintSize64(payload) + payload;
-}
-
-// bytes of a varint field (none when 0, as proto3)
-size_t VarintFieldSize(uint32_t field, uint64_t value) {
-  if (value == 0) return 0;
-  return CodedOutputStream::VarintSize32(Tag(field, kVarint)) +
-         CodedOutputStream::VarintSize64(value);
-}
-
-// Writes into a buffer sized beforehand.
-class Writer {
- public:
-  explicit Writer(uint8_t* at) : at_(at) {}
-  uint8_t* at() const { return at_; }
-
-  void Varint(uint64_t value) { at_ = CodedOutputStream::WriteVarint64ToArray(value, at_); }
-  void VarintField(uint32_t field, uint64_t value) {
-    if (value == 0) return;
-    Varint(Tag(field, kVarint));
-    Varint(value);
-  }
-  void Header(uint32_t field, size_t payload) {
-    Varint(Tag(field, kLengthDelimited));
-    Varint(payload);
-  }
-  void Bytes(const void* data, size_t size) {
-    if (size > 0) std::memcpy(at_, data, size);
-    at_ += size;
-  }
-  // a matrix row after row (row-major on the wire), as packed doubles
-  void Rows(uint32_t field, const Eigen::MatrixXd& m) {
-    if (m.size() == 0) return;
-    Header(field, 8 * static_cast<size_t>(m.size()));
-    for (Eigen::Index r = 0; r < m.rows(); ++r) {
-      for (Eigen::Index c = 0; c < m.cols(); ++c) {
-        const double value = m(r, c);
-        std::memcpy(at_, &value, 8);
-        at_ += 8;
-      }
-    }
-  }
-  void Doubles(uint32_t field, const Eigen::VectorXd& v) {
-    if (v.size() == 0) return;
-    Header(field, 8 * static_cast<size_t>(v.size()));
-    Bytes(v.data(), 8 * static_cast<size_t>(v.size()));
-  }
-  // flags as packed bools (any nonzero byte is true)
-  void Bools(uint32_t field, const std::vector<uint8_t>& flags) {
-    if (flags.empty()) return;
-    Header(field, flags.size());
-    for (const uint8_t flag : flags) *at_++ = flag != 0 ? 1 : 0;
-  }
-
- private:
-  uint8_t* at_;
-};
-
-// bytes of a message field of `payload` bytes (written even when empty)
-size_t MessageFieldSize(uint32_t field, size_t payload) {
-  return CodedOutputStream::VarintSize32(Tag(field, kLengthDelimited)) +
-         CodedOutputStream::VarintSize64(payload) + payload;
-}
-
 // A v1::Reply: request_id, then the body's field (demonstrate 16, evaluate
 // 17) holding `body_head` followed by `records_size` bytes of records that
 // `write_records` writes.
 std::string ReplyBytes(uint64_t request_id, uint32_t body_field, const std::string& body_head,
-                       size_t records_size, const std::function<void(Writer*)>& write_records) {
+                       size_t records_size, const std::function<void(WireWriter*)>& write_records) {
   const size_t total = VarintFieldSize(1, request_id) +
                        MessageFieldSize(body_field, body_head.size() + records_size);
   std::string out(total, '\0');
-  Writer w(reinterpret_cast<uint8_t*>(out.data()));
+  WireWriter w(reinterpret_cast<uint8_t*>(out.data()));
   w.VarintField(1, request_id);
   w.Header(body_field, body_head.size() + records_size);
   w.Bytes(body_head.data(), body_head.size());
@@ -161,7 +82,7 @@ size_t EpisodeSize(const EpisodeCounts& c) {
 }
 
 // every field of `t` in number order
-void WriteEpisode(const Trajectory& t, Writer* w) {
+void WriteEpisode(const Trajectory& t, WireWriter* w) {
   w->VarintField(kSeed, t.seed);
   w->Doubles(kInitialState, t.initial_state);
   w->VarintField(kSteps, static_cast<uint32_t>(t.steps()));
@@ -169,11 +90,11 @@ void WriteEpisode(const Trajectory& t, Writer* w) {
   w->Rows(kActions, t.actions);
   w->Rows(kTeacherActions, t.controller_actions);
   w->Doubles(kRewards, t.rewards);
-  w->Bools(kTerminations, t.terminations);
-  w->Bools(kTruncations, t.truncations);
+  w->Bools(kTerminations, t.terminations.data(), t.terminations.size());
+  w->Bools(kTruncations, t.truncations.data(), t.truncations.size());
   w->VarintField(kSuccess, t.success ? 1 : 0);
   w->Rows(kStates, t.states);
-  w->Bools(kActedBy, t.acted_by);
+  w->Bools(kActedBy, t.acted_by.data(), t.acted_by.size());
 }
 
 constexpr uint32_t kEpisodes = 3;      // DemonstrateReply.episodes
@@ -183,7 +104,7 @@ constexpr uint32_t kDemonstrate = 16;  // Reply.demonstrate
 
 std::string EpisodeBytes(const Trajectory& t) {
   std::string out(EpisodeSize(CountsOf(t)), '\0');
-  Writer w(reinterpret_cast<uint8_t*>(out.data()));
+  WireWriter w(reinterpret_cast<uint8_t*>(out.data()));
   WriteEpisode(t, &w);
   return out;
 }
@@ -220,7 +141,7 @@ DemonstrateReplyWriter::DemonstrateReplyWriter(uint64_t request_id,
   const std::string head = header_.SerializeAsString();
   bytes_.assign(
       VarintFieldSize(1, request_id) + MessageFieldSize(kDemonstrate, head.size() + records), '\0');
-  Writer w(reinterpret_cast<uint8_t*>(bytes_.data()));
+  WireWriter w(reinterpret_cast<uint8_t*>(bytes_.data()));
   w.VarintField(1, request_id);
   w.Header(kDemonstrate, head.size() + records);
   w.Bytes(head.data(), head.size());
@@ -243,7 +164,7 @@ void DemonstrateReplyWriter::Write(int k, const Trajectory& t) {
     used_[k] = 0;
     return;
   }
-  Writer w(reinterpret_cast<uint8_t*>(bytes_.data()) + offset_[k]);
+  WireWriter w(reinterpret_cast<uint8_t*>(bytes_.data()) + offset_[k]);
   w.Header(kEpisodes, size);
   WriteEpisode(t, &w);
   used_[k] = record;
@@ -277,7 +198,7 @@ std::string DemonstrateReplyWriter::Finish() {
   // shorter episodes: a new prefix, the records moved down over the gaps
   uint8_t* base = reinterpret_cast<uint8_t*>(bytes_.data());
   const std::string head = bytes_.substr(prefix_, head_size_);
-  Writer w(base);
+  WireWriter w(base);
   w.VarintField(1, request_id_);
   w.Header(kDemonstrate, head.size() + records);
   w.Bytes(head.data(), head.size());
@@ -296,12 +217,13 @@ std::string DemonstrateReplyBytes(uint64_t request_id, const v1::DemonstrateRepl
   // then an episode record after the other
   size_t records = 0;
   for (const std::string& e : episodes) records += MessageFieldSize(kEpisodes, e.size());
-  return ReplyBytes(request_id, kDemonstrate, header.SerializeAsString(), records, [&](Writer* w) {
-    for (const std::string& e : episodes) {
-      w->Header(kEpisodes, e.size());
-      w->Bytes(e.data(), e.size());
-    }
-  });
+  return ReplyBytes(request_id, kDemonstrate, header.SerializeAsString(), records,
+                    [&](WireWriter* w) {
+                      for (const std::string& e : episodes) {
+                        w->Header(kEpisodes, e.size());
+                        w->Bytes(e.data(), e.size());
+                      }
+                    });
 }
 
 std::string EvaluateReplyBytes(uint64_t request_id, const v1::EvaluateReply& header,
@@ -324,7 +246,7 @@ std::string EvaluateReplyBytes(uint64_t request_id, const v1::EvaluateReply& hea
         trajectories != nullptr ? MessageFieldSize(kTrajectory, (*trajectories)[i].size()) : 0;
     records += MessageFieldSize(kOutcomes, outcomes[i].size() + trajectory);
   }
-  return ReplyBytes(request_id, kEvaluate, head.SerializeAsString(), records, [&](Writer* w) {
+  return ReplyBytes(request_id, kEvaluate, head.SerializeAsString(), records, [&](WireWriter* w) {
     for (int i = 0; i < n; ++i) {
       const std::string* t = trajectories != nullptr ? &(*trajectories)[i] : nullptr;
       const size_t trajectory = t != nullptr ? MessageFieldSize(kTrajectory, t->size()) : 0;
