@@ -263,7 +263,7 @@ void Requests::BeginStep(Handle* h, std::unique_ptr<Op>* op) {
   }
 
   // the workers write the outputs in place and their Info records (the
-  // reply's bytes are put together in FinishHandleOp)
+  // reply's bytes are put together in SendStepReply)
   StepBuffers& out = h->step_out;
   if (out.rewards.size() != static_cast<size_t>(n)) {
     out.obs.assign(static_cast<size_t>(n) * h->obs_dim, 0.0);
