@@ -10,3 +10,6 @@ add_library(demogym_core STATIC
   statistics.cc)
 demogym_target_defaults(demogym_core)
 target_link_libraries(demogym_core PUBLIC Eigen3::Eigen)
+# the bootstrap's intervals are the same bytes as the Python twin's: no fused
+# multiply-adds (core/statistics.h)
+set_source_files_properties(statistics.cc PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
