@@ -16,7 +16,9 @@ env.unwrapped.demogym_spec demogym's own (names, units, options, teachers).
 Without an endpoint, an embedded demogym-server ($DEMOGYM_SERVER, else
 <repo>/build/bin/demogym-server) is started on a free loopback port.
 `demogym.sysid` fits and validates identification models (the C++ CLI);
-`demogym.statistics` has Wilson intervals and interquartile means.
+`demogym.statistics` has Wilson intervals, rliable's aggregates (IQM, optimality
+gap, probability of improvement, performance profiles) and a seeded stratified
+bootstrap with the same bytes as core/statistics.h.
 DAgger: `demogym.collect(..., policy=net, beta=b)` with a pupil in the loop
 (an MlpPolicy server-side, any callable client-side: demogym.mixing) and
 `demogym.dagger(...)`, the CLI's whole loop (demogym.loop).
