@@ -144,3 +144,57 @@ def test_the_report_writes_the_execution_gif(muscle_bc_run):
         gif.seek(gif.n_frames // 2)
         assert not np.array_equal(np.asarray(gif.convert("RGB")), first)
     assert f"]({report.VIDEO})" in (muscle_bc_run / "index.md").read_text()
+
+
+RED = (200, 0, 0)  # the Home task's track-limit marks
+
+
+@pytest.mark.parametrize("x", [0.0, 2.4, -3.0])
+def test_only_the_home_cart_pole_draws_track_limits(x):
+    state = np.array([x, 0.0, 0.5, 0.0])
+    infinite = render.draw("CartPoleSwingUp-v0", state)
+    home = render.draw("CartPoleSwingUpHome-v0", state)
+    assert not np.any(np.all(infinite == RED, axis=2))
+    marks = np.nonzero(np.all(home == RED, axis=2))[1]
+    assert marks.size > 100  # the marks are there on the Home track, at +-2.4 m in view
+    shift = np.sign(x) * max(0.0, abs(x) - 2.6)
+    visible = [300 + 100 * (limit - shift) for limit in (-2.4, 2.4)
+               if 0 <= 300 + 100 * (limit - shift) < 600]
+    assert all(min(abs(c - v) for v in visible) <= 3 for c in marks)
+
+
+def test_the_flexarm_never_reaches_the_header():
+    from demogym.render import canvas, flexarm
+    # the header text alone ends inside the header band
+    c = canvas.Canvas()
+    c.text((10, 8), "top view    θ1 = +90.0°    θ2 = +0.0°")
+    rows = np.nonzero(np.any(c.frame() != 255, axis=2))[0]
+    assert rows.size and rows.max() < canvas.HEADER_PX
+    # any pose: every drawn point of the arm lies below the band
+    n = 6
+    for theta1 in np.linspace(-np.pi, np.pi, 37):
+        for theta2 in (-np.pi / 2, 0.0, np.pi / 2):
+            q = np.zeros(2 * n + 2)
+            q[0], q[n + 1] = theta1, theta2
+            points = flexarm.joint_points(np.concatenate([q, np.zeros_like(q)]))
+            rows_px = flexarm.CENTRE[1] - flexarm.SCALE * points[:, 1]
+            assert rows_px.min() - 9 > canvas.HEADER_PX  # 9 px: the largest disc's radius
+    # straight up towards the header (the pose that ran into it): the tip's red disc is clear
+    q = np.zeros(2 * n + 2)
+    q[0] = np.pi / 2
+    frame = render.draw("FlexArm-v0", np.concatenate([q, np.zeros_like(q)]))
+    tip_rows = np.nonzero(np.all(frame == (200, 60, 40), axis=2))[0]
+    assert tip_rows.size and tip_rows.min() > canvas.HEADER_PX + 5
+
+
+def test_gif_overlay_text_is_readable_at_300_px():
+    states = np.tile([0.0, 0.0, np.pi, 0.0], (3, 1))
+    episode = Execution(np.zeros(4), True, np.zeros(4), states, np.zeros((2, 1)))
+    frame = np.asarray(video.frames("CartPoleSwingUp-v0", [episode], 0.1)[0].convert("RGB"))
+    assert frame.shape == (200, 300, 3)
+    band = frame[video.LABEL_TOP:]
+    ink = np.nonzero(np.any(band < 200, axis=2))
+    assert ink[0].max() - ink[0].min() >= 10  # the label's glyphs are >= 11 px high
+    assert ink[1].max() - ink[1].min() >= 120  # "episode 1/1: success" spans >= 120 px
+    header = np.nonzero(np.any(frame[:20] < 200, axis=2))[0]
+    assert header.max() - header.min() >= 7  # the plant's header still >= 8 px at half size

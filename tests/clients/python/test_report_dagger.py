@@ -88,7 +88,8 @@ def test_a_plain_dagger_run_has_rounds_json_only(tmp_path):
     assert png_size(run / "dagger.png")[:2] == (900, 550)
     index = (run / "index.md").read_text()
     assert index.startswith("# DAgger: CartPoleSwingUp-v0")
-    assert "No BC experiments listed" in index
+    # without BC runs to compare, the page says nothing about them
+    assert "BC" not in index and "bc_experiments" not in index and "results.json" not in index
     assert report.main([str(run)]) == 0
 
 

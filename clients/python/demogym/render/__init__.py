@@ -17,7 +17,7 @@ Drawer = Callable[[np.ndarray], np.ndarray]
 
 DRAWERS: Dict[str, Drawer] = {
     "CartPoleSwingUp-v0": cartpole.draw,
-    "CartPoleSwingUpHome-v0": cartpole.draw,
+    "CartPoleSwingUpHome-v0": cartpole.draw_home,
     "FurutaSwingUp-v0": furuta.draw,
     "MuscleArmReach-v0": muscle_arm.draw,
     "FlexArm-v0": flexarm.draw,

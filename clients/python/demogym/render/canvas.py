@@ -3,14 +3,37 @@
 (400, 600, 3) uint8 numpy array."""
 from __future__ import annotations
 
-from typing import Sequence, Tuple
+import functools
+import os
+from typing import Any, Sequence, Tuple
 
 import numpy as np
-from PIL import Image, ImageDraw
+from PIL import Image, ImageDraw, ImageFont
 
 WIDTH, HEIGHT = 600, 400
 BACKGROUND = (255, 255, 255)
 Color = Tuple[int, int, int]
+TEXT_PX = 20  # header text height: still 10 px in the report's half-size GIF frames
+HEADER_PX = 34  # the band at the top the headers take; plants are drawn below it
+
+
+@functools.lru_cache(maxsize=None)
+def font(size_px: int = TEXT_PX) -> Any:
+    """DejaVu Sans at size_px (the system's, else matplotlib's copy), else
+    Pillow's small built-in bitmap font."""
+    candidates = ["DejaVuSans.ttf", "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf"]
+    try:
+        import matplotlib
+        candidates.append(os.path.join(matplotlib.get_data_path(), "fonts", "ttf",
+                                       "DejaVuSans.ttf"))
+    except ImportError:  # pragma: no cover - matplotlib is installed with the report
+        pass
+    for candidate in candidates:
+        try:
+            return ImageFont.truetype(candidate, size_px)
+        except OSError:
+            continue
+    return ImageFont.load_default()  # pragma: no cover
 
 
 class View:
@@ -51,8 +74,9 @@ class Canvas:
         (x0, y1), (x1, y0) = view.px(*lo), view.px(*hi)
         self.draw.rectangle([x0, y0, x1, y1], fill=color, outline=outline)
 
-    def text(self, xy: Tuple[float, float], text: str, color: Color = (0, 0, 0)) -> None:
-        self.draw.text(xy, text, fill=color)
+    def text(self, xy: Tuple[float, float], text: str, color: Color = (0, 0, 0),
+             size_px: int = TEXT_PX) -> None:
+        self.draw.text(xy, text, fill=color, font=font(size_px))
 
     def frame(self) -> np.ndarray:
         return np.ascontiguousarray(self._pixels[:, :, :3])

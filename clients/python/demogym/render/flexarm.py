@@ -6,10 +6,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from demogym.render.canvas import Canvas, View
+from demogym.render.canvas import HEADER_PX, HEIGHT, Canvas, View
 
 LENGTH = 0.5  # L1 = L2 [m]
-SCALE = 180.0  # px per m
+# the reach L1 + L2 = 1 m fits below the header band: centre and radius
+CENTRE = (300.0, (HEADER_PX + HEIGHT) / 2.0)
+SCALE = (HEIGHT - HEADER_PX) / 2.0 - 12.0  # px per m
 
 
 def joint_points(state: np.ndarray) -> np.ndarray:
@@ -33,8 +35,10 @@ def draw(state: np.ndarray) -> np.ndarray:
     points = joint_points(state)
     n = (state.size // 2 - 2) // 2
     c = Canvas()
-    view = View(300.0, 200.0, SCALE)
-    c.draw.ellipse([300 - SCALE, 200 - SCALE, 300 + SCALE, 200 + SCALE], outline=(225, 225, 225))
+    cx, cy = CENTRE
+    view = View(cx, cy, SCALE)
+    reach = SCALE * 2 * LENGTH
+    c.draw.ellipse([cx - reach, cy - reach, cx + reach, cy + reach], outline=(225, 225, 225))
     link1, link2 = points[:n + 2], points[n + 1:]
     c.draw.line([view.px(*p) for p in link1], fill=(60, 60, 200), width=5)
     c.draw.line([view.px(*p) for p in link2], fill=(200, 140, 40), width=3)
@@ -44,5 +48,5 @@ def draw(state: np.ndarray) -> np.ndarray:
     c.disc(view, points[n + 1], 7, (80, 80, 80))
     c.disc(view, points[-1], 4, (200, 60, 40))
     theta1, theta2 = np.degrees(state[0]), np.degrees(state[n + 1])
-    c.text((10, 10), f"top view   theta1 = {theta1:+7.1f} deg   theta2 = {theta2:+6.1f} deg")
+    c.text((10, 8), f"top view    θ1 = {theta1:+6.1f}°    θ2 = {theta2:+5.1f}°")
     return c.frame()

@@ -34,6 +34,6 @@ def draw(state: np.ndarray) -> np.ndarray:
     c.line(side, (0.0, 0.0), (-PENDULUM_LENGTH * sb, PENDULUM_LENGTH * cb), (200, 140, 40), 6)
     c.disc(side, (0.0, 0.0), 7, (60, 60, 200))
     c.disc(side, (-PENDULUM_LENGTH * sb, PENDULUM_LENGTH * cb), 6, (200, 60, 40))
-    c.text((10, 10), f"top view   alpha = {np.degrees(alpha):+7.1f} deg")
-    c.text((310, 10), f"along the arm   beta = {np.degrees(beta) % 360:5.1f} deg")
+    c.text((10, 8), f"top view   α = {np.degrees(alpha):+6.1f}°")
+    c.text((310, 8), f"along the arm   β = {np.degrees(beta) % 360:5.1f}°")
     return c.frame()

@@ -39,7 +39,8 @@ def draw(state: np.ndarray) -> np.ndarray:
         c.box(pivot, (x - 12, -20.0 - length), (x + 12, -20.0), pressure_color(p))
     c.disc(pivot, (0.0, 0.0), 40, (230, 230, 230))
     c.disc(pivot, (0.0, 0.0), 6, (0, 0, 0))
-    c.text((10, 10), f"theta = {np.degrees(theta):+6.1f} deg   target = {np.degrees(ref):+6.1f} "
-                     f"deg   p1 = {p1:.2f} bar   p2 = {p2:.2f} bar")
-    c.text((10, 380), "muscle 1 (left), muscle 2 (right): blue 0 bar .. red 6 bar")
+    c.text((10, 8), f"θ = {np.degrees(theta):+5.1f}°  target {np.degrees(ref):+5.1f}°  "
+                    f"p1 {p1:.2f}  p2 {p2:.2f} bar")
+    c.text((10, 378), "muscle 1 (left), muscle 2 (right): blue 0 bar .. red 6 bar",
+           size_px=14)
     return c.frame()

@@ -10,7 +10,7 @@ beside each round, the chosen round ringed; each BC experiment results.json
 lists in "bc_experiments" whose run directory is a sibling of DIR
 (DIR/../NAME/results.json) is a star at (its row's samples, its grid36
 rate). index.md has the rounds table and names the BC runs drawn and the
-ones missing.
+ones missing (nothing about BC when none is listed).
 """
 from __future__ import annotations
 
@@ -197,8 +197,6 @@ def render(run_dir: pathlib.Path, results: Dict[str, Any]) -> List[pathlib.Path]
     if missing:
         header.append("BC runs missing (no ../NAME/results.json with a grid36 outcome): " +
                       ", ".join(missing) + ".")
-    if not names:
-        header.append("No BC experiments listed (results.json's \"bc_experiments\").")
     header.append("")
     videos: List[pathlib.Path] = []
     dt = results.get("env", {}).get("dt")

@@ -3,7 +3,8 @@ by demogym.render from the true states results.json stores (no server):
 up to MAX_EPISODES episodes, half successes and half failures where there
 are both, one after the other, their first MAX_SECONDS (the swing-up or the
 reach) downsampled to FPS frames a second, each frame half size (300x200)
-in the 216-colour web palette with the episode's outcome written on it. Also
+in the 216-colour web palette with the episode's outcome written on it
+(LABEL_PX high, on a white band at the bottom). Also
 executions.mp4 where ffmpeg exists (optional)."""
 from __future__ import annotations
 
@@ -15,12 +16,15 @@ from typing import List, Sequence
 from PIL import Image, ImageDraw
 
 from demogym import render
+from demogym.render.canvas import font
 from demogym.report.common import Execution
 
 VIDEO = "executions.gif"
 MAX_EPISODES = 4
 FPS = 10.0
 MAX_SECONDS = 12.0
+LABEL_PX = 15  # the outcome's text in the 300x200 frames (the plant's header halves to 10 px)
+LABEL_TOP = 200 - LABEL_PX - 5
 CAPTION = ("grid36 executions of the network (up to 4 episodes, successes and failures, "
            "their first 12 s)")
 
@@ -48,7 +52,9 @@ def frames(env_id: str, episodes: Sequence[Execution], dt: float) -> List[Image.
         for state in e.states[:last + 1:step]:
             image = Image.fromarray(render.draw(env_id, state)).resize(
                 (render.WIDTH // 2, render.HEIGHT // 2), Image.BILINEAR)
-            ImageDraw.Draw(image).text((6, 185), label, fill=color)
+            overlay = ImageDraw.Draw(image)
+            overlay.rectangle([0, LABEL_TOP, image.width, image.height], fill=(255, 255, 255))
+            overlay.text((6, LABEL_TOP + 1), label, fill=color, font=font(LABEL_PX))
             out.append(image.convert("P", palette=Image.Palette.WEB, dither=Image.Dither.NONE))
     return out
 
