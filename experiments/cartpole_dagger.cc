@@ -8,7 +8,7 @@
 // random-start episodes of 10 s with the pupil in the loop, beta linear to 0
 // over 3 rounds; one tansig layer of 5 (the seed's); targets the teacher's
 // labels. Choices (docs/decisions.md "DAgger (issue 14)"): theta observed
-// wrapped to [-pi, pi) (angle_wrap=pi: with [0, 2 pi) the upright sits at
+// wrapped to (-pi, pi] (angle_wrap=pi: with [0, 2 pi) the upright sits at
 // both ends, a jump 5 units cannot draw; sin/cos theta measured worse),
 // each round's candidates are the warm start from the previous round's
 // weights (100 epochs) and 2 fresh starts (300 epochs), the best on the

@@ -54,6 +54,24 @@ class Episode:
     def steps(self) -> int:
         return int(self.actions.shape[0])
 
+    def __repr__(self) -> str:
+        """A one-line summary (never the arrays)."""
+        parts = [f"id={self.id}", f"seed={self.seed}", f"steps={self.steps}",
+                 f"observations {_shape(self.observations)}", f"actions {_shape(self.actions)}"]
+        if self.success is not None:
+            parts.append(f"success={self.success}")
+        if self.acted_by is not None and self.acted_by.size:
+            parts.append(f"teacher acted at {float(np.mean(self.acted_by)):.0%} of steps")
+        if self.states is not None:
+            parts.append(f"states {_shape(self.states)}")
+        return f"Episode({', '.join(parts)})"
+
+    __str__ = __repr__
+
+
+def _shape(a: Any) -> str:
+    return "x".join(str(n) for n in np.shape(a))
+
 
 def episode_from_wire(e: Any, obs_dim: int, act_dim: int, state_dim: int, index: int) -> Episode:
     t = int(e.steps)
@@ -101,6 +119,28 @@ class Dataset:
 
     def __len__(self) -> int:
         return len(self.episodes)
+
+    def __repr__(self) -> str:
+        """A short summary: id, env, episodes, steps, shapes and names, the
+        collection's teacher and env options (never the arrays)."""
+        prov = self.metadata.get("demogym", {}) if isinstance(self.metadata, dict) else {}
+        obs_shape = tuple(getattr(self.observation_space, "shape", ()))
+        act_shape = tuple(getattr(self.action_space, "shape", ()))
+        names = lambda ns: f" [{', '.join(ns)}]" if ns else ""  # noqa: E731
+        lines = [f"Dataset {self.dataset_id!r}: env {self.env_id or '?'}, "
+                 f"{self.total_episodes} episodes, {self.total_steps} steps",
+                 f"  observations {obs_shape}{names(self.observation_names)}, "
+                 f"actions {act_shape}{names(self.action_names)}"]
+        source = [f"{k} {prov[k]}" for k in ("teacher", "init", "duration_s", "beta")
+                  if k in prov]
+        if source:
+            lines.append("  " + ", ".join(source))
+        options = prov.get("env_options")
+        if options:
+            lines.append("  options " + ", ".join(f"{k}={v}" for k, v in sorted(options.items())))
+        return "\n".join(lines)
+
+    __str__ = __repr__
 
     def __iter__(self) -> Any:
         return iter(self.episodes)
@@ -166,7 +206,8 @@ def collect(env_id: str, teacher: str, episodes: int, out: Optional[PathLike] = 
             teacher_options: Optional[Mapping[str, Any]] = None,
             initial_states: Optional[Any] = None, dataset_id: Optional[str] = None,
             episodes_per_request: int = 0, progress: bool = True, policy: Optional[Any] = None,
-            beta: float = 1.0, **options: Any) -> Dataset:
+            beta: float = 1.0, force: bool = False, vectorized: Optional[bool] = None,
+            **options: Any) -> Dataset:
     """Runs `teacher` server-side for `episodes` demonstrations (the
     Demonstrate call, split into requests within the server's limits, progress
     on stderr) and returns them as a Dataset; with `out`, also writes it there
@@ -184,7 +225,17 @@ def collect(env_id: str, teacher: str, episodes: int, out: Optional[PathLike] = 
     callable (observation ndarray -> action ndarray: numpy, torch, ...) is run
     client-side over an env labelled by the teacher, with draws from
     numpy.random.default_rng(seed + k) (demogym.mixing). Without a policy beta
-    must be 1."""
+    must be 1. A callable pupil steps all the job's episodes together in one
+    vector env and is given the batch of observations (n, obs_dim) once per
+    step if it returns an (n, act_dim) array, else one observation at a time
+    (`vectorized` as in demogym.evaluate).
+
+    `out` is checked before anything is collected: its missing parent
+    folders are created, the folder must be writable, and an existing
+    non-empty `out` is refused unless force=True (then replaced atomically
+    once the new dataset is complete)."""
+    if out is not None:
+        out = prepare_out(out, force)
     if isinstance(episodes, bool) or not isinstance(episodes, (int, np.integer)) or \
             not 1 <= episodes <= 100000:
         raise ValueError(f"episodes must be an int in 1..100000, got {episodes!r}")
@@ -212,7 +263,7 @@ def collect(env_id: str, teacher: str, episodes: int, out: Optional[PathLike] = 
         beta = mixing.check_beta(beta)
         result, spec = mixing.collect_client_side(
             env_id, teacher, policy, beta, episodes, seed, init, duration_s, env_options,
-            teacher_options, states, endpoint, timeout_s, progress)
+            teacher_options, states, endpoint, timeout_s, progress, vectorized)
     else:
         beta = float(beta)
         result, spec = _collect_on_server(env_id, teacher, episodes, seed, modes[init],
@@ -379,15 +430,43 @@ def _exchange(a: pathlib.Path, b: pathlib.Path) -> bool:
     return renameat2(at_fdcwd, os.fsencode(a), at_fdcwd, os.fsencode(b), rename_exchange) == 0
 
 
+def prepare_out(path: PathLike, force: bool = False) -> pathlib.Path:
+    """Checks, before any work, that a dataset can be written at `path`:
+    creates its missing parent folders, refuses a file of that name and an
+    existing non-empty folder (unless `force`), and proves the parent
+    writable by creating and removing a file there. InvalidArgumentError
+    names the path and the fix. Returns the absolute path."""
+    target = pathlib.Path(os.path.abspath(path))
+    if target.exists() and not target.is_dir():
+        raise InvalidArgumentError(f"cannot write dataset {target}: a file of that name exists; "
+                                   "choose another out")
+    if target.is_dir() and any(target.iterdir()) and not force:
+        what = "a dataset" if (target / "data" / "metadata.json").is_file() else "files"
+        raise InvalidArgumentError(f"{target} already holds {what}; pass force=True to replace "
+                                   "it, or choose another out")
+    try:
+        target.parent.mkdir(parents=True, exist_ok=True)
+        probe = target.parent / f".{target.name}.write-test-{os.getpid()}"
+        probe.touch()
+        probe.unlink()
+    except OSError as e:
+        raise InvalidArgumentError(f"cannot write dataset {target}: {e.strerror or e} "
+                                   f"({e.filename or target.parent}); choose a writable "
+                                   "folder") from e
+    return target
+
+
 def write_dataset(path: PathLike, d: Dataset) -> None:
     """Writes `d` as DIR/data/main_data.hdf5 + metadata.json, atomically: a
     sibling temp directory swapped in, so a crash leaves the previous complete
     dataset or none."""
     target = pathlib.Path(os.path.abspath(path))
     parent = target.parent
-    if not parent.is_dir():
-        raise InvalidArgumentError(f"cannot write dataset {target}: directory {parent} does not "
-                                   "exist; create it first")
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise InvalidArgumentError(f"cannot write dataset {target}: cannot create {parent}: "
+                                   f"{e.strerror or e}") from e
     if target.exists() and not target.is_dir():
         raise InvalidArgumentError(f"cannot write dataset {target}: a file of that name exists "
                                    "and is not a dataset directory")

@@ -3,11 +3,14 @@
 for a pupil the server cannot run (a numpy or torch network, any callable).
 
 `demogym.collect(env_id, teacher=T, policy=f, beta=b, ...)` with a callable
-`f` (observation (obs_dim,) -> action (act_dim,)) lands here. Episode k
-(seed s + k) runs on one env made with label_with_teacher=T, so every Reset
-and Step info carries the teacher's action for the returned observation
-(the server resets the labelling teacher with the episode seed, as
-Demonstrate does). At step t = 0..T-1
+`f` lands here. The job's episodes run together, episode k (seed s + k) on
+env k of one vector env made with label_with_teacher=T (up to MAX_VECTOR
+envs a handle), so every Reset and Step info carries the teacher's action
+for the returned observation (the server resets each labelling teacher
+with its episode seed, as Demonstrate does). `f` is called once a step: on
+the batch (m, obs_dim) of the m episodes still running when it returns an
+(m, act_dim) array, else on each observation (obs_dim,) -> (act_dim,)
+(demogym._batching). At step t = 0..T-1
 
     u_t = teacher label of o_t   if U_t < beta,   f(o_t) otherwise,
     U_t ~ Uniform[0, 1) from numpy.random.default_rng(s + k),
@@ -30,13 +33,15 @@ from typing import Any, Callable, List, Mapping, Optional, Tuple
 
 import numpy as np
 
+from demogym._batching import BatchActor
 from demogym._proto import pb
 from demogym.client import Client, EnvSpec, options_to_wire
 from demogym.datasets import Episode
-from demogym.envs import RemoteEnv
+from demogym.envs import RemoteVectorEnv
 from demogym.errors import InvalidArgumentError, NotFoundError
 
 Pupil = Callable[[np.ndarray], Any]
+MAX_VECTOR = 1024  # envs of one vector handle of a client-side collect
 
 
 def check_beta(beta: Any) -> float:
@@ -85,87 +90,114 @@ def _starts(client: Client, env_id: str, teacher: str, episodes: int, init: str,
     return [initial_states[0 if initial_states.shape[0] == 1 else k] for k in range(episodes)]
 
 
-def _pupil_action(policy: Pupil, obs: np.ndarray, act_dim: int, where: str) -> np.ndarray:
-    """The pupil's action as a finite (act_dim,) float64 array."""
-    out = np.asarray(policy(obs.copy()), dtype=np.float64).reshape(-1)
-    if out.size != act_dim:
-        raise ValueError(f"policy returned {out.size} action values at {where}, expected "
-                         f"{act_dim}")
-    if not np.isfinite(out).all():
-        raise ValueError(f"policy returned a non-finite action {out.tolist()} at {where}")
-    return out
+def _check_finite(actions: np.ndarray, indices: np.ndarray, step: int) -> None:
+    bad = ~np.isfinite(actions).all(axis=1)
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        raise ValueError(f"policy returned a non-finite action {actions[i].tolist()} at step "
+                         f"{step} of episode {int(indices[i])}")
 
 
-def _run_episode(env: RemoteEnv, policy: Pupil, beta: float, seed: int,
-                 start: Optional[np.ndarray], index: int) -> Episode:
-    """One episode of the mixture; see the module's docstring."""
-    rng = np.random.default_rng(seed)
-    act_dim = int(env.action_space.shape[0])
-    obs, info = env.reset(seed=seed, options=None if start is None else {"initial_state": start})
+def _run_episodes(env: RemoteVectorEnv, actor: BatchActor, beta: float, seeds: List[int],
+                  starts: List[Optional[np.ndarray]], first: int, steps: int) -> List[Episode]:
+    """Episodes first.. of the mixture, one per env of `env`, stepped
+    together: the pupil is called once a step on the observations of the
+    episodes still running (see the module's docstring)."""
+    n, act_dim = env.num_envs, actor.act_dim
+    draws = np.stack([np.random.default_rng(s).random(steps) for s in seeds])  # (n, T)
+    teacher_acts = draws < beta
+    options = None if starts[0] is None else {"initial_states": np.stack(starts)}
+    obs, info = env.reset(seed=seeds, options=options)
     if "teacher_action" not in info:
         raise InvalidArgumentError("the env gives no teacher labels: make it with "
                                    "label_with_teacher")
-    observations, states, labels = [obs], [info["state"]], [info["teacher_action"]]
-    actions: List[np.ndarray] = []
-    rewards: List[float] = []
-    terminations: List[bool] = []
-    truncations: List[bool] = []
-    acted_by: List[int] = []
-    initial_state = info["state"]
-    done = False
-    while not done:
-        pupil = _pupil_action(policy, obs, act_dim, f"step {len(actions)} of episode {index}")
-        teacher_acts = rng.random() < beta
-        obs, reward, terminated, truncated, info = env.step(labels[-1] if teacher_acts else pupil)
-        observations.append(obs)
-        states.append(info["state"])
-        labels.append(info["teacher_action"])
-        actions.append(info["applied_action"])
-        rewards.append(reward)
-        terminations.append(terminated)
-        truncations.append(truncated)
-        acted_by.append(1 if teacher_acts else 0)
-        done = terminated or truncated
-    return Episode(
-        observations=np.array(observations), actions=np.array(actions),
-        rewards=np.array(rewards, dtype=np.float64),
-        terminations=np.array(terminations, dtype=bool),
-        truncations=np.array(truncations, dtype=bool), teacher_actions=np.array(labels),
-        seed=seed, initial_state=initial_state,
-        success=bool(info["success"]) if "success" in info else None,
-        states=np.array(states), id=index, acted_by=np.array(acted_by, dtype=np.uint8))
+    obs_dim, state_dim = obs.shape[1], info["state"].shape[1]
+    observations = np.empty((n, steps + 1, obs_dim))
+    states = np.empty((n, steps + 1, state_dim))
+    labels = np.empty((n, steps + 1, act_dim))
+    actions = np.empty((n, steps, act_dim))
+    rewards = np.empty((n, steps))
+    terminations = np.zeros((n, steps), dtype=bool)
+    truncations = np.zeros((n, steps), dtype=bool)
+    observations[:, 0], states[:, 0], labels[:, 0] = obs, info["state"], info["teacher_action"]
+    length = np.full(n, steps)
+    success = np.zeros(n, dtype=bool)
+    has_success = np.zeros(n, dtype=bool)
+    running = np.ones(n, dtype=bool)
+    command = np.zeros((n, act_dim))
+    for t in range(steps):
+        live = np.flatnonzero(running)
+        pupil = actor(np.array(obs[live]))
+        _check_finite(pupil, first + live, t)
+        command[live] = np.where(teacher_acts[live, t, None], labels[live, t], pupil)
+        obs, reward, terminated, truncated, info = env.step(command)
+        observations[live, t + 1] = obs[live]
+        states[live, t + 1] = info["state"][live]
+        labels[live, t + 1] = info["teacher_action"][live]
+        actions[live, t] = info["applied_action"][live]
+        rewards[live, t] = reward[live]
+        terminations[live, t], truncations[live, t] = terminated[live], truncated[live]
+        ended = live[terminated[live] | truncated[live]]
+        if ended.size:
+            length[ended] = t + 1
+            running[ended] = False
+            if "success" in info:
+                mask = info.get("_success", np.ones(n, dtype=bool))
+                success[ended] = info["success"][ended] & mask[ended]
+                has_success[ended] = mask[ended]
+        if not running.any():
+            break
+    out = []
+    for i in range(n):
+        T = int(length[i])
+        out.append(Episode(
+            observations=observations[i, :T + 1].copy(), actions=actions[i, :T].copy(),
+            rewards=rewards[i, :T].copy(), terminations=terminations[i, :T].copy(),
+            truncations=truncations[i, :T].copy(), teacher_actions=labels[i, :T + 1].copy(),
+            seed=seeds[i], initial_state=states[i, 0].copy(),
+            success=bool(success[i]) if has_success[i] else None,
+            states=states[i, :T + 1].copy(), id=first + i,
+            acted_by=teacher_acts[i, :T].astype(np.uint8)))
+    return out
 
 
 def collect_client_side(env_id: str, teacher: str, policy: Pupil, beta: float, episodes: int,
                         seed: int, init: str, duration_s: float, env_options: Mapping[str, Any],
                         teacher_options: Optional[Mapping[str, Any]],
                         initial_states: Optional[np.ndarray], endpoint: Optional[str],
-                        timeout_s: float, progress: bool) -> Tuple[List[Episode], EnvSpec]:
+                        timeout_s: float, progress: bool,
+                        vectorized: Optional[bool] = None) -> Tuple[List[Episode], EnvSpec]:
     """The episodes of a DAgger collect with a Python pupil (arguments checked
-    by demogym.collect) and the env's spec."""
+    by demogym.collect) and the env's spec. The episodes run together in
+    vector envs of up to the server's max_batch (and MAX_VECTOR) envs."""
     beta = check_beta(beta)
     for name in ("max_episode_steps", "initial_states"):
         if name in env_options:
             raise InvalidArgumentError(f"collect sets '{name}' itself (from duration_s and init): "
                                        "drop the option")
     with Client(endpoint, timeout_s) as client:
-        specs, _ = client.list_envs()
+        specs, limits = client.list_envs()
         if env_id not in specs:
             raise NotFoundError(f"unknown env id '{env_id}'; known envs: {', '.join(specs)}")
         dt = specs[env_id].dt
         starts = _starts(client, env_id, teacher, episodes, init, initial_states, env_options,
                          teacher_options, dt)
+    steps = episode_steps(duration_s, dt)
+    chunk = max(1, min(episodes, MAX_VECTOR, limits.max_batch, limits.max_envs_per_client))
+    actor = BatchActor(policy, specs[env_id].act_dim, vectorized)
     result: List[Episode] = []
-    started = last = time.monotonic()
-    with RemoteEnv(env_id, endpoint=endpoint, timeout_s=timeout_s, label_with_teacher=teacher,
-                   teacher_options=teacher_options,
-                   max_episode_steps=episode_steps(duration_s, dt), **env_options) as env:
-        for k, start in enumerate(starts):
-            result.append(_run_episode(env, policy, beta, seed + k, start, k))
-            now = time.monotonic()
-            if progress and (now - last >= 1.0 or k + 1 == episodes):
-                last = now
-                print(f"demonstrate (client-side pupil): {k + 1}/{episodes} episodes "
-                      f"({now - started:.1f} s)", file=sys.stderr, flush=True)
-        spec = env.demogym_spec
+    started = time.monotonic()
+    spec: Optional[EnvSpec] = None
+    for first in range(0, episodes, chunk):
+        n = min(chunk, episodes - first)
+        with RemoteVectorEnv(env_id, n, endpoint=endpoint, timeout_s=timeout_s,
+                             label_with_teacher=teacher, teacher_options=teacher_options,
+                             max_episode_steps=steps, **env_options) as env:
+            result.extend(_run_episodes(env, actor, beta, [seed + first + i for i in range(n)],
+                                        starts[first:first + n], first, steps))
+            spec = env.demogym_spec
+        if progress:
+            print(f"demonstrate (client-side pupil): {len(result)}/{episodes} episodes "
+                  f"({time.monotonic() - started:.1f} s)", file=sys.stderr, flush=True)
+    assert spec is not None
     return result, spec

@@ -10,6 +10,7 @@ from typing import Any, Callable, Dict, List, Mapping, Optional, Sequence, Union
 
 import numpy as np
 
+from demogym._batching import BatchActor
 from demogym._proto import pb
 from demogym.client import DEFAULT_TIMEOUT_S, Client, EnvSpec, options_to_wire
 from demogym.datasets import episode_from_wire
@@ -53,6 +54,40 @@ def _scaling(value: Mapping[str, Any], dim: int, what: str) -> Scaling:
     if not (np.isfinite(offset).all() and np.isfinite(scale).all()) or (scale == 0).any():
         raise ValueError(f"{what} needs finite offsets and finite non-zero scales")
     return Scaling(kind, offset, scale)
+
+
+_SKLEARN_ACTIVATIONS = {"tanh": "tansig", "logistic": "logsig", "identity": "purelin"}
+
+
+def _activation_name(name: str, what: str) -> str:
+    """Our activation for scikit-learn's name (or ours)."""
+    if name in _ACTIVATIONS:
+        return name
+    if name in _SKLEARN_ACTIVATIONS:
+        return _SKLEARN_ACTIVATIONS[name]
+    raise ValueError(f"{what} '{name}' is not supported; use tanh, logistic or identity "
+                     "(tansig, logsig, purelin): the server's MLP has no other")
+
+
+def _scaling_of(value: Any, dim: int, what: str) -> Scaling:
+    """A Scaling from None, a Scaling, or a fitted scikit-learn
+    StandardScaler ((x - mean_) / scale_) or MinMaxScaler (x * scale_ + min_)."""
+    if value is None:
+        return Scaling.identity(dim)
+    if isinstance(value, Scaling):
+        return _scaling(value.to_dict(), dim, what)
+    scale = getattr(value, "scale_", None)
+    if hasattr(value, "min_") and scale is not None:  # MinMaxScaler
+        scale = np.asarray(scale, dtype=np.float64)
+        return _scaling({"kind": "mapminmax", "offset": -np.asarray(value.min_) / scale,
+                         "scale": scale}, dim, what)
+    if hasattr(value, "mean_") or hasattr(value, "scale_"):  # StandardScaler
+        mean = getattr(value, "mean_", None)
+        offset = np.zeros(dim) if mean is None else np.asarray(mean, dtype=np.float64)
+        scale = np.ones(dim) if scale is None else np.asarray(scale, dtype=np.float64)
+        return _scaling({"kind": "zscore", "offset": offset, "scale": 1.0 / scale}, dim, what)
+    raise TypeError(f"{what} takes None, a demogym Scaling or a fitted scikit-learn "
+                    f"StandardScaler / MinMaxScaler, got {type(value).__name__}")
 
 
 def _eigen_pexp(v: np.ndarray) -> np.ndarray:
@@ -181,6 +216,50 @@ class MlpPolicy:
                    _scaling(j["output_scaling"], int(sizes[-1]), "output_scaling"),
                    str(j["env_id"]), list(j["observation_layout"]), list(j["action_layout"]),
                    observation_names, j.get("training"))
+
+    @classmethod
+    def from_weights(cls, coefs: Sequence[Any], intercepts: Sequence[Any], *,
+                     observation_layout: Sequence[str], activation: str = "tanh",
+                     output_activation: str = "identity", env_id: str = "",
+                     action_layout: Optional[Sequence[str]] = None,
+                     input_scaling: Any = None, output_scaling: Any = None,
+                     observation_names: Optional[Sequence[str]] = None) -> "MlpPolicy":
+        """A policy from plain weight arrays in scikit-learn's MLPRegressor
+        layout: coefs[l] (n_l x n_{l+1}) and intercepts[l] (n_{l+1},), layer
+        l+1 = act(layer_l @ coefs[l] + intercepts[l]) (net.coefs_,
+        net.intercepts_). `activation` is the hidden layers' ('tanh',
+        'logistic', 'identity', as MLPRegressor names them, or tansig,
+        logsig, purelin), `output_activation` the last layer's (MLPRegressor:
+        'identity'). `observation_layout` names the net's inputs (features
+        of the env's observation: "theta", "sin(theta)", ...).
+        `input_scaling` is applied to the features before the net and
+        `output_scaling` undone after it: None, a Scaling, or a fitted
+        scikit-learn StandardScaler / MinMaxScaler (of the features; of the
+        targets, e.g. a TransformedTargetRegressor's transformer_). The
+        weights go into learners/mlp.h's flat layout (docs/design.md §7.1:
+        per layer W column-major, then b), so the policy runs here and
+        server-side (evaluate_remote, collect(policy=...)) alike."""
+        if len(coefs) != len(intercepts) or not coefs:
+            raise ValueError(f"{len(coefs)} weight matrices and {len(intercepts)} bias vectors: "
+                             "give one of each per layer (net.coefs_, net.intercepts_)")
+        mats = [np.asarray(c, dtype=np.float64) for c in coefs]
+        biases = [np.asarray(b, dtype=np.float64).reshape(-1) for b in intercepts]
+        sizes = [mats[0].shape[0] if mats[0].ndim == 2 else -1]
+        for l, (W, b) in enumerate(zip(mats, biases)):
+            if W.ndim != 2 or W.shape[0] != sizes[-1] or b.shape != (W.shape[1],):
+                raise ValueError(
+                    f"layer {l}: weights of shape {W.shape} and bias of shape {b.shape} do not "
+                    f"follow {sizes[-1]} inputs; expected ({sizes[-1]}, n) and (n,), as "
+                    "MLPRegressor's coefs_[l] and intercepts_[l]")
+            sizes.append(W.shape[1])
+        hidden = _activation_name(activation, "activation")
+        last = _activation_name(output_activation, "output_activation")
+        weights = np.concatenate([np.concatenate([W.ravel(), b]) for W, b in zip(mats, biases)])
+        return cls(sizes, [hidden] * (len(sizes) - 2) + [last], weights,
+                   _scaling_of(input_scaling, sizes[0], "input_scaling"),
+                   _scaling_of(output_scaling, sizes[-1], "output_scaling"), env_id,
+                   list(observation_layout), list(action_layout or []), observation_names,
+                   {"source": "from_weights"})
 
     @classmethod
     def load(cls, path: Union[str, os.PathLike],
@@ -335,9 +414,21 @@ def evaluate(policy: Union[MlpPolicy, Callable[[np.ndarray], Any]], env_id: str,
     "success", "terminated", "steps", "total_reward",
     "final_window_mean"}]}, success from each episode's final info.
 
-    `policy` is an MlpPolicy or any callable obs -> action; a callable is
-    given one observation at a time unless vectorized=True (then (n,
-    obs_dim) at once; MlpPolicy always is)."""
+    `policy` is an MlpPolicy or any callable obs -> action. A callable is
+    first given the whole batch (n, obs_dim) of a step: if it returns an
+    (n, act_dim) array it is called once per step from then on (fast);
+    if it raises or returns another shape it is called one observation
+    (obs_dim,) at a time (demogym._batching). vectorized=True always
+    passes the batch, vectorized=False always one observation (for a
+    callable that must not see the probe); an MlpPolicy always takes the
+    batch.
+
+    Noise and disturbance: both protocols run the env with exactly the
+    options given here (sensor_noise_deg, ...) and nothing else; neither
+    adds the actuator disturbance (actuator_noise_power defaults to 0), as
+    the experiments evaluate. grid36: the env's 36 grid starts, fresh
+    sensor-noise seeds seed + k; random:N,SEED: N starts drawn from the
+    task's start distribution with seeds SEED + k."""
     parsed = _parse_protocol(protocol)
     env_options = _env_options(sensor_noise_deg, options)
     with Client(endpoint, timeout_s) as client:
@@ -365,12 +456,7 @@ def evaluate(policy: Union[MlpPolicy, Callable[[np.ndarray], Any]], env_id: str,
                                  f"evaluate it on {policy.env_id}")
             policy.bind(spec)
             vectorized = True
-        act: Callable[[np.ndarray], np.ndarray]
-        if vectorized:
-            act = lambda obs: np.asarray(policy(obs), dtype=np.float64)  # noqa: E731
-        else:
-            act = lambda obs: np.stack(  # noqa: E731
-                [np.asarray(policy(o), dtype=np.float64).reshape(-1) for o in obs])
+        act = BatchActor(policy, spec.act_dim, vectorized)
         endpoint = client.endpoint
         per_episode: List[Dict[str, Any]] = []
         for first in range(0, len(starts), batch):
@@ -428,7 +514,10 @@ def evaluate_remote(policy: Union[str, os.PathLike, MlpPolicy, None], env_id: st
                     return_trajectories: bool = False, **options: Any) -> Dict[str, Any]:
     """The execution protocol server-side (the Evaluate message): `policy`
     (a policy JSON path or an MlpPolicy, sent as a demogym.v1.Mlp) or
-    `teacher`. Same result shape as `evaluate`; with return_trajectories,
+    `teacher`. Noise and disturbance as `evaluate`: the env options given
+    here and nothing else (no actuator disturbance unless
+    actuator_noise_power is given). Same result shape as `evaluate`; with
+    return_trajectories,
     each per_episode entry also has "trajectory" (a datasets.Episode whose
     teacher_actions are the controller's outputs at every observation)."""
     if (policy is None) == (teacher is None):

@@ -87,7 +87,8 @@ def test_the_mixture_follows_acted_by_and_a_seed_repeats_it(endpoint, tmp_path):
         np.testing.assert_array_equal(e.acted_by, (draws < beta).astype(np.uint8))
         steps += e.steps
         teacher += int(e.acted_by.sum())
-    assert len(calls) == steps  # the pupil sees every observation, whoever acts
+    # the pupil sees every observation, whoever acts: all six episodes at once
+    assert sum(len(c) for c in calls) == steps and calls[0].shape == (6, 4)
     assert abs(teacher / steps - beta) <= 4 * math.sqrt(beta * (1 - beta) / steps)
     again = run(endpoint, policy=p.act, beta=beta, episodes=6, duration_s=2.0,
                 sensor_noise_deg=1.0)

@@ -102,7 +102,7 @@ def test_overwrite_is_atomic_and_complete(endpoint, tmp_path):
     demogym.collect(ENV, "bangbang-pd", 2, out=out, endpoint=endpoint, progress=False, **JOB)
     (tmp_path / "d.partial-999999").mkdir()  # a crashed writer's leftovers
     demogym.collect(ENV, "bangbang-pd", 3, out=out, endpoint=endpoint, progress=False,
-                    duration_s=1.0)
+                    duration_s=1.0, force=True)  # without force: refused (test_python_api.py)
     d = demogym.load_dataset(out)
     assert d.total_episodes == 3 and d.total_steps == 300
     assert sorted(p.name for p in tmp_path.iterdir()) == ["d"]
@@ -162,9 +162,10 @@ def test_bad_jobs_and_paths(endpoint, tmp_path):
     assert "no-such-teacher" in err.value.message
     with pytest.raises(ValueError, match="episodes"):
         demogym.collect(ENV, "bangbang-pd", 0, endpoint=endpoint)
-    with pytest.raises(demogym.InvalidArgumentError, match="does not exist"):
-        demogym.collect(ENV, "bangbang-pd", 1, out=tmp_path / "no" / "such", endpoint=endpoint,
-                        duration_s=0.1, progress=False)
+    # a missing parent folder is created (test_python_api.py has the refusals)
+    demogym.collect(ENV, "bangbang-pd", 1, out=tmp_path / "no" / "such", endpoint=endpoint,
+                    duration_s=0.1, progress=False)
+    assert demogym.load_dataset(tmp_path / "no" / "such").total_episodes == 1
     with pytest.raises(demogym.NotFoundError, match="does not exist"):
         demogym.load_dataset(tmp_path / "missing")
     (tmp_path / "empty").mkdir()

@@ -115,7 +115,7 @@ def test_evaluate_a_plain_callable(trained, endpoint):
         calls.append(obs.shape)
         return policy(obs)
     a = demogym.evaluate(controller, ENV, **kwargs)
-    assert set(calls) == {(4,)}
+    assert set(calls) == {(3, 4)}  # it takes the batch, so it gets the batch
     assert_same_outcomes(a, demogym.evaluate(policy, ENV, **kwargs), tol=0)
 
 
