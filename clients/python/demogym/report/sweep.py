@@ -4,8 +4,7 @@ per seed in DIR/seed_<s>/.
 
 Every seed's run is drawn as a run of its own (its pictures and index.md in
 seed_<s>/); sweep.png has one panel per protocol: the success rate of every
-seed (a dot, green where it meets the experiment's target fraction when
-there is one), the median and the interquartile mean of the per-seed
+seed (a dot), the median and the interquartile mean of the per-seed
 successes as lines, and the pooled rate with its Wilson 95 % interval as a
 band; DIR/index.md has the per-seed table linking every seed's page, the
 summary lines and the sweep picture.
