@@ -231,7 +231,9 @@ class MlpPolicy:
         'logistic', 'identity', as MLPRegressor names them, or tansig,
         logsig, purelin), `output_activation` the last layer's (MLPRegressor:
         'identity'). `observation_layout` names the net's inputs (features
-        of the env's observation: "theta", "sin(theta)", ...).
+        of the env's observation: "theta", "sin(theta)", ...);
+        `action_layout` its outputs (default output_0, ...: the server
+        checks their number, the env's action order is the outputs' order).
         `input_scaling` is applied to the features before the net and
         `output_scaling` undone after it: None, a Scaling, or a fitted
         scikit-learn StandardScaler / MinMaxScaler (of the features; of the
@@ -258,7 +260,9 @@ class MlpPolicy:
         return cls(sizes, [hidden] * (len(sizes) - 2) + [last], weights,
                    _scaling_of(input_scaling, sizes[0], "input_scaling"),
                    _scaling_of(output_scaling, sizes[-1], "output_scaling"), env_id,
-                   list(observation_layout), list(action_layout or []), observation_names,
+                   list(observation_layout),
+                   list(action_layout or [f"output_{i}" for i in range(sizes[-1])]),
+                   observation_names,
                    {"source": "from_weights"})
 
     @classmethod

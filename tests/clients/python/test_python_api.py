@@ -220,6 +220,14 @@ def test_from_weights_runs_server_side_as_sklearn_runs_client_side(sklearn_net, 
         client = demogym.evaluate(predict, ENV, **kwargs)
         assert_same_outcomes(server, client, tol=1e-9)
         assert len({round(e["total_reward"], 6) for e in server["per_episode"]}) > 1
+    # without action names (the server needs one per output: output_0 by default)
+    unnamed = demogym.MlpPolicy.from_weights(
+        model.coefs_, model.intercepts_, activation="tanh", observation_layout=LAYOUT,
+        input_scaling=xs, output_scaling=ys)
+    assert unnamed.action_layout == ["output_0"]
+    kwargs = dict(protocol="random:3,7", duration_s=1.0, endpoint=endpoint)
+    assert_same_outcomes(demogym.evaluate_remote(unnamed, ENV, **kwargs),
+                         demogym.evaluate_remote(policy, ENV, **kwargs), tol=0)
 
 
 def test_from_weights_refuses_what_it_cannot_run():
