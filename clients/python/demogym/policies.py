@@ -218,9 +218,9 @@ class MlpPolicy:
                    observation_names, j.get("training"))
 
     @classmethod
-    def from_weights(cls, coefs: Sequence[Any], intercepts: Sequence[Any], *,
+    def from_weights(cls, coefs: Sequence[Any], intercepts: Sequence[Any], *, env_id: str,
                      observation_layout: Sequence[str], activation: str = "tanh",
-                     output_activation: str = "identity", env_id: str = "",
+                     output_activation: str = "identity",
                      action_layout: Optional[Sequence[str]] = None,
                      input_scaling: Any = None, output_scaling: Any = None,
                      observation_names: Optional[Sequence[str]] = None) -> "MlpPolicy":
@@ -230,7 +230,8 @@ class MlpPolicy:
         net.intercepts_). `activation` is the hidden layers' ('tanh',
         'logistic', 'identity', as MLPRegressor names them, or tansig,
         logsig, purelin), `output_activation` the last layer's (MLPRegressor:
-        'identity'). `observation_layout` names the net's inputs (features
+        'identity'). `env_id` is the env the policy runs on (the server
+        needs it). `observation_layout` names the net's inputs (features
         of the env's observation: "theta", "sin(theta)", ...);
         `action_layout` its outputs (default output_0, ...: the server
         checks their number, the env's action order is the outputs' order).

@@ -223,7 +223,7 @@ def test_from_weights_runs_server_side_as_sklearn_runs_client_side(sklearn_net, 
     # without action names (the server needs one per output: output_0 by default)
     unnamed = demogym.MlpPolicy.from_weights(
         model.coefs_, model.intercepts_, activation="tanh", observation_layout=LAYOUT,
-        input_scaling=xs, output_scaling=ys)
+        env_id=ENV, input_scaling=xs, output_scaling=ys)
     assert unnamed.action_layout == ["output_0"]
     kwargs = dict(protocol="random:3,7", duration_s=1.0, endpoint=endpoint)
     assert_same_outcomes(demogym.evaluate_remote(unnamed, ENV, **kwargs),
@@ -234,15 +234,18 @@ def test_from_weights_refuses_what_it_cannot_run():
     W = [np.zeros((5, 3)), np.zeros((3, 1))]
     b = [np.zeros(3), np.zeros(1)]
     with pytest.raises(ValueError, match="activation 'relu' is not supported"):
-        demogym.MlpPolicy.from_weights(W, b, activation="relu", observation_layout=LAYOUT)
+        demogym.MlpPolicy.from_weights(W, b, activation="relu", observation_layout=LAYOUT,
+                                       env_id=ENV)
     with pytest.raises(ValueError, match=r"layer 1: weights of shape \(4, 1\)"):
-        demogym.MlpPolicy.from_weights([W[0], np.zeros((4, 1))], b, observation_layout=LAYOUT)
+        demogym.MlpPolicy.from_weights([W[0], np.zeros((4, 1))], b, observation_layout=LAYOUT,
+                                       env_id=ENV)
     with pytest.raises(ValueError, match="2 weight matrices and 1 bias vectors"):
-        demogym.MlpPolicy.from_weights(W, b[:1], observation_layout=LAYOUT)
+        demogym.MlpPolicy.from_weights(W, b[:1], observation_layout=LAYOUT, env_id=ENV)
     with pytest.raises(ValueError, match="'observation_layout' has 4 names"):
-        demogym.MlpPolicy.from_weights(W, b, observation_layout=NAMES)
+        demogym.MlpPolicy.from_weights(W, b, observation_layout=NAMES, env_id=ENV)
     with pytest.raises(TypeError, match="StandardScaler"):
-        demogym.MlpPolicy.from_weights(W, b, observation_layout=LAYOUT, input_scaling="z")
+        demogym.MlpPolicy.from_weights(W, b, observation_layout=LAYOUT, env_id=ENV,
+                                       input_scaling="z")
 
 
 # ---------------------------------------------------------------- collect(out=)
