@@ -14,6 +14,6 @@ add_library(demogym_bench STATIC
   client_step.cc
   flexarm_speed.cc)
 demogym_target_defaults(demogym_bench)
-target_link_libraries(demogym_bench PUBLIC demogym_client nlohmann_json::nlohmann_json
+target_link_libraries(demogym_bench PUBLIC demogym_jobs nlohmann_json::nlohmann_json
   PRIVATE demogym_server demogym_envs demogym_teachers demogym_learners Threads::Threads)
 target_compile_definitions(demogym_bench PRIVATE DEMOGYM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -16,5 +16,5 @@ add_executable(demogym
   cmd_merge.cc)
 demogym_target_defaults(demogym)
 target_link_libraries(demogym PRIVATE
-  demogym_client demogym_experiments demogym_server demogym_bench demogym_learners
+  demogym_jobs demogym_experiments demogym_server demogym_bench demogym_learners
   demogym_sysid nlohmann_json::nlohmann_json)

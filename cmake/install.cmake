@@ -1,12 +1,17 @@
 # Installing demogym (docs/design.md §1, README "Install"): the two programs,
 # the C++ client library with the headers it reaches, a CMake package
-# (find_package(demogym CONFIG) -> demogym::client), demogym.pc, the systemd
-# unit, and a .deb (cpack -G DEB). Included at the end of the root CMakeLists.
+# (find_package(demogym CONFIG) -> demogym::client, and with COMPONENTS jobs
+# demogym::jobs), demogym.pc and demogym-jobs.pc, the systemd unit, and a .deb
+# (cpack -G DEB). Included at the end of the root CMakeLists.
 #
-# The client stays a static library: installed with the static libraries it
-# links (wire, proto, envs, teachers, learners, core), exported as
-# demogym::<name>; their outside dependencies are found again by
-# demogymConfig.cmake (docs/decisions.md "Issue 16: C++ package").
+# The libraries stay static: each is installed with the static libraries it
+# links, exported as demogym::<name>; their outside dependencies are found
+# again by demogymConfig.cmake (docs/decisions.md "Issue 16: C++ package").
+# Two export sets: the client (client, wire, proto, core: Protobuf, ZeroMQ,
+# Eigen) and the jobs on top of it (jobs, policy_wire, teachers, envs,
+# learners: Bullet, HDF5, nlohmann-json), so that a program that only talks
+# to a server needs and links none of the latter (docs/decisions.md
+# "The client links only the wire").
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 
@@ -15,22 +20,27 @@ set(demogym_cmake_dir ${CMAKE_INSTALL_LIBDIR}/cmake/demogym)
 
 install(TARGETS demogym-server demogym RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
-# The client and the static libraries it links, lowest floor last.
-set(demogym_client_closure
-  demogym_client demogym_wire demogym_proto demogym_teachers demogym_envs demogym_learners
-  demogym_core)
-foreach(target IN LISTS demogym_client_closure)
+# The client and the static libraries it links, lowest floor last; then the
+# jobs and what they link beyond the client.
+set(demogym_client_closure demogym_client demogym_wire demogym_proto demogym_core)
+set(demogym_jobs_closure
+  demogym_jobs demogym_policy_wire demogym_teachers demogym_envs demogym_learners)
+foreach(target IN LISTS demogym_client_closure demogym_jobs_closure)
   string(REGEX REPLACE "^demogym_" "" name ${target})
   set_target_properties(${target} PROPERTIES EXPORT_NAME ${name})
 endforeach()
-install(TARGETS ${demogym_client_closure} EXPORT demogymTargets
+install(TARGETS ${demogym_client_closure} EXPORT demogymClientTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   INCLUDES DESTINATION ${demogym_include_dir})
-install(EXPORT demogymTargets NAMESPACE demogym:: DESTINATION ${demogym_cmake_dir})
+install(TARGETS ${demogym_jobs_closure} EXPORT demogymJobsTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  INCLUDES DESTINATION ${demogym_include_dir})
+install(EXPORT demogymClientTargets NAMESPACE demogym:: DESTINATION ${demogym_cmake_dir})
+install(EXPORT demogymJobsTargets NAMESPACE demogym:: DESTINATION ${demogym_cmake_dir})
 
 # The headers client.h and demonstrations.h include, transitively, under their
-# source paths (their includes read "core/status.h" and so on); the consumer
-# of tests/packaging compiles both against the installed copies alone.
+# source paths (their includes read "core/status.h" and so on); the consumers
+# of tests/packaging compile both against the installed copies alone.
 set(demogym_client_headers
   clients/cpp/client.h
   clients/cpp/demonstrations.h
@@ -57,11 +67,14 @@ install(FILES ${PROJECT_BINARY_DIR}/demogymConfig.cmake
               ${PROJECT_BINARY_DIR}/demogymConfigVersion.cmake
         DESTINATION ${demogym_cmake_dir})
 
-# demogym.pc: paths relative to the prefix pkg-config finds it under, so one
-# file serves `cmake --install --prefix P` and the .deb alike.
+# demogym.pc (the client) and demogym-jobs.pc (the jobs, Requires: demogym):
+# paths relative to the prefix pkg-config finds them under, so one file serves
+# `cmake --install --prefix P` and the .deb alike.
 file(RELATIVE_PATH demogym_pc_to_prefix /p/${CMAKE_INSTALL_LIBDIR}/pkgconfig /p)
-configure_file(${PROJECT_SOURCE_DIR}/cmake/demogym.pc.in ${PROJECT_BINARY_DIR}/demogym.pc @ONLY)
-install(FILES ${PROJECT_BINARY_DIR}/demogym.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
+foreach(pc demogym demogym-jobs)
+  configure_file(${PROJECT_SOURCE_DIR}/cmake/${pc}.pc.in ${PROJECT_BINARY_DIR}/${pc}.pc @ONLY)
+  install(FILES ${PROJECT_BINARY_DIR}/${pc}.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
+endforeach()
 
 # The systemd unit, its ExecStart lines pointing at the installed server: the
 # prefix is the one of the install (cpack's /usr, or --prefix), so the unit

@@ -20,5 +20,5 @@ add_library(demogym_experiments STATIC
   cartpole_dagger.cc
   furuta_dagger.cc)
 demogym_target_defaults(demogym_experiments)
-target_link_libraries(demogym_experiments PUBLIC demogym_client
+target_link_libraries(demogym_experiments PUBLIC demogym_jobs
   PRIVATE demogym_learners demogym_sysid)

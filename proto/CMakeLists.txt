@@ -8,10 +8,16 @@ target_include_directories(demogym_proto SYSTEM PUBLIC $<BUILD_INTERFACE:${PROJE
                                                     $<INSTALL_INTERFACE:include/demogym>)
 target_link_libraries(demogym_proto PUBLIC protobuf::libprotobuf)
 
-# Wire <-> C++ conversions shared by the server and the clients: specs,
-# steps and trajectories, policies (and a policy as an env's controller),
-# CURVE key files.
-add_library(demogym_wire STATIC wire.cc policy_wire.cc curve_keys.cc)
+# Wire <-> C++ conversions a client needs (docs/design.md §1.1): options,
+# specs, infos, trajectories, error codes, CURVE key files. Core alone below
+# it (the env types it converts are plain structs of envs/common/env.h), so a
+# client links no Bullet, HDF5, env or teacher.
+add_library(demogym_wire STATIC wire.cc curve_keys.cc)
 demogym_target_defaults(demogym_wire)
-target_link_libraries(demogym_wire PUBLIC demogym_proto demogym_envs demogym_teachers
-  demogym_learners PRIVATE cppzmq)
+target_link_libraries(demogym_wire PUBLIC demogym_proto demogym_core PRIVATE cppzmq)
+
+# Policies on the wire (Mlp <-> Policy) and a policy as an env's controller
+# (PolicyController): the server and the demonstration/evaluation jobs.
+add_library(demogym_policy_wire STATIC policy_wire.cc)
+demogym_target_defaults(demogym_policy_wire)
+target_link_libraries(demogym_policy_wire PUBLIC demogym_proto demogym_teachers demogym_learners)

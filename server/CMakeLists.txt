@@ -16,7 +16,7 @@ add_library(demogym_server STATIC
   episode_wire.cc)
 demogym_target_defaults(demogym_server)
 target_link_libraries(demogym_server
-  PUBLIC demogym_wire demogym_envs demogym_teachers
+  PUBLIC demogym_wire demogym_policy_wire demogym_envs demogym_teachers
   PRIVATE cppzmq Threads::Threads)
 
 add_executable(demogym-server main.cc)

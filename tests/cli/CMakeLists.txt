@@ -4,7 +4,7 @@ add_executable(cli_test cli_test.cc cli_collect_test.cc cli_sysid_test.cc
   cli_option_error_test.cc cli_merge_test.cc)
 demogym_target_defaults(cli_test)
 target_link_libraries(cli_test PRIVATE
-  demogym_client demogym_server demogym_learners demogym_experiments
+  demogym_jobs demogym_server demogym_learners demogym_experiments
   nlohmann_json::nlohmann_json GTest::gtest_main)
 add_dependencies(cli_test demogym)
 target_compile_definitions(cli_test PRIVATE DEMOGYM_CLI_PATH="$<TARGET_FILE:demogym>")

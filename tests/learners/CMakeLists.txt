@@ -5,6 +5,6 @@ add_executable(learners_test
   policy_file_test.cc
   behavioural_cloning_test.cc)
 demogym_target_defaults(learners_test)
-target_link_libraries(learners_test PRIVATE demogym_learners demogym_wire GTest::gtest_main)
+target_link_libraries(learners_test PRIVATE demogym_learners demogym_policy_wire GTest::gtest_main)
 gtest_discover_tests(learners_test)
 add_subdirectory(sysid)

@@ -28,7 +28,7 @@ gtest_discover_tests(server_test)
 add_executable(demonstrate_pupil_test demonstrate_pupil_test.cc)
 demogym_target_defaults(demonstrate_pupil_test)
 target_link_libraries(demonstrate_pupil_test PRIVATE
-  demogym_client demogym_server demogym_learners GTest::gtest_main)
+  demogym_jobs demogym_server demogym_learners GTest::gtest_main)
 gtest_discover_tests(demonstrate_pupil_test)
 
 # The whole server's budgets (docs/design.md §11): the server in process
@@ -36,5 +36,5 @@ gtest_discover_tests(demonstrate_pupil_test)
 add_executable(budgets_test server_fixture.cc budgets_test.cc)
 demogym_target_defaults(budgets_test)
 target_link_libraries(budgets_test PRIVATE
-  demogym_client demogym_server demogym_learners cppzmq GTest::gtest_main)
+  demogym_jobs demogym_server demogym_learners cppzmq GTest::gtest_main)
 gtest_discover_tests(budgets_test)
