@@ -16,3 +16,13 @@ add_test(NAME pytest
 set_tests_properties(pytest PROPERTIES
   ENVIRONMENT "DEMOGYM_BIN_DIR=${PROJECT_BINARY_DIR}/bin"
   TIMEOUT 600)
+
+# Every sh and python block of README.md, run in a copy of the checkout
+# against this build (tests/readme/run_readme.py). Not in the sanitizer build
+# (the blocks run build/bin's programs).
+if(NOT DEMOGYM_SANITIZE)
+  add_test(NAME readme
+    COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/readme/run_readme.py
+            ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+  set_tests_properties(readme PROPERTIES TIMEOUT 3000)
+endif()
