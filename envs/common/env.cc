@@ -23,6 +23,9 @@ std::vector<OptionSpec> CommonOptionSpecs(int max_episode_steps, double physics_
        "sqrt(power/hold) added to the action"},
       {"actuator_noise_hold_s", 1.0,
        "actuator disturbance sample time [s], a whole multiple of the control period"},
+      {"action_delay_steps", 0.0,
+       "the action given to Step reaches the plant this many control periods later, a whole "
+       "number in [0, 100]; until then the env's neutral action (zero) is applied"},
       {"initial_states", std::vector<double>{},
        "explicit start states, state_dim numbers per episode, used in turn (episode k "
        "takes row k mod rows); empty = the task's start distribution"},
@@ -74,6 +77,18 @@ Env::Env(EnvSpec spec, const Options& options)
   actuator_noise_ = ActuatorDisturbance(spec_.action_space.dim(),
                                         reader_.GetNumberIn("actuator_noise_power", 0, 1e12),
                                         reader_.GetNumber("actuator_noise_hold_s"), spec_.dt);
+
+  // action delay: a ring buffer of delay_steps_ actions
+  const double delay = reader_.GetNumber("action_delay_steps");
+  if (!(delay >= 0 && delay <= kMaxActionDelaySteps) || delay != std::floor(delay)) {
+    throw InvalidArgument("option 'action_delay_steps' of " + spec_.id +
+                          " must be a whole number of control periods in [0, " +
+                          std::to_string(kMaxActionDelaySteps) + "], got " +
+                          FormatOptionValue(delay));
+  }
+  delay_steps_ = static_cast<int>(delay);
+  delay_queue_ = Eigen::MatrixXd::Zero(spec_.action_space.dim(), delay_steps_);
+  delayed_action_ = Eigen::VectorXd::Zero(spec_.action_space.dim());
 
   // explicit start states
   const std::vector<double> starts = reader_.GetList("initial_states");
@@ -137,6 +152,13 @@ void Env::Reset(uint64_t episode_seed, const Eigen::VectorXd* initial_state,
   }
   SetPlantState(start);
   OnEpisodeStart(&task_rng_);
+  if (delay_steps_ > 0) {
+    Eigen::VectorXd neutral = NeutralAction();
+    if (neutral.size() != act_dim()) throw Internal(spec_.id + ": NeutralAction of wrong size");
+    spec_.action_space.Clip(neutral);
+    delay_queue_.colwise() = neutral;
+    delay_next_ = 0;
+  }
   ReadPlantState(state_);
 
   window_count_ = 0;
@@ -180,6 +202,13 @@ void Env::Step(const Eigen::Ref<const Eigen::VectorXd>& action, Eigen::Ref<Eigen
   // clip to the actuator limits, add the disturbance, clip again
   action_buffer_ = action;
   const bool clipped = spec_.action_space.Clip(action_buffer_);
+  if (delay_steps_ > 0) {
+    // queue the clipped action, take the one given delay_steps_ steps ago
+    delayed_action_ = delay_queue_.col(delay_next_);
+    delay_queue_.col(delay_next_) = action_buffer_;
+    action_buffer_ = delayed_action_;
+    delay_next_ = (delay_next_ + 1) % delay_steps_;
+  }
   if (actuator_noise_.enabled()) {
     action_buffer_ += actuator_noise_.Next();
     spec_.action_space.Clip(action_buffer_);

@@ -1,8 +1,23 @@
 // The environment contract shared by every demogym env (docs/design.md §3).
 //
 // `Env` implements the Gymnasium semantics once: seeding, the start state,
-// sensor noise, the actuator disturbance, clipping, truncation at
-// `max_episode_steps`, and the success predicate over the final window.
+// sensor noise, the actuator disturbance, clipping, the action delay,
+// truncation at `max_episode_steps`, and the success predicate over the
+// final window.
+//
+// Action delay (option `action_delay_steps` = d, a whole number in
+// [0, kMaxActionDelaySteps], default 0; docs/design.md §3.2): the action given
+// to the k-th Step of an episode is clipped to the action Box at once
+// (`info.action_clipped` reports that) and applied to the plant at step
+// k + d. During the first d steps of every episode the plant receives
+// NeutralAction() (zero force / torque / duty / voltage for every env so far:
+// for the muscle arm u = 0 closes all four valves). The actuator disturbance
+// is added to the action when it is applied, not when it is given, so an
+// episode with delay d and actions a_0..a_T is bit for bit the undelayed
+// episode with actions (neutral x d, a_0..a_{T-d}). The queue is a ring
+// buffer sized at construction and refilled with the neutral action at every
+// Reset; Step allocates nothing for it. `info.applied_action` is the action
+// the plant received in that step.
 // A concrete env supplies the plant through a handful of hooks (set/read the
 // true state, advance one control period, observe, reward, termination,
 // success, start distribution) and stays one small file.
@@ -49,9 +64,12 @@ struct StepInfo {
   uint64_t episode_seed = 0;
   int elapsed_steps = 0;
   Eigen::VectorXd state;           // true (noise-free) state after the step
-  Eigen::VectorXd applied_action;  // clipped action + disturbance
+  Eigen::VectorXd applied_action;  // clipped (delayed) action + disturbance
   Eigen::VectorXd teacher_action;  // set by servers labelling with a teacher
 };
+
+// Largest `action_delay_steps` an env accepts (docs/design.md §3.3).
+constexpr int kMaxActionDelaySteps = 100;
 
 // Options every env understands (appended to each env's own list).
 std::vector<OptionSpec> CommonOptionSpecs(int max_episode_steps, double physics_dt);
@@ -91,6 +109,11 @@ class Env {
   const Eigen::VectorXd& state() const { return state_; }
   // Length of the final window the success predicate looks at [steps].
   int success_window_steps() const { return window_steps_; }
+  // Control periods between a Step's action and the plant receiving it.
+  int action_delay_steps() const { return delay_steps_; }
+  // What the plant receives before the first delayed action arrives (inside
+  // the action Box; Reset clips it there). Default: zeros.
+  virtual Eigen::VectorXd NeutralAction() const { return Eigen::VectorXd::Zero(act_dim()); }
 
   // The task's nominal start (init mode "fixed"), e.g. hanging at rest.
   virtual Eigen::VectorXd FixedInitialState() const = 0;
@@ -156,7 +179,13 @@ class Env {
   Rng task_rng_;
   Eigen::VectorXd state_;
   Eigen::VectorXd action_buffer_;
-  Eigen::MatrixXd window_;  // ring buffer of true states, grown up to window_steps_ rows
+  // action delay: column k of delay_queue_ is applied delay_steps_ steps
+  // after it was queued; delay_next_ is the oldest column
+  int delay_steps_ = 0;
+  int delay_next_ = 0;
+  Eigen::MatrixXd delay_queue_;     // act_dim x delay_steps_
+  Eigen::VectorXd delayed_action_;  // the column leaving the queue this step
+  Eigen::MatrixXd window_;          // ring buffer of true states, grown up to window_steps_ rows
   int window_steps_ = 1;
   int window_count_ = 0;
   int window_next_ = 0;

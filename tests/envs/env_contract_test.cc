@@ -398,6 +398,120 @@ TEST_P(EnvContractTest, BadActionsBadStartsAndStepBeforeResetLeaveTheEnvAlone) {
   EXPECT_EQ(e.env->elapsed_steps(), 1);
 }
 
+// ---- action delay ----
+
+// One episode of `e` from `start` under `actions` (stopping early if it
+// ends): every observation, true state, applied action, reward and the
+// clipping flags, as bytes to compare.
+struct Recorded {
+  std::vector<double> bytes;
+  std::vector<bool> clipped;
+  int steps = 0;
+  bool terminated = false;
+};
+
+Recorded RecordEpisode(Episode* e, uint64_t seed, const Eigen::VectorXd& start,
+                       const std::vector<Eigen::VectorXd>& actions) {
+  Recorded r;
+  auto put = [&](const Eigen::VectorXd& v) {
+    r.bytes.insert(r.bytes.end(), v.data(), v.data() + v.size());
+  };
+  e->Reset(seed, &start);
+  put(e->obs);
+  for (const Eigen::VectorXd& a : actions) {
+    if (e->over()) break;
+    e->Step(a);
+    put(e->obs);
+    put(e->info.state);
+    put(e->info.applied_action);
+    r.bytes.push_back(e->reward);
+    r.clipped.push_back(e->info.action_clipped);
+    ++r.steps;
+  }
+  r.terminated = e->terminated;
+  return r;
+}
+
+TEST_P(EnvContractTest, ActionDelayShiftsTheActionsByWholeStepsBitForBit) {
+  const EnvSpec& s = spec();
+  // both noise sources on, so that their streams are shown to stay in step
+  const double hold = 2 * s.dt;
+  const Options noisy = {
+      {"sensor_noise_deg", 1.0},
+      {"actuator_noise_power", std::pow(0.05 * HalfRange().minCoeff(), 2) * hold},
+      {"actuator_noise_hold_s", hold}};
+  const int steps = std::min(s.max_episode_steps, 150);
+  // a test signal that leaves the action Box at its peaks (clipped on entry)
+  std::vector<Eigen::VectorXd> actions;
+  for (int i = 0; i < steps; ++i)
+    actions.push_back(Centre() + 1.3 * std::sin(0.1 * i + 0.3) * HalfRange());
+  const Eigen::VectorXd start = s.execution_grid[s.execution_grid.size() / 3];
+
+  // d = 0 is the env without the option, bit for bit
+  {
+    Options zero = noisy;
+    zero["action_delay_steps"] = 0.0;
+    Episode plain(s.id, noisy), explicit_zero(s.id, zero);
+    EXPECT_EQ(explicit_zero.env->action_delay_steps(), 0);
+    const Recorded a = RecordEpisode(&plain, 5, start, actions);
+    const Recorded b = RecordEpisode(&explicit_zero, 5, start, actions);
+    EXPECT_TRUE(SameBytes(a.bytes, b.bytes));
+  }
+
+  for (const int d : {1, 3}) {
+    SCOPED_TRACE("action_delay_steps " + std::to_string(d));
+    Options delayed_options = noisy;
+    delayed_options["action_delay_steps"] = static_cast<double>(d);
+    Episode delayed(s.id, delayed_options), undelayed(s.id, noisy);
+    ASSERT_EQ(delayed.env->action_delay_steps(), d);
+    const Eigen::VectorXd neutral = delayed.env->NeutralAction();
+    ASSERT_EQ(neutral.size(), s.action_space.dim());
+    EXPECT_TRUE(s.action_space.Contains(neutral));
+    // the undelayed env is given (neutral x d, a_0 .. a_{T-1-d})
+    std::vector<Eigen::VectorXd> shifted(d, neutral);
+    shifted.insert(shifted.end(), actions.begin(), actions.end() - d);
+    // two episodes in a row: Reset refills the queue with the neutral action
+    for (const uint64_t seed : {11u, 12u}) {
+      SCOPED_TRACE(seed);
+      const Recorded a = RecordEpisode(&delayed, seed, start, actions);
+      const Recorded b = RecordEpisode(&undelayed, seed, start, shifted);
+      EXPECT_EQ(a.steps, b.steps);
+      EXPECT_EQ(a.terminated, b.terminated);
+      EXPECT_TRUE(SameBytes(a.bytes, b.bytes))
+          << "the delayed episode differs from the shifted one";
+      // action_clipped speaks of the action just given, not of the one applied
+      int clipped = 0;
+      for (int k = 0; k + d < b.steps; ++k) {
+        EXPECT_EQ(a.clipped[k], b.clipped[k + d]) << "step " << k;
+        clipped += a.clipped[k];
+      }
+      EXPECT_GT(clipped, 0) << "the test signal should leave the action Box";
+    }
+    // without the disturbance the first d applied actions are the neutral one
+    Episode quiet(s.id, {{"action_delay_steps", static_cast<double>(d)}});
+    quiet.Reset(0, &start);
+    for (int k = 0; k < d; ++k) {
+      quiet.Step(actions[k]);
+      EXPECT_EQ(quiet.info.applied_action, neutral) << "step " << k;
+    }
+    quiet.Step(actions[d]);
+    Eigen::VectorXd first = actions[0];
+    s.action_space.Clip(first);
+    EXPECT_EQ(quiet.info.applied_action, first);
+  }
+}
+
+TEST_P(EnvContractTest, ActionDelayRefusesValuesOutsideWholeStepsUpTo100) {
+  const EnvSpec& s = spec();
+  for (const double bad : {-1.0, 2.5, 101.0, 1e9}) {
+    SCOPED_TRACE(bad);
+    ExpectInvalidOptions(s.id, {{"action_delay_steps", bad}},
+                         "option 'action_delay_steps' of " + s.id +
+                             " must be a whole number of control periods in [0, 100]");
+  }
+  EXPECT_EQ(BuiltinEnvs().Make(s.id, {{"action_delay_steps", 100.0}})->action_delay_steps(), 100);
+}
+
 // ---- truncation, termination, success ----
 
 TEST_P(EnvContractTest, TruncatesAtMaxEpisodeStepsAndThenRefusesToStep) {
