@@ -34,6 +34,9 @@ std::vector<OptionSpec> PlantOptions() {
       {"motor2_inertia", 2.0e-4, "motor-2 assembly inertia J_h2 about its axis [kg m^2]"},
       {"hub2_inertia", 5.4e-5, "motor-2 rotor inertia J_r2, turning with link 2 [kg m^2]"},
       {"accel_mass", 0.01, "accelerometer mass at each tip [kg]"},
+      {"payload_mass", 0.0,
+       "payload: a point mass added at link 2's tip [kg], in [0, 1] (the 0.01 kg accelerometer "
+       "included besides)"},
       {"hub1_friction", 5e-3, "hub-1 viscous friction b1 [N m s/rad]"},
       {"hub2_friction", 1e-3, "hub-2 viscous friction b2 [N m s/rad]"},
       {"hub1_coulomb", 0.0, "hub-1 Coulomb friction [N m] (tanh, 0.01 rad/s)"},
@@ -128,6 +131,7 @@ FlexArmEnv::FlexArmEnv(const Options& options) : Env(MakeSpec(options), options)
   p.motor2_inertia = o.GetNumberIn("motor2_inertia", 0, 1e3);
   p.hub2_inertia = o.GetNumberIn("hub2_inertia", 1e-9, 1e3);
   p.tip1_mass = p.tip2_mass = o.GetNumberIn("accel_mass", 0, 1e3);
+  p.tip2_mass += o.GetNumberIn("payload_mass", 0, 1);
   p.friction1 = o.GetNumberIn("hub1_friction", 0, 1e3);
   p.friction2 = o.GetNumberIn("hub2_friction", 0, 1e3);
   p.coulomb1 = o.GetNumberIn("hub1_coulomb", 0, 1e3);

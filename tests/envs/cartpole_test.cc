@@ -36,9 +36,12 @@ std::vector<Case> PhysicsCases() {
 }
 
 // Runs the Bullet env for `seconds` with a constant force; returns the state.
-Eigen::Vector4d RunBullet(const Case& c, double physics_dt, double seconds) {
-  CartPoleEnv env(CartPoleEnv::Task::kSwingUp,
-                  {{"physics_dt", physics_dt}, {"angle_wrap", std::string("none")}});
+Eigen::Vector4d RunBullet(const Case& c, double physics_dt, double seconds,
+                          const Options& extra = {}) {
+  Options options = extra;
+  options["physics_dt"] = physics_dt;
+  options["angle_wrap"] = std::string("none");
+  CartPoleEnv env(CartPoleEnv::Task::kSwingUp, options);
   Eigen::VectorXd obs(4), start = c.start;
   StepInfo info;
   env.Reset(0, &start, obs, &info);
@@ -51,8 +54,7 @@ Eigen::Vector4d RunBullet(const Case& c, double physics_dt, double seconds) {
 }
 
 // RK4 on eq. (4.1) with a fine step.
-Eigen::Vector4d RunReference(const Case& c, double seconds) {
-  CartPoleParams p;
+Eigen::Vector4d RunReference(const Case& c, double seconds, const CartPoleParams& p = {}) {
   Eigen::Vector4d s = c.start;
   const double h = 1e-4;
   const int steps = static_cast<int>(std::lround(seconds / h));
@@ -81,6 +83,84 @@ TEST(CartPolePhysicsTest, BulletAgreesWithEquation41AndConvergesFirstOrder) {
     std::printf("%-26s |dtheta| %.2e  |dx| %.2e  (halved dt: %.2e, %.2e)\n", c.name, err_theta,
                 err_x, std::abs(fine[2] - ref[2]), std::abs(fine[0] - ref[0]));
   }
+}
+
+// The physical options (robustness axes, docs/design.md §3.3) reach Bullet and
+// the reference alike: at other masses and length the two still agree, and
+// the hanging bar's small-oscillation period follows the linearised eq. (4.1),
+// omega^2 = (M + m) m g l / ((I + m l^2)(M + m) - m^2 l^2): longer with a
+// longer bar, shorter with a lighter cart.
+TEST(CartPolePhysicsTest, PhysicalOptionsReachBulletAndTheReferenceAlike) {
+  const Options other = {{"cart_mass", 0.6}, {"pole_mass", 0.25}, {"pole_length", 0.7}};
+  CartPoleParams p;
+  p.cart_mass = 0.6;
+  p.pole_mass = 0.25;
+  p.pole_length = 0.7;
+  EXPECT_EQ(CartPoleEnv(CartPoleEnv::Task::kSwingUp, other).params().pole_length, 0.7);
+  for (const Case& c : PhysicsCases()) {
+    SCOPED_TRACE(c.name);
+    const Eigen::Vector4d ref = RunReference(c, 2.0, p);
+    // the light cart and heavy bar make the 1 ms step's error larger than at
+    // the nominal plant; it is still the first-order error of the same
+    // equations: it halves when the step halves
+    const Eigen::Vector4d bullet = RunBullet(c, 1e-3, 2.0, other);
+    const Eigen::Vector4d fine = RunBullet(c, 5e-4, 2.0, other);
+    EXPECT_LE(std::abs(bullet[2] - ref[2]), 0.1);
+    EXPECT_LE(std::abs(bullet[0] - ref[0]), 0.03);
+    for (int k : {0, 2}) {
+      const double e1 = std::abs(bullet[k] - ref[k]), e2 = std::abs(fine[k] - ref[k]);
+      if (e1 > 1e-4) {
+        EXPECT_GE(e1 / e2, 1.8) << "component " << k << ": " << e1 << " -> " << e2;
+      }
+    }
+    // and differ from the nominal plant by far more than that
+    if (c.start[3] != 0 || c.force != 0) {
+      EXPECT_GT((RunReference(c, 2.0) - ref).cwiseAbs().maxCoeff(), 0.1);
+    }
+  }
+  auto period = [](const Options& o) {
+    // zero crossings of theta - pi over 20 s from a 0.02 rad tilt
+    CartPoleEnv env(CartPoleEnv::Task::kSwingUp, o);
+    Eigen::VectorXd obs(4), start = Eigen::Vector4d(0, 0, M_PI + 0.02, 0);
+    StepInfo info;
+    env.Reset(0, &start, obs, &info);
+    double reward, first = -1, last = -1, previous = 0.02;
+    int crossings = 0;
+    bool terminated, truncated;
+    const Eigen::VectorXd zero = Eigen::VectorXd::Zero(1);
+    for (int i = 1; i <= 2000; ++i) {
+      env.Step(zero, obs, &reward, &terminated, &truncated, &info);
+      const double now = env.state()[2] - M_PI;
+      if ((now < 0) != (previous < 0)) {
+        const double t = 0.01 * (i - 1 + previous / (previous - now));  // linear interpolation
+        if (first < 0) first = t;
+        last = t;
+        ++crossings;
+      }
+      previous = now;
+    }
+    return 2 * (last - first) / (crossings - 1);
+  };
+  auto linearised = [](const CartPoleParams& q) {
+    const double m = q.pole_mass, big = q.cart_mass, l = q.com(), i = q.inertia();
+    const double w2 = (big + m) * m * q.gravity * l / ((i + m * l * l) * (big + m) - m * m * l * l);
+    return 2 * M_PI / std::sqrt(w2);
+  };
+  CartPoleParams longer, light_cart;
+  longer.pole_length = 1.5;
+  light_cart.cart_mass = 0.2;
+  const double t0 = period({}), t_long = period({{"pole_length", 1.5}});
+  const double t_light = period({{"cart_mass", 0.2}});
+  std::printf(
+      "hanging period: nominal %.4f s (eq. %.4f), L 1.5 m %.4f s (eq. %.4f), M 0.2 kg "
+      "%.4f s (eq. %.4f)\n",
+      t0, linearised(CartPoleParams()), t_long, linearised(longer), t_light,
+      linearised(light_cart));
+  EXPECT_NEAR(t0, linearised(CartPoleParams()), 0.005 * t0);
+  EXPECT_NEAR(t_long, linearised(longer), 0.005 * t_long);
+  EXPECT_NEAR(t_light, linearised(light_cart), 0.005 * t_light);
+  EXPECT_GT(t_long, 1.1 * t0);
+  EXPECT_LT(t_light, 0.99 * t0);
 }
 
 TEST(CartPolePhysicsTest, EnergyIsConservedWithoutForce) {

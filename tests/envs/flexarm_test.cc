@@ -169,6 +169,47 @@ TEST(FlexArmTest, BulletFreeVibrationHasTheReferenceModes) {
   }
 }
 
+// The physical options of the robustness axes (docs/design.md §3.3): a
+// payload at link 2's tip and a heavier motor-2 assembly reach the model that
+// both Bullet and the reference are built from; the mass lowers every
+// elastic mode (Rayleigh: the kinetic energy of each mode grows, the
+// strain energy does not), and Bullet's free vibration still has the
+// reference's modes.
+TEST(FlexArmTest, PayloadAndMotorMassReachBulletAndTheReferenceAlike) {
+  const FlexArmEnv nominal(Exact()), loaded(Exact({{"payload_mass", 0.1}, {"motor2_mass", 0.6}}));
+  EXPECT_DOUBLE_EQ(loaded.params().tip2_mass, 0.11);
+  EXPECT_EQ(loaded.params().tip1_mass, 0.01);
+  EXPECT_EQ(loaded.params().motor2_mass, 0.6);
+  EXPECT_EQ(nominal.params().tip2_mass, 0.01);  // default: bit for bit today's value
+  Eigen::VectorXd w0, w1;
+  ElasticModes(nominal.model(), &w0);
+  ElasticModes(loaded.model(), &w1);
+  for (int k = 0; k < 3; ++k) EXPECT_LT(w1[k], w0[k]) << "mode " << k + 1;
+  EXPECT_LT(w1[0], 0.9 * w0[0]);  // the first mode moves most (measured 11.24 -> 9.26 Hz)
+  FlexArmParams p = loaded.params();
+  p.damping_beta = 0;
+  p.friction1 = p.friction2 = 0;
+  HandStepped arm(p);
+  Eigen::VectorXd omega;
+  const Eigen::MatrixXd modes = ElasticModes(arm.model, &omega);
+  const Eigen::MatrixXd m0 = arm.model.Linearise(0.0).M;
+  arm.Set(Shape(modes, 0, 0.004) + Shape(modes, 1, 0.004), Eigen::VectorXd::Zero(arm.model.dofs()));
+  std::vector<std::vector<double>> eta(2);
+  for (int s = 0; s < 5000; ++s) {
+    if (s % 10 == 0) {
+      for (int k = 0; k < 2; ++k) eta[k].push_back(modes.col(k).dot(m0 * arm.q));
+    }
+    arm.Step({0, 0}, 2e-4);
+  }
+  for (int k = 0; k < 2; ++k) {
+    const double bullet = ProneFrequency(eta[k], 2e-3) / (2 * M_PI);
+    std::printf("loaded free-hub mode %d: Bullet %.4f Hz, reference %.4f Hz (nominal %.4f Hz)\n",
+                k + 1, bullet, omega[k] / (2 * M_PI), w0[k] / (2 * M_PI));
+    EXPECT_NEAR(bullet, omega[k] / (2 * M_PI), 0.005 * omega[k] / (2 * M_PI));
+  }
+  ExpectInvalidOptions("FlexArm-v0", {{"payload_mass", -0.1}}, "option 'payload_mass'");
+}
+
 TEST(FlexArmTest, BulletConservesEnergyUndampedAndClosesTheWorkBalance) {
   // undamped, unforced free vibration in modes 1 + 2 of amplitude `amp`
   // [rad]; the energy at the half steps (semi-implicit Euler's rates belong

@@ -113,6 +113,76 @@ TEST(FurutaPhysicsTest, BulletAgreesWithTheReferenceAndConvergesFirstOrder) {
   }
 }
 
+// The physical options (robustness axes, docs/design.md §3.3) reach Bullet and
+// the reference alike: Bullet's accelerations equal the Lagrangian model's at
+// other masses and inertias, Heun's trajectory still agrees with it, and a
+// heavier tip changes the hanging pendulum's period as the linearisation
+// omega^2 = d / (b - c^2 / a) says (shorter: d grows faster than b - c^2 / a).
+TEST(FurutaPhysicsTest, PhysicalOptionsReachBulletAndTheReferenceAlike) {
+  const Options other = {
+      {"tip_mass", 0.1}, {"pendulum_mass", 0.12}, {"arm_mass", 0.35}, {"motor_inertia", 2e-5}};
+  FurutaParams p;
+  p.tip_mass = 0.1;
+  p.pendulum_mass = 0.12;
+  p.arm_mass = 0.35;
+  p.motor_inertia = 2e-5;
+  Options euler = other;
+  euler["integrator"] = std::string("semi_implicit_euler");
+  for (const Case& c : PhysicsCases()) {
+    SCOPED_TRACE(c.name);
+    const Eigen::Vector4d bullet = RunBullet(c, 0.02, 0.02, euler);
+    const Eigen::Vector4d ref = FurutaDerivative(p, c.start, c.torque);
+    EXPECT_NEAR((bullet[1] - c.start[1]) / 0.02, ref[1], 1e-8 * (1 + std::abs(ref[1])));
+    EXPECT_NEAR((bullet[3] - c.start[3]) / 0.02, ref[3], 1e-8 * (1 + std::abs(ref[3])));
+    const Eigen::Vector4d nominal = FurutaDerivative(FurutaParams(), c.start, c.torque);
+    EXPECT_GT(std::abs(nominal[1] - ref[1]) + std::abs(nominal[3] - ref[3]), 1e-3);
+    const Eigen::Vector4d traj = RunBullet(c, 1e-3, 2.0, other);
+    const Eigen::Vector4d traj_ref = RunReference(c, 2.0, p);
+    EXPECT_LE(std::abs(traj[0] - traj_ref[0]), 0.03);
+    EXPECT_LE(std::abs(traj[2] - traj_ref[2]), 0.03);
+  }
+  auto period = [](const Options& o) {
+    // zero crossings of beta - pi over 10 s from a 0.02 rad tilt, no friction
+    Options frictionless = o;
+    frictionless["arm_friction"] = 0.0;
+    frictionless["pendulum_friction"] = 0.0;
+    FurutaEnv env(frictionless);
+    Eigen::VectorXd obs(4), start = Eigen::Vector4d(0, 0, M_PI + 0.02, 0);
+    StepInfo info;
+    env.Reset(0, &start, obs, &info);
+    double reward, first = -1, last = -1, previous = 0.02;
+    int crossings = 0;
+    bool terminated, truncated;
+    const Eigen::VectorXd zero = Eigen::VectorXd::Zero(1);
+    for (int i = 1; i <= 500; ++i) {
+      env.Step(zero, obs, &reward, &terminated, &truncated, &info);
+      const double now = env.state()[2] - M_PI;
+      if ((now < 0) != (previous < 0)) {
+        const double t = 0.02 * (i - 1 + previous / (previous - now));
+        if (first < 0) first = t;
+        last = t;
+        ++crossings;
+      }
+      previous = now;
+    }
+    return 2 * (last - first) / (crossings - 1);
+  };
+  // linearised at hanging with the arm free: the arm row gives
+  // a alphaddot = -c betaddot', so omega^2 = d / (b - c^2 / a)
+  auto linearised = [](const FurutaParams& q) {
+    return 2 * M_PI / std::sqrt(q.d() / (q.b() - q.c() * q.c() / q.a()));
+  };
+  FurutaParams heavy_tip;
+  heavy_tip.tip_mass = 0.2;
+  const double t0 = period({}), t_heavy = period({{"tip_mass", 0.2}});
+  std::printf("hanging period: nominal %.4f s (linearised %.4f), tip 0.2 kg %.4f s (%.4f)\n", t0,
+              linearised(FurutaParams()), t_heavy, linearised(heavy_tip));
+  EXPECT_NEAR(t0, linearised(FurutaParams()), 0.005 * t0);
+  EXPECT_NEAR(t_heavy, linearised(heavy_tip), 0.005 * t_heavy);
+  EXPECT_LT(linearised(heavy_tip), 0.95 * linearised(FurutaParams()));
+  EXPECT_LT(t_heavy, 0.95 * t0);
+}
+
 // Bullet's own semi-implicit Euler step, for the record (no target): first
 // order, and too coarse at 1 ms for this fast pendulum; see furuta.h.
 TEST(FurutaPhysicsTest, BulletsOwnStepForTheRecord) {

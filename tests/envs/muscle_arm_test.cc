@@ -349,12 +349,13 @@ TEST(MuscleArmPhysicsTest, DutyMapsToOpenValveTimeExactly) {
   }
 }
 
-// Bullet against the reference model (RK4, 0.1 ms) under a PWM sequence.
-TEST(MuscleArmPhysicsTest, BulletAgreesWithTheReferenceModel) {
-  const MuscleArmParams p;
-  const double pa = p.pneumatic.gas.atmosphere;
+// Bullet against the reference model (RK4, 0.1 ms) under a PWM sequence, at
+// the env's parameters (`options`; the reference takes the env's params()).
+void ExpectBulletAgreesWithTheReference(const Options& options) {
   const std::vector<double> us = {1.0, 0.6, 0.0, -0.3, -1.0, 0.0, 0.2, 0.8, -0.5, 0.0};
-  Episode run({}, Start(0, 3.0, 3.0));
+  Episode run(options, Start(0, 3.0, 3.0));
+  const MuscleArmParams p = run.env->params();
+  const double pa = p.pneumatic.gas.atmosphere;
   Eigen::Vector4d x(0, 0, 3 * kBar + pa, 3 * kBar + pa);
   double worst_theta = 0, worst_p = 0;
   for (double u : us) {
@@ -375,6 +376,57 @@ TEST(MuscleArmPhysicsTest, BulletAgreesWithTheReferenceModel) {
               worst_theta, worst_p);
   EXPECT_LE(worst_theta, 0.2 * kDeg);
   EXPECT_LE(worst_p, 0.02);
+}
+
+TEST(MuscleArmPhysicsTest, BulletAgreesWithTheReferenceModel) {
+  ExpectBulletAgreesWithTheReference({});
+}
+
+// The physical options of the robustness axes (docs/design.md §3.3) reach
+// Bullet and the reference alike, and move the full-duty step the way the
+// equations say: a larger J (J thetaddot = tau) or a lower supply (slower
+// charging, less force) makes the arm slower to reach 30 deg. J matters
+// little here: with b_v = 10 N m s/rad the mechanical time constant J / b_v
+// is 0.01-0.03 s against the 0.4 s the chambers take to charge.
+TEST(MuscleArmPhysicsTest, PhysicalOptionsReachBulletAndTheReferenceAlike) {
+  const Options other = {{"arm_inertia", 0.2}, {"supply_pressure_kpa", 500.0}};
+  ExpectBulletAgreesWithTheReference(other);
+  EXPECT_EQ(MuscleArmEnv(other).params().inertia, 0.2);
+  EXPECT_EQ(MuscleArmEnv(other).params().pneumatic.gas.supply_gauge, 500e3);
+  // env steps (0.1 s) until theta >= 30 deg under u = 1 from rest at 3 bar
+  auto steps_to_30 = [](const Options& o) {
+    Episode run(o, Start(0, 3.0, 3.0));
+    int k = 0;
+    while (run.env->state()[0] < 30 * kDeg && k < 100) {
+      run.Step(1.0);
+      ++k;
+    }
+    return k;
+  };
+  // the reference's time to 30 deg [s]
+  auto reference_t30 = [](const Options& o) {
+    const MuscleArmParams p = MuscleArmEnv(o).params();
+    const double pa = p.pneumatic.gas.atmosphere;
+    Eigen::Vector4d x(0, 0, 3 * kBar + pa, 3 * kBar + pa);
+    ValveCommand m1, m2;
+    PwmValves(1.0, &m1, &m2);
+    for (int i = 1; i <= 50000; ++i) {
+      x = MuscleArmRk4Step(p, x, m1, m2, 1e-4);
+      if (x[0] >= 30 * kDeg) return i * 1e-4;
+    }
+    return -1.0;
+  };
+  const double t0 = reference_t30({}), t_heavy = reference_t30({{"arm_inertia", 0.3}});
+  const double t_low = reference_t30({{"supply_pressure_kpa", 400.0}});
+  std::printf(
+      "full-duty step to 30 deg (reference): nominal %.3f s, J 0.3 %.3f s, supply 400 kPa "
+      "%.3f s; env steps %d / %d / %d\n",
+      t0, t_heavy, t_low, steps_to_30({}), steps_to_30({{"arm_inertia", 0.3}}),
+      steps_to_30({{"supply_pressure_kpa", 400.0}}));
+  EXPECT_GT(t_heavy, t0 + 0.005);
+  EXPECT_GT(t_low, t0 + 0.1);
+  EXPECT_GE(steps_to_30({{"arm_inertia", 0.3}}), steps_to_30({}));
+  EXPECT_GT(steps_to_30({{"supply_pressure_kpa", 400.0}}), steps_to_30({}));
 }
 
 // docs/design.md §4.3 calibration: a full-duty step from rest reaches 30 deg in
