@@ -13,8 +13,11 @@ add_executable(demogym
   cmd_experiment.cc
   cmd_sysid.cc
   cmd_keygen.cc
-  cmd_merge.cc)
+  cmd_merge.cc
+  outputs.cc)
 demogym_target_defaults(demogym)
 target_link_libraries(demogym PRIVATE
   demogym_client demogym_experiments demogym_server demogym_bench demogym_learners
   demogym_sysid nlohmann_json::nlohmann_json)
+# --version: the project version of CMakeLists.txt's project()
+target_compile_definitions(demogym PRIVATE DEMOGYM_VERSION="${PROJECT_VERSION}")

@@ -83,6 +83,25 @@ OptionValue ParseOptionValue(const std::string& text);
 // "name=value" -> (name, value); UsageError otherwise.
 std::pair<std::string, OptionValue> ParseOptionAssignment(const std::string& text);
 
+// --------------------------------------------------------------- outputs
+
+// What a command writes at an --out path (docs/design.md §9 "Outputs").
+enum class OutputKind {
+  kFile,        // a file written atomically (a temporary beside it, renamed over it)
+  kKeptFile,    // kFile that is kept: an existing one is replaced only with --force (a policy)
+  kDataset,     // a folder swapped into place whole; a non-empty one only with --force
+  kFolder,      // a folder the command fills itself (created by it)
+  kKeptFolder,  // kFolder; a non-empty one only with --force (an experiment's results)
+};
+
+// Checks, before any work, that the output can be written: creates the
+// folders it goes into (mkdir -p), checks the receiving folder takes a new
+// file (a probe file made and removed), and refuses an existing kept output
+// unless --force (UsageError naming the path and --force). Unwritable:
+// CliError naming the folder and the reason. `flag` names the path's flag.
+void CheckOutput(const Args& args, const std::string& flag, const std::string& path,
+                 OutputKind kind);
+
 // --------------------------------------------------------------- session
 
 // The server a subcommand talks to: --endpoint, or an embedded server on
@@ -162,12 +181,13 @@ extern const char kRolloutUsage[];
 extern const char kBenchUsage[];
 extern const char kCollectUsage[];
 extern const char kEvaluateUsage[];
-extern const char kTrainUsage[];
+// Built from the learners' defaults (BcOptions, DaggerSpec).
+std::string TrainUsage();
 // Lists the registered experiments' names.
 std::string ExperimentUsage();
 extern const char kSysidUsage[];
 extern const char kKeygenUsage[];
-extern const char kDaggerUsage[];
+std::string DaggerUsage();
 extern const char kMergeUsage[];
 
 }  // namespace cli

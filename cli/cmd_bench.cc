@@ -10,9 +10,7 @@ namespace demogym {
 namespace cli {
 
 extern const char kBenchUsage[] =
-    "usage: demogym bench [--quick] [--only NAME ...] [--json]\n"
-    "           [--endpoint tcp://HOST:PORT] [--timeout S]\n"
-    "           [--threads N]  the embedded server's worker threads (default: one per core)\n"
+    "usage: demogym bench [--quick] [--only NAME ...] [common flags]\n"
     "\n"
     "Runs the benchmarks (a few seconds; --quick for a shorter run) against\n"
     "the embedded server or --endpoint and reports each as a ratio against a\n"
@@ -28,8 +26,11 @@ extern const char kBenchUsage[] =
     "                    behind one client / 1 server (target >= 1.8)\n"
     "  python            the Python client / the C++ client (client_step) and\n"
     "                    Gymnasium's SyncVectorEnv (bench/python_bench.py)\n"
+    "  --quick           a shorter run (default: the full one)\n"
     "  --only NAME       run only this benchmark or group, e.g. scale\n"
-    "                    (repeatable)\n";
+    "                    (repeatable; default: all)\n"
+    "Common flags (--endpoint, --threads, --timeout, --tries, --curve-*, --json):\n"
+    "demogym --help.\n";
 
 int RunBench(const std::vector<std::string>& argv) {
   std::vector<FlagSpec> flags = SessionFlags();

@@ -34,8 +34,7 @@ const char kCollectUsage[] =
     "           [--init fixed|random] [--duration S] [--sensor-noise-deg X]\n"
     "           [--actuator-noise-power P] [--actuator-noise-hold S]\n"
     "           [--option name=value ...] [--teacher-option name=value ...]\n"
-    "           [--dataset-id NS/NAME-vN] [--shard I/N] [--endpoint E] [--json]\n"
-    "           [--threads N]  the embedded server's worker threads (default: one per core)\n"
+    "           [--dataset-id NS/NAME-vN] [--shard I/N] [--force] [common flags]\n"
     "\n"
     "Runs the teacher server-side and writes a Minari-layout dataset to DIR\n"
     "(DIR/data/main_data.hdf5 + metadata.json), atomically: a crash leaves the\n"
@@ -44,24 +43,44 @@ const char kCollectUsage[] =
     "its server killed) and started again with the same arguments resumes after\n"
     "the last complete episode and ends with the same dataset (the journal is\n"
     "removed once the dataset is written).\n"
-    "  --episodes N      number of demonstrations (1..100000; split into requests\n"
-    "                    of at most the server's threads episodes, so that a kill\n"
-    "                    loses only the episodes running then)\n"
+    "  --teacher T       the teacher (required; demogym envs lists each env's)\n"
+    "  --episodes N      number of demonstrations, 1..100000 (required); split into\n"
+    "                    requests of at most the server's threads episodes, so\n"
+    "                    that a kill loses only the episodes running then\n"
+    "  --out DIR         the dataset folder (required); its parent folders are\n"
+    "                    created; a non-empty DIR is replaced only with --force\n"
     "  --seed S          episode k is seeded S + k (default 0)\n"
     "  --init MODE       fixed: the task's nominal start (cart-pole [pi,0,0,0]);\n"
     "                    random: the task's start distribution (default fixed)\n"
     "  --duration S      seconds per demonstration (default 50)\n"
-    "  noise flags       as env options sensor_noise_deg, actuator_noise_power,\n"
-    "                    actuator_noise_hold_s (default off)\n"
-    "  --shard I/N       only shard I (0 <= I < N <= N_episodes) of the job: the\n"
-    "                    contiguous block of episodes k = floor(I*N_ep/N) ..\n"
-    "                    floor((I+1)*N_ep/N) - 1, each seeded S + k and started\n"
-    "                    as in the whole job, so the data do not depend on N;\n"
-    "                    the metadata's demogym.shard records I, N and the block.\n"
+    "  --sensor-noise-deg X, --actuator-noise-power P, --actuator-noise-hold S\n"
+    "                    the env options sensor_noise_deg, actuator_noise_power,\n"
+    "                    actuator_noise_hold_s (default: the env's own, listed\n"
+    "                    by demogym envs)\n"
+    "  --option name=value\n"
+    "                    an env option, repeatable (default: the env's defaults,\n"
+    "                    listed by demogym envs)\n"
+    "  --teacher-option name=value\n"
+    "                    a teacher option, repeatable (default: the teacher's)\n"
+    "  --dataset-id ID   the Minari dataset id (default\n"
+    "                    demogym/<env>-<teacher>-v0, e.g.\n"
+    "                    demogym/cartpoleswingup-bangbang-pd-v0)\n"
+    "  --episodes-per-request K\n"
+    "                    episodes per Demonstrate request (default 0: chosen\n"
+    "                    from the server's limits)\n"
+    "  --shard I/N       only shard I (0 <= I < N <= N_episodes) of the job\n"
+    "                    (default: the whole job): the contiguous block of\n"
+    "                    episodes k = floor(I*N_ep/N) .. floor((I+1)*N_ep/N) - 1,\n"
+    "                    each seeded S + k and started as in the whole job, so\n"
+    "                    the data do not depend on N; the metadata's\n"
+    "                    demogym.shard records I, N and the block.\n"
     "                    `demogym merge --out DIR SHARD...` joins the N shards\n"
     "                    into the dataset the whole job writes, byte for byte.\n"
+    "  --force           replace a non-empty --out (default: refuse)\n"
     "Episodes are written to the HDF5 file as they arrive (memory holds one\n"
-    "request's episodes, not the dataset).\n";
+    "request's episodes, not the dataset).\n"
+    "Common flags (--endpoint, --threads, --timeout, --tries, --curve-*, --json):\n"
+    "demogym --help.\n";
 
 int RunCollect(const std::vector<std::string>& argv) {
   std::vector<FlagSpec> flags = SessionFlags();
@@ -70,6 +89,7 @@ int RunCollect(const std::vector<std::string>& argv) {
                            "dataset-id", "episodes-per-request", "shard"}) {
     flags.push_back({name, true, false});
   }
+  flags.push_back({"force", false, false});
   flags.push_back({"option", true, true});
   flags.push_back({"teacher-option", true, true});
   const Args args(argv, flags);
@@ -106,6 +126,10 @@ int RunCollect(const std::vector<std::string>& argv) {
     job.first_episode = shard.first_episode;
     job.episodes = shard.episodes;
   }
+
+  // before the work: DIR can be written and holds no dataset (unless --force);
+  // an interrupted job's journal beside it still resumes
+  CheckOutput(args, "--out", out_dir, OutputKind::kDataset);
 
   // collect, streaming every episode into the dataset; it replaces DIR at the end
   Session session(args);

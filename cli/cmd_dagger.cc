@@ -1,4 +1,6 @@
 // `demogym dagger`: DAgger with a server teacher (experiments/dagger.h).
+#include <filesystem>
+#include <fstream>
 #include <iomanip>
 #include <iostream>
 #include <map>
@@ -6,6 +8,7 @@
 #include "cli/cli.h"
 #include "core/status.h"
 #include "experiments/dagger.h"
+#include "experiments/results_file.h"
 
 namespace demogym {
 namespace cli {
@@ -44,6 +47,60 @@ void CheckNamingFlags(Client* client, const DaggerSpec& spec) {
   }
 }
 
+// True when `dir` holds rounds of the job `spec` (a resume): round 0's
+// marker records the job as experiments/dagger.cc's fingerprint does; the
+// fields compared are those both name, so a field added there alone does not
+// block a resume (the library itself redoes rounds of another job). Without
+// a marker, a folder of round_<r> folders alone is round 0 in progress (its
+// collection journal checks its own job).
+bool IsRunOf(const std::string& dir, const DaggerSpec& spec) {
+  namespace fs = std::filesystem;
+  std::error_code error;
+  if (!fs::is_directory(dir, error)) return false;
+  std::ifstream in(fs::path(dir) / "round_0" / "round.json");
+  if (!in) {
+    for (const fs::directory_entry& entry : fs::directory_iterator(dir, error)) {
+      if (!entry.is_directory() || entry.path().filename().string().rfind("round_", 0) != 0) {
+        return false;
+      }
+    }
+    return true;
+  }
+  const nlohmann::json marker = nlohmann::json::parse(in, nullptr, /*allow_exceptions=*/false);
+  if (marker.is_discarded() || !marker.is_object() || !marker.contains("job") ||
+      !marker["job"].is_object()) {
+    return false;
+  }
+  const nlohmann::json ours = {{"env_id", spec.env_id},
+                               {"teacher", spec.teacher},
+                               {"env_options", OptionsToJson(spec.env_options)},
+                               {"teacher_options", OptionsToJson(spec.teacher_options)},
+                               {"init_data_dir", spec.init_data_dir},
+                               {"init_episodes", spec.init_episodes},
+                               {"init", spec.init},
+                               {"init_duration_s", spec.init_duration_s},
+                               {"episodes_per_round", spec.episodes_per_round},
+                               {"duration_s", spec.duration_s},
+                               {"beta_schedule", spec.beta_schedule},
+                               {"hidden", spec.hidden},
+                               {"inputs", spec.inputs},
+                               {"target", spec.target},
+                               {"epochs", spec.epochs},
+                               {"round_epochs", spec.round_epochs},
+                               {"restarts", spec.restarts},
+                               {"round_restarts", spec.round_restarts},
+                               {"goal", spec.goal},
+                               {"seed", spec.seed},
+                               {"validation_episodes", spec.validation_episodes},
+                               {"grid36", spec.grid36},
+                               {"dataset_id", spec.dataset_id}};
+  const nlohmann::json& theirs = marker["job"];
+  for (const auto& [key, value] : ours.items()) {
+    if (theirs.contains(key) && theirs[key] != value) return false;
+  }
+  return true;
+}
+
 void PrintRounds(const DaggerResult& d, const std::string& out, bool json) {
   if (json) {
     nlohmann::json j = d.rounds;
@@ -69,47 +126,111 @@ void PrintRounds(const DaggerResult& d, const std::string& out, bool json) {
 
 }  // namespace
 
-const char kDaggerUsage[] =
-    "usage: demogym dagger ENV --teacher T --out DIR\n"
-    "           (--init-data DATASET_DIR | --init-episodes N [--init fixed|random]\n"
-    "            [--init-duration S]) [--rounds R] [--episodes-per-round K]\n"
-    "           [--duration S] [--beta linear:R0|exp:P|C] [--hidden H[,H2]]\n"
-    "           [--epochs E] [--round-epochs E] [--inputs NAME,NAME]\n"
-    "           [--target teacher] [--restarts K] [--round-restarts K] [--goal G]\n"
-    "           [--validation-episodes V] [--no-grid36] [--seed S]\n"
-    "           [--sensor-noise-deg X] [--actuator-noise-power P]\n"
-    "           [--actuator-noise-hold S] [--option name=value ...]\n"
-    "           [--teacher-option name=value ...] [--endpoint E] [--json]\n"
-    "           [--threads N]  the embedded server's worker threads (default: one per core)\n"
-    "\n"
-    "DAgger (Ross, Gordon & Bagnell 2011) with the server's teacher. Round 0:\n"
-    "behavioural cloning of the initial data (a dataset of ENV, or N teacher\n"
-    "demonstrations, default 2 x 50 s fixed). Round r = 1..R (default 8): K\n"
-    "(default 5) episodes of S s (default 20) from the task's random starts with\n"
-    "the round r-1 pupil in the loop, the teacher's action executed with\n"
-    "probability beta_r; the teacher labels every visited state; all rounds'\n"
-    "data are aggregated and the net retrained by LM from round r-1's weights.\n"
-    "Every round is scored on random:V,500000 (default V 100; disjoint from\n"
-    "grid36 and random:100,7) and the best round there is kept (ties: the\n"
-    "earlier one); grid36 per round is reported, never used to choose.\n"
-    "  --beta            linear:R0  beta_r = max(0, 1 - r/R0) (default linear:3)\n"
-    "                    exp:P      beta_r = P^r\n"
-    "                    C          beta_r = C, C in [0, 1]\n"
-    "  --epochs E        round 0's LM epochs (default 300); --round-epochs those of\n"
-    "                    the warm-started rounds (default: E)\n"
-    "  --restarts K      round 0: best of K starts (default 3); --round-restarts:\n"
-    "                    the warm start + K-1 fresh ones (default 1)\n"
-    "  --seed S          collection seeds 1e6 (1 + S) + 1000 r + k, training seeds\n"
-    "                    S + 100 r; evaluation seeds stay fixed\n"
-    "  noise flags       env options as for collect; execution drops the actuator\n"
-    "                    disturbance and keeps the sensor noise\n"
-    "Writes DIR/round_<r>/dataset (the round's new episodes, Minari layout, with\n"
-    "infos/acted_by), DIR/round_<r>/policy.json, DIR/policy.json (the chosen\n"
-    "round's) and DIR/rounds.json; --json prints rounds.json's document.\n"
-    "Resumable: a round ends by writing DIR/round_<r>/round.json; started again\n"
-    "with the same arguments (--rounds may grow) it keeps the complete rounds and\n"
-    "continues after the last, the round in progress resuming its collection by\n"
-    "episode (DIR/round_<r>/dataset.journal/).\n";
+std::string DaggerUsage() {
+  const DaggerSpec d;
+  const auto number = [](double x) { return FormatNumber(x); };
+  std::string hidden;
+  for (int h : d.hidden) hidden += (hidden.empty() ? "" : ",") + std::to_string(h);
+  return "usage: demogym dagger ENV --teacher T --out DIR\n"
+         "           (--init-data DATASET_DIR | --init-episodes N [--init fixed|random]\n"
+         "            [--init-duration S]) [--rounds R] [--episodes-per-round K]\n"
+         "           [--duration S] [--beta linear:R0|exp:P|C] [--hidden H[,H2]]\n"
+         "           [--epochs E] [--round-epochs E] [--inputs NAME,NAME]\n"
+         "           [--target teacher] [--restarts K] [--round-restarts K] [--goal G]\n"
+         "           [--validation-episodes V] [--no-grid36] [--seed S]\n"
+         "           [--sensor-noise-deg X] [--actuator-noise-power P]\n"
+         "           [--actuator-noise-hold S] [--option name=value ...]\n"
+         "           [--teacher-option name=value ...] [--force] [--quiet]\n"
+         "           [common flags]\n"
+         "\n"
+         "DAgger (Ross, Gordon & Bagnell 2011) with the server's teacher. Round 0:\n"
+         "behavioural cloning of the initial data. Round r = 1..R: K episodes from the\n"
+         "task's random starts with the round r-1 pupil in the loop, the teacher's\n"
+         "action executed with probability beta_r; the teacher labels every visited\n"
+         "state; all rounds' data are aggregated and the net retrained by LM from\n"
+         "round r-1's weights. Every round is scored on random:V,500000 (disjoint\n"
+         "from grid36 and random:100,7) and the best round there is kept (ties: the\n"
+         "earlier one); grid36 per round is reported, never used to choose.\n"
+         "  --teacher T       the teacher (required)\n"
+         "  --out DIR         the run's folder (required; its parents are created);\n"
+         "                    a non-empty DIR that is not this run's is replaced\n"
+         "                    only with --force\n"
+         "  --init-data DIR   round 0's data: a dataset of ENV (default: none, the\n"
+         "                    --init-episodes demonstrations)\n"
+         "  --init-episodes N round 0's teacher demonstrations (default " +
+         std::to_string(d.init_episodes) +
+         ")\n"
+         "  --init MODE       their starts, fixed or random (default " +
+         d.init +
+         ")\n"
+         "  --init-duration S their seconds (default " +
+         number(d.init_duration_s) +
+         ")\n"
+         "  --rounds R        DAgger rounds after round 0 (default " +
+         std::to_string(d.rounds) +
+         ")\n"
+         "  --episodes-per-round K\n"
+         "                    the pupil's episodes per round (default " +
+         std::to_string(d.episodes_per_round) +
+         ")\n"
+         "  --duration S      their seconds (default " +
+         number(d.duration_s) +
+         ")\n"
+         "  --beta B          linear:R0  beta_r = max(0, 1 - r/R0)\n"
+         "                    exp:P      beta_r = P^r\n"
+         "                    C          beta_r = C, C in [0, 1]\n"
+         "                    (default " +
+         d.beta_schedule +
+         ")\n"
+         "  --hidden H[,H2]   hidden layer sizes (default " +
+         hidden +
+         ")\n"
+         "  --epochs E        round 0's LM epochs (default " +
+         std::to_string(d.epochs) +
+         ")\n"
+         "  --round-epochs E  the warm-started rounds' epochs (default: --epochs)\n"
+         "  --inputs NAMES    the observation components fed to the net (default: all)\n"
+         "  --target T        what the net imitates; only teacher (the teacher's\n"
+         "                    labels) is meaningful here (default " +
+         d.target +
+         ")\n"
+         "  --restarts K      round 0: the best of K fresh starts (default " +
+         std::to_string(d.restarts) +
+         ")\n"
+         "  --round-restarts K\n"
+         "                    rounds >= 1: the warm start + K-1 fresh ones (default " +
+         std::to_string(d.round_restarts) +
+         ")\n"
+         "  --goal G          training MSE goal (default " +
+         number(d.goal) +
+         ": every epoch runs)\n"
+         "  --validation-episodes V\n"
+         "                    episodes of random:V,500000 per round (default " +
+         std::to_string(d.validation_episodes) +
+         ")\n"
+         "  --no-grid36       do not score every round on grid36 (default: score it)\n"
+         "  --seed S          collection seeds 1e6 (1 + S) + 1000 r + k, training seeds\n"
+         "                    S + 100 r; evaluation seeds stay fixed (default " +
+         std::to_string(d.seed) +
+         ")\n"
+         "  --sensor-noise-deg X, --actuator-noise-power P, --actuator-noise-hold S\n"
+         "                    the env options of those names, as for collect (default:\n"
+         "                    the env's own); execution drops the actuator\n"
+         "                    disturbance and keeps the sensor noise\n"
+         "  --option name=value, --teacher-option name=value\n"
+         "                    env and teacher options, repeatable (default: theirs)\n"
+         "  --force           replace a non-empty --out of another run (default: refuse)\n"
+         "  --quiet           no progress lines (default: on stderr)\n"
+         "Writes DIR/round_<r>/dataset (the round's new episodes, Minari layout, with\n"
+         "infos/acted_by), DIR/round_<r>/policy.json, DIR/policy.json (the chosen\n"
+         "round's) and DIR/rounds.json; --json prints rounds.json's document.\n"
+         "Resumable: a round ends by writing DIR/round_<r>/round.json; started again\n"
+         "with the same arguments (--rounds may grow) it keeps the complete rounds and\n"
+         "continues after the last, the round in progress resuming its collection by\n"
+         "episode (DIR/round_<r>/dataset.journal/).\n"
+         "Common flags (--endpoint, --threads, --timeout, --tries, --curve-*, --json):\n"
+         "demogym --help.\n";
+}
 
 int RunDaggerCommand(const std::vector<std::string>& argv) {
   std::vector<FlagSpec> flags = SessionFlags();
@@ -141,6 +262,8 @@ int RunDaggerCommand(const std::vector<std::string>& argv) {
   flags.push_back({"option", true, true});
   flags.push_back({"teacher-option", true, true});
   flags.push_back({"no-grid36", false, false});
+  flags.push_back({"force", false, false});
+  flags.push_back({"quiet", false, false});
   const Args args(argv, flags);
   if (args.positional().size() != 1) throw UsageError("dagger takes one ENV");
   for (const char* required : {"teacher", "out"}) {
@@ -175,10 +298,14 @@ int RunDaggerCommand(const std::vector<std::string>& argv) {
       static_cast<int>(args.GetInt("validation-episodes", spec.validation_episodes));
   spec.grid36 = !args.Has("no-grid36");
   spec.seed = args.GetUint64("seed", 0);
+  spec.progress = !args.Has("quiet");
   const std::string out = *args.Get("out");
 
   Session session(args);
   CheckNamingFlags(&session.client(), spec);
+  // before the work: DIR can be written and is empty or this run's (resumed)
+  CheckOutput(args, "--out", out,
+              IsRunOf(out, spec) ? OutputKind::kFolder : OutputKind::kKeptFolder);
   const DaggerResult d = RunDagger(&session.client(), spec, out);
   PrintRounds(d, out, args.Has("json"));
   return 0;

@@ -59,22 +59,15 @@ void PrintEnv(const EnvSpec& spec, std::ostream& out) {
 }  // namespace
 
 extern const char kEnvsUsage[] =
-    "usage: demogym envs [--json] [--endpoint tcp://HOST:PORT] [--timeout S]\n"
+    "usage: demogym envs [common flags]\n"
     "\n"
     "Lists the environments: spaces (names, units, bounds), dt,\n"
-    "max_episode_steps, options with defaults, teachers and tasks.\n"
-    "  --json       one JSON object {\"envs\": [...], \"limits\": {...}}\n"
-    "  --endpoint   a running demogym-server (default: an embedded server)\n"
-    "  --threads N  the embedded server's worker threads (default: one per core);\n"
-    "               every command that talks to a server takes it (no effect with\n"
-    "               --endpoint: there the server's own --threads counts)\n"
-    "  --timeout    seconds to wait for the reply of one try (default 2.5)\n"
-    "  --tries      tries of a request before giving up; each retry reopens the\n"
-    "               socket and resends the same request (default 3)\n"
-    "  --curve-server-key FILE, --curve-secret-key FILE\n"
-    "               CurveZMQ to a server started with --curve-secret-key: the\n"
-    "               server's .key.pub and this client's .key (demogym keygen);\n"
-    "               every command takes them, with --endpoint\n";
+    "max_episode_steps, options with defaults, teachers and tasks, and the\n"
+    "server's limits.\n"
+    "  --json       one JSON object {\"envs\": [...], \"limits\": {...}} (default:\n"
+    "               text)\n"
+    "Common flags (--endpoint, --threads, --timeout, --tries, --curve-*, --json):\n"
+    "demogym --help.\n";
 
 int RunEnvs(const std::vector<std::string>& argv) {
   const Args args(argv, SessionFlags());

@@ -53,28 +53,42 @@ nlohmann::json EvaluationToJson(const std::string& env_id, const std::string& te
 
 const char kEvaluateUsage[] =
     "usage: demogym evaluate ENV (--policy POLICY.json | --teacher T)\n"
-    "           [--protocol grid36|random:N,SEED]\n"
-    "           [--duration S] [--sensor-noise-deg X] [--seed S]\n"
-    "           [--option name=value ...] [--teacher-option name=value ...]\n"
-    "           [--shard I/N --out OUTCOMES.json] [--endpoint E] [--json]\n"
-    "           [--threads N]  the embedded server's worker threads (default: one per core)\n"
+    "           [--protocol grid36|random:N,SEED] [--duration S] [--seed S]\n"
+    "           [--sensor-noise-deg X] [--actuator-noise-power P]\n"
+    "           [--actuator-noise-hold S] [--option name=value ...]\n"
+    "           [--teacher-option name=value ...] [--out OUTCOMES.json]\n"
+    "           [--shard I/N] [common flags]\n"
     "\n"
-    "Scores a controller server-side with the execution protocol of docs/design.md §8:\n"
-    "grid36 starts at theta0 = k*10 deg (k = 0..35, other states 0), episode k\n"
-    "seeded S + k (default S = 1000000, fresh against collect's seeds);\n"
-    "random:N,SEED draws N starts from the task's distribution. No actuator\n"
-    "disturbance unless asked. --duration defaults to the env's episode length.\n"
-    "The result carries the Wilson 95 % interval of the success rate (--json:\n"
-    "\"wilson95\": [low, high]).\n"
-    "  --out FILE        also write the --json result to FILE (atomically)\n"
+    "Scores a controller server-side with the execution protocol of docs/design.md §8\n"
+    "and prints each episode and the successes with their Wilson 95 % interval\n"
+    "(--json: \"wilson95\": [low, high]).\n"
+    "  --policy FILE, --teacher T\n"
+    "                    the controller: a policy file of demogym train or\n"
+    "                    dagger, or a teacher of ENV (one of the two is required)\n"
+    "  --protocol P      grid36: 36 starts theta0 = k*10 deg (k = 0..35, other\n"
+    "                    states 0), episode k seeded S + k; random:N,SEED: N\n"
+    "                    starts from the task's distribution, episode k seeded\n"
+    "                    SEED + k (default grid36)\n"
+    "  --seed S          grid36's first seed (default 1000000, apart from\n"
+    "                    collect's seeds)\n"
+    "  --duration S      seconds per episode (default: the env's episode length)\n"
+    "  --sensor-noise-deg X, --actuator-noise-power P, --actuator-noise-hold S\n"
+    "                    the env options of those names (default: the env's own;\n"
+    "                    no actuator disturbance unless asked)\n"
+    "  --option name=value, --teacher-option name=value\n"
+    "                    env and teacher options, repeatable (default: theirs)\n"
+    "  --out FILE        also write the --json result to FILE, atomically (default:\n"
+    "                    none); its folders are created\n"
     "  --shard I/N       only shard I of the protocol's K episodes (grid36: the\n"
     "                    grid's, random:N,SEED: N), the contiguous block\n"
     "                    k = floor(I*K/N) .. floor((I+1)*K/N) - 1, each seeded and\n"
-    "                    started as in the whole protocol; needs --out;\n"
-    "                    `demogym merge --evaluations --out FILE PART...` sums\n"
-    "                    the parts into the whole protocol's result.\n"
+    "                    started as in the whole protocol; needs --out (default:\n"
+    "                    the whole protocol); `demogym merge --evaluations --out\n"
+    "                    FILE PART...` sums the parts into the whole result.\n"
     "With several servers (--endpoint A,B) the episodes are spread over them\n"
-    "and the result is the one-server result.\n";
+    "and the result is the one-server result.\n"
+    "Common flags (--endpoint, --threads, --timeout, --tries, --curve-*, --json):\n"
+    "demogym --help.\n";
 
 int RunEvaluate(const std::vector<std::string>& argv) {
   std::vector<FlagSpec> flags = SessionFlags();
@@ -110,6 +124,8 @@ int RunEvaluate(const std::vector<std::string>& argv) {
     throw UsageError("--shard needs --out OUTCOMES.json");
   }
   if (args.Has("shard")) ParseProtocolFlag(job.protocol);
+  // before the work: the outcome file can be written
+  if (args.Has("out")) CheckOutput(args, "--out", *args.Get("out"), OutputKind::kFile);
   Session session(args);
   nlohmann::json shard_json;
   if (args.Has("shard")) {

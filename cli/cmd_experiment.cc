@@ -101,30 +101,44 @@ std::string ExperimentUsage() {
     names += " " + e.name + ",";
   }
   names.back() = ';';
-  return "usage: demogym experiment NAME [--out DIR] [--seed S] [--epochs E] [--quick] [--json]\n"
+  return "usage: demogym experiment NAME [--out DIR] [--seed S] [--epochs E] [--quick]\n"
+         "                               [--force] [--quiet] [common flags]\n"
          "       demogym experiment NAME --seeds K [--seed-index I] [--seed S] [--out DIR]\n"
-         "                                [--epochs E] [--json]\n"
+         "                               [--epochs E] [--force] [--quiet] [common flags]\n"
          "       demogym experiment --list\n"
-         "           [--threads N]  the embedded server's worker threads (default: one per core)\n"
          "\n"
          "Runs an experiment end to end (docs/design.md §8) and prints its table\n"
          "row(s) beside the source's numbers; writes DIR/dataset and DIR/results.json\n"
-         "(default DIR: out/NAME; python3 -m demogym.report DIR draws the pictures).\n"
+         "(python3 -m demogym.report DIR draws the pictures).\n"
          "  imitation       collect the demonstrations, train by behavioural cloning,\n"
          "                  evaluate on grid36 and random:100,7; DIR/policy.json\n"
-         "  identification  collect identification data, fit and validate the seeds'\n"
-         "                  models; DIR/<model>.json, DIR/predictions.json (--quick:\n"
-         "                  the tests' short version)\n"
-         "--seeds K runs an imitation (or dagger) experiment K times, collection and\n"
-         "training seeded s = S + 1000 i, i < K (evaluation seeds fixed; --seed s alone\n"
-         "repeats one), in DIR/seed_<s>/, and\n"
-         "prints every seed's row and, per protocol, the median [min-max] and the\n"
-         "interquartile mean of the successes and a Wilson 95 % interval on the\n"
-         "pooled episodes; DIR/summary.json holds them.\n"
-         "--seed-index I (with --seeds K) runs seed I's run alone, in DIR/seed_<s>/ as the\n"
-         "sweep would (one Slurm array task); `demogym merge --experiments --out DIR\n"
-         "DIR/seed_*` writes the sweep's summary from the K parts.\n" +
-         names + " --list describes them.\n";
+         "  identification  collect identification data, fit and validate the\n"
+         "                  source's models; DIR/<model>.json, DIR/predictions.json\n"
+         "  --out DIR       the results folder (default out/NAME); its parents are\n"
+         "                  created; a non-empty DIR is replaced only with --force\n"
+         "  --seed S        collection and training seed (default 0)\n"
+         "  --epochs E      training epochs (default 0: the experiment's own)\n"
+         "  --quick         identification: the tests' short version (default off)\n"
+         "  --seeds K       run an imitation (or dagger) experiment K times (default:\n"
+         "                  once), collection and training seeded s = S + 1000 i,\n"
+         "                  i < K (evaluation seeds fixed; --seed s alone repeats\n"
+         "                  one), in DIR/seed_<s>/; prints every seed's row and, per\n"
+         "                  protocol, the median [min-max] and the interquartile mean\n"
+         "                  of the successes and a Wilson 95 % interval on the pooled\n"
+         "                  episodes; DIR/summary.json holds them\n"
+         "  --seed-index I  with --seeds K: seed I's run alone, in DIR/seed_<s>/ as the\n"
+         "                  sweep would (one Slurm array task; default: every seed);\n"
+         "                  `demogym merge --experiments --out DIR DIR/seed_*` writes\n"
+         "                  the sweep's summary from the K parts\n"
+         "  --force         replace a non-empty --out (with --seed-index: its\n"
+         "                  seed_<s> folder) (default: refuse)\n"
+         "  --quiet         no progress lines (default: on stderr)\n"
+         "  --list          list the experiments with their sources and results\n"
+         "                  instead of running one (default: run NAME)\n" +
+         names +
+         " --list describes them.\n"
+         "Common flags (--endpoint, --threads, --timeout, --tries, --curve-*, --json):\n"
+         "demogym --help.\n";
 }
 
 int RunExperimentCommand(const std::vector<std::string>& argv) {
@@ -134,6 +148,8 @@ int RunExperimentCommand(const std::vector<std::string>& argv) {
   }
   flags.push_back({"list", false, false});
   flags.push_back({"quick", false, false});
+  flags.push_back({"force", false, false});
+  flags.push_back({"quiet", false, false});
   const Args args(argv, flags);
   const ExperimentRegistry& registry = BuiltinExperiments();
   if (args.Has("list")) {
@@ -162,6 +178,7 @@ int RunExperimentCommand(const std::vector<std::string>& argv) {
   const Experiment& experiment = registry.Find(args.positional()[0]);  // NotFound lists them
   ExperimentRun run;
   run.quick = args.Has("quick");
+  run.progress = !args.Has("quiet");
   run.seed = args.GetUint64("seed", 0);
   const int64_t epochs = args.GetInt("epochs", 0);
   if (identification && (epochs < 0 || epochs > 100000)) {
@@ -175,6 +192,14 @@ int RunExperimentCommand(const std::vector<std::string>& argv) {
   const int64_t seed_index = args.GetInt("seed-index", 0);
   if (args.Has("seed-index") && (seed_index < 0 || seed_index >= seeds)) {
     throw UsageError("--seed-index must be in [0, K) for --seeds K");
+  }
+  // before the work: the results folder can be written and holds no other
+  // run's results (unless --force); one seed of a sweep owns DIR/seed_<s>
+  if (args.Has("seed-index")) {
+    const uint64_t seed = run.seed + static_cast<uint64_t>(seed_index) * kSeedStride;
+    CheckOutput(args, "--out", out + "/seed_" + std::to_string(seed), OutputKind::kKeptFolder);
+  } else {
+    CheckOutput(args, "--out", out, OutputKind::kKeptFolder);
   }
   Session session(args);
   if (args.Has("seed-index")) {

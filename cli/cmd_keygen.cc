@@ -18,8 +18,9 @@ extern const char kKeygenUsage[] =
     "             --allow-keys allowed_keys   (cat the clients' .key.pub files into it)\n"
     "  client:  demogym envs --endpoint tcp://HOST:5555 --curve-server-key server.key.pub\n"
     "             --curve-secret-key client.key\n"
-    "  --out    path prefix of the two files\n"
-    "  --json   {\"secret_key_file\", \"public_key_file\", \"public_key\"}\n";
+    "  --out    path prefix of the two files (required); its folders are created\n"
+    "  --json   {\"secret_key_file\", \"public_key_file\", \"public_key\"} on stdout\n"
+    "           (default: text)\n";
 
 int RunKeygen(const std::vector<std::string>& argv) {
   std::vector<FlagSpec> flags = {{"out", true, false}, {"json", false, false}};
@@ -29,6 +30,7 @@ int RunKeygen(const std::vector<std::string>& argv) {
   }
   const std::optional<std::string> prefix = args.Get("out");
   if (!prefix.has_value() || prefix->empty()) throw UsageError("--out PREFIX is required");
+  CheckOutput(args, "--out", *prefix + ".key", OutputKind::kFile);
   const CurveKeyPair keys = NewCurveKeyPair();
   WriteCurveKeyPair(*prefix, keys);
   if (args.Has("json")) {

@@ -19,9 +19,9 @@ namespace demogym {
 namespace cli {
 
 const char kMergeUsage[] =
-    "usage: demogym merge --out DIR SHARD_DIR...\n"
-    "       demogym merge --evaluations --out FILE.json PART.json...\n"
-    "       demogym merge --experiments --out DIR SEED_DIR...\n"
+    "usage: demogym merge --out DIR [--force] [--json] SHARD_DIR...\n"
+    "       demogym merge --evaluations --out FILE.json [--json] PART.json...\n"
+    "       demogym merge --experiments --out DIR [--json] SEED_DIR...\n"
     "\n"
     "Joins the N datasets of `demogym collect ... --shard I/N` (I = 0..N-1, in\n"
     "any order) into the dataset at DIR that the same collect without --shard\n"
@@ -35,7 +35,15 @@ const char kMergeUsage[] =
     "PART.json` summed into the whole protocol's result (evaluate --json's object:\n"
     "the episodes in order, successes, rate, Wilson 95 % interval) in FILE.json.\n"
     "--experiments: the seed_<s> directories of `demogym experiment NAME --seeds K\n"
-    "--seed-index I` summarised into DIR/summary.json as --seeds K writes it.\n";
+    "--seed-index I` summarised into DIR/summary.json as --seeds K writes it.\n"
+    "Runs locally (no server).\n"
+    "  --out PATH     the merged dataset folder, FILE.json or the folder of\n"
+    "                 summary.json (required); its parent folders are created; a\n"
+    "                 non-empty dataset folder is replaced only with --force\n"
+    "  --evaluations  merge evaluate parts (default: collect shards)\n"
+    "  --experiments  merge the seeds of a sweep (default: collect shards)\n"
+    "  --force        replace a non-empty dataset --out (default: refuse)\n"
+    "  --json         one JSON object on stdout (default: text)\n";
 
 namespace {
 
@@ -118,6 +126,7 @@ int RunMerge(const std::vector<std::string>& argv) {
   flags.push_back({"out", true, false});
   flags.push_back({"evaluations", false, false});
   flags.push_back({"experiments", false, false});
+  flags.push_back({"force", false, false});
   const Args args(argv, flags);
   if (!args.Has("out")) throw UsageError("--out is required");
   if (args.positional().empty()) throw UsageError("merge takes one or more SHARD directories");
@@ -126,6 +135,12 @@ int RunMerge(const std::vector<std::string>& argv) {
   }
   const std::string out_dir = *args.Get("out");
   const std::vector<std::string>& parts = args.positional();
+  // before the work: the output can be written (a dataset: replacing none
+  // unless --force)
+  CheckOutput(args, "--out", out_dir,
+              args.Has("evaluations")   ? OutputKind::kFile
+              : args.Has("experiments") ? OutputKind::kFolder
+                                        : OutputKind::kDataset);
 
   if (args.Has("evaluations")) {
     const nlohmann::json out = MergeEvaluations(parts);

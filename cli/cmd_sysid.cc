@@ -1,5 +1,5 @@
 // `demogym sysid fit|validate`: identification of a dataset's input/output
-// records (docs/design.md §7, seeds 000, 002, 003) and validation of a model file.
+// records (docs/design.md §7, sources 000, 002, 003) and validation of a model file.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -248,6 +248,8 @@ int RunFit(const std::vector<std::string>& argv) {
   const double split = args.GetDouble("split", 0.75);
   if (!(split > 0.0 && split <= 1.0)) throw UsageError("--split must be in (0, 1]");
   const std::string dir = args.positional()[0];
+  // before the work: the model file can be written
+  CheckOutput(args, "--out", *args.Get("out"), OutputKind::kFile);
   const Dataset d = ReadDataset(dir);
   const std::vector<std::string> inputs =
       args.Has("inputs") ? SplitNames(*args.Get("inputs"))
@@ -379,28 +381,50 @@ int RunValidate(const std::vector<std::string>& argv) {
 
 const char kSysidUsage[] =
     "usage: demogym sysid fit DATASET_DIR --model nnarx|nnarmax|nnoe|lnu|qnu|elman\n"
-    "           --na N --nb N [--nc N] [--nk N] [--hidden H[,H2]] [--epochs E]\n"
-    "           [--weight-decay W] [--skip S] [--split F] [--inputs NAMES]\n"
-    "           [--outputs NAMES] [--seed S] [--truncated-jacobian] --out MODEL.json [--json]\n"
+    "           --na N --nb N --out MODEL.json [--nc N] [--nk N] [--hidden H[,H2]]\n"
+    "           [--epochs E] [--weight-decay W] [--skip S] [--split F]\n"
+    "           [--inputs NAMES] [--outputs NAMES] [--seed S] [--truncated-jacobian]\n"
+    "           [--json]\n"
     "       demogym sysid validate DATASET_DIR --model MODEL.json [--k K] [--split F]\n"
     "           [--max-lag L] [--json]\n"
     "\n"
-    "Identification of a Minari-layout dataset (demogym collect writes one). Each\n"
-    "episode gives u(t) = the --inputs columns (action or observation names; default\n"
-    "all action components) and y(t) = the --outputs observation columns (default all\n"
-    "observations), t = 0..T-1. The first --split of all samples (default 0.75, seed\n"
-    "002's 675/225) estimates, the rest validates. One MISO network per output on\n"
-    "phi = [y(t-1..t-na) of every output, u(t-nk..t-nk-nb+1), eps(t-1..t-nc)]\n"
-    "(nk default 1, nc default 1 for nnarmax). --hidden: tansig layers, purelin\n"
-    "output, 0 = linear (default 5); Elman: H or H,H2. Signals are scaled to zero\n"
-    "mean / unit variance. LM (trainlm) with weight decay W (seed 000: 1e-3, default\n"
-    "0) and the first S samples skipped; NNARMAX/NNOE by LM on the recurrent\n"
-    "Jacobian (--truncated-jacobian: seed 003's variant); Elman by traingdx.\n"
-    "Models: also UNIT-STRUCTURE, e.g. lnu-oe, qnu-armax.\n"
-    "validate prints MSE/SSE/R2 of the 1-step, k-step (default k = 10) and free-run\n"
-    "predictions for both parts and the five correlation tests of the one-step\n"
-    "residuals (validation part; lags +-L, default 20; pass = at most 10 % of the\n"
-    "lags outside +-1.96/sqrt(N)).\n";
+    "Identification of a Minari-layout dataset (demogym collect writes one); runs\n"
+    "locally (no server). Each episode gives u(t) = the --inputs columns and\n"
+    "y(t) = the --outputs observation columns, t = 0..T-1; the first --split of\n"
+    "all samples estimates, the rest validates. One MISO network per output on\n"
+    "phi = [y(t-1..t-na) of every output, u(t-nk..t-nk-nb+1), eps(t-1..t-nc)],\n"
+    "tansig hidden layers and a purelin output; signals scaled to zero mean and\n"
+    "unit variance. NNARMAX/NNOE by LM on the recurrent Jacobian, Elman by\n"
+    "traingdx, the others by LM (trainlm).\n"
+    "fit:\n"
+    "  --model M         nnarx, nnarmax, nnoe, lnu, qnu, elman, or UNIT-STRUCTURE\n"
+    "                    such as lnu-oe, qnu-armax (required)\n"
+    "  --na N, --nb N    output and input lags (required)\n"
+    "  --out FILE        the model file (required); its folders are created\n"
+    "  --nc N            residual lags (default 1 for nnarmax, else 0)\n"
+    "  --nk N            input delay (default 1)\n"
+    "  --hidden H[,H2]   hidden layer sizes, 0 = linear (default 5); Elman: H or H,H2\n"
+    "  --epochs E        training epochs (default 300; Elman 1000)\n"
+    "  --weight-decay W  weight decay (default 0; the Furuta paper (source 000)\n"
+    "                    uses 1e-3)\n"
+    "  --skip S          the first S samples left out of the fit (default 0)\n"
+    "  --split F         the estimation fraction (default 0.75, the flexible-arm\n"
+    "                    study's (source 002) 675/225)\n"
+    "  --inputs NAMES    u's columns, action or observation names (default: every\n"
+    "                    action component)\n"
+    "  --outputs NAMES   y's observation columns (default: every observation)\n"
+    "  --seed S          initial weights (default 0)\n"
+    "  --truncated-jacobian\n"
+    "                    NNARMAX/NNOE: the truncated Jacobian of the pneumatic-\n"
+    "                    muscle study (source 003) (default: the full recurrent one)\n"
+    "validate: MSE/SSE/R2 of the 1-step, k-step and free-run predictions for both\n"
+    "parts and the five correlation tests of the one-step residuals (validation\n"
+    "part; pass = at most 10 % of the lags outside +-1.96/sqrt(N)).\n"
+    "  --model FILE      the model file of sysid fit (required)\n"
+    "  --k K             the k-step horizon (default 10)\n"
+    "  --split F         the estimation fraction (default: the fit's)\n"
+    "  --max-lag L       correlation lags +-L (default 20)\n"
+    "  --json            one JSON object on stdout (default: text)\n";
 
 int RunSysid(const std::vector<std::string>& argv) {
   if (argv.empty()) throw UsageError("sysid needs a subcommand: fit or validate");

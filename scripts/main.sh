@@ -12,7 +12,7 @@ build/bin/demogym envs
 echo
 echo "Seed 001 experiment cartpole-t1-e1 (5 demonstrations of bangbang-pd, 1 deg sensor noise,"
 echo "0.1 N^2 actuator disturbance; a 2-5-1 MLP trained by Levenberg-Marquardt):"
-build/bin/demogym experiment cartpole-t1-e1 --out out/cartpole-t1-e1
+build/bin/demogym experiment cartpole-t1-e1 --force --out out/cartpole-t1-e1
 echo
 echo "Pictures (seed 001 figs 5.5-5.10) of the run, from its results.json (no server):"
 PYTHONPATH="$root/clients/python" /usr/bin/python3 -m demogym.report out/cartpole-t1-e1

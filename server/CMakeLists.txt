@@ -22,3 +22,5 @@ target_link_libraries(demogym_server
 add_executable(demogym-server main.cc)
 demogym_target_defaults(demogym-server)
 target_link_libraries(demogym-server PRIVATE demogym_server)
+# --version: the project version of CMakeLists.txt's project()
+target_compile_definitions(demogym-server PRIVATE DEMOGYM_VERSION="${PROJECT_VERSION}")

@@ -7,7 +7,7 @@
 //                  [--max-request-steps N] [--max-reply-bytes-in-flight B]
 //                  [--max-cached-reply-bytes B]
 //                  [--curve-secret-key FILE --allow-keys FILE]
-//                  [--insecure] [--quiet] [--help]
+//                  [--insecure] [--quiet] [--help] [--version]
 //
 // Exit status: 0 after SIGINT/SIGTERM, 2 on bad usage, 1 if it cannot start.
 #include <pthread.h>
@@ -21,9 +21,11 @@
 #include <cstdlib>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "core/status.h"
 #include "envs/common/registry.h"
+#include "proto/demogym.pb.h"
 #include "server/server.h"
 
 namespace {
@@ -71,7 +73,8 @@ const char kUsage[] =
     "                           others get no reply and are logged\n"
     "  --insecure               allow a non-loopback --bind without CURVE\n"
     "  --quiet                  no log lines on stderr\n"
-    "  --help                   this text\n";
+    "  --help                   this text\n"
+    "  --version                the project and protocol versions\n";
 
 [[noreturn]] void UsageError(const std::string& message) {
   std::fprintf(stderr, "demogym-server: %s (see demogym-server --help)\n", message.c_str());
@@ -99,6 +102,26 @@ double ParseSeconds(const std::string& flag, const std::string& text) {
   return value;
 }
 
+// The project version (CMake's project(VERSION)) and the protocol version of
+// this server's Pong (docs/design.md §2), from a server run in-process.
+void PrintVersion() {
+  demogym::ServerConfig config;
+  config.log = false;
+  demogym::Server server(config, demogym::BuiltinEnvs());
+  server.StartDirect();
+  demogym::v1::Request ping;
+  ping.set_request_id(1);
+  ping.mutable_ping();
+  const std::vector<std::string> replies = server.HandleDirect("version", ping.SerializeAsString());
+  demogym::v1::Reply reply;
+  if (replies.empty() || !reply.ParseFromString(replies[0]) || !reply.has_pong()) {
+    std::fputs("demogym-server: the in-process server gave no Pong\n", stderr);
+    std::exit(1);
+  }
+  std::printf("demogym-server %s (protocol version %u)\n", DEMOGYM_VERSION,
+              reply.pong().protocol_version());
+}
+
 demogym::ServerConfig ParseFlags(int argc, char** argv) {
   // "--flag value" or "--flag=value"
   demogym::ServerConfig config;
@@ -114,6 +137,10 @@ demogym::ServerConfig ParseFlags(int argc, char** argv) {
     }
     if (flag == "--help" || flag == "-h") {
       std::fputs(kUsage, stdout);
+      std::exit(0);
+    }
+    if (flag == "--version") {
+      PrintVersion();
       std::exit(0);
     }
     if (flag == "--quiet" || flag == "--insecure") {

@@ -48,9 +48,10 @@ if [ -n "${SLURM_CPUS_PER_TASK:-}" ] && "$bin" collect --help 2>&1 | grep -q -- 
 fi
 
 read -ra extra <<<"${DEMOGYM_COLLECT_ARGS:-}"  # a list of flags
+# --force: the shard is this task's own; a requeued task writes it again
 set -x
 exec "$bin" collect "${DEMOGYM_ENV:-CartPoleSwingUp-v0}" \
   --teacher "${DEMOGYM_TEACHER:-bangbang-pd}" --episodes "${DEMOGYM_EPISODES:-100}" \
   --seed "${DEMOGYM_SEED:-0}" --duration "${DEMOGYM_DURATION:-50}" --init "${DEMOGYM_INIT:-fixed}" \
   "${extra[@]}" "${threads[@]}" \
-  --shard "$index/$shards" --out "$out/shard-$index"
+  --shard "$index/$shards" --force --out "$out/shard-$index"

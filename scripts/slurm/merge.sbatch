@@ -58,4 +58,5 @@ case "${DEMOGYM_MERGE:-dataset}" in
 esac
 
 set -x
-exec "$bin" merge "${kind[@]}" --out "$merged" "${parts[@]}"
+# --force: a requeued merge replaces its own result
+exec "$bin" merge "${kind[@]}" --force --out "$merged" "${parts[@]}"

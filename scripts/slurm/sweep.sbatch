@@ -44,7 +44,8 @@ if [ -n "${SLURM_CPUS_PER_TASK:-}" ] && "$bin" experiment --help 2>&1 | grep -q 
 fi
 
 read -ra extra <<<"${DEMOGYM_EXPERIMENT_ARGS:-}"  # a list of flags
+# --force: seed_<s> is this task's own; a requeued task runs it again
 set -x
 exec "$bin" experiment "${DEMOGYM_EXPERIMENT:-cartpole-t1-e1}" --seed "${DEMOGYM_SEED:-0}" \
   "${extra[@]}" "${threads[@]}" \
-  --seeds "$seeds" --seed-index "$index" --out "$out"
+  --seeds "$seeds" --seed-index "$index" --force --out "$out"

@@ -66,7 +66,7 @@ TEST(CliCollectTest, BadInputGivesClearErrors) {
   const std::string base = "collect CartPoleSwingUp-v0 --episodes 1 --duration 1 ";
   const std::string out = " --out " + TempPath("bad");
   CliResult r = RunCli(base + "--teacher no-such" + out);
-  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(r.exit_code, 2);  // an unknown name is bad usage
   EXPECT_NE(r.err.find("unknown teacher 'no-such'"), std::string::npos) << r.err;
   r = RunCli(base + "--teacher energy-lqr" + out);
   EXPECT_EQ(r.exit_code, 1);
@@ -83,9 +83,13 @@ TEST(CliCollectTest, BadInputGivesClearErrors) {
              out + " --json");
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(nlohmann::json::parse(r.out)["episodes"], 300);
-  r = RunCli(base + "--teacher bangbang-pd --out /nonexistent-dir/dataset");
+  // a folder that cannot be made (a file is in the way): a failure naming it
+  const std::string file = TempPath("bad_file");
+  std::ofstream(file) << "x";
+  r = RunCli(base + "--teacher bangbang-pd --out " + file + "/dataset");
   EXPECT_EQ(r.exit_code, 1);
-  EXPECT_NE(r.err.find("does not exist"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("cannot create the folder " + file), std::string::npos) << r.err;
+  fs::remove(file);
   fs::remove_all(TempPath("bad"));
 }
 
@@ -98,13 +102,14 @@ TEST(CliCollectTest, KilledMidwayLeavesThePreviousDataset) {
                 .exit_code,
             0);
   const Dataset before = ReadDataset(dir);
-  // a long job as a real process, killed while it runs
+  // a long job replacing it (--force) as a real process, killed while it runs
   const pid_t child = fork();
   ASSERT_GE(child, 0);
   if (child == 0) {
     const std::string out = "--out=" + dir;
     execl(DEMOGYM_CLI_PATH, DEMOGYM_CLI_PATH, "collect", "CartPoleSwingUp-v0", "--teacher",
-          "bangbang-pd", "--episodes", "64", "--duration", "200", out.c_str(), (char*)nullptr);
+          "bangbang-pd", "--episodes", "64", "--duration", "200", "--force", out.c_str(),
+          (char*)nullptr);
     _exit(127);
   }
   std::this_thread::sleep_for(std::chrono::milliseconds(1500));

@@ -26,9 +26,9 @@ TEST(CliExperimentTest, ListListsEveryRegisteredExperiment) {
   }
 }
 
-TEST(CliExperimentTest, UnknownExperimentFailsAndNamesTheKnownOnes) {
+TEST(CliExperimentTest, UnknownExperimentIsBadUsageAndNamesTheKnownOnes) {
   const CliResult r = RunCli("experiment no-such-experiment --out " + TempPath("none"));
-  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("cartpole-t1-e1"), std::string::npos) << r.err;
   EXPECT_EQ(RunCli("experiment").exit_code, 2);
 }

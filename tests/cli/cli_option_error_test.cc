@@ -1,5 +1,5 @@
 // An env or teacher option the server refuses is bad usage: exit status 2,
-// the server's message and the command's usage (docs/design.md §9), as for a
+// the server's message and where the help is (docs/design.md §9), as for a
 // malformed flag; other server errors stay failures (exit status 1).
 #include <gtest/gtest.h>
 
@@ -19,7 +19,7 @@ TEST(CliOptionErrorTest, BadEnvOrTeacherOptionExits2) {
   EXPECT_EQ(r.exit_code, 2) << r.err;
   EXPECT_NE(r.err.find("INVALID_ARGUMENT"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("unknown option 'nosuch'"), std::string::npos) << r.err;
-  EXPECT_NE(r.err.find("usage: demogym collect"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("see 'demogym collect --help'"), std::string::npos) << r.err;
 
   r = RunCli(base + " --teacher-option kp=abc");
   EXPECT_EQ(r.exit_code, 2) << r.err;

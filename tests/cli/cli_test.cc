@@ -125,7 +125,7 @@ TEST(CliTest, RolloutActionsCsv) {
 TEST(CliTest, BadUsageExits2) {
   CliResult result = RunCli("no-such-command");
   EXPECT_EQ(result.exit_code, 2);
-  EXPECT_NE(result.err.find("usage"), std::string::npos);
+  EXPECT_NE(result.err.find("see 'demogym --help'"), std::string::npos) << result.err;
 
   result = RunCli("envs --no-such-flag");
   EXPECT_EQ(result.exit_code, 2);
@@ -134,7 +134,7 @@ TEST(CliTest, BadUsageExits2) {
   result = RunCli("rollout CartPoleSwingUp-v0 --steps abc");
   EXPECT_EQ(result.exit_code, 2);
   EXPECT_NE(result.err.find("--steps"), std::string::npos) << result.err;
-  EXPECT_NE(result.err.find("usage"), std::string::npos) << result.err;
+  EXPECT_NE(result.err.find("see 'demogym rollout --help'"), std::string::npos) << result.err;
 
   result = RunCli("rollout");
   EXPECT_EQ(result.exit_code, 2);
@@ -143,9 +143,9 @@ TEST(CliTest, BadUsageExits2) {
   EXPECT_EQ(result.exit_code, 2);
 }
 
-TEST(CliTest, ServerErrorExits1WithCode) {
+TEST(CliTest, UnknownEnvIsBadUsageWithTheServersCode) {
   const CliResult result = RunCli("rollout NoSuchEnv-v0 --json");
-  EXPECT_EQ(result.exit_code, 1);
+  EXPECT_EQ(result.exit_code, 2);
   EXPECT_NE(result.err.find("NOT_FOUND"), std::string::npos) << result.err;
   const nlohmann::json json = nlohmann::json::parse(result.out);
   EXPECT_EQ(json["error"]["code"], "NOT_FOUND");
