@@ -25,7 +25,7 @@ void PrintImitation(const Experiment& e, const nlohmann::json& results, const st
     return;
   }
   std::cout
-      << "| experiment | seed result | target | grid36 | random:100,7 | final MSE | train s per "
+      << "| experiment | source result | target | grid36 | random:100,7 | final MSE | train s per "
          "restart |\n"
       << "| " << e.name << " | " << (e.seed_result.empty() ? "-" : e.seed_result) << " | "
       << (e.target_result.empty() ? "-" : e.target_result) << " | " << row.value("grid36", "-")
@@ -80,8 +80,8 @@ void RunSweep(Client* client, const Experiment& experiment, const ExperimentRun&
     return;
   }
   std::cout << experiment.name << " over " << seeds << " seeds ("
-            << (experiment.seed_result.empty() ? "no seed result"
-                                               : "seed result " + experiment.seed_result)
+            << (experiment.seed_result.empty() ? "no source result"
+                                               : "source result " + experiment.seed_result)
             << ")\n"
             << FormatSeedTable(sweep.runs, sweep.summaries) << "results in " << out
             << "/seed_<s>/results.json, summary in " << out << "/summary.json\n";

@@ -18,9 +18,9 @@ EnvSpec MakeSpec(CartPoleEnv::Task task) {
   spec.id = home ? "CartPoleSwingUpHome-v0" : "CartPoleSwingUp-v0";
   spec.description =
       home ? "cart-pole swing-up and balance on a finite track (|x| <= 2.4 m), returning "
-             "the cart home (seed 001 teacher 2's task)"
-           : "cart-pole swing-up and balance on an infinite track (seed 001 teacher 1's task)";
-  spec.source = "seed 001 appendix A.1, eq. (4.1)";
+             "the cart home (source 001 teacher 2's task)"
+           : "cart-pole swing-up and balance on an infinite track (source 001 teacher 1's task)";
+  spec.source = "source 001 appendix A.1, eq. (4.1)";
   spec.dt = 0.01;
   spec.state_dim = 4;
   spec.state_names = {"x", "x_dot", "theta", "theta_dot"};
@@ -42,7 +42,7 @@ EnvSpec MakeSpec(CartPoleEnv::Task task) {
       {"angle_wrap", std::string("two_pi"),
        "theta in the observation: two_pi -> [0, 2pi), pi -> (-pi, pi], none -> unwrapped"},
       {"start_noise_std", 1.0,
-       "std of r in the start state [r3, r4, pi + r1, r2] (seed 001 random starts)"},
+       "std of r in the start state [r3, r4, pi + r1, r2] (source 001 random starts)"},
       {"success_window_s", 10.0, "success is judged over this final window [s]"},
   };
   if (home)

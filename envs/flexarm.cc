@@ -24,8 +24,8 @@ std::vector<OptionSpec> PlantOptions() {
       {"segments", 6.0, "rigid segments N per link (2..16); 2N + 2 joints, 4N + 4 states"},
       {"link1_length", 0.5, "link 1 length L1 [m]"},
       {"link2_length", 0.5, "link 2 length L2 [m]"},
-      {"link1_thickness", 0.002, "link 1 thickness in the plane [m] (seed 002: 2 mm)"},
-      {"link2_thickness", 0.001, "link 2 thickness in the plane [m] (seed 002: 1 mm)"},
+      {"link1_thickness", 0.002, "link 1 thickness in the plane [m] (source 002: 2 mm)"},
+      {"link2_thickness", 0.001, "link 2 thickness in the plane [m] (source 002: 1 mm)"},
       {"link_width", 0.04, "link width, vertical [m]"},
       {"youngs_modulus", 69e9, "Young's modulus E [Pa] (aluminium)"},
       {"density", 2700.0, "density [kg/m^3] (aluminium)"},
@@ -44,7 +44,7 @@ std::vector<OptionSpec> PlantOptions() {
       {"damping_ratio", 0.02, "structural damping ratio zeta at damping_frequency_hz"},
       {"damping_frequency_hz", 11.25,
        "frequency of the stiffness-proportional damping c = beta k, beta = 2 zeta / omega_d [Hz]"},
-      {"stop_deg", kStopDeg, "joint-2 stop at +-stop_deg [deg] (seed 002: +-90)"},
+      {"stop_deg", kStopDeg, "joint-2 stop at +-stop_deg [deg] (source 002: +-90)"},
       {"stop_stiffness", 20.0, "joint-2 stop penalty stiffness [N m/rad]"},
       {"stop_damping", 0.2, "joint-2 stop penalty damping [N m s/rad]"},
       {"torque_constant1", 0.15, "drive 1 current-mode gain tau1 = Kt1 u1 [N m/V]"},
@@ -67,7 +67,7 @@ EnvSpec MakeSpec(const Options& options) {
       "accelerometers; excite it with bang-bang inputs without hitting the joint-2 stop (seed "
       "002)";
   spec.source =
-      "seed 002 rig (L37, L52); lumped rigid-finite-element chain M(q)qdd + C qd + K q + D qd = "
+      "source 002 rig (L37, L52); lumped rigid-finite-element chain M(q)qdd + C qd + K q + D qd = "
       "B tau - F - tau_stop (docs/design.md §4.4)";
   spec.dt = 0.01;
   spec.options = PlantOptions();

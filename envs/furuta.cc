@@ -21,9 +21,9 @@ EnvSpec MakeSpec() {
   spec.id = "FurutaSwingUp-v0";
   spec.description =
       "Furuta (rotary inverted) pendulum: swing the pendulum up from any angle with the arm "
-      "motor and balance it upright, any arm angle (seed 000)";
+      "motor and balance it upright, any arm angle (source 000)";
   spec.source =
-      "seed 000 eqs. (2)-(25) and Table 1; EOM re-derived from the Lagrangian (docs/design.md "
+      "source 000 eqs. (2)-(25) and Table 1; EOM re-derived from the Lagrangian (docs/design.md "
       "§4.2)";
   spec.dt = 0.02;
   spec.state_dim = 4;
@@ -38,7 +38,7 @@ EnvSpec MakeSpec() {
   spec.action_space.units = {"N m"};
   spec.tasks = {"swing-up-balance"};
   spec.options = {
-      {"motor_inertia", 6.75e-6, "motor-encoder inertia J_me [kg m^2] (seed 000 Table 1)"},
+      {"motor_inertia", 6.75e-6, "motor-encoder inertia J_me [kg m^2] (source 000 Table 1)"},
       {"arm_mass", 0.27, "arm mass m_l1 [kg], uniform rod about its end (Table 1)"},
       {"arm_length", 0.205, "arm length l1 [m] (Table 1)"},
       {"pendulum_mass", 0.09, "pendulum rod mass m_l2 [kg], uniform rod (Table 1)"},

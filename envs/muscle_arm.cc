@@ -21,9 +21,9 @@ EnvSpec MakeSpec() {
   spec.id = kId;
   spec.description =
       "antagonistic pneumatic-muscle arm in a horizontal plane: reach and hold a target angle "
-      "with one PWM valve input u in [-1, 1] (seed 003)";
+      "with one PWM valve input u in [-1, 1] (source 003)";
   spec.source =
-      "seed 003 2.1.2, 3.5 (PMA model with PWM); Tondu-Lopez force, ISO 6358 valves, "
+      "source 003 2.1.2, 3.5 (PMA model with PWM); Tondu-Lopez force, ISO 6358 valves, "
       "polytropic chambers (docs/design.md §4.3)";
   spec.dt = 0.1;
   spec.state_dim = 5;
@@ -65,7 +65,7 @@ EnvSpec MakeSpec() {
       {"initial_pressure_bar", 3.0,
        "pressure of both muscles at the start [bar gauge] (ours: half the supply)"},
       {"pwm_period", 0.1,
-       "PWM period [s] (seed 003: = dt); divides dt, a whole multiple of physics_dt"},
+       "PWM period [s] (source 003: = dt); divides dt, a whole multiple of physics_dt"},
       {"target_range_deg", 50.0,
        "random targets theta_ref ~ U(-X, X) [deg] (docs/design.md §8.1: 50)"},
       {"fixed_target_deg", 30.0, "theta_ref of the fixed start (init mode fixed) [deg]"},

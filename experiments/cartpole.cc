@@ -16,7 +16,7 @@ namespace {
 // one row of seed 001's tables
 Experiment Row(const char* name, int teacher, int demos, const char* init, double sensor_noise_deg,
                double actuator_noise_power, const char* seed_result, double seed_train_seconds = 0,
-               double actuator_noise_hold_s = 1.0, const char* source = "seed 001") {
+               double actuator_noise_hold_s = 1.0, const char* source = "source 001") {
   ImitationSpec s;
   s.env_id = teacher == 1 ? "CartPoleSwingUp-v0" : "CartPoleSwingUpHome-v0";
   s.teacher = teacher == 1 ? "bangbang-pd" : "energy-lqr";

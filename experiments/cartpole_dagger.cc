@@ -38,7 +38,7 @@ Experiment CartPoleT2Dagger() {
   s.hidden = {5};
   s.round_epochs = 100;
   s.round_restarts = 3;
-  return DaggerExperiment("cartpole-t2-dagger", "issue 14 (seed 001 teacher 2)", "",
+  return DaggerExperiment("cartpole-t2-dagger", "source 001 teacher 2, by DAgger", "",
                           "grid36 median >= 35/36, min >= 32/36 over seeds 0-4", s);
 }
 

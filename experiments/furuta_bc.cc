@@ -39,7 +39,7 @@ Experiment FurutaBc() {
   s.target = "teacher";
   // the pictures' map: the torque over (beta, beta_dot) at alpha = alpha_dot = 0
   s.teacher_map = {{"beta", 0.0, 2 * M_PI, 121}, {"beta_dot", -8.0, 8.0, 81}, {}, {}};
-  return ImitationExperiment("furuta-bc", "issue 6 (seed 000 system, seed 001 recipe)", "",
+  return ImitationExperiment("furuta-bc", "source 000 system, source 001 recipe", "",
                              ">= 30/36", s);
 }
 

@@ -26,7 +26,7 @@ Experiment FurutaDagger() {
   s.inputs = {"alpha", "alpha_dot", "sin(beta)", "cos(beta)", "beta_dot"};
   s.round_epochs = 100;
   s.round_restarts = 3;
-  return DaggerExperiment("furuta-dagger", "issue 14 (furuta-bc's setting)", "",
+  return DaggerExperiment("furuta-dagger", "DAgger in furuta-bc's setting", "",
                           "grid36 >= 35/36 on every seed 0-4", s);
 }
 

@@ -485,7 +485,7 @@ Experiment IdentificationExperiment(std::string name, std::string source, std::s
   Experiment e = NewExperiment(std::move(name), ExperimentKind::kIdentification, std::move(source),
                                std::move(seed_result), "");
   e.summary = std::move(summary);
-  e.steps = {"collect identification data", "fit the seed's models on the estimation part",
+  e.steps = {"collect identification data", "fit the source's models on the estimation part",
              "validate them on the validation part (1-step, k-step, correlation tests)"};
   e.pipeline = [spec](Client* client, const Experiment& experiment, const ExperimentRun& run,
                       const std::string& out_dir) {

@@ -40,7 +40,7 @@ Experiment MuscleBc() {
                    {"theta_dot", -2.0, 2.0, 81},
                    {{"theta_ref", 0.0}},
                    {"p1", "p2"}};
-  return ImitationExperiment("muscle-bc", "issue 7 (seed 003 system, seed 001 recipe)", "",
+  return ImitationExperiment("muscle-bc", "source 003 system, source 001 recipe", "",
                              ">= 30/36", s);
 }
 

@@ -79,7 +79,7 @@ IdentificationPlan FlexArmPlan(const ExperimentRun& run) {
     }
   }
   p.notes = {{"sampling_s", 0.01},
-             {"split", "samples 0-674 estimate, 675-899 validate (seed 002's 675/225)"},
+             {"split", "samples 0-674 estimate, 675-899 validate (source 002's 675/225)"},
              {"scaling", "every input and output mapped to [-1, 1] over the 900 samples"},
              {"restarts", std::to_string(restarts) + " initialisations per model, the least "
                                                      "validation one-step MSE kept"},
@@ -155,7 +155,7 @@ json FlexArmRows(const std::string& name, const json& models, const Identificati
 
 Experiment SysidFlexArm() {
   return IdentificationExperiment(
-      "sysid-flexarm", "seed 002",
+      "sysid-flexarm", "source 002",
       "FlexArm-v0 bangbang-excite, 900 x 0.01 s (675 / 225) in [-1, 1]: SISO NNARX MLP vs Elman "
       "for u1->theta1, u2->theta2, u1->a1, u2->a2, best of 10 starts (Table 1)",
       "Table 1: MLP MSE below ENN on all four outputs, MLP unbiased, ENN biased",

@@ -102,7 +102,7 @@ json FurutaRows(const std::string& name, const json& models, const Identificatio
 
 Experiment SysidFurutaNnarmax() {
   return IdentificationExperiment(
-      "sysid-furuta-nnarmax", "seed 000",
+      "sysid-furuta-nnarmax", "source 000",
       "FurutaSwingUp-v0 furuta-energy-lqr mode=mixed, 2 x 100 s at 50 Hz (1 estimates, 1 "
       "validates), NNARMAX vs NNARX (na = nb = 4, nc = 1, 4 tansig, LM, D = 1e-3, skip 10): "
       "alpha 1-step error < 0.02 rad",

@@ -37,8 +37,8 @@ IdentificationPlan MusclePlan(const ExperimentRun& run) {
     m.options.truncated_jacobian = m.options.type.structure == sysid::Structure::kOe;
   }
   p.notes = {{"sampling_s", 0.1},
-             {"split", "samples 0-499 train, 500-999 test (seed 003's Ntrain = 500)"},
-             {"static", "series-parallel: measured theta lags (seed 003's yr in x)"},
+             {"split", "samples 0-499 train, 500-999 test (source 003's Ntrain = 500)"},
+             {"static", "series-parallel: measured theta lags (source 003's yr in x)"},
              {"dynamic", "recurrent (OE): the model's own theta lags, truncated Jacobian"}};
   return p;
 }
@@ -75,7 +75,7 @@ json MuscleRows(const std::string& name, const json& models, const Identificatio
       rows.push_back(TableRow(name, label, what + " R2",
                               TableNumber(train ? s->train_r2 : s->test_r2),
                               TableNumber(MetricAt(one, "r2"), 4)));
-      rows.push_back(TableRow(name, label, what + " SSE (seed's scaling)",
+      rows.push_back(TableRow(name, label, what + " SSE (the source's scaling)",
                               TableNumber(train ? s->train_sse : s->test_sse),
                               TableNumber(MetricAt(one, "sse") * seed_scale) + " (" +
                                   TableNumber(MetricAt(one, "sse")) + " rad2)"));
@@ -88,7 +88,7 @@ json MuscleRows(const std::string& name, const json& models, const Identificatio
 
 Experiment SysidMuscle() {
   return IdentificationExperiment(
-      "sysid-muscle", "seed 003",
+      "sysid-muscle", "source 003",
       "MuscleArmReach-v0 muscle-mlprs, 1000 x 0.1 s (500 train / 500 test), static and "
       "dynamic LNU, QNU, MLP: SSE and R2 (Tables 2, 3)",
       "Tables 2, 3: training and testing SSE and R2", {MusclePlan, MuscleRows});

@@ -64,7 +64,7 @@ TeacherSpec BangBangExciteSpec() {
   return {"bangbang-excite",
           "bang-bang doublets on both hubs (open-loop excitation for identification; timings "
           "in teachers/bangbang_excite.h)",
-          "seed 002 §2 (±0.7 V and ±0.5 V bang-bang, 9 s at 0.01 s); docs/design.md §5",
+          "source 002 §2 (±0.7 V and ±0.5 V bang-bang, 9 s at 0.01 s); docs/design.md §5",
           {"FlexArm-v0"},
           {{"amplitude1", 0.7, "hub 1 level |u1| [V], in (0, 5]"},
            {"amplitude2", 0.5, "hub 2 level |u2| [V], in (0, 5]"},

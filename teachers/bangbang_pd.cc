@@ -34,9 +34,9 @@ class BangBangPd : public Controller {
 
 TeacherSpec BangBangPdSpec() {
   return {"bangbang-pd",
-          "seed 001 teacher 1: constant-force swing (1 N in the direction of thetadot) and a PD "
+          "source 001 teacher 1: constant-force swing (1 N in the direction of thetadot) and a PD "
           "catch within 20 deg of upright",
-          "seed 001 chapter 4.1, appendix A.3",
+          "source 001 chapter 4.1, appendix A.3",
           {"CartPoleSwingUp-v0"},
           {{"kp", 40.0, "PD proportional gain [N/rad]"},
            {"kd", 10.0, "PD derivative gain [N s/rad]"},

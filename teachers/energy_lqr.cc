@@ -92,9 +92,9 @@ Eigen::RowVector4d CartPoleLqrGain(const CartPoleParams& p, const Eigen::Vector4
 TeacherSpec EnergyLqrSpec() {
   return {
       "energy-lqr",
-      "seed 001 teacher 2: Yoshida's energy swing-up with a feedback-linearised cart servo "
+      "source 001 teacher 2: Yoshida's energy swing-up with a feedback-linearised cart servo "
       "on a finite track, LQR catch that brings the cart home",
-      "seed 001 chapter 4.2, appendix A.3/A.4",
+      "source 001 chapter 4.2, appendix A.3/A.4",
       {"CartPoleSwingUpHome-v0"},
       {{"a", 0.3, "cart reference amplitude [m]"},
        {"b", 0.4, "energy error below which the amplitude shrinks [J]"},

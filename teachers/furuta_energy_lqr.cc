@@ -176,11 +176,11 @@ Eigen::RowVector4d FurutaLqrGain(const FurutaParams& p, const Eigen::Vector4d& q
 
 TeacherSpec FurutaEnergyLqrSpec() {
   return {"furuta-energy-lqr",
-          "seed 000's swing-up and LQR catch: energy pumping in arm-acceleration space "
+          "source 000's swing-up and LQR catch: energy pumping in arm-acceleration space "
           "(partial feedback linearisation) with arm spring-damper, LQR about the upright; "
           "modes track (sinusoidal arm reference once balanced), mlprs (guarded multi-level "
           "pseudo-random torque) and mixed (mlprs, swing-up, tracking)",
-          "seed 000 \"Open and closed loop experiments\", \"Training and validation data "
+          "source 000 \"Open and closed loop experiments\", \"Training and validation data "
           "obtained\"; docs/design.md §4.2, 5",
           {"FurutaSwingUp-v0"},
           {{"mode", std::string("swing"),

@@ -62,7 +62,7 @@ TeacherSpec MuscleMlprsSpec() {
   return {"muscle-mlprs",
           "multi-level pseudo-random PWM duty held for random whole numbers of periods "
           "(open-loop excitation for identification)",
-          "seed 003 section 4 (1,000 samples at 0.1 s); docs/design.md §5 (mlprs excitation)",
+          "source 003 section 4 (1,000 samples at 0.1 s); docs/design.md §5 (mlprs excitation)",
           {"MuscleArmReach-v0"},
           {{"levels", 7.0, "number of levels evenly spaced in [-amplitude, amplitude], >= 2"},
            {"amplitude", 1.0, "largest |u|, in (0, 1]"},

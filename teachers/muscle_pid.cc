@@ -47,7 +47,7 @@ class MusclePid : public Controller {
 TeacherSpec MusclePidSpec() {
   return {"muscle-pid",
           "PID with anti-windup on theta_ref - theta -> PWM duty u in [-1, 1]",
-          "docs/design.md §5; seed 003 3.5 (PMA with PWM valves)",
+          "docs/design.md §5; source 003 3.5 (PMA with PWM valves)",
           {"MuscleArmReach-v0"},
           {{"kp", 1.0, "proportional gain [1/rad]"},
            {"ki", 0.5, "integral gain [1/(rad s)]"},

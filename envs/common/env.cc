@@ -16,7 +16,7 @@ std::vector<OptionSpec> CommonOptionSpecs(int max_episode_steps, double physics_
       {"sensor_noise_std", std::vector<double>{},
        "Gaussian sensor noise std per observation component, in each component's unit"},
       {"sensor_noise_deg", 0.0,
-       "sensor noise std X*pi/180 on every observation component (seed 001 uses one "
+       "sensor noise std X*pi/180 on every observation component (source 001 uses one "
        "sigma for every measured signal); exclusive with sensor_noise_std"},
       {"actuator_noise_power", 0.0,
        "actuator disturbance noise power [unit^2 s]: band-limited white noise of std "

@@ -47,12 +47,12 @@ TEST(ExperimentRegistryTest, ListLinesKeepTheirFormat) {
   const ExperimentRegistry& registry = BuiltinExperiments();
   EXPECT_EQ(ListLine(registry.Find("cartpole-t1-e1")),
             "CartPoleSwingUp-v0 bangbang-pd, 5 x 50 s fixed, noise 1 deg / 0.1 (action unit)^2, "
-            "seed 001: 36/36");
+            "source 001: 36/36");
   EXPECT_EQ(ListLine(registry.Find("furuta-bc")),
             "FurutaSwingUp-v0 furuta-energy-lqr, 10 x 15 s random, noise 1 deg / 0.0004 (action "
-            "unit)^2, issue 6 (seed 000 system, seed 001 recipe): -, target >= 30/36");
+            "unit)^2, source 000 system, source 001 recipe: -, target >= 30/36");
   const Experiment& flexarm = registry.Find("sysid-flexarm");
-  EXPECT_EQ(ListLine(flexarm), "seed 002: " + flexarm.summary);
+  EXPECT_EQ(ListLine(flexarm), "source 002: " + flexarm.summary);
 }
 
 TEST(ExperimentRegistryTest, UnknownNamesAreNotFoundWithTheList) {

@@ -1,4 +1,4 @@
-"""Identification from Python (issue 8): `fit` and `validate` run the C++
+"""Identification from Python: `fit` and `validate` run the C++
 CLI's `demogym sysid fit|validate --json` on a Minari-layout dataset and
 return its JSON; `load_model` reads a model file.
 

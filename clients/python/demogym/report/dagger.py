@@ -1,4 +1,4 @@
-"""The picture of a DAgger run (issue 14): success against the teacher's
+"""The picture of a DAgger run: success against the teacher's
 labels, round by round, with behavioural cloning of the same env beside it.
 
 The rounds come from a DAgger experiment's results.json ("kind": "dagger",

@@ -36,7 +36,7 @@ FIGURES = {  # name: (width, height) in inches; PNGs are DPI times that in pixel
 }
 CAPTIONS = {
     "io_maps.png": "Input–output maps of the teacher and the network, demonstrations on top "
-                   "(seed 001 fig. 5.7/5.8)",
+                   "(source 001 fig. 5.7/5.8)",
     "execution_phase.png": "Execution trajectories in the phase plane, by success (fig. 5.9)",
     "success_polar.png": "Success by initial angle",
     "training_mse.png": "Training MSE per epoch",

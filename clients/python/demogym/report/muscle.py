@@ -1,4 +1,4 @@
-"""Pictures of a muscle-arm reach run (issue 7; MuscleArmReach-v0). A reach
+"""Pictures of a muscle-arm reach run (MuscleArmReach-v0). A reach
 env is one whose state names a target theta_ref beside the angle theta, its
 rate theta_dot and the muscle pressures p1, p2 (rad, rad/s, bar gauge, bar
 gauge, rad); one PWM input u in [-1, 1]. The pendulum maps and the polar
@@ -131,7 +131,7 @@ def render_dataset(data_dir: pathlib.Path) -> List[pathlib.Path]:
                                f"{env_id}, {teacher}, episode 0 (seed {first.seed}), "
                                f"sensor noise {noise}°", show_target=teacher != "muscle-mlprs",
                                names=names)
-    caption = "PWM signature: u, p1, p2 and θ against time (seed 003 figs. 11/13)"
+    caption = "PWM signature: u, p1, p2 and θ against time (source 003 figs. 11/13)"
     header = [f"# {dataset.dataset_id}", "",
               f"{dataset.total_episodes} episode(s), {dataset.total_steps} steps, teacher "
               f"{teacher}; episode 0: corr(θ, u) = {stats['corr_theta_u']:.3f}, best over lags "

@@ -1,4 +1,4 @@
-"""Pictures of an identification run (issue 8; `demogym experiment sysid-...`):
+"""Pictures of an identification run (`demogym experiment sysid-...`):
 results.json has "kind": "sysid", predictions.json the measured and
 predicted series. Pictures as seeds 000 and 002 show them: predicted vs
 measured with the estimation/validation split marked (seed 002 figs. 3-6,
