@@ -1,4 +1,4 @@
-"""DAgger from Python (issue 14): `demogym.dagger(...)` runs the C++ CLI's
+"""DAgger from Python: `demogym.dagger(...)` runs the C++ CLI's
 `demogym dagger ENV ... --out DIR --json` (the server's teachers label, LM
 retrains each round) and returns its rounds table.
 
