@@ -50,3 +50,37 @@ def test_missing_schema_is_a_clear_error(run_python, tmp_path):
                                "DEMOGYM_PROTO": str(tmp_path / "none.proto")})
     assert result.returncode != 0 and "DEMOGYM_PROTO" in result.stderr
     assert shutil.which("protoc")  # the README's set-up installs it
+
+
+def _package_copy(dest: pathlib.Path) -> pathlib.Path:
+    """The package alone, outside any checkout (as pip installs it, without
+    the module setup.py generates)."""
+    package = pathlib.Path(demogym.__file__).parent
+    shutil.copytree(package, dest / "demogym",
+                    ignore=shutil.ignore_patterns("__pycache__", "demogym_pb2.py"))
+    return dest
+
+
+def test_an_installed_package_imports_its_shipped_module_without_protoc(run_python, tmp_path):
+    import importlib.util
+    spec = importlib.util.spec_from_file_location(
+        "demogym_setup", _proto.REPO_ROOT / "clients" / "python" / "setup.py")
+    assert spec is not None and spec.loader is not None
+    setup_py = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(setup_py)  # its generator; setup() runs only as __main__
+    site = _package_copy(tmp_path / "site")
+    setup_py.generate_module(_proto.PROTO_FILE, site / "demogym")
+    env = {"PYTHONPATH": str(site), "PATH": "/nonexistent",
+           "DEMOGYM_CACHE_DIR": str(tmp_path / "cache")}
+    done = run_python(CODE + "; print(p.IN_CHECKOUT)", env)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split() == [str(site / "demogym" / "demogym_pb2.py"), "False"]
+    assert not (tmp_path / "cache").exists()
+
+
+def test_an_installed_package_without_its_module_says_how_to_reinstall(run_python, tmp_path):
+    site = _package_copy(tmp_path / "site")
+    done = run_python(CODE, {"PYTHONPATH": str(site),
+                             "DEMOGYM_CACHE_DIR": str(tmp_path / "cache")})
+    assert done.returncode != 0
+    assert "lacks its Protobuf module" in done.stderr and "protobuf-compiler" in done.stderr
