@@ -199,11 +199,29 @@ class _Remote:
 
     _is_single = True
 
+    def _constructor_arguments(self) -> Tuple[Tuple[Any, ...], Dict[str, Any]]:
+        """The positional and keyword arguments that make this env again."""
+        raise NotImplementedError
+
+    def __reduce__(self) -> Tuple[Any, ...]:
+        """Pickling re-makes the env from its constructor's arguments (the
+        same env id and options; `endpoint` if one was given, else the
+        unpickling process's embedded server): a new server-side env on a new
+        connection, to be reset before stepping. Reset with the same seed, it
+        steps as the original does (docs/design.md §2.3, §2.4)."""
+        args, kwargs = self._constructor_arguments()
+        return (_remake, (type(self), args, kwargs))
+
     def __del__(self) -> None:
         try:
             self._close()
         except Exception:
             pass
+
+
+def _remake(cls: type, args: Tuple[Any, ...], kwargs: Dict[str, Any]) -> Any:
+    """Unpickles a RemoteEnv or RemoteVectorEnv (_Remote.__reduce__)."""
+    return cls(*args, **kwargs)
 
 
 class RemoteEnv(_Remote, _EnvBase):
@@ -245,6 +263,9 @@ class RemoteEnv(_Remote, _EnvBase):
     @property
     def endpoint(self) -> str:
         return self.client.endpoint
+
+    def _constructor_arguments(self) -> Tuple[Tuple[Any, ...], Dict[str, Any]]:
+        return (self.env_id,), {"render_mode": self.render_mode, **self._kwargs}
 
     def reset(self, *, seed: Optional[int] = None,
               options: Optional[Dict[str, Any]] = None) -> Tuple[np.ndarray, Dict[str, Any]]:
@@ -330,6 +351,9 @@ class RemoteVectorEnv(_Remote, _VectorEnvBase):
     @property
     def endpoint(self) -> str:
         return self.client.endpoint
+
+    def _constructor_arguments(self) -> Tuple[Tuple[Any, ...], Dict[str, Any]]:
+        return (self.env_id, self.num_envs), dict(self._kwargs)
 
     @property
     def closed(self) -> bool:  # type: ignore[override]

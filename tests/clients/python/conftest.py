@@ -67,3 +67,7 @@ def muscle_bc_run(tmp_path_factory, cli) -> pathlib.Path:
     out = tmp_path_factory.mktemp("muscle") / "muscle-bc"
     cli("experiment", "muscle-bc", "--epochs", 30, "--out", out, timeout=300)
     return out
+
+# Gymnasium's own env suite, run in a subprocess that imports Gymnasium by
+# test_gymnasium_env_suite.py (this process must not import Gymnasium)
+collect_ignore = ["gymnasium_env_suite"]

@@ -196,6 +196,47 @@ def check_async_vector_env(endpoint: str) -> None:
         CARTPOLE, seed=7 + i, max_episode_steps=30), 100, other_cls=AsyncVectorEnv)
 
 
+def _same_rollout(a: Any, b: Any, seed: int, steps: int) -> None:
+    """a and b reset with `seed` and step the same actions to the same values."""
+    first, second = a.reset(seed=seed), b.reset(seed=seed)
+    assert np.array_equal(first[0], second[0]), (first[0], second[0])
+    actions = np.random.default_rng(seed).uniform(-1, 1, (steps,) + a.action_space.shape)
+    for action in actions:
+        x, y = a.step(action), b.step(action)
+        assert all(np.array_equal(u, v) for u, v in zip(x[:4], y[:4])), (x, y)
+
+
+def check_pickle(endpoint: str) -> None:
+    """pickle.loads(pickle.dumps(env)) of gymnasium.make's wrapped env (with
+    an endpoint, and on the embedded server) and of gymnasium.make_vec's
+    vector env: the copy is a new env of the same spec and options on a new
+    connection, stepping as the original from the same seed."""
+    import pickle
+    for kwargs in ({"endpoint": endpoint}, {}):
+        env = gymnasium.make(GYM_CARTPOLE, sensor_noise_deg=1, max_episode_steps=40, **kwargs)
+        env.reset(seed=1)
+        env.step(env.action_space.sample())  # mid-episode: the copy starts afresh
+        copy = pickle.loads(pickle.dumps(env))
+        try:
+            assert copy.spec == env.spec and copy.unwrapped.options == env.unwrapped.options
+            assert copy.unwrapped.client is not env.unwrapped.client
+            if kwargs:
+                assert copy.unwrapped.endpoint == endpoint
+            assert copy.unwrapped.handle != env.unwrapped.handle or not kwargs
+            _same_rollout(env, copy, seed=9, steps=60)  # past the 40-step TimeLimit
+        finally:
+            env.close()
+            copy.close()
+    venv = gymnasium.make_vec(GYM_CARTPOLE, num_envs=3, endpoint=endpoint, sensor_noise_deg=1)
+    copy = pickle.loads(pickle.dumps(venv))
+    try:
+        assert copy.num_envs == 3 and copy.unwrapped.options == venv.unwrapped.options
+        _same_rollout(venv, copy, seed=4, steps=30)
+    finally:
+        venv.close()
+        copy.close()
+
+
 CHECKS = {name: f for name, f in globals().items() if name.startswith("check_")
           and callable(f) and name != "check_env"}
 

@@ -20,7 +20,8 @@ pytestmark = pytest.mark.skipif(
     GYMNASIUM is None, reason=f"needs Gymnasium: neither `import gymnasium` nor {PEERS} works")
 
 CHECKS = ["check_registry_matches_server", "check_env_every_env", "check_make_and_make_vec",
-          "check_wrappers", "check_autoreset_matches_sync", "check_async_vector_env"]
+          "check_wrappers", "check_autoreset_matches_sync", "check_async_vector_env",
+          "check_pickle"]
 
 
 def test_every_check_is_run():
