@@ -11,25 +11,18 @@ import sys
 import threading
 from typing import Any, Dict, List, Optional, Sequence, Tuple
 
-from demogym._proto import REPO_ROOT
 from demogym.errors import (DemogymError, InvalidArgumentError, ServerUnavailableError,
                             error_from_server)
-from demogym.server import first_executable
+from demogym.server import find_binary, how_to_get
 
 
 def cli_binary() -> pathlib.Path:
-    """$DEMOGYM_CLI, else `demogym` in $DEMOGYM_SERVER's directory, else
-    <repo>/build/bin/demogym."""
-    explicit = os.environ.get("DEMOGYM_CLI")
-    candidates: List[pathlib.Path] = [pathlib.Path(explicit)] if explicit else []
+    """$DEMOGYM_CLI, else `demogym` beside $DEMOGYM_SERVER, else where the
+    server is looked for (the checkout's build/bin, PATH, beside an installed
+    prefix: demogym.server.find_binary)."""
     server = os.environ.get("DEMOGYM_SERVER")
-    if server:
-        candidates.append(pathlib.Path(server).parent / "demogym")
-    candidates.append(REPO_ROOT / "build" / "bin" / "demogym")
-    return first_executable(candidates, (
-        "no demogym CLI binary: looked at $DEMOGYM_CLI "
-        f"({explicit or 'unset'}), beside $DEMOGYM_SERVER ({server or 'unset'}) and "
-        f"{candidates[-1]}; build it with `bash scripts/setup.sh` or set DEMOGYM_CLI"))
+    beside = [pathlib.Path(server).parent / "demogym"] if server else []
+    return find_binary("demogym", "DEMOGYM_CLI", how_to_get("demogym", "DEMOGYM_CLI"), beside)
 
 
 def usage_message(command: str, stderr: str) -> str:

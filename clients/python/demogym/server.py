@@ -12,39 +12,95 @@ import selectors
 import shutil
 import signal
 import subprocess
+import sys
+import sysconfig
 import threading
 import time
-from typing import Deque, List, Optional
+from typing import Deque, List, Optional, Sequence, Tuple
 
-from demogym._proto import REPO_ROOT
+from demogym._proto import IN_CHECKOUT, REPO_ROOT
 from demogym.errors import ServerUnavailableError
 
 _PR_SET_PDEATHSIG = 1
 
 
+# where `cmake --install` (default prefix) and the .deb put the binaries
+SYSTEM_BIN_DIRS: Tuple[pathlib.Path, ...] = (pathlib.Path("/usr/local/bin"),
+                                             pathlib.Path("/usr/bin"))
+
+
+def how_to_get(name: str, variable: str) -> str:
+    """The ways to get the binary `name` (part of find_binary's error)."""
+    return ("get it: from a demogym checkout, `bash scripts/setup.sh` then `cmake --install "
+            "build` (with `--prefix DIR`, put DIR/bin on PATH); or install the .deb (`cpack -G "
+            "DEB --config build/CPackConfig.cmake`, then `sudo apt install ./demogym_*.deb`); "
+            f"or set {variable}=/path/to/{name}")
+
+
+HOW_TO_GET_A_SERVER = (how_to_get("demogym-server", "DEMOGYM_SERVER") +
+                       "; or pass endpoint='tcp://HOST:PORT' of a running demogym-server")
+
+
+def _is_executable(path: pathlib.Path) -> bool:
+    return path.is_file() and os.access(path, os.X_OK)
+
+
 def first_executable(candidates: List[pathlib.Path], missing: str) -> pathlib.Path:
     """The first of `candidates` that is an executable file; without one,
     ServerUnavailableError(missing)."""
-    found = next((p for p in candidates if p.is_file() and os.access(p, os.X_OK)), None)
+    found = next((p for p in candidates if _is_executable(p)), None)
     if found is None:
         raise ServerUnavailableError(missing)
     return found
 
 
-def server_binary() -> pathlib.Path:
-    """$DEMOGYM_SERVER, else <repo>/build/bin/demogym-server (a checkout),
-    else demogym-server on PATH (an installed server)."""
-    explicit = os.environ.get("DEMOGYM_SERVER")
-    candidates = [pathlib.Path(explicit)] if explicit else []
-    built = REPO_ROOT / "build" / "bin" / "demogym-server"
-    candidates.append(built)
-    on_path = shutil.which("demogym-server")
+def installed_bin_dirs() -> List[pathlib.Path]:
+    """The bin directories beside an installed prefix, in order: this
+    Python's prefix (a venv's bin), its scripts directory, then
+    /usr/local/bin and /usr/bin; without repeats."""
+    dirs = [pathlib.Path(sys.prefix) / "bin", pathlib.Path(sysconfig.get_path("scripts")),
+            *SYSTEM_BIN_DIRS]
+    unique: List[pathlib.Path] = []
+    for d in dirs:
+        if d not in unique:
+            unique.append(d)
+    return unique
+
+
+def find_binary(name: str, variable: str, how_to_get: str,
+                after_variable: Sequence[pathlib.Path] = ()) -> pathlib.Path:
+    """The executable `name`: $variable if set (it must be executable), then
+    `after_variable`, the checkout's build/bin (only when the package runs
+    from a checkout), PATH, then installed_bin_dirs(). The error lists the
+    places actually looked at and `how_to_get` one."""
+    explicit = os.environ.get(variable)
+    if explicit:
+        path = pathlib.Path(explicit)
+        if not _is_executable(path):
+            raise ServerUnavailableError(
+                f"{variable}={explicit} is not an executable file: point it at {name} or "
+                "unset it")
+        return path
+    looked: List[str] = [f"${variable} (unset)"]
+    candidates = list(after_variable)
+    looked += [str(p) for p in after_variable]
+    if IN_CHECKOUT:
+        candidates.append(REPO_ROOT / "build" / "bin" / name)
+        looked.append(f"{candidates[-1]} (this checkout's build)")
+    on_path = shutil.which(name)
     if on_path:
         candidates.append(pathlib.Path(on_path))
+    looked.append(f"PATH ({os.environ.get('PATH', '')})")
+    for directory in installed_bin_dirs():
+        candidates.append(directory / name)
+        looked.append(str(candidates[-1]))
     return first_executable(candidates, (
-        "no demogym-server binary to start an embedded server: looked at "
-        f"$DEMOGYM_SERVER ({explicit or 'unset'}), {built} and PATH; build it with "
-        "`bash scripts/setup.sh`, set DEMOGYM_SERVER, or pass endpoint='tcp://HOST:PORT'"))
+        f"no {name} binary found; looked at " + ", ".join(looked) + "; " + how_to_get))
+
+
+def server_binary() -> pathlib.Path:
+    """The demogym-server an embedded server runs (find_binary's order)."""
+    return find_binary("demogym-server", "DEMOGYM_SERVER", HOW_TO_GET_A_SERVER)
 
 
 def _die_with_parent() -> None:  # pragma: no cover - runs in the child

@@ -28,15 +28,58 @@ def test_shared_embedded_server_starts_and_stops():
     assert not server.running()
 
 
-def test_missing_binary_names_both_places(monkeypatch, tmp_path):
-    monkeypatch.setenv("DEMOGYM_SERVER", str(tmp_path / "nope"))
-    monkeypatch.setattr(server, "REPO_ROOT", tmp_path)
+def _no_binary_anywhere(monkeypatch, tmp_path, checkout: bool) -> None:
+    """No $DEMOGYM_SERVER, an empty PATH, no installed prefix: nothing to find."""
+    monkeypatch.delenv("DEMOGYM_SERVER", raising=False)
+    monkeypatch.setenv("PATH", str(tmp_path / "empty-path"))
+    monkeypatch.setattr(server, "IN_CHECKOUT", checkout)
+    monkeypatch.setattr(server, "REPO_ROOT", tmp_path / "repo")
+    monkeypatch.setattr(server, "SYSTEM_BIN_DIRS", (tmp_path / "usr-local-bin",))
+    monkeypatch.setattr(server.sys, "prefix", str(tmp_path / "venv"))
+    monkeypatch.setattr(server.sysconfig, "get_path", lambda name: str(tmp_path / "scripts"))
+
+
+@pytest.mark.parametrize("checkout", [True, False])
+def test_missing_binary_lists_where_it_looked_and_how_to_get_one(monkeypatch, tmp_path,
+                                                                 checkout):
+    _no_binary_anywhere(monkeypatch, tmp_path, checkout)
     with pytest.raises(demogym.ServerUnavailableError) as err:
         demogym.make(ENV)
     message = str(err.value)
-    assert str(tmp_path / "nope") in message
-    assert str(tmp_path / "build" / "bin" / "demogym-server") in message
-    assert "endpoint=" in message
+    looked = message.split("looked at ", 1)[1].split("; get it:", 1)[0]
+    expected = ["$DEMOGYM_SERVER (unset)"] + \
+        ([f"{tmp_path}/repo/build/bin/demogym-server (this checkout's build)"] if checkout
+         else []) + \
+        [f"PATH ({tmp_path}/empty-path)", f"{tmp_path}/venv/bin/demogym-server",
+         f"{tmp_path}/scripts/demogym-server", f"{tmp_path}/usr-local-bin/demogym-server"]
+    assert looked.split(", ") == expected
+    for how in ("bash scripts/setup.sh", "cmake --install build", "apt install ./demogym_",
+                "DEMOGYM_SERVER=", "endpoint="):
+        assert how in message
+    assert not server.running()
+
+
+def test_explicit_binary_must_exist(monkeypatch, tmp_path):
+    monkeypatch.setenv("DEMOGYM_SERVER", str(tmp_path / "nope"))
+    with pytest.raises(demogym.ServerUnavailableError,
+                       match=f"DEMOGYM_SERVER={tmp_path}/nope is not an executable file"):
+        demogym.make(ENV)
+
+
+@pytest.mark.parametrize("where", ["path", "prefix", "system"])
+def test_binary_found_on_path_and_beside_an_installed_prefix(monkeypatch, tmp_path, bin_dir,
+                                                             where):
+    """The real server, reached only through PATH, <sys.prefix>/bin or a
+    system bin directory: it starts and an env steps on it."""
+    _no_binary_anywhere(monkeypatch, tmp_path, checkout=False)
+    place = {"path": tmp_path / "empty-path", "prefix": tmp_path / "venv" / "bin",
+             "system": tmp_path / "usr-local-bin"}[where]
+    place.mkdir(parents=True)
+    (place / "demogym-server").symlink_to(bin_dir / "demogym-server")
+    assert server.server_binary() == place / "demogym-server"
+    with demogym.make(ENV) as env:
+        obs, _ = env.reset(seed=0)
+        assert obs.shape == (4,)
     assert not server.running()
 
 

@@ -159,5 +159,27 @@ def test_the_cli_binary_is_found_beside_the_server(monkeypatch, bin_dir: pathlib
     monkeypatch.delenv("DEMOGYM_CLI", raising=False)
     monkeypatch.setenv("DEMOGYM_SERVER", str(bin_dir / "demogym-server"))
     assert sysid.cli_binary() == bin_dir / "demogym"
+    # a DEMOGYM_CLI that names no binary is an error, not a silent fall-through
     monkeypatch.setenv("DEMOGYM_CLI", str(bin_dir / "no-such-binary"))
-    assert sysid.cli_binary() == bin_dir / "demogym"  # falls through to the next candidate
+    with pytest.raises(demogym.ServerUnavailableError,
+                       match="DEMOGYM_CLI=.*no-such-binary is not an executable file"):
+        sysid.cli_binary()
+
+
+def test_the_cli_binary_is_found_on_path(monkeypatch, tmp_path, bin_dir: pathlib.Path) -> None:
+    """An installed CLI, reached only through PATH (no DEMOGYM_* set, not from a checkout)."""
+    from demogym import server
+    for name in ("DEMOGYM_CLI", "DEMOGYM_SERVER"):
+        monkeypatch.delenv(name, raising=False)
+    monkeypatch.setattr(server, "IN_CHECKOUT", False)
+    (tmp_path / "demogym").symlink_to(bin_dir / "demogym")
+    monkeypatch.setenv("PATH", str(tmp_path))
+    assert sysid.cli_binary() == tmp_path / "demogym"
+    monkeypatch.setenv("PATH", str(tmp_path / "none"))
+    monkeypatch.setattr(server, "SYSTEM_BIN_DIRS", ())
+    monkeypatch.setattr(server.sys, "prefix", str(tmp_path / "prefix"))
+    monkeypatch.setattr(server.sysconfig, "get_path", lambda name: str(tmp_path / "scripts"))
+    with pytest.raises(demogym.ServerUnavailableError) as err:
+        sysid.cli_binary()
+    assert "no demogym binary found" in str(err.value) and "DEMOGYM_CLI=" in str(err.value)
+    assert "cmake --install build" in str(err.value) and "endpoint=" not in str(err.value)
