@@ -58,6 +58,8 @@ Dataset DatasetOfDemonstrations(std::string dataset_id, const DemonstrationJob& 
                         {"seed", job.seed},
                         {"init", job.init},
                         {"duration_s", job.duration_s},
+                        {"env_options", OptionsToJson(job.options)},
+                        {"max_episode_steps", demos.env_max_episode_steps},
                         {"dt", demos.spec.dt},
                         {"observation_names", demos.spec.observation_space.names},
                         {"action_names", demos.spec.action_space.names},

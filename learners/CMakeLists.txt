@@ -1,6 +1,7 @@
 add_library(demogym_learners STATIC
   dataset.cc
   dataset_merge.cc
+  gymnasium_spec.cc
   levenberg_marquardt.cc
   mlp.cc
   json_file.cc

@@ -11,6 +11,7 @@
 #include <limits>
 
 #include "core/status.h"
+#include "learners/gymnasium_spec.h"
 
 static_assert(sizeof(hid_t) == sizeof(int64_t), "DatasetWriter keeps a hid_t in an int64_t");
 
@@ -371,6 +372,15 @@ void DatasetWriter::Finish(const Dataset& header, const nlohmann::json& extra) {
   meta["algorithm_name"] = header.provenance.value("teacher", std::string("teacher"));
   meta["demogym"] = header.provenance;
   meta["demogym"]["env_id"] = header.env_id;
+  if (header.provenance.contains("env_options")) {
+    // Gymnasium's EnvSpec of the env with the collect's options, as Minari's
+    // recover_environment() reads it (learners/gymnasium_spec.h)
+    const nlohmann::json& steps = header.provenance.value("max_episode_steps", nlohmann::json());
+    const std::string spec = GymnasiumEnvSpecJson(header.env_id, header.provenance["env_options"],
+                                                  steps.is_number() ? steps.get<int>() : 0);
+    meta["env_spec"] = spec;
+    meta["eval_env_spec"] = spec;
+  }
   for (const auto& [key, value] : extra.items()) meta[key] = value;
   std::ofstream out(temp / "data" / "metadata.json");
   out << meta.dump(2) << "\n";

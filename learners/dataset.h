@@ -10,7 +10,9 @@
 //   DIR/data/metadata.json   dataset_id, total_episodes, total_steps,
 //                            data_format "hdf5", observation_space and
 //                            action_space as Minari's JSON strings,
-//                            minari_version, and `demogym` provenance.
+//                            minari_version, env_spec and eval_env_spec
+//                            (Gymnasium's EnvSpec JSON, gymnasium_spec.h)
+//                            and `demogym` provenance.
 // Written atomically: everything goes to a sibling temp directory which then
 // replaces DIR in one renameat2(RENAME_EXCHANGE) (or rename when DIR is new),
 // so a crash leaves the previous complete dataset or none.

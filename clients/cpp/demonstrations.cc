@@ -237,6 +237,7 @@ Demonstrations CollectDemonstrations(Client* client, const DemonstrationJob& job
   };
 
   Demonstrations out;
+  out.env_max_episode_steps = spec.max_episode_steps;
   int received = 0;  // episodes of the job so far
   bool have_spec = false;
   // The reply's episodes in order. With `owned` (the reply itself, ours to

@@ -60,7 +60,9 @@ std::string JournalDirFor(const std::string& out_dir);
 void RemoveJournal(const std::string& journal_dir);
 
 struct Demonstrations {
-  EnvSpec spec;
+  EnvSpec spec;  // as Demonstrate ran it: max_episode_steps = the job's duration
+  // the env's own max_episode_steps (ListEnvs; Demonstrate refuses the option)
+  int env_max_episode_steps = 0;
   std::vector<Trajectory> episodes;  // empty when streamed to a sink
   int resumed_episodes = 0;          // the job's first this many came from the journal
 };

@@ -20,6 +20,7 @@ from demogym._proto import pb
 from demogym.client import DEFAULT_TIMEOUT_S, Client, EnvSpec, options_to_wire, spec_from_wire
 from demogym.errors import InvalidArgumentError, NotFoundError
 from demogym.features import compute_features, parse_features
+from demogym.registration import BUILTIN_ENVS, env_spec_json
 from demogym.spaces import box_from_minari, box_to_minari
 
 MINARI_VERSION = "0.5.1"  # the layout version learners/dataset.cc writes
@@ -224,6 +225,8 @@ def collect(env_id: str, teacher: str, episodes: int, out: Optional[PathLike] = 
         "env_id": env_id, "env_options": env_options, "teacher": teacher,
         "teacher_options": dict(teacher_options or {}), "episodes": episodes, "seed": seed,
         "init": init, "duration_s": float(duration_s), "dt": spec.dt,
+        # the env's own episode length (Demonstrate's spec has the duration's)
+        "max_episode_steps": BUILTIN_ENVS.get(env_id),
         "observation_names": spec.observation_names, "action_names": spec.action_names,
         "state_names": spec.state_names}
     if policy is not None:
@@ -324,12 +327,16 @@ def _metadata(d: Dataset, provenance: Mapping[str, Any]) -> Dict[str, Any]:
     """metadata.json as learners/dataset.cc writes it."""
     prov = dict(provenance)
     prov["env_id"] = d.env_id
-    return {
+    meta = {
         "dataset_id": d.dataset_id, "total_episodes": d.total_episodes,
         "total_steps": d.total_steps, "data_format": "hdf5",
         "observation_space": box_to_minari(d.observation_space),
         "action_space": box_to_minari(d.action_space), "minari_version": MINARI_VERSION,
         "author": "demogym", "algorithm_name": prov.get("teacher", "teacher"), "demogym": prov}
+    if "env_options" in prov:  # Gymnasium's EnvSpec, for Minari's recover_environment()
+        meta["env_spec"] = meta["eval_env_spec"] = env_spec_json(
+            d.env_id, prov["env_options"], prov.get("max_episode_steps"))
+    return meta
 
 
 # ---------------------------------------------------------------- on disk

@@ -7,6 +7,7 @@ server: the server is only contacted when ``gymnasium.make`` creates an env.
 """
 from __future__ import annotations
 
+import json
 from typing import Any, Dict, Mapping, Optional
 
 NAMESPACE = "demogym"
@@ -40,6 +41,22 @@ def gymnasium_spec(env_id: str, max_episode_steps: Optional[int], kwargs: Mappin
                    entry_point=VECTOR_ENTRY_POINT if vector else ENV_ENTRY_POINT,
                    nondeterministic=False, max_episode_steps=max_episode_steps,
                    kwargs={"env_id": env_id, **kwargs}, vector_entry_point=VECTOR_ENTRY_POINT)
+
+
+def env_spec_json(env_id: str, options: Mapping[str, Any],
+                  max_episode_steps: Optional[int]) -> str:
+    """Gymnasium's EnvSpec.to_json() of demogym/<env_id> made with the env
+    `options` (as Minari's metadata.json holds env_spec; the same string
+    learners/gymnasium_spec.cc writes: options by name), without needing
+    Gymnasium."""
+    spec = {"id": gymnasium_id(env_id), "entry_point": ENV_ENTRY_POINT,
+            "reward_threshold": None, "nondeterministic": False,
+            "max_episode_steps": max_episode_steps if max_episode_steps else None,
+            "order_enforce": True, "disable_env_checker": False,
+            "kwargs": {"env_id": env_id, **dict(sorted(options.items()))},
+            "additional_wrappers": [],
+            "vector_entry_point": VECTOR_ENTRY_POINT}
+    return json.dumps(spec, allow_nan=False)
 
 
 def register_envs() -> None:
