@@ -13,8 +13,9 @@ With Gymnasium, `import demogym` registers the built-in envs as
 gymnasium.make_vec(...) work; env.spec is Gymnasium's EnvSpec and
 env.unwrapped.demogym_spec demogym's own (names, units, options, teachers).
 
-Without an endpoint, an embedded demogym-server ($DEMOGYM_SERVER, else
-<repo>/build/bin/demogym-server) is started on a free loopback port.
+Without an endpoint, an embedded demogym-server ($DEMOGYM_SERVER, else a
+checkout's build/bin, PATH, or beside the installed prefix: demogym.server)
+is started on a free loopback port.
 `demogym.sysid` fits and validates identification models (the C++ CLI);
 `demogym.statistics` has Wilson intervals and interquartile means.
 DAgger: `demogym.collect(..., policy=net, beta=b)` with a pupil in the loop

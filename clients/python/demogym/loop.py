@@ -9,7 +9,7 @@ retrains each round) and returns its rounds table.
     run.chosen_round, run.rounds[run.chosen_round]["validation"]["successes"]
 
 The binary and the error mapping are demogym.sysid's: $DEMOGYM_CLI, else
-`demogym` beside $DEMOGYM_SERVER, else <repo>/build/bin/demogym;
+`demogym` beside $DEMOGYM_SERVER, else where the server is looked for;
 InvalidArgumentError for bad flags or input, NotFoundError for a missing
 dataset, ServerUnavailableError without a binary or on a timeout. The
 CLI's progress goes to stderr as it runs (progress=False keeps it quiet).

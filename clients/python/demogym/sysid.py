@@ -8,7 +8,7 @@ return its JSON; `load_model` reads a model file.
     report["validation"]["one_step"]["mse"]        # one value per output
 
 The CLI binary is $DEMOGYM_CLI, else `demogym` beside $DEMOGYM_SERVER, else
-<repo>/build/bin/demogym. Failures raise demogym's error classes with the
+where the server is looked for (demogym.server.find_binary). Failures raise demogym's error classes with the
 CLI's message: NotFoundError (a missing dataset or model file),
 InvalidArgumentError (bad flags, unknown columns, lags longer than the
 records, a malformed model file), ServerUnavailableError (no binary, or a
