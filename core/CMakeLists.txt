@@ -3,6 +3,7 @@
 # Depends on Eigen alone.
 add_library(demogym_core STATIC
   status.cc
+  endpoint.cc
   options.cc
   spaces.cc
   random.cc

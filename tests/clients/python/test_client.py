@@ -52,10 +52,43 @@ def test_unreachable_server_times_out(make):
 
 
 def test_bad_endpoint():
-    with pytest.raises(demogym.InvalidArgumentError, match="cannot connect"):
+    with pytest.raises(demogym.InvalidArgumentError,
+                       match="'not-an-endpoint' has no transport: use tcp://not-an-endpoint:5555"):
         Client("not-an-endpoint")
     with pytest.raises(demogym.InvalidArgumentError, match="timeout_s"):
         Client("tcp://127.0.0.1:1", timeout_s=0)
+
+
+def test_endpoint_without_transport_is_refused():
+    """"HOST:PORT" is not a ZeroMQ endpoint: the message gives the fixed one."""
+    with pytest.raises(demogym.InvalidArgumentError) as err:
+        Client("127.0.0.1:5602")
+    assert "endpoint '127.0.0.1:5602' has no transport: use tcp://127.0.0.1:5602" in str(err.value)
+    # also as one of several servers, and through make()
+    with pytest.raises(demogym.InvalidArgumentError, match="'127.0.0.1:5603' has no transport"):
+        Client("tcp://127.0.0.1:5602,127.0.0.1:5603")
+    with pytest.raises(demogym.InvalidArgumentError, match="has no port"):
+        demogym.make("CartPoleSwingUp-v0", endpoint="tcp://127.0.0.1")
+
+
+def test_unresolvable_host_says_so_at_once():
+    """A host name that does not resolve (the reserved .invalid domain never
+    does) is named when the client is made, not after the tries time out as
+    if no server were running."""
+    endpoint = "tcp://no-such-host.invalid:5555"
+    start = time.monotonic()
+    with pytest.raises(demogym.InvalidArgumentError) as err:
+        Client(endpoint, timeout_s=5, tries=3)
+    assert time.monotonic() - start < 5.0  # no try was made
+    message = str(err.value)
+    assert f"endpoint '{endpoint}'" in message
+    assert "the host 'no-such-host.invalid' does not resolve" in message
+    assert "running" not in message
+    assert not isinstance(err.value, TimeoutError)
+    # a name that resolves is accepted (nothing listens: the usual timeout)
+    with pytest.raises(demogym.ServerUnavailableError, match="running"):
+        with Client(f"tcp://localhost:{free_port()}", timeout_s=0.3, tries=1) as client:
+            client.call("ping", pb.Ping())
 
 
 def test_error_codes_and_messages(endpoint):
