@@ -5,6 +5,7 @@
 #include <stdio.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -23,18 +24,52 @@ constexpr const char* kMinariVersion = "0.5.1";
 constexpr int64_t kWritebackBytes = 8 << 20;
 using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
-// hid_t owner that closes with the right H5*close.
+// HDF5 prints its whole error stack to stderr on every failed call unless
+// told not to; our errors say what failed instead (docs/design.md §6). The
+// library is built thread-safe, where each thread has its own error stack and
+// with it its own printing setting: once per thread that opens a file.
+void QuietHdf5() {
+  thread_local bool quiet = false;
+  if (!quiet) H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  quiet = true;
+}
+
+// The innermost message of this thread's HDF5 error stack (e.g. "truncated
+// file: eof = 5632, ..."), empty when there is none.
+std::string LastHdf5Error() {
+  std::string innermost;
+  H5Ewalk2(
+      H5E_DEFAULT, H5E_WALK_UPWARD,
+      [](unsigned n, const H5E_error2_t* error, void* out) -> herr_t {
+        if (n == 0 && error->desc != nullptr) *static_cast<std::string*>(out) = error->desc;
+        return 0;
+      },
+      &innermost);
+  return innermost;
+}
+
+// " (HDF5: <innermost message>)", or nothing
+std::string Hdf5Detail() {
+  const std::string detail = LastHdf5Error();
+  return detail.empty() ? std::string() : " (HDF5: " + detail + ")";
+}
+
+// hid_t owner that closes with the right H5*close. The first constructor
+// throws Internal on a failed call (writing); the second leaves the check to
+// the caller (reading, where a failure is a damaged file: ok()).
 class H5Handle {
  public:
   H5Handle(hid_t id, herr_t (*close)(hid_t), const std::string& what) : id_(id), close_(close) {
-    if (id_ < 0) throw Internal("HDF5 failed to " + what);
+    if (id_ < 0) throw Internal("HDF5 failed to " + what + Hdf5Detail());
   }
+  H5Handle(hid_t id, herr_t (*close)(hid_t)) : id_(id), close_(close) {}
   ~H5Handle() {
     if (id_ >= 0) close_(id_);
   }
   H5Handle(const H5Handle&) = delete;
   H5Handle& operator=(const H5Handle&) = delete;
   hid_t get() const { return id_; }
+  bool ok() const { return id_ >= 0; }
 
  private:
   hid_t id_;
@@ -42,7 +77,21 @@ class H5Handle {
 };
 
 void Check(herr_t status, const std::string& what) {
-  if (status < 0) throw Internal("HDF5 failed to " + what);
+  if (status < 0) throw Internal("HDF5 failed to " + what + Hdf5Detail());
+}
+
+// Where a read is: the file and the episode group ("episode_3"; empty for
+// the file itself). Damaged() is the InvalidArgument for what is wrong
+// there, with what to do about it.
+struct ReadPlace {
+  std::string file;
+  std::string episode;
+};
+
+Error Damaged(const ReadPlace& at, const std::string& what) {
+  return InvalidArgument(at.file + ": " + (at.episode.empty() ? "" : at.episode + ": ") + what +
+                         "; the dataset is incomplete or damaged: collect it again (demogym "
+                         "collect), or this is not a demogym/Minari dataset");
 }
 
 hid_t BoolType() {
@@ -120,41 +169,113 @@ void WriteVectorAttribute(hid_t object, const char* name, const std::vector<doub
   Check(H5Awrite(attr.get(), H5T_NATIVE_DOUBLE, v.data()), std::string("write attribute ") + name);
 }
 
-// A 1-D or 2-D float array into `a` (a 1-D one as rows of `cols_if_vector`).
-void ReadArray(hid_t group, const std::string& name, int cols_if_vector, EpisodeArrays::Array* a) {
-  H5Handle set(H5Dopen2(group, name.c_str(), H5P_DEFAULT), H5Dclose, "open " + name);
-  H5Handle space(H5Dget_space(set.get()), H5Sclose, "read the shape of " + name);
-  hsize_t dims[2] = {0, 1};
-  const int rank = H5Sget_simple_extent_ndims(space.get());
-  if (rank < 1 || rank > 2) throw InvalidArgument(name + " must be a 1-D or 2-D array");
+// Opens dataset `name` of `group` for reading; Damaged when it is missing
+// or cannot be opened.
+hid_t OpenDataset(hid_t group, const std::string& name, const ReadPlace& at) {
+  const htri_t exists = H5Lexists(group, name.c_str(), H5P_DEFAULT);
+  if (exists == 0) throw Damaged(at, "it has no dataset '" + name + "'");
+  const hid_t set = exists > 0 ? H5Dopen2(group, name.c_str(), H5P_DEFAULT) : -1;
+  if (set < 0) throw Damaged(at, "cannot open dataset '" + name + "'" + Hdf5Detail());
+  return set;
+}
+
+// The shape of an open dataset (rank 1 or 2; dims[1] = 1 for rank 1).
+int DatasetShape(hid_t set, const std::string& name, const ReadPlace& at, hsize_t dims[2]) {
+  H5Handle space(H5Dget_space(set), H5Sclose);
+  const int rank = space.ok() ? H5Sget_simple_extent_ndims(space.get()) : -1;
+  if (rank < 0) throw Damaged(at, "cannot read the shape of dataset '" + name + "'" + Hdf5Detail());
+  if (rank < 1 || rank > 2) {
+    throw Damaged(at, "dataset '" + name + "' has " + std::to_string(rank) +
+                          " dimensions; expected a 1-D or 2-D array");
+  }
+  dims[1] = 1;
   H5Sget_simple_extent_dims(space.get(), dims, nullptr);
-  const hsize_t cols = rank == 1 ? static_cast<hsize_t>(cols_if_vector) : dims[1];
+  return rank;
+}
+
+// A 1-D or 2-D float array into `a` (a 1-D one as rows of `cols_if_vector`).
+void ReadArray(hid_t group, const std::string& name, int cols_if_vector, const ReadPlace& at,
+               EpisodeArrays::Array* a) {
+  H5Handle set(OpenDataset(group, name, at), H5Dclose);
+  hsize_t dims[2] = {0, 1};
+  const int rank = DatasetShape(set.get(), name, at, dims);
+  const hsize_t cols = rank == 1 ? static_cast<hsize_t>(std::max(cols_if_vector, 1)) : dims[1];
+  if (rank == 1 && dims[0] % cols != 0) {
+    throw Damaged(at, "dataset '" + name + "' has " + std::to_string(dims[0]) +
+                          " values, not a whole number of rows of " + std::to_string(cols));
+  }
   a->rows = static_cast<int64_t>(rank == 1 ? dims[0] / cols : dims[0]);
   a->cols = static_cast<int64_t>(cols);
   a->as_vector = false;
   a->values.resize(a->rows * a->cols);
-  if (!a->values.empty()) {
-    Check(H5Dread(set.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, a->values.data()),
-          "read " + name);
+  if (!a->values.empty() &&
+      H5Dread(set.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, a->values.data()) < 0) {
+    throw Damaged(at, "cannot read dataset '" + name + "' as numbers" + Hdf5Detail());
   }
 }
 
 // a 1-D array of bools or small integers, as 0/1 bytes; h5py's bools are
 // read as they are (no conversion), other types converted to int8
-void ReadFlags(hid_t group, const std::string& name, std::vector<uint8_t>* values) {
-  H5Handle set(H5Dopen2(group, name.c_str(), H5P_DEFAULT), H5Dclose, "open " + name);
-  H5Handle space(H5Dget_space(set.get()), H5Sclose, "read the shape of " + name);
-  H5Handle stored(H5Dget_type(set.get()), H5Tclose, "read the type of " + name);
+void ReadFlags(hid_t group, const std::string& name, const ReadPlace& at,
+               std::vector<uint8_t>* values) {
+  H5Handle set(OpenDataset(group, name, at), H5Dclose);
+  hsize_t dims[2] = {0, 1};
+  if (DatasetShape(set.get(), name, at, dims) != 1) {
+    throw Damaged(at, "dataset '" + name + "' is " + std::to_string(dims[0]) + " x " +
+                          std::to_string(dims[1]) + "; expected a 1-D array (one flag per step)");
+  }
+  H5Handle stored(H5Dget_type(set.get()), H5Tclose);
+  if (!stored.ok()) throw Damaged(at, "cannot read the type of dataset '" + name + "'");
   H5Handle bool_type(BoolType(), H5Tclose, "make the bool type");
-  hsize_t n = 0;
-  H5Sget_simple_extent_dims(space.get(), &n, nullptr);
-  values->resize(n);
+  values->resize(dims[0]);
   const hid_t memory =
       H5Tequal(stored.get(), bool_type.get()) > 0 ? bool_type.get() : H5T_NATIVE_INT8;
-  if (n > 0) {
-    Check(H5Dread(set.get(), memory, H5S_ALL, H5S_ALL, H5P_DEFAULT, values->data()),
-          "read " + name);
+  if (!values->empty() &&
+      H5Dread(set.get(), memory, H5S_ALL, H5S_ALL, H5P_DEFAULT, values->data()) < 0) {
+    throw Damaged(at, "cannot read dataset '" + name + "' as flags" + Hdf5Detail());
   }
+}
+
+// The attribute `name` of `object`, or -1 when it does not exist; Damaged
+// when it exists but cannot be opened.
+hid_t OpenAttribute(hid_t object, const char* name, const ReadPlace& at) {
+  const htri_t exists = H5Aexists(object, name);
+  if (exists == 0) return -1;
+  const hid_t a = exists > 0 ? H5Aopen(object, name, H5P_DEFAULT) : -1;
+  if (a < 0) throw Damaged(at, std::string("cannot open attribute '") + name + "'" + Hdf5Detail());
+  return a;
+}
+
+// A scalar attribute of `type` into `value`; false (value untouched) when
+// there is none.
+bool ReadScalarAttribute(hid_t object, const char* name, hid_t type, const ReadPlace& at,
+                         void* value) {
+  H5Handle a(OpenAttribute(object, name, at), H5Aclose);
+  if (!a.ok()) return false;
+  H5Handle space(H5Aget_space(a.get()), H5Sclose);
+  if (!space.ok() || H5Sget_simple_extent_npoints(space.get()) != 1 ||
+      H5Aread(a.get(), type, value) < 0) {
+    throw Damaged(at,
+                  std::string("cannot read attribute '") + name + "' as one number" + Hdf5Detail());
+  }
+  return true;
+}
+
+// A float vector attribute into `values`; false (values empty) when there
+// is none.
+bool ReadVectorAttribute(hid_t object, const char* name, const ReadPlace& at,
+                         std::vector<double>* values) {
+  values->clear();
+  H5Handle a(OpenAttribute(object, name, at), H5Aclose);
+  if (!a.ok()) return false;
+  H5Handle space(H5Aget_space(a.get()), H5Sclose);
+  const hssize_t n = space.ok() ? H5Sget_simple_extent_npoints(space.get()) : -1;
+  if (n >= 0) values->resize(static_cast<size_t>(n));
+  if (n < 0 || (n > 0 && H5Aread(a.get(), H5T_NATIVE_DOUBLE, values->data()) < 0)) {
+    throw Damaged(at,
+                  std::string("cannot read attribute '") + name + "' as numbers" + Hdf5Detail());
+  }
+  return true;
 }
 
 // column-major Eigen <-> row-major arrays
@@ -220,7 +341,7 @@ void WriteEpisode(hid_t f, int i, const EpisodeArrays& t) {
   } else {
     WriteScalarAttribute(g.get(), "seed", H5T_NATIVE_UINT64, &t.seed);
   }
-  WriteVectorAttribute(g.get(), "initial_state", t.initial_state);
+  if (!t.initial_state.empty()) WriteVectorAttribute(g.get(), "initial_state", t.initial_state);
   const int8_t success = t.success;
   WriteScalarAttribute(g.get(), "success", H5T_NATIVE_INT8, &success);
 }
@@ -277,6 +398,7 @@ DatasetWriter::DatasetWriter(const std::string& dir) {
   target_ = target.string();
   temp_ = temp.string();
   const fs::path file = temp / "data" / "main_data.hdf5";
+  QuietHdf5();
   H5Handle fcpl(UntimedCreationProperties(H5P_FILE_CREATE), H5Pclose,
                 "make file creation properties");
   // a small metadata cache: streaming many episodes keeps memory flat (the
@@ -303,7 +425,7 @@ DatasetWriter::DatasetWriter(const std::string& dir) {
   file_ = H5Fcreate(file.c_str(), H5F_ACC_TRUNC, fcpl.get(), fapl.get());
   if (file_ < 0) {
     fs::remove_all(temp, ec);
-    throw Internal("HDF5 failed to create " + file.string());
+    throw Internal("HDF5 failed to create " + file.string() + Hdf5Detail());
   }
 }
 
@@ -424,8 +546,15 @@ DatasetReader::DatasetReader(const std::string& dir) : dir_(dir) {
     throw InvalidArgument((data / "metadata.json").string() +
                           " is not valid Minari metadata: " + e.what());
   }
-  file_ = H5Fopen((data / "main_data.hdf5").c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-  if (file_ < 0) throw Internal("HDF5 failed to open " + (data / "main_data.hdf5").string());
+  file_path_ = (data / "main_data.hdf5").string();
+  QuietHdf5();
+  file_ = H5Fopen(file_path_.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  if (file_ < 0) {
+    const std::string detail = Hdf5Detail();
+    const bool hdf5 = H5Fis_hdf5(file_path_.c_str()) > 0;
+    throw Damaged({file_path_, ""},
+                  hdf5 ? "HDF5 cannot open it" + detail : "it is not an HDF5 file" + detail);
+  }
 }
 
 DatasetReader::~DatasetReader() {
@@ -433,18 +562,21 @@ DatasetReader::~DatasetReader() {
 }
 
 void DatasetReader::Read(int i, EpisodeArrays* out) const {
-  const std::string& dir = dir_;
+  QuietHdf5();  // this thread's
   const int obs_dim = header_.observation_space.dim(), act_dim = header_.action_space.dim();
   const std::string name = "episode_" + std::to_string(i);
-  if (H5Lexists(file_, name.c_str(), H5P_DEFAULT) <= 0) {
-    throw InvalidArgument(dir + ": metadata lists " + std::to_string(episodes_) + " episodes but " +
-                          name + " is missing");
+  const ReadPlace at{file_path_, name};
+  const htri_t exists = H5Lexists(file_, name.c_str(), H5P_DEFAULT);
+  if (exists == 0) {
+    throw Damaged({file_path_, ""}, "metadata.json lists " + std::to_string(episodes_) +
+                                        " episodes but " + name + " is missing");
   }
-  H5Handle g(H5Gopen2(file_, name.c_str(), H5P_DEFAULT), H5Gclose, "open " + name);
+  H5Handle g(exists > 0 ? H5Gopen2(file_, name.c_str(), H5P_DEFAULT) : -1, H5Gclose);
+  if (!g.ok()) throw Damaged(at, "cannot open the episode's group" + Hdf5Detail());
   EpisodeArrays& t = *out;
-  ReadArray(g.get(), "observations", obs_dim, &t.observations);
-  ReadArray(g.get(), "actions", act_dim, &t.actions);
-  ReadArray(g.get(), "rewards", 1, &t.rewards);
+  ReadArray(g.get(), "observations", obs_dim, at, &t.observations);
+  ReadArray(g.get(), "actions", act_dim, at, &t.actions);
+  ReadArray(g.get(), "rewards", 1, at, &t.rewards);
   if (t.rewards.cols > 1) {  // a 2-D array's first column
     const Eigen::VectorXd first =
         Eigen::Map<const RowMatrix>(t.rewards.values.data(), t.rewards.rows, t.rewards.cols).col(0);
@@ -452,52 +584,61 @@ void DatasetReader::Read(int i, EpisodeArrays* out) const {
     t.rewards.cols = 1;
   }
   t.rewards.as_vector = true;
-  ReadFlags(g.get(), "terminations", &t.terminations);
-  ReadFlags(g.get(), "truncations", &t.truncations);
+  ReadFlags(g.get(), "terminations", at, &t.terminations);
+  ReadFlags(g.get(), "truncations", at, &t.truncations);
   t.teacher_action.rows = t.teacher_action.cols = 0;
   t.teacher_action.values.clear();
   t.acted_by.clear();
-  if (H5Lexists(g.get(), "infos", H5P_DEFAULT) > 0) {
-    H5Handle infos(H5Gopen2(g.get(), "infos", H5P_DEFAULT), H5Gclose, "open infos");
-    if (H5Lexists(infos.get(), "teacher_action", H5P_DEFAULT) > 0) {
-      ReadArray(infos.get(), "teacher_action", act_dim, &t.teacher_action);
+  const htri_t has_infos = H5Lexists(g.get(), "infos", H5P_DEFAULT);
+  if (has_infos != 0) {
+    H5Handle infos(has_infos > 0 ? H5Gopen2(g.get(), "infos", H5P_DEFAULT) : -1, H5Gclose);
+    if (!infos.ok()) throw Damaged(at, "cannot open its group 'infos'" + Hdf5Detail());
+    const ReadPlace in_infos{file_path_, name + "/infos"};
+    if (H5Lexists(infos.get(), "teacher_action", H5P_DEFAULT) != 0) {
+      ReadArray(infos.get(), "teacher_action", act_dim, in_infos, &t.teacher_action);
     }
-    if (H5Lexists(infos.get(), "acted_by", H5P_DEFAULT) > 0) {
-      ReadFlags(infos.get(), "acted_by", &t.acted_by);
+    if (H5Lexists(infos.get(), "acted_by", H5P_DEFAULT) != 0) {
+      ReadFlags(infos.get(), "acted_by", in_infos, &t.acted_by);
     }
   }
   t.seed = 0;
-  if (H5Aexists(g.get(), "seed") > 0) {
-    H5Handle a(H5Aopen(g.get(), "seed", H5P_DEFAULT), H5Aclose, "open attribute seed");
-    Check(H5Aread(a.get(), H5T_NATIVE_UINT64, &t.seed), "read attribute seed");
+  ReadScalarAttribute(g.get(), "seed", H5T_NATIVE_UINT64, at, &t.seed);
+  ReadVectorAttribute(g.get(), "initial_state", at, &t.initial_state);
+  int8_t success = 0;
+  ReadScalarAttribute(g.get(), "success", H5T_NATIVE_INT8, at, &success);
+  t.success = success != 0;
+
+  // the shapes: T steps, T + 1 observations, the spaces' widths
+  const auto shape = [](const EpisodeArrays::Array& a) {
+    return std::to_string(a.rows) + " x " + std::to_string(a.cols);
+  };
+  if (t.observations.cols != obs_dim) {
+    throw Damaged(at, "dataset 'observations' is " + shape(t.observations) +
+                          "; the observation space has " + std::to_string(obs_dim) + " columns");
   }
-  t.initial_state.clear();
-  if (H5Aexists(g.get(), "initial_state") > 0) {
-    H5Handle a(H5Aopen(g.get(), "initial_state", H5P_DEFAULT), H5Aclose, "open initial_state");
-    H5Handle space(H5Aget_space(a.get()), H5Sclose, "read initial_state");
-    hsize_t n = 0;
-    H5Sget_simple_extent_dims(space.get(), &n, nullptr);
-    t.initial_state.resize(n);
-    Check(H5Aread(a.get(), H5T_NATIVE_DOUBLE, t.initial_state.data()), "read initial_state");
+  if (t.actions.cols != act_dim) {
+    throw Damaged(at, "dataset 'actions' is " + shape(t.actions) + "; the action space has " +
+                          std::to_string(act_dim) + " columns");
   }
-  t.success = false;
-  if (H5Aexists(g.get(), "success") > 0) {
-    H5Handle a(H5Aopen(g.get(), "success", H5P_DEFAULT), H5Aclose, "open attribute success");
-    int8_t success = 0;
-    Check(H5Aread(a.get(), H5T_NATIVE_INT8, &success), "read attribute success");
-    t.success = success != 0;
+  const int64_t steps = t.actions.rows;
+  if (t.observations.rows != steps + 1) {
+    throw Damaged(at, "dataset 'observations' has " + std::to_string(t.observations.rows) +
+                          " rows for the " + std::to_string(steps) +
+                          " rows of 'actions'; expected one more (T + 1 observations, T actions)");
   }
-  if (t.observations.rows != t.actions.rows + 1 || t.observations.cols != obs_dim ||
-      t.actions.cols != act_dim) {
-    throw InvalidArgument(
-        dir + ": " + name + " has observations " + std::to_string(t.observations.rows) + "x" +
-        std::to_string(t.observations.cols) + " and actions " + std::to_string(t.actions.rows) +
-        "x" + std::to_string(t.actions.cols) + "; expected (T+1) x obs_dim and T x act_dim");
-  }
-  if (!t.acted_by.empty() && static_cast<int64_t>(t.acted_by.size()) != t.actions.rows) {
-    throw InvalidArgument(dir + ": " + name + " has " + std::to_string(t.acted_by.size()) +
-                          " infos/acted_by entries for " + std::to_string(t.actions.rows) +
-                          " steps; expected one per step");
+  const auto per_step = [&](const std::string& what, int64_t n) {
+    if (n != steps) {
+      throw Damaged(at, "dataset '" + what + "' has " + std::to_string(n) + " entries for " +
+                            std::to_string(steps) + " steps; expected one per step");
+    }
+  };
+  per_step("rewards", t.rewards.rows);
+  per_step("terminations", static_cast<int64_t>(t.terminations.size()));
+  per_step("truncations", static_cast<int64_t>(t.truncations.size()));
+  if (!t.acted_by.empty()) per_step("infos/acted_by", static_cast<int64_t>(t.acted_by.size()));
+  if (t.teacher_action.rows > 0 && t.teacher_action.cols != act_dim) {
+    throw Damaged(at, "dataset 'infos/teacher_action' is " + shape(t.teacher_action) +
+                          "; the action space has " + std::to_string(act_dim) + " columns");
   }
 }
 

@@ -90,7 +90,8 @@ class DatasetWriter {
 };
 
 // Reads a dataset one episode at a time (merge, streaming readers).
-// Throws as ReadDataset.
+// Throws as ReadDataset. HDF5's own printing of its error stack is off in
+// every thread that opens or reads a file (the errors say what failed).
 class DatasetReader {
  public:
   explicit DatasetReader(const std::string& dir);
@@ -103,13 +104,15 @@ class DatasetReader {
   // the whole metadata.json
   const nlohmann::json& metadata() const { return metadata_; }
   int episodes() const { return episodes_; }
-  // Episode i (0 <= i < episodes()); InvalidArgument for a damaged one.
+  // Episode i (0 <= i < episodes()); InvalidArgument for a damaged one,
+  // naming the file, the episode and the missing or bad dataset.
   Trajectory Read(int i) const;
   // The same into `out`'s arrays as they lie in the file (no states).
   void Read(int i, EpisodeArrays* out) const;
 
  private:
   std::string dir_;
+  std::string file_path_;  // DIR/data/main_data.hdf5, named by every error
   Dataset header_;
   nlohmann::json metadata_;
   int64_t file_ = -1;  // hid_t
@@ -122,7 +125,8 @@ void WriteDataset(const std::string& dir, const Dataset& dataset);
 
 // Reads a dataset written by WriteDataset (or any Minari dataset with the same
 // fields). Throws NotFound for a missing directory, InvalidArgument for one
-// that is not a Minari-layout dataset.
+// that is not a Minari-layout dataset or whose HDF5 file is truncated,
+// garbage or incomplete (an episode without a dataset, a wrong shape).
 Dataset ReadDataset(const std::string& dir);
 
 }  // namespace demogym
