@@ -101,7 +101,7 @@ Endpoint CheckEndpoint(const std::string& text, EndpointUse use, const std::stri
         "' is neither an IP address nor an interface here): use an IP "
         "address such as tcp://127.0.0.1:" +
         e.port + " (this machine only), or tcp://0.0.0.0:" + e.port +
-        " for every interface (which needs CURVE)");
+        " for every interface (which needs CURVE or --insecure)");
   }
   if (e.host == "*") {
     throw InvalidArgument(quoted +

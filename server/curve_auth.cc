@@ -7,6 +7,7 @@
 #include <vector>
 #include <zmq_addon.hpp>
 
+#include "core/endpoint.h"
 #include "core/status.h"
 #include "proto/curve_keys.h"
 
@@ -34,6 +35,9 @@ bool IsLoopbackEndpoint(const std::string& endpoint) {
 }
 
 void CheckBindPolicy(const ServerConfig& config) {
+  // the endpoint's form first: a missing transport or a host name is not a
+  // question of CURVE
+  CheckEndpoint(config.bind, EndpointUse::kBind, "--bind");
   const bool curve = !config.curve_secret_key_file.empty();
   if (curve != !config.allow_keys_file.empty()) {
     throw InvalidArgument(

@@ -24,8 +24,10 @@ namespace server_internal {
 // on a loopback address (127.x.x.x, localhost, ::1, the "lo" interface).
 bool IsLoopbackEndpoint(const std::string& endpoint);
 
-// Throws InvalidArgument unless `config` names both key files or neither,
-// and binds a loopback endpoint when it names neither (unless insecure).
+// Throws InvalidArgument unless config.bind is an endpoint ZeroMQ can bind
+// (core/endpoint.h: a transport, an IP address, "*" or an interface, a
+// port), `config` names both key files or neither, and binds a loopback
+// endpoint when it names neither (unless insecure).
 void CheckBindPolicy(const ServerConfig& config);
 
 // CURVE on one ROUTER socket. Use: LoadKeys, then Attach before the ROUTER

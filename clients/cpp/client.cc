@@ -11,6 +11,7 @@
 #include <zmq_addon.hpp>
 
 #include "clients/cpp/step_wire.h"
+#include "core/endpoint.h"
 #include "proto/curve_keys.h"
 #include "proto/wire.h"
 
@@ -161,6 +162,9 @@ Client::Client(std::string endpoint, ClientConfig config)
   // one DEALER per endpoint, all with this client's routing id
   const std::string routing_id = NewRoutingId();
   for (const std::string& one : SplitEndpoints(endpoint_)) {
+    // a missing transport or a host that does not resolve is named now,
+    // not after the tries time out
+    CheckEndpoint(one, EndpointUse::kConnect, "endpoint");
     auto peer = std::make_unique<Peer>();
     peer->endpoint = one;
     try {

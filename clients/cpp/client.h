@@ -90,7 +90,9 @@ class Client {
   // Connects (lazily, as ZeroMQ does) to `endpoints`: one endpoint, e.g.
   // "tcp://127.0.0.1:5555", or several separated by commas, one DEALER each
   // (docs/design.md §11.10). With CURVE every server has the same key.
-  // Never blocks.
+  // Each endpoint is checked first (core/endpoint.h): InvalidArgument for
+  // one without a transport or whose host name does not resolve (looked up
+  // once here; an IP address is not). Never waits for a server.
   explicit Client(std::string endpoints, ClientConfig config = ClientConfig());
   ~Client();
   Client(const Client&) = delete;

@@ -229,6 +229,44 @@ TEST(ClientTimeoutTest, SilentEndpointTimesOutWithClearError) {
   EXPECT_LT(elapsed, 2.0);
 }
 
+// Endpoints are checked when the client is made (core/endpoint.h): a host
+// that does not resolve (the reserved .invalid domain never does) or a
+// missing transport is an InvalidArgument at once, not a timeout that asks
+// whether the server runs.
+TEST(ClientEndpointTest, UnresolvableHostAndMissingTransportAreNamedAtOnce) {
+  ClientConfig config;
+  config.timeout_s = 5.0;
+  const auto start = std::chrono::steady_clock::now();
+  struct Case {
+    std::string endpoints, message;
+  };
+  for (const Case& c : std::vector<Case>{
+           {"tcp://no-such-host.invalid:5555",
+            "endpoint 'tcp://no-such-host.invalid:5555': the host 'no-such-host.invalid' does "
+            "not resolve"},
+           {"127.0.0.1:5602",
+            "endpoint '127.0.0.1:5602' has no transport: use tcp://127.0.0.1:5602"},
+           {"tcp://127.0.0.1:5602,tcp://no-such-host.invalid:5555",
+            "the host 'no-such-host.invalid' does not resolve"},
+           {"tcp://*:5555", "'*' (every interface) is for binding"}}) {
+    try {
+      Client client(c.endpoints, config);
+      ADD_FAILURE() << c.endpoints << " was accepted";
+    } catch (const TimeoutError& e) {
+      ADD_FAILURE() << "a timeout: " << e.what();
+    } catch (const Error& e) {
+      EXPECT_EQ(e.code(), ErrorCode::kInvalidArgument) << e.what();
+      EXPECT_NE(std::string(e.what()).find(c.message), std::string::npos) << e.what();
+      EXPECT_EQ(std::string(e.what()).find("running"), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 5.0)
+      << "no try was made";
+  // a host name that resolves is accepted
+  Client named("tcp://localhost:5602", config);
+  EXPECT_EQ(named.num_endpoints(), 1);
+}
+
 TEST(ClientTimeoutTest, LateReplyOfATimedOutCallIsDropped) {
   // a peer that answers the first request late and the second at once
   zmq::context_t context(1);

@@ -124,5 +124,41 @@ TEST(ServerMainTest, RemoteBindWithoutCurveIsRefused) {
   }
 }
 
+// The endpoint's form is checked before the bind policy: a missing
+// transport or a host name gets its own message, not a CURVE refusal or
+// ZeroMQ's "No such device".
+TEST(ServerMainTest, MalformedBindSaysWhatIsWrong) {
+  struct Case {
+    std::string bind, message;
+  };
+  for (const Case& c : std::vector<Case>{
+           {"127.0.0.1:5602", "--bind '127.0.0.1:5602' has no transport: use tcp://127.0.0.1:5602"},
+           {"tcp://localhost:5603",
+            "--bind 'tcp://localhost:5603': ZeroMQ binds to an interface or IP address, not a "
+            "host name"},
+           {"tcp://127.0.0.1", "--bind 'tcp://127.0.0.1' has no port"},
+           {"udp://127.0.0.1:5604", "'udp' is not a transport demogym uses"}}) {
+    Process p = Spawn({"--bind", c.bind});
+    const int code = WaitExit(p.pid);
+    const std::string log = ReadUntil(p.stderr_fd, "\n");
+    EXPECT_EQ(code, 2) << c.bind;
+    EXPECT_NE(log.find("demogym-server: " + c.message), std::string::npos) << log;
+    EXPECT_EQ(log.find("refusing to bind"), std::string::npos) << log;
+    EXPECT_EQ(log.find("No such device"), std::string::npos) << log;
+    if (c.bind == "tcp://localhost:5603") {
+      EXPECT_NE(log.find("use an IP address such as tcp://127.0.0.1:5603"), std::string::npos)
+          << log;
+    }
+    close(p.stderr_fd);
+  }
+  // an interface name binds (ZeroMQ's own form), an IP address too
+  Process p = Spawn({"--bind", "tcp://lo:0"});
+  const std::string log = ReadUntil(p.stderr_fd, "\n");
+  EXPECT_NE(log.find("listening on tcp://127.0.0.1:"), std::string::npos) << log;
+  kill(p.pid, SIGTERM);
+  EXPECT_EQ(WaitExit(p.pid), 0);
+  close(p.stderr_fd);
+}
+
 }  // namespace
 }  // namespace demogym
