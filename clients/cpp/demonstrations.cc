@@ -85,17 +85,21 @@ int JournalRequestEpisodes(const v1::Limits& limits) {
   return std::max<int>(1, static_cast<int>(limits.threads()));
 }
 
-// Episodes [0, k) of the journal in `dir` for the job `fingerprint`, as
-// DemonstrateReply messages in order; a journal of another job is removed.
-// A fresh journal: the directory (its parent must exist) and job.pb.
-void StartJournal(const fs::path& dir, const std::string& fingerprint) {
+// The journal needs its dataset's directory: checked before any request.
+void CheckJournalParent(const fs::path& dir) {
   std::error_code error;
-  fs::remove_all(dir, error);
   const fs::path parent = dir.has_parent_path() ? dir.parent_path() : fs::path(".");
   if (!fs::is_directory(parent, error)) {
     throw InvalidArgument("the directory " + parent.string() +
                           " of the dataset does not exist; create it or choose another --out");
   }
+}
+
+// A fresh journal: the directory (replacing another job's) and job.pb.
+void StartJournal(const fs::path& dir, const std::string& fingerprint) {
+  std::error_code error;
+  fs::remove_all(dir, error);
+  CheckJournalParent(dir);
   if (!fs::create_directory(dir, error) && error) {
     throw InvalidArgument("cannot create the collection journal " + dir.string() + ": " +
                           error.message());
@@ -103,22 +107,25 @@ void StartJournal(const fs::path& dir, const std::string& fingerprint) {
   WriteFileAtomically((dir / "job.pb").string(), fingerprint, "collect journal");
 }
 
-std::vector<v1::DemonstrateReply> LoadJournal(const fs::path& dir, const std::string& fingerprint,
-                                              int first_episode, bool progress) {
-  std::vector<v1::DemonstrateReply> chunks;
+// What a journal directory holds for the job `fingerprint`.
+struct JournalState {
+  bool ours = false;       // job.pb is this job's: new episodes go there
+  bool other_job = false;  // job.pb is another job's (replaced at the first reply)
+  std::vector<v1::DemonstrateReply> chunks;  // its complete episodes from the job's first, in order
+};
+
+// Reads the journal in `dir` without changing it but for removing
+// interrupted writes of this job's: a job the server refuses leaves no
+// journal behind, and another job's stays until this one's first reply.
+JournalState LoadJournal(const fs::path& dir, const std::string& fingerprint, int first_episode) {
+  JournalState state;
   std::error_code error;
-  if (!fs::exists(dir / "job.pb", error)) {
-    StartJournal(dir, fingerprint);
-    return chunks;
-  }
+  if (!fs::exists(dir / "job.pb", error)) return state;
   if (ReadFile(dir / "job.pb") != fingerprint) {
-    if (progress) {
-      std::fprintf(stderr, "demonstrate: %s is the journal of another job; starting over\n",
-                   dir.c_str());
-    }
-    StartJournal(dir, fingerprint);
-    return chunks;
+    state.other_job = true;
+    return state;
   }
+  state.ours = true;
   // the complete episodes, from the job's first on without a gap
   std::map<int, fs::path> files;
   for (const fs::directory_entry& entry : fs::directory_iterator(dir)) {
@@ -139,9 +146,9 @@ std::vector<v1::DemonstrateReply> LoadJournal(const fs::path& dir, const std::st
       break;
     }
     next += chunk.episodes_size();
-    chunks.push_back(std::move(chunk));
+    state.chunks.push_back(std::move(chunk));
   }
-  return chunks;
+  return state;
 }
 
 }  // namespace
@@ -261,13 +268,17 @@ Demonstrations CollectDemonstrations(Client* client, const DemonstrationJob& job
   };
   int resume_at = begin;
   const fs::path journal = job.journal_dir;
+  std::string fingerprint;
+  bool journal_ours = false, journal_other_job = false;
   if (!job.journal_dir.empty()) {
+    CheckJournalParent(journal);
     // the fingerprint: the whole job as one request (all episodes, all starts)
     v1::Request whole = make_request(begin, job.episodes);
-    const std::string fingerprint = Serialize(whole);
-    for (v1::DemonstrateReply& chunk : LoadJournal(journal, fingerprint, begin, job.progress)) {
-      add_episodes(chunk, &chunk);
-    }
+    fingerprint = Serialize(whole);
+    JournalState state = LoadJournal(journal, fingerprint, begin);
+    journal_ours = state.ours;
+    journal_other_job = state.other_job;
+    for (v1::DemonstrateReply& chunk : state.chunks) add_episodes(chunk, &chunk);
     out.resumed_episodes = received;
     resume_at = begin + received;
     if (received > 0 && job.progress) {
@@ -296,7 +307,19 @@ Demonstrations CollectDemonstrations(Client* client, const DemonstrationJob& job
   // a reply: journalled, converted (freeing its arrays when `owned`), reported
   const auto on_reply = [&](const v1::Reply& reply, v1::Reply* owned, int server) {
     const v1::DemonstrateReply& r = reply.demonstrate();
-    if (!job.journal_dir.empty()) JournalEpisodes(journal, r);
+    if (!job.journal_dir.empty()) {
+      // the journal starts with the server's first answer: a job it refuses
+      // leaves none (and another job's journal stays as it was)
+      if (!journal_ours) {
+        if (journal_other_job && job.progress) {
+          std::fprintf(stderr, "demonstrate: %s is the journal of another job; starting over\n",
+                       journal.c_str());
+        }
+        StartJournal(journal, fingerprint);
+        journal_ours = true;
+      }
+      JournalEpisodes(journal, r);
+    }
     add_episodes(r, owned != nullptr ? owned->mutable_demonstrate() : nullptr);
     if (job.progress) {
       const double wall =

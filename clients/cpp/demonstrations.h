@@ -46,7 +46,9 @@ struct DemonstrationJob {
   // there as its own file (episode-<k>.pb, atomically, beside job.pb, the
   // job's fingerprint) and a job started again with the same fingerprint
   // resumes after the last complete episode; a different job's journal is
-  // discarded. With a journal and episodes_per_request 0, a request holds at
+  // discarded. The journal is made (or another job's replaced) at the
+  // server's first reply, so a job the server refuses leaves none behind.
+  // With a journal and episodes_per_request 0, a request holds at
   // most the server's threads episodes, so that a kill loses only the
   // episodes running then. The split changes no episode (episode k is seeded
   // seed + k). The caller removes the journal (RemoveJournal) once the

@@ -138,5 +138,47 @@ TEST_F(JournalTest, ResumesAfterTheLastCompleteEpisodeToTheSameEpisodes) {
   EXPECT_EQ(resumed.episodes[0].seed, 41u);
 }
 
+// The journal starts with the server's first reply: a job the server
+// refuses leaves none, and leaves another job's journal as it was; the
+// next accepted job then replaces that one, saying so.
+TEST_F(JournalTest, RefusedJobLeavesNoJournal) {
+  DemonstrationJob job = Job();
+  job.journal_dir = journal_;
+  job.teacher_id = "energy-lqr";  // drives CartPoleSwingUpHome-v0
+  EXPECT_THROW(CollectDemonstrations(client_.get(), job), Error);
+  EXPECT_FALSE(fs::exists(journal_));
+  job = Job();
+  job.journal_dir = journal_;
+  job.options["sensor_noise_deg"] = -3.0;
+  EXPECT_THROW(CollectDemonstrations(client_.get(), job), Error);
+  EXPECT_FALSE(fs::exists(journal_));
+
+  // another job's journal survives a refused job
+  job = Job();
+  job.journal_dir = journal_;
+  job.seed = 7;
+  job.episodes = 1;
+  ASSERT_EQ(CollectDemonstrations(client_.get(), job).episodes.size(), 1u);
+  const std::string other_job = (fs::path(journal_) / "job.pb").string();
+  const auto before = fs::last_write_time(other_job);
+  job = Job();
+  job.journal_dir = journal_;
+  job.teacher_id = "energy-lqr";
+  EXPECT_THROW(CollectDemonstrations(client_.get(), job), Error);
+  EXPECT_EQ(fs::last_write_time(other_job), before);
+  EXPECT_TRUE(fs::exists(fs::path(journal_) / EpisodeFile(0)));
+  // an accepted job replaces it, with a note
+  job = Job();
+  job.journal_dir = journal_;
+  job.progress = true;
+  ::testing::internal::CaptureStderr();
+  const Demonstrations d = CollectDemonstrations(client_.get(), job);
+  const std::string progress = ::testing::internal::GetCapturedStderr();
+  EXPECT_EQ(d.resumed_episodes, 0);
+  EXPECT_NE(progress.find("is the journal of another job; starting over"), std::string::npos)
+      << progress;
+  EXPECT_TRUE(fs::exists(fs::path(journal_) / EpisodeFile(4)));
+}
+
 }  // namespace
 }  // namespace demogym
