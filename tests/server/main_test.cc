@@ -137,7 +137,8 @@ TEST(ServerMainTest, MalformedBindSaysWhatIsWrong) {
             "--bind 'tcp://localhost:5603': ZeroMQ binds to an interface or IP address, not a "
             "host name"},
            {"tcp://127.0.0.1", "--bind 'tcp://127.0.0.1' has no port"},
-           {"udp://127.0.0.1:5604", "'udp' is not a transport demogym uses"}}) {
+           {"udp://127.0.0.1:5604",
+            "--bind 'udp://127.0.0.1:5604': 'udp' is not a transport demogym uses"}}) {
     Process p = Spawn({"--bind", c.bind});
     const int code = WaitExit(p.pid);
     const std::string log = ReadUntil(p.stderr_fd, "\n");
