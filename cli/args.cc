@@ -6,6 +6,7 @@
 #include <utility>
 
 #include "cli/cli.h"
+#include "core/endpoint.h"
 #include "proto/curve_keys.h"
 
 namespace demogym {
@@ -261,8 +262,12 @@ Session::Session(const Args& args) {
     // one endpoint, or several servers behind one client: A,B,C (docs/design.md §11.10)
     for (const std::string& one : SplitCommas(*endpoint)) {
       if (one.find("://") == std::string::npos) {
-        throw UsageError("--endpoint: '" + one +
-                         "' is not an endpoint like tcp://127.0.0.1:5555 (several: A,B,C)");
+        // bad usage, in the words of the clients' check (core/endpoint.h)
+        try {
+          CheckEndpoint(one, EndpointUse::kConnect, "--endpoint");
+        } catch (const Error& e) {
+          throw UsageError(e.what());
+        }
       }
       endpoint_ += (endpoint_.empty() ? "" : ",") + one;
     }

@@ -86,9 +86,9 @@ TEST(CliErrorsTest, EndpointThatDoesNotResolveOrHasNoTransport) {
             std::string::npos)
       << r.err;
   EXPECT_EQ(r.err.find("running"), std::string::npos) << r.err;
-  r = RunCli("envs --endpoint 127.0.0.1:5602");
-  EXPECT_EQ(r.exit_code, 1) << r.err;
-  EXPECT_NE(r.err.find("endpoint '127.0.0.1:5602' has no transport: use tcp://127.0.0.1:5602"),
+  r = RunCli("envs --endpoint 127.0.0.1:5602");  // bad usage
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("--endpoint '127.0.0.1:5602' has no transport: use tcp://127.0.0.1:5602"),
             std::string::npos)
       << r.err;
 }
