@@ -1,4 +1,4 @@
-add_executable(core_test options_test.cc statistics_test.cc)
+add_executable(core_test options_test.cc statistics_test.cc endpoint_test.cc)
 demogym_target_defaults(core_test)
 target_link_libraries(core_test PRIVATE demogym_core nlohmann_json::nlohmann_json GTest::gtest_main)
 # written by scripts/statistics_golden.py from the Python twin
