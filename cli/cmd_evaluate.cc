@@ -66,6 +66,8 @@ const char kEvaluateUsage[] =
     "disturbance unless asked. --duration defaults to the env's episode length.\n"
     "The result carries the Wilson 95 % interval of the success rate (--json:\n"
     "\"wilson95\": [low, high]).\n"
+    "A policy runs under the observation options it records (e.g. angle_wrap,\n"
+    "see `demogym envs`); --option with another value for one is refused.\n"
     "  --out FILE        also write the --json result to FILE (atomically)\n"
     "  --shard I/N       only shard I of the protocol's K episodes (grid36: the\n"
     "                    grid's, random:N,SEED: N), the contiguous block\n"
@@ -102,6 +104,15 @@ int RunEvaluate(const std::vector<std::string>& argv) {
   job.duration_s = args.GetDouble("duration", 0.0);
   if (job.duration_s < 0) throw UsageError("--duration must be positive");
   job.options = EnvOptionsFromFlags(args);
+  if (job.policy != nullptr) {
+    // the policy's observation convention applies; a conflicting option is bad usage
+    try {
+      job.options = WithObservationConvention(job.policy->observation_options, job.options,
+                                              "policy file '" + *args.Get("policy") + "'");
+    } catch (const Error& e) {
+      throw UsageError(e.what());
+    }
+  }
   job.teacher_options = TeacherOptionsFromFlags(args);
 
   // a shard: a contiguous block of the protocol's episode list (each episode

@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "cli/cli.h"
+#include "envs/common/registry.h"
 #include "learners/behavioural_cloning.h"
 #include "learners/dataset.h"
 #include "learners/policy_file.h"
@@ -33,6 +34,25 @@ std::vector<std::string> SplitNames(const std::string& text) {
   }
   return names;
 }
+
+namespace {
+
+// The observation convention the dataset in `dir` was collected under
+// (docs/design.md §7.1): its recorded env options' values of the options the
+// env marks observation_convention. Empty (no record) for a dataset without
+// recorded env options or of an env this build does not know.
+Options DatasetObservationConvention(const Dataset& dataset, const std::string& dir) {
+  const EnvSpec* env = BuiltinEnvs().FindSpec(dataset.env_id);
+  if (env == nullptr || !dataset.provenance.is_object() ||
+      !dataset.provenance.contains("env_options")) {
+    return {};
+  }
+  return ObservationConvention(
+      *env, OptionsFromJson(dataset.provenance["env_options"],
+                            "dataset " + dir + ": metadata.json's demogym.env_options"));
+}
+
+}  // namespace
 
 const char kTrainUsage[] =
     "usage: demogym train DIR --hidden H[,H2] --epochs E --out POLICY.json [--goal G]\n"
@@ -78,7 +98,9 @@ int RunTrain(const std::vector<std::string>& argv) {
                  std::isnan(val_mse) ? "" : ("  val " + std::to_string(val_mse)).c_str(), mu, grad);
   };
   const Dataset dataset = ReadDataset(args.positional()[0]);
-  const BcResult r = TrainBehaviouralCloning(dataset, bc);
+  const Options convention = DatasetObservationConvention(dataset, args.positional()[0]);
+  BcResult r = TrainBehaviouralCloning(dataset, bc);
+  r.policy.observation_options = convention;
   SavePolicy(*args.Get("out"), r.policy);
   if (args.Has("json")) {
     std::cout << nlohmann::json({{"out", *args.Get("out")},

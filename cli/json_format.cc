@@ -57,7 +57,8 @@ nlohmann::json EnvSpecToJson(const EnvSpec& spec) {
   for (const OptionSpec& option : spec.options) {
     options.push_back({{"name", option.name},
                        {"default", OptionValueToJson(option.default_value)},
-                       {"description", option.description}});
+                       {"description", option.description},
+                       {"observation_convention", option.observation_convention}});
   }
   return {
       {"id", spec.id},

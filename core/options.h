@@ -15,10 +15,15 @@ using OptionValue = std::variant<double, std::string, std::vector<double>, bool>
 using Options = std::map<std::string, OptionValue>;
 
 // Declared option: name, default and a one-line description with the unit.
+// `observation_convention` marks an option that changes what the observation
+// means (a unit, a wrap, extra components), not the plant or the noise: a
+// policy records such options' values and runs under them (docs/design.md
+// §3, §7.1).
 struct OptionSpec {
   std::string name;
   OptionValue default_value;
   std::string description;
+  bool observation_convention = false;
 };
 
 // Human-readable rendering ("0.5", "\"pi\"", "[1, 2]", "true").

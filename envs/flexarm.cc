@@ -49,8 +49,10 @@ std::vector<OptionSpec> PlantOptions() {
       {"encoder_cpr", 2000.0,
        "encoder counts per turn quantising theta1, theta2 (HEDL-5540 in quadrature); 0 = exact"},
       {"accel_noise_std", 0.02, "accelerometer noise std [m/s^2]"},
-      {"accel_units", std::string("mps2"), "accelerometer unit: mps2 (m/s^2) or volt (100 mV/g)"},
-      {"observe_deflection", false, "append the tip deflections [w1, w2] [m] to the observation"},
+      {"accel_units", std::string("mps2"), "accelerometer unit: mps2 (m/s^2) or volt (100 mV/g)",
+       /*observation_convention=*/true},
+      {"observe_deflection", false, "append the tip deflections [w1, w2] [m] to the observation",
+       /*observation_convention=*/true},
   };
 }
 

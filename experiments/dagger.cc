@@ -219,6 +219,9 @@ RoundOutcome RunRound(Client* client, const DaggerSpec& spec, const BetaSchedule
   all.episodes = previous;
   all.episodes.insert(all.episodes.end(), fresh.episodes.begin(), fresh.episodes.end());
   const int candidates = r == 0 ? 1 : spec.round_restarts;
+  // the observation convention the data were collected under (docs/design.md §7.1)
+  const Options convention =
+      ObservationConvention(ListedSpec(client, spec.env_id), spec.env_options);
   const std::string validation = "random:" + std::to_string(spec.validation_episodes) + "," +
                                  std::to_string(kDaggerValidationSeed);
   std::optional<BcResult> trained;
@@ -239,6 +242,7 @@ RoundOutcome RunRound(Client* client, const DaggerSpec& spec, const BetaSchedule
     BcResult candidate = TrainBehaviouralCloning(all, bc);
     train_seconds += candidate.train_seconds;
     candidate.policy.env_id = spec.env_id;
+    candidate.policy.observation_options = convention;
     auto candidate_policy = std::make_shared<const Policy>(candidate.policy);
 
     // 3. validation (chooses the candidate and the round)
@@ -383,11 +387,34 @@ void CheckDaggerSpec(Client* client, const DaggerSpec& spec) {
       throw InvalidArgument("init_data_dir: the dataset " + spec.init_data_dir + " is of " +
                             initial.env_id + ", not " + spec.env_id);
     }
+    try {
+      WithInitDataConvention(*env, initial, spec.init_data_dir, spec.env_options);
+    } catch (const Error& e) {
+      throw InvalidArgument(std::string("init_data_dir: ") + e.what());
+    }
   }
 }
 
-DaggerResult RunDagger(Client* client, const DaggerSpec& spec, const std::string& out_dir) {
-  CheckDaggerSpec(client, spec);
+Options WithInitDataConvention(const EnvSpec& env, const Dataset& initial, const std::string& dir,
+                               const Options& options) {
+  if (!initial.provenance.is_object() || !initial.provenance.contains("env_options")) {
+    return options;  // no record: the options as given
+  }
+  const Options collected =
+      OptionsFromJson(initial.provenance["env_options"], "the dataset " + dir + "'s env_options");
+  return WithObservationConvention(ObservationConvention(env, collected), options,
+                                   "the dataset " + dir);
+}
+
+DaggerResult RunDagger(Client* client, const DaggerSpec& given, const std::string& out_dir) {
+  CheckDaggerSpec(client, given);
+  // initial data collected under an observation convention: the rounds run under it too
+  DaggerSpec spec = given;
+  if (!spec.init_data_dir.empty()) {
+    spec.env_options = WithInitDataConvention(ListedSpec(client, spec.env_id),
+                                              DatasetReader(spec.init_data_dir).header(),
+                                              spec.init_data_dir, spec.env_options);
+  }
   const BetaSchedule schedule = ParseBetaSchedule(spec.beta_schedule);
   std::error_code ec;
   fs::create_directories(out_dir, ec);

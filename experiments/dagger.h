@@ -39,7 +39,9 @@
 
 #include "clients/cpp/client.h"
 #include "core/options.h"
+#include "envs/common/env.h"
 #include "experiments/experiment.h"
+#include "learners/dataset.h"
 #include "learners/policy_file.h"
 
 namespace demogym {
@@ -112,6 +114,13 @@ struct DaggerResult {
 // FIELD the DaggerSpec member at fault (rounds, beta_schedule, teacher,
 // init_data_dir, ...), so that callers can name their own option.
 void CheckDaggerSpec(Client* client, const DaggerSpec& spec);
+
+// `options` with the observation convention the initial dataset `initial`
+// (read from `dir`) was collected under (its recorded env_options, the
+// options `env` marks observation_convention; docs/design.md §7.1) added;
+// InvalidArgument naming both values when `options` set one otherwise.
+Options WithInitDataConvention(const EnvSpec& env, const Dataset& initial, const std::string& dir,
+                               const Options& options);
 
 // Runs DAgger against `client`'s server, writing OUT's files (above) to
 // `out_dir` (created), with progress lines on stderr. CheckDaggerSpec first.

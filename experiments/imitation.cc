@@ -185,13 +185,9 @@ json RunImitation(Client* client, const Experiment& experiment, const ImitationS
   job.progress = run.progress;
   Demonstrations demos = CollectDemonstrations(client, job);
   const EnvSpec env = demos.spec;
-  const Dataset dataset =
-      DatasetOfDemonstrations("demogym/" + experiment.name + "-v0", job, std::move(demos),
-                              {{"experiment", experiment.name},
-                               {"env_options",
-                                {{"sensor_noise_deg", spec.sensor_noise_deg},
-                                 {"actuator_noise_power", spec.actuator_noise_power},
-                                 {"actuator_noise_hold_s", spec.actuator_noise_hold_s}}}});
+  const Dataset dataset = DatasetOfDemonstrations(
+      "demogym/" + experiment.name + "-v0", job, std::move(demos),
+      {{"experiment", experiment.name}, {"env_options", OptionsToJson(noise)}});
   WriteDataset((fs::path(out_dir) / "dataset").string(), dataset);
 
   // 2. behavioural cloning
@@ -210,6 +206,7 @@ json RunImitation(Client* client, const Experiment& experiment, const ImitationS
     };
   }
   BcResult trained = TrainBehaviouralCloning(dataset, bc);
+  trained.policy.observation_options = ObservationConvention(env, noise);  // docs/design.md §7.1
   SavePolicy((fs::path(out_dir) / "policy.json").string(), trained.policy);
   if (run.progress) {
     std::fprintf(stderr, "train: %d samples, %d epochs, mse %.6g (%s), %.2f s\n", trained.samples,

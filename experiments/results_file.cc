@@ -93,14 +93,6 @@ json RoundedRows(const double* data, int rows, int cols) {
   return out;
 }
 
-json OptionsToJson(const Options& options) {
-  json out = json::object();
-  for (const auto& [name, value] : options) {
-    std::visit([&out, &name = name](const auto& v) { out[name] = v; }, value);
-  }
-  return out;
-}
-
 std::string FormatResults(const json& results) {
   std::string out;
   Format(results, 0, &out);

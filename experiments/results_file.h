@@ -28,8 +28,7 @@ nlohmann::json FiniteOrNull(const Eigen::Ref<const Eigen::VectorXd>& values);
 // stays a few MB with the grid36 trajectories in it).
 nlohmann::json RoundedRows(const double* data, int rows, int cols);
 
-// Options as a JSON object (numbers, text, lists of numbers, flags).
-nlohmann::json OptionsToJson(const Options& options);
+// OptionsToJson (options as a JSON object) is learners/policy_file.h's.
 
 // The text of results.json: indented by one space, arrays of plain values
 // (numbers, text, flags, null) on one line, so that a trajectory is one line

@@ -1,9 +1,11 @@
 #include "learners/policy_file.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <limits>
 #include <memory>
+#include <variant>
 
 #include "core/files.h"
 #include "core/status.h"
@@ -127,6 +129,58 @@ class Reader {
 
 }  // namespace
 
+json OptionsToJson(const Options& options) {
+  json out = json::object();
+  for (const auto& [name, value] : options) {
+    std::visit([&, n = name](const auto& v) { out[n] = v; }, value);
+  }
+  return out;
+}
+
+Options OptionsFromJson(const json& j, const std::string& source) {
+  if (!j.is_object()) {
+    throw InvalidArgument(source + " must be an object of env options, got " +
+                          std::string(j.type_name()));
+  }
+  Options out;
+  for (const auto& [name, v] : j.items()) {
+    if (v.is_boolean()) {
+      out[name] = v.get<bool>();
+    } else if (v.is_number()) {
+      out[name] = v.get<double>();
+    } else if (v.is_string()) {
+      out[name] = v.get<std::string>();
+    } else if (v.is_array() &&
+               std::all_of(v.begin(), v.end(), [](const json& x) { return x.is_number(); })) {
+      out[name] = v.get<std::vector<double>>();
+    } else {
+      throw InvalidArgument(source + ": option '" + name +
+                            "' must be a number, a text, a list of numbers or a flag, got " +
+                            v.dump());
+    }
+  }
+  return out;
+}
+
+Options WithObservationConvention(const Options& recorded, const Options& options,
+                                  const std::string& source) {
+  Options out = options;
+  for (const auto& [name, value] : recorded) {
+    const auto given = options.find(name);
+    if (given == options.end()) {
+      out[name] = value;
+    } else if (!(given->second == value)) {
+      throw InvalidArgument(source + " was made under " + name + " = " + FormatOptionValue(value) +
+                            " (an option that changes what the observation means) but " + name +
+                            " = " + FormatOptionValue(given->second) +
+                            " is given; drop that option (the recorded value applies) or use "
+                            "one made under " +
+                            name + " = " + FormatOptionValue(given->second));
+    }
+  }
+  return out;
+}
+
 json PolicyToJson(const Policy& policy) {
   if (policy.env_id.empty()) throw InvalidArgument("policy: env_id must not be empty");
   CheckLayouts(policy, "policy");
@@ -143,6 +197,9 @@ json PolicyToJson(const Policy& policy) {
   j["weights"] = Numbers(policy.net.weights());
   j["input_scaling"] = ScalingToJson(policy.net.input_scaling());
   j["output_scaling"] = ScalingToJson(policy.net.output_scaling());
+  if (!policy.observation_options.empty()) {
+    j["observation_options"] = OptionsToJson(policy.observation_options);
+  }
   if (!policy.training.is_null() && !policy.training.is_object()) {
     throw InvalidArgument("policy: training must be a JSON object (provenance), got " +
                           std::string(policy.training.type_name()));
@@ -193,6 +250,10 @@ Policy PolicyFromJson(const json& j, const std::string& source) {
       r.Strings(r.Field(j, "observation_layout", "observation_layout"), "observation_layout");
   policy.action_layout = r.Strings(r.Field(j, "action_layout", "action_layout"), "action_layout");
   CheckLayouts(policy, source);
+  if (j.contains("observation_options")) {
+    policy.observation_options =
+        OptionsFromJson(j["observation_options"], source + ": field 'observation_options'");
+  }
   if (j.contains("training")) {
     if (!j["training"].is_object()) r.Fail("training", "must be an object");
     policy.training = j["training"];

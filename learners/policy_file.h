@@ -8,7 +8,12 @@
 //    "weights": [...],       // flat, layout as documented in learners/mlp.h
 //    "input_scaling":  {"kind": "mapminmax", "offset": [...], "scale": [...]},
 //    "output_scaling": {"kind": "mapminmax", "offset": [...], "scale": [...]},
+//    "observation_options": {"angle_wrap": "pi"},  // optional, see below
 //    "training": {...}}      // free-form provenance object
+// observation_options is the observation convention of the training data:
+// the env options that change what the observation means (those the env's
+// spec marks observation_convention) with their values; absent in files of
+// older builds (no record).
 // Scalings are y = (x − offset) ⊙ scale (see Scaling). Doubles are written in
 // nlohmann's shortest round-trip form, so a saved policy loads bit-exactly.
 #ifndef DEMOGYM_LEARNERS_POLICY_FILE_H_
@@ -19,6 +24,7 @@
 #include <utility>
 #include <vector>
 
+#include "core/options.h"
 #include "learners/mlp.h"
 
 namespace demogym {
@@ -30,8 +36,23 @@ struct Policy {
   std::string env_id;
   std::vector<std::string> observation_layout;  // size net.num_inputs()
   std::vector<std::string> action_layout;       // size net.num_outputs()
+  // the observation convention it was trained under; empty: no record
+  Options observation_options;
   nlohmann::json training = nlohmann::json::object();
 };
+
+// `options` with the recorded observation convention `recorded` applied
+// (docs/design.md §7.1): an option of the record that `options` does not set
+// is added, one set to the same value is kept, and one set to another value
+// throws InvalidArgument naming the option, both values and `source` (e.g.
+// "policy file 'p.json'", "the dataset DIR"). An empty record leaves `options` as they are.
+Options WithObservationConvention(const Options& recorded, const Options& options,
+                                  const std::string& source);
+
+// Env options as JSON ({"name": number | text | [numbers] | flag}) and back;
+// OptionsFromJson throws InvalidArgument naming `source` and the option.
+nlohmann::json OptionsToJson(const Options& options);
+Options OptionsFromJson(const nlohmann::json& json, const std::string& source);
 
 // The policy as a JSON document; throws InvalidArgument when the layouts do
 // not match the network's sizes or env_id is empty.

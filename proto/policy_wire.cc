@@ -4,6 +4,7 @@
 #include <string>
 
 #include "core/status.h"
+#include "proto/wire.h"
 
 namespace demogym {
 namespace {
@@ -58,6 +59,7 @@ void PolicyToWire(const Policy& policy, v1::Mlp* out) {
   out->set_env_id(policy.env_id);
   for (const std::string& n : policy.observation_layout) out->add_observation_layout(n);
   for (const std::string& n : policy.action_layout) out->add_action_layout(n);
+  OptionsToWire(policy.observation_options, out->mutable_observation_options());
 }
 
 Policy PolicyFromWire(const v1::Mlp& mlp) {
@@ -85,6 +87,7 @@ Policy PolicyFromWire(const v1::Mlp& mlp) {
   policy.observation_layout.assign(mlp.observation_layout().begin(),
                                    mlp.observation_layout().end());
   policy.action_layout.assign(mlp.action_layout().begin(), mlp.action_layout().end());
+  policy.observation_options = OptionsFromWire(mlp.observation_options());
   PolicyToJson(policy);  // checks the layouts against the sizes
   return policy;
 }

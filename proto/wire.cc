@@ -137,6 +137,7 @@ void EnvSpecToWire(const EnvSpec& spec, v1::EnvSpec* out) {
     o->set_name(option.name);
     OptionValueToWire(option.default_value, o->mutable_default_value());
     o->set_description(option.description);
+    o->set_observation_convention(option.observation_convention);
   }
   out->set_state_dim(static_cast<uint32_t>(std::max(spec.state_dim, 0)));
   AssignStrings(spec.state_names, out->mutable_state_names());
@@ -162,6 +163,7 @@ EnvSpec EnvSpecFromWire(const v1::EnvSpec& spec) {
     o.name = option.name();
     o.default_value = OptionValueFromWire(option.default_value());
     o.description = option.description();
+    o.observation_convention = option.observation_convention();
     out.options.push_back(std::move(o));
   }
   out.teachers = StringsFromWire(spec.teachers());

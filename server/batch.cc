@@ -96,6 +96,10 @@ BatchPlan PlanDemonstrate(const v1::Demonstrate& request, const BatchContext& c)
   // env and options, the pupil's declared size, episodes, steps, reply size
   BatchPlan plan;
   plan.options = JobOptions(request.options(), "Demonstrate");
+  if (request.has_pupil()) {
+    plan.options = WithObservationConvention(OptionsFromWire(request.pupil().observation_options()),
+                                             plan.options, "Demonstrate.pupil");
+  }
   plan.probe = ProbeEnv(c, request.env_id(), plan.options);
   if (request.has_pupil()) CheckPolicySize(request.pupil(), c, "Demonstrate.pupil");
   if (request.episodes() == 0) {
@@ -129,6 +133,10 @@ BatchPlan PlanEvaluate(const v1::Evaluate& request, const BatchContext& c) {
   // env and options, the policy's declared size, episodes, steps, reply size
   BatchPlan plan;
   plan.options = JobOptions(request.options(), "Evaluate");
+  if (request.controller_case() == v1::Evaluate::kPolicy) {
+    plan.options = WithObservationConvention(
+        OptionsFromWire(request.policy().observation_options()), plan.options, "Evaluate.policy");
+  }
   plan.probe = ProbeEnv(c, request.env_id(), plan.options);
   if (request.controller_case() == v1::Evaluate::kPolicy) {
     CheckPolicySize(request.policy(), c, "Evaluate.policy");

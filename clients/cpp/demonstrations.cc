@@ -209,13 +209,18 @@ Demonstrations CollectDemonstrations(Client* client, const DemonstrationJob& job
   }
   chunk = std::max(1, chunk);
 
-  // the request of episodes [first, first + n) (global indices)
+  // the request of episodes [first, first + n) (global indices), the options
+  // with the pupil's observation convention (docs/design.md §7.1)
+  const Options options =
+      job.pupil != nullptr
+          ? WithObservationConvention(job.pupil->observation_options, job.options, "the pupil")
+          : job.options;
   const int begin = job.first_episode, end = job.first_episode + job.episodes;
   const auto make_request = [&](int first, int n) {
     v1::Request request;
     v1::Demonstrate* d = request.mutable_demonstrate();
     d->set_env_id(job.env_id);
-    OptionsToWire(job.options, d->mutable_options());
+    OptionsToWire(options, d->mutable_options());
     d->set_teacher_id(job.teacher_id);
     OptionsToWire(job.teacher_options, d->mutable_teacher_options());
     d->set_episodes(static_cast<uint32_t>(n));
@@ -335,12 +340,17 @@ v1::EvaluateReply EvaluateOnServer(Client* client, const EvaluationJob& job) {
   if (job.first_episode < 0 || job.episodes < 0) {
     throw InvalidArgument("an evaluation's first_episode and episodes must be at least 0");
   }
-  // the request of episodes [first, first + n) (n 0: the rest)
+  // the request of episodes [first, first + n) (n 0: the rest), the options
+  // with the policy's observation convention (docs/design.md §7.1)
+  const Options options =
+      job.policy != nullptr
+          ? WithObservationConvention(job.policy->observation_options, job.options, "the policy")
+          : job.options;
   const auto make_request = [&](int first, int n) {
     v1::Request request;
     v1::Evaluate* e = request.mutable_evaluate();
     e->set_env_id(job.env_id);
-    OptionsToWire(job.options, e->mutable_options());
+    OptionsToWire(options, e->mutable_options());
     if (job.policy != nullptr) {
       PolicyToWire(*job.policy, e->mutable_policy());
     } else {

@@ -29,6 +29,16 @@ std::vector<OptionSpec> CommonOptionSpecs(int max_episode_steps, double physics_
   };
 }
 
+Options ObservationConvention(const EnvSpec& spec, const Options& options) {
+  Options out;
+  for (const OptionSpec& o : spec.options) {
+    if (!o.observation_convention) continue;
+    const auto given = options.find(o.name);
+    out[o.name] = given != options.end() ? given->second : o.default_value;
+  }
+  return out;
+}
+
 Env::Env(EnvSpec spec, const Options& options)
     : spec_(std::move(spec)), options_(options), reader_(spec_.id, spec_.options, options_) {
   // episode length and integration step

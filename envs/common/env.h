@@ -56,6 +56,11 @@ struct StepInfo {
 // Options every env understands (appended to each env's own list).
 std::vector<OptionSpec> CommonOptionSpecs(int max_episode_steps, double physics_dt);
 
+// The observation convention of an env made with `options`: the value in
+// effect of each option `spec` marks observation_convention (the given one,
+// else the default). A policy records it (docs/design.md §7.1).
+Options ObservationConvention(const EnvSpec& spec, const Options& options);
+
 class Env {
  public:
   virtual ~Env() = default;

@@ -1,7 +1,7 @@
 # The `demogym` CLI run as a real process against a real server.
 add_executable(cli_test cli_test.cc cli_collect_test.cc cli_sysid_test.cc
   cli_experiment_test.cc cli_sysid_experiment_test.cc cli_seeds_test.cc cli_dagger_test.cc
-  cli_option_error_test.cc cli_merge_test.cc)
+  cli_option_error_test.cc cli_merge_test.cc cli_policy_convention_test.cc)
 demogym_target_defaults(cli_test)
 target_link_libraries(cli_test PRIVATE
   demogym_client demogym_server demogym_learners demogym_experiments

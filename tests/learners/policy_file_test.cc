@@ -70,6 +70,11 @@ class PolicyFileTest : public ::testing::Test {
   fs::path dir_;
 };
 
+json ReadJsonFileForTest(const std::string& path) {
+  std::ifstream in(path);
+  return json::parse(in);
+}
+
 bool SameBits(double a, double b) { return std::memcmp(&a, &b, sizeof(double)) == 0; }
 
 TEST_F(PolicyFileTest, RoundTripIsBitExact) {
@@ -208,6 +213,87 @@ TEST_F(PolicyFileTest, SaveRejectsBadPolicyAndPath) {
   p.env_id.clear();
   EXPECT_THROW(SavePolicy(Path("p.json"), p), Error);
   EXPECT_FALSE(fs::exists(Path("p.json")));
+}
+
+TEST_F(PolicyFileTest, ObservationOptionsRoundTrip) {
+  Policy p = MakePolicy();
+  p.observation_options = {{"angle_wrap", std::string("pi")},
+                           {"observe_deflection", true},
+                           {"encoder_cpr", 2000.0},
+                           {"a_list", std::vector<double>{1.5, -2}}};
+  const std::string path = Path("with_record.json");
+  SavePolicy(path, p);
+  const json j = ReadJsonFileForTest(path);
+  EXPECT_EQ(j["observation_options"], json({{"angle_wrap", "pi"},
+                                            {"observe_deflection", true},
+                                            {"encoder_cpr", 2000.0},
+                                            {"a_list", {1.5, -2.0}}}));
+  const Policy q = LoadPolicy(path);
+  EXPECT_EQ(q.observation_options, p.observation_options);
+  // saving the loaded policy writes the same document
+  const std::string again = Path("again.json");
+  SavePolicy(again, q);
+  EXPECT_EQ(ReadJsonFileForTest(again), j);
+}
+
+TEST_F(PolicyFileTest, NoRecordWritesNoFieldAndReadsEmpty) {
+  const Policy p = MakePolicy();  // no observation_options
+  const json j = PolicyToJson(p);
+  EXPECT_FALSE(j.contains("observation_options"));
+  const std::string path = Path("no_record.json");
+  SavePolicy(path, p);
+  EXPECT_TRUE(LoadPolicy(path).observation_options.empty());
+}
+
+TEST_F(PolicyFileTest, OldFormatFileLoadsWithoutRecord) {
+  // a policy file as builds before the record wrote it (written by hand here)
+  const json old = {{"format", "demogym-mlp-policy"},      {"version", 1},
+                    {"env_id", "CartPoleSwingUp-v0"},      {"observation_layout", {"theta"}},
+                    {"action_layout", {"force"}},          {"layer_sizes", {1, 1}},
+                    {"activations", {"purelin"}},          {"weights", {2.0, 0.5}},
+                    {"input_scaling", {{"kind", "none"}}}, {"output_scaling", {{"kind", "none"}}},
+                    {"training", json::object()}};
+  const std::string path = Path("old.json");
+  std::ofstream(path) << old.dump(2);
+  const Policy q = LoadPolicy(path);
+  EXPECT_TRUE(q.observation_options.empty());
+  EXPECT_DOUBLE_EQ(q.net.Predict(Eigen::VectorXd::Constant(1, 3.0))[0], 6.5);
+  // and it changes no options
+  const Options given = {{"angle_wrap", std::string("two_pi")}, {"sensor_noise_deg", 1.0}};
+  EXPECT_EQ(WithObservationConvention(q.observation_options, given, "policy file"), given);
+}
+
+TEST_F(PolicyFileTest, BadObservationOptionsAreNamed) {
+  json j = PolicyToJson(MakePolicy());
+  j["observation_options"] = {{"angle_wrap", {{"nested", 1}}}};
+  ExpectBadField(j, "observation_options");
+  j["observation_options"] = "pi";
+  ExpectBadField(j, "observation_options");
+}
+
+TEST(ObservationConventionTest, RecordIsAppliedAndConflictsNamed) {
+  const Options recorded = {{"angle_wrap", std::string("pi")}};
+  // missing: added; the same value: kept; other options untouched
+  Options applied = WithObservationConvention(recorded, {{"sensor_noise_deg", 1.0}}, "p");
+  EXPECT_EQ(applied, (Options{{"angle_wrap", std::string("pi")}, {"sensor_noise_deg", 1.0}}));
+  applied = WithObservationConvention(recorded, {{"angle_wrap", std::string("pi")}}, "p");
+  EXPECT_EQ(applied, recorded);
+  // another value: refused, naming both values and the source
+  try {
+    WithObservationConvention(recorded, {{"angle_wrap", std::string("two_pi")}},
+                              "policy file 'x.json'");
+    ADD_FAILURE() << "no exception";
+  } catch (const Error& e) {
+    const std::string m = e.what();
+    EXPECT_EQ(e.code(), ErrorCode::kInvalidArgument);
+    EXPECT_NE(m.find("policy file 'x.json'"), std::string::npos) << m;
+    EXPECT_NE(m.find("angle_wrap = \"pi\""), std::string::npos) << m;
+    EXPECT_NE(m.find("angle_wrap = \"two_pi\""), std::string::npos) << m;
+  }
+  // a flag against a number is another value too
+  EXPECT_THROW(
+      WithObservationConvention({{"observe_deflection", true}}, {{"observe_deflection", 1.0}}, "p"),
+      Error);
 }
 
 }  // namespace

@@ -102,6 +102,9 @@ class EnvSpec:
     source: str
     # grid36's start states (docs/design.md §8) for the options the env was made with
     execution_grid: List[np.ndarray] = dataclasses.field(default_factory=list)
+    # the options that change what the observation means (a unit, a wrap, extra
+    # components): a trained policy records their values (docs/design.md §7.1)
+    observation_convention: List[str] = dataclasses.field(default_factory=list)
 
     @property
     def obs_dim(self) -> int:
@@ -133,7 +136,8 @@ def spec_from_wire(spec: Any) -> EnvSpec:
         options={o.name: option_from_wire(o.default_value) for o in spec.options},
         option_descriptions={o.name: o.description for o in spec.options},
         state_dim=int(spec.state_dim), state_names=list(spec.state_names), source=spec.source,
-        execution_grid=[np.array(s.values, dtype=np.float64) for s in spec.execution_grid])
+        execution_grid=[np.array(s.values, dtype=np.float64) for s in spec.execution_grid],
+        observation_convention=[o.name for o in spec.options if o.observation_convention])
 
 
 @dataclasses.dataclass

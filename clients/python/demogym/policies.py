@@ -102,6 +102,39 @@ def _activate(name: str, z: np.ndarray) -> np.ndarray:
     return z
 
 
+def _same_option_value(a: Any, b: Any) -> bool:
+    """Equal as the C++ OptionValue variants are: a flag only equals a flag."""
+    if isinstance(a, bool) or isinstance(b, bool):
+        return isinstance(a, bool) and isinstance(b, bool) and a == b
+    if isinstance(a, str) or isinstance(b, str):
+        return a == b
+    if isinstance(a, (int, float)) and isinstance(b, (int, float)):
+        return float(a) == float(b)
+    try:
+        return np.array_equal(np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64))
+    except (TypeError, ValueError):
+        return False
+
+
+def with_observation_convention(recorded: Mapping[str, Any], options: Mapping[str, Any],
+                                source: str) -> Dict[str, Any]:
+    """`options` with a policy's recorded observation convention applied
+    (docs/design.md §7.1, as learners/policy_file.h's WithObservationConvention):
+    a recorded option not given is added, the same value given is kept, another
+    value raises ValueError naming the option, both values and `source`."""
+    out = dict(options)
+    for name, value in recorded.items():
+        if name not in options:
+            out[name] = value
+        elif not _same_option_value(options[name], value):
+            given = json.dumps(options[name], default=list)
+            raise ValueError(
+                f"{source} was made under {name} = {json.dumps(value)} (an option that changes "
+                f"what the observation means) but {name} = {given} is given; drop that option "
+                f"(the recorded value applies) or use one made under {name} = {given}")
+    return out
+
+
 class MlpPolicy:
     """A multilayer perceptron policy file of `demogym train` (format
     demogym-mlp-policy v1), run in numpy.
@@ -113,7 +146,10 @@ class MlpPolicy:
     load(), set by bind(env | spec | names), or by evaluate()).
     `forward(x)` runs the network on already computed features (N, n_in).
     Outputs equal the C++ network's bit for bit (Eigen's operation order and
-    exp, libm's sin/cos) on the default (SSE2, no FMA) build."""
+    exp, libm's sin/cos) on the default (SSE2, no FMA) build.
+    `observation_options` is the observation convention it was trained under
+    (e.g. {"angle_wrap": "pi"}; empty for files of older builds): evaluate()
+    and evaluate_remote() run the env under it and refuse another value."""
 
     def __init__(self, layer_sizes: Sequence[int], activations: Sequence[str],
                  weights: Sequence[float], input_scaling: Optional[Scaling] = None,
@@ -121,7 +157,9 @@ class MlpPolicy:
                  observation_layout: Optional[Sequence[str]] = None,
                  action_layout: Optional[Sequence[str]] = None,
                  observation_names: Optional[Sequence[str]] = None,
-                 training: Optional[Mapping[str, Any]] = None) -> None:
+                 training: Optional[Mapping[str, Any]] = None,
+                 observation_options: Optional[Mapping[str, Any]] = None,
+                 source: str = "the policy") -> None:
         sizes = [int(n) for n in layer_sizes]
         if len(sizes) < 2 or min(sizes) < 1:
             raise ValueError(f"layer sizes {sizes}: need an input and an output layer, each "
@@ -151,6 +189,8 @@ class MlpPolicy:
             raise ValueError(f"'action_layout' has {len(self.action_layout)} names but the "
                              f"network has {sizes[-1]} outputs")
         self.training = dict(training or {})
+        self.observation_options: Dict[str, Any] = dict(observation_options or {})
+        self.source = source  # names the policy in errors ("policy file 'p.json'")
         # per layer: W (n_l x n_{l-1}) from its column-major block, then b
         self._layers = []
         offset = 0
@@ -169,18 +209,22 @@ class MlpPolicy:
 
     @classmethod
     def from_dict(cls, j: Mapping[str, Any],
-                  observation_names: Optional[Sequence[str]] = None) -> "MlpPolicy":
+                  observation_names: Optional[Sequence[str]] = None,
+                  source: str = "the policy") -> "MlpPolicy":
         if j.get("format") != POLICY_FORMAT:
             raise ValueError(f"field 'format' is {j.get('format')!r}, expected '{POLICY_FORMAT}'")
         if j.get("version") != POLICY_VERSION:
             raise ValueError(f"field 'version' is {j.get('version')!r}; this client reads "
                              f"version {POLICY_VERSION}")
         sizes = list(j["layer_sizes"])
+        recorded = j.get("observation_options", {})
+        if not isinstance(recorded, Mapping):
+            raise ValueError("field 'observation_options' must be an object of env options")
         return cls(sizes, list(j["activations"]), j["weights"],
                    _scaling(j["input_scaling"], int(sizes[0]), "input_scaling"),
                    _scaling(j["output_scaling"], int(sizes[-1]), "output_scaling"),
                    str(j["env_id"]), list(j["observation_layout"]), list(j["action_layout"]),
-                   observation_names, j.get("training"))
+                   observation_names, j.get("training"), recorded, source)
 
     @classmethod
     def load(cls, path: Union[str, os.PathLike],
@@ -192,7 +236,7 @@ class MlpPolicy:
             except json.JSONDecodeError as e:
                 raise ValueError(f"policy file '{path}' is not valid JSON: {e}") from e
         try:
-            return cls.from_dict(j, observation_names)
+            return cls.from_dict(j, observation_names, f"policy file '{path}'")
         except (KeyError, TypeError, ValueError) as e:
             raise ValueError(f"policy file '{path}': {e}") from e
 
@@ -202,7 +246,10 @@ class MlpPolicy:
                 "action_layout": self.action_layout, "layer_sizes": self.layer_sizes,
                 "activations": self.activations, "weights": self.weights.tolist(),
                 "input_scaling": self.input_scaling.to_dict(),
-                "output_scaling": self.output_scaling.to_dict(), "training": self.training}
+                "output_scaling": self.output_scaling.to_dict(),
+                **({"observation_options": self.observation_options}
+                   if self.observation_options else {}),
+                "training": self.training}
 
     def save(self, path: Union[str, os.PathLike]) -> None:
         temp = f"{path}.tmp.{os.getpid()}"
@@ -216,11 +263,13 @@ class MlpPolicy:
         def scaling(s: Scaling) -> Any:
             return pb.Scaling(kind=s.kind, offset=s.offset.tolist(), scale=s.scale.tolist())
 
-        return pb.Mlp(layer_sizes=self.layer_sizes, activations=self.activations,
-                      weights=self.weights.tolist(), input_scaling=scaling(self.input_scaling),
-                      output_scaling=scaling(self.output_scaling), env_id=self.env_id,
-                      observation_layout=self.observation_layout,
-                      action_layout=self.action_layout)
+        mlp = pb.Mlp(layer_sizes=self.layer_sizes, activations=self.activations,
+                     weights=self.weights.tolist(), input_scaling=scaling(self.input_scaling),
+                     output_scaling=scaling(self.output_scaling), env_id=self.env_id,
+                     observation_layout=self.observation_layout,
+                     action_layout=self.action_layout)
+        options_to_wire(self.observation_options, mlp.observation_options)
+        return mlp
 
     # -------------------------------------------------------------- running
 
@@ -340,6 +389,9 @@ def evaluate(policy: Union[MlpPolicy, Callable[[np.ndarray], Any]], env_id: str,
     obs_dim) at once; MlpPolicy always is)."""
     parsed = _parse_protocol(protocol)
     env_options = _env_options(sensor_noise_deg, options)
+    if isinstance(policy, MlpPolicy):  # its observation convention applies
+        env_options = with_observation_convention(policy.observation_options, env_options,
+                                                  policy.source)
     with Client(endpoint, timeout_s) as client:
         spec = client.env_spec(env_id)
         if parsed is None and env_options:
@@ -436,13 +488,16 @@ def evaluate_remote(policy: Union[str, os.PathLike, MlpPolicy, None], env_id: st
     evaluate_msg = pb.Evaluate(env_id=env_id, protocol=protocol, seed=seed,
                                duration_s=float(duration_s or 0.0),
                                return_trajectories=return_trajectories)
-    options_to_wire(_env_options(sensor_noise_deg, options), evaluate_msg.options)
+    env_options = _env_options(sensor_noise_deg, options)
     options_to_wire(teacher_options, evaluate_msg.teacher_options)
     if teacher is not None:
         evaluate_msg.teacher_id = teacher
     else:
         mlp = policy if isinstance(policy, MlpPolicy) else MlpPolicy.load(policy)  # type: ignore
-        evaluate_msg.policy.CopyFrom(mlp.to_wire())
+        evaluate_msg.policy.CopyFrom(mlp.to_wire())  # the server applies its convention too
+        env_options = with_observation_convention(mlp.observation_options, env_options,
+                                                  mlp.source)
+    options_to_wire(env_options, evaluate_msg.options)
     try:  # for the deadline only; the server judges the protocol
         parsed = _parse_protocol(protocol)
     except ValueError:
