@@ -101,7 +101,7 @@ TEST_F(CliPolicyConventionTest, DaggerRunsUnderItsInitialDataConvention) {
   // no option: the initial data's angle_wrap = pi applies, every round's policy records it
   const CliResult r = RunCli(base);
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  for (const std::string& file : {"policy.json", "round_0/policy.json", "round_1/policy.json"}) {
+  for (const char* file : {"policy.json", "round_0/policy.json", "round_1/policy.json"}) {
     std::ifstream in(fs::path(out) / file);
     EXPECT_EQ(json::parse(in)["observation_options"], json({{"angle_wrap", "pi"}})) << file;
   }
@@ -121,7 +121,8 @@ TEST(CliEnvsConventionTest, EnvsListsTheObservationConvention) {
   const CliResult r = RunCli("envs --json");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   std::map<std::string, std::vector<std::string>> marked;
-  for (const json& env : json::parse(r.out)["envs"]) {
+  const json listed = json::parse(r.out);
+  for (const json& env : listed["envs"]) {
     std::vector<std::string>& names = marked[env["id"].get<std::string>()];
     for (const json& o : env["options"]) {
       if (o["observation_convention"].get<bool>()) names.push_back(o["name"]);
