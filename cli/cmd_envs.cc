@@ -54,7 +54,7 @@ void PrintEnv(const EnvSpec& spec, std::ostream& out) {
     }
     out << line << "\n";
   }
-  // docs/design.md §7.1: a policy records these and evaluate applies them
+  // docs/design.md §7.4: a policy records these and evaluate applies them
   std::vector<std::string> convention;
   for (const OptionSpec& option : spec.options) {
     if (option.observation_convention) convention.push_back(option.name);

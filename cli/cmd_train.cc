@@ -38,7 +38,7 @@ std::vector<std::string> SplitNames(const std::string& text) {
 namespace {
 
 // The observation convention the dataset in `dir` was collected under
-// (docs/design.md §7.1): its recorded env options' values of the options the
+// (docs/design.md §7.4): its recorded env options' values of the options the
 // env marks observation_convention. Empty (no record) for a dataset without
 // recorded env options or of an env this build does not know.
 Options DatasetObservationConvention(const Dataset& dataset, const std::string& dir) {

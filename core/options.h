@@ -18,7 +18,7 @@ using Options = std::map<std::string, OptionValue>;
 // `observation_convention` marks an option that changes what the observation
 // means (a unit, a wrap, extra components), not the plant or the noise: a
 // policy records such options' values and runs under them (docs/design.md
-// §3, §7.1).
+// §3.3, §7.4).
 struct OptionSpec {
   std::string name;
   OptionValue default_value;

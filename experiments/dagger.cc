@@ -219,7 +219,7 @@ RoundOutcome RunRound(Client* client, const DaggerSpec& spec, const BetaSchedule
   all.episodes = previous;
   all.episodes.insert(all.episodes.end(), fresh.episodes.begin(), fresh.episodes.end());
   const int candidates = r == 0 ? 1 : spec.round_restarts;
-  // the observation convention the data were collected under (docs/design.md §7.1)
+  // the observation convention the data were collected under (docs/design.md §7.4)
   const Options convention =
       ObservationConvention(ListedSpec(client, spec.env_id), spec.env_options);
   const std::string validation = "random:" + std::to_string(spec.validation_episodes) + "," +

@@ -117,7 +117,7 @@ void CheckDaggerSpec(Client* client, const DaggerSpec& spec);
 
 // `options` with the observation convention the initial dataset `initial`
 // (read from `dir`) was collected under (its recorded env_options, the
-// options `env` marks observation_convention; docs/design.md §7.1) added;
+// options `env` marks observation_convention; docs/design.md §7.4) added;
 // InvalidArgument naming both values when `options` set one otherwise.
 Options WithInitDataConvention(const EnvSpec& env, const Dataset& initial, const std::string& dir,
                                const Options& options);

@@ -206,7 +206,7 @@ json RunImitation(Client* client, const Experiment& experiment, const ImitationS
     };
   }
   BcResult trained = TrainBehaviouralCloning(dataset, bc);
-  trained.policy.observation_options = ObservationConvention(env, noise);  // docs/design.md §7.1
+  trained.policy.observation_options = ObservationConvention(env, noise);  // docs/design.md §7.4
   SavePolicy((fs::path(out_dir) / "policy.json").string(), trained.policy);
   if (run.progress) {
     std::fprintf(stderr, "train: %d samples, %d epochs, mse %.6g (%s), %.2f s\n", trained.samples,

@@ -42,7 +42,7 @@ struct Policy {
 };
 
 // `options` with the recorded observation convention `recorded` applied
-// (docs/design.md §7.1): an option of the record that `options` does not set
+// (docs/design.md §7.4): an option of the record that `options` does not set
 // is added, one set to the same value is kept, and one set to another value
 // throws InvalidArgument naming the option, both values and `source` (e.g.
 // "policy file 'p.json'", "the dataset DIR"). An empty record leaves `options` as they are.

@@ -210,7 +210,7 @@ Demonstrations CollectDemonstrations(Client* client, const DemonstrationJob& job
   chunk = std::max(1, chunk);
 
   // the request of episodes [first, first + n) (global indices), the options
-  // with the pupil's observation convention (docs/design.md §7.1)
+  // with the pupil's observation convention (docs/design.md §7.4)
   const Options options =
       job.pupil != nullptr
           ? WithObservationConvention(job.pupil->observation_options, job.options, "the pupil")
@@ -341,7 +341,7 @@ v1::EvaluateReply EvaluateOnServer(Client* client, const EvaluationJob& job) {
     throw InvalidArgument("an evaluation's first_episode and episodes must be at least 0");
   }
   // the request of episodes [first, first + n) (n 0: the rest), the options
-  // with the policy's observation convention (docs/design.md §7.1)
+  // with the policy's observation convention (docs/design.md §7.4)
   const Options options =
       job.policy != nullptr
           ? WithObservationConvention(job.policy->observation_options, job.options, "the policy")

@@ -58,7 +58,7 @@ std::vector<OptionSpec> CommonOptionSpecs(int max_episode_steps, double physics_
 
 // The observation convention of an env made with `options`: the value in
 // effect of each option `spec` marks observation_convention (the given one,
-// else the default). A policy records it (docs/design.md §7.1).
+// else the default). A policy records it (docs/design.md §7.4).
 Options ObservationConvention(const EnvSpec& spec, const Options& options);
 
 class Env {

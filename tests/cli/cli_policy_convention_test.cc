@@ -1,4 +1,4 @@
-// A policy carries its observation convention (docs/design.md §7.1): train
+// A policy carries its observation convention (docs/design.md §7.4): train
 // records the collect's angle_wrap, evaluate and dagger apply it, a
 // conflicting option is bad usage naming both values and the policy file.
 #include <gtest/gtest.h>

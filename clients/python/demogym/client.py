@@ -103,7 +103,7 @@ class EnvSpec:
     # grid36's start states (docs/design.md §8) for the options the env was made with
     execution_grid: List[np.ndarray] = dataclasses.field(default_factory=list)
     # the options that change what the observation means (a unit, a wrap, extra
-    # components): a trained policy records their values (docs/design.md §7.1)
+    # components): a trained policy records their values (docs/design.md §7.4)
     observation_convention: List[str] = dataclasses.field(default_factory=list)
 
     @property

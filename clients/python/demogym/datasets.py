@@ -203,7 +203,7 @@ def collect(env_id: str, teacher: str, episodes: int, out: Optional[PathLike] = 
         raise ValueError("initial_states are only read with init='explicit'")
     env_options = _env_options(sensor_noise_deg, actuator_noise_power, actuator_noise_hold_s,
                                options)
-    if getattr(policy, "observation_options", None):  # the pupil's convention (design.md §7.1)
+    if getattr(policy, "observation_options", None):  # the pupil's convention (design.md §7.4)
         from demogym.policies import with_observation_convention
         env_options = with_observation_convention(policy.observation_options, env_options,
                                                   getattr(policy, "source", "the pupil"))

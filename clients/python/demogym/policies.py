@@ -119,7 +119,7 @@ def _same_option_value(a: Any, b: Any) -> bool:
 def with_observation_convention(recorded: Mapping[str, Any], options: Mapping[str, Any],
                                 source: str) -> Dict[str, Any]:
     """`options` with a policy's recorded observation convention applied
-    (docs/design.md §7.1, as learners/policy_file.h's WithObservationConvention):
+    (docs/design.md §7.4, as learners/policy_file.h's WithObservationConvention):
     a recorded option not given is added, the same value given is kept, another
     value raises ValueError naming the option, both values and `source`."""
     out = dict(options)

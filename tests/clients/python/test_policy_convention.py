@@ -1,4 +1,4 @@
-"""A policy carries its observation convention (docs/design.md §7.1): an
+"""A policy carries its observation convention (docs/design.md §7.4): an
 MlpPolicy loaded from a file `demogym train` wrote on angle_wrap=pi data runs
 under angle_wrap=pi client-side and server-side without being told, refuses
 another value, and a file without the record behaves as before."""
