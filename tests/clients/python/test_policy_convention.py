@@ -105,3 +105,16 @@ def test_the_spec_names_the_convention_options(endpoint):
     assert specs[ENV].observation_convention == ["angle_wrap"]
     assert specs["FlexArm-v0"].observation_convention == ["accel_units", "observe_deflection"]
     assert specs["FurutaSwingUp-v0"].observation_convention == []
+
+
+def test_a_pupil_collect_records_the_pupil_convention(files, endpoint):
+    """collect(policy=MlpPolicy) runs the pupil under its convention and the
+    dataset says so, so that `train` on it records the same convention."""
+    path, _ = files
+    pupil = demogym.MlpPolicy.load(path)
+    data = demogym.collect(ENV, "bangbang-pd", 1, duration_s=0.5, policy=pupil, beta=0.5,
+                           endpoint=endpoint, progress=False)
+    assert data.metadata["demogym"]["env_options"]["angle_wrap"] == "pi"
+    with pytest.raises(ValueError, match='angle_wrap = "none"'):
+        demogym.collect(ENV, "bangbang-pd", 1, duration_s=0.5, policy=pupil,
+                        endpoint=endpoint, progress=False, angle_wrap="none")
