@@ -61,7 +61,9 @@ const char kEvaluateUsage[] =
     "\n"
     "Scores a controller server-side with the execution protocol of docs/design.md §8\n"
     "and prints each episode and the successes with their Wilson 95 % interval\n"
-    "(--json: \"wilson95\": [low, high]).\n"
+    "(--json: \"wilson95\": [low, high]). A policy runs under the observation\n"
+    "options it records (e.g. angle_wrap, see `demogym envs`); --option with\n"
+    "another value for one is refused.\n"
     "  --policy FILE, --teacher T\n"
     "                    the controller: a policy file of demogym train or\n"
     "                    dagger, or a teacher of ENV (one of the two is required)\n"
@@ -116,6 +118,15 @@ int RunEvaluate(const std::vector<std::string>& argv) {
   job.duration_s = args.GetDouble("duration", 0.0);
   if (job.duration_s < 0) throw UsageError("--duration must be positive");
   job.options = EnvOptionsFromFlags(args);
+  if (job.policy != nullptr) {
+    // the policy's observation convention applies; a conflicting option is bad usage
+    try {
+      job.options = WithObservationConvention(job.policy->observation_options, job.options,
+                                              "policy file '" + *args.Get("policy") + "'");
+    } catch (const Error& e) {
+      throw UsageError(e.what());
+    }
+  }
   job.teacher_options = TeacherOptionsFromFlags(args);
 
   // a shard: a contiguous block of the protocol's episode list (each episode

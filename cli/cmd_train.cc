@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "cli/cli.h"
+#include "envs/common/registry.h"
 #include "learners/behavioural_cloning.h"
 #include "learners/dataset.h"
 #include "learners/policy_file.h"
@@ -86,6 +87,21 @@ class TrainingProgress {
   bool printed_ = true;  // the current epoch's line was printed
   std::chrono::steady_clock::time_point last_print_;
 };
+
+// The observation convention the dataset in `dir` was collected under
+// (docs/design.md §7.4): its recorded env options' values of the options the
+// env marks observation_convention. Empty (no record) for a dataset without
+// recorded env options or of an env this build does not know.
+Options DatasetObservationConvention(const Dataset& dataset, const std::string& dir) {
+  const EnvSpec* env = BuiltinEnvs().FindSpec(dataset.env_id);
+  if (env == nullptr || !dataset.provenance.is_object() ||
+      !dataset.provenance.contains("env_options")) {
+    return {};
+  }
+  return ObservationConvention(
+      *env, OptionsFromJson(dataset.provenance["env_options"],
+                            "dataset " + dir + ": metadata.json's demogym.env_options"));
+}
 
 }  // namespace
 
@@ -178,8 +194,10 @@ int RunTrain(const std::vector<std::string>& argv) {
     };
   }
   const Dataset dataset = ReadDataset(args.positional()[0]);
-  const BcResult r = TrainBehaviouralCloning(dataset, bc);
+  const Options convention = DatasetObservationConvention(dataset, args.positional()[0]);
+  BcResult r = TrainBehaviouralCloning(dataset, bc);
   progress.Finish();
+  r.policy.observation_options = convention;
   SavePolicy(out, r.policy);
   if (args.Has("json")) {
     std::cout << nlohmann::json({{"out", out},

@@ -2,7 +2,7 @@
 add_executable(cli_test cli_test.cc cli_collect_test.cc cli_sysid_test.cc
   cli_experiment_test.cc cli_sysid_experiment_test.cc cli_seeds_test.cc cli_dagger_test.cc
   cli_option_error_test.cc cli_merge_test.cc cli_outputs_test.cc cli_help_test.cc
-  cli_errors_test.cc)
+  cli_errors_test.cc cli_policy_convention_test.cc)
 demogym_target_defaults(cli_test)
 target_link_libraries(cli_test PRIVATE
   demogym_jobs demogym_server demogym_learners demogym_experiments
