@@ -1,6 +1,7 @@
 add_library(demogym_envs STATIC
   common/noise.cc
   common/bullet_world.cc
+  common/multibody_stepper.cc
   common/env.cc
   common/registry.cc
   cartpole_reference.cc

@@ -54,6 +54,11 @@ std::vector<OptionSpec> PlantOptions() {
       {"accel_noise_std", 0.02, "accelerometer noise std [m/s^2]"},
       {"accel_units", std::string("mps2"), "accelerometer unit: mps2 (m/s^2) or volt (100 mV/g)"},
       {"observe_deflection", false, "append the tip deflections [w1, w2] [m] to the observation"},
+      {"integrator", std::string("verlet"),
+       "internal step on Bullet's forward dynamics: verlet -> velocity Verlet with a predicted "
+       "velocity (second order, two articulated-body solves per step, no energy drift); "
+       "semi_implicit_euler -> Bullet's own first-order step (undamped energy drifts 4.6 % over "
+       "20 s at 20 mrad of vibration)"},
   };
 }
 
@@ -71,7 +76,7 @@ EnvSpec MakeSpec(const Options& options) {
       "B tau - F - tau_stop (docs/design.md §4.4)";
   spec.dt = 0.01;
   spec.options = PlantOptions();
-  for (OptionSpec& o : CommonOptionSpecs(900, 0.0002)) spec.options.push_back(o);
+  for (OptionSpec& o : CommonOptionSpecs(900, 0.0004)) spec.options.push_back(o);
   const OptionReader reader(spec.id, spec.options, options);
   const double segments = reader.GetNumberIn("segments", 2, 16);
   if (segments != std::floor(segments)) {
@@ -149,23 +154,30 @@ FlexArmEnv::FlexArmEnv(const Options& options) : Env(MakeSpec(options), options)
   accel_noise_std_ = o.GetNumberIn("accel_noise_std", 0, 1e6);
   accel_scale_ = o.GetChoice("accel_units", {"mps2", "volt"}) == "volt" ? kVoltPerMps2 : 1.0;
   observe_deflection_ = o.GetFlag("observe_deflection");
+  const bool verlet = o.GetChoice("integrator", {"verlet", "semi_implicit_euler"}) == "verlet";
   model_ = std::make_unique<FlexArmModel>(p);
   n_ = p.dofs();
   set_success_window_steps(spec().max_episode_steps);
 
-  // explicit springs: the stiffest mode must satisfy omega_max h <= 0.5
+  // explicit springs: the stiffest mode must satisfy omega_max h <= 1 with
+  // Verlet (stable to 2, and with modal damping ratios up to 1 at 1: see
+  // envs/common/multibody_stepper.h), <= 0.5 with semi-implicit Euler
   const double omega_max = model_->MaxAngularFrequency();
-  if (omega_max * physics_dt() > 0.5) {
+  const double limit = verlet ? 1.0 : 0.5;
+  if (omega_max * physics_dt() > limit) {
     std::ostringstream msg;
     msg << "FlexArm-v0: physics_dt = " << physics_dt() << " s is too long for the stiffest "
         << "mode omega_max = " << omega_max << " rad/s (segments = " << p.segments
-        << "): explicit springs need omega_max * physics_dt <= 0.5, so the largest allowed "
-        << "step is " << 0.5 / omega_max << " s (and it must divide dt = 0.01 s)";
+        << "): explicit springs need omega_max * physics_dt <= " << limit << " with integrator "
+        << (verlet ? "verlet" : "semi_implicit_euler") << ", so the largest allowed step is "
+        << limit / omega_max << " s (and it must divide dt = 0.01 s)";
     throw InvalidArgument(msg.str());
   }
 
   world_ = MakeFlexArmWorld(*model_);
-  q_ = qd_ = qd_next_ = qdd_ = tau_ = Eigen::VectorXd::Zero(n_);
+  stepper_ = std::make_unique<MultibodyStepper>(
+      world_.get(), n_, verlet ? MultibodyScheme::kVerlet : MultibodyScheme::kSemiImplicitEuler);
+  q_ = qd_ = qdd_ = Eigen::VectorXd::Zero(n_);
 }
 
 void FlexArmEnv::SetPlantState(const Eigen::Ref<const Eigen::VectorXd>& state) {
@@ -177,25 +189,22 @@ void FlexArmEnv::SetPlantState(const Eigen::Ref<const Eigen::VectorXd>& state) {
   stop_hit_ = std::abs(q_[params().theta2_index()]) > params().stop_angle;
 }
 
-void FlexArmEnv::ComputeJointTorques(const Eigen::Vector2d& tau) {
-  tau_ = model_->AppliedForces(q_, qd_, tau);
-}
-
 void FlexArmEnv::AdvancePlant(const Eigen::Ref<const Eigen::VectorXd>& action) {
   const double h = physics_dt();
   const Eigen::Vector2d tau = torque_constants_.cwiseProduct(action.head<2>());
   const int i2 = params().theta2_index();
+  // springs, dampers, friction, stop and drives as joint torques at every
+  // solve of the step (envs/common/multibody_stepper.h)
+  const JointTorqueFunction torques = [&](const Eigen::VectorXd& q, const Eigen::VectorXd& qd,
+                                          Eigen::VectorXd* joint_torques) {
+    *joint_torques = model_->AppliedForces(q, qd, tau);
+  };
   for (int s = 0; s < substeps(); ++s) {
-    // springs, dampers, friction, stop and drives as joint torques, then one
-    // semi-implicit Euler step: qd += h qdd(q, qd), q += h qd
+    stepper_->Step(torques, h);
     world_->GetJointState(q_, qd_);
-    ComputeJointTorques(tau);
-    world_->Step(tau_, h);
-    world_->GetJointState(q_, qd_next_);
-    qdd_ = (qd_next_ - qd_) / h;
-    qd_ = qd_next_;
     stop_hit_ = stop_hit_ || std::abs(q_[i2]) > params().stop_angle;
   }
+  qdd_ = stepper_->last_acceleration();
 }
 
 void FlexArmEnv::ReadPlantState(Eigen::Ref<Eigen::VectorXd> state) const {

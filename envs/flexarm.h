@@ -62,6 +62,7 @@
 
 #include "envs/common/bullet_world.h"
 #include "envs/common/env.h"
+#include "envs/common/multibody_stepper.h"
 #include "envs/flexarm_kinematics.h"
 #include "envs/flexarm_reference.h"
 
@@ -94,9 +95,6 @@ class FlexArmEnv : public Env {
   void OnEpisodeStart(Rng* task_rng) override;
 
  private:
-  // Generalised joint torques at (q, qd) under hub torques tau (everything but inertia).
-  void ComputeJointTorques(const Eigen::Vector2d& tau);
-
   std::unique_ptr<FlexArmModel> model_;
   Eigen::Vector2d torque_constants_;
   double encoder_step_ = 0;  // [rad], 0 = no quantisation
@@ -105,8 +103,9 @@ class FlexArmEnv : public Env {
   bool observe_deflection_ = false;
   bool stop_hit_ = false;
   std::unique_ptr<BulletWorld> world_;
+  std::unique_ptr<MultibodyStepper> stepper_;
   int n_ = 0;
-  Eigen::VectorXd q_, qd_, qd_next_, qdd_, tau_;
+  Eigen::VectorXd q_, qd_, qdd_;
   mutable Rng accel_rng_;
 };
 

@@ -85,7 +85,7 @@ FurutaEnv::FurutaEnv(const Options& options) : Env(MakeSpec(), options) {
         FormatOptionValue(torque_limit_));
   }
   start_velocity_std_ = o.GetNumberIn("start_velocity_std", 0, 1e3);
-  heun_ = o.GetChoice("integrator", {"heun", "semi_implicit_euler"}) == "heun";
+  const bool heun = o.GetChoice("integrator", {"heun", "semi_implicit_euler"}) == "heun";
 
   // spaces follow the options
   EnvSpec& s = mutable_spec();
@@ -113,9 +113,10 @@ FurutaEnv::FurutaEnv(const Options& options) : Env(MakeSpec(), options) {
   body->finalizeMultiDof();
   world_ = std::make_unique<BulletWorld>(params_.gravity);
   world_->AddMultiBody(std::move(body));
+  stepper_ = std::make_unique<MultibodyStepper>(
+      world_.get(), 2, heun ? MultibodyScheme::kHeun : MultibodyScheme::kSemiImplicitEuler);
   q_ = Eigen::VectorXd::Zero(2);
   qdot_ = Eigen::VectorXd::Zero(2);
-  tau_ = Eigen::VectorXd::Zero(2);
 }
 
 void FurutaEnv::SetPlantState(const Eigen::Ref<const Eigen::VectorXd>& state) {
@@ -128,25 +129,12 @@ void FurutaEnv::AdvancePlant(const Eigen::Ref<const Eigen::VectorXd>& action) {
   const double h = physics_dt(), torque = action[0];
   const Eigen::Vector2d friction(params_.arm_friction, params_.pendulum_friction);
   const Eigen::Vector2d drive(torque, 0.0);
-  for (int i = 0; i < substeps(); ++i) {
-    world_->GetJointState(q_, qdot_);
-    tau_ = drive - friction.cwiseProduct(qdot_);
-    world_->Step(tau_, h);  // Bullet: qdot += h qddot(q, qdot), q += h qdot
-    if (!heun_) continue;
-    // Heun: Bullet's step above gave the acceleration at the start state;
-    // predict with explicit Euler, take Bullet's acceleration there, and
-    // average both slopes (friction evaluated at each stage's velocity).
-    Eigen::Vector2d q1, qdot1;
-    world_->GetJointState(q1, qdot1);
-    const Eigen::Vector2d acc0 = (qdot1 - qdot_) / h;
-    const Eigen::Vector2d q_pred = q_ + h * qdot_, qdot_pred = qdot1;
-    world_->SetJointState(q_pred, qdot_pred);
-    tau_ = drive - friction.cwiseProduct(qdot_pred);
-    world_->Step(tau_, h);
-    world_->GetJointState(q1, qdot1);
-    const Eigen::Vector2d acc1 = (qdot1 - qdot_pred) / h;
-    world_->SetJointState(q_ + 0.5 * h * (qdot_ + qdot_pred), qdot_ + 0.5 * h * (acc0 + acc1));
-  }
+  // friction evaluated at each stage's velocity (envs/common/multibody_stepper.h)
+  const JointTorqueFunction torques = [&](const Eigen::VectorXd& /*q*/, const Eigen::VectorXd& qdot,
+                                          Eigen::VectorXd* tau) {
+    *tau = drive - friction.cwiseProduct(qdot);
+  };
+  for (int i = 0; i < substeps(); ++i) stepper_->Step(torques, h);
 }
 
 void FurutaEnv::ReadPlantState(Eigen::Ref<Eigen::VectorXd> state) const {

@@ -45,7 +45,8 @@
 //   semi-implicit Euler on the Lagrangian model (the tests check Bullet's
 //   accelerations against it to 1e-8). The default, integrator = heun, keeps
 //   Bullet as the forward dynamics and takes Heun's second-order step with
-//   it (two articulated-body solves per 1 ms step): errors <= 1e-4 rad after
+//   it (two articulated-body solves per 1 ms step, the shared
+//   envs/common/multibody_stepper.h): errors <= 1e-4 rad after
 //   2 s, shrinking ~4x per halved step, energy drift 0.004 % over 10 s.
 //
 // State:       [alpha, alphadot, beta, betadot] (rad, rad/s); beta = 0 is
@@ -80,6 +81,7 @@
 
 #include "envs/common/bullet_world.h"
 #include "envs/common/env.h"
+#include "envs/common/multibody_stepper.h"
 #include "envs/furuta_reference.h"
 
 namespace demogym {
@@ -111,9 +113,9 @@ class FurutaEnv : public Env {
   FurutaParams params_;
   double torque_limit_ = 0.3;
   double start_velocity_std_ = 0.1;
-  bool heun_ = true;
   std::unique_ptr<BulletWorld> world_;
-  Eigen::VectorXd q_, qdot_, tau_;
+  std::unique_ptr<MultibodyStepper> stepper_;
+  Eigen::VectorXd q_, qdot_;
 };
 
 std::unique_ptr<Env> MakeFurutaSwingUp(const Options& options);

@@ -14,6 +14,7 @@
 #include <cstdio>
 #include <vector>
 
+#include "envs/common/multibody_stepper.h"
 #include "envs/common/registry.h"
 #include "tests/envs/env_testing.h"
 
@@ -33,6 +34,10 @@ Eigen::Vector2d Excitation(double t) {
                     doublet(7.0, 0.4, -0.5);
   return Eigen::Vector2d(u1, u2);
 }
+
+// The env's internal step (physics_dt default, velocity Verlet) [s]; the
+// hand-stepped checks below use it.
+constexpr double kStep = 4e-4;
 
 // Noise-free sensors, so that observations are the model's values.
 Options Exact(Options o = {}) {
@@ -87,28 +92,39 @@ Eigen::MatrixXd RunReference(const FlexArmModel& model, const Eigen::Vector2d& k
 }
 
 // The env's plant stepped by hand, one internal step at a time: the same
-// joint torques (FlexArmModel::AppliedForces) and Bullet step as FlexArmEnv.
+// joint torques (FlexArmModel::AppliedForces) and stepper as FlexArmEnv.
 struct HandStepped {
   FlexArmModel model;
   std::unique_ptr<BulletWorld> world;
+  MultibodyStepper stepper;
   Eigen::VectorXd q, qd;
-  explicit HandStepped(const FlexArmParams& p)
-      : model(p), world(MakeFlexArmWorld(model)), q(model.dofs()), qd(model.dofs()) {}
+  explicit HandStepped(const FlexArmParams& p, MultibodyScheme scheme = MultibodyScheme::kVerlet)
+      : model(p),
+        world(MakeFlexArmWorld(model)),
+        stepper(world.get(), model.dofs(), scheme),
+        q(model.dofs()),
+        qd(model.dofs()) {}
   void Set(const Eigen::VectorXd& q0, const Eigen::VectorXd& qd0) {
     q = q0;
     qd = qd0;
     world->SetJointState(q, qd);
   }
-  // one semi-implicit Euler step; returns the non-conservative work done
-  // (drives, dampers, friction: the applied force less its q-only part)
+  // one internal step; returns the non-conservative work done (drives,
+  // dampers, friction: the applied force less its q-only part), the mean of
+  // the stages' forces (the step's impulse / h) times the displacement
   double Step(const Eigen::Vector2d& tau, double h) {
-    const Eigen::VectorXd f = model.AppliedForces(q, qd, tau);
-    const Eigen::VectorXd f_nc =
-        f - model.AppliedForces(q, Eigen::VectorXd::Zero(q.size()), {0, 0});
+    Eigen::VectorXd f_nc_sum = Eigen::VectorXd::Zero(q.size());
+    int stages = 0;
+    const JointTorqueFunction torques = [&](const Eigen::VectorXd& qs, const Eigen::VectorXd& qds,
+                                            Eigen::VectorXd* f) {
+      *f = model.AppliedForces(qs, qds, tau);
+      f_nc_sum += *f - model.AppliedForces(qs, Eigen::VectorXd::Zero(qs.size()), {0, 0});
+      ++stages;
+    };
     const Eigen::VectorXd q_old = q;
-    world->Step(f, h);
+    stepper.Step(torques, h);
     world->GetJointState(q, qd);
-    return f_nc.dot(q - q_old);
+    return (f_nc_sum / stages).dot(q - q_old);
   }
   Eigen::VectorXd x() const {
     Eigen::VectorXd s(2 * q.size());
@@ -152,10 +168,10 @@ TEST(FlexArmTest, BulletFreeVibrationHasTheReferenceModes) {
   const int n = arm.model.dofs();
   arm.Set(Shape(modes, 0, 0.004) + Shape(modes, 1, 0.004) + Shape(modes, 2, 0.004),
           Eigen::VectorXd::Zero(n));
-  const double h = 2e-4, sample = 10 * h;
+  const double h = kStep, sample = 5 * h;
   std::vector<std::vector<double>> eta(3);
-  for (int s = 0; s < 5000; ++s) {
-    if (s % 10 == 0) {
+  for (int s = 0; s < 2500; ++s) {
+    if (s % 5 == 0) {
       for (int k = 0; k < 3; ++k) eta[k].push_back(modes.col(k).dot(m0 * arm.q));
     }
     arm.Step({0, 0}, h);
@@ -195,14 +211,14 @@ TEST(FlexArmTest, PayloadAndMotorMassReachBulletAndTheReferenceAlike) {
   const Eigen::MatrixXd m0 = arm.model.Linearise(0.0).M;
   arm.Set(Shape(modes, 0, 0.004) + Shape(modes, 1, 0.004), Eigen::VectorXd::Zero(arm.model.dofs()));
   std::vector<std::vector<double>> eta(2);
-  for (int s = 0; s < 5000; ++s) {
-    if (s % 10 == 0) {
+  for (int s = 0; s < 2500; ++s) {
+    if (s % 5 == 0) {
       for (int k = 0; k < 2; ++k) eta[k].push_back(modes.col(k).dot(m0 * arm.q));
     }
-    arm.Step({0, 0}, 2e-4);
+    arm.Step({0, 0}, kStep);
   }
   for (int k = 0; k < 2; ++k) {
-    const double bullet = ProneFrequency(eta[k], 2e-3) / (2 * M_PI);
+    const double bullet = ProneFrequency(eta[k], 5 * kStep) / (2 * M_PI);
     std::printf("loaded free-hub mode %d: Bullet %.4f Hz, reference %.4f Hz (nominal %.4f Hz)\n",
                 k + 1, bullet, omega[k] / (2 * M_PI), w0[k] / (2 * M_PI));
     EXPECT_NEAR(bullet, omega[k] / (2 * M_PI), 0.005 * omega[k] / (2 * M_PI));
@@ -210,52 +226,77 @@ TEST(FlexArmTest, PayloadAndMotorMassReachBulletAndTheReferenceAlike) {
   ExpectInvalidOptions("FlexArm-v0", {{"payload_mass", -0.1}}, "option 'payload_mass'");
 }
 
+// Energy of undamped, unforced free vibration in modes 1 + 2, each with a
+// largest joint angle `amp` [rad], sampled every 10 ms as E/E0 - 1.
+struct EnergyRecord {
+  double worst = 0;       // max |E/E0 - 1|
+  double first_mean = 0;  // mean of E/E0 - 1 over the first and the last quarter
+  double last_mean = 0;
+  double trend() const { return last_mean - first_mean; }
+};
+
+EnergyRecord UndampedEnergy(double amp, double h, double seconds, MultibodyScheme scheme) {
+  HandStepped arm(Undamped(), scheme);
+  Eigen::VectorXd omega;
+  const Eigen::MatrixXd modes = ElasticModes(arm.model, &omega);
+  arm.Set(Shape(modes, 0, amp) + Shape(modes, 1, amp), Eigen::VectorXd::Zero(arm.model.dofs()));
+  const double e0 = arm.model.Energy(arm.x());
+  const int steps = static_cast<int>(std::lround(seconds / h));
+  const int every = static_cast<int>(std::lround(0.01 / h));
+  std::vector<double> dev;
+  for (int s = 1; s <= steps; ++s) {
+    arm.Step({0, 0}, h);
+    if (s % every == 0) dev.push_back(arm.model.Energy(arm.x()) / e0 - 1);
+  }
+  EnergyRecord r;
+  const int quarter = static_cast<int>(dev.size()) / 4;
+  for (int k = 0; k < static_cast<int>(dev.size()); ++k) {
+    r.worst = std::max(r.worst, std::abs(dev[k]));
+    if (k < quarter) r.first_mean += dev[k] / quarter;
+    if (k >= static_cast<int>(dev.size()) - quarter) r.last_mean += dev[k] / quarter;
+  }
+  return r;
+}
+
 TEST(FlexArmTest, BulletConservesEnergyUndampedAndClosesTheWorkBalance) {
-  // undamped, unforced free vibration in modes 1 + 2 of amplitude `amp`
-  // [rad]; the energy at the half steps (semi-implicit Euler's rates belong
-  // to t + h/2: E(q_mid, qd_new), q_mid = (q_old + q_new) / 2, which removes
-  // the plain energy's O(omega h) oscillation); returns max |E/E0 - 1|
-  auto run = [](double amp, double h, double seconds) {
-    HandStepped arm(Undamped());
-    Eigen::VectorXd omega;
-    const Eigen::MatrixXd modes = ElasticModes(arm.model, &omega);
-    arm.Set(Shape(modes, 0, amp) + Shape(modes, 1, amp), Eigen::VectorXd::Zero(arm.model.dofs()));
-    const double e0 = arm.model.Energy(arm.x());
-    const int n = arm.model.dofs(), steps = static_cast<int>(std::lround(seconds / h));
-    double worst = 0;
-    for (int s = 1; s <= steps; ++s) {
-      const Eigen::VectorXd q_old = arm.q;
-      arm.Step({0, 0}, h);
-      if (s % 50 != 0) continue;
-      Eigen::VectorXd mid(2 * n);
-      mid << 0.5 * (q_old + arm.q), arm.qd;
-      worst = std::max(worst, std::abs(arm.model.Energy(mid) / e0 - 1));
+  // the env's step
+  const FlexArmEnv env(Exact());
+  for (const OptionSpec& o : env.spec().options) {
+    if (o.name == "physics_dt") {
+      EXPECT_EQ(std::get<double>(o.default_value), kStep);
     }
-    return worst;
-  };
-  // small vibration (joint angles <= 2.5 mrad): within 1e-3 over 20 s
-  const double small = run(0.0025, 2e-4, 20.0);
-  // Bullet's semi-implicit Euler takes the Coriolis torques at the old rates,
-  // so the energy drifts at a rate ~ h amp^2: first order, halving with h
-  const double coarse = run(0.01, 2e-4, 2.5), fine = run(0.01, 1e-4, 2.5);
+  }
+  // 20 s at 20 mrad joint angles: velocity Verlet has no
+  // first-order drift (Bullet's own step loses 4.6 % here, with a trend)
+  const EnergyRecord verlet = UndampedEnergy(0.02, kStep, 20.0, MultibodyScheme::kVerlet);
+  // Bullet's own step at the 0.2 ms it needs (omega_max h <= 0.5)
+  const EnergyRecord euler = UndampedEnergy(0.02, 2e-4, 20.0, MultibodyScheme::kSemiImplicitEuler);
   std::printf(
-      "Bullet undamped free vibration: 20 s at 2.5 mrad: max |E/E0 - 1| = %.2e; 2.5 s at "
-      "10 mrad: %.2e (0.2 ms), %.2e (0.1 ms), ratio %.2f\n",
-      small, coarse, fine, coarse / fine);
-  EXPECT_LE(small, 1e-3);
-  EXPECT_GT(coarse / fine, 1.7);
-  EXPECT_LT(coarse / fine, 2.4);
+      "undamped 20 s at 20 mrad: Verlet (0.4 ms) max |E/E0 - 1| = %.2e, trend (last 5 s - first "
+      "5 s mean) %+.2e; Bullet's semi-implicit Euler (0.2 ms) %.2e, trend %+.2e\n",
+      verlet.worst, verlet.trend(), euler.worst, euler.trend());
+  EXPECT_LE(verlet.worst, 1e-3);
+  EXPECT_LE(std::abs(verlet.trend()), 1e-4);
+  EXPECT_GT(euler.worst, 1e-2);  // the check sees the first-order drift
+  EXPECT_GT(std::abs(euler.trend()), 1e-2);
+  // second order: the energy error falls ~4x when the step halves
+  const EnergyRecord coarse = UndampedEnergy(0.02, kStep, 2.5, MultibodyScheme::kVerlet);
+  const EnergyRecord fine = UndampedEnergy(0.02, kStep / 2, 2.5, MultibodyScheme::kVerlet);
+  std::printf("2.5 s at 20 mrad: max |E/E0 - 1| %.2e (0.4 ms), %.2e (0.2 ms), ratio %.2f\n",
+              coarse.worst, fine.worst, coarse.worst / fine.worst);
+  EXPECT_GT(coarse.worst / fine.worst, 3.0);
+  EXPECT_LT(coarse.worst / fine.worst, 5.0);
   // forced and damped: E(T) - E(0) = the work of the drives, dampers and friction
   {
     HandStepped arm{FlexArmParams()};
     arm.Set(Eigen::VectorXd::Zero(arm.model.dofs()), Eigen::VectorXd::Zero(arm.model.dofs()));
     const Eigen::Vector2d kt(0.15, 0.026);
     double work = 0, drive = 0;
-    for (int s = 0; s < 20000; ++s) {  // 4 s: one doublet on each hub
-      const Eigen::Vector2d tau = kt.cwiseProduct(Excitation(s * 2e-4));
+    for (int s = 0; s < 10000; ++s) {  // 4 s: one doublet on each hub
+      const Eigen::Vector2d tau = kt.cwiseProduct(Excitation(s * kStep));
       const int i2 = arm.model.params().theta2_index();
       const double q1 = arm.q[0], q2 = arm.q[i2];
-      work += arm.Step(tau, 2e-4);
+      work += arm.Step(tau, kStep);
       drive += std::abs(tau[0] * (arm.q[0] - q1)) + std::abs(tau[1] * (arm.q[i2] - q2));
     }
     const double e = arm.model.Energy(arm.x());
@@ -277,9 +318,9 @@ double FirstModeDampingRatio(const FlexArmParams& p) {
   const Eigen::MatrixXd m0 = arm.model.Linearise(0.0).M;
   arm.Set(Shape(modes, 0, 0.01), Eigen::VectorXd::Zero(arm.model.dofs()));
   std::vector<double> eta;
-  for (int s = 0; s < 5000; ++s) {
+  for (int s = 0; s < 2500; ++s) {
     eta.push_back(modes.col(0).dot(m0 * arm.q));
-    arm.Step({0, 0}, 2e-4);
+    arm.Step({0, 0}, kStep);
   }
   std::vector<double> peaks;
   for (size_t k = 1; k + 1 < eta.size(); ++k) {
@@ -328,16 +369,16 @@ TEST(FlexArmTest, BulletFollowsTheReferenceOverTheBangBangExcitation) {
       dtheta * 180 / M_PI, ref.col(0).minCoeff() * 180 / M_PI, ref.col(0).maxCoeff() * 180 / M_PI,
       ref.col(1).cwiseAbs().maxCoeff() * 180 / M_PI);
   EXPECT_LE(dtheta, 0.05 * M_PI / 180);
-  // the gap about halves with the step (first 3 s: both hubs excited)
+  // second order: the gap falls ~4x when the step halves (first 3 s: both hubs excited)
   const int head = 300;
-  const Eigen::MatrixXd half = RunEnv({{"physics_dt", 1e-4}}, head);
+  const Eigen::MatrixXd half = RunEnv({{"physics_dt", kStep / 2}}, head);
   const double gap =
       (bullet.topLeftCorner(head, 2) - ref.topLeftCorner(head, 2)).cwiseAbs().maxCoeff();
   const double gap_half = (half.leftCols(2) - ref.topLeftCorner(head, 2)).cwiseAbs().maxCoeff();
-  std::printf("first 3 s: max |dtheta| %.5f deg (0.2 ms), %.5f deg (0.1 ms), ratio %.2f\n",
+  std::printf("first 3 s: max |dtheta| %.5f deg (0.4 ms), %.5f deg (0.2 ms), ratio %.2f\n",
               gap * 180 / M_PI, gap_half * 180 / M_PI, gap / gap_half);
-  EXPECT_GT(gap / gap_half, 1.6);
-  EXPECT_LT(gap / gap_half, 2.5);
+  EXPECT_GT(gap / gap_half, 3.0);
+  EXPECT_LT(gap / gap_half, 5.5);
 }
 
 }  // namespace
@@ -441,8 +482,14 @@ TEST(FlexArmTest, MakeRefusesAStepTheStiffestModeCannotTake) {
   ExpectInvalidOptions("FlexArm-v0", {{"segments", 6.5}}, "whole number");
   ExpectInvalidOptions("FlexArm-v0", {{"segments", 17.0}}, "segments");
   std::unique_ptr<Env> fine =
-      BuiltinEnvs().Make("FlexArm-v0", {{"segments", 8.0}, {"physics_dt", 1e-4}});
+      BuiltinEnvs().Make("FlexArm-v0", {{"segments", 8.0}, {"physics_dt", 2e-4}});
   EXPECT_EQ(fine->spec().state_dim, 4 * 8 + 4);
+  // Bullet's own step needs omega_max h <= 0.5: 0.2 ms at N = 6, not the default 0.4 ms
+  ExpectInvalidOptions("FlexArm-v0", {{"integrator", std::string("semi_implicit_euler")}},
+                       "omega_max * physics_dt <= 0.5 with integrator semi_implicit_euler");
+  std::unique_ptr<Env> euler = BuiltinEnvs().Make(
+      "FlexArm-v0", {{"integrator", std::string("semi_implicit_euler")}, {"physics_dt", 2e-4}});
+  EXPECT_EQ(euler->spec().state_dim, 28);
   std::unique_ptr<Env> coarse =
       BuiltinEnvs().Make("FlexArm-v0", {{"segments", 4.0}, {"physics_dt", 5e-4}});
   EXPECT_EQ(coarse->spec().state_dim, 20);
