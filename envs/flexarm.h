@@ -20,13 +20,19 @@
 // and its Eigen reference in flexarm_reference.h.
 // Bullet: fixed-base btMultiBody of 2N + 2 revolute-z links, no colliders,
 // gravity 0, link damping 0, no velocity clamp, never asleep
-// (envs/common/bullet_world.h). Before every internal step the spring,
-// damper, friction, stop and motor torques are applied as joint torques
-// (Bullet clears them each step), then one semi-implicit Euler step of the
-// articulated-body algorithm. Explicit springs need omega_max h <= 0.5:
-// physics_dt = 0.2 ms by default (50 substeps; omega_max = 2465 rad/s for
-// N = 6, so omega_max h = 0.49); Make() refuses a step the stiffest mode
-// cannot take (N = 8 needs 0.1 ms, N = 4 allows 0.5 ms).
+// (envs/common/bullet_world.h). Integrator (option integrator): verlet
+// (default) -> velocity Verlet with a predicted velocity on Bullet's forward
+// dynamics (envs/common/multibody_stepper.h): two articulated-body solves per
+// internal step, the spring, damper, friction, stop and motor torques
+// re-evaluated at each; second order, no energy drift undamped (4e-4 over
+// 20 s at 20 mrad, 0.4 ms). semi_implicit_euler -> Bullet's own step (one
+// solve, first order: the Coriolis torques at the old rates drift the
+// undamped energy by 5 % over 20 s at 20 mrad). Explicit springs need
+// omega_max h <= 1 (Verlet) or <= 0.5 (semi-implicit Euler): physics_dt =
+// 0.4 ms by default (25 substeps; omega_max = 2465 rad/s for N = 6, so
+// omega_max h = 0.99; semi_implicit_euler needs physics_dt = 0.2 ms); Make()
+// refuses a step the stiffest mode cannot take (N = 8 needs 0.2 ms). Reasons
+// and measurements: docs/decisions.md "FlexArm integrator".
 //
 // State:       [q; qd] with q = [theta1, phi_1..N, theta2, psi_1..N] (rad,
 //              relative angles; theta2 from the last link-1 segment), 4N + 4 values.
@@ -36,7 +42,7 @@
 //              HEDL-5540 in quadrature; 0 = exact), hub rates, and the tip
 //              accelerations normal to the tip segments
 //              a_k = n_tip . (J qdd + Jdot qd) [m/s^2] (qdd of the last
-//              internal step), with Gaussian noise accel_noise_std = 0.02
+//              internal step's last solve), with Gaussian noise accel_noise_std = 0.02
 //              m/s^2 drawn from the episode's task stream; accel_units = volt
 //              reports 100 mV/g instead. observe_deflection appends the tip
 //              deflections [w1, w2] [m] from the line of each hub.

@@ -26,8 +26,9 @@ GOLDEN: Dict[str, str] = {
     "FurutaSwingUp-v0": "a468881317f1a68b44d503a6a141803ace2b2f256d39560145153538e61176b4",
     "MuscleArmReach-v0": "966328ef519c689ad495b375cab1352f278e74aef5c411673feb26e78c602177",
     # recorded when FlexArm-v0 landed (issue 17), with the new decoding, whose
-    # digests of the four envs above equal main's
-    "FlexArm-v0": "f82b7ad3a498e26ec4730942b79ed119bbff68be48de01d2e33c41d704c9fec5",
+    # digests of the four envs above equal main's; re-recorded when FlexArm-v0
+    # moved from Bullet's semi-implicit Euler at 0.2 ms to velocity Verlet at 0.4 ms
+    "FlexArm-v0": "25d457a4d12ca365a8759e312fa85bd2831b175cacc35d27f4004df9c4b53d8c",
 }
 
 STEPS = 20
