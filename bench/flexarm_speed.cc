@@ -1,5 +1,5 @@
 // FlexArm-v0 speed (docs/design.md §4.4, §10): in-process env-steps/s of the
-// flexible arm (14 joints, 50 Bullet substeps per 10 ms step) beside the
+// flexible arm (14 joints, 25 Verlet substeps of two Bullet solves per 10 ms step) beside the
 // cart-pole's, and the wall time of one 900-step `excite` episode (target
 // < 0.5 s). Both envs run in this process on one thread, so the ratio
 // compares across machines.
