@@ -13,7 +13,8 @@ add_library(demogym_server STATIC
   worker.cc
   step_wire.cc
   batch.cc
-  episode_wire.cc)
+  episode_wire.cc
+  seeds.cc)
 demogym_target_defaults(demogym_server)
 target_link_libraries(demogym_server
   PUBLIC demogym_wire demogym_policy_wire demogym_envs demogym_teachers

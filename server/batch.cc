@@ -10,6 +10,7 @@
 #include "proto/wire.h"
 #include "server/episode_wire.h"
 #include "server/log.h"
+#include "server/seeds.h"
 #include "teachers/common/evaluation.h"
 #include "teachers/common/mixing.h"
 
@@ -109,6 +110,17 @@ BatchPlan PlanDemonstrate(const v1::Demonstrate& request, const BatchContext& c)
                             "requests (the demogym client does)");
   }
   plan.episodes = static_cast<int>(request.episodes());
+  if (!v1::Demonstrate::InitMode_IsValid(request.init_mode())) {
+    throw InvalidArgument("Demonstrate.init_mode = " + std::to_string(request.init_mode()) +
+                          " is not a defined value; valid values: INIT_FIXED (0), INIT_RANDOM "
+                          "(1), INIT_EXPLICIT (2)");
+  }
+  // episode k = first_episode + i is seeded seed + k (docs/design.md §2.4)
+  if (request.seeds_size() == 0) {
+    CheckSeedSpan("Demonstrate.seed", request.seed(),
+                  static_cast<uint64_t>(request.first_episode()) + request.episodes(),
+                  "episodes (first_episode + episodes)");
+  }
   SetDuration(request.duration_s(), *plan.probe, &plan.options);
   plan.steps_per_episode =
       static_cast<int64_t>(std::get<double>(plan.options.at("max_episode_steps")));
@@ -147,6 +159,14 @@ BatchPlan PlanEvaluate(const v1::Evaluate& request, const BatchContext& c) {
                             "(first_episode, episodes)");
   }
   plan.episodes = range.count;
+  // episode k is seeded seed + k (grid36) or SEED + k (random:N,SEED), docs/design.md §2.4
+  const uint64_t seeded = static_cast<uint64_t>(range.first) + static_cast<uint64_t>(range.count);
+  if (protocol.grid) {
+    CheckSeedSpan("Evaluate.seed", request.seed(), seeded, "episodes (up to the range's end)");
+  } else {
+    CheckSeedSpan("the SEED of Evaluate.protocol " + protocol.text, protocol.seed, seeded,
+                  "episodes (up to the range's end)");
+  }
   if (request.duration_s() != 0) SetDuration(request.duration_s(), *plan.probe, &plan.options);
   const EnvSpec& spec = plan.probe->spec();
   plan.steps_per_episode =

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <cstring>
 #include <iterator>
+#include <utility>
 #include <zmq_addon.hpp>
 
 #include "core/status.h"
@@ -69,6 +70,24 @@ std::vector<std::string> ConnectionTable::Gone(Clock::time_point now, double gra
   }
   std::sort(gone.begin(), gone.end());
   return gone;
+}
+
+std::vector<std::string> ConnectionTable::GoneOldestFirst() const {
+  std::vector<std::pair<Clock::time_point, std::string>> gone;
+  for (const auto& [key, peer] : peers_) {
+    if (peer.gone) gone.emplace_back(peer.gone_since, key);
+  }
+  std::sort(gone.begin(), gone.end());
+  std::vector<std::string> keys;
+  keys.reserve(gone.size());
+  for (auto& entry : gone) keys.push_back(std::move(entry.second));
+  return keys;
+}
+
+double ConnectionTable::GoneFor(const std::string& key, Clock::time_point now) const {
+  const auto it = peers_.find(key);
+  if (it == peers_.end() || !it->second.gone) return 0.0;
+  return std::chrono::duration<double>(now - it->second.gone_since).count();
 }
 
 bool ConnectionTable::IsGone(const std::string& key) const {

@@ -45,6 +45,10 @@ class ConnectionTable {
   // The clients gone for longer than `grace_s` at `now`, sorted.
   std::vector<std::string> Gone(Clock::time_point now, double grace_s) const;
   bool IsGone(const std::string& key) const;
+  // Every client gone at all, the longest gone first (ties: by key).
+  std::vector<std::string> GoneOldestFirst() const;
+  // How long `key` has been gone at `now` (0 if it is not).
+  double GoneFor(const std::string& key, Clock::time_point now) const;
   // Forgets `key` (it was forgotten by the handle table).
   void Forget(const std::string& key);
   std::size_t size() const { return peers_.size(); }

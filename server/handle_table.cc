@@ -60,6 +60,20 @@ void HandleTable::CheckRoomFor(const std::string& id, int64_t n) const {
   }
 }
 
+Shortage HandleTable::ShortageFor(const std::string& id, int64_t n) const {
+  const auto it = clients_.find(id);
+  const bool holds = it != clients_.end() && it->second.holds_envs();
+  int64_t holding = 0;
+  int64_t total = 0;
+  for (const auto& c : clients_) {
+    holding += c.second.holds_envs() ? 1 : 0;
+    total += c.second.envs;
+  }
+  if (!holds && holding >= config_.max_clients) return Shortage::kClients;
+  if (total + n > config_.max_envs_total) return Shortage::kEnvsTotal;
+  return Shortage::kNone;
+}
+
 void HandleTable::BeginMake(const std::string& id, int64_t n) {
   Client& c = clients_[id];
   c.envs += n;
@@ -84,6 +98,12 @@ Handle& HandleTable::Lookup(const std::string& client, uint64_t id) {
   if (it == handles_.end()) {
     const auto expired = expired_.find(id);
     if (expired != expired_.end() && expired->second.owner == client) {
+      if (expired->second.why == Expiry::kEvicted) {
+        throw NotFound("handle " + std::to_string(id) +
+                       " was freed: its client disconnected and the server, at its limit of "
+                       "clients or envs (--max-clients, --max-envs-total), gave the room to "
+                       "another client; Make a new one");
+      }
       if (expired->second.why == Expiry::kDisconnected) {
         throw NotFound("handle " + std::to_string(id) +
                        " expired: its client disconnected and sent nothing for " +

@@ -25,8 +25,13 @@ namespace server_internal {
 
 using Clock = std::chrono::steady_clock;
 
-// Why a handle was closed behind its owner's back (the tombstone's message).
-enum class Expiry { kIdle, kDisconnected };
+// Why a handle was closed behind its owner's back (the tombstone's message):
+// idle, its client gone for longer than the grace, or its client gone and
+// evicted within the grace to make room for a live client.
+enum class Expiry { kIdle, kDisconnected, kEvicted };
+
+// Which of the whole server's limits a Make would pass (HandleTable::Shortage).
+enum class Shortage { kNone, kClients, kEnvsTotal };
 
 // A client: an OwnerKey (server/op.h), its routing id and with CURVE its key.
 struct Client {
@@ -55,7 +60,9 @@ struct Handle {
   int act_dim = 0;
   std::vector<Job> jobs;  // one per shard (worker, shard, begin, count)
   bool reset_done = false;
-  bool episode_over = false;    // single-env handles: the env's episode ended
+  bool episode_over = false;  // single-env handles: the env's episode ended
+  // the longest shard of its last Reset/Step (whether the front end spins on the next)
+  Clock::duration last_run_time{};
   Clock::time_point last_used;  // the last request on it (idle expiry)
   // the request being served (jobs in flight) and those waiting behind it
   std::unique_ptr<Op> current;
@@ -86,6 +93,10 @@ class HandleTable {
   // envs (counting this one) and the client's envs stay within
   // --max-envs-per-client, and all clients' envs within --max-envs-total.
   void CheckRoomFor(const std::string& client, int64_t n) const;
+  // Whether a Make of `n` envs by `client` would pass --max-clients or
+  // --max-envs-total, the limits that evicting gone clients can make room
+  // under (docs/design.md §11.8).
+  Shortage ShortageFor(const std::string& client, int64_t n) const;
   // A Make of `n` envs in flight counts against the client's limits ...
   void BeginMake(const std::string& client, int64_t n);
   // ... until it ends: made (the handle is Add()ed) or undone.

@@ -4,7 +4,8 @@
 //                  [--max-envs-per-client N] [--max-batch N] [--max-clients N]
 //                  [--idle-expiry-s S] [--disconnect-grace-s S]
 //                  [--max-envs-total N] [--max-policy-weights N]
-//                  [--max-request-steps N] [--max-reply-bytes-in-flight B]
+//                  [--max-request-steps N] [--max-step-substeps N]
+//                  [--max-reply-bytes-in-flight B]
 //                  [--max-cached-reply-bytes B]
 //                  [--curve-secret-key FILE --allow-keys FILE]
 //                  [--insecure] [--quiet] [--help]
@@ -52,6 +53,8 @@ const char kUsage[] =
     "                           (default 1048576)\n"
     "  --max-request-steps N    episodes x steps of one Demonstrate/Evaluate\n"
     "                           (default 4000000)\n"
+    "  --max-step-substeps N    envs x physics substeps (dt / physics_dt) of one\n"
+    "                           Step of a handle, checked at Make (default 65536)\n"
     "  --max-reply-bytes-in-flight B\n"
     "                           predicted reply bytes of the Demonstrate/Evaluate\n"
     "                           jobs accepted, not yet answered (default 536870912)\n"
@@ -129,7 +132,7 @@ demogym::ServerConfig ParseFlags(int argc, char** argv) {
                        flag == "--allow-keys" || flag == "--disconnect-grace-s";
     const bool budget = flag == "--max-envs-total" || flag == "--max-policy-weights" ||
                         flag == "--max-request-steps" || flag == "--max-reply-bytes-in-flight" ||
-                        flag == "--max-cached-reply-bytes";
+                        flag == "--max-step-substeps" || flag == "--max-cached-reply-bytes";
     if (!known && !budget) UsageError("unknown flag '" + flag + "'");
     if (!has_value) {
       if (i + 1 >= argc) UsageError(flag + " needs a value");
@@ -156,6 +159,8 @@ demogym::ServerConfig ParseFlags(int argc, char** argv) {
       config.max_policy_weights = ParseInteger(flag, value, 1, 1LL << 40);
     } else if (flag == "--max-request-steps") {
       config.max_request_steps = ParseInteger(flag, value, 1, 1LL << 50);
+    } else if (flag == "--max-step-substeps") {
+      config.max_step_substeps = ParseInteger(flag, value, 1, 1LL << 50);
     } else if (flag == "--max-reply-bytes-in-flight") {
       config.max_reply_bytes_in_flight =
           static_cast<std::size_t>(ParseInteger(flag, value, 1, 1LL << 50));

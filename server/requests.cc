@@ -9,6 +9,7 @@
 
 #include "core/status.h"
 #include "proto/wire.h"
+#include "server/seeds.h"
 #include "server/step_wire.h"
 
 namespace demogym {
@@ -17,10 +18,11 @@ namespace {
 
 constexpr char kServerName[] = "demogym-server 0.1.0";
 constexpr uint32_t kProtocolVersion = 1;
-// A split Reset/Step whose share on the front end thread took this long is
-// worth spinning on (its other shards end about as late); a shorter one is
-// not: meanwhile the front end serves other clients (docs/design.md §10).
-constexpr std::chrono::microseconds kSpinWorthyShare{100};
+// A Reset/Step whose handle's previous request took less than this on
+// every shard is worth spinning on: its reply comes sooner than a sleeping
+// front end is woken on this machine; a longer one is not (meanwhile the
+// front end serves other clients; docs/design.md §2.9).
+constexpr std::chrono::microseconds kSpinWorthyRun{100};
 
 }  // namespace
 
@@ -28,6 +30,7 @@ void CheckBudgets(const ServerConfig& config) {
   if (config.max_envs_total < 1) throw InvalidArgument("--max-envs-total must be >= 1");
   if (config.max_policy_weights < 1) throw InvalidArgument("--max-policy-weights must be >= 1");
   if (config.max_request_steps < 1) throw InvalidArgument("--max-request-steps must be >= 1");
+  if (config.max_step_substeps < 1) throw InvalidArgument("--max-step-substeps must be >= 1");
   if (config.max_reply_bytes_in_flight < 1) {
     throw InvalidArgument("--max-reply-bytes-in-flight must be >= 1");
   }
@@ -67,6 +70,7 @@ void Requests::ListEnvs(const Op& op) {
   limits->set_max_policy_weights(static_cast<uint64_t>(config_.max_policy_weights));
   limits->set_max_request_steps(static_cast<uint64_t>(config_.max_request_steps));
   limits->set_max_reply_bytes_in_flight(config_.max_reply_bytes_in_flight);
+  limits->set_max_step_substeps(static_cast<uint64_t>(config_.max_step_substeps));
   replier_->Send(op, reply);
 }
 
@@ -81,6 +85,9 @@ void Requests::BeginMake(std::unique_ptr<Op>* op_ptr) {
     throw NotFound("unknown env id '" + make.env_id() + "'");
   }
   const int64_t n = make.num_envs() == 0 ? 1 : make.num_envs();
+  // env i's seed stream starts at seed + i (docs/design.md §2.4)
+  CheckSeedSpan("Make.seed", make.seed(), static_cast<uint64_t>(n), "envs");
+  if (n <= config_.max_batch) host_->MakeRoom(op.client, n);
   table_->CheckRoomFor(op.client, n);
   op.options = OptionsFromWire(make.options());
   std::unique_ptr<Env> first = registry_.Make(make.env_id(), op.options);
@@ -89,6 +96,16 @@ void Requests::BeginMake(std::unique_ptr<Op>* op_ptr) {
     teachers_.Make(make.label_with_teacher(), *first, op.teacher_options);  // validates
   } else if (!op.teacher_options.empty()) {
     throw InvalidArgument("teacher_options given without label_with_teacher");
+  }
+  // the compute of one Step of this handle (docs/design.md §11.9)
+  const int64_t step_substeps = n * first->physics_substeps();
+  if (step_substeps > config_.max_step_substeps) {
+    throw ResourceExhausted(
+        "a Step of " + std::to_string(n) + " envs x " + std::to_string(first->physics_substeps()) +
+        " physics substeps (dt / physics_dt) = " + std::to_string(step_substeps) +
+        " substeps exceeds the server's limit of " + std::to_string(config_.max_step_substeps) +
+        " per Step (--max-step-substeps); make fewer envs per handle, use a larger physics_dt, "
+        "or restart the server with a larger --max-step-substeps");
   }
   op.spec = first->spec();
   op.num_envs = static_cast<int>(n);
@@ -190,6 +207,9 @@ void Requests::BeginReset(Handle* h, std::unique_ptr<Op>* op) {
                           "(env i gets seed + i) or one per env, got " +
                           std::to_string(reset.seeds_size()));
   }
+  if (reset.seeds_size() == 1) {
+    CheckSeedSpan("Reset.seeds[0]", reset.seeds(0), static_cast<uint64_t>(n), "envs");
+  }
   if (reset.initial_states_size() > 1 && reset.initial_states_size() != n) {
     throw InvalidArgument(what +
                           " takes 0 initial states (start distribution), 1 (every "
@@ -232,6 +252,7 @@ void Requests::BeginReset(Handle* h, std::unique_ptr<Op>* op) {
   }
   h->current = std::move(*op);
   h->pending = static_cast<int>(h->jobs.size());
+  awaiting_shards_ = h->last_run_time < kSpinWorthyRun;
   DispatchAll(&h->jobs);
 }
 
@@ -282,6 +303,7 @@ void Requests::BeginStep(Handle* h, std::unique_ptr<Op>* op) {
   }
   h->current = std::move(*op);
   h->pending = static_cast<int>(h->jobs.size());
+  awaiting_shards_ = h->last_run_time < kSpinWorthyRun;
   DispatchAll(&h->jobs);
 }
 
@@ -294,6 +316,8 @@ void Requests::FinishHandleOp(Handle* h) {
     if (job.code != ErrorCode::kOk && failed == nullptr) failed = &job;
   }
   h->episode_over = h->jobs.front().episode_over;
+  h->last_run_time = Clock::duration::zero();
+  for (const Job& job : h->jobs) h->last_run_time = std::max(h->last_run_time, job.run_time);
   if (failed != nullptr) {
     replier_->SendError(*op, failed->code, failed->message);
   } else if (is_reset) {
@@ -381,11 +405,7 @@ void Requests::OnJobDone(Job* job) {
     case JobKind::kReset:
     case JobKind::kStep: {
       Handle* h = static_cast<Handle*>(job->owner);
-      if (--h->pending == 0) {
-        FinishHandleOp(h);
-      } else if (job->worker == 0 && job->run_time >= kSpinWorthyShare) {
-        awaiting_shards_ = true;  // this thread's large share is done, others run
-      }
+      if (--h->pending == 0) FinishHandleOp(h);
       return;
     }
   }

@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <deque>
 #include <memory>
+#include <string>
 #include <unordered_map>
 #include <vector>
 
@@ -40,6 +41,10 @@ class Requests {
     // Routes `op` as if it had just arrived (the requests that waited on a
     // handle).
     virtual void ProcessOp(std::unique_ptr<Op> op) = 0;
+    // Before a Make of `n` envs by `client` is checked against the limits:
+    // at --max-clients or --max-envs-total, frees the handles of clients
+    // that disconnected (within their grace), oldest first, until it fits.
+    virtual void MakeRoom(const std::string& client, int64_t n) = 0;
   };
 
   // Every pointer and reference must outlive the handlers.
@@ -71,10 +76,10 @@ class Requests {
   void Close(Handle* h, std::unique_ptr<Op>* op);
   // A job is back from its worker: finishes its request once all are.
   void OnJobDone(Job* job);
-  // True (once) if this thread's share of a Reset/Step finished, after at
-  // least kSpinWorthyShare, while shards on worker threads still run: the
-  // front end may spin on them for a moment instead of sleeping
-  // (Workers::AwaitCompletion).
+  // True (once) after a Reset/Step was dispatched whose handle's previous
+  // request ran for less than kSpinWorthyRun on every shard: its reply is
+  // microseconds away, so the front end may spin on it for a moment instead
+  // of sleeping (Workers::AwaitCompletion, docs/design.md §2.9).
   bool TakeAwaitingShards() {
     const bool awaiting = awaiting_shards_;
     awaiting_shards_ = false;
@@ -93,15 +98,10 @@ class Requests {
   void DrainQueue(uint64_t id);
   void SendDetachedClose(int worker, Shard* shard);
   void SpecToWire(const EnvSpec& spec, v1::EnvSpec* out) const;
-  // remote shards first so that they run while this thread runs its own
+  // every shard to its worker thread (in direct mode worker 0 runs it at once)
   template <typename Jobs>
   void DispatchAll(Jobs* jobs) {
-    for (auto& job : *jobs) {
-      if (JobPtr(job)->worker != 0) host_->Dispatch(JobPtr(job));
-    }
-    for (auto& job : *jobs) {
-      if (JobPtr(job)->worker == 0) host_->Dispatch(JobPtr(job));
-    }
+    for (auto& job : *jobs) host_->Dispatch(JobPtr(job));
   }
   static Job* JobPtr(Job& job) { return &job; }
   static Job* JobPtr(const std::unique_ptr<Job>& job) { return job.get(); }

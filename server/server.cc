@@ -58,6 +58,7 @@ using server_internal::Replier;
 using server_internal::ReplyCache;
 using server_internal::ReplySink;
 using server_internal::Requests;
+using server_internal::Shortage;
 using server_internal::SocketReplySink;
 using server_internal::Workers;
 
@@ -67,9 +68,9 @@ constexpr size_t kMaxQueuedPerHandle = 64;
 constexpr size_t kMaxQueuedBatchJobs = 16;
 // Messages read from the ROUTER before the worker results are looked at.
 constexpr int kMaxMessagesPerPoll = 64;
-// The longest the front end spins on a split Step's other shards before it
-// sleeps in poll (docs/design.md §10).
-constexpr std::chrono::microseconds kSpinOnShards{500};
+// The longest the front end spins on a short Reset/Step's shards before it
+// sleeps in poll (docs/design.md §2.9).
+constexpr std::chrono::microseconds kSpinOnShards{200};
 
 }  // namespace
 
@@ -113,11 +114,15 @@ class Server::Impl : private Requests::Host {
   void ProcessOp(std::unique_ptr<Op> op) override;
   void RouteHandleOp(std::unique_ptr<Op>* op);
   void Dispatch(Job* job) override { workers_.Dispatch(job); }
+  void MakeRoom(const std::string& client, int64_t n) override;
   void DrainCompleted();
   void DrainBatchDone();
   void SubmitBatch(std::unique_ptr<Op> op);
   void OnBatchDone(std::unique_ptr<BatchJob> job);
   void Housekeeping(Clock::time_point now);
+  // frees the idle handles of gone `client` (tombstones say `why`), adding
+  // them to *freed, and forgets it if it then holds no envs (true then)
+  bool ReleaseHandlesOf(const std::string& client, Expiry why, int* freed);
   void ReleaseGone(const std::string& client);
 
   const ServerConfig config_;
@@ -139,7 +144,7 @@ class Server::Impl : private Requests::Host {
   std::unique_ptr<zmq::socket_t> router_;
   std::unique_ptr<CurveAuth> curve_auth_;  // with CURVE only
   std::unique_ptr<ConnectionMonitor> monitor_;
-  // worker 0 is the front end thread itself (no hop for the envs placed there)
+  // the worker threads (docs/design.md §2.9); the front end steps no env
   Workers workers_;
   // Demonstrate/Evaluate run on the batch thread (none in direct mode: there
   // they run at once); finished jobs come back on batch_socket_
@@ -277,7 +282,7 @@ void Server::Impl::StartDirect() {
   }
   threads_ = 1;  // worker 0 only: this thread
   requests_.SetThreads(1);
-  workers_.Start(1);
+  workers_.StartInline();
   ConfigureBatch();
   direct_sink_ = std::make_unique<CollectingReplySink>();
   replier_.set_sink(direct_sink_.get());
@@ -355,8 +360,8 @@ void Server::Impl::FrontEndLoop() {
         monitor_->Drain(&connections_, Clock::now());
         drain_pairs = false;
       }
-      // a split Reset/Step whose share on this thread is done: its other
-      // shards end within microseconds, so spin rather than sleep
+      // a short Reset/Step was dispatched: its shards end within
+      // microseconds, so spin rather than sleep
       if (requests_.TakeAwaitingShards() && workers_.AwaitCompletion(kSpinOnShards)) {
         DrainCompleted();
         continue;
@@ -653,28 +658,65 @@ void Server::Impl::Housekeeping(Clock::time_point now) {
   }
 }
 
+bool Server::Impl::ReleaseHandlesOf(const std::string& client, Expiry why, int* freed) {
+  // busy handles and Makes in flight wait for the next round
+  if (!table_.HasClient(client)) return true;
+  const std::set<uint64_t> handles = table_.client(client).handles;
+  for (const uint64_t id : handles) {
+    Handle* h = table_.Find(id);
+    if (h == nullptr || h->current != nullptr) continue;
+    table_.AddTombstone(*h, why);
+    requests_.Release(h);  // its queue is empty: it is not busy
+    ++*freed;
+  }
+  if (!table_.ForgetClient(client)) return false;
+  cache_.ForgetClient(client);
+  return true;
+}
+
 void Server::Impl::ReleaseGone(const std::string& client) {
   // a client whose connection closed and that sent nothing for
   // --disconnect-grace-s: free its idle handles (a tombstone answers
-  // "disconnected" if it comes back), then forget it; busy handles and
-  // Makes in flight wait for the next round
-  if (table_.HasClient(client)) {
-    const std::set<uint64_t> handles = table_.client(client).handles;
-    int freed = 0;
-    for (const uint64_t id : handles) {
-      Handle* h = table_.Find(id);
-      if (h == nullptr || h->current != nullptr) continue;
-      table_.AddTombstone(*h, Expiry::kDisconnected);
-      requests_.Release(h);  // its queue is empty: it is not busy
-      ++freed;
-    }
-    if (!table_.ForgetClient(client)) return;
-    cache_.ForgetClient(client);
+  // "disconnected" if it comes back), then forget it
+  const bool known = table_.HasClient(client);
+  int freed = 0;
+  if (!ReleaseHandlesOf(client, Expiry::kDisconnected, &freed)) return;
+  if (known) {
     log_(replier_.Name(client) + " disconnected and sent nothing for " +
          server_internal::FormatNumber(config_.disconnect_grace_s) +
          " s (--disconnect-grace-s): freed " + std::to_string(freed) + " handle(s) and forgot it");
   }
   connections_.Forget(client);
+}
+
+void Server::Impl::MakeRoom(const std::string& client, int64_t n) {
+  // At --max-clients or --max-envs-total a live client is refused only
+  // after the clients that disconnected and are still within their grace
+  // (docs/design.md §11.8) have been evicted, the longest gone first, as
+  // if their grace had passed. Socket mode only (direct mode has no
+  // connections).
+  if (monitor_ == nullptr || table_.ShortageFor(client, n) == Shortage::kNone) return;
+  const auto now = Clock::now();
+  if (monitor_->MaySignal()) monitor_->Drain(&connections_, now);
+  for (const std::string& gone : connections_.GoneOldestFirst()) {
+    const Shortage shortage = table_.ShortageFor(client, n);
+    if (shortage == Shortage::kNone) return;
+    if (gone == client || !table_.HasClient(gone) || !table_.client(gone).holds_envs()) continue;
+    const double gone_s = connections_.GoneFor(gone, now);
+    const int64_t envs = table_.client(gone).envs;
+    int freed = 0;
+    const bool forgotten = ReleaseHandlesOf(gone, Expiry::kEvicted, &freed);
+    if (freed == 0 && !forgotten) continue;  // all its handles busy: the next round
+    log_("evicted " + replier_.Name(gone) + " (disconnected " +
+         server_internal::FormatNumber(gone_s) + " s ago, within its --disconnect-grace-s " +
+         server_internal::FormatNumber(config_.disconnect_grace_s) + " s): freed " +
+         std::to_string(freed) + " handle(s) of " + std::to_string(envs) +
+         " envs to make room for " + replier_.Name(client) + " at " +
+         (shortage == Shortage::kClients
+              ? "--max-clients " + std::to_string(config_.max_clients)
+              : "--max-envs-total " + std::to_string(config_.max_envs_total)));
+    if (forgotten) connections_.Forget(gone);
+  }
 }
 
 // ---------------------------------------------------------------- Server

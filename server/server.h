@@ -46,9 +46,12 @@ struct ServerConfig {
   // episodes x ceil(duration_s / dt) of one Demonstrate/Evaluate, and the
   // predicted reply bytes of the Demonstrate/Evaluate jobs accepted and not
   // yet answered (queued and running).
-  int max_envs_total = 65536;                          // --max-envs-total
-  int64_t max_policy_weights = int64_t{1} << 20;       // --max-policy-weights
-  int64_t max_request_steps = 4000000;                 // --max-request-steps
+  int max_envs_total = 65536;                     // --max-envs-total
+  int64_t max_policy_weights = int64_t{1} << 20;  // --max-policy-weights
+  int64_t max_request_steps = 4000000;            // --max-request-steps
+  // num_envs x physics substeps (dt / physics_dt) of one Step of a handle,
+  // checked at Make: bounds the compute of one Step request.
+  int64_t max_step_substeps = 65536;                   // --max-step-substeps
   std::size_t max_reply_bytes_in_flight = 512u << 20;  // --max-reply-bytes-in-flight
   // The bytes of Demonstrate/Evaluate replies the reply cache keeps for
   // retries, all clients together; beyond it the least recently answered

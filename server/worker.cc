@@ -196,25 +196,30 @@ void WorkerThread::Run() {
   }
 }
 
+void Workers::StartInline() {
+  size_ = 1;
+  inline_ = true;
+}
+
 void Workers::Start(int threads) {
-  // workers 1.. get a thread each; one eventfd wakes the front end
+  // a thread per worker; one eventfd wakes the front end
   size_ = threads;
   completion_fd_ = eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC);
   if (completion_fd_ < 0) {
     throw Internal("could not make an eventfd for the worker threads: errno " +
                    std::to_string(errno));
   }
-  for (int k = 1; k < threads; ++k) threads_.push_back(std::make_unique<WorkerThread>(this));
+  for (int k = 0; k < threads; ++k) threads_.push_back(std::make_unique<WorkerThread>(this));
 }
 
 void Workers::Dispatch(Job* job) {
-  // worker 0 runs on this thread
-  if (job->worker == 0) {
+  // direct mode: worker 0 is this thread
+  if (inline_) {
     RunJob(job, &inline_state_);
     completed_.push_back(job);
     return;
   }
-  threads_[job->worker - 1]->Push(job);
+  threads_[job->worker]->Push(job);
 }
 
 void Workers::Return(Job* job) {

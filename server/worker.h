@@ -120,10 +120,12 @@ class WorkerThread {
   std::thread thread_;
 };
 
-// The workers of one front end. Worker 0 is the front end thread itself:
-// its jobs run at once inside Dispatch. Workers 1.. are WorkerThreads.
-// Every finished job comes back from TakeCompleted. Front end thread only,
-// except Return (the worker threads).
+// The workers of one front end: WorkerThreads 0 .. threads - 1, so the
+// front end (which reads and writes the sockets) never steps an env
+// (docs/design.md §2.9); in direct mode (StartInline) worker 0 is the
+// caller's thread and its jobs run at once inside Dispatch. Every finished
+// job comes back from TakeCompleted. Front end thread only, except Return
+// (the worker threads).
 class Workers {
  public:
   Workers() = default;
@@ -131,10 +133,12 @@ class Workers {
   Workers(const Workers&) = delete;
   Workers& operator=(const Workers&) = delete;
 
-  // Starts `threads` workers (threads - 1 threads) and the eventfd.
+  // Starts `threads` worker threads and the eventfd.
   void Start(int threads);
+  // Direct mode: one worker, the calling thread itself.
+  void StartInline();
   int size() const { return size_; }
-  // Runs a job of worker 0 now, or hands the job to its worker's thread.
+  // Hands the job to its worker's thread (direct mode: runs it now).
   void Dispatch(Job* job);
   // The oldest finished job nobody has taken yet; nullptr if none.
   Job* TakeCompleted();
@@ -149,8 +153,8 @@ class Workers {
   void Woke(bool fd_readable);
   // Spins until a worker thread has finished a job the front end has not
   // taken, or `limit` passes; true if one has. For the few microseconds a
-  // split Step waits on its other shards (cheaper than sleeping and being
-  // woken on this machine, docs/design.md §10).
+  // short Step takes (cheaper than sleeping and being woken on this
+  // machine, docs/design.md §2.9).
   bool AwaitCompletion(std::chrono::microseconds limit) const;
 
   // Joins the threads (each frees its shards) and frees worker 0's shards
@@ -162,7 +166,8 @@ class Workers {
 
  private:
   int size_ = 0;
-  std::vector<std::unique_ptr<WorkerThread>> threads_;  // [k - 1]: worker k
+  std::vector<std::unique_ptr<WorkerThread>> threads_;  // [k]: worker k
+  bool inline_ = false;                                 // direct mode
   WorkerState inline_state_;
   std::deque<Job*> completed_;  // front end only: finished, not taken yet
   // the outbox the worker threads fill, and how many jobs went into it

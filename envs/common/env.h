@@ -109,6 +109,8 @@ class Env {
   const Eigen::VectorXd& state() const { return state_; }
   // Length of the final window the success predicate looks at [steps].
   int success_window_steps() const { return window_steps_; }
+  // Physics substeps of one control period (dt / physics_dt).
+  int physics_substeps() const { return substeps_; }
   // Control periods between a Step's action and the plant receiving it.
   int action_delay_steps() const { return delay_steps_; }
   // What the plant receives before the first delayed action arrives (inside
