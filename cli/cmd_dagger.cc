@@ -71,29 +71,7 @@ bool IsRunOf(const std::string& dir, const DaggerSpec& spec) {
       !marker["job"].is_object()) {
     return false;
   }
-  const nlohmann::json ours = {{"env_id", spec.env_id},
-                               {"teacher", spec.teacher},
-                               {"env_options", OptionsToJson(spec.env_options)},
-                               {"teacher_options", OptionsToJson(spec.teacher_options)},
-                               {"init_data_dir", spec.init_data_dir},
-                               {"init_episodes", spec.init_episodes},
-                               {"init", spec.init},
-                               {"init_duration_s", spec.init_duration_s},
-                               {"episodes_per_round", spec.episodes_per_round},
-                               {"duration_s", spec.duration_s},
-                               {"beta_schedule", spec.beta_schedule},
-                               {"hidden", spec.hidden},
-                               {"inputs", spec.inputs},
-                               {"target", spec.target},
-                               {"epochs", spec.epochs},
-                               {"round_epochs", spec.round_epochs},
-                               {"restarts", spec.restarts},
-                               {"round_restarts", spec.round_restarts},
-                               {"goal", spec.goal},
-                               {"seed", spec.seed},
-                               {"validation_episodes", spec.validation_episodes},
-                               {"grid36", spec.grid36},
-                               {"dataset_id", spec.dataset_id}};
+  const nlohmann::json ours = DaggerJobFingerprint(spec);
   const nlohmann::json& theirs = marker["job"];
   for (const auto& [key, value] : ours.items()) {
     if (theirs.contains(key) && theirs[key] != value) return false;

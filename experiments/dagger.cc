@@ -98,35 +98,6 @@ struct RoundOutcome {
   int epochs = 0;
 };
 
-// The job a DAgger directory holds: every DaggerSpec field that changes a
-// round's files (all but `rounds`, so that more rounds extend a run, and
-// `progress`).
-json JobFingerprint(const DaggerSpec& spec) {
-  return {{"env_id", spec.env_id},
-          {"teacher", spec.teacher},
-          {"env_options", OptionsToJson(spec.env_options)},
-          {"teacher_options", OptionsToJson(spec.teacher_options)},
-          {"init_data_dir", spec.init_data_dir},
-          {"init_episodes", spec.init_episodes},
-          {"init", spec.init},
-          {"init_duration_s", spec.init_duration_s},
-          {"episodes_per_round", spec.episodes_per_round},
-          {"duration_s", spec.duration_s},
-          {"beta_schedule", spec.beta_schedule},
-          {"hidden", spec.hidden},
-          {"inputs", spec.inputs},
-          {"target", spec.target},
-          {"epochs", spec.epochs},
-          {"round_epochs", spec.round_epochs},
-          {"restarts", spec.restarts},
-          {"round_restarts", spec.round_restarts},
-          {"goal", spec.goal},
-          {"seed", spec.seed},
-          {"validation_episodes", spec.validation_episodes},
-          {"grid36", spec.grid36},
-          {"dataset_id", spec.dataset_id}};
-}
-
 // round_<r>/round.json, written last in a round: the job, rounds.json's
 // entry and the training figures the result needs.
 constexpr char kRoundMarker[] = "round.json";
@@ -294,6 +265,33 @@ RoundOutcome RunRound(Client* client, const DaggerSpec& spec, const BetaSchedule
 
 }  // namespace
 
+nlohmann::json DaggerJobFingerprint(const DaggerSpec& spec) {
+  return {{"env_id", spec.env_id},
+          {"teacher", spec.teacher},
+          {"env_options", OptionsToJson(spec.env_options)},
+          {"teacher_options", OptionsToJson(spec.teacher_options)},
+          {"init_data_dir", spec.init_data_dir},
+          {"init_episodes", spec.init_episodes},
+          {"init", spec.init},
+          {"init_duration_s", spec.init_duration_s},
+          {"episodes_per_round", spec.episodes_per_round},
+          {"duration_s", spec.duration_s},
+          {"beta_schedule", spec.beta_schedule},
+          {"hidden", spec.hidden},
+          {"inputs", spec.inputs},
+          {"target", spec.target},
+          {"epochs", spec.epochs},
+          {"round_epochs", spec.round_epochs},
+          {"restarts", spec.restarts},
+          {"round_restarts", spec.round_restarts},
+          {"goal", spec.goal},
+          {"seed", spec.seed},
+          {"validation_episodes", spec.validation_episodes},
+          {"grid36", spec.grid36},
+          {"dataset_id", spec.dataset_id}};
+}
+
+
 double BetaSchedule::Beta(int round) const {
   if (round <= 0) return 1.0;
   switch (kind) {
@@ -427,7 +425,7 @@ DaggerResult RunDagger(Client* client, const DaggerSpec& given, const std::strin
   std::shared_ptr<const Policy> pupil;
   DaggerResult result;
   int best_successes = -1;
-  const json job = JobFingerprint(spec);
+  const json job = DaggerJobFingerprint(spec);
   bool resuming = true;  // while the rounds in out_dir are complete ones of this job
   for (int r = 0; r <= spec.rounds; ++r) {
     const fs::path dir = fs::path(out_dir) / ("round_" + std::to_string(r));

@@ -126,6 +126,12 @@ Options WithInitDataConvention(const EnvSpec& env, const Dataset& initial, const
 // `out_dir` (created), with progress lines on stderr. CheckDaggerSpec first.
 DaggerResult RunDagger(Client* client, const DaggerSpec& spec, const std::string& out_dir);
 
+// The job a DAgger directory holds (round_<r>/round.json's "job"): every
+// DaggerSpec field that changes a round's files (all but `rounds`, so that
+// more rounds extend a run, and `progress`). A directory whose job equals it
+// resumes.
+nlohmann::json DaggerJobFingerprint(const DaggerSpec& spec);
+
 // The record of a DAgger experiment (kind "dagger"): RunDagger with
 // ExperimentRun.seed as `seed` (and .epochs for both epoch counts), then the
 // chosen policy on run.protocols. results.json: "kind": "dagger", "rounds"

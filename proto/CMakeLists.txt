@@ -20,4 +20,4 @@ target_link_libraries(demogym_wire PUBLIC demogym_proto demogym_core PRIVATE cpp
 # (PolicyController): the server and the demonstration/evaluation jobs.
 add_library(demogym_policy_wire STATIC policy_wire.cc)
 demogym_target_defaults(demogym_policy_wire)
-target_link_libraries(demogym_policy_wire PUBLIC demogym_proto demogym_teachers demogym_learners)
+target_link_libraries(demogym_policy_wire PUBLIC demogym_wire demogym_proto demogym_teachers demogym_learners)
