@@ -13,7 +13,8 @@ add_executable(demogym
   cmd_experiment.cc
   cmd_sysid.cc
   cmd_keygen.cc
-  cmd_merge.cc)
+  cmd_merge.cc
+  cmd_benchmark.cc)
 demogym_target_defaults(demogym)
 target_link_libraries(demogym PRIVATE
   demogym_client demogym_experiments demogym_server demogym_bench demogym_learners

@@ -143,6 +143,7 @@ int RunSysid(const std::vector<std::string>& argv);
 int RunKeygen(const std::vector<std::string>& argv);
 int RunDaggerCommand(const std::vector<std::string>& argv);
 int RunMerge(const std::vector<std::string>& argv);
+int RunBenchmarkCommand(const std::vector<std::string>& argv);
 
 // cmd_merge.cc: --shard I/N over `total` episodes (UsageError naming --shard).
 Shard ShardFlag(const Args& args, int total);
@@ -169,6 +170,7 @@ extern const char kSysidUsage[];
 extern const char kKeygenUsage[];
 extern const char kDaggerUsage[];
 extern const char kMergeUsage[];
+extern const char kBenchmarkUsage[];
 
 }  // namespace cli
 }  // namespace demogym

@@ -11,6 +11,7 @@
 #include "core/files.h"
 #include "core/statistics.h"
 #include "core/status.h"
+#include "experiments/benchmark/benchmark.h"
 #include "experiments/seed_sweep.h"
 #include "learners/dataset_merge.h"
 #include "learners/json_file.h"
@@ -22,6 +23,7 @@ const char kMergeUsage[] =
     "usage: demogym merge --out DIR SHARD_DIR...\n"
     "       demogym merge --evaluations --out FILE.json PART.json...\n"
     "       demogym merge --experiments --out DIR SEED_DIR...\n"
+    "       demogym merge --benchmark --out DIR SHARD_DIR...\n"
     "\n"
     "Joins the N datasets of `demogym collect ... --shard I/N` (I = 0..N-1, in\n"
     "any order) into the dataset at DIR that the same collect without --shard\n"
@@ -35,7 +37,9 @@ const char kMergeUsage[] =
     "PART.json` summed into the whole protocol's result (evaluate --json's object:\n"
     "the episodes in order, successes, rate, Wilson 95 % interval) in FILE.json.\n"
     "--experiments: the seed_<s> directories of `demogym experiment NAME --seeds K\n"
-    "--seed-index I` summarised into DIR/summary.json as --seeds K writes it.\n";
+    "--seed-index I` summarised into DIR/summary.json as --seeds K writes it.\n"
+    "--benchmark: the N directories of `demogym benchmark run ... --shard I/N --out\n"
+    "PART` joined into DIR with the summary.json one unsharded run writes.\n";
 
 namespace {
 
@@ -118,11 +122,12 @@ int RunMerge(const std::vector<std::string>& argv) {
   flags.push_back({"out", true, false});
   flags.push_back({"evaluations", false, false});
   flags.push_back({"experiments", false, false});
+  flags.push_back({"benchmark", false, false});
   const Args args(argv, flags);
   if (!args.Has("out")) throw UsageError("--out is required");
   if (args.positional().empty()) throw UsageError("merge takes one or more SHARD directories");
-  if (args.Has("evaluations") && args.Has("experiments")) {
-    throw UsageError("give one of --evaluations and --experiments");
+  if (args.Has("evaluations") + args.Has("experiments") + args.Has("benchmark") > 1) {
+    throw UsageError("give one of --evaluations, --experiments and --benchmark");
   }
   const std::string out_dir = *args.Get("out");
   const std::vector<std::string>& parts = args.positional();
@@ -136,6 +141,18 @@ int RunMerge(const std::vector<std::string>& argv) {
       std::cout << "merged " << parts.size() << " evaluation shards: " << out["successes"] << "/"
                 << out["episodes"] << " successes, Wilson 95 % [" << out["wilson95"][0] << ", "
                 << out["wilson95"][1] << "] to " << out_dir << "\n";
+    }
+    return 0;
+  }
+  if (args.Has("benchmark")) {
+    std::string command = "demogym merge";
+    for (const std::string& a : argv) command += " " + a;
+    const nlohmann::json summary = MergeBenchmarkParts(parts, out_dir, command);
+    if (args.Has("json")) {
+      std::cout << summary.dump() << std::endl;
+    } else {
+      std::cout << "merged " << parts.size() << " benchmark shards: summary in " << out_dir
+                << "/summary.json and " << out_dir << "/summary.md\n";
     }
     return 0;
   }

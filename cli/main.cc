@@ -118,6 +118,8 @@ const std::vector<Command>& Commands() {
        RunSysid},
       {"merge", "join collect, evaluate or experiment shards into one result", kMergeUsage,
        RunMerge},
+      {"benchmark", "the imitation benchmark: suites, cells, summary", kBenchmarkUsage,
+       RunBenchmarkCommand},
       {"bench", "benchmarks as ratios against same-run baselines", kBenchUsage, RunBench},
       {"keygen", "a CurveZMQ key pair for remote mode", kKeygenUsage, RunKeygen},
   };

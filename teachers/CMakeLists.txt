@@ -10,6 +10,7 @@ add_library(demogym_teachers STATIC
   muscle_pid.cc
   muscle_mlprs.cc
   bangbang_excite.cc
+  uniform_random.cc
   register_teachers.cc)
 demogym_target_defaults(demogym_teachers)
 target_link_libraries(demogym_teachers PUBLIC demogym_envs PRIVATE Threads::Threads)

@@ -6,6 +6,7 @@
 #include "teachers/furuta_energy_lqr.h"
 #include "teachers/muscle_mlprs.h"
 #include "teachers/muscle_pid.h"
+#include "teachers/uniform_random.h"
 
 namespace demogym {
 
@@ -18,6 +19,7 @@ const TeacherRegistry& BuiltinTeachers() {
     r->Add(MusclePidSpec(), &MakeMusclePid);
     r->Add(MuscleMlprsSpec(), &MakeMuscleMlprs);
     r->Add(BangBangExciteSpec(), &MakeBangBangExcite);
+    r->Add(UniformRandomSpec(), &MakeUniformRandom);
     return r;
   }();
   return *registry;

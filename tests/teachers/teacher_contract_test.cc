@@ -81,6 +81,7 @@ const GridTargets* FindGridTargets(const std::string& teacher) {
       {"muscle-pid", {{{{"sensor_noise_deg", 0.0}}, {{"sensor_noise_deg", 0.5}}}, 1000000}},
       {"muscle-mlprs", {{}, 0}},
       {"bangbang-excite", {{}, 0}},
+      {"uniform-random", {{}, 0}},  // the benchmark reference row: no success target
   };
   auto it = targets.find(teacher);
   return it == targets.end() ? nullptr : &it->second;

@@ -1,0 +1,146 @@
+// `demogym benchmark`: the success-rate benchmark of imitation learners
+// (experiments/benchmark/benchmark.h, docs/design.md §8.5): list the suites,
+// run one (whole or a shard) into OUT with its summary.
+#include <iostream>
+#include <sstream>
+
+#include "cli/cli.h"
+#include "experiments/benchmark/benchmark.h"
+#include "experiments/benchmark/suite.h"
+
+namespace demogym {
+namespace cli {
+
+const char kBenchmarkUsage[] =
+    "usage: demogym benchmark list [--suite-file FILE.json]\n"
+    "       demogym benchmark run SUITE [--learners a,b] [--tasks a,b] [--budgets I,J]\n"
+    "                             [--seeds K] [--quick] [--epochs N] [--shard I/N] --out DIR\n"
+    "       demogym benchmark run --suite-file FILE.json ... --out DIR\n"
+    "\n"
+    "Runs a benchmark suite (built in: imitation-v1): every (task, learner, label\n"
+    "budget, seed) cell collects at most its budget of teacher labels, trains the\n"
+    "learner and scores it on the task's protocols; the reference rows (teacher,\n"
+    "zero action, uniform random) are scored too. DIR gets one run.json per cell\n"
+    "(DIR/runs/TASK/LEARNER/bBUDGET/seed_S/), DIR/reference/TASK.json,\n"
+    "DIR/summary.json (per-cell statistics, across-task IQM, mean, median and\n"
+    "optimality gap with bootstrap 95 % intervals, probability of improvement,\n"
+    "performance profiles, success against labels) and DIR/summary.md.\n"
+    "A cell whose run.json exists in DIR is kept, so a stopped run resumes.\n"
+    "--budgets takes budget indices (0 = the smallest of each task).\n"
+    "--quick: the suite's quick budget, 2 seeds and its quick epoch count.\n"
+    "--shard I/N: only work items j with j mod N = I; join the N directories\n"
+    "with `demogym merge --benchmark --out DIR PART...`.\n";
+
+namespace {
+
+std::string CommandLine(const std::vector<std::string>& argv) {
+  std::string out = "demogym benchmark";
+  for (const std::string& a : argv) out += " " + a;
+  return out;
+}
+
+BenchmarkSuite SuiteOf(const Args& args, size_t positional_index) {
+  if (args.Has("suite-file")) return LoadSuiteFile(*args.Get("suite-file"));
+  if (args.positional().size() <= positional_index) {
+    throw UsageError("benchmark run needs a SUITE (demogym benchmark list) or --suite-file");
+  }
+  try {
+    return BuiltinSuite(args.positional()[positional_index]);
+  } catch (const Error& e) {
+    throw UsageError(e.what());
+  }
+}
+
+void ListSuite(const BenchmarkSuite& s) {
+  std::cout << s.name << " (version " << s.version << "): " << s.seeds << " seeds, protocols";
+  for (const std::string& p : s.tasks.front().protocols) std::cout << " " << p;
+  std::cout << "\n  learners:";
+  for (const BenchmarkLearner& l : s.learners) std::cout << " " << l.name;
+  std::cout << "\n";
+  for (const BenchmarkTask& t : s.tasks) {
+    std::cout << "  " << t.name << ": " << t.env_id << ", teacher " << t.teacher << ", " << t.init
+              << " starts, label budgets";
+    for (int b : t.budgets) std::cout << " " << b;
+    std::cout << "\n";
+  }
+}
+
+}  // namespace
+
+int RunBenchmarkCommand(const std::vector<std::string>& argv) {
+  std::vector<FlagSpec> flags = SessionFlags();
+  for (const char* f :
+       {"suite-file", "learners", "tasks", "budgets", "seeds", "epochs", "shard", "out"}) {
+    flags.push_back({f, true, false});
+  }
+  flags.push_back({"quick", false, false});
+  const Args args(argv, flags);
+  if (args.positional().empty()) throw UsageError("give a subcommand: list or run");
+  const std::string sub = args.positional()[0];
+  if (sub == "list") {
+    if (args.Has("suite-file")) {
+      ListSuite(LoadSuiteFile(*args.Get("suite-file")));
+    } else {
+      for (const std::string& name : BuiltinSuiteNames()) ListSuite(BuiltinSuite(name));
+    }
+    return 0;
+  }
+  if (sub != "run") throw UsageError("unknown subcommand '" + sub + "' (list or run)");
+  if (!args.Has("out")) throw UsageError("--out DIR is required");
+  const BenchmarkSuite suite = SuiteOf(args, 1);
+  BenchmarkSelection selection;
+  if (args.Has("tasks")) selection.tasks = SplitNames(*args.Get("tasks"));
+  if (args.Has("learners")) selection.learners = SplitNames(*args.Get("learners"));
+  if (args.Has("budgets")) {
+    for (double b : args.GetDoubleList("budgets")) {
+      if (b != static_cast<int>(b)) throw UsageError("--budgets takes budget indices 0, 1, ...");
+      selection.budget_indices.push_back(static_cast<int>(b));
+    }
+  }
+  selection.seeds = static_cast<int>(args.GetInt("seeds", 0));
+  if (args.Has("seeds") && selection.seeds < 1) throw UsageError("--seeds must be >= 1");
+  selection.quick = args.Has("quick");
+  selection.epochs = static_cast<int>(args.GetInt("epochs", 0));
+  try {
+    selection = ResolveSelection(suite, selection);
+  } catch (const Error& e) {
+    throw UsageError(e.what());
+  }
+  BenchmarkRunOptions options;
+  if (args.Has("shard")) {
+    const std::string text = *args.Get("shard");
+    const size_t slash = text.find('/');
+    int index = -1, count = 0;
+    if (slash != std::string::npos) {
+      std::istringstream i(text.substr(0, slash)), n(text.substr(slash + 1));
+      i >> index;
+      n >> count;
+    }
+    if (count < 1 || index < 0 || index >= count) {
+      throw UsageError("--shard " + text + ": give I/N with 0 <= I < N, e.g. 0/4");
+    }
+    options.shard_index = index;
+    options.shard_count = count;
+  }
+  options.progress = !args.Has("json");
+  options.command_line = CommandLine(argv);
+  Session session(args);
+  const std::string out = *args.Get("out");
+  const nlohmann::json summary = RunBenchmark(&session.client(), suite, selection, options, out);
+  if (args.Has("json")) {
+    std::cout << (summary.is_null() ? nlohmann::json{{"out", out}, {"shard", *args.Get("shard")}}
+                                    : summary)
+                     .dump()
+              << std::endl;
+  } else if (summary.is_null()) {
+    std::cout << "shard " << *args.Get("shard") << " done in " << out
+              << "; join the shards with demogym merge --benchmark\n";
+  } else {
+    std::cout << BenchmarkMarkdown(summary, CurrentCommit(), options.command_line)
+              << "\nsummary in " << out << "/summary.json and " << out << "/summary.md\n";
+  }
+  return 0;
+}
+
+}  // namespace cli
+}  // namespace demogym
