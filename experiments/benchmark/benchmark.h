@@ -1,4 +1,4 @@
-// A benchmark run (docs/design.md §8.5): the suite's cells (task, learner,
+// A benchmark run (docs/design.md §8.8): the suite's cells (task, learner,
 // budget, seed) and reference rows, run whole or as shard I of N, written to
 // OUT, and summarised.
 //

@@ -89,7 +89,7 @@ struct Collection {
 
 Collection Collect(Client* client, const BenchmarkTask& task, const Options& options,
                    const std::string& init, uint64_t seed, int first_episode, Split split,
-                   double dt, const std::string& what, bool progress) {
+                   double dt, const std::string& what) {
   Collection c;
   c.job.env_id = task.env_id;
   c.job.options = options;
@@ -100,7 +100,7 @@ Collection Collect(Client* client, const BenchmarkTask& task, const Options& opt
   c.job.seed = seed;
   c.job.init = init;
   c.job.duration_s = split.steps * dt;
-  c.job.progress = progress;
+  c.job.progress = false;  // the cell prints one line (RunBenchmarkCell)
   Demonstrations demos = CollectDemonstrations(client, c.job);
   c.dataset = DatasetOfDemonstrations("demogym/benchmark-" + task.name + "-v0", c.job,
                                       std::move(demos), {{"benchmark_task", task.name}});
@@ -230,7 +230,7 @@ Learnt LearnBc(Client* client, const BenchmarkTask& task, const BenchmarkCell& c
   const Split split =
       SplitLabels(cell.budget, MaxSteps(task.episode_duration_s, env.dt), "demonstrations");
   Collection c = Collect(client, task, task.env_options, task.init, cell.seed, 0, split, env.dt,
-                         "demonstrations", options.progress);
+                         "demonstrations");
   BcResult trained = TrainBehaviouralCloning(c.dataset, TaskBc(task, options, cell.seed));
   trained.policy.env_id = task.env_id;
   out.labels = c.record["labels"];
@@ -249,7 +249,7 @@ Learnt LearnEnsemble(Client* client, const BenchmarkTask& task, const BenchmarkC
   const Split split =
       SplitLabels(cell.budget, MaxSteps(task.episode_duration_s, env.dt), "demonstrations");
   Collection c = Collect(client, task, task.env_options, task.init, cell.seed, 0, split, env.dt,
-                         "demonstrations", options.progress);
+                         "demonstrations");
   std::vector<Mlp> nets;
   json trainings = json::array();
   std::unique_ptr<Policy> first;
@@ -279,9 +279,9 @@ Learnt LearnDart(Client* client, const BenchmarkTask& task, const BenchmarkCell&
   if (!(fraction > 0 && fraction < 1)) throw InvalidArgument("dart: probe_fraction in (0, 1)");
   const int max_steps = MaxSteps(task.episode_duration_s, env.dt);
   const int probe_labels = static_cast<int>(std::floor(fraction * cell.budget));
-  Collection probe = Collect(client, task, task.env_options, task.init, cell.seed, 0,
-                             SplitLabels(probe_labels, max_steps, "dart probe"), env.dt,
-                             "probe demonstrations", options.progress);
+  Collection probe =
+      Collect(client, task, task.env_options, task.init, cell.seed, 0,
+              SplitLabels(probe_labels, max_steps, "dart probe"), env.dt, "probe demonstrations");
   BcResult pupil = TrainBehaviouralCloning(probe.dataset, TaskBc(task, options, cell.seed));
   pupil.policy.env_id = task.env_id;
   const double sigma2 = PupilError(pupil.policy, env, probe.dataset);
@@ -295,7 +295,7 @@ Learnt LearnDart(Client* client, const BenchmarkTask& task, const BenchmarkCell&
   noisy["actuator_noise_hold_s"] = hold;
   Collection rest = Collect(client, task, noisy, task.init, cell.seed, probe.job.episodes,
                             SplitLabels(cell.budget - used, max_steps, "dart noisy demonstrations"),
-                            env.dt, "noisy demonstrations", options.progress);
+                            env.dt, "noisy demonstrations");
   rest.record["actuator_noise_power"] = base_power + sigma2 * hold;
 
   Dataset all = probe.dataset;

@@ -1,4 +1,4 @@
-// One benchmark cell (docs/design.md §8.5): a (task, learner, budget, seed)
+// One benchmark cell (docs/design.md §8.8): a (task, learner, budget, seed)
 // run against a server — the learner spends at most `budget` teacher labels
 // (counted as the steps of the episodes the server's Demonstrate replies
 // return), its policy is scored on the task's protocols server-side, and the

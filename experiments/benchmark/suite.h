@@ -1,4 +1,4 @@
-// A benchmark suite (docs/design.md §8.5): tasks, label budgets, learners,
+// A benchmark suite (docs/design.md §8.8): tasks, label budgets, learners,
 // protocols and seeds, read from ONE JSON file. The built-in suite
 // imitation-v1 is experiments/benchmark/imitation_v1.json, embedded into the
 // binary at build time (the same file the Python package reads); any other
