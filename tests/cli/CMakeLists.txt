@@ -9,3 +9,11 @@ target_link_libraries(cli_test PRIVATE
 add_dependencies(cli_test demogym)
 target_compile_definitions(cli_test PRIVATE DEMOGYM_CLI_PATH="$<TARGET_FILE:demogym>")
 gtest_discover_tests(cli_test)
+
+# `demogym benchmark` and `merge --benchmark` (a one-cell suite file).
+add_executable(cli_benchmark_test cli_benchmark_test.cc)
+demogym_target_defaults(cli_benchmark_test)
+target_link_libraries(cli_benchmark_test PRIVATE GTest::gtest_main)
+add_dependencies(cli_benchmark_test demogym)
+target_compile_definitions(cli_benchmark_test PRIVATE DEMOGYM_CLI_PATH="$<TARGET_FILE:demogym>")
+gtest_discover_tests(cli_benchmark_test)
