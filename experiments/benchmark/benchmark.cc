@@ -11,6 +11,7 @@
 #include <set>
 #include <sstream>
 #include <utility>
+#include <vector>
 
 #include "core/files.h"
 #include "core/statistics.h"
@@ -374,8 +375,9 @@ std::string BenchmarkMarkdown(const json& summary, const std::string& commit,
 
   md << "## Reference rows\n\n| task | protocol | teacher | zero action | uniform random |\n"
      << "| --- | --- | --- | --- | --- |\n";
-  for (const auto& [task, rows] : summary["reference"].items()) {
-    for (const auto& [protocol, row] : rows.items()) {
+  for (const json& task_name : summary["selection"]["tasks"]) {
+    const std::string task = task_name;
+    for (const auto& [protocol, row] : summary["reference"][task].items()) {
       md << "| " << task << " | " << protocol;
       for (const char* who : {"teacher", "zero", "random"}) {
         md << " | " << row[who]["successes"] << "/" << row[who]["episodes"];
@@ -439,10 +441,46 @@ std::string BenchmarkMarkdown(const json& summary, const std::string& commit,
 
 namespace {
 
+// The wall time per cell from the runs' timing.json files, per task and
+// learner (not in summary.json: times differ from run to run).
+std::string TimingMarkdown(const fs::path& out) {
+  std::map<std::pair<std::string, std::string>, std::vector<double>> seconds;
+  std::error_code ec;
+  for (const auto& entry : fs::recursive_directory_iterator(out / "runs", ec)) {
+    if (entry.path().filename() != "timing.json") continue;
+    // runs/TASK/LEARNER/bBUDGET/seed_S/timing.json
+    const fs::path seed_dir = entry.path().parent_path();
+    const fs::path learner_dir = seed_dir.parent_path().parent_path();
+    const std::string learner = learner_dir.filename().string();
+    const std::string task = learner_dir.parent_path().filename().string();
+    std::ifstream in(entry.path());
+    const json t = json::parse(in, nullptr, false);
+    if (t.is_object() && t.contains("seconds")) {
+      seconds[{task, learner}].push_back(t["seconds"].get<double>());
+    }
+  }
+  if (seconds.empty()) return "";
+  std::ostringstream md;
+  double total = 0;
+  md << "\n## Wall time per cell (this machine; not part of summary.json)\n\n"
+     << "| task | learner | cells | mean s | max s |\n| --- | --- | --- | --- | --- |\n";
+  for (const auto& [key, values] : seconds) {
+    double sum = 0;
+    for (double v : values) sum += v;
+    total += sum;
+    md << "| " << key.first << " | " << key.second << " | " << values.size() << " | "
+       << Fixed(sum / values.size(), 1) << " | " << Fixed(Max(values), 1) << " |\n";
+  }
+  md << "\nTotal over the cells: " << Fixed(total, 0) << " s.\n";
+  return md.str();
+}
+
 void WriteSummaryFiles(const fs::path& out, const json& summary, const std::string& command_line) {
   WriteResults((out / "summary.json").string(), summary);
-  WriteFileAtomically((out / "summary.md").string(),
-                      BenchmarkMarkdown(summary, CurrentCommit(), command_line), "summary.md");
+  WriteFileAtomically(
+      (out / "summary.md").string(),
+      BenchmarkMarkdown(summary, CurrentCommit(), command_line) + TimingMarkdown(out),
+      "summary.md");
 }
 
 }  // namespace
