@@ -1,5 +1,5 @@
 // `demogym benchmark`: the success-rate benchmark of imitation learners
-// (experiments/benchmark/benchmark.h, docs/design.md §8.5): list the suites,
+// (experiments/benchmark/benchmark.h, docs/design.md §8.8): list the suites,
 // run one (whole or a shard) into OUT with its summary.
 #include <iostream>
 #include <sstream>

@@ -1,5 +1,5 @@
 // An ensemble of MLPs as one MLP (the benchmark's bc-ensemble learner,
-// docs/design.md §8.5): K nets of the same layer sizes and activations, each
+// docs/design.md §8.8): K nets of the same layer sizes and activations, each
 // with its own input and output scalings, whose outputs are averaged,
 //   y(x) = (1/K) sum_k S_out,k^-1(net_k(S_in,k(x))),
 // are exactly one net with K times the hidden units, provided the output

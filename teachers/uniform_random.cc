@@ -37,7 +37,7 @@ TeacherSpec UniformRandomSpec() {
   spec.description =
       "reference: every action component uniform over the action bounds each step, seeded "
       "by the episode (the benchmark's random row)";
-  spec.source = "docs/design.md §8.5 (benchmark reference rows)";
+  spec.source = "docs/design.md §8.8 (benchmark reference rows)";
   for (const EnvSpec& env : BuiltinEnvs().specs()) spec.env_ids.push_back(env.id);
   return spec;
 }

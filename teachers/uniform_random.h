@@ -1,4 +1,4 @@
-// uniform-random: the benchmark's random reference row (docs/design.md §8.5).
+// uniform-random: the benchmark's random reference row (docs/design.md §8.8).
 // Each step, every action component is drawn uniformly from the env's action
 // bounds [low, high], from the teacher stream of the episode's seed, so an
 // episode's actions depend only on its seed. The observation is not used.
