@@ -14,7 +14,8 @@ add_executable(demogym
   cmd_sysid.cc
   cmd_keygen.cc
   cmd_merge.cc
-  outputs.cc)
+  outputs.cc
+  cmd_benchmark.cc)
 demogym_target_defaults(demogym)
 target_link_libraries(demogym PRIVATE
   demogym_jobs demogym_experiments demogym_server demogym_bench demogym_learners

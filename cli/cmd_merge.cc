@@ -11,6 +11,7 @@
 #include "core/files.h"
 #include "core/statistics.h"
 #include "core/status.h"
+#include "experiments/benchmark/benchmark.h"
 #include "experiments/seed_sweep.h"
 #include "learners/dataset_merge.h"
 #include "learners/json_file.h"
@@ -22,6 +23,7 @@ const char kMergeUsage[] =
     "usage: demogym merge --out DIR [--force] [--json] SHARD_DIR...\n"
     "       demogym merge --evaluations --out FILE.json [--json] PART.json...\n"
     "       demogym merge --experiments --out DIR [--json] SEED_DIR...\n"
+    "       demogym merge --benchmark --out DIR [--json] SHARD_DIR...\n"
     "\n"
     "Joins the N datasets of `demogym collect ... --shard I/N` (I = 0..N-1, in\n"
     "any order) into the dataset at DIR that the same collect without --shard\n"
@@ -36,12 +38,15 @@ const char kMergeUsage[] =
     "the episodes in order, successes, rate, Wilson 95 % interval) in FILE.json.\n"
     "--experiments: the seed_<s> directories of `demogym experiment NAME --seeds K\n"
     "--seed-index I` summarised into DIR/summary.json as --seeds K writes it.\n"
+    "--benchmark: the N directories of `demogym benchmark run ... --shard I/N --out\n"
+    "PART` joined into DIR with the summary.json one unsharded run writes.\n"
     "Runs locally (no server).\n"
     "  --out PATH     the merged dataset folder, FILE.json or the folder of\n"
     "                 summary.json (required); its parent folders are created; a\n"
     "                 non-empty dataset folder is replaced only with --force\n"
     "  --evaluations  merge evaluate parts (default: collect shards)\n"
     "  --experiments  merge the seeds of a sweep (default: collect shards)\n"
+    "  --benchmark    merge the shards of a benchmark run (default: collect shards)\n"
     "  --force        replace a non-empty dataset --out (default: refuse)\n"
     "  --json         one JSON object on stdout (default: text)\n";
 
@@ -127,11 +132,12 @@ int RunMerge(const std::vector<std::string>& argv) {
   flags.push_back({"evaluations", false, false});
   flags.push_back({"experiments", false, false});
   flags.push_back({"force", false, false});
+  flags.push_back({"benchmark", false, false});
   const Args args(argv, flags);
   if (!args.Has("out")) throw UsageError("--out is required");
   if (args.positional().empty()) throw UsageError("merge takes one or more SHARD directories");
-  if (args.Has("evaluations") && args.Has("experiments")) {
-    throw UsageError("give one of --evaluations and --experiments");
+  if (args.Has("evaluations") + args.Has("experiments") + args.Has("benchmark") > 1) {
+    throw UsageError("give one of --evaluations, --experiments and --benchmark");
   }
   const std::string out_dir = *args.Get("out");
   const std::vector<std::string>& parts = args.positional();
@@ -139,7 +145,7 @@ int RunMerge(const std::vector<std::string>& argv) {
   // unless --force)
   CheckOutput(args, "--out", out_dir,
               args.Has("evaluations")   ? OutputKind::kFile
-              : args.Has("experiments") ? OutputKind::kFolder
+              : args.Has("experiments") || args.Has("benchmark") ? OutputKind::kFolder
                                         : OutputKind::kDataset);
 
   if (args.Has("evaluations")) {
@@ -151,6 +157,18 @@ int RunMerge(const std::vector<std::string>& argv) {
       std::cout << "merged " << parts.size() << " evaluation shards: " << out["successes"] << "/"
                 << out["episodes"] << " successes, Wilson 95 % [" << out["wilson95"][0] << ", "
                 << out["wilson95"][1] << "] to " << out_dir << "\n";
+    }
+    return 0;
+  }
+  if (args.Has("benchmark")) {
+    std::string command = "demogym merge";
+    for (const std::string& a : argv) command += " " + a;
+    const nlohmann::json summary = MergeBenchmarkParts(parts, out_dir, command);
+    if (args.Has("json")) {
+      std::cout << summary.dump() << std::endl;
+    } else {
+      std::cout << "merged " << parts.size() << " benchmark shards: summary in " << out_dir
+                << "/summary.json and " << out_dir << "/summary.md\n";
     }
     return 0;
   }

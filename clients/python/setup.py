@@ -3,7 +3,9 @@ generates demogym/demogym_pb2.py from it with protoc (Debian's
 protobuf-compiler), so that an installed demogym needs no protoc
 (demogym._proto imports the shipped module). Everything else is in
 pyproject.toml. Generated code is never committed: it exists only in the
-build tree and the installed package."""
+build tree and the installed package.
+The benchmark suites' files (<repo>/experiments/benchmark/*.json, the ones
+the demogym binary embeds) go to demogym/benchmark_suites/."""
 import pathlib
 import shutil
 import subprocess
@@ -14,6 +16,7 @@ from setuptools.command.build_py import build_py
 
 HERE = pathlib.Path(__file__).resolve().parent
 SCHEMA = HERE.parents[1] / "proto" / "demogym.proto"
+SUITES = HERE.parents[1] / "experiments" / "benchmark"
 
 
 def generate_module(schema: pathlib.Path, package: pathlib.Path) -> None:
@@ -42,6 +45,10 @@ class BuildWithProtocol(build_py):
         if not SCHEMA.is_file():
             raise FileNotFoundError(f"{SCHEMA}: build the package from a demogym checkout")
         generate_module(SCHEMA, pathlib.Path(self.build_lib) / "demogym")
+        suites = pathlib.Path(self.build_lib) / "demogym" / "benchmark_suites"
+        suites.mkdir(parents=True, exist_ok=True)
+        for suite in sorted(SUITES.glob("*.json")):
+            shutil.copyfile(suite, suites / suite.name)
 
 
 if __name__ == "__main__":  # as pip and setuptools run it; importable for generate_module
