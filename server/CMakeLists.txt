@@ -3,6 +3,7 @@
 # rest is the server's own business.
 add_library(demogym_server STATIC
   server.cc
+  client_lifetime.cc
   requests.cc
   handle_table.cc
   reply_cache.cc

@@ -56,7 +56,7 @@ const char kUsage[] =
     "  --max-request-steps N    episodes x steps of one Demonstrate/Evaluate\n"
     "                           (default 4000000)\n"
     "  --max-step-substeps N    envs x physics substeps (dt / physics_dt) of one\n"
-    "                           Step of a handle, checked at Make (default 65536)\n"
+    "                           Step of a handle, checked at Make (default 524288)\n"
     "  --max-reply-bytes-in-flight B\n"
     "                           predicted reply bytes of the Demonstrate/Evaluate\n"
     "                           jobs accepted, not yet answered (default 536870912)\n"

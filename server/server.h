@@ -51,7 +51,7 @@ struct ServerConfig {
   int64_t max_request_steps = 4000000;            // --max-request-steps
   // num_envs x physics substeps (dt / physics_dt) of one Step of a handle,
   // checked at Make: bounds the compute of one Step request.
-  int64_t max_step_substeps = 65536;                   // --max-step-substeps
+  int64_t max_step_substeps = 524288;                  // --max-step-substeps
   std::size_t max_reply_bytes_in_flight = 512u << 20;  // --max-reply-bytes-in-flight
   // The bytes of Demonstrate/Evaluate replies the reply cache keeps for
   // retries, all clients together; beyond it the least recently answered

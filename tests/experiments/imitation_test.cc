@@ -65,7 +65,7 @@ void ExpectTrajectories(const json& results, int state_dim, int act_dim) {
 TEST_F(ImitationTest, CartPoleRecordsKindNamesTrajectoriesAndTheTeachersMap) {
   const json results = RunShort("cartpole-t1-e3");
   EXPECT_EQ(results["kind"], "imitation");
-  EXPECT_EQ(results["source"], "seed 001");
+  EXPECT_EQ(results["source"], "source 001");
   EXPECT_EQ(results["row"]["epochs"], 3);
   EXPECT_EQ(results["env"]["state_names"], json({"x", "x_dot", "theta", "theta_dot"}));
   EXPECT_EQ(results["env"]["dt"], 0.01);

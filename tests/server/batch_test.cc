@@ -322,10 +322,10 @@ TEST_F(BatchServerTest, DemonstrateAndEvaluateOverTheWire) {
     EXPECT_EQ(std::vector<std::string>(spec.teachers().begin(), spec.teachers().end()), expected)
         << spec.id();
     if (spec.id() == "CartPoleSwingUp-v0") {
-      EXPECT_EQ(expected, std::vector<std::string>{"bangbang-pd"});
+      EXPECT_EQ(expected, (std::vector<std::string>{"bangbang-pd", "uniform-random"}));
     }
     if (spec.id() == "CartPoleSwingUpHome-v0") {
-      EXPECT_EQ(expected, std::vector<std::string>{"energy-lqr"});
+      EXPECT_EQ(expected, (std::vector<std::string>{"energy-lqr", "uniform-random"}));
     }
   }
   EXPECT_EQ(reply.list_envs().limits().max_episodes(), 256u);

@@ -170,7 +170,7 @@ TEST_F(StepBudgetTest, MakeBeyondMaxStepSubstepsIsRefusedNamingTheFlag) {
 }
 
 TEST_F(StepBudgetTest, DefaultBoundsTheCostliestStepAndIsChecked) {
-  EXPECT_EQ(ServerConfig().max_step_substeps, 65536);
+  EXPECT_EQ(ServerConfig().max_step_substeps, 524288);
   ServerConfig bad;
   bad.max_step_substeps = 0;
   Server server(bad, BuiltinEnvs());

@@ -94,6 +94,6 @@ def test_the_clis_progress_is_passed_on_as_it_runs(tmp_path, capsys):
             "--out", str(tmp_path / "d")]
     quiet = run_cli("collect", args, timeout_s=120)
     assert capsys.readouterr().err == ""
-    loud = run_cli("collect", args, timeout_s=120, echo_stderr=True)
+    loud = run_cli("collect", args + ["--force"], timeout_s=120, echo_stderr=True)
     assert "demonstrate" in capsys.readouterr().err
     assert loud == quiet

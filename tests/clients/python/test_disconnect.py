@@ -40,7 +40,7 @@ def hold_an_env(endpoint: str) -> subprocess.Popen:
     return process
 
 
-def test_killed_clients_free_their_places(bin_dir):
+def test_killed_clients_make_room_for_a_new_one_at_once(bin_dir):
     server = EmbeddedServer(bin_dir / "demogym-server", extra_args=[
         "--max-clients", "2", "--disconnect-grace-s", "2"])
     holders = []
@@ -65,7 +65,9 @@ def test_killed_clients_free_their_places(bin_dir):
                     time.sleep(0.1)
             served_after = time.monotonic() - killed
         print(f"the third client was served {served_after:.2f} s after the kill", file=sys.stderr)
-        assert served_after >= 1.5, "freed before the grace period"
+        # at --max-clients the server evicts gone clients within their grace
+        # (oldest first) rather than refuse a live one (docs/design.md §11.8)
+        assert served_after < 1.5, "the killed clients were not evicted within their grace"
     finally:
         for holder in holders:
             if holder.poll() is None:
