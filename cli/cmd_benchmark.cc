@@ -29,7 +29,16 @@ const char kBenchmarkUsage[] =
     "--budgets takes budget indices (0 = the smallest of each task).\n"
     "--quick: the suite's quick budget, 2 seeds and its quick epoch count.\n"
     "--shard I/N: only work items j with j mod N = I; join the N directories\n"
-    "with `demogym merge --benchmark --out DIR PART...`.\n";
+    "with `demogym merge --benchmark --out DIR PART...`.\n"
+    "  --suite-file FILE  a suite file instead of a built-in SUITE (default: none)\n"
+    "  --learners a,b     the learners to run (default: all of the suite's)\n"
+    "  --tasks a,b        the tasks to run (default: all of the suite's)\n"
+    "  --budgets I,J      budget indices, 0 = the smallest (default: all three)\n"
+    "  --seeds K          seeds per cell (default: the suite's, 5 for imitation-v1)\n"
+    "  --quick            the quick budget, 2 seeds, the quick epochs (default: off)\n"
+    "  --epochs N         training epochs of every cell (default: the suite's)\n"
+    "  --shard I/N        only work items j with j mod N = I (default: all)\n"
+    "  --out DIR          the results folder (required); a stopped run resumes there\n";
 
 namespace {
 
