@@ -48,7 +48,7 @@ using ExperimentPipeline =
 struct Experiment {
   std::string name;  // `demogym experiment NAME`
   ExperimentKind kind = ExperimentKind::kImitation;
-  std::string source;   // where it and its numbers come from: "source 001", "issue 6 (...)"
+  std::string source;   // where it and its numbers come from: "source 001", "source 000 system, source 001 recipe"
   std::string summary;  // one line: the data, the models, the quantities
   std::vector<std::string> steps;  // what it runs, in order ("collect ...", "train ...", ...)
   std::string seed_result;         // the source's numbers ("" = none)

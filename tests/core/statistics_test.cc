@@ -282,7 +282,9 @@ TEST(StatisticsTest, BadInputIsRefusedWithTheReason) {
   EXPECT_THROW(SampleEfficiencyCurve({}, Aggregate::kIqm), Error);
 }
 
-TEST(StatisticsTest, FiftyThousandRepsOverFiveTasksAndFiveSeedsTakeUnderASecond) {
+// The default 50,000 replicates over 5 tasks x 5 seeds; the time is printed
+// (speed targets live in benchmarks, docs/design.md §10, not in unit tests).
+TEST(StatisticsTest, FiftyThousandRepsOverFiveTasksAndFiveSeedsGiveOrderedIntervals) {
   Rng rng(9);
   Eigen::MatrixXd x(5, 5), y(5, 5);
   for (Eigen::Index k = 0; k < x.size(); ++k) x.data()[k] = rng.Uniform();
@@ -297,8 +299,6 @@ TEST(StatisticsTest, FiftyThousandRepsOverFiveTasksAndFiveSeedsTakeUnderASecond)
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   std::printf("50000 reps, 5 x 5: four aggregates %.3f s, probability of improvement %.3f s\n",
               aggregates_s, total_s - aggregates_s);
-  EXPECT_LT(aggregates_s, 1.0);
-  EXPECT_LT(total_s - aggregates_s, 1.0);
   EXPECT_LT(all[2].ci.low, all[2].ci.high);
   EXPECT_LT(improvement.ci.low, improvement.ci.high);
 }

@@ -7,7 +7,6 @@ import importlib
 import math
 import pathlib
 import sys
-import time
 from typing import Callable, Dict
 
 import numpy as np
@@ -189,15 +188,6 @@ def test_bad_input_names_the_problem():
         st.aggregate_estimates({"a": np.ones((3, 2))}, "mean", method="bca")
     with pytest.raises(ValueError, match="0 <= successes <= episodes"):
         st.summarize_cell([3, 40], 36)
-
-
-def test_fifty_thousand_reps_are_vectorised():
-    rng = np.random.default_rng(7)
-    x, y = rng.random((5, 5)), rng.random((5, 5))
-    start = time.perf_counter()
-    st.aggregate_estimates({"x": x})
-    st.probability_of_improvement_estimates({"x,y": (x, y)})
-    assert time.perf_counter() - start < 10.0  # about 1.5 s on one core
 
 
 def test_expanded_interval_covers_on_bernoulli_runs():
