@@ -27,40 +27,46 @@ import sys
 import tempfile
 import textwrap
 from pathlib import Path
+from typing import Optional
 
 from package_check import run
 
 HERE = Path(__file__).resolve().parent
 
 
-def gymnasium_dir(source: Path) -> str:
-    """'' when Gymnasium is importable, else the peers' copy (peers.py)."""
+def gymnasium_dir(source: Path) -> Optional[str]:
+    """'' when Gymnasium is importable, else the peers' copy (peers.py), None
+    when neither is there (the Gymnasium half of the Quickstart is then
+    skipped with a message, as the peers' README asks; the rest still runs)."""
     sys.path.insert(0, str(source / "tests" / "clients" / "python"))
     from peers import gymnasium_path
     found = gymnasium_path()
     if found is None:
-        sys.exit("FAILED: needs Gymnasium: neither `import gymnasium` nor the peers' copy works")
+        print("SKIPPED: the Quickstart's gymnasium.make part: neither `import gymnasium` nor "
+              "the peers' copy (../shared/peers) is there", file=sys.stderr)
     return found
 
 
-def quickstart_python(venv: Path, prefix: Path, gymnasium: str) -> str:
+def quickstart_python(venv: Path, prefix: Path, gymnasium: Optional[str]) -> str:
     """The Quickstart's Python, with the checks around it."""
     return textwrap.dedent(f"""
         import sys
         if {gymnasium!r}:
             sys.path.insert(0, {gymnasium!r})  # the peers' Gymnasium, not installed here
-        import gymnasium, demogym
+        import demogym
         import demogym._proto as proto, demogym.server as server, demogym._cli as cli
         assert demogym.__file__.startswith({str(venv)!r}), demogym.__file__
         assert proto.pb.__file__ == str(proto.SHIPPED_MODULE), proto.pb.__file__
         assert not proto.IN_CHECKOUT
 
-        # the README's Quickstart, as written
-        env = gymnasium.make("demogym/CartPoleSwingUp-v0", sensor_noise_deg=1)
-        obs, info = env.reset(seed=0)
-        for _ in range(100):
-            obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
-        env.close()
+        if {gymnasium is not None!r}:
+            # the README's Quickstart, as written
+            import gymnasium
+            env = gymnasium.make("demogym/CartPoleSwingUp-v0", sensor_noise_deg=1)
+            obs, info = env.reset(seed=0)
+            for _ in range(100):
+                obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
+            env.close()
 
         # without Gymnasium's make, the same env
         env = demogym.make("CartPoleSwingUp-v0", sensor_noise_deg=1)
