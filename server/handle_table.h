@@ -39,6 +39,8 @@ struct Client {
   int64_t envs = 0;  // in its handles and in Makes in flight
   int pending_makes = 0;
   Clock::time_point last_seen;
+  // bytes of its requests waiting behind its busy handles (HeldRequestBytes)
+  std::shared_ptr<std::size_t> queued_request_bytes = std::make_shared<std::size_t>(0);
   bool holds_envs() const { return !handles.empty() || pending_makes > 0; }
 };
 

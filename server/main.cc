@@ -7,6 +7,8 @@
 //                  [--max-request-steps N] [--max-step-substeps N]
 //                  [--max-reply-bytes-in-flight B]
 //                  [--max-cached-reply-bytes B]
+//                  [--max-unread-reply-bytes B] [--max-unread-reply-bytes-total B]
+//                  [--max-queued-request-bytes B]
 //                  [--curve-secret-key FILE --allow-keys FILE]
 //                  [--insecure] [--quiet] [--help] [--version]
 //
@@ -63,6 +65,15 @@ const char kUsage[] =
     "  --max-cached-reply-bytes B\n"
     "                           Demonstrate/Evaluate reply bytes kept for retries,\n"
     "                           least recently answered dropped first (default 1073741824)\n"
+    "  --max-unread-reply-bytes B\n"
+    "                           reply bytes one client has not read yet (held by the\n"
+    "                           server for it); past it new work is refused until\n"
+    "                           it reads (default 67108864)\n"
+    "  --max-unread-reply-bytes-total B\n"
+    "                           the same for all clients together (default 1073741824)\n"
+    "  --max-queued-request-bytes B\n"
+    "                           request bytes one client may have waiting behind its\n"
+    "                           busy handles (default 67108864)\n"
     "  --idle-expiry-s S        close handles idle this long and free their envs,\n"
     "                           0 = never (default 3600)\n"
     "  --disconnect-grace-s S   free the handles of a client whose connection\n"
@@ -159,7 +170,10 @@ demogym::ServerConfig ParseFlags(int argc, char** argv) {
                        flag == "--allow-keys" || flag == "--disconnect-grace-s";
     const bool budget = flag == "--max-envs-total" || flag == "--max-policy-weights" ||
                         flag == "--max-request-steps" || flag == "--max-reply-bytes-in-flight" ||
-                        flag == "--max-step-substeps" || flag == "--max-cached-reply-bytes";
+                        flag == "--max-step-substeps" || flag == "--max-cached-reply-bytes" ||
+                        flag == "--max-unread-reply-bytes" ||
+                        flag == "--max-unread-reply-bytes-total" ||
+                        flag == "--max-queued-request-bytes";
     if (!known && !budget) UsageError("unknown flag '" + flag + "'");
     if (!has_value) {
       if (i + 1 >= argc) UsageError(flag + " needs a value");
@@ -193,6 +207,15 @@ demogym::ServerConfig ParseFlags(int argc, char** argv) {
           static_cast<std::size_t>(ParseInteger(flag, value, 1, 1LL << 50));
     } else if (flag == "--max-cached-reply-bytes") {
       config.max_cached_reply_bytes =
+          static_cast<std::size_t>(ParseInteger(flag, value, 1, 1LL << 50));
+    } else if (flag == "--max-unread-reply-bytes") {
+      config.max_unread_reply_bytes =
+          static_cast<std::size_t>(ParseInteger(flag, value, 1, 1LL << 50));
+    } else if (flag == "--max-unread-reply-bytes-total") {
+      config.max_unread_reply_bytes_total =
+          static_cast<std::size_t>(ParseInteger(flag, value, 1, 1LL << 50));
+    } else if (flag == "--max-queued-request-bytes") {
+      config.max_queued_request_bytes =
           static_cast<std::size_t>(ParseInteger(flag, value, 1, 1LL << 50));
     } else if (flag == "--curve-secret-key") {
       if (value.empty()) UsageError("--curve-secret-key needs a key file");

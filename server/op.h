@@ -3,9 +3,11 @@
 #ifndef DEMOGYM_SERVER_OP_H_
 #define DEMOGYM_SERVER_OP_H_
 
+#include <cstddef>
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/options.h"
@@ -28,6 +30,31 @@ inline std::string RouteOf(bool curve, const std::string& key) {
   return curve ? key.substr(key.find('\0') + 1) : key;
 }
 
+// Bytes of a client's requests the front end holds behind its busy handles
+// (--max-queued-request-bytes): counted from the queue until the request is
+// served and destroyed.
+class HeldRequestBytes {
+ public:
+  HeldRequestBytes() = default;
+  HeldRequestBytes(const HeldRequestBytes&) = delete;
+  HeldRequestBytes& operator=(const HeldRequestBytes&) = delete;
+  ~HeldRequestBytes() { Release(); }
+  void Hold(std::shared_ptr<std::size_t> counter, std::size_t bytes) {
+    Release();
+    counter_ = std::move(counter);
+    bytes_ = bytes;
+    *counter_ += bytes_;
+  }
+
+ private:
+  void Release() {
+    if (counter_ != nullptr) *counter_ -= bytes_;
+    counter_.reset();
+  }
+  std::shared_ptr<std::size_t> counter_;
+  std::size_t bytes_ = 0;
+};
+
 struct Op {
   std::string client;      // the owner key (OwnerKey): handles and cached replies
   std::string route;       // the routing id: where the reply goes
@@ -39,6 +66,8 @@ struct Op {
   bool cached = false;
   uint64_t cache_handle = 0;
   v1::Request request;
+  std::size_t wire_bytes = 0;  // the request frame's size
+  HeldRequestBytes held;       // while it waits behind a busy handle
   // Make in progress
   uint64_t new_handle = 0;
   int num_envs = 0;

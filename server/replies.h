@@ -4,8 +4,13 @@
 #ifndef DEMOGYM_SERVER_REPLIES_H_
 #define DEMOGYM_SERVER_REPLIES_H_
 
+#include <cstddef>
 #include <cstdint>
+#include <deque>
+#include <memory>
+#include <set>
 #include <string>
+#include <unordered_map>
 #include <vector>
 #include <zmq.hpp>
 
@@ -33,11 +38,25 @@ class ReplySink {
   virtual void Send(const std::string& route, bool delimiter, zmq::message_t* body) = 0;
 };
 
-// Over a ROUTER socket (not owned): [identity, (empty), body]. The ROUTER
-// drops the reply of a client that has gone.
+// The unread reply bytes of one routing id (docs/design.md §11.9): the
+// bytes handed to libzmq and not yet released by it (written to the
+// kernel's socket or dropped with the connection), shared with libzmq's I/O
+// threads, which release them.
+struct UnreadCredit;
+struct UnreadSignal;
+
+// Over a ROUTER socket (not owned, with ZMQ_ROUTER_MANDATORY): [identity,
+// (empty), body]. Per routing id it hands libzmq at most
+// --max-unread-reply-bytes of replies the client has not read (one reply
+// larger than that goes alone); the rest wait here in order and go out as
+// libzmq releases earlier ones (fd() signals that) or the client sends
+// anything (Retry). Never drops a reply, but to a client that has gone
+// (EHOSTUNREACH: its retry is answered from the reply cache).
 class SocketReplySink final : public ReplySink {
  public:
-  explicit SocketReplySink(zmq::socket_t* router) : router_(router) {}
+  SocketReplySink(zmq::socket_t* router, std::size_t max_unread_per_client,
+                  std::size_t max_unread_total);
+  ~SocketReplySink() override;
   void Send(const std::string& route, bool delimiter, zmq::message_t* body) override;
   // Whether anything was sent since the last call: a send may process the
   // ROUTER's pending commands and so consume its ZMQ_FD's signal of a
@@ -47,9 +66,63 @@ class SocketReplySink final : public ReplySink {
     sent_ = false;
     return sent;
   }
+  // Readable when libzmq released bytes of a routing id with replies
+  // waiting here; the front end then calls RetryAll.
+  int fd() const;
+  // Hands libzmq the waiting replies of `route` that fit its budget now.
+  void Retry(const std::string& route);
+  // The same for every routing id with replies waiting (clears fd()).
+  void RetryAll();
+  // Whether replies wait here (the front end then retries every few ms: a
+  // pipe that was full (EAGAIN) signals nothing when it drains).
+  bool HasWaiting() const { return !waiting_routes_.empty(); }
+  // Bytes a Demonstrate/Evaluate of `route` was promised (its predicted
+  // reply) count against its budget from acceptance until its reply is
+  // sent (negative `bytes` to release).
+  void Promise(const std::string& route, int64_t bytes);
+  // Empty if `route` may be given new work whose reply is about `more`
+  // bytes (0: not known yet), else why not (the message of a
+  // RESOURCE_EXHAUSTED naming the flag): its unread, waiting and promised
+  // reply bytes would pass --max-unread-reply-bytes (a client holding
+  // nothing may always ask once), or those of all clients together
+  // --max-unread-reply-bytes-total.
+  std::string Refusal(const std::string& route, std::size_t more) const;
+  // Whether a reply to `route` may still be queued: a client past its
+  // budget gets small replies (refusals, pongs) up to an allowance of 1 MiB
+  // more; past that its requests are dropped unanswered (with a log line).
+  bool MayQueue(const std::string& route) const;
+  // The reply bytes held for `route` (unread in libzmq, waiting here,
+  // promised) and for all routing ids together.
+  std::size_t HeldBytes(const std::string& route) const;
+  std::size_t TotalBytes() const;
+  // Forgets the routing ids that hold nothing (housekeeping).
+  void Sweep();
 
  private:
+  struct Waiting {
+    bool delimiter = false;
+    zmq::message_t body;
+  };
+  struct Route {
+    std::shared_ptr<UnreadCredit> credit;
+    std::deque<Waiting> waiting;
+    std::size_t waiting_bytes = 0;
+    int64_t promised = 0;
+  };
+  Route& RouteFor(const std::string& route);
+  // hands `body` to libzmq if its budget and pipe allow; false: keep it
+  enum class Handed { kSent, kFull, kGone };
+  Handed TryHand(const std::string& route, Route* r, bool delimiter, zmq::message_t* body);
+  void Prune(const std::string& route);
+
   zmq::socket_t* router_;
+  const std::size_t max_unread_;
+  const std::size_t max_unread_total_;
+  std::shared_ptr<UnreadSignal> signal_;
+  std::unordered_map<std::string, Route> routes_;
+  std::set<std::string> waiting_routes_;
+  std::size_t waiting_total_ = 0;
+  int64_t promised_total_ = 0;
   bool sent_ = false;
 };
 

@@ -37,6 +37,15 @@ void CheckBudgets(const ServerConfig& config) {
   if (config.max_cached_reply_bytes < 1) {
     throw InvalidArgument("--max-cached-reply-bytes must be >= 1");
   }
+  if (config.max_unread_reply_bytes < 1) {
+    throw InvalidArgument("--max-unread-reply-bytes must be >= 1");
+  }
+  if (config.max_unread_reply_bytes_total < 1) {
+    throw InvalidArgument("--max-unread-reply-bytes-total must be >= 1");
+  }
+  if (config.max_queued_request_bytes < 1) {
+    throw InvalidArgument("--max-queued-request-bytes must be >= 1");
+  }
 }
 
 void Requests::SpecToWire(const EnvSpec& spec, v1::EnvSpec* out) const {

@@ -76,6 +76,16 @@ void Server::Impl::Start() {
   // a client that reopens its socket (Lazy Pirate retry) keeps its routing
   // id, and with it its handles: the new connection takes the id over
   router_->set(zmq::sockopt::router_handover, 1);
+  // Replies (docs/design.md §11.9): a full pipe is EAGAIN, a gone peer
+  // EHOSTUNREACH, never a silent drop; the sink keeps what does not fit and
+  // hands libzmq at most --max-unread-reply-bytes per client.
+  router_->set(zmq::sockopt::router_mandatory, 1);
+  router_->set(zmq::sockopt::sndhwm, kRouterSndHwm);
+  // Requests: libzmq reads at most this many messages ahead per connection
+  // (besides the one it is reading), so a client that floods holds at most
+  // (kRouterRcvHwm + 1) x ZMQ_MAXMSGSIZE here; the rest waits in its own
+  // socket and the kernel's buffers.
+  router_->set(zmq::sockopt::rcvhwm, kRouterRcvHwm);
   // Oversized requests: libzmq's ZMQ_MAXMSGSIZE drops the connection without
   // a word, so the hard cap sits well above --max-message-bytes and only
   // guards memory; anything between the two is read and answered with
@@ -101,7 +111,8 @@ void Server::Impl::Start() {
     std::lock_guard<std::mutex> lock(mutex_);
     endpoint_ = router_->get(zmq::sockopt::last_endpoint);
   }
-  socket_sink_ = std::make_unique<SocketReplySink>(router_.get());
+  socket_sink_ = std::make_unique<SocketReplySink>(router_.get(), config_.max_unread_reply_bytes,
+                                                   config_.max_unread_reply_bytes_total);
   replier_.set_sink(socket_sink_.get());
   StartThreads();
 }
@@ -201,7 +212,8 @@ void Server::Impl::FrontEndLoop() {
   std::vector<zmq::pollitem_t> items = {{nullptr, router_fd, ZMQ_POLLIN, 0},
                                         {nullptr, workers_.completion_fd(), ZMQ_POLLIN, 0},
                                         {nullptr, batch_fd, ZMQ_POLLIN, 0},
-                                        {nullptr, monitor_->fd(), ZMQ_POLLIN, 0}};
+                                        {nullptr, monitor_->fd(), ZMQ_POLLIN, 0},
+                                        {nullptr, socket_sink_->fd(), ZMQ_POLLIN, 0}};
   // a quarter of the shortest expiry, within [0.01 s, 1 s]
   double period_s = 1.0;
   for (const double s : {config_.idle_expiry_s, config_.disconnect_grace_s}) {
@@ -229,8 +241,11 @@ void Server::Impl::FrontEndLoop() {
       const bool router_ready =
           check_router && (router_->get(zmq::sockopt::events) & ZMQ_POLLIN) != 0;
       check_router = false;
-      const auto wait =
-          std::chrono::duration_cast<std::chrono::milliseconds>(next_housekeeping - Clock::now());
+      // replies waiting for a full pipe: a pipe that drains signals
+      // nothing, so look again every few ms (docs/design.md §11.9)
+      const auto wait = std::min<std::chrono::milliseconds>(
+          std::chrono::duration_cast<std::chrono::milliseconds>(next_housekeeping - Clock::now()),
+          socket_sink_->HasWaiting() ? kRetryWaitingReplies : std::chrono::milliseconds::max());
       const bool may_sleep = !router_ready && workers_.PrepareToSleep();
       zmq::poll(items, may_sleep ? std::max(wait, std::chrono::milliseconds(0))
                                  : std::chrono::milliseconds(0));
@@ -238,6 +253,9 @@ void Server::Impl::FrontEndLoop() {
       DrainCompleted();
       if (items[2].revents & ZMQ_POLLIN) DrainBatchDone();
       if (items[3].revents & ZMQ_POLLIN) monitor_->Drain(&connections_, Clock::now());
+      if ((items[4].revents & ZMQ_POLLIN) != 0 || socket_sink_->HasWaiting()) {
+        socket_sink_->RetryAll();
+      }
       if (router_ready || (items[0].revents & ZMQ_POLLIN) != 0) {
         check_router = true;  // unless the drain below reaches EAGAIN
         for (int n = 0; n < kMaxMessagesPerPoll; ++n) {
@@ -256,6 +274,7 @@ void Server::Impl::FrontEndLoop() {
       if (now >= next_housekeeping) {
         Housekeeping(now);
         DrainCompleted();
+        socket_sink_->Sweep();
         drain_pairs = true;
         check_router = true;
         next_housekeeping = now + period;
@@ -306,6 +325,20 @@ void Server::Impl::OnMessage(std::vector<zmq::message_t>* frames) {
     if (op->fd >= 0) connections_.OnMessage(op->client, op->route, op->fd, now);
   }
   if (table_.Touch(op->client, now)) log_("new " + replier_.Name(op->client));
+  // a client that sends has read (some of) its replies: hand libzmq more
+  // of them; one that is far past its budget gets no more replies queued
+  if (socket_sink_ != nullptr) {
+    socket_sink_->Retry(op->route);
+    if (!socket_sink_->MayQueue(op->route)) {
+      log_("dropped a request (request_id " +
+           std::to_string(frames->size() > first ? PeekRequestId(frames->back()) : 0) + ") from " +
+           replier_.Name(op->client) +
+           " unanswered: " + std::to_string(socket_sink_->HeldBytes(op->route)) +
+           " bytes of replies to it are unread, past --max-unread-reply-bytes and the "
+           "refusals allowed beyond it");
+      return;
+    }
+  }
 
   // exactly one payload frame within the size limit that decodes
   const size_t payloads = frames->size() - first;
@@ -343,6 +376,31 @@ void Server::Impl::OnMessage(std::vector<zmq::message_t>* frames) {
     return;
   }
   op->decoded = true;
+  op->wire_bytes = payload.size();
+  // checked on arrival (docs/design.md §11.9): no more bytes than its known
+  // fields need, beyond a small allowance ...
+  op->request.DiscardUnknownFields();
+  const std::size_t known = op->request.ByteSizeLong();
+  if (payload.size() > known + kUnknownBytesAllowance) {
+    replier_.SendError(*op, ErrorCode::kInvalidArgument,
+                       "request of " + std::to_string(payload.size()) + " bytes carries " +
+                           std::to_string(payload.size() - known) +
+                           " bytes the server does not understand (unknown fields), more than "
+                           "the allowance of " +
+                           std::to_string(kUnknownBytesAllowance) +
+                           " bytes; refused on arrival. Send only the fields of "
+                           "demogym.v1.Request (protocol version 1)");
+    return;
+  }
+  // ... and no new work for a client whose unread replies are past its
+  // budget (a Ping is still answered)
+  if (socket_sink_ != nullptr && !op->request.has_ping()) {
+    const std::string why = socket_sink_->Refusal(op->route, 0);
+    if (!why.empty()) {
+      replier_.SendError(*op, ErrorCode::kResourceExhausted, why);
+      return;
+    }
+  }
   ProcessOp(std::move(op));
 }
 
@@ -400,12 +458,36 @@ void Server::Impl::RouteHandleOp(std::unique_ptr<Op>* op) {
                                      : r.close().handle();
   Handle& h = table_.Lookup((*op)->client, id);
   h.last_used = Clock::now();
+  // a Step's size follows from its handle: refused on arrival, not when it
+  // reaches the front of the handle's queue (docs/design.md §11.9)
+  if (r.has_step()) {
+    const int64_t expected = static_cast<int64_t>(h.num_envs) * h.act_dim;
+    if (r.step().actions_size() != expected) {
+      throw InvalidArgument("Step on handle " + std::to_string(id) +
+                            " expects num_envs x act_dim = " + std::to_string(h.num_envs) + " x " +
+                            std::to_string(h.act_dim) + " = " + std::to_string(expected) +
+                            " actions, got " + std::to_string(r.step().actions_size()) +
+                            "; refused on arrival");
+    }
+  }
   if (h.current != nullptr) {
     if (h.queue.size() >= kMaxQueuedPerHandle) {
       throw ResourceExhausted("more than " + std::to_string(kMaxQueuedPerHandle) +
                               " requests are waiting on handle " + std::to_string(id) +
                               "; wait for replies before sending more");
     }
+    const std::shared_ptr<std::size_t>& queued = table_.client((*op)->client).queued_request_bytes;
+    const std::size_t bytes = (*op)->wire_bytes;
+    if (*queued + bytes > config_.max_queued_request_bytes) {
+      throw ResourceExhausted(
+          "this client has " + std::to_string(*queued) +
+          " bytes of requests waiting behind its busy handles and this one of " +
+          std::to_string(bytes) + " bytes would pass the server's limit of " +
+          std::to_string(config_.max_queued_request_bytes) +
+          " bytes per client (--max-queued-request-bytes); wait for replies before sending "
+          "more, or restart the server with a larger --max-queued-request-bytes");
+    }
+    (*op)->held.Hold(queued, bytes);
     h.queue.push_back(std::move(*op));
     return;
   }
@@ -447,6 +529,10 @@ void Server::Impl::SubmitBatch(std::unique_ptr<Op> op) {
     job->reply_bytes = static_cast<std::size_t>(std::ceil(job->plan->reply_bytes));
     server_internal::CheckReplyBytesInFlight(job->request, job->reply_bytes, reply_bytes_in_flight_,
                                              config_.max_reply_bytes_in_flight);
+    if (socket_sink_ != nullptr) {
+      const std::string why = socket_sink_->Refusal(op->route, job->reply_bytes);
+      if (!why.empty()) throw ResourceExhausted(why);
+    }
   } catch (const Error& e) {
     replier_.SendError(*op, e.code(), e.what());  // `op` is ours: ProcessOp cannot answer it
     return;
@@ -456,6 +542,9 @@ void Server::Impl::SubmitBatch(std::unique_ptr<Op> op) {
     return;
   }
   reply_bytes_in_flight_ += job->reply_bytes;
+  if (socket_sink_ != nullptr) {
+    socket_sink_->Promise(op->route, static_cast<int64_t>(job->reply_bytes));
+  }
   if (batch_runner_ == nullptr) {
     // direct mode: no batch thread, the job runs here and now
     RunBatchJob(job.get(), batch_);
@@ -467,6 +556,9 @@ void Server::Impl::SubmitBatch(std::unique_ptr<Op> op) {
     cache_.MarkInFlight(op->client, op->request.request_id());
   } else {
     reply_bytes_in_flight_ -= reply_bytes;
+    if (socket_sink_ != nullptr) {
+      socket_sink_->Promise(op->route, -static_cast<int64_t>(reply_bytes));
+    }
     replier_.SendError(*op, ErrorCode::kResourceExhausted,
                        std::to_string(kMaxQueuedBatchJobs) +
                            " Demonstrate/Evaluate jobs are already waiting; retry when one "
@@ -476,6 +568,11 @@ void Server::Impl::SubmitBatch(std::unique_ptr<Op> op) {
 
 void Server::Impl::OnBatchDone(std::unique_ptr<BatchJob> job) {
   reply_bytes_in_flight_ -= job->reply_bytes;
+  // the promise ends as its reply is handed on (it counts as unread then)
+  if (socket_sink_ != nullptr) {
+    socket_sink_->Promise(server_internal::RouteOf(curve_, job->client),
+                          -static_cast<int64_t>(job->reply_bytes));
+  }
   if (job->code != ErrorCode::kOk) {
     log_(std::string("error ") + ErrorCodeName(job->code) + " on " +
          server_internal::BodyName(job->request.body_case()) + " (request_id " +

@@ -57,6 +57,16 @@ struct ServerConfig {
   // retries, all clients together; beyond it the least recently answered
   // are dropped (a retry of a dropped one runs again, to the same bytes).
   std::size_t max_cached_reply_bytes = std::size_t{1} << 30;  // --max-cached-reply-bytes
+  // Replies a client has not read (docs/design.md §11.9): the bytes handed
+  // to libzmq and not yet written to its socket, plus those waiting in the
+  // server and the predicted replies of its accepted Demonstrate/Evaluate
+  // jobs; past it the client gets RESOURCE_EXHAUSTED for new work (its
+  // replies still come, in order, as it reads). The same for all clients.
+  std::size_t max_unread_reply_bytes = 64u << 20;  // --max-unread-reply-bytes
+  std::size_t max_unread_reply_bytes_total = std::size_t{1}
+                                             << 30;  // --max-unread-reply-bytes-total
+  // Bytes of a client's requests waiting behind its busy handles.
+  std::size_t max_queued_request_bytes = 64u << 20;  // --max-queued-request-bytes
   // expired handle ids remembered (oldest forgotten first) so that they
   // answer NOT_FOUND "expired" rather than "never made or closed"
   std::size_t expired_tombstones = 65536;

@@ -69,6 +69,16 @@ constexpr size_t kMaxQueuedPerHandle = 64;
 constexpr size_t kMaxQueuedBatchJobs = 16;
 // Messages read from the ROUTER before the worker results are looked at.
 constexpr int kMaxMessagesPerPoll = 64;
+// The ROUTER's per-connection high-water marks [messages]: replies beyond
+// the send one wait in the SocketReplySink (ZMQ_ROUTER_MANDATORY), requests
+// beyond the receive one wait in the client's socket (docs/design.md §11.9).
+constexpr int kRouterSndHwm = 1000;
+constexpr int kRouterRcvHwm = 2;
+// How often replies waiting for a full pipe are tried again.
+constexpr std::chrono::milliseconds kRetryWaitingReplies{5};
+// Bytes of a request beyond what its known fields need (unknown fields of a
+// newer client, a non-canonical encoding) accepted on arrival.
+constexpr std::size_t kUnknownBytesAllowance = 4096;
 // The longest the front end spins on a short Reset/Step's shards before it
 // sleeps in poll (docs/design.md §2.9).
 constexpr std::chrono::microseconds kSpinOnShards{200};

@@ -39,3 +39,13 @@ demogym_target_defaults(budgets_test)
 target_link_libraries(budgets_test PRIVATE
   demogym_jobs demogym_server demogym_learners cppzmq GTest::gtest_main)
 gtest_discover_tests(budgets_test)
+
+# Bounded memory for unread replies and queued requests (docs/design.md
+# §11.9): slow readers and request floods against the server binary.
+add_executable(flow_test flow_test.cc)
+demogym_target_defaults(flow_test)
+target_link_libraries(flow_test PRIVATE demogym_proto cppzmq GTest::gtest_main)
+add_dependencies(flow_test demogym-server)
+target_compile_definitions(flow_test PRIVATE
+  DEMOGYM_SERVER_PATH="$<TARGET_FILE:demogym-server>")
+gtest_discover_tests(flow_test PROPERTIES TIMEOUT 300)
