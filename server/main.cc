@@ -73,7 +73,7 @@ const char kUsage[] =
     "                           the same for all clients together (default 1073741824)\n"
     "  --max-queued-request-bytes B\n"
     "                           request bytes one client may have waiting behind its\n"
-    "                           busy handles (default 67108864)\n"
+    "                           busy handles (default 8388608)\n"
     "  --idle-expiry-s S        close handles idle this long and free their envs,\n"
     "                           0 = never (default 3600)\n"
     "  --disconnect-grace-s S   free the handles of a client whose connection\n"

@@ -66,7 +66,7 @@ struct ServerConfig {
   std::size_t max_unread_reply_bytes_total = std::size_t{1}
                                              << 30;  // --max-unread-reply-bytes-total
   // Bytes of a client's requests waiting behind its busy handles.
-  std::size_t max_queued_request_bytes = 64u << 20;  // --max-queued-request-bytes
+  std::size_t max_queued_request_bytes = 8u << 20;  // --max-queued-request-bytes
   // expired handle ids remembered (oldest forgotten first) so that they
   // answer NOT_FOUND "expired" rather than "never made or closed"
   std::size_t expired_tombstones = 65536;

@@ -13,6 +13,7 @@
 #include <atomic>
 #include <chrono>
 #include <cstdint>
+#include <cstdlib>
 #include <fstream>
 #include <iterator>
 #include <optional>
@@ -31,10 +32,18 @@ using std::chrono::milliseconds;
 
 constexpr double kMiB = 1024.0 * 1024.0;
 
+// The server binary: the one built with the test, or $DEMOGYM_FLOW_TEST_SERVER
+// (to run these tests against another build).
+const char* ServerPath() {
+  const char* other = std::getenv("DEMOGYM_FLOW_TEST_SERVER");
+  return other != nullptr && other[0] != '\0' ? other : DEMOGYM_SERVER_PATH;
+}
+
 // demogym-server as a child process, killed (and reaped) when it goes.
 class ServerProcess {
  public:
   explicit ServerProcess(const std::vector<std::string>& flags) {
+    const char* path = ServerPath();
     int pipe_fds[2];
     EXPECT_EQ(pipe(pipe_fds), 0);
     pid_ = fork();
@@ -43,10 +52,10 @@ class ServerProcess {
       close(pipe_fds[0]);
       std::vector<std::string> args = {"--bind", "tcp://127.0.0.1:*", "--quiet"};
       args.insert(args.end(), flags.begin(), flags.end());
-      std::vector<char*> argv = {const_cast<char*>(DEMOGYM_SERVER_PATH)};
+      std::vector<char*> argv = {const_cast<char*>(path)};
       for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
       argv.push_back(nullptr);
-      execv(DEMOGYM_SERVER_PATH, argv.data());
+      execv(path, argv.data());
       _exit(127);
     }
     close(pipe_fds[1]);
@@ -349,14 +358,14 @@ TEST(FlowTest, WrongLengthStepsAreRefusedOnArrivalBehindABusyHandle) {
   zmq::context_t context;
   zmq::socket_t flooder = Dealer(&context, server.endpoint(), /*slow=*/false);
   uint64_t id = 1;
-  // one Step of 16 envs x 10,000 substeps: about a second of CPU
+  // one Step of 6 envs x 10,000 substeps: about 0.6 s of CPU
   int act_dim = 0;
-  const uint64_t handle = MakeReset(&flooder, "FlexArm-v0", 16,
+  const uint64_t handle = MakeReset(&flooder, "FlexArm-v0", 6,
                                     {{"segments", 16}, {"physics_dt", 1e-6}}, &id, &act_dim);
   const double base = server.StatusBytes("VmRSS");
   Pinger pinger(server.endpoint());
   const uint64_t slow = id++;
-  Send(&flooder, Step(slow, handle, 16 * act_dim));
+  Send(&flooder, Step(slow, handle, 6 * act_dim));
   constexpr int kSteps = 10;
   for (int i = 0; i < kSteps; ++i) Send(&flooder, Step(id++, handle, 8000000));
   int refused = 0;
