@@ -111,6 +111,8 @@ def main() -> None:
                         required=True)
     parser.add_argument("--seconds", type=float, default=30.0)
     parser.add_argument("--count", type=int, default=40, help="Steps of a flood")
+    parser.add_argument("--settle", type=float, default=0.0,
+                        help="seconds to wait after sending, before reading")
     parser.add_argument("--flags", default="", help="more server flags")
     args = parser.parse_args()
     server = subprocess.Popen([args.server, "--bind", "tcp://127.0.0.1:*", "--quiet"] +
@@ -162,15 +164,21 @@ def main() -> None:
                     r.step.actions.extend([0.0] * 8_000_000)
                     s.send(r.SerializeToString())
                 sent += 1
+        time.sleep(args.settle)
         peak_before_read = status_mib(server.pid, "VmHWM")
         got = 0
+        largest = 0
+        messages: Dict[str, str] = {}
         while got < sent and s.poll(120000):
             reply = pb.Reply()
             reply.ParseFromString(s.recv())
             kind = reply.WhichOneof("body")
-            if kind == "error":
+            if reply.HasField("error"):
                 kind = pb.Error.Code.Name(reply.error.code)
-            kinds[kind] = kinds.get(kind, 0) + 1
+                messages.setdefault(kind, reply.error.message)
+            else:
+                largest = max(largest, len(reply.SerializeToString()))
+            kinds[str(kind)] = kinds.get(str(kind), 0) + 1
             got += 1
         pinger.stop = True
         pinger.join()
@@ -178,7 +186,9 @@ def main() -> None:
         print(f"{args.scenario}: sent {sent}, replies {got} {kinds}; server VmHWM "
               f"{peak_before_read:.0f} MiB before reading, {status_mib(server.pid, 'VmHWM'):.0f} "
               f"MiB at the end; pings answered {len(pinger.latencies)}, lost {pinger.lost}, "
-              f"max {1000 * lat[-1]:.0f} ms")
+              f"max {1000 * lat[-1]:.0f} ms; largest reply {largest / 1e6:.1f} MB")
+        for kind, message in messages.items():
+            print(f"  {kind}: {message[:300]}")
     finally:
         server.kill()
         server.wait()

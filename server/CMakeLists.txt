@@ -15,7 +15,8 @@ add_library(demogym_server STATIC
   step_wire.cc
   batch.cc
   episode_wire.cc
-  seeds.cc)
+  seeds.cc
+  wire_scan.cc)
 demogym_target_defaults(demogym_server)
 target_link_libraries(demogym_server
   PUBLIC demogym_wire demogym_policy_wire demogym_envs demogym_teachers

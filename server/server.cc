@@ -23,6 +23,7 @@
 #include <zmq_addon.hpp>
 
 #include "server/server_impl.h"
+#include "server/wire_scan.h"
 
 namespace demogym {
 
@@ -366,6 +367,22 @@ void Server::Impl::OnMessage(std::vector<zmq::message_t>* frames) {
                        "(protocol version 1)");
     return;
   }
+  // checked on arrival, before it is parsed (docs/design.md §11.9): no more
+  // bytes than its known fields need, beyond a small allowance ...
+  const std::optional<std::size_t> unknown = server_internal::UnknownWireBytes(
+      static_cast<const uint8_t*>(payload.data()), payload.size(), v1::Request::descriptor());
+  if (unknown && *unknown > kUnknownBytesAllowance) {
+    op->request.set_request_id(PeekRequestId(payload));
+    replier_.SendError(*op, ErrorCode::kInvalidArgument,
+                       "request of " + std::to_string(payload.size()) + " bytes carries " +
+                           std::to_string(*unknown) +
+                           " bytes in fields the server does not know (unknown fields), more "
+                           "than the allowance of " +
+                           std::to_string(kUnknownBytesAllowance) +
+                           " bytes; refused on arrival. Send only the fields of "
+                           "demogym.v1.Request (protocol version 1)");
+    return;
+  }
   if (!op->request.ParseFromArray(payload.data(), static_cast<int>(payload.size()))) {
     op->request.Clear();
     replier_.SendError(*op, ErrorCode::kInvalidArgument,
@@ -377,21 +394,6 @@ void Server::Impl::OnMessage(std::vector<zmq::message_t>* frames) {
   }
   op->decoded = true;
   op->wire_bytes = payload.size();
-  // checked on arrival (docs/design.md §11.9): no more bytes than its known
-  // fields need, beyond a small allowance ...
-  op->request.DiscardUnknownFields();
-  const std::size_t known = op->request.ByteSizeLong();
-  if (payload.size() > known + kUnknownBytesAllowance) {
-    replier_.SendError(*op, ErrorCode::kInvalidArgument,
-                       "request of " + std::to_string(payload.size()) + " bytes carries " +
-                           std::to_string(payload.size() - known) +
-                           " bytes the server does not understand (unknown fields), more than "
-                           "the allowance of " +
-                           std::to_string(kUnknownBytesAllowance) +
-                           " bytes; refused on arrival. Send only the fields of "
-                           "demogym.v1.Request (protocol version 1)");
-    return;
-  }
   // ... and no new work for a client whose unread replies are past its
   // budget (a Ping is still answered)
   if (socket_sink_ != nullptr && !op->request.has_ping()) {

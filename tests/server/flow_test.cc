@@ -236,25 +236,32 @@ class Pinger {
   std::thread thread_;
 };
 
-// 3,000 Pings never read: a ROUTER drops what passes its 1,000-message
-// high-water mark; the server keeps them and delivers all when read.
+// 2,000 ListEnvs (~30 kB replies, 60 MB in all: within the default budget)
+// never read: a ROUTER drops what passes its 1,000-message high-water mark
+// (and the kernel's buffers); the server keeps them and delivers all, in
+// order, when the client reads.
 TEST(FlowTest, UnreadRepliesPastTheHighWaterMarkAreDeliveredNotDropped) {
   ServerProcess server({"--threads", "1"});
   zmq::context_t context;
   zmq::socket_t reader = Dealer(&context, server.endpoint(), /*slow=*/true);
-  constexpr int kPings = 3000;
-  for (int i = 1; i <= kPings; ++i) Send(&reader, Ping(i));
+  constexpr int kRequests = 2000;
+  for (int i = 1; i <= kRequests; ++i) {
+    v1::Request r;
+    r.set_request_id(i);
+    r.mutable_list_envs();
+    Send(&reader, r);
+  }
   // let the server answer them all before anything is read
-  std::this_thread::sleep_for(milliseconds(1500));
+  std::this_thread::sleep_for(milliseconds(3000));
   int received = 0;
-  for (int i = 1; i <= kPings; ++i) {
+  for (int i = 1; i <= kRequests; ++i) {
     const std::optional<v1::Reply> reply = Receive(&reader, milliseconds(10000));
     if (!reply) break;
     EXPECT_EQ(reply->request_id(), static_cast<uint64_t>(i)) << "in order";
-    EXPECT_TRUE(reply->has_pong());
+    EXPECT_TRUE(reply->has_list_envs());
     ++received;
   }
-  EXPECT_EQ(received, kPings) << "replies were dropped";
+  EXPECT_EQ(received, kRequests) << "replies were dropped";
 }
 
 // The slow reader: Demonstrates of ~6 MB replies every 0.1 s, never read.
@@ -360,8 +367,8 @@ TEST(FlowTest, WrongLengthStepsAreRefusedOnArrivalBehindABusyHandle) {
   uint64_t id = 1;
   // one Step of 6 envs x 10,000 substeps: about 0.6 s of CPU
   int act_dim = 0;
-  const uint64_t handle = MakeReset(&flooder, "FlexArm-v0", 6,
-                                    {{"segments", 16}, {"physics_dt", 1e-6}}, &id, &act_dim);
+  const uint64_t handle =
+      MakeReset(&flooder, "FlexArm-v0", 6, {{"segments", 16}, {"physics_dt", 1e-6}}, &id, &act_dim);
   const double base = server.StatusBytes("VmRSS");
   Pinger pinger(server.endpoint());
   const uint64_t slow = id++;
