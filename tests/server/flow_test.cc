@@ -375,7 +375,7 @@ TEST(FlowTest, WrongLengthStepsAreRefusedOnArrivalBehindABusyHandle) {
   Send(&flooder, Step(slow, handle, 6 * act_dim));
   constexpr int kSteps = 10;
   for (int i = 0; i < kSteps; ++i) Send(&flooder, Step(id++, handle, 8000000));
-  int refused = 0;
+  int refused = 0, refused_before_the_step = 0;
   bool stepped = false;
   for (int i = 0; i < kSteps + 1; ++i) {
     const std::optional<v1::Reply> reply = Receive(&flooder, milliseconds(60000));
@@ -385,6 +385,7 @@ TEST(FlowTest, WrongLengthStepsAreRefusedOnArrivalBehindABusyHandle) {
       stepped = true;
       continue;
     }
+    if (!stepped) ++refused_before_the_step;
     ASSERT_TRUE(reply->has_error());
     EXPECT_EQ(reply->error().code(), v1::Error::INVALID_ARGUMENT);
     EXPECT_NE(reply->error().message().find("refused on arrival"), std::string::npos)
@@ -393,6 +394,8 @@ TEST(FlowTest, WrongLengthStepsAreRefusedOnArrivalBehindABusyHandle) {
   }
   EXPECT_TRUE(stepped);
   EXPECT_EQ(refused, kSteps);
+  // the first was answered while the Step ran: it did not wait behind it
+  EXPECT_GE(refused_before_the_step, 1);
   const double peak = server.StatusBytes("VmHWM");
   pinger.Stop();
   EXPECT_EQ(pinger.unanswered(), 0);
