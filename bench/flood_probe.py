@@ -153,16 +153,19 @@ def main() -> None:
                 slow.step.actions.extend([0.0] * actions)
                 s.send(slow.SerializeToString())
                 sent += 1
+            # one body serialized once; each request its own request_id in front
+            # (concatenated messages merge)
+            body = pb.Request()
+            body.step.handle = handle
+            if args.scenario == "padded":
+                body.step.actions.extend([0.0] * actions)
+                tail = padded(body, 64_000_000)
+            else:
+                body.step.actions.extend([0.0] * 8_000_000)
+                tail = body.SerializeToString()
             for _ in range(args.count):
-                r = pb.Request(request_id=ids[0])
+                s.send(pb.Request(request_id=ids[0]).SerializeToString() + tail)
                 ids[0] += 1
-                r.step.handle = handle
-                if args.scenario == "padded":
-                    r.step.actions.extend([0.0] * actions)
-                    s.send(padded(r, 64_000_000))
-                else:
-                    r.step.actions.extend([0.0] * 8_000_000)
-                    s.send(r.SerializeToString())
                 sent += 1
         time.sleep(args.settle)
         peak_before_read = status_mib(server.pid, "VmHWM")
