@@ -1,0 +1,124 @@
+"""Client-side protocol evaluation against the server's, measured in one run
+(docs/design.md §8.8): grid36 of one MLP on cart-pole
+
+- server-side: the Evaluate message (demogym.evaluate_remote) with the MLP
+  sent as a demogym.v1.Mlp;
+- client-side: demogym.benchmark's evaluation (all 36 episodes in one vector
+  handle, one call per step) of the same MLP as a plain numpy callable
+  (the weights read out of the MlpPolicy: no demogym code in the forward
+  pass), and of the MlpPolicy itself;
+
+each the median of --rounds alternating rounds, and the ratio client ÷
+server (target ≤ 2.5). The outcomes of the MlpPolicy both ways are checked
+equal. The machine's load average is printed beside the times.
+
+    /usr/bin/python3 bench/python_eval_bench.py [--rounds 3] [--json] [--endpoint E]
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import pathlib
+import statistics
+import sys
+import time
+from typing import Any, Callable, Dict, List
+
+import numpy as np
+
+REPO = pathlib.Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO / "clients" / "python"))
+os.environ.setdefault("DEMOGYM_SERVER", str(REPO / "build" / "bin" / "demogym-server"))
+
+import demogym  # noqa: E402
+from demogym.benchmark.evaluation import run_protocol  # noqa: E402
+from demogym.policies import Scaling  # noqa: E402
+
+ENV_ID = "CartPoleSwingUp-v0"
+NAMES = ["x", "x_dot", "theta", "theta_dot"]
+OPTIONS = {"sensor_noise_deg": 1.0}
+TARGET = 2.5
+
+
+def mlp() -> demogym.MlpPolicy:
+    """A fixed 4-8-1 tansig net on the whole observation (weights seeded)."""
+    rng = np.random.default_rng(3)
+    sizes = [4, 8, 1]
+    n = sum(sizes[i] * (sizes[i - 1] + 1) for i in range(1, len(sizes)))
+    return demogym.MlpPolicy(sizes, ["tansig", "purelin"], 0.5 * rng.normal(size=n),
+                             Scaling.identity(4), Scaling.identity(1), ENV_ID, NAMES, ["force"])
+
+
+def numpy_callable(policy: demogym.MlpPolicy) -> Callable[[np.ndarray], np.ndarray]:
+    """The net as two matrix products in plain numpy (its identity scalings dropped)."""
+    coefs = [W.T.copy() for W, _, _ in policy._layers]
+    intercepts = [b.copy() for _, b, _ in policy._layers]
+
+    def act(obs: np.ndarray) -> np.ndarray:
+        h = np.tanh(obs @ coefs[0] + intercepts[0])
+        return h @ coefs[1] + intercepts[1]
+    return act
+
+
+def timed(f: Callable[[], Any]) -> tuple:
+    start = time.perf_counter()
+    result = f()
+    return time.perf_counter() - start, result
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--rounds", type=int, default=3)
+    parser.add_argument("--endpoint", default=None)
+    parser.add_argument("--json", action="store_true")
+    args = parser.parse_args()
+    from demogym import server
+    endpoint = args.endpoint or server.acquire()
+    try:
+        policy = mlp().bind(NAMES)
+        plain = numpy_callable(policy)
+        probe = np.random.default_rng(0).normal(size=(36, 4))
+        if not np.allclose(plain(probe), policy(probe), rtol=1e-9, atol=1e-9):
+            raise AssertionError("the numpy callable is not the MLP")
+        times: Dict[str, List[float]] = {"server": [], "client_callable": [], "client_mlp": []}
+        for _ in range(args.rounds):
+            t, srv = timed(lambda: demogym.evaluate_remote(policy, ENV_ID, endpoint=endpoint,
+                                                           **OPTIONS))
+            times["server"].append(t)
+            t, cal = timed(lambda: run_protocol(plain, ENV_ID, OPTIONS, "grid36", endpoint))
+            times["client_callable"].append(t)
+            t, cli = timed(lambda: run_protocol(policy, ENV_ID, OPTIONS, "grid36", endpoint))
+            times["client_mlp"].append(t)
+        for a, b in zip(cli["per_episode"], srv["per_episode"]):
+            for key in ("index", "seed", "initial_state", "success", "terminated", "steps"):
+                if a[key] != b[key]:
+                    print(f"python_eval_bench: episode {a['index']}: {key} differs client-side",
+                          file=sys.stderr)
+                    return 1
+        median = {k: statistics.median(v) for k, v in times.items()}
+        result = {"env_id": ENV_ID, "protocol": "grid36", "rounds": args.rounds,
+                  "seconds": median, "rounds_seconds": times,
+                  "ratio_callable": median["client_callable"] / median["server"],
+                  "ratio_mlp": median["client_mlp"] / median["server"],
+                  "target": f"<={TARGET}", "load_average": list(os.getloadavg()),
+                  "successes": srv["successes"]}
+    finally:
+        if args.endpoint is None:
+            server.release()
+    if args.json:
+        print(json.dumps(result, indent=2))
+    else:
+        s = result["seconds"]
+        print(f"grid36 on {ENV_ID} (median of {args.rounds} rounds, load average "
+              f"{result['load_average'][0]:.2f}):\n"
+              f"  server-side Evaluate        {s['server']:.3f} s\n"
+              f"  client-side numpy callable  {s['client_callable']:.3f} s  "
+              f"({result['ratio_callable']:.2f}x, target <= {TARGET})\n"
+              f"  client-side MlpPolicy       {s['client_mlp']:.3f} s  "
+              f"({result['ratio_mlp']:.2f}x)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
