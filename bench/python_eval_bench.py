@@ -61,9 +61,11 @@ def numpy_callable(policy: demogym.MlpPolicy) -> Callable[[np.ndarray], np.ndarr
     return act
 
 
-def timed(f: Callable[[], Any]) -> tuple:
-    start = time.perf_counter()
+def timed(f: Callable[[], Any], cpu: List[float]) -> tuple:
+    """(wall seconds, result); this process's CPU seconds appended to `cpu`."""
+    start, start_cpu = time.perf_counter(), time.process_time()
     result = f()
+    cpu.append(time.process_time() - start_cpu)
     return time.perf_counter() - start, result
 
 
@@ -81,15 +83,22 @@ def main() -> int:
         probe = np.random.default_rng(0).normal(size=(36, 4))
         if not np.allclose(plain(probe), policy(probe), rtol=1e-9, atol=1e-9):
             raise AssertionError("the numpy callable is not the MLP")
-        times: Dict[str, List[float]] = {"server": [], "client_callable": [], "client_mlp": []}
+        runs: Dict[str, Callable[[], Any]] = {
+            "server": lambda: demogym.evaluate_remote(policy, ENV_ID, endpoint=endpoint,
+                                                      **OPTIONS),
+            "client_callable": lambda: run_protocol(plain, ENV_ID, OPTIONS, "grid36", endpoint),
+            "client_mlp": lambda: run_protocol(policy, ENV_ID, OPTIONS, "grid36", endpoint),
+            # demogym.evaluate, the general client-side protocol, for comparison
+            "evaluate_callable": lambda: demogym.evaluate(plain, ENV_ID, endpoint=endpoint,
+                                                          vectorized=True, **OPTIONS)}
+        times: Dict[str, List[float]] = {k: [] for k in runs}
+        cpu: Dict[str, List[float]] = {k: [] for k in runs}
+        results: Dict[str, Any] = {}
         for _ in range(args.rounds):
-            t, srv = timed(lambda: demogym.evaluate_remote(policy, ENV_ID, endpoint=endpoint,
-                                                           **OPTIONS))
-            times["server"].append(t)
-            t, cal = timed(lambda: run_protocol(plain, ENV_ID, OPTIONS, "grid36", endpoint))
-            times["client_callable"].append(t)
-            t, cli = timed(lambda: run_protocol(policy, ENV_ID, OPTIONS, "grid36", endpoint))
-            times["client_mlp"].append(t)
+            for key, f in runs.items():
+                t, results[key] = timed(f, cpu[key])
+                times[key].append(t)
+        srv, cli = results["server"], results["client_mlp"]
         for a, b in zip(cli["per_episode"], srv["per_episode"]):
             for key in ("index", "seed", "initial_state", "success", "terminated", "steps"):
                 if a[key] != b[key]:
@@ -99,6 +108,7 @@ def main() -> int:
         median = {k: statistics.median(v) for k, v in times.items()}
         result = {"env_id": ENV_ID, "protocol": "grid36", "rounds": args.rounds,
                   "seconds": median, "rounds_seconds": times,
+                  "client_cpu_seconds": {k: statistics.median(v) for k, v in cpu.items()},
                   "ratio_callable": median["client_callable"] / median["server"],
                   "ratio_mlp": median["client_mlp"] / median["server"],
                   "target": f"<={TARGET}", "load_average": list(os.getloadavg()),
@@ -116,7 +126,11 @@ def main() -> int:
               f"  client-side numpy callable  {s['client_callable']:.3f} s  "
               f"({result['ratio_callable']:.2f}x, target <= {TARGET})\n"
               f"  client-side MlpPolicy       {s['client_mlp']:.3f} s  "
-              f"({result['ratio_mlp']:.2f}x)")
+              f"({result['ratio_mlp']:.2f}x)\n"
+              f"  demogym.evaluate (callable) {s['evaluate_callable']:.3f} s  "
+              f"({s['evaluate_callable'] / s['server']:.2f}x)\n"
+              "  this process's CPU s: " + ", ".join(
+                  f"{k} {v:.3f}" for k, v in result["client_cpu_seconds"].items()))
     return 0
 
 
