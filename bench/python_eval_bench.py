@@ -99,6 +99,26 @@ def main() -> int:
                 t, results[key] = timed(f, cpu[key])
                 times[key].append(t)
         srv, cli = results["server"], results["client_mlp"]
+        # one more client-side round with Client.step timed: the Step round trips
+        # (send, the server's Step, the reply's decoding) against the rest (the callable,
+        # the loop, Reset, Make and Close)
+        from demogym.client import Client
+        original, in_step = Client.step, [0.0, 0]
+
+        def timed_step(self: Any, handle: int, actions: np.ndarray) -> Any:
+            start = time.perf_counter()
+            try:
+                return original(self, handle, actions)
+            finally:
+                in_step[0] += time.perf_counter() - start
+                in_step[1] += 1
+        Client.step = timed_step  # type: ignore[method-assign]
+        try:
+            wall, _ = timed(runs["client_callable"], [])
+        finally:
+            Client.step = original  # type: ignore[method-assign]
+        split = {"wall": wall, "in_step": in_step[0], "steps": in_step[1],
+                 "rest": wall - in_step[0]}
         for a, b in zip(cli["per_episode"], srv["per_episode"]):
             for key in ("index", "seed", "initial_state", "success", "terminated", "steps"):
                 if a[key] != b[key]:
@@ -109,6 +129,7 @@ def main() -> int:
         result = {"env_id": ENV_ID, "protocol": "grid36", "rounds": args.rounds,
                   "seconds": median, "rounds_seconds": times,
                   "client_cpu_seconds": {k: statistics.median(v) for k, v in cpu.items()},
+                  "client_callable_split": split,
                   "ratio_callable": median["client_callable"] / median["server"],
                   "ratio_mlp": median["client_mlp"] / median["server"],
                   "target": f"<={TARGET}", "load_average": list(os.getloadavg()),
@@ -130,7 +151,11 @@ def main() -> int:
               f"  demogym.evaluate (callable) {s['evaluate_callable']:.3f} s  "
               f"({s['evaluate_callable'] / s['server']:.2f}x)\n"
               "  this process's CPU s: " + ", ".join(
-                  f"{k} {v:.3f}" for k, v in result["client_cpu_seconds"].items()))
+                  f"{k} {v:.3f}" for k, v in result["client_cpu_seconds"].items()) +
+              f"\n  client-side callable, timed once more: {split['wall']:.3f} s, of which "
+              f"{split['in_step']:.3f} s in {split['steps']} Step round trips "
+              f"({1e6 * split['in_step'] / max(1, split['steps']):.0f} us each), "
+              f"{split['rest']:.3f} s the rest")
     return 0
 
 

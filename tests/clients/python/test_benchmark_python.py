@@ -92,8 +92,18 @@ def test_robustness_axes_are_read(tiny):
     assert task.axis_options("sensor-noise", 3) == {"sensor_noise_deg": 3}
     with pytest.raises(ValueError, match="no robustness axis 'delay'; its axes: sensor-noise"):
         task.axis("delay")
-    assert bench.task("cartpole-home").robustness is None or \
-        bench.task("cartpole-home").robustness.axes  # present in the suite file or not
+    with pytest.raises(ValueError, match="axis=NAME and value=V"):
+        task.evaluate(None, axis="sensor-noise")
+
+
+def test_make_uses_the_task_options(endpoint):
+    task = bench.task("cartpole-home")
+    with task.make(endpoint=endpoint) as env:
+        assert env.options == {"sensor_noise_deg": 0.1, "angle_wrap": "pi"}
+        obs, _ = env.reset(seed=3)
+        assert obs.shape == (task.spec(endpoint).obs_dim,)
+    with task.make_vec(3, endpoint=endpoint, collection=True) as env:
+        assert env.options == task.env_options and env.reset(seed=3)[0].shape[0] == 3
 
 
 def test_collection_is_split_as_the_cpp_cell(tiny, cpp_run, endpoint):
