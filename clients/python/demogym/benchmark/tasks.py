@@ -17,6 +17,7 @@ import copy
 import dataclasses
 import json
 import math
+import numbers
 import pathlib
 from typing import Any, Dict, List, Mapping, Optional, Tuple, Union
 
@@ -60,9 +61,11 @@ class Split:
 
 
 def split_labels(labels: int, max_steps: int, what: str = "demonstrations") -> Split:
-    if isinstance(labels, bool) or not isinstance(labels, int) or labels < 1 or max_steps < 1:
+    if isinstance(labels, bool) or not isinstance(labels, numbers.Integral) or labels < 1 or \
+            max_steps < 1:
         raise ValueError(f"{what}: a budget of {labels!r} labels leaves none for this "
                          "collection; give a whole number of labels >= 1")
+    labels = int(labels)
     episodes = -(-labels // max_steps)
     return Split(episodes, labels // episodes)
 
