@@ -117,8 +117,3 @@ def _episodes(env: RemoteVectorEnv, act: Callable[[np.ndarray], np.ndarray],
              "steps": int(steps[k]), "final_window_mean": window_mean[k].tolist()}
             for k in range(n)]
 
-
-def check_protocol_episodes(protocol: str) -> int:
-    """The number of episodes of `protocol` (ValueError for an unknown one)."""
-    parsed = _parse_protocol(protocol)
-    return 36 if parsed is None else parsed[0]
