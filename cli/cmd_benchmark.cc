@@ -1,12 +1,17 @@
 // `demogym benchmark`: the success-rate benchmark of imitation learners
 // (experiments/benchmark/benchmark.h, docs/design.md §8.8): list the suites,
 // run one (whole or a shard) into OUT with its summary.
+#include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <sstream>
 
 #include "cli/cli.h"
+#include "core/files.h"
+#include "experiments/benchmark/archive.h"
 #include "experiments/benchmark/benchmark.h"
 #include "experiments/benchmark/suite.h"
+#include "experiments/results_file.h"
 
 namespace demogym {
 namespace cli {
@@ -16,6 +21,9 @@ const char kBenchmarkUsage[] =
     "       demogym benchmark run SUITE [--learners a,b] [--tasks a,b] [--budgets I,J]\n"
     "                             [--seeds K] [--quick] [--epochs N] [--shard I/N] --out DIR\n"
     "       demogym benchmark run --suite-file FILE.json ... --out DIR\n"
+    "       demogym benchmark archive DIR --out FILE.json\n"
+    "       demogym benchmark unpack ARCHIVE --out DIR\n"
+    "       demogym benchmark compare DIR [--baseline ARCHIVE] [--out DIR2]\n"
     "\n"
     "Runs a benchmark suite (built in: imitation-v1): every (task, learner, label\n"
     "budget, seed) cell collects at most its budget of teacher labels, trains the\n"
@@ -30,6 +38,18 @@ const char kBenchmarkUsage[] =
     "--quick: the suite's quick budget, 2 seeds and its quick epoch count.\n"
     "--shard I/N: only work items j with j mod N = I; join the N directories\n"
     "with `demogym merge --benchmark --out DIR PART...`.\n"
+    "--force: a DIR holding another run (other suite, selection or shard) is\n"
+    "emptied and run anew (a DIR of the same run always resumes).\n"
+    "\n"
+    "archive: DIR's outcomes (not its policies) in one compact JSON file: per\n"
+    "cell the labels used and every episode's outcome and steps, the reference\n"
+    "rows, the suite and the selection; the same run gives the same bytes.\n"
+    "unpack: an archive back into a run directory with its summary.\n"
+    "compare: DIR's runs (any learner names) beside a baseline archive's runs on\n"
+    "DIR's tasks, budgets and seeds, without rerunning anything: DIR2 gets\n"
+    "summary.json and summary.md over both, with the probability of improvement\n"
+    "of each of DIR's learners over each baseline learner. ARCHIVE is a shipped\n"
+    "baseline's name (imitation-v1, the suite's own baseline runs) or a file.\n"
     "  --suite-file FILE  a suite file instead of a built-in SUITE (default: none)\n"
     "  --learners a,b     the learners to run (default: all of the suite's)\n"
     "  --tasks a,b        the tasks to run (default: all of the suite's)\n"
@@ -38,7 +58,11 @@ const char kBenchmarkUsage[] =
     "  --quick            the quick budget, 2 seeds, the quick epochs (default: off)\n"
     "  --epochs N         training epochs of every cell (default: the suite's)\n"
     "  --shard I/N        only work items j with j mod N = I (default: all)\n"
-    "  --out DIR          the results folder (required); a stopped run resumes there\n";
+    "  --out DIR          the results folder (required); a stopped run resumes there\n"
+    "  --force            replace another run in DIR (default: refuse)\n"
+    "  --baseline ARCHIVE compare: a shipped baseline or an archive file\n"
+    "                     (default: the shipped baseline of DIR's suite)\n"
+    "  compare's --out    default: DIR/compare-ARCHIVE\n";
 
 namespace {
 
@@ -74,18 +98,106 @@ void ListSuite(const BenchmarkSuite& s) {
   }
 }
 
+// --baseline: a file (a path that exists, or one ending in .json) or a
+// shipped baseline's name.
+nlohmann::json BaselineOf(const std::string& given) {
+  if (std::filesystem::exists(given) ||
+      (given.size() > 5 && given.compare(given.size() - 5, 5, ".json") == 0)) {
+    std::ifstream in(given, std::ios::binary);
+    if (!in) throw UsageError("--baseline " + given + ": no such file");
+    std::ostringstream text;
+    text << in.rdbuf();
+    return ParseBenchmarkArchive(text.str(), given);
+  }
+  try {
+    return BuiltinBaseline(given);
+  } catch (const Error& e) {
+    throw UsageError(e.what());
+  }
+}
+
+std::string SuiteNameOf(const std::string& dir) {
+  std::ifstream in(std::filesystem::path(dir) / "benchmark.json");
+  const nlohmann::json m = nlohmann::json::parse(in, nullptr, false);
+  if (m.is_object() && m.contains("suite") && m["suite"].contains("name")) {
+    return m["suite"]["name"];
+  }
+  return "imitation-v1";  // CompareWithBaseline says what DIR lacks
+}
+
+int ArchiveCommand(const Args& args) {
+  if (args.positional().size() != 2) throw UsageError("benchmark archive takes one DIR");
+  if (!args.Has("out")) throw UsageError("--out FILE.json is required");
+  const std::string out = *args.Get("out");
+  CheckOutput(args, "--out", out, OutputKind::kFile);
+  const std::string bytes = PackBenchmarkArchive(args.positional()[1]);
+  WriteFileAtomically(out, bytes, "benchmark archive");
+  const nlohmann::json a = ParseBenchmarkArchive(bytes, out);
+  std::cout << "archived " << a["cells"].size() << " cells and " << a["reference"].size()
+            << " tasks' reference rows of " << args.positional()[1] << " to " << out << " ("
+            << bytes.size() << " bytes)\n";
+  return 0;
+}
+
+int UnpackCommand(const Args& args, const std::string& command_line) {
+  if (args.positional().size() != 2) throw UsageError("benchmark unpack takes one ARCHIVE");
+  if (!args.Has("out")) throw UsageError("--out DIR is required");
+  const std::string out = *args.Get("out");
+  CheckOutput(args, "--out", out, OutputKind::kKeptFolder);
+  UnpackBenchmarkArchive(BaselineOf(args.positional()[1]), out);
+  const nlohmann::json summary = BenchmarkSummary(out);
+  WriteResults(out + "/summary.json", summary);
+  WriteFileAtomically(out + "/summary.md",
+                      BenchmarkMarkdown(summary, CurrentCommit(), command_line), "summary.md");
+  std::cout << "unpacked " << args.positional()[1] << " to " << out << ": summary in " << out
+            << "/summary.json and " << out << "/summary.md\n";
+  return 0;
+}
+
+int CompareCommand(const Args& args, const std::string& command_line) {
+  if (args.positional().size() != 2) throw UsageError("benchmark compare takes one DIR");
+  const std::string dir = args.positional()[1];
+  const std::string baseline_name = args.Has("baseline") ? *args.Get("baseline") : SuiteNameOf(dir);
+  const nlohmann::json baseline = BaselineOf(baseline_name);
+  const std::string stem = std::filesystem::path(baseline_name).stem().string();
+  const std::string out = args.Has("out")
+                              ? *args.Get("out")
+                              : (std::filesystem::path(dir) / ("compare-" + stem)).string();
+  const nlohmann::json summary = CompareWithBaseline(dir, baseline, out, command_line);
+
+  // ------------------------------------------------------------------
+  // THE RESULTS PAGE: WriteBenchmarkPage(out) (cli/benchmark_page.h) goes
+  // here, writing out/index.html beside summary.json; not merged yet.
+  // ------------------------------------------------------------------
+
+  if (args.Has("json")) {
+    std::cout << summary.dump() << std::endl;
+  } else {
+    std::ifstream md(out + "/summary.md");
+    std::cout << md.rdbuf() << "\nsummary in " << out << "/summary.json and " << out
+              << "/summary.md\n";
+  }
+  return 0;
+}
+
 }  // namespace
 
 int RunBenchmarkCommand(const std::vector<std::string>& argv) {
   std::vector<FlagSpec> flags = SessionFlags();
-  for (const char* f :
-       {"suite-file", "learners", "tasks", "budgets", "seeds", "epochs", "shard", "out"}) {
+  for (const char* f : {"suite-file", "learners", "tasks", "budgets", "seeds", "epochs", "shard",
+                        "out", "baseline"}) {
     flags.push_back({f, true, false});
   }
   flags.push_back({"quick", false, false});
+  flags.push_back({"force", false, false});
   const Args args(argv, flags);
-  if (args.positional().empty()) throw UsageError("give a subcommand: list or run");
+  if (args.positional().empty()) {
+    throw UsageError("give a subcommand: list, run, archive, unpack or compare");
+  }
   const std::string sub = args.positional()[0];
+  if (sub == "archive") return ArchiveCommand(args);
+  if (sub == "unpack") return UnpackCommand(args, CommandLine(argv));
+  if (sub == "compare") return CompareCommand(args, CommandLine(argv));
   if (sub == "list") {
     if (args.Has("suite-file")) {
       ListSuite(LoadSuiteFile(*args.Get("suite-file")));
@@ -94,7 +206,9 @@ int RunBenchmarkCommand(const std::vector<std::string>& argv) {
     }
     return 0;
   }
-  if (sub != "run") throw UsageError("unknown subcommand '" + sub + "' (list or run)");
+  if (sub != "run") {
+    throw UsageError("unknown subcommand '" + sub + "' (list, run, archive, unpack or compare)");
+  }
   if (!args.Has("out")) throw UsageError("--out DIR is required");
   const BenchmarkSuite suite = SuiteOf(args, 1);
   BenchmarkSelection selection;
@@ -132,6 +246,7 @@ int RunBenchmarkCommand(const std::vector<std::string>& argv) {
     options.shard_count = count;
   }
   options.progress = !args.Has("json");
+  options.replace_other_run = args.Has("force");
   options.command_line = CommandLine(argv);
   Session session(args);
   const std::string out = *args.Get("out");

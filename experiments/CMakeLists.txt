@@ -1,9 +1,12 @@
-# The benchmark suites' files embedded into the binary (experiments/benchmark/
-# suite.h); the commit the build was configured at, for summary.md when git
-# is not at hand.
+# The benchmark suites' files and their shipped baseline archives embedded
+# into the binary (experiments/benchmark/suite.h, archive.h); the commit the
+# build was configured at, for summary.md when git is not at hand.
 file(READ ${CMAKE_CURRENT_SOURCE_DIR}/benchmark/imitation_v1.json DEMOGYM_SUITE_IMITATION_V1)
+file(READ ${CMAKE_CURRENT_SOURCE_DIR}/benchmark/baselines/imitation-v1.json
+  DEMOGYM_BASELINE_IMITATION_V1)
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS
-  ${CMAKE_CURRENT_SOURCE_DIR}/benchmark/imitation_v1.json)
+  ${CMAKE_CURRENT_SOURCE_DIR}/benchmark/imitation_v1.json
+  ${CMAKE_CURRENT_SOURCE_DIR}/benchmark/baselines/imitation-v1.json)
 execute_process(COMMAND git rev-parse HEAD WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
   OUTPUT_VARIABLE DEMOGYM_BUILD_COMMIT OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
 if(NOT DEMOGYM_BUILD_COMMIT)
@@ -36,6 +39,7 @@ add_library(demogym_experiments STATIC
   benchmark/suite.cc
   benchmark/cell.cc
   benchmark/benchmark.cc
+  benchmark/archive.cc
   ${CMAKE_CURRENT_BINARY_DIR}/benchmark/builtin_suites.cc)
 demogym_target_defaults(demogym_experiments)
 target_link_libraries(demogym_experiments PUBLIC demogym_jobs

@@ -2,7 +2,10 @@
 # The main job: install what is missing, build, then with an embedded server
 # list the environments and run seed 001's first experiment end to end
 # (cartpole-t1-e1: demonstrations -> behavioural cloning -> grid36 and
-# random:100,7), writing its dataset, policy, results and pictures under out/.
+# random:100,7), writing its dataset, policy, results and pictures under out/;
+# then the benchmark imitation-v1's quick run into out/benchmark-quick/ (its
+# summary and page; a rerun keeps the cells it has, --force replaces a run of
+# another suite version).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 bash "$root/scripts/setup.sh"
@@ -17,3 +20,8 @@ echo
 echo "Pictures (seed 001 figs 5.5-5.10) of the run, from its results.json (no server):"
 PYTHONPATH="$root/clients/python" /usr/bin/python3 -m demogym.report out/cartpole-t1-e1
 echo "dataset, policy, results and pictures: out/cartpole-t1-e1/ (index.md links them)"
+echo
+echo "Benchmark imitation-v1, quick (every task and learner at the smallest label budget,"
+echo "2 random seeds, short training; a rerun keeps the cells already run):"
+build/bin/demogym benchmark run imitation-v1 --quick --force --out out/benchmark-quick
+echo "benchmark summary: out/benchmark-quick/summary.md; its page: out/benchmark-quick/index.html"

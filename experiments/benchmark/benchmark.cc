@@ -55,17 +55,6 @@ json Manifest(const BenchmarkSuite& suite, const BenchmarkSelection& selection) 
           {"selection", SelectionToJson(selection)}};
 }
 
-BenchmarkSelection SelectionFromJson(const json& j) {
-  BenchmarkSelection s;
-  s.tasks = j.at("tasks").get<std::vector<std::string>>();
-  s.learners = j.at("learners").get<std::vector<std::string>>();
-  s.budget_indices = j.at("budget_indices").get<std::vector<int>>();
-  s.seeds = j.at("seeds").get<int>();
-  s.quick = j.at("quick").get<bool>();
-  s.epochs = j.at("epochs").get<int>();
-  return s;
-}
-
 BootstrapOptions Bootstrap(const BenchmarkSuite& suite, int runs, int reps) {
   BootstrapOptions o;
   o.reps = reps;
@@ -127,6 +116,17 @@ BenchmarkSelection ResolveSelection(const BenchmarkSuite& suite, BenchmarkSelect
   }
   if (s.seeds <= 0) s.seeds = s.quick ? suite.quick.seeds : suite.seeds;
   if (s.epochs <= 0 && s.quick) s.epochs = suite.quick.epochs;
+  return s;
+}
+
+BenchmarkSelection SelectionFromJson(const json& j) {
+  BenchmarkSelection s;
+  s.tasks = j.at("tasks").get<std::vector<std::string>>();
+  s.learners = j.at("learners").get<std::vector<std::string>>();
+  s.budget_indices = j.at("budget_indices").get<std::vector<int>>();
+  s.seeds = j.at("seeds").get<int>();
+  s.quick = j.at("quick").get<bool>();
+  s.epochs = j.at("epochs").get<int>();
   return s;
 }
 
@@ -503,10 +503,16 @@ json RunBenchmark(Client* client, const BenchmarkSuite& suite, const BenchmarkSe
   }
   if (fs::exists(out / kManifest)) {
     const json existing = ReadJson(out / kManifest, "its manifest");
-    if (existing != manifest) {
+    if (existing != manifest && !options.replace_other_run) {
       throw InvalidArgument(out_dir +
                             " holds another benchmark run (its benchmark.json differs: "
-                            "suite, selection or shard); give a new --out");
+                            "suite, selection or shard); give a new --out, or --force to "
+                            "replace it");
+    }
+    if (existing != manifest) {
+      for (const char* old : {"runs", "reference", "work", "summary.json", "summary.md"}) {
+        fs::remove_all(out / old, ec);
+      }
     }
   }
   WriteResults((out / kManifest).string(), manifest);

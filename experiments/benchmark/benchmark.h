@@ -42,6 +42,8 @@ struct BenchmarkSelection {
 // (InvalidArgument naming the unknown task, learner or budget index).
 BenchmarkSelection ResolveSelection(const BenchmarkSuite& suite, BenchmarkSelection selection);
 nlohmann::json SelectionToJson(const BenchmarkSelection& selection);
+// benchmark.json's "selection" back (no defaults filled in, not checked).
+BenchmarkSelection SelectionFromJson(const nlohmann::json& selection);
 
 // The cells of a resolved selection in order.
 std::vector<BenchmarkCell> BenchmarkCells(const BenchmarkSuite& suite,
@@ -52,6 +54,9 @@ struct BenchmarkRunOptions {
   int shard_count = 1;
   bool progress = true;
   std::string command_line;  // for summary.md
+  // OUT holding another run (its benchmark.json differs): its results are
+  // removed and the run starts anew, instead of InvalidArgument.
+  bool replace_other_run = false;
 };
 
 // Runs the selection's items (all, or the shard's) into `out_dir`; writes

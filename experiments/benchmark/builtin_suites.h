@@ -1,6 +1,7 @@
-// The built-in suites' files, embedded at build time (experiments/
+// The built-in suites' files and their shipped baseline archives
+// (experiments/benchmark/archive.h), embedded at build time (experiments/
 // CMakeLists.txt generates builtin_suites.cc from builtin_suites.cc.in and
-// each suite's JSON file), and the commit the binary was configured at.
+// each JSON file), and the commit the binary was configured at.
 #ifndef DEMOGYM_EXPERIMENTS_BENCHMARK_BUILTIN_SUITES_H_
 #define DEMOGYM_EXPERIMENTS_BENCHMARK_BUILTIN_SUITES_H_
 
@@ -15,6 +16,8 @@ struct BuiltinSuiteText {
 };
 
 const std::vector<BuiltinSuiteText>& BuiltinSuiteTexts();
+// The baseline archives (experiments/benchmark/baselines/), by suite name.
+const std::vector<BuiltinSuiteText>& BuiltinBaselineTexts();
 
 // `git rev-parse HEAD` of the source tree when the build was configured, or
 // "unknown".

@@ -13,6 +13,9 @@
 #   DEMOGYM_MERGE=experiments: the $DEMOGYM_OUT/seed_<s>/ runs of sweep.sbatch
 #     -> $DEMOGYM_OUT/summary.json, as `experiment --seeds K` writes it
 #     (`demogym merge --experiments`, which refuses a missing or extra seed).
+#   DEMOGYM_MERGE=benchmark: $DEMOGYM_OUT/part-0 .. part-(N-1) of
+#     benchmark.sbatch -> $DEMOGYM_OUT/benchmark, summary.json byte-identical
+#     to one unsharded `demogym benchmark run` (`demogym merge --benchmark`).
 #
 # Parameters (environment): DEMOGYM_OUT, DEMOGYM_BIN as in collect.sbatch;
 #   DEMOGYM_SHARDS  N, the array's task count (required: it names the parts,
@@ -54,7 +57,14 @@ case "${DEMOGYM_MERGE:-dataset}" in
     for d in "$out"/seed_*/; do [ -d "$d" ] && parts+=("${d%/}"); done
     [ ${#parts[@]} -eq "$shards" ] || die "$out holds ${#parts[@]} seed_<s> runs, not the sweep's $shards"
     ;;
-  *) die "DEMOGYM_MERGE is dataset, evaluations or experiments, not '$DEMOGYM_MERGE'" ;;
+  benchmark)
+    kind=(--benchmark) merged="${DEMOGYM_MERGED:-$out/benchmark}"
+    for ((i = 0; i < shards; i++)); do
+      [ -e "$out/part-$i/benchmark.json" ] || die "missing $out/part-$i: did task $i of the array fail?"
+      parts+=("$out/part-$i")
+    done
+    ;;
+  *) die "DEMOGYM_MERGE is dataset, evaluations, experiments or benchmark, not '$DEMOGYM_MERGE'" ;;
 esac
 
 set -x

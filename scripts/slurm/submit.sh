@@ -8,6 +8,8 @@
 #       DEMOGYM_SHARDS shards [4], then merge.sbatch -> $DEMOGYM_OUT/evaluation.json
 #   scripts/slurm/submit.sh sweep [SBATCH_FLAGS...]     # sweep.sbatch over
 #       DEMOGYM_SEEDS seeds [5], then merge.sbatch -> $DEMOGYM_OUT/summary.json
+#   scripts/slurm/submit.sh benchmark [SBATCH_FLAGS...] # benchmark.sbatch over
+#       DEMOGYM_SHARDS shards [4], then merge.sbatch -> $DEMOGYM_OUT/benchmark
 #
 # SBATCH_FLAGS go to every job (e.g. --partition=cpu --time=02:00:00
 # --cpus-per-task=4); sbatch's own SBATCH_* variables work too. The job
@@ -18,7 +20,7 @@
 # The joining step is cancelled (--kill-on-invalid-dep) when a task fails.
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
-usage() { sed -n '2,19p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//' >&2; exit 2; }
+usage() { sed -n '2,20p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//' >&2; exit 2; }
 [ $# -ge 1 ] || usage
 what="$1"
 shift
@@ -36,6 +38,7 @@ case "$what" in
   collect) array_script=collect.sbatch; count="${DEMOGYM_SHARDS:-4}"; merge=dataset ;;
   evaluate) array_script=evaluate.sbatch; count="${DEMOGYM_SHARDS:-4}"; merge=evaluations ;;
   sweep) array_script=sweep.sbatch; count="${DEMOGYM_SEEDS:-5}"; merge=experiments ;;
+  benchmark) array_script=benchmark.sbatch; count="${DEMOGYM_SHARDS:-4}"; merge=benchmark ;;
   *) usage ;;
 esac
 [[ "$count" =~ ^[1-9][0-9]*$ ]] || { echo "submit.sh: the task count must be >= 1, got '$count'" >&2; exit 2; }

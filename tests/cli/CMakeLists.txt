@@ -12,8 +12,9 @@ target_compile_definitions(cli_test PRIVATE DEMOGYM_CLI_PATH="$<TARGET_FILE:demo
   DEMOGYM_SERVER_PATH="$<TARGET_FILE:demogym-server>" DEMOGYM_PROJECT_VERSION="${PROJECT_VERSION}")
 gtest_discover_tests(cli_test)
 
-# `demogym benchmark` and `merge --benchmark` (a one-cell suite file).
-add_executable(cli_benchmark_test cli_benchmark_test.cc)
+# `demogym benchmark` (run, archive, unpack, compare) and `merge --benchmark`
+# (a one-cell suite file).
+add_executable(cli_benchmark_test cli_benchmark_test.cc cli_benchmark_compare_test.cc)
 demogym_target_defaults(cli_benchmark_test)
 target_link_libraries(cli_benchmark_test PRIVATE GTest::gtest_main)
 add_dependencies(cli_benchmark_test demogym)

@@ -16,3 +16,12 @@ target_link_libraries(benchmark_test PRIVATE
   demogym_experiments demogym_server demogym_learners nlohmann_json::nlohmann_json
   GTest::gtest_main)
 gtest_discover_tests(benchmark_test)
+
+# The benchmark's results archive, the comparison against baselines, and one
+# shipped baseline cell rerun bit for bit.
+add_executable(benchmark_archive_test benchmark_archive_test.cc)
+demogym_target_defaults(benchmark_archive_test)
+target_link_libraries(benchmark_archive_test PRIVATE
+  demogym_experiments demogym_server demogym_learners nlohmann_json::nlohmann_json
+  GTest::gtest_main)
+gtest_discover_tests(benchmark_archive_test)

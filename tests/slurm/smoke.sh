@@ -10,7 +10,10 @@
 #     has the same bytes;
 #  4. submit.sh evaluate (submitted with 1.): a 4-task evaluate.sbatch array
 #     over random:8,7 and `merge --evaluations`, equal to one unsharded
-#     `demogym evaluate --json`.
+#     `demogym evaluate --json`;
+#  5. submit.sh benchmark (submitted with 1.): a 2-task benchmark.sbatch
+#     array over a two-cell suite file (bc, one budget, 2 seeds) and
+#     `merge --benchmark`: summary.json byte for byte the unsharded run's.
 # Stops everything it started (trap on EXIT: jobs, slurmd, slurmctld, munged
 # by PID). Needs build/bin/demogym (scripts/test.sh builds it; or
 # DEMOGYM_BIN). Exit 0 pass, 1 fail, 77 skip (not root, no apt-get: the
@@ -78,7 +81,22 @@ export DEMOGYM_PROTOCOL=random:8,7 DEMOGYM_EVALUATE_ARGS="--duration 5 --sensor-
 ids="$("$slurm/submit.sh" evaluate --cpus-per-task=1)"
 evaluate_id="$(awk '$1 == "evaluate" {print $2}' <<<"$ids")"
 evaluate_merge_id="$(awk '$1 == "merge" {print $2}' <<<"$ids")"
-say "submitted collect array $collect_id, merge $merge_id; evaluate $evaluate_id, merge $evaluate_merge_id"
+# a two-cell benchmark (one task, bc, one budget of 150 labels, 2 seeds; 3 epochs)
+cat >"$work/tiny-suite.json" <<'JSON'
+{"format": "demogym-benchmark-suite", "name": "slurm-smoke", "version": "0.1",
+ "seeds": 2, "bootstrap": {"reps": 100, "profile_reps": 20, "seed": 1},
+ "learners": [{"name": "bc", "kind": "bc"}],
+ "tasks": [{"name": "cartpole-swingup", "env_id": "CartPoleSwingUp-v0", "teacher": "bangbang-pd",
+   "env_options": {"sensor_noise_deg": 1.0, "actuator_noise_power": 0.1},
+   "init": "fixed", "episode_duration_s": 2,
+   "train": {"inputs": ["theta", "theta_dot"], "hidden": [3], "epochs": 3, "restarts": 1},
+   "budgets": [150], "protocols": ["grid36"]}]}
+JSON
+ids="$(DEMOGYM_SHARDS=2 DEMOGYM_SUITE_FILE="$work/tiny-suite.json" \
+  "$slurm/submit.sh" benchmark --cpus-per-task=1)"
+benchmark_id="$(awk '$1 == "benchmark" {print $2}' <<<"$ids")"
+benchmark_merge_id="$(awk '$1 == "merge" {print $2}' <<<"$ids")"
+say "submitted collect array $collect_id, merge $merge_id; evaluate $evaluate_id, merge $evaluate_merge_id; benchmark $benchmark_id, merge $benchmark_merge_id"
 
 # the references, unsharded, while the jobs run
 read -ra extra <<<"$DEMOGYM_COLLECT_ARGS"
@@ -88,8 +106,10 @@ read -ra extra <<<"$DEMOGYM_COLLECT_ARGS"
 read -ra extra <<<"$DEMOGYM_EVALUATE_ARGS"
 "$bin" evaluate "$DEMOGYM_ENV" --teacher "$DEMOGYM_TEACHER" --protocol "$DEMOGYM_PROTOCOL" \
   "${extra[@]}" --json >"$work/evaluation.json"
-wait_jobs 90 "$collect_id" "$merge_id" "$evaluate_id" "$evaluate_merge_id"
-say "collect, evaluate and their merges done after $((SECONDS - start_s)) s"
+"$bin" benchmark run --suite-file "$work/tiny-suite.json" --json --out "$work/benchmark" >/dev/null
+wait_jobs 90 "$collect_id" "$merge_id" "$evaluate_id" "$evaluate_merge_id" \
+  "$benchmark_id" "$benchmark_merge_id"
+say "collect, evaluate, benchmark and their merges done after $((SECONDS - start_s)) s"
 
 # 2. byte-identity with the unsharded collect
 merged="$DEMOGYM_OUT/dataset"
@@ -124,5 +144,15 @@ sys.exit(0 if merged == reference else f"evaluations differ: {reference} vs {mer
 PY
   { say "FAIL: merged evaluation.json differs from the unsharded evaluate --json"; exit 1; }
 say "merged evaluation = unsharded evaluate --json"
+
+# 5. the benchmark's merged parts: the unsharded run's summary.json bytes
+for i in 0 1; do
+  [ ! -e "$DEMOGYM_OUT/part-$i/summary.json" ] || { say "FAIL: part-$i is a shard but has a summary"; exit 1; }
+done
+[ "$(find "$DEMOGYM_OUT/part-0/runs" "$DEMOGYM_OUT/part-1/runs" -name run.json | wc -l)" -eq 2 ] ||
+  { say "FAIL: the benchmark parts do not hold the two cells"; exit 1; }
+cmp "$work/benchmark/summary.json" "$DEMOGYM_OUT/benchmark/summary.json" ||
+  { say "FAIL: merged benchmark summary.json differs from the unsharded run's"; exit 1; }
+say "merged benchmark summary.json = unsharded run's, byte for byte"
 
 say "PASS in $((SECONDS - start_s)) s"
