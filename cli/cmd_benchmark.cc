@@ -1,6 +1,7 @@
 // `demogym benchmark`: the success-rate benchmark of imitation learners
 // (experiments/benchmark/benchmark.h, docs/design.md §8.8): list the suites,
 // run one (whole or a shard) into OUT with its summary.
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -19,7 +20,8 @@ namespace cli {
 const char kBenchmarkUsage[] =
     "usage: demogym benchmark list [--suite-file FILE.json]\n"
     "       demogym benchmark run SUITE [--learners a,b] [--tasks a,b] [--budgets I,J]\n"
-    "                             [--seeds K] [--quick] [--epochs N] [--shard I/N] --out DIR\n"
+    "                             [--seeds K] [--quick] [--epochs N] [--shard I/N] [--force]\n"
+    "                             --out DIR\n"
     "       demogym benchmark run --suite-file FILE.json ... --out DIR\n"
     "       demogym benchmark archive DIR --out FILE.json\n"
     "       demogym benchmark unpack ARCHIVE --out DIR\n"
@@ -58,11 +60,11 @@ const char kBenchmarkUsage[] =
     "  --quick            the quick budget, 2 seeds, the quick epochs (default: off)\n"
     "  --epochs N         training epochs of every cell (default: the suite's)\n"
     "  --shard I/N        only work items j with j mod N = I (default: all)\n"
-    "  --out DIR          the results folder (required); a stopped run resumes there\n"
+    "  --out DIR          the results folder (required); a stopped run resumes there;\n"
+    "                     compare's DIR2 (default: DIR/compare-ARCHIVE)\n"
     "  --force            replace another run in DIR (default: refuse)\n"
     "  --baseline ARCHIVE compare: a shipped baseline or an archive file\n"
-    "                     (default: the shipped baseline of DIR's suite)\n"
-    "  compare's --out    default: DIR/compare-ARCHIVE\n";
+    "                     (default: the shipped baseline of DIR's suite)\n";
 
 namespace {
 
@@ -202,7 +204,18 @@ int RunBenchmarkCommand(const std::vector<std::string>& argv) {
     if (args.Has("suite-file")) {
       ListSuite(LoadSuiteFile(*args.Get("suite-file")));
     } else {
-      for (const std::string& name : BuiltinSuiteNames()) ListSuite(BuiltinSuite(name));
+      const std::vector<std::string> baselines = BuiltinBaselineNames();
+      for (const std::string& name : BuiltinSuiteNames()) {
+        ListSuite(BuiltinSuite(name));
+        if (std::find(baselines.begin(), baselines.end(), name) == baselines.end()) continue;
+        const nlohmann::json b = BuiltinBaseline(name);
+        const nlohmann::json& sel = b["selection"];
+        std::cout << "  shipped baseline (benchmark compare): " << b["cells"].size()
+                  << " cells, budget indices " << sel["budget_indices"].dump() << ", "
+                  << sel["seeds"] << " seeds, epochs "
+                  << (sel["epochs"] == 0 ? std::string("the suite's") : sel["epochs"].dump())
+                  << "\n";
+      }
     }
     return 0;
   }

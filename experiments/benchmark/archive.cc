@@ -248,9 +248,9 @@ std::string Fixed2(double x) {
 std::string CompareMarkdown(const json& summary, const json& compare) {
   std::ostringstream md;
   md << "\n## Against the shipped baselines (" << compare["baseline"].get<std::string>()
-     << " version " << compare["baseline_version"].get<std::string>() << ", "
-     << summary["selection"]["seeds"] << " seeds each; the baselines' cells read from the "
-     << "archive, not rerun)\n\n"
+     << " version " << compare["baseline_version"].get<std::string>()
+     << "; seeds per learner: " << summary["selection"]["seeds"]
+     << "; the baselines' cells read from the archive, not rerun)\n\n"
      << "| learner | baseline | budget index | probability of improvement [95 %] |\n"
      << "| --- | --- | --- | --- |\n";
   for (const json& p : summary["probability_of_improvement"]) {
@@ -280,15 +280,14 @@ json ArchiveCell(const json& run, const json& robustness) {
   for (const auto& [p, e] : run.at("evaluations").items()) {
     protocols[p] = CompactEvaluation(e, what + " " + p);
   }
-  json cell = {{"task", run.at("task")},
-               {"learner", run.at("learner")},
-               {"budget_index", run.at("budget_index")},
-               {"budget", run.at("budget")},
-               {"seed_index", run.at("seed_index")},
-               {"seed", run.at("seed")},
-               {"epochs", run.value("epochs_override", 0)},
+  json cell = {{"epochs", run.value("epochs_override", 0)},
                {"labels_used", run.at("labels").at("used")},
                {"protocols", protocols}};
+  // a run.json of another writer (the Python benchmark) may leave these to
+  // its folder: PackBenchmarkArchive sets them from the cell
+  for (const char* key : {"task", "learner", "budget_index", "budget", "seed_index", "seed"}) {
+    if (run.contains(key)) cell[key] = run[key];
+  }
   if (!robustness.is_null()) {
     cell["robustness"] = {{"protocol", robustness.at("protocol")},
                           {"axes", CompactAxes(robustness.at("axes"), what + " robustness")}};
