@@ -4,6 +4,7 @@
 #include <iostream>
 #include <sstream>
 
+#include "cli/benchmark_page.h"
 #include "cli/cli.h"
 #include "experiments/benchmark/benchmark.h"
 #include "experiments/benchmark/suite.h"
@@ -24,7 +25,9 @@ const char kBenchmarkUsage[] =
     "(DIR/runs/TASK/LEARNER/bBUDGET/seed_S/), DIR/reference/TASK.json,\n"
     "DIR/summary.json (per-cell statistics, across-task IQM, mean, median and\n"
     "optimality gap with bootstrap 95 % intervals, probability of improvement,\n"
-    "performance profiles, success against labels) and DIR/summary.md.\n"
+    "performance profiles, success against labels), DIR/summary.md and the\n"
+    "results page DIR/index.html (drawn by python3 -m demogym.report DIR; without\n"
+    "Python the command to run is printed instead).\n"
     "A cell whose run.json exists in DIR is kept, so a stopped run resumes.\n"
     "--budgets takes budget indices (0 = the smallest of each task).\n"
     "--quick: the suite's quick budget, 2 seeds and its quick epoch count.\n"
@@ -148,6 +151,7 @@ int RunBenchmarkCommand(const std::vector<std::string>& argv) {
     std::cout << BenchmarkMarkdown(summary, CurrentCommit(), options.command_line)
               << "\nsummary in " << out << "/summary.json and " << out << "/summary.md\n";
   }
+  if (!summary.is_null()) WriteBenchmarkPage(out, args.Has("json") ? std::cerr : std::cout);
   return 0;
 }
 

@@ -7,6 +7,7 @@
 #include <iostream>
 #include <map>
 
+#include "cli/benchmark_page.h"
 #include "cli/cli.h"
 #include "core/files.h"
 #include "core/statistics.h"
@@ -170,6 +171,7 @@ int RunMerge(const std::vector<std::string>& argv) {
       std::cout << "merged " << parts.size() << " benchmark shards: summary in " << out_dir
                 << "/summary.json and " << out_dir << "/summary.md\n";
     }
+    WriteBenchmarkPage(out_dir, args.Has("json") ? std::cerr : std::cout);
     return 0;
   }
   if (args.Has("experiments")) {

@@ -16,6 +16,7 @@ packages=(
   python3-zmq python3-protobuf python3-matplotlib
   python3-pip python3-setuptools python3-venv python3-pil
   clang libclang-rt-dev
+  chromium
 )
 
 missing=()

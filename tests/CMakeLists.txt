@@ -26,3 +26,13 @@ if(NOT DEMOGYM_SANITIZE)
             ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
   set_tests_properties(readme PROPERTIES TIMEOUT 3000)
 endif()
+
+# The benchmark's results page: a one-cell run's index.html opened in headless
+# Chromium (no console error, every image decoded, a screenshot); skipped
+# (exit 77) only without chromium (tests/report/page_check.py).
+if(NOT DEMOGYM_SANITIZE)
+  add_test(NAME benchmark_page
+    COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/report/page_check.py
+            ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+  set_tests_properties(benchmark_page PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)
+endif()

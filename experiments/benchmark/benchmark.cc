@@ -476,11 +476,13 @@ std::string TimingMarkdown(const fs::path& out) {
 }
 
 void WriteSummaryFiles(const fs::path& out, const json& summary, const std::string& command_line) {
+  const std::string commit = CurrentCommit();
   WriteResults((out / "summary.json").string(), summary);
-  WriteFileAtomically(
-      (out / "summary.md").string(),
-      BenchmarkMarkdown(summary, CurrentCommit(), command_line) + TimingMarkdown(out),
-      "summary.md");
+  WriteFileAtomically((out / "summary.md").string(),
+                      BenchmarkMarkdown(summary, commit, command_line) + TimingMarkdown(out),
+                      "summary.md");
+  // what made the summary, for the page (not in summary.json: a merge's differs)
+  WriteResults((out / "provenance.json").string(), {{"commit", commit}, {"command", command_line}});
 }
 
 }  // namespace

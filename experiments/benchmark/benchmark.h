@@ -10,6 +10,9 @@
 // OUT/reference/<task>.json                                the reference rows
 // OUT/summary.json     BenchmarkSummary's document (whole runs and merges only)
 // OUT/summary.md       the Markdown summary: suite version, commit, command
+// OUT/provenance.json  {"commit", "command"} of summary.md, for the page
+// OUT/index.html       the results page (cli/benchmark_page.h, drawn by
+//                      clients/python/demogym/report/benchmark.py)
 //
 // Shards: the work items are the reference rows of every selected task, then
 // the cells in order task, learner, budget, seed; shard I of N runs items

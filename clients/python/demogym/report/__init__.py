@@ -19,6 +19,10 @@ component names). It dispatches on results.json's "kind":
   plain `demogym dagger --out DIR` run has DIR/rounds.json ("kind":
   "dagger") instead of results.json; the report reads that.
 
+A benchmark run (`demogym benchmark run SUITE --out DIR`: DIR/benchmark.json)
+gets DIR/index.html, one self-contained page of its results
+(demogym.report.benchmark).
+
 A seed sweep (`demogym experiment NAME --seeds K --out DIR`: DIR/summary.json
 and DIR/seed_<s>/) gets every seed's pictures in its seed_<s>/ and
 sweep.png (success per seed, median, IQM, pooled Wilson interval) with an
@@ -38,7 +42,7 @@ import sys
 from typing import List, Optional, Sequence
 
 from demogym.datasets import load_dataset
-from demogym.report import dagger, imitation, muscle, sweep, sysid
+from demogym.report import benchmark, dagger, imitation, muscle, sweep, sysid
 from demogym.report.common import (DPI, ReportError, load_imitation_run, plot_training,
                                    read_results)
 from demogym.report.dagger import DAGGER_FIGURES
@@ -56,6 +60,8 @@ def render(run_dir: pathlib.Path) -> List[pathlib.Path]:
     """Renders every picture of RUN_DIR and its index.md; returns the paths.
     Raises ReportError for a run the report cannot draw."""
     run_dir = pathlib.Path(run_dir)
+    if benchmark.is_benchmark(run_dir):
+        return benchmark.render(run_dir)
     if sweep.is_sweep(run_dir):
         return sweep.render(run_dir, render)
     results = read_results(run_dir)
@@ -77,12 +83,12 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     parser = argparse.ArgumentParser(prog="python3 -m demogym.report", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("run_dir", type=pathlib.Path,
-                        help="what demogym experiment --out (also with --seeds K) or demogym "
-                             "dagger --out wrote, or "
+                        help="what demogym experiment --out (also with --seeds K), demogym "
+                             "dagger --out or demogym benchmark run --out wrote, or "
                              "a MuscleArmReach-v0 dataset (demogym collect --out)")
     args = parser.parse_args(argv)
-    has_results = any((args.run_dir / name).exists()
-                      for name in ("results.json", "rounds.json", sweep.SUMMARY))
+    has_results = benchmark.is_benchmark(args.run_dir) or any(
+        (args.run_dir / name).exists() for name in ("results.json", "rounds.json", sweep.SUMMARY))
     if not has_results and not (args.run_dir / "data" / "metadata.json").exists():
         print(f"demogym.report: {args.run_dir} has no results.json, rounds.json or summary.json; "
               "run `demogym experiment NAME --out DIR` (or with --seeds K) first",

@@ -39,12 +39,13 @@ def pick(episodes: Sequence[Execution], n: int = MAX_EPISODES) -> List[Execution
     return sorted(chosen, key=lambda e: next(i for i, x in enumerate(episodes) if x is e))
 
 
-def frames(env_id: str, episodes: Sequence[Execution], dt: float) -> List[Image.Image]:
-    """The episodes' frames, every round(1 / (FPS dt))-th state of their
-    first MAX_SECONDS, half size, in the web palette (one for every frame and
+def frames(env_id: str, episodes: Sequence[Execution], dt: float, fps: float = FPS,
+           seconds: float = MAX_SECONDS) -> List[Image.Image]:
+    """The episodes' frames, every round(1 / (fps dt))-th state of their
+    first `seconds`, half size, in the web palette (one for every frame and
     every plant's colours, so that frames differ only where the plant moved)."""
-    step = max(1, int(round(1.0 / (FPS * dt))))
-    last = int(round(MAX_SECONDS / dt))
+    step = max(1, int(round(1.0 / (fps * dt))))
+    last = int(round(seconds / dt))
     out: List[Image.Image] = []
     for k, e in enumerate(episodes):
         label = f"episode {k + 1}/{len(episodes)}: {'success' if e.success else 'failure'}"

@@ -1,0 +1,58 @@
+"""demogym.report.benchmark's parts that need no run (the whole page of a
+real run is the ctest benchmark_page, tests/report/page_check.py): the
+outcome map's angles from the envs' grids, the robustness section with and
+without the "robustness" key, and a missing summary's message."""
+import base64
+import io
+import pathlib
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from demogym.report import ReportError, benchmark
+
+
+def decoded(uri: str) -> Image.Image:
+    assert uri.startswith("data:image/png;base64,")
+    return Image.open(io.BytesIO(base64.b64decode(uri.split(",", 1)[1])))
+
+
+def test_the_grids_sweep_is_the_angle_around_the_circle():
+    # cart-pole / Furuta: [0, 0, k * 10 deg, 0]; muscle arm: its reach target (index 4)
+    pendulum = np.zeros((36, 4))
+    pendulum[:, 2] = np.arange(36) * np.pi / 18
+    angle, name = benchmark.start_angles(pendulum)
+    np.testing.assert_array_equal(angle, pendulum[:, 2])
+    assert name == "state component 2"
+    muscle = np.tile([0.1, 0.0, 3.0, 3.0, 0.0], (36, 1))
+    muscle[:, 4] = np.deg2rad(np.linspace(-50, 50, 36))
+    angle, name = benchmark.start_angles(muscle)
+    assert name == "state component 4" and np.isclose(angle.max(), np.deg2rad(50))
+
+
+def robustness(learners):
+    axes = {"pole-mass": {"values": [0.05, 0.1], "success_mean": [1.0, 0.5], "score": 0.75},
+            "delay": {"values": [0, 4], "success_mean": [1.0, 0.0], "score": 0.5}}
+    rows = {n: {"score": 0.625, "score_ci": [0.5, 0.75], "axes": axes} for n in learners}
+    teacher = {"score": 1.0, "axes": {a: {"values": v["values"], "success": [1, 1]}
+                                      for a, v in axes.items()}}
+    return {"tasks": {"furuta": {"budget": 22500, "protocol": "grid36", "learners": rows,
+                                 "reference": {"teacher": teacher}}},
+            "across_tasks": {n: {"score": 0.625, "score_ci": [0.5, 0.75]} for n in learners}}
+
+
+def test_robustness_bars_are_drawn_only_when_the_summary_has_them():
+    learners = ["bc", "dagger"]
+    summary = {"selection": {"learners": learners}}
+    assert benchmark.robustness_section(summary) == "<p>No robustness axes in this run.</p>"
+    html = benchmark.robustness_section(dict(summary, robustness=robustness(learners)))
+    assert 'alt="robustness bars"' in html and "0.62 [0.50, 0.75]" in html
+    image = decoded(benchmark.robustness_figure(robustness(learners), learners))
+    assert image.width > 300 and image.height > 200
+
+
+def test_a_run_without_its_summary_is_a_clear_error(tmp_path: pathlib.Path):
+    (tmp_path / "benchmark.json").write_text("{}")
+    with pytest.raises(ReportError, match="summary.json is missing.*demogym benchmark run"):
+        benchmark.render(tmp_path)
