@@ -168,6 +168,7 @@ def profile_figure(summary: Mapping[str, Any]) -> str:
             ax.fill_between(taus, c["low"], c["high"], step="post", color=color, alpha=0.2)
         ax.set_xlabel("success rate τ")
         ax.set_title(f"budget index {b}", fontsize=10)
+        ax.set_ylim(-0.05, 1.05)
     axes[0][0].set_ylabel("fraction of runs > τ")
     axes[0][-1].legend(fontsize=8)
     fig.tight_layout()
@@ -198,7 +199,7 @@ def efficiency_figure(summary: Mapping[str, Any]) -> str:
         ax.set_title(task, fontsize=10)
         ax.set_ylim(-0.05, 1.05)
     axes[0][0].set_ylabel(f"{primary} success rate")
-    axes[0][-1].legend(fontsize=7)
+    axes[0][-1].legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1))
     fig.tight_layout()
     return _png(fig)
 
@@ -237,8 +238,7 @@ def outcome_figure(task: str, runs: Sequence[Mapping[str, Any]], learners: Seque
                bottom=np.repeat(np.arange(len(mine)) + 1.0, angle.size),
                color=np.where(success.ravel(), OK, FAIL))
         ax.set_ylim(0, len(mine) + 1)
-    fig.suptitle(f"{task}: grid36 outcome by start ({label}, 0 at the top; one ring a seed, "
-                 "green success, red failure)", fontsize=9)
+    fig.suptitle(f"{task} ({label} of the start, 0 at the top)", fontsize=9)
     fig.tight_layout()
     return _png(fig)
 
@@ -271,7 +271,7 @@ def robustness_figure(robustness: Mapping[str, Any], learners: Sequence[str]) ->
         ax.set_title(f"{task} ({t['protocol']}, {t['budget']} labels)", fontsize=10)
         ax.set_ylim(0, 1.05)
     axes[0][0].set_ylabel("mean success over the steps")
-    axes[0][-1].legend(fontsize=7)
+    axes[0][-1].legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1))
     fig.tight_layout()
     return _png(fig)
 
@@ -430,7 +430,11 @@ def page(run_dir: pathlib.Path, do_rollout: RolloutFn = rollout) -> str:
         "<h2>Probability of improvement</h2>", _img(improvement_figure(summary), "P(improvement)"),
         "<h2>Performance profiles</h2>", _img(profile_figure(summary), "performance profiles"),
         "<h2>Success against labels</h2>", _img(efficiency_figure(summary), "sample efficiency"),
-        "<h2>Outcome by start state</h2>", maps or "<p>No grid36 runs.</p>",
+        "<h2>Outcome by start state</h2>",
+        "<p>Every grid36 start at its angle around the circle, one ring a seed (the first "
+        f"inside), <span style='color:{OK}'>green</span> a success, "
+        f"<span style='color:{FAIL}'>red</span> a failure.</p>",
+        maps or "<p>No grid36 runs.</p>",
         "<h2>Robustness</h2>", robustness_section(summary),
         "<h2>Episodes</h2>", gif_section(run_dir, summary, runs, do_rollout),
     ]
