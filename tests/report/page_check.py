@@ -149,12 +149,13 @@ def check_page(binary: str, page: pathlib.Path, screenshot: Optional[pathlib.Pat
             browser.wait_for("Page.loadEventFired")
             images = json.loads(browser.call("Runtime.evaluate", session, expression=IMAGES_JS,
                                              returnByValue=True)["result"]["value"])
-            height = browser.call("Runtime.evaluate", session, returnByValue=True,
-                                  expression="document.documentElement.scrollHeight")
-            if screenshot is not None:
-                browser.call("Emulation.setDeviceMetricsOverride", session, width=WIDTH,
-                             height=int(height["result"]["value"]), deviceScaleFactor=1,
-                             mobile=False)
+            if screenshot is not None:  # WIDTH wide, as high as the page is at that width
+                metrics = dict(width=WIDTH, deviceScaleFactor=1, mobile=False)
+                browser.call("Emulation.setDeviceMetricsOverride", session, height=800, **metrics)
+                height = browser.call("Runtime.evaluate", session, returnByValue=True,
+                                      expression="document.documentElement.scrollHeight")
+                browser.call("Emulation.setDeviceMetricsOverride", session,
+                             height=int(height["result"]["value"]), **metrics)
                 shot = browser.call("Page.captureScreenshot", session, format="png",
                                     captureBeyondViewport=True)
                 screenshot.write_bytes(base64.b64decode(shot["data"]))

@@ -238,6 +238,9 @@ def outcome_figure(task: str, runs: Sequence[Mapping[str, Any]], learners: Seque
                bottom=np.repeat(np.arange(len(mine)) + 1.0, angle.size),
                color=np.where(success.ravel(), OK, FAIL))
         ax.set_ylim(0, len(mine) + 1)
+        if np.ptp(angle) < 1.5 * np.pi:  # a sector (the reach targets): show only it
+            ax.set_thetalim(angle.min() - width, angle.max() + width)
+            ax.set_xticks(np.deg2rad([-45, 0, 45]))
     fig.suptitle(f"{task} ({label} of the start, 0 at the top)", fontsize=9)
     fig.tight_layout()
     return _png(fig)
