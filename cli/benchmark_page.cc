@@ -86,8 +86,10 @@ std::string BenchmarkPageCommand(const std::string& dir) {
 
 bool WriteBenchmarkPage(const std::string& dir, std::ostream& out) {
   const std::string command = BenchmarkPageCommand(dir);
-  if (Python().empty()) {
-    out << "page: not made (no python3 found); make it with:\n  " << command << "\n";
+  const std::string python = Python();
+  if (python.empty() || (python.find('/') != std::string::npos && !Executable(python))) {
+    out << "page: not made (no python3 " << (python.empty() ? "found" : "at " + python)
+        << "); make it with:\n  " << command << "\n";
     return false;
   }
   const int status = std::system((command + " >&2").c_str());

@@ -8,7 +8,8 @@ run by `demogym benchmark run` (which must end with `page: DIR/index.html`),
 the page is opened in Chromium over the DevTools protocol (a pipe, no
 network) and must load with no console error, no exception and every <img>
 decoded (naturalWidth > 0); a screenshot is written to
-BUILD_DIR/benchmark_page.png. The same summary with a synthetic
+BUILD_DIR/benchmark_page.png. Without Python (DEMOGYM_PYTHON pointing at
+nothing) the run still succeeds and prints the command instead. The same summary with a synthetic
 "robustness" key must draw the robustness bars. The checker must catch a
 page with a broken image and one with a console error. Exit 77 (skipped)
 only when no chromium is installed.
@@ -233,6 +234,15 @@ def ctest(build: pathlib.Path, source: pathlib.Path, binary: str) -> None:
             fail(f"{page}: " + "; ".join(problems))
         if shot.stat().st_size < 10000:
             fail(f"{shot} is only {shot.stat().st_size} bytes")
+
+        # without Python the run still succeeds and prints the command to run
+        again = subprocess.run([str(build / "bin" / "demogym"), "benchmark", "run",
+                                "--suite-file", str(suite), "--out", str(run_dir)],
+                               capture_output=True, text=True, timeout=400,
+                               env=dict(os.environ, DEMOGYM_PYTHON=str(work / "no-python3")))
+        if again.returncode != 0 or "page: not made" not in again.stdout or \
+                f"no-python3' -m demogym.report '{run_dir}'" not in again.stdout:
+            fail(f"a run without Python exited {again.returncode} and printed:\n{again.stdout}")
 
         # the same run with robustness axes: the bars are drawn
         robust = work / "robust"
