@@ -70,7 +70,8 @@ class Browser:
             [binary, "--headless", "--no-sandbox", "--disable-gpu", "--hide-scrollbars",
              "--remote-debugging-pipe", f"--user-data-dir={profile}", "--no-first-run",
              "--disable-extensions", "--disable-background-networking", "about:blank"],
-            close_fds=False, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+            close_fds=False, start_new_session=True, stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
             preexec_fn=lambda: _pipe_fds(to_r, from_w))
         os.close(to_r)
         os.close(from_w)
@@ -193,8 +194,8 @@ def synthetic_robustness(summary: Dict[str, Any]) -> Dict[str, Any]:
     for t in summary["selection"]["tasks"]:
         rows = {}
         for k, name in enumerate(learners):
-            a = {n: {"values": v, "success_mean": [1.0, 0.8 - 0.2 * k, 0.5], "score": 0.77 - 0.07 * k}
-                 for n, v in axes.items()}
+            a = {n: {"values": v, "success_mean": [1.0, 0.8 - 0.2 * k, 0.5],
+                     "score": 0.77 - 0.07 * k} for n, v in axes.items()}
             rows[name] = {"score": 0.77 - 0.07 * k, "score_ci": [0.6 - 0.07 * k, 0.9 - 0.07 * k],
                           "axes": a}
         ref = {"teacher": {"score": 0.95, "axes": {n: {"values": v, "success": [1, 1, 0.85]}

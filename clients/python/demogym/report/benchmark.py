@@ -26,7 +26,7 @@ import io
 import itertools
 import json
 import pathlib
-from typing import Any, Callable, Dict, List, Mapping, Optional, Sequence, Tuple
+from typing import Any, Callable, Dict, List, Mapping, Sequence, Tuple
 
 import numpy as np
 
@@ -228,7 +228,8 @@ def outcome_figure(task: str, runs: Sequence[Mapping[str, Any]], learners: Seque
         ax.tick_params(labelsize=6)
         ax.set_yticks([])
         mine = [r["evaluations"]["grid36"]["per_episode"] for r in runs
-                if r["budget"] == budget and r["learner"] == learner and "grid36" in r["evaluations"]]
+                if r["budget"] == budget and r["learner"] == learner
+                and "grid36" in r["evaluations"]]
         if not mine:
             continue
         angle, label = start_angles(np.array([e["initial_state"] for e in mine[0]]))
