@@ -5,6 +5,7 @@ without the "robustness" key, and a missing summary's message."""
 import base64
 import io
 import pathlib
+import re
 
 import numpy as np
 import pytest
@@ -56,3 +57,18 @@ def test_a_run_without_its_summary_is_a_clear_error(tmp_path: pathlib.Path):
     (tmp_path / "benchmark.json").write_text("{}")
     with pytest.raises(ReportError, match="summary.json is missing.*demogym benchmark run"):
         benchmark.render(tmp_path)
+
+
+def test_the_dagger_target_says_where_it_holds_misses_or_was_not_run():
+    suite = {"tasks": [{"name": t, "budgets": [10, 20]} for t in ("a", "b", "c")]}
+
+    def cell(task, budget, successes):
+        return {"task": task, "learner": "dagger", "budget": budget,
+                "protocols": {"grid36": {"successes": successes}}}
+
+    summary = {"cells": [cell("a", 20, [36, 35, 30]), cell("b", 20, [36, 34, 20]),
+                         cell("c", 10, [36, 36, 36])]}
+    rows = re.findall(r"<tr><td>(\w)</td><td>20</td><td>([^<]*)</td><td>([^<]*)</td></tr>",
+                      benchmark.target_table(summary, suite))
+    assert rows == [("a", "35/36", "holds"), ("b", "34/36", "MISSES"),
+                    ("c", "–", "not in this run")]

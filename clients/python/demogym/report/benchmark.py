@@ -5,6 +5,8 @@ summary.json, benchmark.json, provenance.json, reference/TASK.json and
 runs/.../run.json:
 
 - the suite's version, the commit and the command;
+- the DAgger target (median ≥ 35/36 on grid36 at each task's largest
+  budget): holds, misses or not run, per task;
 - the across-task table (IQM, mean, median, optimality gap with their
   stratified bootstrap 95 % intervals, per learner and budget) and the
   per-task table (grid36 mean [CI], IQM, pooled count, Wilson, normalised);
@@ -38,6 +40,7 @@ GIF_EPISODES = 3
 GIF_SECONDS = 6.0
 GIF_FPS = 6.0
 GIF_MAX_BYTES = 200_000
+TARGET_SUCCESSES = 35  # DAgger's grid36 median at the largest budget (of 36)
 COLORS = plt.get_cmap("tab10").colors
 OK, FAIL = "#2ca02c", "#d62728"
 
@@ -124,6 +127,23 @@ def reference_table(summary: Mapping[str, Any]) -> str:
             for task, protocols in summary["reference"].items()
             for protocol, r in protocols.items()]
     return _table(["task", "protocol", "teacher", "zero action", "uniform random"], rows)
+
+
+def target_table(summary: Mapping[str, Any], suite: Mapping[str, Any]) -> str:
+    """The suite's DAgger target: median grid36 successes over the seeds at
+    least 35/36 at each task's largest budget; says where it misses."""
+    rows = []
+    for task in suite["tasks"]:
+        top = max(task["budgets"])
+        cell = next((c for c in summary["cells"] if c["task"] == task["name"] and
+                     c["learner"] == "dagger" and c["budget"] == top), None)
+        if cell is None or "grid36" not in cell["protocols"]:
+            rows.append((task["name"], top, "–", "not in this run"))
+            continue
+        median = float(np.median(cell["protocols"]["grid36"]["successes"]))
+        rows.append((task["name"], top, f"{median:g}/36",
+                     "holds" if median >= TARGET_SUCCESSES else "MISSES"))
+    return _table(["task", "largest budget", "dagger median", "≥ 35/36"], rows)
 
 
 # ------------------------------------------------------------------ figures
@@ -431,6 +451,9 @@ def page(run_dir: pathlib.Path, do_rollout: RolloutFn = rollout) -> str:
         "<h2>Across tasks</h2>", aggregate_table(summary),
         "<h2>Per task</h2>", task_table(summary),
         "<h2>Reference rows</h2>", reference_table(summary),
+        "<h2>Target: DAgger ≥ 35/36 at the largest budget</h2>",
+        target_table(summary, suite) if any(l["name"] == "dagger" for l in suite["learners"])
+        else "<p>The suite has no dagger learner.</p>",
         "<h2>Probability of improvement</h2>", _img(improvement_figure(summary), "P(improvement)"),
         "<h2>Performance profiles</h2>", _img(profile_figure(summary), "performance profiles"),
         "<h2>Success against labels</h2>", _img(efficiency_figure(summary), "sample efficiency"),
