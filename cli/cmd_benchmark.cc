@@ -170,11 +170,6 @@ int CompareCommand(const Args& args, const std::string& command_line) {
                               : (std::filesystem::path(dir) / ("compare-" + stem)).string();
   const nlohmann::json summary = CompareWithBaseline(dir, baseline, out, command_line);
 
-  // ------------------------------------------------------------------
-  // THE RESULTS PAGE: WriteBenchmarkPage(out) (cli/benchmark_page.h) goes
-  // here, writing out/index.html beside summary.json; not merged yet.
-  // ------------------------------------------------------------------
-
   if (args.Has("json")) {
     std::cout << summary.dump() << std::endl;
   } else {
@@ -182,6 +177,7 @@ int CompareCommand(const Args& args, const std::string& command_line) {
     std::cout << md.rdbuf() << "\nsummary in " << out << "/summary.json and " << out
               << "/summary.md\n";
   }
+  WriteBenchmarkPage(out, args.Has("json") ? std::cerr : std::cout);
   return 0;
 }
 
