@@ -14,7 +14,8 @@ namespace cli {
 const char kBenchmarkUsage[] =
     "usage: demogym benchmark list [--suite-file FILE.json]\n"
     "       demogym benchmark run SUITE [--learners a,b] [--tasks a,b] [--budgets I,J]\n"
-    "                             [--seeds K] [--quick] [--epochs N] [--shard I/N] --out DIR\n"
+    "                             [--seeds K] [--quick] [--epochs N] [--no-robustness]\n"
+    "                             [--shard I/N] --out DIR\n"
     "       demogym benchmark run --suite-file FILE.json ... --out DIR\n"
     "\n"
     "Runs a benchmark suite (built in: imitation-v1): every (task, learner, label\n"
@@ -25,9 +26,17 @@ const char kBenchmarkUsage[] =
     "DIR/summary.json (per-cell statistics, across-task IQM, mean, median and\n"
     "optimality gap with bootstrap 95 % intervals, probability of improvement,\n"
     "performance profiles, success against labels) and DIR/summary.md.\n"
-    "A cell whose run.json exists in DIR is kept, so a stopped run resumes.\n"
+    "Robustness: the cells at each task's robustness budget (the largest) also\n"
+    "run the task's axes (physical parameters, sensor noise, action delay; each\n"
+    "swept over fixed steps on grid36) into robustness.json beside run.json, the\n"
+    "reference rows into DIR/reference/TASK.robustness.json; the summary gets\n"
+    "each learner's robustness score (mean over the axes of the mean success\n"
+    "over the steps) with its bootstrap 95 % interval.\n"
+    "A cell whose run.json exists in DIR is kept, so a stopped run resumes; its\n"
+    "axes are run from the policy in run.json when robustness.json is missing or\n"
+    "was made with other axes (no training again).\n"
     "--budgets takes budget indices (0 = the smallest of each task).\n"
-    "--quick: the suite's quick budget, 2 seeds and its quick epoch count.\n"
+    "--quick: the suite's quick budget, 2 seeds and its quick epoch count, no axes.\n"
     "--shard I/N: only work items j with j mod N = I; join the N directories\n"
     "with `demogym merge --benchmark --out DIR PART...`.\n"
     "  --suite-file FILE  a suite file instead of a built-in SUITE (default: none)\n"
@@ -37,6 +46,7 @@ const char kBenchmarkUsage[] =
     "  --seeds K          seeds per cell (default: the suite's, 5 for imitation-v1)\n"
     "  --quick            the quick budget, 2 seeds, the quick epochs (default: off)\n"
     "  --epochs N         training epochs of every cell (default: the suite's)\n"
+    "  --no-robustness    skip the robustness axes in a full run (default: run them)\n"
     "  --shard I/N        only work items j with j mod N = I (default: all)\n"
     "  --out DIR          the results folder (required); a stopped run resumes there\n";
 
@@ -83,6 +93,7 @@ int RunBenchmarkCommand(const std::vector<std::string>& argv) {
     flags.push_back({f, true, false});
   }
   flags.push_back({"quick", false, false});
+  flags.push_back({"no-robustness", false, false});
   const Args args(argv, flags);
   if (args.positional().empty()) throw UsageError("give a subcommand: list or run");
   const std::string sub = args.positional()[0];
@@ -109,6 +120,7 @@ int RunBenchmarkCommand(const std::vector<std::string>& argv) {
   selection.seeds = static_cast<int>(args.GetInt("seeds", 0));
   if (args.Has("seeds") && selection.seeds < 1) throw UsageError("--seeds must be >= 1");
   selection.quick = args.Has("quick");
+  selection.robustness = !args.Has("no-robustness");
   selection.epochs = static_cast<int>(args.GetInt("epochs", 0));
   try {
     selection = ResolveSelection(suite, selection);

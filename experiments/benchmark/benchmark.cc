@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -46,6 +47,30 @@ fs::path ReferencePath(const fs::path& out, const std::string& task) {
   return out / "reference" / (task + ".json");
 }
 
+fs::path RobustnessPath(const fs::path& out, const BenchmarkCell& cell) {
+  return out / "runs" / cell.Path() / "robustness.json";
+}
+
+fs::path ReferenceRobustnessPath(const fs::path& out, const std::string& task) {
+  return out / "reference" / (task + ".robustness.json");
+}
+
+bool CellRunsRobustness(const BenchmarkSuite& suite, const BenchmarkSelection& sel,
+                        const BenchmarkCell& cell) {
+  const BenchmarkTask& task = suite.Task(cell.task);
+  return RunsRobustness(sel, task) && cell.budget_index == task.robustness.budget_index;
+}
+
+// The manifest without the robustness fields: two runs equal in this are the
+// same cells, so axes may be added to (or changed in) an existing OUT.
+json WithoutRobustness(json manifest) {
+  if (manifest.contains("suite") && manifest["suite"].contains("tasks")) {
+    for (json& t : manifest["suite"]["tasks"]) t.erase("robustness");
+  }
+  if (manifest.contains("selection")) manifest["selection"].erase("robustness");
+  return manifest;
+}
+
 json IntervalJson(const Interval& i) { return json::array({i.low, i.high}); }
 json EstimateJson(const Estimate& e) { return {{"point", e.point}, {"ci", IntervalJson(e.ci)}}; }
 
@@ -63,6 +88,7 @@ BenchmarkSelection SelectionFromJson(const json& j) {
   s.seeds = j.at("seeds").get<int>();
   s.quick = j.at("quick").get<bool>();
   s.epochs = j.at("epochs").get<int>();
+  s.robustness = j.value("robustness", false);  // a run made before the axes existed
   return s;
 }
 
@@ -127,12 +153,21 @@ BenchmarkSelection ResolveSelection(const BenchmarkSuite& suite, BenchmarkSelect
   }
   if (s.seeds <= 0) s.seeds = s.quick ? suite.quick.seeds : suite.seeds;
   if (s.epochs <= 0 && s.quick) s.epochs = suite.quick.epochs;
+  if (s.quick) s.robustness = false;  // --quick runs no axes
   return s;
 }
 
 json SelectionToJson(const BenchmarkSelection& s) {
-  return {{"tasks", s.tasks}, {"learners", s.learners}, {"budget_indices", s.budget_indices},
-          {"seeds", s.seeds}, {"quick", s.quick},       {"epochs", s.epochs}};
+  return {
+      {"tasks", s.tasks},          {"learners", s.learners}, {"budget_indices", s.budget_indices},
+      {"seeds", s.seeds},          {"quick", s.quick},       {"epochs", s.epochs},
+      {"robustness", s.robustness}};
+}
+
+bool RunsRobustness(const BenchmarkSelection& selection, const BenchmarkTask& task) {
+  return selection.robustness && task.robustness.enabled() &&
+         std::find(selection.budget_indices.begin(), selection.budget_indices.end(),
+                   task.robustness.budget_index) != selection.budget_indices.end();
 }
 
 std::vector<BenchmarkCell> BenchmarkCells(const BenchmarkSuite& suite,
@@ -170,6 +205,130 @@ std::string CurrentCommit() {
   const std::string built = BuildCommit();
   return built.empty() ? "unknown" : built;
 }
+
+namespace {
+
+// The mean over the axes of the mean success rate over each axis's steps.
+double AxesScore(const json& axes) {
+  double sum = 0;
+  for (const json& a : axes) {
+    double steps = 0;
+    for (const json& step : a.at("steps")) steps += step.at("success_rate").get<double>();
+    sum += steps / static_cast<double>(a.at("steps").size());
+  }
+  return sum / static_cast<double>(axes.size());
+}
+
+json ReadRobustness(const fs::path& path, const BenchmarkTask& task, const std::string& what) {
+  const json doc = ReadJson(path, what);
+  if (!RobustnessMatches(doc, task)) {
+    throw InvalidArgument(path.string() + " was made with other axes than the suite's task " +
+                          task.name + " has; run the benchmark again with this --out to remake it");
+  }
+  return doc;
+}
+
+// summary.json's "robustness" (docs/design.md §8.8); null when no axes ran.
+json RobustnessSummary(const fs::path& out, const BenchmarkSuite& suite,
+                       const BenchmarkSelection& sel, const BootstrapOptions& boot) {
+  std::vector<std::string> robust_tasks;
+  for (const std::string& t : sel.tasks) {
+    if (RunsRobustness(sel, suite.Task(t))) robust_tasks.push_back(t);
+  }
+  if (robust_tasks.empty()) return nullptr;
+  const int seeds = sel.seeds;
+  const int count = static_cast<int>(robust_tasks.size());
+  std::map<std::string, Eigen::MatrixXd> scores;  // learner -> (seeds, tasks)
+  std::map<std::string, double> reference_sum;
+  for (const std::string& l : sel.learners) scores[l] = Eigen::MatrixXd::Zero(seeds, count);
+  json tasks = json::object();
+  for (int ti = 0; ti < count; ++ti) {
+    const BenchmarkTask& task = suite.Task(robust_tasks[ti]);
+    const int b = task.robustness.budget_index;
+    json order = json::array();
+    for (const BenchmarkAxis& a : task.robustness.axes) order.push_back(a.name);
+
+    const json ref = ReadRobustness(ReferenceRobustnessPath(out, task.name), task,
+                                    "the reference rows on the axes");
+    json reference = json::object();
+    for (const char* who : {"teacher", "zero", "random"}) {
+      const json& axes = ref.at("rows").at(who).at("axes");
+      json per_axis = json::object();
+      for (const json& a : axes) {
+        json success = json::array();
+        for (const json& step : a.at("steps")) success.push_back(step.at("success_rate"));
+        per_axis[a.at("name").get<std::string>()] = {
+            {"option", a.at("option")}, {"values", a.at("values")}, {"success", success}};
+      }
+      const double score = AxesScore(axes);
+      reference_sum[who] += score;
+      reference[who] = {{"score", score}, {"axes", per_axis}};
+    }
+
+    json learners = json::object();
+    for (const std::string& l : sel.learners) {
+      std::vector<json> docs;
+      json per_seed = json::array();
+      for (int i = 0; i < seeds; ++i) {
+        BenchmarkCell cell;
+        cell.task = task.name;
+        cell.learner = l;
+        cell.budget_index = b;
+        cell.budget = task.budgets.at(b);
+        cell.seed_index = i;
+        cell.seed = static_cast<uint64_t>(i) * suite.seed_stride;
+        docs.push_back(ReadRobustness(RobustnessPath(out, cell), task, "the cell's axes"));
+        const double score = AxesScore(docs.back().at("axes"));
+        scores[l](i, ti) = score;
+        per_seed.push_back(score);
+      }
+      json per_axis = json::object();
+      for (size_t k = 0; k < task.robustness.axes.size(); ++k) {
+        const BenchmarkAxis& axis = task.robustness.axes[k];
+        json success_mean = json::array();
+        double steps_sum = 0;
+        for (size_t v = 0; v < axis.values.size(); ++v) {
+          double sum = 0;
+          for (const json& d : docs) {
+            sum += d.at("axes").at(k).at("steps").at(v).at("success_rate").get<double>();
+          }
+          success_mean.push_back(sum / seeds);
+          steps_sum += sum / seeds;
+        }
+        per_axis[axis.name] = {{"option", axis.option},
+                               {"values", axis.values},
+                               {"success_mean", success_mean},
+                               {"score", steps_sum / static_cast<double>(axis.values.size())}};
+      }
+      const Estimate e = AggregateEstimate(scores[l].col(ti), Aggregate::kMean, boot);
+      learners[l] = {{"score", e.point},
+                     {"score_ci", IntervalJson(e.ci)},
+                     {"per_seed", per_seed},
+                     {"axes", per_axis}};
+    }
+    tasks[task.name] = {{"budget_index", b},
+                        {"budget", task.budgets.at(b)},
+                        {"protocol", task.robustness.protocol},
+                        {"axes_order", order},
+                        {"learners", learners},
+                        {"reference", reference}};
+  }
+  json across = json::object();
+  for (const std::string& l : sel.learners) {
+    const Estimate e = AggregateEstimate(scores[l], Aggregate::kMean, boot);
+    across[l] = {{"score", e.point}, {"score_ci", IntervalJson(e.ci)}};
+  }
+  json across_reference = json::object();
+  for (const auto& [who, sum] : reference_sum) across_reference[who] = sum / count;
+  return {
+      {"definition", "score = mean over the axes of the mean success rate over the axis's steps"},
+      {"tasks_order", robust_tasks},
+      {"tasks", tasks},
+      {"across_tasks", across},
+      {"across_tasks_reference", across_reference}};
+}
+
+}  // namespace
 
 json BenchmarkSummary(const std::string& out_dir) {
   const fs::path out(out_dir);
@@ -342,24 +501,95 @@ json BenchmarkSummary(const std::string& out_dir) {
                         {"success_mean_ci", c["protocols"][primary]["mean_ci"]}});
   }
 
-  return {{"format", "demogym-benchmark-summary"},
-          {"suite", suite.name},
-          {"suite_version", suite.version},
-          {"selection", SelectionToJson(sel)},
-          {"primary_protocol", primary},
-          {"bootstrap",
-           {{"reps", suite.bootstrap_reps},
-            {"profile_reps", suite.profile_reps},
-            {"seed", suite.bootstrap_seed},
-            {"confidence", boot.confidence},
-            {"method", seeds >= 2 ? "expanded-percentile" : "percentile"}}},
-          {"reference", reference},
-          {"cells", cells},
-          {"aggregates", aggregates},
-          {"probability_of_improvement", improvement},
-          {"performance_profiles", {{"taus", taus}, {"kind", "runs"}, {"curves", profiles}}},
-          {"sample_efficiency", {{"aggregate", "iqm"}, {"curves", curves}, {"points", per_task}}}};
+  json summary = {
+      {"format", "demogym-benchmark-summary"},
+      {"suite", suite.name},
+      {"suite_version", suite.version},
+      {"selection", SelectionToJson(sel)},
+      {"primary_protocol", primary},
+      {"bootstrap",
+       {{"reps", suite.bootstrap_reps},
+        {"profile_reps", suite.profile_reps},
+        {"seed", suite.bootstrap_seed},
+        {"confidence", boot.confidence},
+        {"method", seeds >= 2 ? "expanded-percentile" : "percentile"}}},
+      {"reference", reference},
+      {"cells", cells},
+      {"aggregates", aggregates},
+      {"probability_of_improvement", improvement},
+      {"performance_profiles", {{"taus", taus}, {"kind", "runs"}, {"curves", profiles}}},
+      {"sample_efficiency", {{"aggregate", "iqm"}, {"curves", curves}, {"points", per_task}}}};
+  const json robustness = RobustnessSummary(out, suite, sel, boot);
+  if (!robustness.is_null()) summary["robustness"] = robustness;
+  return summary;
 }
+
+namespace {
+
+// "0.97 1.00 0.50" (a curve's values with two digits).
+std::string Curve(const json& values) {
+  std::string out;
+  for (const json& v : values) out += (out.empty() ? "" : " ") + Fixed(v.get<double>(), 2);
+  return out;
+}
+
+std::string RobustnessMarkdown(const json& r, const std::vector<std::string>& learners) {
+  std::ostringstream md;
+  md << "\n## Robustness (score = mean over the axes of the mean success rate over the "
+        "axis's steps; bootstrap 95 % over seeds)\n\n| task | budget | protocol |";
+  for (const std::string& l : learners) md << " " << l << " |";
+  md << " teacher | zero action | uniform random |\n| --- | --- | ---";
+  for (size_t i = 0; i < learners.size() + 3; ++i) md << " | ---";
+  md << " |\n";
+  for (const json& name : r["tasks_order"]) {
+    const json& t = r["tasks"][name.get<std::string>()];
+    md << "| " << name.get<std::string>() << " | " << t["budget"] << " | "
+       << t["protocol"].get<std::string>();
+    for (const std::string& l : learners) {
+      const json& x = t["learners"][l];
+      md << " | " << WithCi({{"point", x["score"]}, {"ci", x["score_ci"]}});
+    }
+    for (const char* who : {"teacher", "zero", "random"}) {
+      md << " | " << Fixed(t["reference"][who]["score"], 2);
+    }
+    md << " |\n";
+  }
+  md << "| across tasks (mean) | | |";
+  for (const std::string& l : learners) {
+    const json& x = r["across_tasks"][l];
+    md << " " << WithCi({{"point", x["score"]}, {"ci", x["score_ci"]}}) << " |";
+  }
+  for (const char* who : {"teacher", "zero", "random"}) {
+    md << " " << Fixed(r["across_tasks_reference"][who], 2) << " |";
+  }
+  md << "\n\n### Robustness per axis (success rate per step, mean over seeds)\n\n"
+     << "| task | axis | option: steps | teacher |";
+  for (const std::string& l : learners) md << " " << l << " |";
+  md << "\n| --- | --- | --- | ---";
+  for (size_t i = 0; i < learners.size(); ++i) md << " | ---";
+  md << " |\n";
+  for (const json& name : r["tasks_order"]) {
+    const json& t = r["tasks"][name.get<std::string>()];
+    for (const json& axis_name : t["axes_order"]) {
+      const std::string axis = axis_name;
+      const json& teacher = t["reference"]["teacher"]["axes"][axis];
+      md << "| " << name.get<std::string>() << " | " << axis << " | "
+         << teacher["option"].get<std::string>() << ": ";
+      std::string values;
+      for (const json& v : teacher["values"]) {
+        values += (values.empty() ? "" : ", ") + FormatOptionValue(v.get<double>());
+      }
+      md << values << " | " << Curve(teacher["success"]);
+      for (const std::string& l : learners) {
+        md << " | " << Curve(t["learners"][l]["axes"][axis]["success_mean"]);
+      }
+      md << " |\n";
+    }
+  }
+  return md.str();
+}
+
+}  // namespace
 
 std::string BenchmarkMarkdown(const json& summary, const std::string& commit,
                               const std::string& command_line) {
@@ -436,6 +666,7 @@ std::string BenchmarkMarkdown(const json& summary, const std::string& commit,
       md << " |\n";
     }
   }
+  if (summary.contains("robustness")) md << RobustnessMarkdown(summary["robustness"], learners);
   return md.str();
 }
 
@@ -444,7 +675,7 @@ namespace {
 // The wall time per cell from the runs' timing.json files, per task and
 // learner (not in summary.json: times differ from run to run).
 std::string TimingMarkdown(const fs::path& out) {
-  std::map<std::pair<std::string, std::string>, std::vector<double>> seconds;
+  std::map<std::pair<std::string, std::string>, std::vector<double>> seconds, axes;
   std::error_code ec;
   for (const auto& entry : fs::recursive_directory_iterator(out / "runs", ec)) {
     if (entry.path().filename() != "timing.json") continue;
@@ -458,21 +689,49 @@ std::string TimingMarkdown(const fs::path& out) {
     if (t.is_object() && t.contains("seconds")) {
       seconds[{task, learner}].push_back(t["seconds"].get<double>());
     }
+    if (t.is_object() && t.contains("robustness_seconds")) {
+      axes[{task, learner}].push_back(t["robustness_seconds"].get<double>());
+    }
   }
-  if (seconds.empty()) return "";
+  if (seconds.empty() && axes.empty()) return "";
   std::ostringstream md;
-  double total = 0;
+  double total = 0, axes_total = 0;
   md << "\n## Wall time per cell (this machine; not part of summary.json)\n\n"
-     << "| task | learner | cells | mean s | max s |\n| --- | --- | --- | --- | --- |\n";
-  for (const auto& [key, values] : seconds) {
-    double sum = 0;
-    for (double v : values) sum += v;
+     << "| task | learner | cells | mean s | max s | cells with axes | axes mean s |\n"
+     << "| --- | --- | --- | --- | --- | --- | --- |\n";
+  std::set<std::pair<std::string, std::string>> keys;
+  for (const auto& [key, values] : seconds) keys.insert(key);
+  for (const auto& [key, values] : axes) keys.insert(key);
+  for (const auto& key : keys) {
+    const std::vector<double>& v = seconds[key];
+    const std::vector<double>& a = axes[key];
+    double sum = 0, axes_sum = 0;
+    for (double x : v) sum += x;
+    for (double x : a) axes_sum += x;
     total += sum;
-    md << "| " << key.first << " | " << key.second << " | " << values.size() << " | "
-       << Fixed(sum / values.size(), 1) << " | " << Fixed(Max(values), 1) << " |\n";
+    axes_total += axes_sum;
+    md << "| " << key.first << " | " << key.second << " | " << v.size() << " | "
+       << (v.empty() ? "–" : Fixed(sum / v.size(), 1)) << " | "
+       << (v.empty() ? "–" : Fixed(Max(v), 1)) << " | " << a.size() << " | "
+       << (a.empty() ? "–" : Fixed(axes_sum / a.size(), 1)) << " |\n";
   }
-  md << "\nTotal over the cells: " << Fixed(total, 0) << " s.\n";
+  md << "\nTotal over the cells: " << Fixed(total, 0) << " s";
+  if (axes_total > 0) md << ", their robustness axes " << Fixed(axes_total, 0) << " s";
+  md << ".\n";
   return md.str();
+}
+
+double SecondsSince(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+// A robustness file made with the task's current axes is kept (a resume);
+// one missing, unreadable or of other axes is made again.
+bool KeptRobustness(const fs::path& path, const BenchmarkTask& task) {
+  std::ifstream in(path);
+  if (!in) return false;
+  const json doc = json::parse(in, nullptr, /*allow_exceptions=*/false);
+  return !doc.is_discarded() && RobustnessMatches(doc, task);
 }
 
 void WriteSummaryFiles(const fs::path& out, const json& summary, const std::string& command_line) {
@@ -503,10 +762,16 @@ json RunBenchmark(Client* client, const BenchmarkSuite& suite, const BenchmarkSe
   }
   if (fs::exists(out / kManifest)) {
     const json existing = ReadJson(out / kManifest, "its manifest");
-    if (existing != manifest) {
+    if (WithoutRobustness(existing) != WithoutRobustness(manifest)) {
       throw InvalidArgument(out_dir +
                             " holds another benchmark run (its benchmark.json differs: "
                             "suite, selection or shard); give a new --out");
+    }
+    if (existing != manifest && options.progress) {
+      std::fprintf(stderr,
+                   "benchmark: %s: the robustness axes differ from its last run; the cells are "
+                   "kept and their axes run where missing or different\n",
+                   out_dir.c_str());
     }
   }
   WriteResults((out / kManifest).string(), manifest);
@@ -517,6 +782,17 @@ json RunBenchmark(Client* client, const BenchmarkSuite& suite, const BenchmarkSe
   for (int j = 0; j < items; ++j) {
     if (j % options.shard_count != options.shard_index) continue;
     if (j < static_cast<int>(sel.tasks.size())) {
+      const BenchmarkTask& task = suite.Task(sel.tasks[j]);
+      const fs::path robust_path = ReferenceRobustnessPath(out, task.name);
+      if (RunsRobustness(sel, task) && !KeptRobustness(robust_path, task)) {
+        fs::create_directories(robust_path.parent_path(), ec);
+        const auto start = std::chrono::steady_clock::now();
+        WriteResults(robust_path.string(), RunReferenceRobustness(client, task));
+        if (options.progress) {
+          std::fprintf(stderr, "benchmark: reference %s on the axes in %.1f s\n", task.name.c_str(),
+                       SecondsSince(start));
+        }
+      }
       const fs::path path = ReferencePath(out, sel.tasks[j]);
       if (fs::exists(path)) continue;
       fs::create_directories(path.parent_path(), ec);
@@ -535,23 +811,49 @@ json RunBenchmark(Client* client, const BenchmarkSuite& suite, const BenchmarkSe
     }
     const BenchmarkCell& cell = cells[j - sel.tasks.size()];
     const fs::path path = RunPath(out, cell);
+    const fs::path timing_path = path.parent_path() / "timing.json";
+    json run;
     if (fs::exists(path)) {
       if (options.progress)
         std::fprintf(stderr, "benchmark: %s complete, kept\n", cell.Path().c_str());
-      continue;
+      run = ReadJson(path, "the run");
+    } else {
+      fs::create_directories(path.parent_path(), ec);
+      CellRunOptions cell_options;
+      cell_options.epochs = sel.epochs;
+      cell_options.progress = options.progress;
+      cell_options.work_dir = (out / "work" / cell.Path()).string();
+      CellResult r = RunBenchmarkCell(client, suite, cell, cell_options);
+      WriteResults(path.string(), r.run);
+      WriteResults(timing_path.string(), {{"seconds", r.seconds}});
+      run = std::move(r.run);
+      ++done;
+      if (options.progress) {
+        std::fprintf(stderr, "benchmark: %s in %.1f s (%d cells run)\n", cell.Path().c_str(),
+                     r.seconds, done);
+      }
     }
-    fs::create_directories(path.parent_path(), ec);
-    CellRunOptions cell_options;
-    cell_options.epochs = sel.epochs;
-    cell_options.progress = options.progress;
-    cell_options.work_dir = (out / "work" / cell.Path()).string();
-    const CellResult r = RunBenchmarkCell(client, suite, cell, cell_options);
-    WriteResults(path.string(), r.run);
-    WriteResults((path.parent_path() / "timing.json").string(), {{"seconds", r.seconds}});
-    ++done;
-    if (options.progress) {
-      std::fprintf(stderr, "benchmark: %s in %.1f s (%d cells run)\n", cell.Path().c_str(),
-                   r.seconds, done);
+    const BenchmarkTask& task = suite.Task(cell.task);
+    const fs::path robust_path = RobustnessPath(out, cell);
+    if (CellRunsRobustness(suite, sel, cell) && !KeptRobustness(robust_path, task)) {
+      const auto start = std::chrono::steady_clock::now();
+      const json robustness = RunCellRobustness(client, task, run);
+      WriteResults(robust_path.string(), robustness);
+      const double seconds = SecondsSince(start);
+      json timing = fs::exists(timing_path) ? ReadJson(timing_path, "the timing") : json::object();
+      timing["robustness_seconds"] = seconds;
+      WriteResults(timing_path.string(), timing);
+      if (options.progress) {
+        std::string line;
+        for (const json& a : robustness["axes"]) {
+          line += " " + a["name"].get<std::string>() + ":";
+          for (const json& step : a["steps"]) {
+            line += " " + std::to_string(step["successes"].get<int>());
+          }
+        }
+        std::fprintf(stderr, "benchmark: %s axes in %.1f s:%s\n", cell.Path().c_str(), seconds,
+                     line.c_str());
+      }
     }
   }
   fs::remove_all(out / "work", ec);

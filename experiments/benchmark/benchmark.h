@@ -7,15 +7,27 @@
 //                      shard, "shard": {"index", "count"}
 // OUT/runs/<task>/<learner>/b<budget>/seed_<s>/run.json    (experiments/benchmark/cell.h)
 // OUT/runs/.../timing.json                                 {"seconds"}, not compared
+// OUT/runs/.../robustness.json  the cell's axes (cells at the task's
+//                      robustness budget index; experiments/benchmark/cell.h)
 // OUT/reference/<task>.json                                the reference rows
+// OUT/reference/<task>.robustness.json                     the rows on every axis step
 // OUT/summary.json     BenchmarkSummary's document (whole runs and merges only)
 // OUT/summary.md       the Markdown summary: suite version, commit, command
 //
 // Shards: the work items are the reference rows of every selected task, then
 // the cells in order task, learner, budget, seed; shard I of N runs items
-// j with j mod N = I. summary.json is computed from the run.json and
-// reference files alone, so a merge of the shards gives the same bytes as
-// one unsharded run.
+// j with j mod N = I. A task's rows on the axes belong to its reference item,
+// a cell's axes to the cell's item. summary.json is computed from the
+// run.json, robustness.json and reference files alone, so a merge of the
+// shards gives the same bytes as one unsharded run.
+//
+// Robustness: a run with `robustness` (not --quick, not --no-robustness)
+// runs every axis of a task whose suite entry has "robustness" and whose
+// robustness budget index is selected. The policy comes from run.json, so a
+// kept cell (run.json exists) gets its robustness.json without training;
+// an OUT made before the axes were added (or changed) is accepted when its
+// benchmark.json differs only in the robustness fields, and a robustness
+// file made with other axes is made again.
 #ifndef DEMOGYM_EXPERIMENTS_BENCHMARK_BENCHMARK_H_
 #define DEMOGYM_EXPERIMENTS_BENCHMARK_BENCHMARK_H_
 
@@ -35,13 +47,18 @@ struct BenchmarkSelection {
   std::vector<int> budget_indices;    // empty: all (quick: the suite's quick one)
   int seeds = 0;                      // 0: the suite's (quick: its quick count)
   bool quick = false;
-  int epochs = 0;  // > 0: every training's epochs (quick: the suite's quick epochs)
+  int epochs = 0;          // > 0: every training's epochs (quick: the suite's quick epochs)
+  bool robustness = true;  // the axes (ResolveSelection: off for quick)
 };
 
 // The selection with every default filled in, checked against the suite
 // (InvalidArgument naming the unknown task, learner or budget index).
 BenchmarkSelection ResolveSelection(const BenchmarkSuite& suite, BenchmarkSelection selection);
 nlohmann::json SelectionToJson(const BenchmarkSelection& selection);
+
+// True if the selection runs the task's robustness axes: robustness on, the
+// task has axes and its robustness budget index is selected.
+bool RunsRobustness(const BenchmarkSelection& selection, const BenchmarkTask& task);
 
 // The cells of a resolved selection in order.
 std::vector<BenchmarkCell> BenchmarkCells(const BenchmarkSuite& suite,

@@ -18,6 +18,7 @@
 #include "learners/behavioural_cloning.h"
 #include "learners/dataset.h"
 #include "learners/mlp_ensemble.h"
+#include "learners/policy_file.h"
 #include "proto/policy_wire.h"
 
 namespace demogym {
@@ -153,6 +154,40 @@ json Evaluations(Client* client, const BenchmarkTask& task,
                      {"per_episode", OutcomesToJson(r, 0, act_dim)}};
   }
   return out;
+}
+
+// Every axis step's outcomes of a policy or a teacher (RunCellRobustness).
+json AxesOutcomes(Client* client, const BenchmarkTask& task,
+                  const std::shared_ptr<const Policy>& policy, const std::string& teacher,
+                  int act_dim) {
+  json axes = json::array();
+  for (const BenchmarkAxis& axis : task.robustness.axes) {
+    json steps = json::array();
+    for (double value : axis.values) {
+      EvaluationJob eval;
+      eval.env_id = task.env_id;
+      eval.options = task.AxisStepOptions(axis, value);
+      eval.policy = policy;
+      if (policy == nullptr) eval.teacher_id = teacher;
+      if (policy == nullptr && teacher == task.teacher) eval.teacher_options = task.teacher_options;
+      eval.protocol = task.robustness.protocol;
+      const v1::EvaluateReply r = EvaluateOnServer(client, eval);
+      steps.push_back({{"value", value},
+                       {"episodes", r.episodes()},
+                       {"successes", r.successes()},
+                       {"success_rate", r.success_rate()},
+                       {"per_episode", OutcomesToJson(r, 0, act_dim)}});
+    }
+    axes.push_back(
+        {{"name", axis.name}, {"option", axis.option}, {"values", axis.values}, {"steps", steps}});
+  }
+  return axes;
+}
+
+void RequireRobustness(const BenchmarkTask& task) {
+  if (!task.robustness.enabled()) {
+    throw InvalidArgument("task " + task.name + " has no robustness axes in its suite");
+  }
 }
 
 // A policy that always acts 0: one purelin layer with zero weights.
@@ -469,6 +504,64 @@ json RunReferenceRows(Client* client, const BenchmarkTask& task) {
           {"teacher", task.teacher},
           {"execution_options", OptionsToJson(task.ExecutionOptions())},
           {"protocols", protocols}};
+}
+
+bool RobustnessMatches(const json& document, const BenchmarkTask& task) {
+  if (!document.is_object() || document.value("protocol", "") != task.robustness.protocol) {
+    return false;
+  }
+  const auto axes_match = [&](const json& axes) {
+    if (!axes.is_array() || axes.size() != task.robustness.axes.size()) return false;
+    for (size_t i = 0; i < axes.size(); ++i) {
+      const BenchmarkAxis& a = task.robustness.axes[i];
+      if (axes[i].value("name", "") != a.name || axes[i].value("option", "") != a.option ||
+          axes[i].value("values", json()) != json(a.values)) {
+        return false;
+      }
+    }
+    return true;
+  };
+  if (document.contains("rows")) {
+    for (const char* who : {"teacher", "zero", "random"}) {
+      if (!document["rows"].contains(who) ||
+          !axes_match(document["rows"][who].value("axes", json()))) {
+        return false;
+      }
+    }
+    return true;
+  }
+  return axes_match(document.value("axes", json()));
+}
+
+json RunCellRobustness(Client* client, const BenchmarkTask& task, const json& run) {
+  RequireRobustness(task);
+  const std::string source = "run.json of " + run.value("task", std::string("?")) + "/" +
+                             run.value("learner", std::string("?")) + " seed " +
+                             std::to_string(run.value("seed", 0));
+  if (!run.contains("policy")) throw InvalidArgument(source + " holds no policy");
+  const auto policy = std::make_shared<const Policy>(PolicyFromJson(run.at("policy"), source));
+  const EnvSpec env = ListedEnv(client, task.env_id);
+  return {{"format", "demogym-benchmark-robustness"},
+          {"task", task.name},
+          {"learner", run.at("learner")},
+          {"budget", run.at("budget")},
+          {"seed", run.at("seed")},
+          {"protocol", task.robustness.protocol},
+          {"axes", AxesOutcomes(client, task, policy, "", env.action_space.dim())}};
+}
+
+json RunReferenceRobustness(Client* client, const BenchmarkTask& task) {
+  RequireRobustness(task);
+  const EnvSpec env = ListedEnv(client, task.env_id);
+  const int act_dim = env.action_space.dim();
+  return {
+      {"format", "demogym-benchmark-reference-robustness"},
+      {"task", task.name},
+      {"protocol", task.robustness.protocol},
+      {"rows",
+       {{"teacher", {{"axes", AxesOutcomes(client, task, nullptr, task.teacher, act_dim)}}},
+        {"zero", {{"axes", AxesOutcomes(client, task, ZeroPolicy(env), "", act_dim)}}},
+        {"random", {{"axes", AxesOutcomes(client, task, nullptr, "uniform-random", act_dim)}}}}}};
 }
 
 }  // namespace demogym

@@ -74,6 +74,25 @@ CellResult RunBenchmarkCell(Client* client, const BenchmarkSuite& suite, const B
 // "per_episode"}}}}.
 nlohmann::json RunReferenceRows(Client* client, const BenchmarkTask& task);
 
+// Robustness (docs/design.md §8.8): every axis step of the task (the
+// execution options with the axis's option set to the step's value) on the
+// task's robustness protocol. "axes": [{"name", "option", "values", "steps":
+// [{"value", "episodes", "successes", "success_rate", "per_episode"}]}], the
+// per-episode entries as run.json's.
+//
+// robustness.json of a cell: the policy stored in its run.json (`run`), so
+// axes can be added to a finished run without training again. {"format",
+// "task", "learner", "budget", "seed", "protocol", "axes"}; no wall times.
+nlohmann::json RunCellRobustness(Client* client, const BenchmarkTask& task,
+                                 const nlohmann::json& run);
+// The reference rows on every axis step: {"format", "task", "protocol",
+// "rows": {"teacher" | "zero" | "random": {"axes"}}}.
+nlohmann::json RunReferenceRobustness(Client* client, const BenchmarkTask& task);
+// True if a robustness document (a cell's or the reference rows') was made
+// with the task's current axes (protocol, names, options and values): such a
+// file is kept, any other is made again.
+bool RobustnessMatches(const nlohmann::json& document, const BenchmarkTask& task);
+
 }  // namespace demogym
 
 #endif  // DEMOGYM_EXPERIMENTS_BENCHMARK_CELL_H_

@@ -6,6 +6,7 @@
 #include <utility>
 
 #include "core/status.h"
+#include "envs/common/registry.h"
 #include "experiments/benchmark/builtin_suites.h"
 
 namespace demogym {
@@ -92,7 +93,88 @@ const std::set<std::string>& LearnerKinds() {
   return kinds;
 }
 
+// The env's numeric options as "a, b, c" (for the error on an unknown axis option).
+std::string NumericOptionNames(const EnvSpec& spec) {
+  std::string out;
+  for (const OptionSpec& o : spec.options) {
+    if (!std::holds_alternative<double>(o.default_value)) continue;
+    out += (out.empty() ? "" : ", ") + o.name;
+  }
+  return out;
+}
+
+// "robustness": {"budget_index", "protocol", "axes": [{"name", "option", "values"}]}:
+// every axis option a numeric option of the built-in env, every step a value
+// the env accepts (an env is made with it, so a range error names the option).
+BenchmarkRobustness ParseRobustness(const Reader& r, const json& t, const BenchmarkTask& task) {
+  BenchmarkRobustness out;
+  const std::string f = "tasks." + task.name + ".robustness";
+  if (!t.contains("robustness")) return out;
+  const json& rb = t.at("robustness");
+  if (!rb.is_object()) r.Fail(f, "must be an object {\"budget_index\", \"protocol\", \"axes\"}");
+  for (const auto& [key, value] : rb.items()) {
+    if (key != "budget_index" && key != "protocol" && key != "axes") {
+      r.Fail(f + "." + key, "unknown field (budget_index, protocol, axes)");
+    }
+  }
+  const int last = static_cast<int>(task.budgets.size()) - 1;
+  out.budget_index = r.Int(rb, "budget_index", f + ".budget_index", last, 0);
+  if (out.budget_index > last) {
+    r.Fail(f + ".budget_index", "the task has " + std::to_string(task.budgets.size()) +
+                                    " budgets (indices 0.." + std::to_string(last) + ")");
+  }
+  out.protocol = rb.contains("protocol") ? r.Text(rb, "protocol", f + ".protocol") : "grid36";
+  const json& axes = r.Get(rb, "axes", f + ".axes");
+  if (!axes.is_array() || axes.empty()) r.Fail(f + ".axes", "give a list of at least one axis");
+  const EnvSpec* spec = BuiltinEnvs().FindSpec(task.env_id);
+  if (spec == nullptr) {
+    r.Fail(f, "env '" + task.env_id + "' is not a built-in env, so its axes cannot be checked");
+  }
+  std::set<std::string> names, options;
+  for (const json& a : axes) {
+    BenchmarkAxis axis;
+    axis.name = r.Text(a, "name", f + ".axes[].name");
+    const std::string af = f + ".axes." + axis.name;
+    if (!names.insert(axis.name).second) r.Fail(f + ".axes", "axis '" + axis.name + "' twice");
+    axis.option = r.Text(a, "option", af + ".option");
+    const auto known = std::find_if(spec->options.begin(), spec->options.end(),
+                                    [&](const OptionSpec& o) { return o.name == axis.option; });
+    if (known == spec->options.end() || !std::holds_alternative<double>(known->default_value)) {
+      r.Fail(af + ".option", "'" + axis.option + "' is not a numeric option of " + task.env_id +
+                                 "; its numeric options: " + NumericOptionNames(*spec));
+    }
+    if (!options.insert(axis.option).second) {
+      r.Fail(af + ".option", "option '" + axis.option + "' is swept by two axes");
+    }
+    const json& values = r.Get(a, "values", af + ".values");
+    if (!values.is_array() || values.empty()) r.Fail(af + ".values", "give a list of numbers");
+    for (const json& v : values) {
+      if (!v.is_number()) r.Fail(af + ".values", "must be a list of numbers");
+      const double x = v.get<double>();
+      if (std::find(axis.values.begin(), axis.values.end(), x) != axis.values.end()) {
+        r.Fail(af + ".values", "value " + FormatOptionValue(x) + " twice");
+      }
+      axis.values.push_back(x);
+    }
+    for (double x : axis.values) {
+      try {
+        BuiltinEnvs().Make(task.env_id, task.AxisStepOptions(axis, x));
+      } catch (const Error& e) {
+        r.Fail(af + ".values", "value " + FormatOptionValue(x) + ": " + e.what());
+      }
+    }
+    out.axes.push_back(std::move(axis));
+  }
+  return out;
+}
+
 }  // namespace
+
+Options BenchmarkTask::AxisStepOptions(const BenchmarkAxis& axis, double value) const {
+  Options out = ExecutionOptions();
+  out[axis.option] = value;
+  return out;
+}
 
 Options BenchmarkTask::ExecutionOptions() const {
   Options out = env_options;
@@ -218,6 +300,7 @@ BenchmarkSuite ParseSuite(const json& document, const std::string& source) {
       s.Learner(name);  // known
       if (!value.is_object()) r.Fail(f + ".learners." + name, "must be an object of parameters");
     }
+    task.robustness = ParseRobustness(r, t, task);
     if (s.quick.budget_index >= static_cast<int>(task.budgets.size())) {
       r.Fail("quick.budget_index",
              "task " + task.name + " has only " + std::to_string(task.budgets.size()) + " budgets");

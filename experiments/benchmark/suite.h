@@ -17,7 +17,13 @@
 //               "init": "fixed" | "random", "episode_duration_s",
 //               "train": {"inputs", "hidden", "target", "goal", "epochs", "restarts"},
 //               "budgets": [labels...] (ascending), "protocols": [...],
-//               "learners": {NAME: {parameter overrides}}}, ...]}
+//               "learners": {NAME: {parameter overrides}},
+//               "robustness": {"budget_index": 2, "protocol": "grid36",
+//                              "axes": [{"name", "option", "values": [...]}, ...]}}, ...]}
+// Robustness (docs/design.md §8.8): the cells at budget_index also run every
+// axis step, a step being the task's execution options with that one env
+// option replaced by the value, on `protocol`. An axis's option must be a
+// numeric option of the env (the error names the env's options).
 // Learner kinds and their parameters (a task may override any of them):
 //   bc           -
 //   dart         probe_fraction (of the budget for the BC probe, in (0, 1))
@@ -45,6 +51,20 @@ struct BenchmarkTrain {
   int restarts = 5;
 };
 
+struct BenchmarkAxis {
+  std::string name;    // e.g. "pole-mass"
+  std::string option;  // the env option it sweeps, e.g. "pole_mass"
+  std::vector<double> values;
+};
+
+struct BenchmarkRobustness {
+  int budget_index = -1;  // -1: the task has no robustness axes
+  std::string protocol = "grid36";
+  std::vector<BenchmarkAxis> axes;
+
+  bool enabled() const { return budget_index >= 0 && !axes.empty(); }
+};
+
 struct BenchmarkTask {
   std::string name;
   std::string env_id;
@@ -57,9 +77,12 @@ struct BenchmarkTask {
   std::vector<int> budgets;  // teacher labels, ascending
   std::vector<std::string> protocols;
   nlohmann::json learner_overrides = nlohmann::json::object();  // NAME -> {parameter: value}
+  BenchmarkRobustness robustness;
 
   // Execution: env_options without the actuator disturbance (docs/design.md §8).
   Options ExecutionOptions() const;
+  // The execution options with the axis's option set to `value`.
+  Options AxisStepOptions(const BenchmarkAxis& axis, double value) const;
 };
 
 struct BenchmarkLearner {

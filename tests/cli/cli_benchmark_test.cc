@@ -1,6 +1,7 @@
 // `demogym benchmark` and `demogym merge --benchmark` as real processes: a
 // one-cell suite file run whole and as two shards, merged to the same
-// summary.json bytes; bad usage and a missing shard are clear errors.
+// summary.json bytes (robustness axes included); --no-robustness runs none;
+// bad usage and a missing shard are clear errors.
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -22,7 +23,9 @@ constexpr char kTinySuite[] = R"({
    "env_options": {"sensor_noise_deg": 1.0, "actuator_noise_power": 0.1},
    "init": "fixed", "episode_duration_s": 2,
    "train": {"inputs": ["theta", "theta_dot"], "hidden": [3], "epochs": 3, "restarts": 1},
-   "budgets": [150], "protocols": ["grid36"]}]})";
+   "budgets": [150], "protocols": ["grid36"],
+   "robustness": {"budget_index": 0, "protocol": "random:2,1",
+     "axes": [{"name": "delay", "option": "action_delay_steps", "values": [0, 2]}]}}]})";
 
 TEST(CliBenchmarkTest, ShardsMergeToTheSameSummaryAsOneRun) {
   const fs::path dir = TempPath("benchmark");
@@ -40,6 +43,17 @@ TEST(CliBenchmarkTest, ShardsMergeToTheSameSummaryAsOneRun) {
   ASSERT_EQ(run.exit_code, 0) << run.err;
   EXPECT_NE(run.out.find("| cartpole-swingup | bc | 150 |"), std::string::npos) << run.out;
   EXPECT_TRUE(fs::exists(fs::path(whole) / "runs/cartpole-swingup/bc/b150/seed_0/run.json"));
+  EXPECT_TRUE(fs::exists(fs::path(whole) / "runs/cartpole-swingup/bc/b150/seed_0/robustness.json"));
+  EXPECT_TRUE(fs::exists(fs::path(whole) / "reference/cartpole-swingup.robustness.json"));
+  EXPECT_NE(run.out.find("## Robustness"), std::string::npos) << run.out;
+
+  const std::string plain = (dir / "plain").string();
+  const CliResult no_axes =
+      RunCli("benchmark run --suite-file " + suite + " --no-robustness --out " + plain);
+  ASSERT_EQ(no_axes.exit_code, 0) << no_axes.err;
+  EXPECT_FALSE(
+      fs::exists(fs::path(plain) / "runs/cartpole-swingup/bc/b150/seed_0/robustness.json"));
+  EXPECT_EQ(no_axes.out.find("## Robustness"), std::string::npos) << no_axes.out;
 
   std::string parts;
   for (int i = 0; i < 2; ++i) {

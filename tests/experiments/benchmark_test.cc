@@ -4,7 +4,10 @@
 // budgets counted from the server's episodes, run.json's contents, the
 // reference rows, summary.json's statistics against SummarizeCell on the
 // same outcomes, and a sharded run merged to the same summary bytes as the
-// unsharded run, every cell's run.json byte-identical across the two runs.
+// unsharded run, every cell's run.json byte-identical across the two runs;
+// the robustness axes: suite errors, robustness.json against a direct
+// Evaluate with the step's option, axes added to a finished run without
+// training, shards, and the robustness score against a hand computation.
 #include "experiments/benchmark/benchmark.h"
 
 #include <gtest/gtest.h>
@@ -15,11 +18,14 @@
 #include <sstream>
 #include <string>
 
+#include "clients/cpp/demonstrations.h"
 #include "core/statistics.h"
 #include "core/status.h"
 #include "experiments/benchmark/cell.h"
 #include "experiments/benchmark/suite.h"
+#include "experiments/imitation.h"
 #include "learners/mlp_ensemble.h"
+#include "learners/policy_file.h"
 #include "tests/experiments/experiment_fixture.h"
 
 namespace demogym {
@@ -51,6 +57,31 @@ json TinySuite() {
                "goal": 0, "epochs": 5, "restarts": 1},
      "budgets": [250],
      "protocols": ["grid36"]}]})");
+}
+
+// TinySuite with two axes of two steps on four random starts.
+json TinyRobustSuite() {
+  json doc = TinySuite();
+  doc["tasks"][0]["robustness"] = json::parse(R"({
+    "budget_index": 0, "protocol": "random:4,1",
+    "axes": [{"name": "pole-length", "option": "pole_length", "values": [0.5, 1.0]},
+             {"name": "delay", "option": "action_delay_steps", "values": [0, 3]}]})");
+  return doc;
+}
+
+// The outcomes of a direct Evaluate of `policy` (null: the task's teacher)
+// with the axis step's options, as robustness.json records them.
+json DirectStep(Client* client, const BenchmarkTask& task, const BenchmarkAxis& axis, double value,
+                const std::shared_ptr<const Policy>& policy) {
+  EvaluationJob eval;
+  eval.env_id = task.env_id;
+  eval.options = task.ExecutionOptions();
+  eval.options[axis.option] = value;
+  eval.policy = policy;
+  if (policy == nullptr) eval.teacher_id = task.teacher;
+  eval.protocol = task.robustness.protocol;
+  const v1::EvaluateReply r = EvaluateOnServer(client, eval);
+  return {{"successes", r.successes()}, {"per_episode", OutcomesToJson(r, 0, 1)}};
 }
 
 std::string ReadText(const fs::path& path) {
@@ -121,6 +152,90 @@ TEST(BenchmarkSuiteTest, BadSuitesNameTheField) {
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("imitation-v1"), std::string::npos);
   }
+}
+
+TEST(BenchmarkSuiteTest, TheBuiltinSuiteHasRobustnessAxesAtTheLargestBudget) {
+  const BenchmarkSuite s = BuiltinSuite("imitation-v1");
+  for (const BenchmarkTask& t : s.tasks) {
+    SCOPED_TRACE(t.name);
+    ASSERT_TRUE(t.robustness.enabled());
+    EXPECT_EQ(t.robustness.budget_index, 2);
+    EXPECT_EQ(t.robustness.protocol, "grid36");
+    EXPECT_GE(t.robustness.axes.size(), 3u);
+    EXPECT_LE(t.robustness.axes.size(), 4u);
+    bool sensor = false, delay = false;
+    for (const BenchmarkAxis& a : t.robustness.axes) {
+      EXPECT_EQ(a.values.size(), 5u) << a.name;
+      sensor = sensor || a.option == "sensor_noise_deg";
+      delay = delay || a.option == "action_delay_steps";
+    }
+    EXPECT_TRUE(sensor);
+    // the teacher fails at one period of delay on furuta and muscle: no delay axis
+    EXPECT_EQ(delay, t.name == "cartpole-swingup" || t.name == "cartpole-home");
+  }
+  // a step replaces that one option of the execution options
+  const BenchmarkTask& home = s.Task("cartpole-home");
+  const Options step = home.AxisStepOptions(home.robustness.axes.back(), 4);
+  EXPECT_EQ(step.at("action_delay_steps"), OptionValue(4.0));
+  EXPECT_EQ(step.at("angle_wrap"), OptionValue(std::string("pi")));
+  EXPECT_EQ(step.count("actuator_noise_power"), 0u);
+}
+
+TEST(BenchmarkSuiteTest, BadRobustnessAxesNameTheProblem) {
+  const auto message = [](const json& doc) -> std::string {
+    try {
+      ParseSuite(doc, "tiny.json");
+    } catch (const Error& e) {
+      return e.what();
+    }
+    return "(parsed)";
+  };
+  const auto axis = [](json doc, const json& a) {
+    doc["tasks"][0]["robustness"]["axes"][0] = a;
+    return doc;
+  };
+  EXPECT_EQ(ParseSuite(TinyRobustSuite(), "tiny").tasks[0].robustness.axes.size(), 2u);
+  // an unknown option: named, with the env's numeric options listed
+  std::string m = message(
+      axis(TinyRobustSuite(), {{"name", "mass"}, {"option", "pole_mas"}, {"values", {0.1}}}));
+  EXPECT_NE(m.find("tasks.cartpole-swingup.robustness.axes.mass.option"), std::string::npos) << m;
+  EXPECT_NE(m.find("'pole_mas' is not a numeric option of CartPoleSwingUp-v0"), std::string::npos)
+      << m;
+  EXPECT_NE(m.find("pole_mass"), std::string::npos) << m;
+  EXPECT_NE(m.find("action_delay_steps"), std::string::npos) << m;
+  // a text option is no axis
+  m = message(
+      axis(TinyRobustSuite(), {{"name", "wrap"}, {"option", "angle_wrap"}, {"values", {1}}}));
+  EXPECT_NE(m.find("'angle_wrap' is not a numeric option"), std::string::npos) << m;
+  // a value the env refuses: the env's range error
+  m = message(
+      axis(TinyRobustSuite(), {{"name", "len"}, {"option", "pole_length"}, {"values", {1, -2}}}));
+  EXPECT_NE(m.find("axes.len.values: value -2"), std::string::npos) << m;
+  EXPECT_NE(m.find("pole_length"), std::string::npos) << m;
+  m = message(axis(TinyRobustSuite(),
+                   {{"name", "delay"}, {"option", "action_delay_steps"}, {"values", {0, 1.5}}}));
+  EXPECT_NE(m.find("value 1.5"), std::string::npos) << m;
+  m = message(
+      axis(TinyRobustSuite(), {{"name", "len"}, {"option", "pole_length"}, {"values", {"long"}}}));
+  EXPECT_NE(m.find("axes.len.values: must be a list of numbers"), std::string::npos) << m;
+  // the same axis name or option twice
+  m = message(
+      axis(TinyRobustSuite(), {{"name", "delay"}, {"option", "cart_mass"}, {"values", {1.0}}}));
+  EXPECT_NE(m.find("axis 'delay' twice"), std::string::npos) << m;
+  m = message(axis(TinyRobustSuite(),
+                   {{"name", "delay2"}, {"option", "action_delay_steps"}, {"values", {1}}}));
+  EXPECT_NE(m.find("swept by two axes"), std::string::npos) << m;
+  // budget index, unknown field, empty axes
+  json doc = TinyRobustSuite();
+  doc["tasks"][0]["robustness"]["budget_index"] = 1;
+  m = message(doc);
+  EXPECT_NE(m.find("robustness.budget_index: the task has 1 budgets"), std::string::npos) << m;
+  doc = TinyRobustSuite();
+  doc["tasks"][0]["robustness"]["steps"] = 21;
+  EXPECT_NE(message(doc).find("robustness.steps: unknown field"), std::string::npos);
+  doc = TinyRobustSuite();
+  doc["tasks"][0]["robustness"]["axes"] = json::array();
+  EXPECT_NE(message(doc).find("robustness.axes: give a list"), std::string::npos);
 }
 
 TEST(MlpEnsembleTest, TheFoldedNetIsTheMembersAverage) {
@@ -215,7 +330,7 @@ TEST_F(BenchmarkTest, ReferenceRowsZeroActionScoresTheUprightStartOnly) {
 }
 
 TEST_F(BenchmarkTest, SummaryStatisticsShardsAndReruns) {
-  const BenchmarkSuite suite = ParseSuite(TinySuite(), "tiny");
+  const BenchmarkSuite suite = ParseSuite(TinyRobustSuite(), "tiny");
   BenchmarkSelection selection;
   selection.learners = {"bc", "dart"};
   BenchmarkRunOptions options;
@@ -283,6 +398,199 @@ TEST_F(BenchmarkTest, SummaryStatisticsShardsAndReruns) {
     ++compared;
   }
   EXPECT_EQ(compared, 4);
+  // the axes: one robustness.json per cell, the same bytes from the shards
+  compared = 0;
+  for (const auto& entry : fs::recursive_directory_iterator(whole)) {
+    const std::string name = entry.path().filename().string();
+    if (name != "robustness.json" && name != "cartpole-swingup.robustness.json") continue;
+    const fs::path relative = fs::relative(entry.path(), whole);
+    EXPECT_TRUE(ReadText(merged / relative) == ReadText(entry.path())) << relative;
+    ++compared;
+  }
+  EXPECT_EQ(compared, 5);  // 4 cells and the reference rows
+  ASSERT_TRUE(summary.contains("robustness"));
+
+  // robustness.json: the policy of run.json on each step, as a direct Evaluate
+  // with that option set gives it
+  const BenchmarkTask& task = suite.tasks.front();
+  const fs::path cell_dir = whole / "runs" / "cartpole-swingup" / "bc" / "b250" / "seed_1000";
+  const json run = ReadJsonFile(cell_dir / "run.json");
+  const json robust = ReadJsonFile(cell_dir / "robustness.json");
+  EXPECT_EQ(robust["learner"], "bc");
+  EXPECT_EQ(robust["seed"], 1000);
+  EXPECT_EQ(robust["protocol"], "random:4,1");
+  const auto policy = std::make_shared<const Policy>(PolicyFromJson(run["policy"]));
+  const json ref = ReadJsonFile(whole / "reference" / "cartpole-swingup.robustness.json");
+  ASSERT_EQ(robust["axes"].size(), 2u);
+  for (size_t k = 0; k < 2; ++k) {
+    const BenchmarkAxis& axis = task.robustness.axes[k];
+    const json& a = robust["axes"][k];
+    EXPECT_EQ(a["name"], axis.name);
+    EXPECT_EQ(a["option"], axis.option);
+    ASSERT_EQ(a["steps"].size(), 2u);
+    for (size_t v = 0; v < 2; ++v) {
+      SCOPED_TRACE(axis.name + " step " + std::to_string(v));
+      const json& step = a["steps"][v];
+      EXPECT_EQ(step["value"].get<double>(), axis.values[v]);
+      const json direct = DirectStep(client_.get(), task, axis, axis.values[v], policy);
+      EXPECT_EQ(step["successes"], direct["successes"]);
+      EXPECT_EQ(step["episodes"], 4);
+      EXPECT_TRUE(step["per_episode"] == direct["per_episode"]);
+      const json teacher = DirectStep(client_.get(), task, axis, axis.values[v], nullptr);
+      EXPECT_TRUE(ref["rows"]["teacher"]["axes"][k]["steps"][v]["per_episode"] ==
+                  teacher["per_episode"]);
+    }
+    // the option took effect: the two steps' episodes differ
+    EXPECT_FALSE(a["steps"][0]["per_episode"] == a["steps"][1]["per_episode"]) << axis.name;
+  }
+
+  // the score against a hand computation, on counts set by hand
+  const int counts[2][2][2][2] = {// learner, seed, axis, step: successes of 4
+                                  {{{4, 2}, {3, 0}}, {{1, 1}, {4, 4}}},
+                                  {{{0, 0}, {2, 2}}, {{4, 3}, {1, 0}}}};
+  const char* learners[2] = {"bc", "dart"};
+  for (int l = 0; l < 2; ++l) {
+    for (int i = 0; i < 2; ++i) {
+      const fs::path path = whole / "runs" / "cartpole-swingup" / learners[l] / "b250" /
+                            (i == 0 ? "seed_0" : "seed_1000") / "robustness.json";
+      json doc = ReadJsonFile(path);
+      for (int k = 0; k < 2; ++k) {
+        for (int v = 0; v < 2; ++v) {
+          doc["axes"][k]["steps"][v]["successes"] = counts[l][i][k][v];
+          doc["axes"][k]["steps"][v]["success_rate"] = counts[l][i][k][v] / 4.0;
+        }
+      }
+      std::ofstream(path) << doc.dump();
+    }
+  }
+  const json tampered = BenchmarkSummary(whole.string());
+  const json& r = tampered["robustness"]["tasks"]["cartpole-swingup"];
+  BootstrapOptions boot;
+  boot.reps = 200;
+  boot.seed = 3;
+  Eigen::MatrixXd both(2, 1);
+  for (int l = 0; l < 2; ++l) {
+    SCOPED_TRACE(learners[l]);
+    const json& x = r["learners"][learners[l]];
+    Eigen::MatrixXd per_seed(2, 1);
+    for (int i = 0; i < 2; ++i) {
+      // mean over the 2 axes of the mean over the 2 steps of successes / 4
+      per_seed(i, 0) = ((counts[l][i][0][0] + counts[l][i][0][1]) / 8.0 +
+                        (counts[l][i][1][0] + counts[l][i][1][1]) / 8.0) /
+                       2;
+      EXPECT_NEAR(x["per_seed"][i].get<double>(), per_seed(i, 0), 1e-12);
+    }
+    EXPECT_NEAR(x["score"].get<double>(), (per_seed(0, 0) + per_seed(1, 0)) / 2, 1e-12);
+    const Estimate e = AggregateEstimate(per_seed, Aggregate::kMean, boot);
+    EXPECT_EQ(x["score_ci"][0].get<double>(), e.ci.low);
+    EXPECT_EQ(x["score_ci"][1].get<double>(), e.ci.high);
+    EXPECT_LT(e.ci.low, e.ci.high);
+    // the delay axis's curve: the mean over seeds per step
+    const json& delay = x["axes"]["delay"];
+    EXPECT_NEAR(delay["success_mean"][1].get<double>(),
+                (counts[l][0][1][1] + counts[l][1][1][1]) / 8.0, 1e-12);
+    EXPECT_NEAR(
+        delay["score"].get<double>(),
+        (counts[l][0][1][0] + counts[l][0][1][1] + counts[l][1][1][0] + counts[l][1][1][1]) / 16.0,
+        1e-12);
+    EXPECT_EQ(delay["values"], json({0.0, 3.0}));
+    // one task: the across-task mean is the task's score
+    EXPECT_NEAR(tampered["robustness"]["across_tasks"][learners[l]]["score"].get<double>(),
+                x["score"].get<double>(), 1e-12);
+  }
+  // bc: 0.5625 and 0.625 per seed; dart: 0.25 and 0.5
+  EXPECT_NEAR(r["learners"]["bc"]["score"].get<double>(), 0.59375, 1e-12);
+  EXPECT_NEAR(r["learners"]["dart"]["score"].get<double>(), 0.375, 1e-12);
+  // the teacher's score from its reference file's counts
+  double teacher = 0;
+  for (const json& a : ref["rows"]["teacher"]["axes"]) {
+    double steps = 0;
+    for (const json& step : a["steps"]) steps += step["successes"].get<int>() / 4.0;
+    teacher += steps / 2 / 2;
+  }
+  EXPECT_NEAR(r["reference"]["teacher"]["score"].get<double>(), teacher, 1e-12);
+  EXPECT_GT(teacher, 0);
+  const std::string md = BenchmarkMarkdown(tampered, "c", "test");
+  EXPECT_NE(md.find("| cartpole-swingup | 250 | random:4,1 | 0.59 ["), std::string::npos) << md;
+  EXPECT_NE(md.find("| cartpole-swingup | delay | action_delay_steps: 0, 3 |"), std::string::npos)
+      << md;
+}
+
+TEST_F(BenchmarkTest, AxesAreAddedToAFinishedRunWithoutTraining) {
+  BenchmarkSelection selection;
+  selection.learners = {"bc"};
+  selection.seeds = 1;
+  BenchmarkRunOptions options;
+  options.progress = false;
+  const fs::path out = dir_ / "run";
+  const fs::path cell = out / "runs" / "cartpole-swingup" / "bc" / "b250" / "seed_0";
+  // a run of the suite before it had axes
+  const json before = RunBenchmark(client_.get(), ParseSuite(TinySuite(), "tiny"), selection,
+                                   options, out.string());
+  EXPECT_FALSE(before.contains("robustness"));
+  EXPECT_FALSE(fs::exists(cell / "robustness.json"));
+  const std::string run_bytes = ReadText(cell / "run.json");
+  const std::string timing_bytes = ReadText(cell / "timing.json");
+  const auto run_time = fs::last_write_time(cell / "run.json");
+
+  // --no-robustness with the axes in the suite: still none
+  const BenchmarkSuite robust = ParseSuite(TinyRobustSuite(), "tiny");
+  BenchmarkSelection off = selection;
+  off.robustness = false;
+  EXPECT_FALSE(
+      RunBenchmark(client_.get(), robust, off, options, out.string()).contains("robustness"));
+  EXPECT_FALSE(fs::exists(cell / "robustness.json"));
+  // --quick: none either
+  BenchmarkSelection quick = selection;
+  quick.quick = true;
+  EXPECT_FALSE(ResolveSelection(robust, quick).robustness);
+
+  // the same cells with the axes: run.json kept (not trained again), the
+  // axes run from its policy
+  const json after = RunBenchmark(client_.get(), robust, selection, options, out.string());
+  EXPECT_EQ(ReadText(cell / "run.json"), run_bytes);
+  EXPECT_TRUE(fs::last_write_time(cell / "run.json") == run_time);
+  const json timing = ReadJsonFile(cell / "timing.json");
+  EXPECT_EQ(timing["seconds"], json::parse(timing_bytes)["seconds"]);
+  EXPECT_TRUE(timing.contains("robustness_seconds"));
+  ASSERT_TRUE(fs::exists(cell / "robustness.json"));
+  ASSERT_TRUE(fs::exists(out / "reference" / "cartpole-swingup.robustness.json"));
+  ASSERT_TRUE(after.contains("robustness"));
+  EXPECT_TRUE(after["cells"] == before["cells"]);
+  const json doc = ReadJsonFile(cell / "robustness.json");
+  const BenchmarkTask& task = robust.tasks.front();
+  const auto policy =
+      std::make_shared<const Policy>(PolicyFromJson(json::parse(run_bytes)["policy"]));
+  const json direct = DirectStep(client_.get(), task, task.robustness.axes[1], 3, policy);
+  EXPECT_TRUE(doc["axes"][1]["steps"][1]["per_episode"] == direct["per_episode"]);
+
+  // a rerun keeps robustness.json; other steps remake it
+  const std::string robust_bytes = ReadText(cell / "robustness.json");
+  RunBenchmark(client_.get(), robust, selection, options, out.string());
+  EXPECT_EQ(ReadText(cell / "robustness.json"), robust_bytes);
+  json changed_doc = TinyRobustSuite();
+  changed_doc["tasks"][0]["robustness"]["axes"][1]["values"] = {0, 5};
+  const json changed = RunBenchmark(client_.get(), ParseSuite(changed_doc, "tiny"), selection,
+                                    options, out.string());
+  EXPECT_EQ(ReadJsonFile(cell / "robustness.json")["axes"][1]["values"], json({0.0, 5.0}));
+  EXPECT_EQ(changed["robustness"]["tasks"]["cartpole-swingup"]["learners"]["bc"]["axes"]["delay"]
+                   ["values"],
+            json({0.0, 5.0}));
+  EXPECT_EQ(ReadText(cell / "run.json"), run_bytes);
+  // the summary refuses a robustness file of other axes, naming it
+  std::ofstream(cell / "robustness.json") << robust_bytes;
+  try {
+    BenchmarkSummary(out.string());
+    ADD_FAILURE() << "summarised a robustness.json of other axes";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("robustness.json was made with other axes"),
+              std::string::npos)
+        << e.what();
+  }
+  // another selection (not only the axes) is still refused
+  BenchmarkSelection two = selection;
+  two.seeds = 2;
+  EXPECT_THROW(RunBenchmark(client_.get(), robust, two, options, out.string()), Error);
 }
 
 }  // namespace
