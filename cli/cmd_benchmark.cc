@@ -81,6 +81,18 @@ void ListSuite(const BenchmarkSuite& s) {
               << " starts, label budgets";
     for (int b : t.budgets) std::cout << " " << b;
     std::cout << "\n";
+    if (t.robustness.enabled()) {
+      std::cout << "    robustness at budget " << t.budgets.at(t.robustness.budget_index) << " on "
+                << t.robustness.protocol << ":";
+      for (const BenchmarkAxis& a : t.robustness.axes) {
+        std::cout << " " << a.option << " {";
+        for (size_t i = 0; i < a.values.size(); ++i) {
+          std::cout << (i > 0 ? ", " : "") << FormatOptionValue(a.values[i]);
+        }
+        std::cout << "}";
+      }
+      std::cout << "\n";
+    }
   }
 }
 

@@ -37,6 +37,9 @@ TEST(CliBenchmarkTest, ShardsMergeToTheSameSummaryAsOneRun) {
   const CliResult list = RunCli("benchmark list --suite-file " + suite);
   EXPECT_EQ(list.exit_code, 0) << list.err;
   EXPECT_NE(list.out.find("tiny-cli (version 0.1)"), std::string::npos) << list.out;
+  EXPECT_NE(list.out.find("robustness at budget 150 on random:2,1: action_delay_steps {0, 2}"),
+            std::string::npos)
+      << list.out;
 
   const std::string whole = (dir / "whole").string();
   const CliResult run = RunCli("benchmark run --suite-file " + suite + " --out " + whole);
