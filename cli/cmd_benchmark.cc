@@ -21,8 +21,8 @@ namespace cli {
 const char kBenchmarkUsage[] =
     "usage: demogym benchmark list [--suite-file FILE.json]\n"
     "       demogym benchmark run SUITE [--learners a,b] [--tasks a,b] [--budgets I,J]\n"
-    "                             [--seeds K] [--quick] [--epochs N] [--shard I/N] [--force]\n"
-    "                             --out DIR\n"
+    "                             [--seeds K] [--quick] [--epochs N] [--no-robustness]\n"
+    "                             [--shard I/N] [--force] --out DIR\n"
     "       demogym benchmark run --suite-file FILE.json ... --out DIR\n"
     "       demogym benchmark archive DIR --out FILE.json\n"
     "       demogym benchmark unpack ARCHIVE --out DIR\n"
@@ -38,9 +38,17 @@ const char kBenchmarkUsage[] =
     "performance profiles, success against labels), DIR/summary.md and the\n"
     "results page DIR/index.html (drawn by python3 -m demogym.report DIR; without\n"
     "Python the command to run is printed instead).\n"
-    "A cell whose run.json exists in DIR is kept, so a stopped run resumes.\n"
+    "Robustness: the cells at each task's robustness budget (the largest) also\n"
+    "run the task's axes (physical parameters, sensor noise, action delay; each\n"
+    "swept over fixed steps on grid36) into robustness.json beside run.json, the\n"
+    "reference rows into DIR/reference/TASK.robustness.json; the summary gets\n"
+    "each learner's robustness score (mean over the axes of the mean success\n"
+    "over the steps) with its bootstrap 95 % interval.\n"
+    "A cell whose run.json exists in DIR is kept, so a stopped run resumes; its\n"
+    "axes are run from the policy in run.json when robustness.json is missing or\n"
+    "was made with other axes (no training again).\n"
     "--budgets takes budget indices (0 = the smallest of each task).\n"
-    "--quick: the suite's quick budget, 2 seeds and its quick epoch count.\n"
+    "--quick: the suite's quick budget, 2 seeds and its quick epoch count, no axes.\n"
     "--shard I/N: only work items j with j mod N = I; join the N directories\n"
     "with `demogym merge --benchmark --out DIR PART...`.\n"
     "--force: a DIR holding another run (other suite, selection or shard) is\n"
@@ -62,6 +70,7 @@ const char kBenchmarkUsage[] =
     "  --seeds K          seeds per cell (default: the suite's, 5 for imitation-v1)\n"
     "  --quick            the quick budget, 2 seeds, the quick epochs (default: off)\n"
     "  --epochs N         training epochs of every cell (default: the suite's)\n"
+    "  --no-robustness    skip the robustness axes in a full run (default: run them)\n"
     "  --shard I/N        only work items j with j mod N = I (default: all)\n"
     "  --out DIR          the results folder (required); a stopped run resumes there;\n"
     "                     compare's DIR2 (default: DIR/compare-ARCHIVE)\n"
@@ -100,6 +109,18 @@ void ListSuite(const BenchmarkSuite& s) {
               << " starts, label budgets";
     for (int b : t.budgets) std::cout << " " << b;
     std::cout << "\n";
+    if (t.robustness.enabled()) {
+      std::cout << "    robustness at budget " << t.budgets.at(t.robustness.budget_index) << " on "
+                << t.robustness.protocol << ":";
+      for (const BenchmarkAxis& a : t.robustness.axes) {
+        std::cout << " " << a.option << " {";
+        for (size_t i = 0; i < a.values.size(); ++i) {
+          std::cout << (i > 0 ? ", " : "") << FormatOptionValue(a.values[i]);
+        }
+        std::cout << "}";
+      }
+      std::cout << "\n";
+    }
   }
 }
 
@@ -191,6 +212,7 @@ int RunBenchmarkCommand(const std::vector<std::string>& argv) {
   }
   flags.push_back({"quick", false, false});
   flags.push_back({"force", false, false});
+  flags.push_back({"no-robustness", false, false});
   const Args args(argv, flags);
   if (args.positional().empty()) {
     throw UsageError("give a subcommand: list, run, archive, unpack or compare");
@@ -235,6 +257,7 @@ int RunBenchmarkCommand(const std::vector<std::string>& argv) {
   selection.seeds = static_cast<int>(args.GetInt("seeds", 0));
   if (args.Has("seeds") && selection.seeds < 1) throw UsageError("--seeds must be >= 1");
   selection.quick = args.Has("quick");
+  selection.robustness = !args.Has("no-robustness");
   selection.epochs = static_cast<int>(args.GetInt("epochs", 0));
   try {
     selection = ResolveSelection(suite, selection);
