@@ -9,6 +9,7 @@ add_library(demogym_bench STATIC
   demonstration_speed.cc
   training.cc
   load.cc
+  noisy_neighbour.cc
   scale_throughput.cc
   merge_speed.cc
   client_step.cc

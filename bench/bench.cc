@@ -32,6 +32,10 @@ const std::vector<BenchEntry>& BenchEntries() {
        RunTraining, ""},
       {"load", "32 concurrent clients stepping their own vector envs: errors, p50/p99 latency",
        RunLoad, ""},
+      {"noisy_neighbour",
+       "a light client's single Step p50/p99 while a heavy client runs the largest Step and "
+       "Demonstrate / alone",
+       RunNoisyNeighbour, ""},
       {"scale_throughput", "Demonstrate throughput of 2 servers behind one client / 1 server",
        RunScaleThroughput, "scale"},
       {"merge_speed", "demogym merge of 4 shards in MB/s, fsync included / a plain write + fsync",

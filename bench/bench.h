@@ -64,6 +64,10 @@ BenchResult RunTraining(const BenchContext& context);
 // 32 clients, each stepping its own 4-env vector handle for 10 s (2 s
 // quick): errors (0 expected), Step p50/p99, and p50 ÷ one client's p50.
 BenchResult RunLoad(const BenchContext& context);
+// A light client's single-env Step p50/p99 while a heavy client runs the
+// largest Step and Demonstrate the default limits allow, and as a ratio to
+// its latency alone (target p99 <= 20 ms, no failed light request).
+BenchResult RunNoisyNeighbour(const BenchContext& context);
 // The C++ client's env-steps/s of 16- and 256-env handles and its single
 // Step round trip (the baseline of bench/python_bench.py).
 BenchResult RunClientStep(const BenchContext& context);

@@ -1,6 +1,8 @@
 #include "server/batch.h"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <string>
 #include <utility>
@@ -220,10 +222,27 @@ namespace {
 // The serialized v1::Reply (request_id, demonstrate) of a Demonstrate:
 // each episode is encoded straight into the reply by the thread that ran
 // it, as it ends.
-std::string RunDemonstratePlanned(const v1::Demonstrate& request, BatchPlan plan,
-                                  const BatchContext& c, uint64_t request_id) {
+}  // namespace
+
+// A Demonstrate validated and under way: its episodes run a chunk at a time
+// (RunDemonstrateChunk), each encoded into `reply` at its own index, so the
+// bytes are the same however the episodes are cut into chunks.
+struct DemonstrateRun {
+  const v1::Demonstrate* request = nullptr;
+  BatchPlan plan;
+  Options teacher_options;
+  std::shared_ptr<const Policy> pupil;
+  double beta = 1.0;
+  std::vector<EpisodeStart> starts;
+  std::unique_ptr<DemonstrateReplyWriter> reply;
+  int next = 0;  // the first episode not run yet
+};
+
+namespace {
+
+std::unique_ptr<DemonstrateRun> StartDemonstrate(const v1::Demonstrate& request, BatchPlan plan,
+                                                 const BatchContext& c, uint64_t request_id) {
   // validate (the plan has checked the env, options and budgets): teacher, pupil, starts
-  Options& options = plan.options;
   const std::unique_ptr<Env>& probe = plan.probe;
   if (request.teacher_id().empty()) {
     throw InvalidArgument(std::string(request.has_pupil()
@@ -304,13 +323,6 @@ std::string RunDemonstratePlanned(const v1::Demonstrate& request, BatchPlan plan
     }
   }
 
-  // run and record
-  ControllerMaker make_pupil;
-  if (pupil != nullptr) {
-    make_pupil = [&](const Env& env) {
-      return std::make_unique<PolicyController>(*pupil, env.spec());
-    };
-  }
   // the reply's header: the spec of the episodes' envs (the probe's with
   // their episode length) and first_episode
   v1::DemonstrateReply header;
@@ -329,13 +341,47 @@ std::string RunDemonstratePlanned(const v1::Demonstrate& request, BatchPlan plan
   shape.state_dim = static_cast<size_t>(spec.state_dim);
   shape.max_steps = plan.steps_per_episode;
   shape.acted_by = pupil != nullptr;
-  DemonstrateReplyWriter reply(request_id, header, seeds, shape);
-  RunEpisodesEach(
-      [&] { return c.envs->Make(request.env_id(), options); },
-      [&](const Env& env) { return c.teachers->Make(request.teacher_id(), env, teacher_options); },
-      make_pupil, beta, starts, c.threads, c.cancel,
-      [&](int k, Trajectory&& t) { reply.Write(k, t); });
-  return reply.Finish();
+  auto run = std::make_unique<DemonstrateRun>();
+  run->reply = std::make_unique<DemonstrateReplyWriter>(request_id, header, seeds, shape);
+  run->request = &request;
+  run->plan = std::move(plan);
+  run->teacher_options = teacher_options;
+  run->pupil = std::move(pupil);
+  run->beta = beta;
+  run->starts = std::move(starts);
+  return run;
+}
+
+// runs the next `max_episodes` episodes (at least one); true when all have run
+bool RunDemonstrateChunk(DemonstrateRun* run, const BatchContext& c, int max_episodes) {
+  const v1::Demonstrate& request = *run->request;
+  ControllerMaker make_pupil;
+  if (run->pupil != nullptr) {
+    make_pupil = [run](const Env& env) {
+      return std::make_unique<PolicyController>(*run->pupil, env.spec());
+    };
+  }
+  const int n = static_cast<int>(run->starts.size());
+  const int first = run->next;
+  const int count = std::min(n - first, std::max(1, max_episodes));
+  const std::vector<EpisodeStart> chunk(run->starts.begin() + first,
+                                        run->starts.begin() + first + count);
+  RunEpisodesEach([&] { return c.envs->Make(request.env_id(), run->plan.options); },
+                  [&](const Env& env) {
+                    return c.teachers->Make(request.teacher_id(), env, run->teacher_options);
+                  },
+                  make_pupil, run->beta, chunk, c.threads, c.cancel,
+                  [&](int k, Trajectory&& t) { run->reply->Write(first + k, t); });
+  run->next = first + count;
+  return run->next >= n;
+}
+
+std::string RunDemonstratePlanned(const v1::Demonstrate& request, BatchPlan plan,
+                                  const BatchContext& c, uint64_t request_id) {
+  std::unique_ptr<DemonstrateRun> run = StartDemonstrate(request, std::move(plan), c, request_id);
+  while (!RunDemonstrateChunk(run.get(), c, static_cast<int>(run->starts.size()))) {
+  }
+  return run->reply->Finish();
 }
 
 // The reply of an Evaluate with outcomes but no trajectories, and (when
@@ -440,32 +486,55 @@ BatchRunner::~BatchRunner() {
 }
 
 bool BatchRunner::Submit(std::unique_ptr<BatchJob> job, std::size_t max_queued) {
+  // into its client's lane; a new lane goes last in the turn order
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    if (queue_.size() >= max_queued) return false;
-    queue_.push_back(std::move(job));
+    if (queued_ >= max_queued) return false;
+    auto lane = std::find_if(lanes_.begin(), lanes_.end(),
+                             [&](const Lane& l) { return l.client == job->client; });
+    if (lane == lanes_.end()) {
+      lanes_.push_back(Lane{job->client, {}});
+      lane = lanes_.end() - 1;
+    }
+    lane->jobs.push_back(std::move(job));
+    ++queued_;
   }
   wake_.notify_one();
   return true;
 }
 
+BatchJob::BatchJob() = default;
+BatchJob::~BatchJob() = default;
+
 void RunBatchJob(BatchJob* job, const BatchContext& context) {
+  while (!RunBatchJobSlice(job, context, std::numeric_limits<int>::max())) {
+  }
+}
+
+bool RunBatchJobSlice(BatchJob* job, const BatchContext& context, int max_episodes) {
   // the reply: its header, then the episodes' bytes as they were encoded
   const uint64_t request_id = job->request.request_id();
   try {
-    BatchPlan plan =
-        job->plan != nullptr ? std::move(*job->plan) : PlanBatchJob(job->request, context);
-    job->plan.reset();
-    if (job->request.has_demonstrate()) {
-      job->reply =
-          RunDemonstratePlanned(job->request.demonstrate(), std::move(plan), context, request_id);
-    } else {
-      v1::EvaluateReply header;
-      std::vector<std::string> episodes;
-      RunEvaluatePlanned(job->request.evaluate(), std::move(plan), context, &header, &episodes);
-      job->reply = EvaluateReplyBytes(
-          request_id, header, job->request.evaluate().return_trajectories() ? &episodes : nullptr);
+    if (job->run == nullptr) {
+      BatchPlan plan =
+          job->plan != nullptr ? std::move(*job->plan) : PlanBatchJob(job->request, context);
+      job->plan.reset();
+      if (job->request.has_demonstrate()) {
+        job->run =
+            StartDemonstrate(job->request.demonstrate(), std::move(plan), context, request_id);
+      } else {
+        v1::EvaluateReply header;
+        std::vector<std::string> episodes;
+        RunEvaluatePlanned(job->request.evaluate(), std::move(plan), context, &header, &episodes);
+        job->reply =
+            EvaluateReplyBytes(request_id, header,
+                               job->request.evaluate().return_trajectories() ? &episodes : nullptr);
+        return true;
+      }
     }
+    if (!RunDemonstrateChunk(job->run.get(), context, max_episodes)) return false;
+    job->reply = job->run->reply->Finish();
+    job->run.reset();
   } catch (const Error& e) {
     job->code = e.code();
     job->message = e.what();
@@ -474,16 +543,22 @@ void RunBatchJob(BatchJob* job, const BatchContext& context) {
     job->message = std::string("internal error in a batch job: ") + e.what();
   }
   if (job->code != ErrorCode::kOk) {
+    job->run.reset();
     v1::Reply reply;
     reply.set_request_id(request_id);
     reply.mutable_error()->set_code(ErrorCodeToWire(job->code));
     reply.mutable_error()->set_message(job->message);
     job->reply = reply.SerializeAsString();
   }
+  return true;
 }
 
 void BatchRunner::Run(zmq::context_t* context, const std::string& done_endpoint) {
-  // take jobs in order, answer each with a serialized reply
+  // Round-robin over the clients' lanes, a chunk of a Demonstrate at a time
+  // (docs/design.md §2.9): a job not done after its chunk goes back to the
+  // head of its lane when another client waits, and on at once otherwise.
+  // Each job is answered with its serialized reply.
+  const int chunk = kChunkRounds * std::max(1, batch_.threads);
   try {
     zmq::socket_t done(*context, zmq::socket_type::pair);
     done.set(zmq::sockopt::linger, 0);
@@ -493,12 +568,38 @@ void BatchRunner::Run(zmq::context_t* context, const std::string& done_endpoint)
       std::unique_ptr<BatchJob> job;
       {
         std::unique_lock<std::mutex> lock(mutex_);
-        wake_.wait(lock, [this] { return stop_ || !queue_.empty(); });
+        wake_.wait(lock, [this] { return stop_ || !lanes_.empty(); });
         if (stop_) return;
-        job = std::move(queue_.front());
-        queue_.pop_front();
+        if (turn_ >= lanes_.size()) turn_ = 0;
+        Lane& lane = lanes_[turn_];
+        job = std::move(lane.jobs.front());
+        lane.jobs.pop_front();
+        --queued_;
+        if (lane.jobs.empty()) {
+          lanes_.erase(lanes_.begin() + static_cast<std::ptrdiff_t>(turn_));
+        } else {
+          ++turn_;
+        }
       }
-      RunBatchJob(job.get(), batch_);
+      for (;;) {
+        if (RunBatchJobSlice(job.get(), batch_, chunk)) break;
+        std::lock_guard<std::mutex> lock(mutex_);
+        if (lanes_.empty()) continue;  // nobody else waits: go on
+        // the job waits its turn again, at the head of its lane
+        ++queued_;
+        auto lane = std::find_if(lanes_.begin(), lanes_.end(),
+                                 [&](const Lane& l) { return l.client == job->client; });
+        if (lane != lanes_.end()) {
+          lane->jobs.push_front(std::move(job));
+        } else {
+          const size_t at = std::min(turn_, lanes_.size());
+          lanes_.insert(lanes_.begin() + static_cast<std::ptrdiff_t>(at), Lane{job->client, {}});
+          lanes_[at].jobs.push_front(std::move(job));
+          turn_ = at + 1;
+        }
+        break;
+      }
+      if (job == nullptr) continue;  // requeued
       BatchJob* raw = job.get();
       done.send(zmq::const_buffer(&raw, sizeof(raw)), zmq::send_flags::none);
       job.release();  // the front end owns it now

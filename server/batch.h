@@ -14,6 +14,7 @@
 #include <mutex>
 #include <string>
 #include <thread>
+#include <vector>
 #include <zmq.hpp>
 
 #include "core/status.h"
@@ -69,8 +70,15 @@ void RunDemonstrate(const v1::Demonstrate& request, const BatchContext& context,
                     v1::DemonstrateReply* out);
 void RunEvaluate(const v1::Evaluate& request, const BatchContext& context, v1::EvaluateReply* out);
 
+struct DemonstrateRun;  // a Demonstrate under way (server/batch.cc)
+
 // A request handed to the batch thread and back, with its serialized reply.
 struct BatchJob {
+  BatchJob();
+  ~BatchJob();
+  BatchJob(const BatchJob&) = delete;
+  BatchJob& operator=(const BatchJob&) = delete;
+
   std::string client;
   bool delimiter = false;
   v1::Request request;
@@ -82,18 +90,31 @@ struct BatchJob {
   std::string reply;
   ErrorCode code = ErrorCode::kOk;  // for the log
   std::string message;
+  // the batch thread's: a Demonstrate whose episodes have partly run
+  std::unique_ptr<DemonstrateRun> run;
 };
 
 // Runs `job` on the calling thread (with its plan, made here if it has
 // none): job->reply gets the serialized reply (an error reply for a bad
 // request, with job->code and job->message set).
 void RunBatchJob(BatchJob* job, const BatchContext& context);
+// As RunBatchJob, but a Demonstrate runs at most `max_episodes` more
+// episodes per call (it is planned and validated in the first): false
+// while some are left, true once job->reply is set. The reply's bytes do
+// not depend on how its episodes were cut (each is seeded and encoded at
+// its own index).
+bool RunBatchJobSlice(BatchJob* job, const BatchContext& context, int max_episodes);
 
 // The batch thread. Finished jobs come back as BatchJob* (ownership passes
 // back) over an inproc PAIR connected to `done_endpoint`, bound by the
-// front end before the runner is made.
+// front end before the runner is made. Jobs wait in one lane per client,
+// served round-robin; a Demonstrate runs kChunkRounds x threads episodes at
+// a time and, when another client's job waits, lets it run before its next
+// chunk (docs/design.md §2.9). Evaluate runs whole.
 class BatchRunner {
  public:
+  static constexpr int kChunkRounds = 2;
+
   BatchRunner(zmq::context_t* context, std::string done_endpoint, BatchContext batch);
   ~BatchRunner();  // cancels the running job and joins
   BatchRunner(const BatchRunner&) = delete;
@@ -109,7 +130,13 @@ class BatchRunner {
   std::atomic<bool> cancel_{false};
   std::mutex mutex_;
   std::condition_variable wake_;
-  std::deque<std::unique_ptr<BatchJob>> queue_;
+  struct Lane {
+    std::string client;
+    std::deque<std::unique_ptr<BatchJob>> jobs;
+  };
+  std::deque<Lane> lanes_;  // the clients with waiting jobs, in turn order
+  size_t turn_ = 0;         // the lane whose turn is next
+  std::size_t queued_ = 0;  // jobs waiting (not the running one)
   bool stop_ = false;
   std::thread thread_;
 };

@@ -121,6 +121,7 @@ void Requests::BeginMake(std::unique_ptr<Op>* op_ptr) {
     auto job = std::make_unique<Job>();
     job->kind = JobKind::kMake;
     job->worker = order[s];
+    job->client = ClientTag(op.client);
     job->owner = &op;
     job->registry = &registry_;
     job->env_id = &make.env_id();
@@ -174,6 +175,7 @@ void Requests::FinishMake(Op* raw) {
   for (size_t s = 0; s < op->jobs.size(); ++s) {
     Job& job = h->jobs[s];
     job.worker = op->jobs[s]->worker;
+    job.client = op->jobs[s]->client;
     job.owner = h.get();
     job.shard = op->jobs[s]->shard;
     job.begin = op->jobs[s]->begin;

@@ -8,6 +8,9 @@
 #include <cerrno>
 #include <cstdint>
 #include <exception>
+#include <functional>
+#include <string>
+#include <thread>
 #include <utility>
 
 #include "core/status.h"
@@ -58,8 +61,28 @@ void Label(Shard* shard, size_t j, const Eigen::Ref<const Eigen::VectorXd>& obs,
   teacher.Act(obs, info->teacher_action);
 }
 
-// resets every env of the shard: seeds and start states as in the request
-void RunReset(Job* job) {
+using Duration = std::chrono::steady_clock::duration;
+
+// Whether a Reset/Step that has run envs up to j should stop here to let
+// another job run: past its slice while jobs wait (docs/design.md §2.9).
+class SliceClock {
+ public:
+  SliceClock(Duration slice, const std::atomic<int>* waiting)
+      : slice_(slice), waiting_(waiting), start_(std::chrono::steady_clock::now()) {}
+  bool Over() const {
+    return waiting_ != nullptr && waiting_->load(std::memory_order_relaxed) > 0 &&
+           std::chrono::steady_clock::now() - start_ >= slice_;
+  }
+
+ private:
+  Duration slice_;
+  const std::atomic<int>* waiting_;
+  std::chrono::steady_clock::time_point start_;
+};
+
+// resets the shard's envs from `from` on: seeds and start states as in the
+// request; returns the env to go on with (the shard's size: done)
+size_t RunReset(Job* job, size_t from, const SliceClock& clock) {
   Shard& shard = *job->shard;
   const v1::Reset& request = *job->reset;
   const int obs_dim = shard.envs.front()->obs_dim();
@@ -69,7 +92,8 @@ void RunReset(Job* job) {
     start = StateFromWire(request.initial_states(0));
     start_ptr = &start;
   }
-  for (size_t j = 0; j < shard.envs.size(); ++j) {
+  for (size_t j = from; j < shard.envs.size(); ++j) {
+    if (j > from && clock.Over()) return j;
     const int i = shard.begin + static_cast<int>(j);
     uint64_t seed = 0;
     if (request.seeds_size() == 0) {
@@ -91,17 +115,20 @@ void RunReset(Job* job) {
     Label(&shard, j, obs, true, &info);
     InfoToWire(info, job->infos[j]);
   }
+  return shard.envs.size();
 }
 
-// steps every env of the shard; with autoreset, an env whose episode ended
-// on the previous step is reset instead (Gymnasium's NEXT_STEP mode); each
-// env's Info goes out as its serialized record
-void RunStep(Job* job) {
+// steps the shard's envs from `from` on; with autoreset, an env whose
+// episode ended on the previous step is reset instead (Gymnasium's NEXT_STEP
+// mode); each env's Info goes out as its serialized record, in env order;
+// returns the env to go on with (the shard's size: done)
+size_t RunStep(Job* job, size_t from, const SliceClock& clock) {
   Shard& shard = *job->shard;
-  job->info_records.clear();
+  if (from == 0) job->info_records.clear();
   const int obs_dim = shard.envs.front()->obs_dim();
   const int act_dim = shard.envs.front()->act_dim();
-  for (size_t j = 0; j < shard.envs.size(); ++j) {
+  for (size_t j = from; j < shard.envs.size(); ++j) {
+    if (j > from && clock.Over()) return j;
     Env& env = *shard.envs[j];
     StepInfo& info = shard.infos[j];
     Eigen::Map<Eigen::VectorXd> obs(job->obs + j * obs_dim, obs_dim);
@@ -119,25 +146,52 @@ void RunStep(Job* job) {
     }
     AppendInfoRecord(info, &job->info_records);
   }
+  return shard.envs.size();
 }
 
 }  // namespace
 
+uint64_t ClientTag(const std::string& client) {
+  return std::hash<std::string>{}(client) | 1;  // never 0
+}
+
 void RunJob(Job* job, WorkerState* state) {
+  job->next_env = 0;
+  RunJobSlice(job, state, Duration::max(), nullptr);
+}
+
+bool RunJobSlice(Job* job, WorkerState* state, Duration slice, const std::atomic<int>* waiting) {
   const auto start = std::chrono::steady_clock::now();
-  job->code = ErrorCode::kOk;
-  job->message.clear();
+  const SliceClock clock(slice, waiting);
+  const size_t from = static_cast<size_t>(job->next_env);
+  if (from == 0) {
+    job->code = ErrorCode::kOk;
+    job->message.clear();
+    job->ran = Duration::zero();
+  }
   try {
     switch (job->kind) {
       case JobKind::kMake:
         RunMake(job, state);
         break;
-      case JobKind::kReset:
-        RunReset(job);
+      case JobKind::kReset: {
+        const size_t next = RunReset(job, from, clock);
+        if (next < job->shard->envs.size()) {
+          job->next_env = static_cast<int>(next);
+          job->ran += std::chrono::steady_clock::now() - start;
+          return false;
+        }
         break;
-      case JobKind::kStep:
-        RunStep(job);
+      }
+      case JobKind::kStep: {
+        const size_t next = RunStep(job, from, clock);
+        if (next < job->shard->envs.size()) {
+          job->next_env = static_cast<int>(next);
+          job->ran += std::chrono::steady_clock::now() - start;
+          return false;
+        }
         break;
+      }
       case JobKind::kClose:
         state->shards.erase(job->shard);
         job->shard = nullptr;
@@ -154,20 +208,102 @@ void RunJob(Job* job, WorkerState* state) {
   if (job->shard != nullptr && !job->shard->envs.empty()) {
     job->episode_over = job->shard->envs.front()->episode_over();
   }
-  job->run_time = std::chrono::steady_clock::now() - start;
+  job->next_env = 0;
+  job->run_time = job->ran + (std::chrono::steady_clock::now() - start);
+  return true;
 }
 
-WorkerThread::WorkerThread(Workers* workers)
-    : workers_(workers), thread_(&WorkerThread::Run, this) {}
+WorkerThread::WorkerThread(Workers* workers) : workers_(workers) {
+  lanes_.reserve(64);
+  thread_ = std::thread(&WorkerThread::Run, this);
+}
 
 WorkerThread::~WorkerThread() { Stop(); }
 
 void WorkerThread::Push(Job* job) {
+  // into its client's lane (a new lane goes last in the turn order); wake
+  // the worker only if it sleeps (a spinning one sees queued_)
+  job->next_in_lane = nullptr;
+  job->next_env = 0;
+  bool wake = false;
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    inbox_.push_back(job);
+    Lane* lane = nullptr;
+    for (Lane& l : lanes_) {
+      if (l.client == job->client) {
+        lane = &l;
+        break;
+      }
+    }
+    if (lane == nullptr) {
+      lanes_.push_back(Lane{job->client, nullptr, nullptr});
+      lane = &lanes_.back();
+    }
+    if (lane->tail == nullptr) {
+      lane->head = job;
+    } else {
+      lane->tail->next_in_lane = job;
+    }
+    lane->tail = job;
+    queued_.fetch_add(1, std::memory_order_release);
+    wake = sleeping_;
   }
-  wake_.notify_one();
+  if (wake) wake_.notify_one();
+}
+
+Job* WorkerThread::TakeLocked() {
+  // the head of the lane whose turn it is; an emptied lane leaves the turn
+  // order, keeping the others' order
+  if (lanes_.empty()) return nullptr;
+  if (turn_ >= lanes_.size()) turn_ = 0;
+  Lane& lane = lanes_[turn_];
+  Job* job = lane.head;
+  lane.head = job->next_in_lane;
+  job->next_in_lane = nullptr;
+  if (lane.head == nullptr) {
+    lanes_.erase(lanes_.begin() + static_cast<std::ptrdiff_t>(turn_));
+  } else {
+    ++turn_;
+  }
+  queued_.fetch_sub(1, std::memory_order_relaxed);
+  return job;
+}
+
+void WorkerThread::RequeueLocked(Job* job) {
+  // back at the head of its lane; its lane's turn comes after the others'
+  for (Lane& l : lanes_) {
+    if (l.client == job->client) {
+      job->next_in_lane = l.head;
+      l.head = job;
+      queued_.fetch_add(1, std::memory_order_relaxed);
+      return;
+    }
+  }
+  // turn_ points at the lane after the one that was taken from (or past
+  // the end): inserting the lane just before it puts it last in the turn
+  const size_t at = std::min(turn_, lanes_.size());
+  lanes_.insert(lanes_.begin() + static_cast<std::ptrdiff_t>(at), Lane{job->client, job, job});
+  turn_ = at + 1;
+  queued_.fetch_add(1, std::memory_order_relaxed);
+}
+
+bool WorkerThread::SpinForWork(std::chrono::microseconds limit) const {
+  // a few pauses, then sched_yield so that a thread waiting for this core
+  // (the client's, ZeroMQ's I/O thread) runs first
+  const auto deadline = std::chrono::steady_clock::now() + limit;
+  for (int spins = 0;; ++spins) {
+    if (queued_.load(std::memory_order_acquire) > 0 || stop_.load(std::memory_order_relaxed)) {
+      return true;
+    }
+    if (spins < 64) {
+#if defined(__x86_64__) || defined(__i386__)
+      __builtin_ia32_pause();
+#endif
+      continue;
+    }
+    if (std::chrono::steady_clock::now() >= deadline) return false;
+    std::this_thread::yield();
+  }
 }
 
 void WorkerThread::Stop() {
@@ -182,16 +318,29 @@ void WorkerThread::Stop() {
 void WorkerThread::Run() {
   // serve jobs until Stop; then `state` frees the envs on this thread
   WorkerState state;
+  bool last_short = false;
   for (;;) {
+    if (last_short && queued_.load(std::memory_order_acquire) == 0) SpinForWork(kSpin);
     Job* job = nullptr;
     {
       std::unique_lock<std::mutex> lock(mutex_);
-      wake_.wait(lock, [this] { return stop_ || !inbox_.empty(); });
+      while (!stop_ && lanes_.empty()) {
+        sleeping_ = true;
+        wake_.wait(lock);
+        sleeping_ = false;
+      }
       if (stop_) return;
-      job = inbox_.front();
-      inbox_.pop_front();
+      job = TakeLocked();
     }
-    RunJob(job, &state);
+    if (!RunJobSlice(job, &state, kSlice, &queued_)) {
+      // another job waits: this one goes on after it (and after any other
+      // client's whose turn comes first)
+      std::lock_guard<std::mutex> lock(mutex_);
+      RequeueLocked(job);
+      last_short = false;
+      continue;
+    }
+    last_short = job->run_time < kShortJob;
     workers_->Return(job);
   }
 }

@@ -2,12 +2,15 @@
 //
 // A handle's envs are split into contiguous shards; each shard lives on one
 // worker and is only ever touched by that worker's thread. The front end
-// pushes a `Job*` into the worker's inbox (a mutex and a condition variable)
-// and gets the same pointer back in the shared outbox when the job is done
-// (the mutexes order the two threads' reads and writes of the job); inputs
-// are read from, and outputs written into, buffers the front end owns and
-// does not touch meanwhile. An eventfd wakes the front end's poll when it
-// sleeps, and it may spin briefly instead (docs/design.md §10).
+// pushes a `Job*` into the worker's inbox (a mutex, and a condition variable
+// the worker sleeps on after a short spin) and gets the same pointer back in
+// the shared outbox when the job is done (the mutexes order the two threads'
+// reads and writes of the job); inputs are read from, and outputs written
+// into, buffers the front end owns and does not touch meanwhile. An eventfd
+// wakes the front end's poll when it sleeps, and it may spin briefly instead
+// (docs/design.md §2.9). The inbox is fair over clients: one lane per client,
+// served round-robin, and a long Reset/Step yields to another client's job
+// between envs once it has run for a slice (docs/design.md §2.9).
 #ifndef DEMOGYM_SERVER_WORKER_H_
 #define DEMOGYM_SERVER_WORKER_H_
 
@@ -45,9 +48,14 @@ struct Shard {
 
 enum class JobKind { kMake, kReset, kStep, kClose };
 
+// The fair-scheduling key of a client's owner key (server/op.h): jobs with
+// the same tag share one lane of a worker's inbox. Never 0 (0: no client).
+uint64_t ClientTag(const std::string& client);
+
 struct Job {
   JobKind kind = JobKind::kStep;
   int worker = 0;
+  uint64_t client = 0;     // ClientTag of the client it is for (0: the server's own)
   void* owner = nullptr;   // front end's Op (Make) or Handle (Reset, Step); Close: none
   Shard* shard = nullptr;  // target; a Make job creates it
 
@@ -84,6 +92,13 @@ struct Job {
   std::string message;
   bool episode_over = false;                       // of the shard's first env, after the job
   std::chrono::steady_clock::duration run_time{};  // how long RunJob took
+
+  // The worker's own (its thread only, between Push and Return): the next
+  // env of a Reset/Step cut short to let another client's job run, and the
+  // link of the inbox lane the job waits in.
+  int next_env = 0;
+  std::chrono::steady_clock::duration ran{};
+  Job* next_in_lane = nullptr;
 };
 
 // The shards one worker owns; only that worker's thread touches it.
@@ -95,12 +110,35 @@ struct WorkerState {
 // failure is reported in job->code and job->message.
 void RunJob(Job* job, WorkerState* state);
 
+// Runs `job` from job->next_env on, as RunJob; a Reset or Step stops after
+// the env that takes the run past `slice` while `*waiting` > 0 (other jobs
+// are queued), with job->next_env set to the env to go on with, and returns
+// false then; true when the job is done. The envs are independent and each
+// one's Info record is appended in env order, so the outputs are the same
+// bytes however the job is cut.
+bool RunJobSlice(Job* job, WorkerState* state, std::chrono::steady_clock::duration slice,
+                 const std::atomic<int>* waiting);
+
 class Workers;
 
-// A worker thread: runs the jobs of its inbox in order, returns each to
-// `workers`' outbox and, on Stop, frees the envs it owns on its own thread.
+// A worker thread: runs the jobs of its inbox, returns each to `workers`'
+// outbox and, on Stop, frees the envs it owns on its own thread. The inbox
+// has one lane per client (FIFO within it), served round-robin; a Reset or
+// Step that has run for kSlice while another job waits is put back at the
+// head of its lane and the next lane's job runs (docs/design.md §2.9). The
+// lanes are intrusive lists through Job::next_in_lane in a vector that keeps
+// its capacity, so pushing and taking allocate nothing once as many clients
+// as ever before are queued at once.
 class WorkerThread {
  public:
+  // a long job yields after this much run time if another job waits
+  static constexpr std::chrono::microseconds kSlice{1000};
+  // after a job shorter than kShortJob the worker spins (yielding the core)
+  // this long for the next one before sleeping: a wake-up from the condition
+  // variable costs tens of microseconds here (docs/design.md §2.9)
+  static constexpr std::chrono::microseconds kShortJob{100};
+  static constexpr std::chrono::microseconds kSpin{300};
+
   explicit WorkerThread(Workers* workers);
   ~WorkerThread();  // stops and joins
   WorkerThread(const WorkerThread&) = delete;
@@ -110,13 +148,27 @@ class WorkerThread {
   void Stop();
 
  private:
+  struct Lane {
+    uint64_t client = 0;
+    Job* head = nullptr;
+    Job* tail = nullptr;
+  };
   void Run();
+  // under mutex_: the next lane's head job (round-robin), or nullptr
+  Job* TakeLocked();
+  // under mutex_: puts a job that yielded back at the head of its lane
+  void RequeueLocked(Job* job);
+  // true once a job is queued or Stop was called, spinning at most `limit`
+  bool SpinForWork(std::chrono::microseconds limit) const;
 
   Workers* workers_;
   std::mutex mutex_;
   std::condition_variable wake_;
-  std::deque<Job*> inbox_;
-  bool stop_ = false;
+  std::vector<Lane> lanes_;  // the clients with queued jobs, in turn order
+  size_t turn_ = 0;          // the lane whose turn is next
+  std::atomic<int> queued_{0};
+  bool sleeping_ = false;  // under mutex_: waiting on wake_
+  std::atomic<bool> stop_{false};
   std::thread thread_;
 };
 

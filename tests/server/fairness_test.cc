@@ -144,6 +144,90 @@ TEST(FrontEndTest, PingIsAnsweredWhileAHeavyStepRuns) {
   }
 }
 
+// ---------------------------------------------------------------- item: fair scheduling
+
+// One worker (--threads 1): a light client's Steps are answered while a
+// heavy client's 20-env Step (about 2 s of CPU) is still running, because
+// the worker serves the clients round-robin and cuts the heavy Step
+// between envs. Order only: the light replies come before the heavy one.
+TEST(FairSchedulingTest, ALightClientsStepsAreAnsweredBeforeAHeavyStepEnds) {
+  ServerProcess server({"--threads", "1", "--quiet"});
+  ASSERT_FALSE(server.endpoint().empty()) << server.log();
+  zmq::context_t context;
+  TestClient heavy(&context, server.endpoint());
+  TestClient light(&context, server.endpoint());
+  const v1::Reply made = heavy.Call(FlexArmMake(20));  // 200,000 substeps a Step
+  ASSERT_FALSE(made.has_error()) << made.error().message();
+  const uint64_t handle = made.make().handle();
+  ASSERT_FALSE(heavy.Call(Reset(handle)).has_error());
+  const int act_dim = static_cast<int>(made.make().spec().action_space().shape(0));
+  const v1::Reply light_made = light.Call(Make(kEnv, 1, 7));
+  ASSERT_FALSE(light_made.has_error()) << light_made.error().message();
+  const uint64_t light_handle = light_made.make().handle();
+  ASSERT_FALSE(light.Call(Reset(light_handle)).has_error());
+
+  heavy.Send(Step(handle, std::vector<double>(20 * act_dim, 0.0)));
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));  // the heavy Step is running
+  for (int i = 0; i < 3; ++i) {
+    light.Send(Step(light_handle, {0.1}));
+    const std::optional<v1::Reply> stepped = light.Receive(milliseconds(60000));
+    ASSERT_TRUE(stepped.has_value());
+    ASSERT_FALSE(stepped->has_error()) << stepped->error().message();
+    EXPECT_FALSE(heavy.Receive(milliseconds(0)).has_value())
+        << "the heavy Step was answered before the light client's Step " << i;
+  }
+  const std::optional<v1::Reply> stepped = heavy.Receive(milliseconds(120000));
+  ASSERT_TRUE(stepped.has_value());
+  EXPECT_FALSE(stepped->has_error()) << stepped->error().message();
+}
+
+v1::Request LongDemonstrate(uint32_t episodes, double duration_s) {
+  v1::Request request;
+  v1::Demonstrate* d = request.mutable_demonstrate();
+  d->set_env_id(kEnv);
+  d->set_teacher_id("bangbang-pd");
+  d->set_episodes(episodes);
+  d->set_duration_s(duration_s);
+  d->set_seed(11);
+  return request;
+}
+
+// One worker: a light client's 1-episode Demonstrate is answered while a
+// heavy client's 200-episode one runs (the batch thread serves clients
+// round-robin, a chunk of episodes at a time), and the heavy reply has the
+// same bytes as the same request run alone. Order only.
+TEST(FairSchedulingTest, ALightDemonstrateIsAnsweredBeforeAHeavyOneEnds) {
+  ServerProcess server({"--threads", "1", "--quiet"});
+  ASSERT_FALSE(server.endpoint().empty()) << server.log();
+  zmq::context_t context;
+  TestClient heavy(&context, server.endpoint());
+  TestClient light(&context, server.endpoint());
+  v1::Request big = LongDemonstrate(200, 10.0);
+  big.set_request_id(1);
+  heavy.Send(big);
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));  // the heavy job is running
+  for (int i = 0; i < 2; ++i) {
+    light.Send(LongDemonstrate(1, 0.5));
+    const std::optional<v1::Reply> small = light.Receive(milliseconds(60000));
+    ASSERT_TRUE(small.has_value());
+    ASSERT_FALSE(small->has_error()) << small->error().message();
+    EXPECT_EQ(small->demonstrate().episodes_size(), 1);
+    EXPECT_FALSE(heavy.Receive(milliseconds(0)).has_value())
+        << "the 200-episode Demonstrate was answered before the light client's " << i;
+  }
+  const std::optional<v1::Reply> cut = heavy.Receive(milliseconds(120000));
+  ASSERT_TRUE(cut.has_value());
+  ASSERT_FALSE(cut->has_error()) << cut->error().message();
+  EXPECT_EQ(cut->demonstrate().episodes_size(), 200);
+  // the same request on a server with nobody else: the same bytes
+  ServerProcess alone({"--threads", "2", "--quiet"});
+  TestClient again(&context, alone.endpoint());
+  again.Send(big);
+  const std::optional<v1::Reply> whole = again.Receive(milliseconds(120000));
+  ASSERT_TRUE(whole.has_value());
+  EXPECT_EQ(whole->SerializeAsString(), cut->SerializeAsString());
+}
+
 // ---------------------------------------------------------------- item: bounded Step
 
 class StepBudgetTest : public ServerTest {};
@@ -233,6 +317,34 @@ TEST(ChurnTest, GoneClientsAreEvictedOldestFirstBeforeALiveClientIsRefused) {
   // the live clients' handles still serve
   for (auto& client : live) EXPECT_TRUE(client->Call(Ping()).has_pong());
   EXPECT_FALSE(newcomer.Call(Reset(made.make().handle())).has_error());
+}
+
+// Default flags (--max-clients 256, a 30 s disconnect grace): 40 clients a
+// second for 10 s (400 clients, so the slots fill after 6.4 s) Make and
+// vanish; every new client's Make succeeds.
+TEST(ChurnTest, FortyClientsASecondForTenSecondsEachMakeSucceeds) {
+  ServerProcess server({"--threads", "1"});
+  ASSERT_FALSE(server.endpoint().empty()) << server.log();
+  zmq::context_t context;
+  const auto churn_end = Clock::now() + seconds(10);
+  int churned = 0, failed = 0;
+  auto next = Clock::now();
+  while (Clock::now() < churn_end) {
+    TestClient vanishing(&context, server.endpoint());
+    const v1::Reply reply = vanishing.Call(Make(kEnv, 1, 1000 + churned));
+    if (reply.has_error()) {
+      ++failed;
+      ADD_FAILURE() << "client " << churned << ": " << reply.error().message();
+    }
+    ++churned;
+    next += std::chrono::milliseconds(25);
+    std::this_thread::sleep_until(next);
+  }
+  EXPECT_GE(churned, 300) << "the loop fell behind 40 clients a second";
+  EXPECT_EQ(failed, 0);
+  if (churned > 256) {
+    EXPECT_TRUE(server.ReadUntil("evicted", seconds(5))) << server.log();
+  }
 }
 
 TEST(ChurnTest, GoneClientsAreEvictedAtMaxEnvsTotal) {
