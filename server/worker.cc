@@ -213,7 +213,7 @@ bool RunJobSlice(Job* job, WorkerState* state, Duration slice, const std::atomic
   return true;
 }
 
-WorkerThread::WorkerThread(Workers* workers) : workers_(workers) {
+WorkerThread::WorkerThread(Workers* workers, bool spin) : workers_(workers), spin_(spin) {
   lanes_.reserve(64);
   thread_ = std::thread(&WorkerThread::Run, this);
 }
@@ -288,21 +288,20 @@ void WorkerThread::RequeueLocked(Job* job) {
 }
 
 bool WorkerThread::SpinForWork(std::chrono::microseconds limit) const {
-  // a few pauses, then sched_yield so that a thread waiting for this core
-  // (the client's, ZeroMQ's I/O thread) runs first
+  // pause in the loop; every 64 rounds look at the clock and sched_yield,
+  // so that a thread waiting for this core runs first
   const auto deadline = std::chrono::steady_clock::now() + limit;
   for (int spins = 0;; ++spins) {
     if (queued_.load(std::memory_order_acquire) > 0 || stop_.load(std::memory_order_relaxed)) {
       return true;
     }
-    if (spins < 64) {
 #if defined(__x86_64__) || defined(__i386__)
-      __builtin_ia32_pause();
+    __builtin_ia32_pause();
 #endif
-      continue;
+    if ((spins & 63) == 63) {
+      if (std::chrono::steady_clock::now() >= deadline) return false;
+      std::this_thread::yield();
     }
-    if (std::chrono::steady_clock::now() >= deadline) return false;
-    std::this_thread::yield();
   }
 }
 
@@ -320,7 +319,7 @@ void WorkerThread::Run() {
   WorkerState state;
   bool last_short = false;
   for (;;) {
-    if (last_short && queued_.load(std::memory_order_acquire) == 0) SpinForWork(kSpin);
+    if (spin_ && last_short && queued_.load(std::memory_order_acquire) == 0) SpinForWork(kSpin);
     Job* job = nullptr;
     {
       std::unique_lock<std::mutex> lock(mutex_);
@@ -358,7 +357,13 @@ void Workers::Start(int threads) {
     throw Internal("could not make an eventfd for the worker threads: errno " +
                    std::to_string(errno));
   }
-  for (int k = 0; k < threads; ++k) threads_.push_back(std::make_unique<WorkerThread>(this));
+  // spinning on a machine without a spare core takes the core the front end
+  // or ZeroMQ's I/O thread needs (measured: docs/decisions.md "Fair
+  // scheduling over clients")
+  const bool spin = static_cast<int>(std::thread::hardware_concurrency()) >= threads + 2;
+  for (int k = 0; k < threads; ++k) {
+    threads_.push_back(std::make_unique<WorkerThread>(this, spin));
+  }
 }
 
 void Workers::Dispatch(Job* job) {

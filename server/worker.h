@@ -132,14 +132,14 @@ class Workers;
 class WorkerThread {
  public:
   // a long job yields after this much run time if another job waits
-  static constexpr std::chrono::microseconds kSlice{1000};
-  // after a job shorter than kShortJob the worker spins (yielding the core)
-  // this long for the next one before sleeping: a wake-up from the condition
-  // variable costs tens of microseconds here (docs/design.md §2.9)
+  static constexpr std::chrono::microseconds kSlice{250};
+  // with a core to spare (`spin`), after a job shorter than kShortJob the
+  // worker spins this long for the next one before sleeping: a wake-up from
+  // the condition variable costs tens of microseconds (docs/design.md §2.9)
   static constexpr std::chrono::microseconds kShortJob{100};
   static constexpr std::chrono::microseconds kSpin{300};
 
-  explicit WorkerThread(Workers* workers);
+  WorkerThread(Workers* workers, bool spin);
   ~WorkerThread();  // stops and joins
   WorkerThread(const WorkerThread&) = delete;
   WorkerThread& operator=(const WorkerThread&) = delete;
@@ -162,6 +162,7 @@ class WorkerThread {
   bool SpinForWork(std::chrono::microseconds limit) const;
 
   Workers* workers_;
+  const bool spin_;
   std::mutex mutex_;
   std::condition_variable wake_;
   std::vector<Lane> lanes_;  // the clients with queued jobs, in turn order
@@ -185,7 +186,9 @@ class Workers {
   Workers(const Workers&) = delete;
   Workers& operator=(const Workers&) = delete;
 
-  // Starts `threads` worker threads and the eventfd.
+  // Starts `threads` worker threads and the eventfd. The workers spin for
+  // their next job after a short one only when the machine has a core for
+  // each of them, the front end and a client besides (docs/design.md §2.9).
   void Start(int threads);
   // Direct mode: one worker, the calling thread itself.
   void StartInline();
