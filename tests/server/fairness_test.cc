@@ -149,7 +149,8 @@ TEST(FrontEndTest, PingIsAnsweredWhileAHeavyStepRuns) {
 // One worker (--threads 1): a light client's Steps are answered while a
 // heavy client's 20-env Step (about 2 s of CPU) is still running, because
 // the worker serves the clients round-robin and cuts the heavy Step
-// between envs. Order only: the light replies come before the heavy one.
+// between envs. Order only: the light replies come before the heavy one,
+// whose bytes are those of the same Step run alone.
 TEST(FairSchedulingTest, ALightClientsStepsAreAnsweredBeforeAHeavyStepEnds) {
   ServerProcess server({"--threads", "1", "--quiet"});
   ASSERT_FALSE(server.endpoint().empty()) << server.log();
@@ -178,7 +179,18 @@ TEST(FairSchedulingTest, ALightClientsStepsAreAnsweredBeforeAHeavyStepEnds) {
   }
   const std::optional<v1::Reply> stepped = heavy.Receive(milliseconds(120000));
   ASSERT_TRUE(stepped.has_value());
-  EXPECT_FALSE(stepped->has_error()) << stepped->error().message();
+  ASSERT_FALSE(stepped->has_error()) << stepped->error().message();
+  // the Step that was cut for the light client has the bytes of the same
+  // Step on a server with nobody else (request ids aside)
+  ServerProcess alone({"--threads", "1", "--quiet"});
+  TestClient again(&context, alone.endpoint());
+  const v1::Reply made_alone = again.Call(FlexArmMake(20));
+  ASSERT_FALSE(made_alone.has_error()) << made_alone.error().message();
+  ASSERT_FALSE(again.Call(Reset(made_alone.make().handle())).has_error());
+  again.Send(Step(made_alone.make().handle(), std::vector<double>(20 * act_dim, 0.0)));
+  const std::optional<v1::Reply> whole = again.Receive(milliseconds(120000));
+  ASSERT_TRUE(whole.has_value());
+  EXPECT_EQ(whole->step().SerializeAsString(), stepped->step().SerializeAsString());
 }
 
 v1::Request LongDemonstrate(uint32_t episodes, double duration_s) {
