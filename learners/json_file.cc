@@ -3,6 +3,7 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <vector>
 
 #include "core/status.h"
 
@@ -24,6 +25,16 @@ nlohmann::json ReadJsonFile(const std::string& path, const std::string& what,
   } catch (const nlohmann::json::parse_error& e) {
     throw InvalidArgument(name + " is not valid JSON: " + e.what());
   }
+}
+
+nlohmann::json NumbersToJson(const Eigen::Ref<const Eigen::VectorXd>& v) {
+  return std::vector<double>(v.data(), v.data() + v.size());
+}
+
+nlohmann::json ScalingToJson(const Scaling& s) {
+  return {{"kind", ScalingKindName(s.kind)},
+          {"offset", NumbersToJson(s.offset)},
+          {"scale", NumbersToJson(s.scale)}};
 }
 
 }  // namespace demogym

@@ -19,16 +19,6 @@ using nlohmann::json;
 constexpr const char* kFormat = "demogym-mlp-policy";
 constexpr int kVersion = 1;
 
-json Numbers(const Eigen::Ref<const Eigen::VectorXd>& v) {
-  return std::vector<double>(v.data(), v.data() + v.size());
-}
-
-json ScalingToJson(const Scaling& s) {
-  return {{"kind", ScalingKindName(s.kind)},
-          {"offset", Numbers(s.offset)},
-          {"scale", Numbers(s.scale)}};
-}
-
 void CheckLayouts(const Policy& policy, const std::string& source) {
   if (policy.observation_layout.size() != static_cast<size_t>(policy.net.num_inputs())) {
     throw InvalidArgument(source + ": 'observation_layout' has " +
@@ -194,7 +184,7 @@ json PolicyToJson(const Policy& policy) {
   j["action_layout"] = policy.action_layout;
   j["layer_sizes"] = policy.net.layer_sizes();
   j["activations"] = activations;
-  j["weights"] = Numbers(policy.net.weights());
+  j["weights"] = NumbersToJson(policy.net.weights());
   j["input_scaling"] = ScalingToJson(policy.net.input_scaling());
   j["output_scaling"] = ScalingToJson(policy.net.output_scaling());
   if (!policy.observation_options.empty()) {

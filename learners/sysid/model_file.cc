@@ -15,16 +15,6 @@ using nlohmann::json;
 constexpr const char* kFormat = "demogym-sysid-model";
 constexpr int kVersion = 1;
 
-json Numbers(const Eigen::Ref<const Eigen::VectorXd>& v) {
-  return std::vector<double>(v.data(), v.data() + v.size());
-}
-
-json ScalingJson(const Scaling& s) {
-  return {{"kind", ScalingKindName(s.kind)},
-          {"offset", Numbers(s.offset)},
-          {"scale", Numbers(s.scale)}};
-}
-
 class Reader {
  public:
   explicit Reader(std::string source) : source_(std::move(source)) {}
@@ -92,11 +82,11 @@ json ModelToJson(const SysidModel& model, const json& training) {
   j["outputs"] = model.output_names;
   j["num_inputs"] = model.num_inputs();
   j["num_outputs"] = model.num_outputs();
-  j["input_scaling"] = ScalingJson(model.input_scaling());
-  j["output_scaling"] = ScalingJson(model.output_scaling());
+  j["input_scaling"] = ScalingToJson(model.input_scaling());
+  j["output_scaling"] = ScalingToJson(model.output_scaling());
   json nets = json::array();
   for (const MisoUnit& u : model.units()) {
-    json n = {{"num_regressors", u.num_regressors()}, {"weights", Numbers(u.weights())}};
+    json n = {{"num_regressors", u.num_regressors()}, {"weights", NumbersToJson(u.weights())}};
     if (u.kind() == UnitKind::kMlp) {
       n["layer_sizes"] = u.mlp().layer_sizes();
       std::vector<std::string> act;
@@ -108,7 +98,7 @@ json ModelToJson(const SysidModel& model, const json& training) {
   for (const ElmanNetwork& e : model.elman()) {
     nets.push_back({{"num_regressors", e.num_regressors()},
                     {"hidden", e.hidden()},
-                    {"weights", Numbers(e.weights())}});
+                    {"weights", NumbersToJson(e.weights())}});
   }
   j["networks"] = nets;
   j["training"] = training;
@@ -178,6 +168,28 @@ void SaveModel(const std::string& path, const SysidModel& model, const json& tra
 SysidModel LoadModel(const std::string& path, json* training) {
   const json j = ReadJsonFile(path, "model file", "fit one with `demogym sysid fit`");
   return ModelFromJson(j, "model file '" + path + "'", training);
+}
+
+json FitStagesJson(const FitReport& report) {
+  json stages = json::array();
+  for (size_t s = 0; s < report.stages.size(); ++s) {
+    stages.push_back({{"stage", report.stages[s]},
+                      {"epochs", report.epochs[s]},
+                      {"stop_reason", report.stop_reasons[s]},
+                      {"mse_final_scaled", report.mse_final[s]}});
+  }
+  return stages;
+}
+
+json FitTrainingJson(const SysidOptions& options, const FitReport& report) {
+  return {{"epochs", options.epochs},
+          {"weight_decay", options.weight_decay},
+          {"skip", options.skip},
+          {"seed", options.seed},
+          {"truncated_jacobian", options.truncated_jacobian},
+          {"estimation_samples", report.num_samples},
+          {"stages", FitStagesJson(report)},
+          {"seconds", report.seconds}};
 }
 
 json CorrelationReportToJson(const CorrelationReport& report) {
