@@ -279,6 +279,53 @@ Eigen::MatrixXd SelectColumns(const Eigen::Ref<const Eigen::MatrixXd>& m,
   return out;
 }
 
+// The buffers of LmStep, kept across epochs.
+struct StepBuffers {
+  explicit StepBuffers(Eigen::Index p) : llt(p) {}
+  Eigen::MatrixXd damped;
+  Eigen::VectorXd dw, trial;
+  Eigen::LLT<Eigen::MatrixXd, Eigen::Lower> llt;
+};
+
+// One Levenberg–Marquardt step from `weights` (trainlm's): solves
+// (JᵀJ + (D + μ)I) Δw = −(Jᵀe + D w) for the trial w − Δw and hands a finite
+// trial to `accept`, which keeps it and returns true when it lowers the
+// performance; μ then falls by mu_dec (not below kMuMin). A failed try raises
+// μ by mu_inc and solves again, until μ passes mu_max. Returns the failed tries.
+template <typename Accept>
+int LmStep(const Eigen::MatrixXd& jtj, const Eigen::VectorXd& g, const Eigen::VectorXd& weights,
+           double d, const LmOptions& options, double* mu, StepBuffers* b, Accept accept) {
+  int failed = 0;
+  while (*mu <= options.mu_max) {
+    b->damped = jtj;
+    b->damped.diagonal().array() += d + *mu;
+    b->llt.compute(b->damped);
+    if (b->llt.info() == Eigen::Success) {
+      b->dw.noalias() = b->llt.solve(g);
+      b->trial = weights - b->dw;
+      if (b->trial.allFinite() && accept(b->trial)) {
+        *mu = std::max(*mu * options.mu_dec, kMuMin);
+        return failed;
+      }
+    }
+    *mu *= options.mu_inc;
+    ++failed;
+  }
+  return failed;
+}
+
+// Why training stops at this epoch, in trainlm's order ("" = go on);
+// `validation_failed`: max_fail validation rises in a row.
+const char* StopReason(const LmOptions& options, int epoch, double mse, double grad_norm, double mu,
+                       bool validation_failed) {
+  if (mse <= options.goal) return "goal";
+  if (epoch >= options.epochs) return "epochs";
+  if (grad_norm < options.min_grad) return "min_grad";
+  if (mu > options.mu_max) return "mu_max";
+  if (validation_failed) return "max_fail";
+  return "";
+}
+
 LmResult Train(Mlp* net, const Problem& train, const Problem* val, const LmOptions& options) {
   const int num_threads = options.num_threads > 0
                               ? options.num_threads
@@ -306,9 +353,9 @@ LmResult Train(Mlp* net, const Problem& train, const Problem* val, const LmOptio
   double mu = options.mu;
 
   NormalEquations normal(static_cast<int>(train.chunks.size()), p);
-  Eigen::MatrixXd jtj, damped;
-  Eigen::VectorXd g, dw, trial_weights;
-  Eigen::LLT<Eigen::MatrixXd, Eigen::Lower> llt(p);
+  Eigen::MatrixXd jtj;
+  Eigen::VectorXd g;
+  StepBuffers step(p);
   Mlp trial = *net;
   for (int epoch = 0;; ++epoch) {
     // gradient and Gauss–Newton matrix at the current weights
@@ -321,47 +368,23 @@ LmResult Train(Mlp* net, const Problem& train, const Problem* val, const LmOptio
     result.grad_norm.push_back(grad_norm);
     if (options.on_epoch) options.on_epoch(epoch, mse, val_mse, mu, grad_norm);
 
-    // stopping criteria, in trainlm's order
-    if (mse <= options.goal) {
-      result.stop_reason = "goal";
-    } else if (epoch >= options.epochs) {
-      result.stop_reason = "epochs";
-    } else if (grad_norm < options.min_grad) {
-      result.stop_reason = "min_grad";
-    } else if (mu > options.mu_max) {
-      result.stop_reason = "mu_max";
-    } else if (val && num_fail >= options.max_fail) {
-      result.stop_reason = "max_fail";
-    }
+    result.stop_reason =
+        StopReason(options, epoch, mse, grad_norm, mu, val && num_fail >= options.max_fail);
     if (!result.stop_reason.empty()) break;
 
-    // Levenberg–Marquardt step: (JᵀJ + (D + μ)I) Δw = −(Jᵀe + D w)
-    int failed = 0;
-    while (mu <= options.mu_max) {
-      damped = jtj;
-      damped.diagonal().array() += d + mu;
-      llt.compute(damped);
-      if (llt.info() == Eigen::Success) {
-        dw.noalias() = llt.solve(g);
-        trial_weights = net->weights() - dw;
-        if (trial_weights.allFinite()) {
+    const int failed = LmStep(
+        jtj, g, net->weights(), d, options, &mu, &step, [&](const Eigen::VectorXd& trial_weights) {
           trial.set_weights(trial_weights);
           const Errors err2 =
               EvaluateTraining(trial, train, num_threads, cache ? &trial_tapes : nullptr);
           const double perf2 = err2.sse_scaled + d * trial_weights.squaredNorm();
-          if (perf2 < perf) {
-            net->set_weights(trial_weights);
-            std::swap(tapes, trial_tapes);
-            err = err2;
-            perf = perf2;
-            mu = std::max(mu * options.mu_dec, kMuMin);
-            break;
-          }
-        }
-      }
-      mu *= options.mu_inc;
-      ++failed;
-    }
+          if (!(perf2 < perf)) return false;
+          net->set_weights(trial_weights);
+          std::swap(tapes, trial_tapes);
+          err = err2;
+          perf = perf2;
+          return true;
+        });
     result.failed_tries.push_back(failed);
     result.epochs = epoch + 1;
     mse = err.sse_units / train_count;
@@ -465,8 +488,8 @@ LmResult TrainLevenbergMarquardtResiduals(Eigen::VectorXd* weights,
   }
   const Eigen::Index p = weights->size();
   const double d = options.weight_decay;
-  Eigen::VectorXd e, e2, g, dw, trial;
-  Eigen::MatrixXd jac, jtj, damped;
+  Eigen::VectorXd e, e2, g;
+  Eigen::MatrixXd jac, jtj;
   residuals(*weights, &e, &jac);
   const Eigen::Index m = e.size();
   if (m == 0) throw InvalidArgument("the residual function returned no residuals");
@@ -483,7 +506,7 @@ LmResult TrainLevenbergMarquardtResiduals(Eigen::VectorXd* weights,
   double perf = e.squaredNorm() + d * weights->squaredNorm();
   double mse = e.squaredNorm() / static_cast<double>(m);
   double mu = options.mu;
-  Eigen::LLT<Eigen::MatrixXd, Eigen::Lower> llt(p);
+  StepBuffers step(p);
   for (int epoch = 0;; ++epoch) {
     if (epoch > 0) residuals(*weights, &e, &jac);
     jtj.noalias() = jac.transpose() * jac;
@@ -496,43 +519,21 @@ LmResult TrainLevenbergMarquardtResiduals(Eigen::VectorXd* weights,
     if (options.on_epoch) {
       options.on_epoch(epoch, mse, std::numeric_limits<double>::quiet_NaN(), mu, grad_norm);
     }
-    if (mse <= options.goal) {
-      result.stop_reason = "goal";
-    } else if (epoch >= options.epochs) {
-      result.stop_reason = "epochs";
-    } else if (grad_norm < options.min_grad) {
-      result.stop_reason = "min_grad";
-    } else if (mu > options.mu_max) {
-      result.stop_reason = "mu_max";
-    }
+    result.stop_reason = StopReason(options, epoch, mse, grad_norm, mu, false);
     if (!result.stop_reason.empty()) break;
 
-    // (JᵀJ + (D + μ)I) Δw = −(Jᵀe + D w), retried with μ·μ_inc until it pays
-    int failed = 0;
-    while (mu <= options.mu_max) {
-      damped = jtj;
-      damped.diagonal().array() += d + mu;
-      llt.compute(damped);
-      if (llt.info() == Eigen::Success) {
-        dw.noalias() = llt.solve(g);
-        trial = *weights - dw;
-        if (trial.allFinite()) {
+    const int failed =
+        LmStep(jtj, g, *weights, d, options, &mu, &step, [&](const Eigen::VectorXd& trial) {
           residuals(trial, &e2, nullptr);
           const double perf2 = e2.allFinite() && e2.size() == m
                                    ? e2.squaredNorm() + d * trial.squaredNorm()
                                    : std::numeric_limits<double>::infinity();
-          if (perf2 < perf) {
-            *weights = trial;
-            perf = perf2;
-            mse = e2.squaredNorm() / static_cast<double>(m);
-            mu = std::max(mu * options.mu_dec, kMuMin);
-            break;
-          }
-        }
-      }
-      mu *= options.mu_inc;
-      ++failed;
-    }
+          if (!(perf2 < perf)) return false;
+          *weights = trial;
+          perf = perf2;
+          mse = e2.squaredNorm() / static_cast<double>(m);
+          return true;
+        });
     result.failed_tries.push_back(failed);
     result.epochs = epoch + 1;
   }
