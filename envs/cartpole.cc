@@ -96,15 +96,11 @@ CartPoleEnv::CartPoleEnv(Task task, const Options& options)
   body->finalizeMultiDof();
   world_ = std::make_unique<BulletWorld>(params_.gravity);
   world_->AddMultiBody(std::move(body));
-  q_ = Eigen::VectorXd::Zero(2);
-  qdot_ = Eigen::VectorXd::Zero(2);
   tau_ = Eigen::VectorXd::Zero(2);
 }
 
 void CartPoleEnv::SetPlantState(const Eigen::Ref<const Eigen::VectorXd>& state) {
-  q_ << state[0], state[2];
-  qdot_ << state[1], state[3];
-  world_->SetJointState(q_, qdot_);
+  world_->SetInterleavedJointState(state);
 }
 
 void CartPoleEnv::AdvancePlant(const Eigen::Ref<const Eigen::VectorXd>& action) {
@@ -113,9 +109,7 @@ void CartPoleEnv::AdvancePlant(const Eigen::Ref<const Eigen::VectorXd>& action) 
 }
 
 void CartPoleEnv::ReadPlantState(Eigen::Ref<Eigen::VectorXd> state) const {
-  Eigen::Vector2d q, qdot;
-  world_->GetJointState(q, qdot);
-  state << q[0], qdot[0], q[1], qdot[1];
+  world_->GetInterleavedJointState(state);
 }
 
 double CartPoleEnv::WrapAngle(double theta) const {

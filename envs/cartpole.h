@@ -70,7 +70,7 @@ class CartPoleEnv : public Env {
   double track_limit_ = 0.0;  // Home only
   double start_noise_std_ = 1.0;
   std::unique_ptr<BulletWorld> world_;
-  Eigen::VectorXd q_, qdot_, tau_;
+  Eigen::VectorXd tau_;
 };
 
 std::unique_ptr<Env> MakeCartPoleSwingUp(const Options& options);

@@ -115,14 +115,10 @@ FurutaEnv::FurutaEnv(const Options& options) : Env(MakeSpec(), options) {
   world_->AddMultiBody(std::move(body));
   stepper_ = std::make_unique<MultibodyStepper>(
       world_.get(), 2, heun ? MultibodyScheme::kHeun : MultibodyScheme::kSemiImplicitEuler);
-  q_ = Eigen::VectorXd::Zero(2);
-  qdot_ = Eigen::VectorXd::Zero(2);
 }
 
 void FurutaEnv::SetPlantState(const Eigen::Ref<const Eigen::VectorXd>& state) {
-  q_ << state[0], state[2];
-  qdot_ << state[1], state[3];
-  world_->SetJointState(q_, qdot_);
+  world_->SetInterleavedJointState(state);
 }
 
 void FurutaEnv::AdvancePlant(const Eigen::Ref<const Eigen::VectorXd>& action) {
@@ -138,9 +134,7 @@ void FurutaEnv::AdvancePlant(const Eigen::Ref<const Eigen::VectorXd>& action) {
 }
 
 void FurutaEnv::ReadPlantState(Eigen::Ref<Eigen::VectorXd> state) const {
-  Eigen::Vector2d q, qdot;
-  world_->GetJointState(q, qdot);
-  state << q[0], qdot[0], q[1], qdot[1];
+  world_->GetInterleavedJointState(state);
 }
 
 void FurutaEnv::Observe(const Eigen::Ref<const Eigen::VectorXd>& state,

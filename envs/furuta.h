@@ -115,7 +115,6 @@ class FurutaEnv : public Env {
   double start_velocity_std_ = 0.1;
   std::unique_ptr<BulletWorld> world_;
   std::unique_ptr<MultibodyStepper> stepper_;
-  Eigen::VectorXd q_, qdot_;
 };
 
 std::unique_ptr<Env> MakeFurutaSwingUp(const Options& options);

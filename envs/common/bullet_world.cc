@@ -50,6 +50,22 @@ void BulletWorld::GetJointState(Eigen::Ref<Eigen::VectorXd> q,
   }
 }
 
+void BulletWorld::SetInterleavedJointState(const Eigen::Ref<const Eigen::VectorXd>& state) {
+  for (int i = 0; i < body_->getNumLinks(); ++i) {
+    body_->setJointPos(i, state[2 * i]);
+    body_->setJointVel(i, state[2 * i + 1]);
+  }
+  body_->clearForcesAndTorques();
+  body_->forwardKinematics(scratch_->q, scratch_->v);
+}
+
+void BulletWorld::GetInterleavedJointState(Eigen::Ref<Eigen::VectorXd> state) const {
+  for (int i = 0; i < body_->getNumLinks(); ++i) {
+    state[2 * i] = body_->getJointPos(i);
+    state[2 * i + 1] = body_->getJointVel(i);
+  }
+}
+
 void BulletWorld::Step(const Eigen::Ref<const Eigen::VectorXd>& tau, double h) {
   // forces: gravity on every link plus the joint forces, applied afresh
   body_->clearForcesAndTorques();

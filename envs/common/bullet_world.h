@@ -40,6 +40,12 @@ class BulletWorld {
                      const Eigen::Ref<const Eigen::VectorXd>& qdot);
   void GetJointState(Eigen::Ref<Eigen::VectorXd> q, Eigen::Ref<Eigen::VectorXd> qdot) const;
 
+  // The same as one plant state with each joint's position followed by its
+  // velocity, [q0, q̇0, q1, q̇1, ...] (cart-pole's and Furuta's state layout);
+  // `state` has 2 entries per joint.
+  void SetInterleavedJointState(const Eigen::Ref<const Eigen::VectorXd>& state);
+  void GetInterleavedJointState(Eigen::Ref<Eigen::VectorXd> state) const;
+
   // One internal step of length h with joint forces/torques `tau` held.
   void Step(const Eigen::Ref<const Eigen::VectorXd>& tau, double h);
 
