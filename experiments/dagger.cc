@@ -148,7 +148,7 @@ RoundOutcome RunRound(Client* client, const DaggerSpec& spec, const BetaSchedule
   const auto start = Clock::now();
   std::error_code ec;
   fs::create_directories(dir, ec);
-  const double beta = schedule.Beta(r);
+  const double beta = schedule.Beta(r);  // 1 in round 0: the teacher's demonstrations
 
   // 1. this round's new episodes: the initial data, or the pupil in the loop
   Dataset fresh;
@@ -165,7 +165,7 @@ RoundOutcome RunRound(Client* client, const DaggerSpec& spec, const BetaSchedule
     job.init = r == 0 ? spec.init : "random";
     job.duration_s = r == 0 ? spec.init_duration_s : spec.duration_s;
     job.pupil = r == 0 ? nullptr : pupil;
-    job.beta = r == 0 ? 1.0 : beta;
+    job.beta = beta;
     job.progress = false;
     job.journal_dir = JournalDirFor((dir / "dataset").string());
     Demonstrations demos = CollectDemonstrations(client, job);
@@ -229,7 +229,7 @@ RoundOutcome RunRound(Client* client, const DaggerSpec& spec, const BetaSchedule
   const double seconds = SecondsSince(start);
   RoundOutcome o;
   o.record = {{"round", r},
-              {"beta", r == 0 ? 1.0 : beta},
+              {"beta", beta},
               {"episodes", fresh.episodes.size()},
               {"samples", samples},
               {"teacher_labelled_samples", trained->samples},
@@ -249,7 +249,7 @@ RoundOutcome RunRound(Client* client, const DaggerSpec& spec, const BetaSchedule
     std::fprintf(stderr,
                  "dagger: round %d beta %.3g: %d new samples (%d labelled), collect %.2f s, "
                  "train %.2f s (mse %.4g), validation %d/%d%s, %.2f s\n",
-                 r, r == 0 ? 1.0 : beta, samples, trained->samples, collect_seconds, train_seconds,
+                 r, beta, samples, trained->samples, collect_seconds, train_seconds,
                  trained->training.mse_final, v.successes, v.episodes, grid_text.c_str(), seconds);
   }
   o.policy = policy;
@@ -290,7 +290,6 @@ nlohmann::json DaggerJobFingerprint(const DaggerSpec& spec) {
           {"grid36", spec.grid36},
           {"dataset_id", spec.dataset_id}};
 }
-
 
 double BetaSchedule::Beta(int round) const {
   if (round <= 0) return 1.0;
@@ -528,23 +527,14 @@ json RunDaggerExperiment(Client* client, const Experiment& experiment, DaggerSpe
                    row[protocol].get<std::string>().c_str());
     }
   }
-  json results = {{"kind", "dagger"},
-                  {"experiment", experiment.name},
-                  {"source", experiment.source},
-                  {"env_id", spec.env_id},
-                  {"env",
-                   {{"dt", env.dt},
-                    {"state_names", env.state_names},
-                    {"observation_names", env.observation_space.names},
-                    {"action_names", env.action_space.names}}},
-                  {"row", row},
-                  {"evaluations", evaluations},
-                  {"rounds", d.rounds},
-                  {"chosen_round", d.chosen_round},
-                  {"files",
-                   {{"rounds", "rounds.json"},
-                    {"policy", "policy.json"},
-                    {"round_dirs", "round_<r>/{dataset,policy.json}"}}}};
+  json results = ResultsHeader("dagger", experiment, spec.env_id, env);
+  results["row"] = row;
+  results["evaluations"] = evaluations;
+  results["rounds"] = d.rounds;
+  results["chosen_round"] = d.chosen_round;
+  results["files"] = {{"rounds", "rounds.json"},
+                      {"policy", "policy.json"},
+                      {"round_dirs", "round_<r>/{dataset,policy.json}"}};
   WriteResults((fs::path(out_dir) / "results.json").string(), results);
   return results;
 }

@@ -263,24 +263,15 @@ json RunImitation(Client* client, const Experiment& experiment, const ImitationS
 
   // 4. the teacher's map for the report, then results.json
   const json teacher_map = TeacherMap(client, spec, env, dataset.episodes.at(0).initial_state);
-  json results = {{"kind", "imitation"},
-                  {"experiment", experiment.name},
-                  {"source", experiment.source},
-                  {"env_id", spec.env_id},
-                  {"env",
-                   {{"dt", env.dt},
-                    {"state_names", env.state_names},
-                    {"observation_names", env.observation_space.names},
-                    {"action_names", env.action_space.names},
-                    {"options", OptionsToJson(InEffect(env, eval_options))}}},
-                  {"row", row},
-                  {"evaluations", evaluations},
-                  {"teacher_map", teacher_map},
-                  {"training",
-                   {{"mse_history", trained.training.mse},
-                    {"mu_history", trained.training.mu},
-                    {"stop_reason", trained.training.stop_reason}}},
-                  {"files", {{"dataset", "dataset"}, {"policy", "policy.json"}}}};
+  json results = ResultsHeader("imitation", experiment, spec.env_id, env);
+  results["env"]["options"] = OptionsToJson(InEffect(env, eval_options));
+  results["row"] = row;
+  results["evaluations"] = evaluations;
+  results["teacher_map"] = teacher_map;
+  results["training"] = {{"mse_history", trained.training.mse},
+                         {"mu_history", trained.training.mu},
+                         {"stop_reason", trained.training.stop_reason}};
+  results["files"] = {{"dataset", "dataset"}, {"policy", "policy.json"}};
   WriteResults((fs::path(out_dir) / "results.json").string(), results);
   return results;
 }

@@ -69,6 +69,19 @@ Dataset DatasetOfDemonstrations(std::string dataset_id, const DemonstrationJob& 
   return dataset;
 }
 
+json ResultsHeader(const std::string& kind, const Experiment& experiment, const std::string& env_id,
+                   const EnvSpec& env) {
+  return {{"kind", kind},
+          {"experiment", experiment.name},
+          {"source", experiment.source},
+          {"env_id", env_id},
+          {"env",
+           {{"dt", env.dt},
+            {"state_names", env.state_names},
+            {"observation_names", env.observation_space.names},
+            {"action_names", env.action_space.names}}}};
+}
+
 json FiniteOrNull(const Eigen::Ref<const Eigen::VectorXd>& values) {
   json out = json::array();
   for (Eigen::Index i = 0; i < values.size(); ++i) {

@@ -1,5 +1,5 @@
 // What the experiments write: the dataset of a collection, results.json's
-// layout helpers and its writer.
+// header, layout helpers and its writer.
 #ifndef DEMOGYM_EXPERIMENTS_RESULTS_FILE_H_
 #define DEMOGYM_EXPERIMENTS_RESULTS_FILE_H_
 
@@ -9,6 +9,8 @@
 
 #include "clients/cpp/demonstrations.h"
 #include "core/options.h"
+#include "envs/common/env.h"
+#include "experiments/experiment.h"
 #include "learners/dataset.h"
 
 namespace demogym {
@@ -19,6 +21,13 @@ namespace demogym {
 // names) updated with `provenance` (the experiment, the options, ...).
 Dataset DatasetOfDemonstrations(std::string dataset_id, const DemonstrationJob& job,
                                 Demonstrations demos, const nlohmann::json& provenance);
+
+// The head of an imitation or DAgger results.json: {"kind": kind,
+// "experiment": its name, "source": its source, "env_id": env_id, "env": {dt,
+// state_names, observation_names, action_names} of `env`}; the caller adds
+// the rest (the row, the evaluations, ...).
+nlohmann::json ResultsHeader(const std::string& kind, const Experiment& experiment,
+                             const std::string& env_id, const EnvSpec& env);
 
 // Finite numbers as numbers, others (a diverged free run) as null.
 nlohmann::json FiniteOrNull(const Eigen::Ref<const Eigen::VectorXd>& values);
