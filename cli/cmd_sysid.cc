@@ -11,6 +11,7 @@
 #include "learners/dataset.h"
 #include "learners/sysid/model.h"
 #include "learners/sysid/model_file.h"
+#include "learners/sysid/records.h"
 #include "learners/sysid/validation.h"
 
 namespace demogym {
@@ -36,14 +37,9 @@ std::vector<std::string> ComponentNames(const Dataset& d, const char* key, int d
   return names;
 }
 
-// A column of the dataset: an action component or an observation component.
-struct Column {
-  bool action = false;
-  int index = 0;
-};
-
-Column FindColumn(const std::string& name, const std::vector<std::string>& actions,
-                  const std::vector<std::string>& observations) {
+// The column `name`: an action component or an observation component.
+sysid::RecordColumn FindColumn(const std::string& name, const std::vector<std::string>& actions,
+                               const std::vector<std::string>& observations) {
   auto a = std::find(actions.begin(), actions.end(), name);
   if (a != actions.end()) return {true, static_cast<int>(a - actions.begin())};
   auto o = std::find(observations.begin(), observations.end(), name);
@@ -68,41 +64,18 @@ Records LoadRecords(const Dataset& d, const std::vector<std::string>& inputs,
       ComponentNames(d, "action_names", d.action_space.dim(), "action_");
   const std::vector<std::string> on =
       ComponentNames(d, "observation_names", d.observation_space.dim(), "obs_");
-  std::vector<Column> in, out;
+  std::vector<sysid::RecordColumn> in, out;
   for (const std::string& n : inputs) in.push_back(FindColumn(n, an, on));
   for (const std::string& n : outputs) {
-    const Column c = FindColumn(n, an, on);
+    const sysid::RecordColumn c = FindColumn(n, an, on);
     if (c.action) throw UsageError("output '" + n + "' is an action; outputs are observations");
     out.push_back(c);
   }
-  std::vector<IoSequence> all;
-  for (const Trajectory& e : d.episodes) {
-    const int t_len = e.steps();
-    if (t_len == 0) continue;
-    IoSequence s;
-    s.u.resize(static_cast<Eigen::Index>(in.size()), t_len);
-    s.y.resize(static_cast<Eigen::Index>(out.size()), t_len);
-    for (int t = 0; t < t_len; ++t) {
-      for (size_t j = 0; j < in.size(); ++j) {
-        s.u(j, t) = in[j].action ? e.actions(t, in[j].index) : e.observations(t, in[j].index);
-      }
-      for (size_t i = 0; i < out.size(); ++i) s.y(i, t) = e.observations(t, out[i].index);
-    }
-    all.push_back(std::move(s));
-  }
+  const std::vector<IoSequence> all = sysid::EpisodeRecords(d, in, out);
   Records r;
   for (const IoSequence& s : all) r.total += s.size();
   if (r.total == 0) throw CliError("the dataset has no steps");
-  const long cut = std::lround(split * r.total);
-  long seen = 0;
-  for (const IoSequence& s : all) {
-    const long here = std::clamp<long>(cut - seen, 0, s.size());
-    if (here > 0) r.estimation.push_back({s.u.leftCols(here), s.y.leftCols(here)});
-    if (here < s.size()) {
-      r.validation.push_back({s.u.rightCols(s.size() - here), s.y.rightCols(s.size() - here)});
-    }
-    seen += s.size();
-  }
+  sysid::SplitRecords(all, std::lround(split * r.total), &r.estimation, &r.validation);
   return r;
 }
 
@@ -274,25 +247,10 @@ int RunFit(const std::vector<std::string>& argv) {
   sysid::SysidModel model = sysid::FitModel(est, o, &report);
   model.input_names = inputs;
   model.output_names = outputs;
-  json stages = json::array();
-  for (size_t s = 0; s < report.stages.size(); ++s) {
-    stages.push_back({{"stage", report.stages[s]},
-                      {"epochs", report.epochs[s]},
-                      {"stop_reason", report.stop_reasons[s]},
-                      {"mse_final_scaled", report.mse_final[s]}});
-  }
-  const json training = {{"dataset", dir},
-                         {"dataset_id", d.dataset_id},
-                         {"env", d.env_id},
-                         {"split", split},
-                         {"epochs", o.epochs},
-                         {"weight_decay", o.weight_decay},
-                         {"skip", o.skip},
-                         {"seed", o.seed},
-                         {"truncated_jacobian", o.truncated_jacobian},
-                         {"estimation_samples", report.num_samples},
-                         {"stages", stages},
-                         {"seconds", report.seconds}};
+  json training = sysid::FitTrainingJson(o, report);
+  training.update(
+      {{"dataset", dir}, {"dataset_id", d.dataset_id}, {"env", d.env_id}, {"split", split}});
+  const json& stages = training["stages"];
   sysid::SaveModel(*args.Get("out"), model, training);
   if (args.Has("json")) {
     std::cout << json({{"out", *args.Get("out")},

@@ -16,6 +16,7 @@
 #include "experiments/results_file.h"
 #include "learners/dataset.h"
 #include "learners/sysid/model_file.h"
+#include "learners/sysid/records.h"
 #include "learners/sysid/validation.h"
 
 namespace demogym {
@@ -72,28 +73,24 @@ int Unwrap(Eigen::MatrixXd* y, int i) {
 // a last sample in (-pi, pi].
 std::vector<IoSequence> Records(const Dataset& d, const IdentificationPlan& plan,
                                 int* corrections) {
-  const std::vector<std::string>& an = d.action_space.names;
-  const std::vector<std::string>& on = d.observation_space.names;
+  std::vector<sysid::RecordColumn> inputs, outputs;
+  for (const std::string& name : plan.inputs) {
+    inputs.push_back({true, NameIndex(d.action_space.names, name)});
+  }
+  for (const std::string& name : plan.outputs) {
+    outputs.push_back({false, NameIndex(d.observation_space.names, name)});
+  }
   std::vector<IoSequence> out;
   *corrections = 0;
-  for (const Trajectory& e : d.episodes) {
-    const int n = e.steps();
-    IoSequence whole;
-    whole.u.resize(static_cast<Eigen::Index>(plan.inputs.size()), n);
-    whole.y.resize(static_cast<Eigen::Index>(plan.outputs.size()), n);
-    for (size_t j = 0; j < plan.inputs.size(); ++j) {
-      whole.u.row(j) = e.actions.col(NameIndex(an, plan.inputs[j])).head(n).transpose();
-    }
-    for (size_t i = 0; i < plan.outputs.size(); ++i) {
-      whole.y.row(i) = e.observations.col(NameIndex(on, plan.outputs[i])).head(n).transpose();
-    }
+  for (IoSequence& whole : sysid::EpisodeRecords(d, inputs, outputs)) {
+    const int n = whole.size();
     std::vector<IoSequence> parts;
     if (plan.phase_cut > 0 && plan.phase_cut < n) {
       parts.push_back({whole.u.leftCols(plan.phase_cut), whole.y.leftCols(plan.phase_cut)});
       parts.push_back(
           {whole.u.rightCols(n - plan.phase_cut), whole.y.rightCols(n - plan.phase_cut)});
     } else {
-      parts.push_back(whole);
+      parts.push_back(std::move(whole));
     }
     for (size_t p = 0; p < parts.size(); ++p) {
       IoSequence& s = parts[p];
@@ -116,15 +113,7 @@ std::vector<IoSequence> Records(const Dataset& d, const IdentificationPlan& plan
 // The records cut after `cut` samples in episode order.
 void Split(const std::vector<IoSequence>& all, int cut, std::vector<IoSequence>* estimation,
            std::vector<IoSequence>* validation) {
-  long seen = 0;
-  for (const IoSequence& s : all) {
-    const long here = std::clamp<long>(cut - seen, 0, s.size());
-    if (here > 0) estimation->push_back({s.u.leftCols(here), s.y.leftCols(here)});
-    if (here < s.size()) {
-      validation->push_back({s.u.rightCols(s.size() - here), s.y.rightCols(s.size() - here)});
-    }
-    seen += s.size();
-  }
+  sysid::SplitRecords(all, cut, estimation, validation);
   if (estimation->empty() || validation->empty()) {
     throw InvalidArgument("the identification data are too short for the split");
   }
@@ -341,21 +330,7 @@ Evaluated FitAndEvaluate(const ModelPlan& plan, const IdentificationPlan& experi
   sysid::SysidModel model = std::move(*best_model);
   model.input_names = inputs;
   model.output_names = outputs;
-  json stages = json::array();
-  for (size_t s = 0; s < fit.stages.size(); ++s) {
-    stages.push_back({{"stage", fit.stages[s]},
-                      {"epochs", fit.epochs[s]},
-                      {"stop_reason", fit.stop_reasons[s]},
-                      {"mse_final_scaled", fit.mse_final[s]}});
-  }
-  const json training = {{"epochs", options.epochs},
-                         {"weight_decay", options.weight_decay},
-                         {"skip", options.skip},
-                         {"seed", options.seed},
-                         {"truncated_jacobian", options.truncated_jacobian},
-                         {"estimation_samples", fit.num_samples},
-                         {"stages", stages},
-                         {"seconds", fit.seconds}};
+  const json training = sysid::FitTrainingJson(options, fit);
   const std::string file = plan.key + ".json";
   sysid::SaveModel((fs::path(out_dir) / file).string(), model, training);
 

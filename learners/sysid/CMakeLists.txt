@@ -6,7 +6,8 @@ add_library(demogym_sysid STATIC
   elman.cc
   model.cc
   validation.cc
-  model_file.cc)
+  model_file.cc
+  records.cc)
 demogym_target_defaults(demogym_sysid)
 target_link_libraries(demogym_sysid PUBLIC demogym_learners nlohmann_json::nlohmann_json Eigen3::Eigen
   PRIVATE demogym_core)

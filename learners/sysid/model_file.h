@@ -38,6 +38,16 @@ void SaveModel(const std::string& path, const SysidModel& model,
 // NotFound for a missing file, InvalidArgument for a malformed one.
 SysidModel LoadModel(const std::string& path, nlohmann::json* training = nullptr);
 
+// A fit's stages as the model file's training block and the CLI report them:
+// [{"stage", "epochs", "stop_reason", "mse_final_scaled"}], one per training run.
+nlohmann::json FitStagesJson(const FitReport& report);
+
+// The model file's training block of a fit with `options`: {"epochs",
+// "weight_decay", "skip", "seed", "truncated_jacobian", "estimation_samples",
+// "stages": FitStagesJson, "seconds"}; callers add their provenance (the
+// dataset, the split, ...).
+nlohmann::json FitTrainingJson(const SysidOptions& options, const FitReport& report);
+
 // One output's correlation tests as the CLI and the experiments report them:
 // {"pass", "verdicts": {name: bool}, "band": 1.96/sqrt(N), "samples",
 //  "tests": [{"name", "input", "lags", "values", "band", "outside",

@@ -4,7 +4,8 @@ add_executable(sysid_test
   elman_test.cc
   model_test.cc
   validation_test.cc
-  model_file_test.cc)
+  model_file_test.cc
+  records_test.cc)
 demogym_target_defaults(sysid_test)
 target_link_libraries(sysid_test PRIVATE demogym_sysid GTest::gtest_main)
 gtest_discover_tests(sysid_test)
