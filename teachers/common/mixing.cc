@@ -27,9 +27,7 @@ void CheckMixing(double beta, bool has_pupil) {
 }
 
 MixedController::MixedController(Controller* teacher, Controller* pupil, double beta, int act_dim)
-    : teacher_(teacher), pupil_(pupil), beta_(beta), act_dim_(act_dim), label_(act_dim) {
-  CheckMixing(beta, pupil != nullptr);
-}
+    : teacher_(teacher), pupil_(pupil), beta_(beta), act_dim_(act_dim), label_(act_dim) {}
 
 void MixedController::Reset(uint64_t episode_seed) {
   teacher_->Reset(episode_seed);

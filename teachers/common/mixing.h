@@ -42,6 +42,9 @@ void CheckMixing(double beta, bool has_pupil);
 
 // The mixture as one controller: Act returns the executed action u_t and
 // keeps the teacher's label and who acted. Neither controller is owned.
+// Takes beta and the pupil as CheckMixing accepts them: they are checked
+// once where they enter (RunEpisodesEach, RunMixedEpisodes, the server's
+// request decoding), not again per episode.
 class MixedController : public Controller {
  public:
   MixedController(Controller* teacher, Controller* pupil, double beta, int act_dim);
@@ -64,7 +67,8 @@ class MixedController : public Controller {
   std::vector<uint8_t> acted_;  // one draw per Act since Reset
 };
 
-// One episode of the mixture (RunEpisode with a MixedController).
+// One episode of the mixture (RunEpisode with a MixedController; beta and
+// the pupil as CheckMixing accepts them).
 Trajectory RunMixedEpisode(Env* env, Controller* teacher, Controller* pupil, double beta,
                            uint64_t seed, const Eigen::VectorXd* initial_state);
 

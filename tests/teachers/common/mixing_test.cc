@@ -218,6 +218,12 @@ TEST(MixingTest, BadBetaAndAMissingPupilAreErrorsNamingBeta) {
   const auto make_env = [] { return CartPole(10); };
   const auto make_teacher = [](const Env& env) { return Teacher("bangbang-pd", env); };
   MessageOf([&] { RunMixedEpisodes(make_env, make_teacher, nullptr, 0.9, {{1, false, {}}}, 1); });
+  // with a pupil the range is still checked where beta enters the library
+  const auto make_pupil = [](const Env&) { return std::make_unique<CountingPupil>(); };
+  EXPECT_NE(MessageOf([&] {
+              RunMixedEpisodes(make_env, make_teacher, make_pupil, 1.5, {{1, false, {}}}, 1);
+            }).find("beta must be a number in [0, 1]"),
+            std::string::npos);
 }
 
 }  // namespace
