@@ -486,31 +486,27 @@ json RunDaggerExperiment(Client* client, const Experiment& experiment, DaggerSpe
   if (run.epochs > 0) spec.epochs = spec.round_epochs = run.epochs;
   spec.dataset_id = "demogym/" + experiment.name + "-v0";
   const DaggerResult d = RunDagger(client, spec, out_dir);
-  json row = {{"experiment", experiment.name},
-              {"teacher", spec.teacher},
-              {"demos", std::to_string(spec.init_episodes) + " x " +
-                            std::to_string(static_cast<int>(spec.init_duration_s)) + " s + " +
-                            std::to_string(d.chosen_round) + " x " +
-                            std::to_string(spec.episodes_per_round) + " x " +
-                            std::to_string(static_cast<int>(spec.duration_s)) + " s DAgger"},
-              {"init", spec.init},
-              {"sensor_noise_deg", OptionNumber(spec.env_options, "sensor_noise_deg")},
-              {"actuator_noise_power", OptionNumber(spec.env_options, "actuator_noise_power")},
-              {"hidden", spec.hidden},
-              {"source", experiment.source},
-              {"seed_result", experiment.seed_result},
-              {"target_result", experiment.target_result},
-              {"target", spec.target},
-              {"inputs", spec.inputs},
-              {"goal", spec.goal},
-              {"final_mse", d.train_mse},
-              {"epochs", d.epochs},
-              {"train_seconds", d.train_seconds},
-              {"restarts", d.restarts},
-              {"train_seconds_per_restart", d.train_seconds / d.restarts},
-              {"samples", d.samples},
-              {"chosen_round", d.chosen_round},
-              {"beta_schedule", spec.beta_schedule}};
+  TrainingRow t;
+  t.teacher = spec.teacher;
+  t.demos = std::to_string(spec.init_episodes) + " x " +
+            std::to_string(static_cast<int>(spec.init_duration_s)) + " s + " +
+            std::to_string(d.chosen_round) + " x " + std::to_string(spec.episodes_per_round) +
+            " x " + std::to_string(static_cast<int>(spec.duration_s)) + " s DAgger";
+  t.init = spec.init;
+  t.sensor_noise_deg = OptionNumber(spec.env_options, "sensor_noise_deg").get<double>();
+  t.actuator_noise_power = OptionNumber(spec.env_options, "actuator_noise_power").get<double>();
+  t.hidden = spec.hidden;
+  t.target = spec.target;
+  t.inputs = spec.inputs;
+  t.goal = spec.goal;
+  t.final_mse = d.train_mse;
+  t.epochs = d.epochs;
+  t.train_seconds = d.train_seconds;
+  t.restarts = d.restarts;
+  t.samples = d.samples;
+  json row = ResultsRow(experiment, t);
+  row["chosen_round"] = d.chosen_round;
+  row["beta_schedule"] = spec.beta_schedule;
   // grid36 with its trajectories, for the report's video
   const EnvSpec env = ListedSpec(client, spec.env_id);
   json evaluations = json::object();

@@ -220,27 +220,24 @@ json RunImitation(Client* client, const Experiment& experiment, const ImitationS
   Options eval_options = spec.env_options;
   eval_options["sensor_noise_deg"] = spec.sensor_noise_deg;
   json evaluations = json::object();
-  json row = {{"experiment", experiment.name},
-              {"teacher", spec.teacher},
-              {"demos", std::to_string(spec.demos) + " x " +
-                            std::to_string(static_cast<int>(spec.demo_duration_s)) + " s"},
-              {"init", spec.init},
-              {"sensor_noise_deg", spec.sensor_noise_deg},
-              {"actuator_noise_power", spec.actuator_noise_power},
-              {"hidden", spec.hidden},
-              {"source", experiment.source},
-              {"seed_result", experiment.seed_result},
-              {"target_result", experiment.target_result},
-              {"target", spec.target},
-              {"inputs", spec.inputs},
-              {"goal", bc.goal},
-              {"final_mse", trained.training.mse_final},
-              {"epochs", trained.training.epochs},
-              {"stop_reason", trained.training.stop_reason},
-              {"train_seconds", trained.train_seconds},
-              {"restarts", spec.restarts},
-              {"train_seconds_per_restart", trained.train_seconds / spec.restarts},
-              {"samples", trained.samples}};
+  TrainingRow t;
+  t.teacher = spec.teacher;
+  t.demos = std::to_string(spec.demos) + " x " +
+            std::to_string(static_cast<int>(spec.demo_duration_s)) + " s";
+  t.init = spec.init;
+  t.sensor_noise_deg = spec.sensor_noise_deg;
+  t.actuator_noise_power = spec.actuator_noise_power;
+  t.hidden = spec.hidden;
+  t.target = spec.target;
+  t.inputs = spec.inputs;
+  t.goal = bc.goal;
+  t.final_mse = trained.training.mse_final;
+  t.epochs = trained.training.epochs;
+  t.train_seconds = trained.train_seconds;
+  t.restarts = spec.restarts;
+  t.samples = trained.samples;
+  json row = ResultsRow(experiment, t);
+  row["stop_reason"] = trained.training.stop_reason;
   if (spec.seed_train_seconds > 0) row["seed_train_seconds"] = spec.seed_train_seconds;
   for (const std::string& protocol : run.protocols) {
     EvaluationJob eval;

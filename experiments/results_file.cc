@@ -82,6 +82,28 @@ json ResultsHeader(const std::string& kind, const Experiment& experiment, const 
             {"action_names", env.action_space.names}}}};
 }
 
+json ResultsRow(const Experiment& experiment, const TrainingRow& r) {
+  return {{"experiment", experiment.name},
+          {"teacher", r.teacher},
+          {"demos", r.demos},
+          {"init", r.init},
+          {"sensor_noise_deg", r.sensor_noise_deg},
+          {"actuator_noise_power", r.actuator_noise_power},
+          {"hidden", r.hidden},
+          {"source", experiment.source},
+          {"seed_result", experiment.seed_result},
+          {"target_result", experiment.target_result},
+          {"target", r.target},
+          {"inputs", r.inputs},
+          {"goal", r.goal},
+          {"final_mse", r.final_mse},
+          {"epochs", r.epochs},
+          {"train_seconds", r.train_seconds},
+          {"restarts", r.restarts},
+          {"train_seconds_per_restart", r.train_seconds / r.restarts},
+          {"samples", r.samples}};
+}
+
 json FiniteOrNull(const Eigen::Ref<const Eigen::VectorXd>& values) {
   json out = json::array();
   for (Eigen::Index i = 0; i < values.size(); ++i) {

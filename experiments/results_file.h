@@ -6,6 +6,7 @@
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <vector>
 
 #include "clients/cpp/demonstrations.h"
 #include "core/options.h"
@@ -28,6 +29,29 @@ Dataset DatasetOfDemonstrations(std::string dataset_id, const DemonstrationJob& 
 // the rest (the row, the evaluations, ...).
 nlohmann::json ResultsHeader(const std::string& kind, const Experiment& experiment,
                              const std::string& env_id, const EnvSpec& env);
+
+// What an imitation or DAgger table row says of its run.
+struct TrainingRow {
+  std::string teacher;
+  std::string demos;  // e.g. "5 x 50 s"
+  std::string init;
+  double sensor_noise_deg = 0;
+  double actuator_noise_power = 0;
+  std::vector<int> hidden;
+  std::string target;
+  std::vector<std::string> inputs;
+  double goal = 0;
+  double final_mse = 0;
+  int epochs = 0;
+  double train_seconds = 0;  // all restarts
+  int restarts = 1;
+  int samples = 0;
+};
+
+// results.json's "row" of an imitation or DAgger run: the experiment's name,
+// source, seed_result and target_result, `r`'s fields under their names and
+// train_seconds_per_restart; the caller adds its own (stop_reason, ...).
+nlohmann::json ResultsRow(const Experiment& experiment, const TrainingRow& r);
 
 // Finite numbers as numbers, others (a diverged free run) as null.
 nlohmann::json FiniteOrNull(const Eigen::Ref<const Eigen::VectorXd>& values);
