@@ -91,6 +91,7 @@ TEST(RecordsTest, PolicyAndModelFilesWriteAScalingAlike) {
   EXPECT_EQ(model["input_scaling"].dump(), ScalingToJson(m.input_scaling()).dump());
   Policy p(Mlp({1, 2, 1}, {Activation::kTansig, Activation::kPurelin}));
   p.net.set_input_scaling(m.input_scaling());
+  p.env_id = "CartPoleSwingUp-v0";
   p.observation_layout = {"u"};
   p.action_layout = {"a"};
   EXPECT_EQ(PolicyToJson(p)["input_scaling"].dump(), model["input_scaling"].dump());
