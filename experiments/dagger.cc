@@ -148,7 +148,7 @@ RoundOutcome RunRound(Client* client, const DaggerSpec& spec, const BetaSchedule
   const auto start = Clock::now();
   std::error_code ec;
   fs::create_directories(dir, ec);
-  const double beta = schedule.Beta(r);
+  const double beta = schedule.Beta(r);  // 1 in round 0: the teacher's demonstrations
 
   // 1. this round's new episodes: the initial data, or the pupil in the loop
   Dataset fresh;
@@ -165,7 +165,7 @@ RoundOutcome RunRound(Client* client, const DaggerSpec& spec, const BetaSchedule
     job.init = r == 0 ? spec.init : "random";
     job.duration_s = r == 0 ? spec.init_duration_s : spec.duration_s;
     job.pupil = r == 0 ? nullptr : pupil;
-    job.beta = r == 0 ? 1.0 : beta;
+    job.beta = beta;
     job.progress = false;
     job.journal_dir = JournalDirFor((dir / "dataset").string());
     Demonstrations demos = CollectDemonstrations(client, job);
@@ -229,7 +229,7 @@ RoundOutcome RunRound(Client* client, const DaggerSpec& spec, const BetaSchedule
   const double seconds = SecondsSince(start);
   RoundOutcome o;
   o.record = {{"round", r},
-              {"beta", r == 0 ? 1.0 : beta},
+              {"beta", beta},
               {"episodes", fresh.episodes.size()},
               {"samples", samples},
               {"teacher_labelled_samples", trained->samples},
@@ -249,7 +249,7 @@ RoundOutcome RunRound(Client* client, const DaggerSpec& spec, const BetaSchedule
     std::fprintf(stderr,
                  "dagger: round %d beta %.3g: %d new samples (%d labelled), collect %.2f s, "
                  "train %.2f s (mse %.4g), validation %d/%d%s, %.2f s\n",
-                 r, r == 0 ? 1.0 : beta, samples, trained->samples, collect_seconds, train_seconds,
+                 r, beta, samples, trained->samples, collect_seconds, train_seconds,
                  trained->training.mse_final, v.successes, v.episodes, grid_text.c_str(), seconds);
   }
   o.policy = policy;
@@ -290,7 +290,6 @@ nlohmann::json DaggerJobFingerprint(const DaggerSpec& spec) {
           {"grid36", spec.grid36},
           {"dataset_id", spec.dataset_id}};
 }
-
 
 double BetaSchedule::Beta(int round) const {
   if (round <= 0) return 1.0;
@@ -487,31 +486,27 @@ json RunDaggerExperiment(Client* client, const Experiment& experiment, DaggerSpe
   if (run.epochs > 0) spec.epochs = spec.round_epochs = run.epochs;
   spec.dataset_id = "demogym/" + experiment.name + "-v0";
   const DaggerResult d = RunDagger(client, spec, out_dir);
-  json row = {{"experiment", experiment.name},
-              {"teacher", spec.teacher},
-              {"demos", std::to_string(spec.init_episodes) + " x " +
-                            std::to_string(static_cast<int>(spec.init_duration_s)) + " s + " +
-                            std::to_string(d.chosen_round) + " x " +
-                            std::to_string(spec.episodes_per_round) + " x " +
-                            std::to_string(static_cast<int>(spec.duration_s)) + " s DAgger"},
-              {"init", spec.init},
-              {"sensor_noise_deg", OptionNumber(spec.env_options, "sensor_noise_deg")},
-              {"actuator_noise_power", OptionNumber(spec.env_options, "actuator_noise_power")},
-              {"hidden", spec.hidden},
-              {"source", experiment.source},
-              {"seed_result", experiment.seed_result},
-              {"target_result", experiment.target_result},
-              {"target", spec.target},
-              {"inputs", spec.inputs},
-              {"goal", spec.goal},
-              {"final_mse", d.train_mse},
-              {"epochs", d.epochs},
-              {"train_seconds", d.train_seconds},
-              {"restarts", d.restarts},
-              {"train_seconds_per_restart", d.train_seconds / d.restarts},
-              {"samples", d.samples},
-              {"chosen_round", d.chosen_round},
-              {"beta_schedule", spec.beta_schedule}};
+  TrainingRow t;
+  t.teacher = spec.teacher;
+  t.demos = std::to_string(spec.init_episodes) + " x " +
+            std::to_string(static_cast<int>(spec.init_duration_s)) + " s + " +
+            std::to_string(d.chosen_round) + " x " + std::to_string(spec.episodes_per_round) +
+            " x " + std::to_string(static_cast<int>(spec.duration_s)) + " s DAgger";
+  t.init = spec.init;
+  t.sensor_noise_deg = OptionNumber(spec.env_options, "sensor_noise_deg").get<double>();
+  t.actuator_noise_power = OptionNumber(spec.env_options, "actuator_noise_power").get<double>();
+  t.hidden = spec.hidden;
+  t.target = spec.target;
+  t.inputs = spec.inputs;
+  t.goal = spec.goal;
+  t.final_mse = d.train_mse;
+  t.epochs = d.epochs;
+  t.train_seconds = d.train_seconds;
+  t.restarts = d.restarts;
+  t.samples = d.samples;
+  json row = ResultsRow(experiment, t);
+  row["chosen_round"] = d.chosen_round;
+  row["beta_schedule"] = spec.beta_schedule;
   // grid36 with its trajectories, for the report's video
   const EnvSpec env = ListedSpec(client, spec.env_id);
   json evaluations = json::object();
@@ -528,23 +523,14 @@ json RunDaggerExperiment(Client* client, const Experiment& experiment, DaggerSpe
                    row[protocol].get<std::string>().c_str());
     }
   }
-  json results = {{"kind", "dagger"},
-                  {"experiment", experiment.name},
-                  {"source", experiment.source},
-                  {"env_id", spec.env_id},
-                  {"env",
-                   {{"dt", env.dt},
-                    {"state_names", env.state_names},
-                    {"observation_names", env.observation_space.names},
-                    {"action_names", env.action_space.names}}},
-                  {"row", row},
-                  {"evaluations", evaluations},
-                  {"rounds", d.rounds},
-                  {"chosen_round", d.chosen_round},
-                  {"files",
-                   {{"rounds", "rounds.json"},
-                    {"policy", "policy.json"},
-                    {"round_dirs", "round_<r>/{dataset,policy.json}"}}}};
+  json results = ResultsHeader("dagger", experiment, spec.env_id, env);
+  results["row"] = row;
+  results["evaluations"] = evaluations;
+  results["rounds"] = d.rounds;
+  results["chosen_round"] = d.chosen_round;
+  results["files"] = {{"rounds", "rounds.json"},
+                      {"policy", "policy.json"},
+                      {"round_dirs", "round_<r>/{dataset,policy.json}"}};
   WriteResults((fs::path(out_dir) / "results.json").string(), results);
   return results;
 }

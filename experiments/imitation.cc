@@ -220,27 +220,24 @@ json RunImitation(Client* client, const Experiment& experiment, const ImitationS
   Options eval_options = spec.env_options;
   eval_options["sensor_noise_deg"] = spec.sensor_noise_deg;
   json evaluations = json::object();
-  json row = {{"experiment", experiment.name},
-              {"teacher", spec.teacher},
-              {"demos", std::to_string(spec.demos) + " x " +
-                            std::to_string(static_cast<int>(spec.demo_duration_s)) + " s"},
-              {"init", spec.init},
-              {"sensor_noise_deg", spec.sensor_noise_deg},
-              {"actuator_noise_power", spec.actuator_noise_power},
-              {"hidden", spec.hidden},
-              {"source", experiment.source},
-              {"seed_result", experiment.seed_result},
-              {"target_result", experiment.target_result},
-              {"target", spec.target},
-              {"inputs", spec.inputs},
-              {"goal", bc.goal},
-              {"final_mse", trained.training.mse_final},
-              {"epochs", trained.training.epochs},
-              {"stop_reason", trained.training.stop_reason},
-              {"train_seconds", trained.train_seconds},
-              {"restarts", spec.restarts},
-              {"train_seconds_per_restart", trained.train_seconds / spec.restarts},
-              {"samples", trained.samples}};
+  TrainingRow t;
+  t.teacher = spec.teacher;
+  t.demos = std::to_string(spec.demos) + " x " +
+            std::to_string(static_cast<int>(spec.demo_duration_s)) + " s";
+  t.init = spec.init;
+  t.sensor_noise_deg = spec.sensor_noise_deg;
+  t.actuator_noise_power = spec.actuator_noise_power;
+  t.hidden = spec.hidden;
+  t.target = spec.target;
+  t.inputs = spec.inputs;
+  t.goal = bc.goal;
+  t.final_mse = trained.training.mse_final;
+  t.epochs = trained.training.epochs;
+  t.train_seconds = trained.train_seconds;
+  t.restarts = spec.restarts;
+  t.samples = trained.samples;
+  json row = ResultsRow(experiment, t);
+  row["stop_reason"] = trained.training.stop_reason;
   if (spec.seed_train_seconds > 0) row["seed_train_seconds"] = spec.seed_train_seconds;
   for (const std::string& protocol : run.protocols) {
     EvaluationJob eval;
@@ -263,24 +260,15 @@ json RunImitation(Client* client, const Experiment& experiment, const ImitationS
 
   // 4. the teacher's map for the report, then results.json
   const json teacher_map = TeacherMap(client, spec, env, dataset.episodes.at(0).initial_state);
-  json results = {{"kind", "imitation"},
-                  {"experiment", experiment.name},
-                  {"source", experiment.source},
-                  {"env_id", spec.env_id},
-                  {"env",
-                   {{"dt", env.dt},
-                    {"state_names", env.state_names},
-                    {"observation_names", env.observation_space.names},
-                    {"action_names", env.action_space.names},
-                    {"options", OptionsToJson(InEffect(env, eval_options))}}},
-                  {"row", row},
-                  {"evaluations", evaluations},
-                  {"teacher_map", teacher_map},
-                  {"training",
-                   {{"mse_history", trained.training.mse},
-                    {"mu_history", trained.training.mu},
-                    {"stop_reason", trained.training.stop_reason}}},
-                  {"files", {{"dataset", "dataset"}, {"policy", "policy.json"}}}};
+  json results = ResultsHeader("imitation", experiment, spec.env_id, env);
+  results["env"]["options"] = OptionsToJson(InEffect(env, eval_options));
+  results["row"] = row;
+  results["evaluations"] = evaluations;
+  results["teacher_map"] = teacher_map;
+  results["training"] = {{"mse_history", trained.training.mse},
+                         {"mu_history", trained.training.mu},
+                         {"stop_reason", trained.training.stop_reason}};
+  results["files"] = {{"dataset", "dataset"}, {"policy", "policy.json"}};
   WriteResults((fs::path(out_dir) / "results.json").string(), results);
   return results;
 }

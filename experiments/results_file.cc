@@ -69,6 +69,41 @@ Dataset DatasetOfDemonstrations(std::string dataset_id, const DemonstrationJob& 
   return dataset;
 }
 
+json ResultsHeader(const std::string& kind, const Experiment& experiment, const std::string& env_id,
+                   const EnvSpec& env) {
+  return {{"kind", kind},
+          {"experiment", experiment.name},
+          {"source", experiment.source},
+          {"env_id", env_id},
+          {"env",
+           {{"dt", env.dt},
+            {"state_names", env.state_names},
+            {"observation_names", env.observation_space.names},
+            {"action_names", env.action_space.names}}}};
+}
+
+json ResultsRow(const Experiment& experiment, const TrainingRow& r) {
+  return {{"experiment", experiment.name},
+          {"teacher", r.teacher},
+          {"demos", r.demos},
+          {"init", r.init},
+          {"sensor_noise_deg", r.sensor_noise_deg},
+          {"actuator_noise_power", r.actuator_noise_power},
+          {"hidden", r.hidden},
+          {"source", experiment.source},
+          {"seed_result", experiment.seed_result},
+          {"target_result", experiment.target_result},
+          {"target", r.target},
+          {"inputs", r.inputs},
+          {"goal", r.goal},
+          {"final_mse", r.final_mse},
+          {"epochs", r.epochs},
+          {"train_seconds", r.train_seconds},
+          {"restarts", r.restarts},
+          {"train_seconds_per_restart", r.train_seconds / r.restarts},
+          {"samples", r.samples}};
+}
+
 json FiniteOrNull(const Eigen::Ref<const Eigen::VectorXd>& values) {
   json out = json::array();
   for (Eigen::Index i = 0; i < values.size(); ++i) {
