@@ -7,6 +7,7 @@
 #include <limits>
 #include <sstream>
 #include <string>
+#include <variant>
 
 #include "core/status.h"
 
@@ -18,6 +19,17 @@ constexpr double kVoltageLimit = 5.0;           // drive input range [V]
 constexpr double kVoltPerMps2 = 0.1 / 9.80665;  // accelerometer sensitivity 100 mV/g
 constexpr double kExcitedRate = 0.05;           // hub rate that counts as excited [rad/s]
 constexpr double kStopDeg = 90.0;
+constexpr double kDeg = M_PI / 180;
+// task reach (docs/design.md §4.4, docs/decisions.md "FlexArm reach"): the
+// episode, the success window and the success bounds over it
+constexpr int kReachSteps = 600;           // 6 s
+constexpr int kReachWindowSteps = 100;     // the final 1 s
+constexpr double kReachErrorDeg = 1.0;     // |mean(theta_i - theta_i*)|
+constexpr double kReachStdDeg = 0.5;       // std(theta_i - theta_i*)
+constexpr double kReachRateDegS = 2.0;     // RMS(theta_i_dot) [deg/s]
+constexpr double kReachAccelRms = 0.2;     // RMS(a_i) of the true tip accelerations [m/s^2]
+constexpr double kFixedTarget1Deg = 20.0;  // the fixed start's targets
+constexpr double kFixedTarget2Deg = 40.0;
 
 std::vector<OptionSpec> PlantOptions() {
   return {
@@ -56,6 +68,16 @@ std::vector<OptionSpec> PlantOptions() {
        /*observation_convention=*/true},
       {"observe_deflection", false, "append the tip deflections [w1, w2] [m] to the observation",
        /*observation_convention=*/true},
+      {"task", std::string("excite"),
+       "excite (9 s; success: the arm moved and never hit the stop) or reach (6 s point-to-point "
+       "move of both hubs to targets appended to the state and the observation; success over the "
+       "final 1 s: hub errors, hub rates and tip accelerations small)",
+       /*observation_convention=*/true},
+      {"target1_range_deg", 25.0,
+       "task reach: theta1* ~ U(-X, X) at random starts; grid36 spans +-X in 6 steps [deg]"},
+      {"target2_range_deg", 50.0,
+       "task reach: theta2* ~ U(-X, X) at random starts; grid36 spans +-X in 6 steps [deg], "
+       "below the stop"},
       {"integrator", std::string("verlet"),
        "internal step on Bullet's forward dynamics: verlet -> velocity Verlet with a predicted "
        "velocity (second order, two articulated-body solves per step, no energy drift); "
@@ -78,8 +100,18 @@ EnvSpec MakeSpec(const Options& options) {
       "B tau - F - tau_stop (docs/design.md §4.4)";
   spec.dt = 0.01;
   spec.options = PlantOptions();
-  for (OptionSpec& o : CommonOptionSpecs(900, 0.0004)) spec.options.push_back(o);
+  // the task sets the default episode length, so it is read before the common options
+  const bool reach = [&] {
+    const auto it = options.find("task");
+    if (it == options.end()) return false;
+    const std::string* task = std::get_if<std::string>(&it->second);
+    return task != nullptr && *task == "reach";
+  }();
+  for (OptionSpec& o : CommonOptionSpecs(reach ? kReachSteps : 900, 0.0004)) {
+    spec.options.push_back(o);
+  }
   const OptionReader reader(spec.id, spec.options, options);
+  reader.GetChoice("task", {"excite", "reach"});
   const double segments = reader.GetNumberIn("segments", 2, 16);
   if (segments != std::floor(segments)) {
     throw InvalidArgument("option 'segments' of FlexArm-v0 must be a whole number in [2, 16]");
@@ -95,6 +127,7 @@ EnvSpec MakeSpec(const Options& options) {
   for (int j = 1; j <= n; ++j) q_names.push_back("psi" + std::to_string(j));
   spec.state_names = q_names;
   for (const std::string& s : q_names) spec.state_names.push_back(s + "_dot");
+  if (reach) spec.state_names.insert(spec.state_names.end(), {"theta1_target", "theta2_target"});
   spec.state_dim = static_cast<int>(spec.state_names.size());
 
   const std::string a_unit = volt ? "V" : "m/s^2";
@@ -104,6 +137,11 @@ EnvSpec MakeSpec(const Options& options) {
     spec.observation_space.names.insert(spec.observation_space.names.end(), {"w1", "w2"});
     spec.observation_space.units.insert(spec.observation_space.units.end(), {"m", "m"});
   }
+  if (reach) {
+    spec.observation_space.names.insert(spec.observation_space.names.end(),
+                                        {"theta1_target", "theta2_target"});
+    spec.observation_space.units.insert(spec.observation_space.units.end(), {"rad", "rad"});
+  }
   const int n_obs = static_cast<int>(spec.observation_space.names.size());
   spec.observation_space.low = Eigen::VectorXd::Constant(n_obs, -kInf);
   spec.observation_space.high = Eigen::VectorXd::Constant(n_obs, kInf);
@@ -111,7 +149,13 @@ EnvSpec MakeSpec(const Options& options) {
   spec.action_space.high = Eigen::Vector2d::Constant(kVoltageLimit);
   spec.action_space.names = {"u1", "u2"};
   spec.action_space.units = {"V", "V"};
-  spec.tasks = {"excite"};
+  spec.tasks = {reach ? "reach" : "excite"};
+  if (reach) {
+    spec.description =
+        "Planar double-link flexible manipulator, horizontal, two current-driven hubs, tip "
+        "accelerometers; move both hubs to the targets in the observation and leave the links "
+        "quiet (source 002 rig)";
+  }
   return spec;
 }
 
@@ -157,9 +201,14 @@ FlexArmEnv::FlexArmEnv(const Options& options) : Env(MakeSpec(options), options)
   accel_scale_ = o.GetChoice("accel_units", {"mps2", "volt"}) == "volt" ? kVoltPerMps2 : 1.0;
   observe_deflection_ = o.GetFlag("observe_deflection");
   const bool verlet = o.GetChoice("integrator", {"verlet", "semi_implicit_euler"}) == "verlet";
+  reach_ = o.GetChoice("task", {"excite", "reach"}) == "reach";
+  target_range_ << o.GetNumberIn("target1_range_deg", 0, 180) * kDeg,
+      o.GetNumberIn("target2_range_deg", 0, o.GetNumber("stop_deg")) * kDeg;
   model_ = std::make_unique<FlexArmModel>(p);
   n_ = p.dofs();
-  set_success_window_steps(spec().max_episode_steps);
+  set_success_window_steps(reach_ ? std::min(kReachWindowSteps, spec().max_episode_steps)
+                                  : spec().max_episode_steps);
+  tip_accelerations_.setZero(2, success_window_steps());
 
   // explicit springs: the stiffest mode must satisfy omega_max h <= 1 with
   // Verlet (stable to 2, and with modal damping ratios up to 1 at 1: see
@@ -184,11 +233,13 @@ FlexArmEnv::FlexArmEnv(const Options& options) : Env(MakeSpec(options), options)
 
 void FlexArmEnv::SetPlantState(const Eigen::Ref<const Eigen::VectorXd>& state) {
   q_ = state.head(n_);
-  qd_ = state.tail(n_);
+  qd_ = state.segment(n_, n_);
+  if (reach_) targets_ = state.tail<2>();
   world_->SetJointState(q_, qd_);
   // the accelerometers read the unforced acceleration until the first step
   qdd_ = model_->Acceleration(q_, qd_, Eigen::Vector2d::Zero());
   stop_hit_ = std::abs(q_[params().theta2_index()]) > params().stop_angle;
+  tip_count_ = tip_next_ = 0;
 }
 
 void FlexArmEnv::AdvancePlant(const Eigen::Ref<const Eigen::VectorXd>& action) {
@@ -207,13 +258,30 @@ void FlexArmEnv::AdvancePlant(const Eigen::Ref<const Eigen::VectorXd>& action) {
     stop_hit_ = stop_hit_ || std::abs(q_[i2]) > params().stop_angle;
   }
   qdd_ = stepper_->last_acceleration();
+  // the true tip accelerations of the success window (task reach)
+  tip_accelerations_.col(tip_next_) =
+      FlexArmTipAccelerations(params(), model_->chain(), q_, qd_, qdd_);
+  tip_next_ = (tip_next_ + 1) % tip_accelerations_.cols();
+  tip_count_ = std::min<int>(tip_count_ + 1, tip_accelerations_.cols());
+}
+
+Eigen::Vector2d FlexArmEnv::FinalTipAccelerationRms(int steps) const {
+  const int k = std::min(steps, tip_count_);
+  if (k == 0) return Eigen::Vector2d::Zero();
+  Eigen::Vector2d sum = Eigen::Vector2d::Zero();
+  const int cols = static_cast<int>(tip_accelerations_.cols());
+  for (int i = 1; i <= k; ++i) {
+    sum += tip_accelerations_.col((tip_next_ - i + cols) % cols).cwiseAbs2();
+  }
+  return (sum / k).cwiseSqrt();
 }
 
 void FlexArmEnv::ReadPlantState(Eigen::Ref<Eigen::VectorXd> state) const {
   Eigen::VectorXd q(n_), qd(n_);
   world_->GetJointState(q, qd);
   state.head(n_) = q;
-  state.tail(n_) = qd;
+  state.segment(n_, n_) = qd;
+  if (reach_) state.tail<2>() = targets_;
 }
 
 void FlexArmEnv::Observe(const Eigen::Ref<const Eigen::VectorXd>& state,
@@ -223,7 +291,7 @@ void FlexArmEnv::Observe(const Eigen::Ref<const Eigen::VectorXd>& state,
   auto encoder = [&](double angle) {
     return encoder_step_ > 0 ? encoder_step_ * std::round(angle / encoder_step_) : angle;
   };
-  const Eigen::VectorXd q = state.head(n_), qd = state.tail(n_);
+  const Eigen::VectorXd q = state.head(n_), qd = state.segment(n_, n_);
   obs[0] = encoder(q[i1]);
   obs[1] = qd[i1];
   obs[2] = encoder(q[i2]);
@@ -234,6 +302,11 @@ void FlexArmEnv::Observe(const Eigen::Ref<const Eigen::VectorXd>& state,
     obs[4 + k] = accel_scale_ * (a[k] + noise);
   }
   if (observe_deflection_) obs.segment<2>(6) = FlexArmTipDeflections(p, model_->chain(), q);
+  if (reach_) obs.tail<2>() = state.tail<2>();
+}
+
+void FlexArmEnv::PostprocessObservation(Eigen::Ref<Eigen::VectorXd> obs) const {
+  if (reach_) obs.tail<2>() = targets_;  // the command is known exactly
 }
 
 double FlexArmEnv::Reward(const Eigen::Ref<const Eigen::VectorXd>& state,
@@ -243,13 +316,37 @@ double FlexArmEnv::Reward(const Eigen::Ref<const Eigen::VectorXd>& state,
 
 bool FlexArmEnv::IsSuccess(const Eigen::Ref<const Eigen::MatrixXd>& window) const {
   if (window.rows() == 0 || stop_hit_) return false;
+  if (reach_) return IsReachSuccess(window);
   const int i1 = n_ + params().theta1_index(), i2 = n_ + params().theta2_index();
   const double peak =
       std::max(window.col(i1).cwiseAbs().maxCoeff(), window.col(i2).cwiseAbs().maxCoeff());
   return peak >= kExcitedRate;
 }
 
+bool FlexArmEnv::IsReachSuccess(const Eigen::Ref<const Eigen::MatrixXd>& window) const {
+  const int rows = static_cast<int>(window.rows());
+  const int hubs[2] = {params().theta1_index(), params().theta2_index()};
+  const Eigen::Vector2d accel_rms = FinalTipAccelerationRms(rows);
+  for (int k = 0; k < 2; ++k) {
+    const Eigen::ArrayXd e = (window.col(hubs[k]) - window.col(2 * n_ + k)).array();
+    const double mean = e.mean();
+    const double std = std::sqrt((e - mean).square().mean());
+    const double rate_rms = std::sqrt(window.col(n_ + hubs[k]).array().square().mean());
+    if (std::abs(mean) > kReachErrorDeg * kDeg || std > kReachStdDeg * kDeg ||
+        rate_rms > kReachRateDegS * kDeg || accel_rms[k] > kReachAccelRms) {
+      return false;
+    }
+  }
+  return true;
+}
+
 Eigen::VectorXd FlexArmEnv::SampleInitialState(Rng* rng) const {
+  if (reach_) {
+    Eigen::VectorXd s = Eigen::VectorXd::Zero(2 * n_ + 2);
+    s[2 * n_] = rng->Uniform(-target_range_[0], target_range_[0]);
+    s[2 * n_ + 1] = rng->Uniform(-target_range_[1], target_range_[1]);
+    return s;
+  }
   Eigen::VectorXd s = Eigen::VectorXd::Zero(2 * n_);
   s[params().theta1_index()] = rng->Uniform(-M_PI, M_PI);
   s[params().theta2_index()] = rng->Uniform(-20, 20) * M_PI / 180;
@@ -258,10 +355,28 @@ Eigen::VectorXd FlexArmEnv::SampleInitialState(Rng* rng) const {
 
 void FlexArmEnv::OnEpisodeStart(Rng* task_rng) { accel_rng_ = Rng(task_rng->NextU64()); }
 
-Eigen::VectorXd FlexArmEnv::FixedInitialState() const { return Eigen::VectorXd::Zero(2 * n_); }
+Eigen::VectorXd FlexArmEnv::FixedInitialState() const {
+  if (!reach_) return Eigen::VectorXd::Zero(2 * n_);
+  Eigen::VectorXd s = Eigen::VectorXd::Zero(2 * n_ + 2);
+  s[2 * n_] = kFixedTarget1Deg * kDeg;
+  s[2 * n_ + 1] = kFixedTarget2Deg * kDeg;
+  return s;
+}
 
 std::vector<Eigen::VectorXd> FlexArmEnv::ExecutionGrid() const {
   std::vector<Eigen::VectorXd> grid;
+  if (reach_) {
+    // 6 x 6 targets at +-1/6, +-3/6, +-5/6 of each range's span, from rest at 0
+    for (int i = 0; i < 6; ++i) {
+      for (int j = 0; j < 6; ++j) {
+        Eigen::VectorXd s = Eigen::VectorXd::Zero(2 * n_ + 2);
+        s[2 * n_] = (2 * i - 5) / 5.0 * target_range_[0];
+        s[2 * n_ + 1] = (2 * j - 5) / 5.0 * target_range_[1];
+        grid.push_back(s);
+      }
+    }
+    return grid;
+  }
   for (int k = 0; k < 36; ++k) {
     Eigen::VectorXd s = FixedInitialState();
     s[params().theta1_index()] = k * M_PI / 18;

@@ -83,9 +83,16 @@ class FlexArmEnv : public Env {
   Eigen::Vector2d torque_constants() const { return torque_constants_; }
   // True once joint 2 went past the stop in this episode.
   bool stop_hit() const { return stop_hit_; }
-  // At rest, straight links, hub angles 0.
+  // True for task reach (option task).
+  bool reach() const { return reach_; }
+  // Task reach: the target ranges [rad] of theta1*, theta2*.
+  Eigen::Vector2d target_range() const { return target_range_; }
+  // RMS of the true (noise-free) tip accelerations [a1, a2] over the last
+  // min(steps, success_window_steps()) control steps of the episode [m/s^2].
+  Eigen::Vector2d FinalTipAccelerationRms(int steps) const;
+  // At rest, straight links, hub angles 0 (reach: targets 20 deg, 40 deg).
   Eigen::VectorXd FixedInitialState() const override;
-  // theta1 = k * 10 deg, k = 0..35, other states 0.
+  // excite: theta1 = k * 10 deg, k = 0..35, other states 0; reach: see the file comment.
   std::vector<Eigen::VectorXd> ExecutionGrid() const override;
 
  protected:
@@ -94,6 +101,7 @@ class FlexArmEnv : public Env {
   void ReadPlantState(Eigen::Ref<Eigen::VectorXd> state) const override;
   void Observe(const Eigen::Ref<const Eigen::VectorXd>& state,
                Eigen::Ref<Eigen::VectorXd> obs) const override;
+  void PostprocessObservation(Eigen::Ref<Eigen::VectorXd> obs) const override;
   double Reward(const Eigen::Ref<const Eigen::VectorXd>& state,
                 const Eigen::Ref<const Eigen::VectorXd>& action) const override;
   bool IsSuccess(const Eigen::Ref<const Eigen::MatrixXd>& window) const override;
@@ -101,6 +109,8 @@ class FlexArmEnv : public Env {
   void OnEpisodeStart(Rng* task_rng) override;
 
  private:
+  bool IsReachSuccess(const Eigen::Ref<const Eigen::MatrixXd>& window) const;
+
   std::unique_ptr<FlexArmModel> model_;
   Eigen::Vector2d torque_constants_;
   double encoder_step_ = 0;  // [rad], 0 = no quantisation
@@ -108,6 +118,12 @@ class FlexArmEnv : public Env {
   double accel_scale_ = 1.0;  // m/s^2 -> reported unit
   bool observe_deflection_ = false;
   bool stop_hit_ = false;
+  bool reach_ = false;
+  Eigen::Vector2d target_range_ = Eigen::Vector2d::Zero();
+  Eigen::Vector2d targets_ = Eigen::Vector2d::Zero();  // [theta1*, theta2*] (reach)
+  // ring buffer of the true tip accelerations of the last control steps (2 x window)
+  Eigen::Matrix2Xd tip_accelerations_;
+  int tip_next_ = 0, tip_count_ = 0;
   std::unique_ptr<BulletWorld> world_;
   std::unique_ptr<MultibodyStepper> stepper_;
   int n_ = 0;

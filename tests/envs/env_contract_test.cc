@@ -61,6 +61,11 @@ const PlantFacts* FindPlantFacts(const std::string& id) {
     Eigen::VectorXd turning = Eigen::VectorXd::Zero(28);
     turning[14] = 0.1;
     m["FlexArm-v0"] = {turning, 0.0, {}};
+    // task reach: at rest on the targets (30 deg, -20 deg), straight links
+    Eigen::VectorXd on_targets = Eigen::VectorXd::Zero(30);
+    on_targets[0] = on_targets[28] = 30 * M_PI / 180;
+    on_targets[7] = on_targets[29] = -20 * M_PI / 180;
+    m["FlexArm-v0 task=reach"] = {on_targets, 0.0, {}};
     return m;
   }();
   auto it = facts.find(id);
@@ -73,9 +78,41 @@ std::vector<std::string> RegisteredEnvIds() {
   return ids;
 }
 
+// An env as the contract checks it: a registered id made with `options`
+// (a task other than the default, say) added to every option a check gives.
+struct EnvVariant {
+  std::string id;
+  Options options;
+  std::string name;  // the key of FindPlantFacts() and the test name
+};
+
+// Every registered env with its defaults, and the tasks chosen by option.
+std::vector<EnvVariant> EnvVariants() {
+  std::vector<EnvVariant> variants;
+  for (const std::string& id : RegisteredEnvIds()) variants.push_back({id, {}, id});
+  variants.push_back({"FlexArm-v0", {{"task", std::string("reach")}}, "FlexArm-v0 task=reach"});
+  return variants;
+}
+
+// `extra` over the variant's own options (extra wins).
+Options WithVariant(const EnvVariant& v, const Options& extra) {
+  Options merged = extra;
+  merged.insert(v.options.begin(), v.options.end());  // keeps the keys extra has
+  return merged;
+}
+
+std::unique_ptr<Env> MakeVariant(const EnvVariant& v, const Options& extra) {
+  return BuiltinEnvs().Make(v.id, WithVariant(v, extra));
+}
+
+void ExpectVariantRejects(const EnvVariant& v, const Options& options,
+                          const std::string& fragment) {
+  ExpectInvalidOptions(v.id, WithVariant(v, options), fragment);
+}
+
 // "CartPoleSwingUp-v0" -> "CartPoleSwingUp_v0" (test names take [A-Za-z0-9_]).
-std::string TestName(const testing::TestParamInfo<std::string>& info) {
-  std::string name = info.param;
+std::string TestName(const testing::TestParamInfo<EnvVariant>& info) {
+  std::string name = info.param.name;
   for (char& c : name) {
     if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
   }
@@ -94,8 +131,8 @@ struct Episode {
   double reward = 0;
   bool terminated = false, truncated = false;
 
-  Episode(const std::string& id, const Options& options)
-      : env(BuiltinEnvs().Make(id, options)), obs(Eigen::VectorXd::Zero(env->obs_dim())) {}
+  Episode(const EnvVariant& v, const Options& options)
+      : env(MakeVariant(v, options)), obs(Eigen::VectorXd::Zero(env->obs_dim())) {}
   void Reset(uint64_t seed, const Eigen::VectorXd* start) {
     env->Reset(seed, start, obs, &info);
     terminated = truncated = false;
@@ -106,12 +143,17 @@ struct Episode {
   bool over() const { return terminated || truncated; }
 };
 
-class EnvContractTest : public testing::TestWithParam<std::string> {
+class EnvContractTest : public testing::TestWithParam<EnvVariant> {
  protected:
+  // the registry's spec for an env with its defaults, else the made env's
   const EnvSpec& spec() const {
-    const EnvSpec* s = BuiltinEnvs().FindSpec(GetParam());
-    if (s == nullptr) throw Internal("no spec for " + GetParam());
-    return *s;
+    if (GetParam().options.empty()) {
+      const EnvSpec* s = BuiltinEnvs().FindSpec(GetParam().id);
+      if (s == nullptr) throw Internal("no spec for " + GetParam().id);
+      return *s;
+    }
+    if (made_spec_.id.empty()) made_spec_ = MakeVariant(GetParam(), {})->spec();
+    return made_spec_;
   }
   // The middle of the action space: "at rest" (zero for every env so far).
   Eigen::VectorXd Centre() const {
@@ -120,24 +162,27 @@ class EnvContractTest : public testing::TestWithParam<std::string> {
   Eigen::VectorXd HalfRange() const {
     return 0.5 * (spec().action_space.high - spec().action_space.low);
   }
-  Eigen::VectorXd Fixed() const { return BuiltinEnvs().Make(GetParam(), {})->FixedInitialState(); }
+  Eigen::VectorXd Fixed() const { return MakeVariant(GetParam(), {})->FixedInitialState(); }
   // The row of FindPlantFacts(); fails the test without one.
   const PlantFacts& Facts() const {
-    const PlantFacts* facts = FindPlantFacts(GetParam());
+    const PlantFacts* facts = FindPlantFacts(GetParam().name);
     if (facts == nullptr) {
-      throw Internal(GetParam() +
+      throw Internal(GetParam().name +
                      " has no row in FindPlantFacts() (tests/envs/env_contract_test.cc): give "
                      "it a solved start at rest and, if it can terminate, a terminal start");
     }
     return *facts;
   }
+
+ private:
+  mutable EnvSpec made_spec_;
 };
 
 // ---- spaces and spec ----
 
 TEST_P(EnvContractTest, SpecIsConsistentAndMatchesTheEnv) {
   const EnvSpec& s = spec();
-  std::unique_ptr<Env> env = BuiltinEnvs().Make(s.id, {});
+  std::unique_ptr<Env> env = MakeVariant(GetParam(), {});
   const EnvSpec& made = env->spec();
   EXPECT_EQ(made.id, s.id);
   EXPECT_EQ(made.dt, s.dt);
@@ -189,7 +234,7 @@ TEST_P(EnvContractTest, SpecIsConsistentAndMatchesTheEnv) {
 
 TEST_P(EnvContractTest, ObservationsLieInTheObservationSpace) {
   const EnvSpec& s = spec();
-  Episode e(s.id, {});
+  Episode e(GetParam(), {});
   const BoxSpace& box = e.env->spec().observation_space;
   auto run = [&](uint64_t seed, const Eigen::VectorXd* start) {
     e.Reset(seed, start);
@@ -237,7 +282,7 @@ TEST_P(EnvContractTest, SameSeedSameBytesDifferentSeedDifferent) {
     }
     return bytes;
   };
-  Episode first(s.id, noisy), twin(s.id, noisy), other(s.id, noisy);
+  Episode first(GetParam(), noisy), twin(GetParam(), noisy), other(GetParam(), noisy);
   const std::vector<double> a = record(&first, 7, nullptr);
   EXPECT_TRUE(SameBytes(a, record(&twin, 7, nullptr))) << "another env, the same seed";
   EXPECT_TRUE(SameBytes(a, record(&first, 7, nullptr))) << "the same env reset, the same seed";
@@ -247,7 +292,7 @@ TEST_P(EnvContractTest, SameSeedSameBytesDifferentSeedDifferent) {
   const Eigen::VectorXd start = Fixed();
   for (const Options& one : {sensor, actuator}) {
     SCOPED_TRACE(one.begin()->first);
-    Episode x(s.id, one), y(s.id, one);
+    Episode x(GetParam(), one), y(GetParam(), one);
     const std::vector<double> b = record(&x, 7, &start);
     EXPECT_TRUE(SameBytes(b, record(&y, 7, &start)));
     EXPECT_FALSE(SameBytes(b, record(&y, 8, &start)));
@@ -262,7 +307,7 @@ TEST_P(EnvContractTest, InitialStatesOptionIsUsedInTurnAndResetReportsTheStart) 
   ASSERT_NE(row0, row1);
   std::vector<double> rows(row0.data(), row0.data() + row0.size());
   rows.insert(rows.end(), row1.data(), row1.data() + row1.size());
-  Episode e(s.id, {{"initial_states", rows}});
+  Episode e(GetParam(), {{"initial_states", rows}});
   auto expect_start = [&](const Eigen::VectorXd& expected) {
     ASSERT_EQ(e.info.state.size(), s.state_dim);
     for (int i = 0; i < s.state_dim; ++i) {
@@ -291,20 +336,22 @@ TEST_P(EnvContractTest, InitialStatesOptionIsUsedInTurnAndResetReportsTheStart) 
 TEST_P(EnvContractTest, BadOptionsAreClearErrors) {
   const EnvSpec& s = spec();
   const int n_obs = s.observation_space.dim();
-  ExpectInvalidOptions(s.id, {{"no_such_option", 1.0}}, "unknown option 'no_such_option'");
-  ExpectInvalidOptions(s.id, {{"physics_dt", 0.3 * s.dt}}, "physics_dt");
-  ExpectInvalidOptions(s.id, {{"max_episode_steps", 2.5}}, "whole number of steps");
-  ExpectInvalidOptions(s.id, {{"sensor_noise_std", std::vector<double>(n_obs + 1, 0.1)}},
+  ExpectVariantRejects(GetParam(), {{"no_such_option", 1.0}}, "unknown option 'no_such_option'");
+  ExpectVariantRejects(GetParam(), {{"physics_dt", 0.3 * s.dt}}, "physics_dt");
+  ExpectVariantRejects(GetParam(), {{"max_episode_steps", 2.5}}, "whole number of steps");
+  ExpectVariantRejects(GetParam(), {{"sensor_noise_std", std::vector<double>(n_obs + 1, 0.1)}},
                        "needs " + std::to_string(n_obs) + " values");
-  ExpectInvalidOptions(
-      s.id, {{"sensor_noise_std", std::vector<double>(n_obs, 0.1)}, {"sensor_noise_deg", 1.0}},
+  ExpectVariantRejects(
+      GetParam(),
+      {{"sensor_noise_std", std::vector<double>(n_obs, 0.1)}, {"sensor_noise_deg", 1.0}},
       "not both");
   if (s.state_dim > 1) {
-    ExpectInvalidOptions(s.id, {{"initial_states", std::vector<double>(s.state_dim - 1, 0.0)}},
+    ExpectVariantRejects(GetParam(),
+                         {{"initial_states", std::vector<double>(s.state_dim - 1, 0.0)}},
                          "multiple of " + std::to_string(s.state_dim));
   }
   // every declared option refuses a value of another type
-  ExpectOptionTypesChecked(s.options, s.id, [&](const Options& o) { BuiltinEnvs().Make(s.id, o); });
+  ExpectOptionTypesChecked(s.options, s.id, [&](const Options& o) { MakeVariant(GetParam(), o); });
 }
 
 TEST(EnvRegistryTest, UnknownIdsAndDoubleRegistrationsAreErrors) {
@@ -334,7 +381,7 @@ TEST_P(EnvContractTest, ClippingIsReportedAndApplied) {
     SCOPED_TRACE(upper ? "above high" : "below low");
     const Eigen::VectorXd& bound = upper ? s.action_space.high : s.action_space.low;
     const Eigen::VectorXd beyond = bound + (upper ? 1.5 : -1.5) * range;
-    Episode over(s.id, {}), at(s.id, {});
+    Episode over(GetParam(), {}), at(GetParam(), {});
     over.Reset(0, &start);
     over.Step(beyond);
     EXPECT_TRUE(over.info.action_clipped);
@@ -349,7 +396,7 @@ TEST_P(EnvContractTest, ClippingIsReportedAndApplied) {
     EXPECT_EQ(over.reward, at.reward);
   }
   // inside the box the action is applied as given
-  Episode inside(s.id, {});
+  Episode inside(GetParam(), {});
   inside.Reset(0, &start);
   const Eigen::VectorXd action = Centre() + 0.5 * HalfRange();
   inside.Step(action);
@@ -359,7 +406,7 @@ TEST_P(EnvContractTest, ClippingIsReportedAndApplied) {
 
 TEST_P(EnvContractTest, BadActionsBadStartsAndStepBeforeResetLeaveTheEnvAlone) {
   const EnvSpec& s = spec();
-  Episode e(s.id, {});
+  Episode e(GetParam(), {});
   ExpectError([&] { e.Step(Centre()); }, ErrorCode::kFailedPrecondition, "before reset");
   ExpectError([&] { e.env->CheckAction(Centre()); }, ErrorCode::kFailedPrecondition,
               "before reset");
@@ -451,7 +498,7 @@ TEST_P(EnvContractTest, ActionDelayShiftsTheActionsByWholeStepsBitForBit) {
   {
     Options zero = noisy;
     zero["action_delay_steps"] = 0.0;
-    Episode plain(s.id, noisy), explicit_zero(s.id, zero);
+    Episode plain(GetParam(), noisy), explicit_zero(GetParam(), zero);
     EXPECT_EQ(explicit_zero.env->action_delay_steps(), 0);
     const Recorded a = RecordEpisode(&plain, 5, start, actions);
     const Recorded b = RecordEpisode(&explicit_zero, 5, start, actions);
@@ -462,7 +509,7 @@ TEST_P(EnvContractTest, ActionDelayShiftsTheActionsByWholeStepsBitForBit) {
     SCOPED_TRACE("action_delay_steps " + std::to_string(d));
     Options delayed_options = noisy;
     delayed_options["action_delay_steps"] = static_cast<double>(d);
-    Episode delayed(s.id, delayed_options), undelayed(s.id, noisy);
+    Episode delayed(GetParam(), delayed_options), undelayed(GetParam(), noisy);
     ASSERT_EQ(delayed.env->action_delay_steps(), d);
     const Eigen::VectorXd neutral = delayed.env->NeutralAction();
     ASSERT_EQ(neutral.size(), s.action_space.dim());
@@ -488,7 +535,7 @@ TEST_P(EnvContractTest, ActionDelayShiftsTheActionsByWholeStepsBitForBit) {
       EXPECT_GT(clipped, 0) << "the test signal should leave the action Box";
     }
     // without the disturbance the first d applied actions are the neutral one
-    Episode quiet(s.id, {{"action_delay_steps", static_cast<double>(d)}});
+    Episode quiet(GetParam(), {{"action_delay_steps", static_cast<double>(d)}});
     quiet.Reset(0, &start);
     for (int k = 0; k < d; ++k) {
       quiet.Step(actions[k]);
@@ -505,18 +552,17 @@ TEST_P(EnvContractTest, ActionDelayRefusesValuesOutsideWholeStepsUpTo100) {
   const EnvSpec& s = spec();
   for (const double bad : {-1.0, 2.5, 101.0, 1e9}) {
     SCOPED_TRACE(bad);
-    ExpectInvalidOptions(s.id, {{"action_delay_steps", bad}},
+    ExpectVariantRejects(GetParam(), {{"action_delay_steps", bad}},
                          "option 'action_delay_steps' of " + s.id +
                              " must be a whole number of control periods in [0, 100]");
   }
-  EXPECT_EQ(BuiltinEnvs().Make(s.id, {{"action_delay_steps", 100.0}})->action_delay_steps(), 100);
+  EXPECT_EQ(MakeVariant(GetParam(), {{"action_delay_steps", 100.0}})->action_delay_steps(), 100);
 }
 
 // ---- truncation, termination, success ----
 
 TEST_P(EnvContractTest, TruncatesAtMaxEpisodeStepsAndThenRefusesToStep) {
-  const EnvSpec& s = spec();
-  Episode e(s.id, {{"max_episode_steps", 5.0}});
+  Episode e(GetParam(), {{"max_episode_steps", 5.0}});
   EXPECT_EQ(e.env->spec().max_episode_steps, 5);
   const Eigen::VectorXd start = Fixed();
   e.Reset(1, &start);
@@ -549,7 +595,7 @@ TEST_P(EnvContractTest, TerminationEndsTheEpisodeAsAFailure) {
     // until the truncation
     for (size_t k = 0; k < s.execution_grid.size(); k += 6) {
       const Eigen::VectorXd& start = s.execution_grid[k];
-      Episode e(s.id, {});
+      Episode e(GetParam(), {});
       e.Reset(0, &start);
       while (!e.over()) e.Step(Centre());
       EXPECT_FALSE(e.terminated) << "from " << start.transpose();
@@ -557,7 +603,7 @@ TEST_P(EnvContractTest, TerminationEndsTheEpisodeAsAFailure) {
     }
     return;
   }
-  Episode e(s.id, {});
+  Episode e(GetParam(), {});
   e.Reset(0, &facts.terminal_start);
   while (!e.over()) e.Step(Centre());
   EXPECT_TRUE(e.terminated);
@@ -573,7 +619,7 @@ TEST_P(EnvContractTest, SuccessIsJudgedOnceAtTheEndOfTheEpisode) {
   const EnvSpec& s = spec();
   const PlantFacts& facts = Facts();
   // a goal at rest stays solved: success at the end, and a verdict only there
-  Episode e(s.id, {});
+  Episode e(GetParam(), {});
   e.Reset(0, &facts.solved_start);
   int early_verdicts = 0, other_rewards = 0;
   while (!e.over()) {
@@ -602,13 +648,12 @@ TEST_P(EnvContractTest, SuccessIsJudgedOnceAtTheEndOfTheEpisode) {
   EXPECT_LE(e.env->success_window_steps(), s.max_episode_steps);
   for (const OptionSpec& o : s.options) {
     if (o.name != "success_window_s") continue;
-    std::unique_ptr<Env> short_window = BuiltinEnvs().Make(s.id, {{o.name, 10 * s.dt}});
+    std::unique_ptr<Env> short_window = MakeVariant(GetParam(), {{o.name, 10 * s.dt}});
     EXPECT_EQ(short_window->success_window_steps(), 10);
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Registry, EnvContractTest, testing::ValuesIn(RegisteredEnvIds()),
-                         TestName);
+INSTANTIATE_TEST_SUITE_P(Registry, EnvContractTest, testing::ValuesIn(EnvVariants()), TestName);
 
 }  // namespace
 }  // namespace demogym
