@@ -10,6 +10,7 @@ add_library(demogym_teachers STATIC
   muscle_pid.cc
   muscle_mlprs.cc
   bangbang_excite.cc
+  flex_lqg.cc
   uniform_random.cc
   register_teachers.cc)
 demogym_target_defaults(demogym_teachers)

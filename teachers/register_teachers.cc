@@ -3,6 +3,7 @@
 #include "teachers/bangbang_pd.h"
 #include "teachers/common/teacher.h"
 #include "teachers/energy_lqr.h"
+#include "teachers/flex_lqg.h"
 #include "teachers/furuta_energy_lqr.h"
 #include "teachers/muscle_mlprs.h"
 #include "teachers/muscle_pid.h"
@@ -19,6 +20,7 @@ const TeacherRegistry& BuiltinTeachers() {
     r->Add(MusclePidSpec(), &MakeMusclePid);
     r->Add(MuscleMlprsSpec(), &MakeMuscleMlprs);
     r->Add(BangBangExciteSpec(), &MakeBangBangExcite);
+    r->Add(FlexLqgSpec(), &MakeFlexLqg);
     r->Add(UniformRandomSpec(), &MakeUniformRandom);
     return r;
   }();

@@ -8,7 +8,8 @@ add_executable(teachers_test
   furuta_energy_lqr_test.cc
   muscle_pid_test.cc
   muscle_mlprs_test.cc
-  bangbang_excite_test.cc)
+  bangbang_excite_test.cc
+  flex_lqg_test.cc)
 demogym_target_defaults(teachers_test)
 target_link_libraries(teachers_test PRIVATE demogym_teachers GTest::gtest_main)
 gtest_discover_tests(teachers_test)
