@@ -128,14 +128,20 @@ Eigen::MatrixXd SolveDiscreteAre(const Eigen::Ref<const Eigen::MatrixXd>& A,
     const double change = (H_next - H).norm();
     H = H_next;
     if (!H.allFinite()) break;
-    if (change <= 1e-13 * std::max(1.0, H.norm())) {
-      if (DareResidual(A, B, Q, R, H) <= 1e-8 * std::max(1.0, H.norm())) return H;
-      break;
-    }
+    if (change <= 1e-13 * std::max(1.0, H.norm())) break;
   }
-  throw Internal(
-      "discrete Riccati equation: the doubling iteration did not converge ((A, B) not "
-      "stabilisable or (A, Q) not detectable)");
+  // the solution must satisfy the equation and stabilise: rho(A - B K) < 1
+  bool ok = H.allFinite() && DareResidual(A, B, Q, R, H) <= 1e-8 * std::max(1.0, H.norm());
+  if (ok) {
+    const Eigen::MatrixXd K = (R + B.transpose() * H * B).ldlt().solve(B.transpose() * H * A);
+    ok = (A - B * K).eigenvalues().cwiseAbs().maxCoeff() < 1.0;
+  }
+  if (!ok) {
+    throw Internal(
+        "discrete Riccati equation: the doubling iteration found no stabilising solution ((A, "
+        "B) not stabilisable or (A, Q) not detectable)");
+  }
+  return H;
 }
 
 double DareResidual(const Eigen::Ref<const Eigen::MatrixXd>& A,

@@ -8,15 +8,17 @@
 #include <Eigen/Core>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <memory>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "core/trajectory.h"
 #include "envs/common/registry.h"
 #include "envs/flexarm.h"
 #include "teachers/common/rollout.h"
 #include "teachers/common/teacher.h"
+#include "tests/envs/env_testing.h"
 
 namespace demogym {
 namespace {
@@ -29,8 +31,10 @@ struct ReachMetrics {
 };
 
 // One reach to (t1, t2) [deg] from rest at 0, with the env's default noise.
-ReachMetrics Reach(double t1, double t2, const Options& teacher_options, uint64_t seed = 5) {
-  std::unique_ptr<Env> env = BuiltinEnvs().Make("FlexArm-v0", {{"task", std::string("reach")}});
+ReachMetrics Reach(double t1, double t2, const Options& teacher_options, uint64_t seed = 5,
+                   Options env_options = {}) {
+  env_options["task"] = std::string("reach");
+  std::unique_ptr<Env> env = BuiltinEnvs().Make("FlexArm-v0", env_options);
   std::unique_ptr<Controller> c = BuiltinTeachers().Make("flex-lqg", *env, teacher_options);
   Eigen::VectorXd start = env->FixedInitialState();
   const int n = (static_cast<int>(start.size()) - 2) / 2;
@@ -40,26 +44,15 @@ ReachMetrics Reach(double t1, double t2, const Options& teacher_options, uint64_
   const auto* arm = dynamic_cast<const FlexArmEnv*>(env.get());
   const int hubs[2] = {0, arm->params().theta2_index()};
   ReachMetrics m;
-  const int rows = 100, first = static_cast<int>(t.states.rows()) - rows;
+  const int rows = 100;
   for (int k = 0; k < 2; ++k) {
     const Eigen::ArrayXd e =
         (t.states.col(hubs[k]).tail(rows) - t.states.col(2 * n + k).tail(rows)).array();
     m.mean_err[k] = e.mean() / kDeg;
     m.std_err[k] = std::sqrt((e - e.mean()).square().mean()) / kDeg;
-    m.rate_rms[k] =
-        std::sqrt(t.states.col(n + hubs[k]).tail(rows).array().square().mean()) / kDeg;
+    m.rate_rms[k] = std::sqrt(t.states.col(n + hubs[k]).tail(rows).array().square().mean()) / kDeg;
     m.accel_rms[k] = arm->FinalTipAccelerationRms(rows)[k];
     m.peak_u[k] = t.actions.col(k).cwiseAbs().maxCoeff();
-  }
-  (void)first;
-  if (std::getenv("FLEX_SECONDS")) {
-    for (int sec = 0; sec < 6; ++sec) {
-      const Eigen::MatrixXd a = t.observations.block(1 + 100 * sec, 4, 100, 2);
-      const Eigen::MatrixXd u = t.actions.block(100 * sec, 0, 100, 2);
-      std::printf("  second %d: obs accel RMS %.4f %.4f, u RMS %.3f %.3f\n", sec,
-                  std::sqrt(a.col(0).squaredNorm() / 100), std::sqrt(a.col(1).squaredNorm() / 100),
-                  std::sqrt(u.col(0).squaredNorm() / 100), std::sqrt(u.col(1).squaredNorm() / 100));
-    }
   }
   m.peak_theta2 = t.states.col(hubs[1]).cwiseAbs().maxCoeff() / kDeg;
   m.success = t.success;
@@ -70,31 +63,95 @@ void Print(const char* label, const ReachMetrics& m) {
   std::printf(
       "%s: err %.3f %.3f deg, std %.3f %.3f deg, rate %.3f %.3f deg/s, accel %.4f %.4f m/s^2, "
       "|u| %.2f %.2f V, |theta2| %.1f deg, %s\n",
-      label, m.mean_err[0], m.mean_err[1], m.std_err[0], m.std_err[1], m.rate_rms[0],
-      m.rate_rms[1], m.accel_rms[0], m.accel_rms[1], m.peak_u[0], m.peak_u[1], m.peak_theta2,
+      label, m.mean_err[0], m.mean_err[1], m.std_err[0], m.std_err[1], m.rate_rms[0], m.rate_rms[1],
+      m.accel_rms[0], m.accel_rms[1], m.peak_u[0], m.peak_u[1], m.peak_theta2,
       m.success ? "success" : "fail");
 }
 
-TEST(FlexLqgTest, Diagnose) {
-  const char* t1 = std::getenv("FLEX_T1");
-  const char* t2 = std::getenv("FLEX_T2");
-  const double a = t1 ? std::atof(t1) : 25, b = t2 ? std::atof(t2) : 50;
-  Options o;
-  if (const char* f = std::getenv("FLEX_OPTS")) {
-    // name=value,name=value (numbers, or text for feedback)
-    std::string s = f;
-    size_t pos = 0;
-    while (pos < s.size()) {
-      size_t end = s.find(',', pos);
-      if (end == std::string::npos) end = s.size();
-      const std::string kv = s.substr(pos, end - pos);
-      const size_t eq = kv.find('=');
-      const std::string k = kv.substr(0, eq), v = kv.substr(eq + 1);
-      if (k == "feedback") o[k] = v; else o[k] = std::atof(v.c_str());
-      pos = end + 1;
+const Options kLqg = {};
+const Options kHub = {{"feedback", std::string("hub")}};
+
+// The env's success bounds (envs/flexarm.h, task reach) with a margin of 2:
+// the teacher solves the corners and an inner target of grid36 with half of
+// each bound to spare, under the env's encoder and accelerometer noise.
+TEST(FlexLqgTest, ReachesGridCornersWithinHalfTheSuccessBounds) {
+  for (const auto& [t1, t2] : std::vector<std::pair<double, double>>{
+           {25, 50}, {25, -50}, {-25, 50}, {-25, -50}, {5, -10}}) {
+    SCOPED_TRACE(std::to_string(t1) + ", " + std::to_string(t2));
+    const ReachMetrics m = Reach(t1, t2, kLqg);
+    Print("flex-lqg", m);
+    EXPECT_TRUE(m.success);
+    for (int k = 0; k < 2; ++k) {
+      EXPECT_LE(std::abs(m.mean_err[k]), 0.5);  // bound 1 deg
+      EXPECT_LE(m.std_err[k], 0.25);            // bound 0.5 deg
+      EXPECT_LE(m.rate_rms[k], 1.0);            // bound 2 deg/s
+      EXPECT_LE(m.accel_rms[k], 0.1);           // bound 0.2 m/s^2
+      EXPECT_LE(m.peak_u[k], 5.0);
+    }
+    // the stop (90 deg) is never approached
+    EXPECT_LE(m.peak_theta2, std::abs(t2) + 10);
+  }
+}
+
+// True tip acceleration RMS [m/s^2] over [t0, t0 + 1 s] of a reach to (25, 50) deg:
+// the episode is cut at t0 + 1 s so that the env's last-second RMS is that window.
+Eigen::Vector2d TipRmsInSecond(const Options& teacher_options, int t0) {
+  std::unique_ptr<Env> env = BuiltinEnvs().Make(
+      "FlexArm-v0", {{"task", std::string("reach")}, {"max_episode_steps", 100.0 * (t0 + 1)}});
+  std::unique_ptr<Controller> c = BuiltinTeachers().Make("flex-lqg", *env, teacher_options);
+  Eigen::VectorXd start = env->FixedInitialState();
+  const int n = (static_cast<int>(start.size()) - 2) / 2;
+  start[2 * n] = 25 * kDeg;
+  start[2 * n + 1] = 50 * kDeg;
+  RunEpisode(env.get(), c.get(), 5, &start);
+  return dynamic_cast<const FlexArmEnv*>(env.get())->FinalTipAccelerationRms(100);
+}
+
+// The accelerometers and the tip terms of the cost damp the links: a second
+// after the move starts the tips are far quieter than under the LQR on the
+// hub angles alone (feedback = hub), and they stay at least as quiet.
+TEST(FlexLqgTest, QuieterTipsThanTheLqrOnTheHubAnglesAlone) {
+  for (int t0 : {1, 2, 5}) {
+    const Eigen::Vector2d lqg = TipRmsInSecond(kLqg, t0), hub = TipRmsInSecond(kHub, t0);
+    std::printf("tip RMS over [%d, %d] s: flex-lqg %.4f %.4f, hub %.4f %.4f m/s^2\n", t0, t0 + 1,
+                lqg[0], lqg[1], hub[0], hub[1]);
+    if (t0 < 5) {
+      EXPECT_LT(lqg.maxCoeff(), 0.3 * hub.maxCoeff()) << t0;
+    } else {
+      EXPECT_LT(lqg.maxCoeff(), 1.1 * hub.maxCoeff()) << t0;
     }
   }
-  Print("reach", Reach(a, b, o));
+}
+
+TEST(FlexLqgTest, RefusesTheExciteTaskAndBadOptions) {
+  std::unique_ptr<Env> excite = BuiltinEnvs().Make("FlexArm-v0", {});
+  ExpectError([&] { BuiltinTeachers().Make("flex-lqg", *excite, {}); }, ErrorCode::kInvalidArgument,
+              "option task=reach");
+  std::unique_ptr<Env> reach = BuiltinEnvs().Make("FlexArm-v0", {{"task", std::string("reach")}});
+  ExpectError(
+      [&] {
+        BuiltinTeachers().Make("flex-lqg", *reach, {{"feedback", std::string("pd")}});
+      },
+      ErrorCode::kInvalidArgument, "feedback");
+  ExpectError(
+      [&] {
+        BuiltinTeachers().Make("flex-lqg", *reach, {{"angle_tol_deg", 0.0}});
+      },
+      ErrorCode::kInvalidArgument, "angle_tol_deg");
+}
+
+// Without scheduling (one design at theta2 = 0) the reach to 50 deg lands as
+// well as the scheduled one: the linearisation hardly drifts over the task's
+// range (docs/decisions.md "FlexArm reach").
+TEST(FlexLqgTest, ScheduledAndUnscheduledBothLandAt50Degrees) {
+  const ReachMetrics one = Reach(25, 50, {{"schedule_step_deg", 0.0}});
+  const ReachMetrics scheduled = Reach(25, 50, kLqg);
+  Print("one design", one);
+  Print("scheduled", scheduled);
+  EXPECT_TRUE(one.success);
+  EXPECT_TRUE(scheduled.success);
+  EXPECT_LE(std::abs(one.mean_err[1]), 0.5);
+  EXPECT_LE(std::abs(scheduled.mean_err[1]), 0.5);
 }
 
 }  // namespace

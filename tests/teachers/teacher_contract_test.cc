@@ -62,9 +62,12 @@ std::string TestName(const testing::TestParamInfo<Pairing>& info) {
 // What a teacher's spec does not say: the env options under which it must
 // solve grid36 (>= 35 of 36, docs/design.md §8), and the protocol seed.
 // No variants: an excitation signal, with no success target.
+// env_options: what every env of the pairing is made with (a task chosen by
+// option).
 struct GridTargets {
   std::vector<Options> variants;
   uint64_t seed = 1000;
+  Options env_options = {};
 };
 
 const GridTargets* FindGridTargets(const std::string& teacher) {
@@ -81,6 +84,8 @@ const GridTargets* FindGridTargets(const std::string& teacher) {
       {"muscle-pid", {{{{"sensor_noise_deg", 0.0}}, {{"sensor_noise_deg", 0.5}}}, 1000000}},
       {"muscle-mlprs", {{}, 0}},
       {"bangbang-excite", {{}, 0}},
+      // the env's own encoder and accelerometer noise, and 0.1 deg on every observation besides
+      {"flex-lqg", {{{}, {{"sensor_noise_deg", 0.1}}}, 1000, {{"task", std::string("reach")}}}},
       {"uniform-random", {{}, 0}},  // the benchmark reference row: no success target
   };
   auto it = targets.find(teacher);
@@ -99,12 +104,20 @@ class TeacherContractTest : public testing::TestWithParam<Pairing> {
  protected:
   const std::string& teacher() const { return GetParam().teacher; }
   const std::string& env_id() const { return GetParam().env; }
+  // `extra` over the pairing's env options (FindGridTargets()).
+  Options EnvOptions(const Options& extra = {}) const {
+    Options merged = extra;
+    if (const GridTargets* t = FindGridTargets(teacher())) {
+      merged.insert(t->env_options.begin(), t->env_options.end());
+    }
+    return merged;
+  }
 };
 
 // ---- which envs, which options ----
 
 TEST_P(TeacherContractTest, DrivesOnlyItsEnvsAndNamesTheFittingTeachers) {
-  std::unique_ptr<Env> env = BuiltinEnvs().Make(env_id(), {});
+  std::unique_ptr<Env> env = BuiltinEnvs().Make(env_id(), EnvOptions());
   EXPECT_NE(BuiltinTeachers().Make(teacher(), *env, {}), nullptr);
   const std::vector<std::string> fitting = BuiltinTeachers().TeachersFor(env_id());
   EXPECT_NE(std::find(fitting.begin(), fitting.end(), teacher()), fitting.end());
@@ -128,7 +141,7 @@ TEST_P(TeacherContractTest, DrivesOnlyItsEnvsAndNamesTheFittingTeachers) {
 }
 
 TEST_P(TeacherContractTest, BadOptionsAreClearErrors) {
-  std::unique_ptr<Env> env = BuiltinEnvs().Make(env_id(), {});
+  std::unique_ptr<Env> env = BuiltinEnvs().Make(env_id(), EnvOptions());
   const auto make = [&](const Options& o) { BuiltinTeachers().Make(teacher(), *env, o); };
   ExpectError(
       [&] {
@@ -158,8 +171,10 @@ TEST(TeacherRegistryTest, UnknownTeachersAreNotFound) {
 // same teacher again, or a fresh one, gives the same bytes; its outputs are
 // finite and of the action's length.
 TEST_P(TeacherContractTest, DeterministicGivenTheSeed) {
-  const int steps = std::min(BuiltinEnvs().FindSpec(env_id())->max_episode_steps, 500);
-  const Options noisy = {{"sensor_noise_deg", 1.0}, {"max_episode_steps", double(steps)}};
+  const int steps =
+      std::min(BuiltinEnvs().Make(env_id(), EnvOptions())->spec().max_episode_steps, 500);
+  const Options noisy =
+      EnvOptions({{"sensor_noise_deg", 1.0}, {"max_episode_steps", double(steps)}});
   std::unique_ptr<Env> env = BuiltinEnvs().Make(env_id(), noisy);
   std::unique_ptr<Controller> first = BuiltinTeachers().Make(teacher(), *env, {});
   std::unique_ptr<Controller> fresh = BuiltinTeachers().Make(teacher(), *env, {});
@@ -207,7 +222,7 @@ TEST_P(TeacherContractTest, Grid36MeetsItsTarget) {
   for (const Options& options : targets->variants) {
     SCOPED_TRACE(Describe(options));
     const EvaluationResult r = RunExecutionProtocol(
-        [&] { return BuiltinEnvs().Make(env_id(), options); },
+        [&] { return BuiltinEnvs().Make(env_id(), EnvOptions(options)); },
         [&](const Env& env) { return BuiltinTeachers().Make(teacher(), env, {}); },
         ParseExecutionProtocol("grid36"), targets->seed, 2);
     EXPECT_GE(r.successes, 35);

@@ -7,6 +7,7 @@
 
 #include "envs/cartpole_reference.h"
 #include "teachers/energy_lqr.h"
+#include "tests/envs/env_testing.h"
 
 namespace demogym {
 namespace {
@@ -66,6 +67,55 @@ TEST(RiccatiTest, CartPoleResidualGainAndClosedLoop) {
   EXPECT_NEAR(gain[2], -3.16, 0.005);
   EXPECT_NEAR(gain[3], -5.82, 0.005);
   EXPECT_LE((gain - K.row(0)).norm(), 1e-6);
+}
+
+TEST(DiscreteRiccatiTest, ZeroOrderHoldOfTheDoubleIntegratorIsExact) {
+  Eigen::MatrixXd A(2, 2), B(2, 1), Ad, Bd;
+  A << 0, 1, 0, 0;
+  B << 0, 1;
+  const double dt = 0.1;
+  ZeroOrderHold(A, B, dt, &Ad, &Bd);
+  Eigen::MatrixXd ad(2, 2), bd(2, 1);
+  ad << 1, dt, 0, 1;
+  bd << dt * dt / 2, dt;
+  EXPECT_LE((Ad - ad).norm(), 1e-14);
+  EXPECT_LE((Bd - bd).norm(), 1e-14);
+}
+
+TEST(DiscreteRiccatiTest, MatchesTheRiccatiRecursionAndStabilises) {
+  // an unstable, lightly damped 4-state plant with 2 inputs: the fixed point
+  // of X <- A'XA - A'XB (R + B'XB)^-1 B'XA + Q, iterated from Q
+  Eigen::MatrixXd A(4, 4), B(4, 2);
+  A << 1.02, 0.1, 0, 0, -0.3, 0.98, 0.05, 0, 0, 0, 0.9, 0.4, 0.1, 0, -0.4, 0.9;
+  B << 0, 0, 0.1, 0, 0, 0.05, 0.02, 0.1;
+  Eigen::MatrixXd Q = Eigen::MatrixXd::Identity(4, 4);
+  Q(0, 0) = 10;
+  const Eigen::MatrixXd R = 0.5 * Eigen::MatrixXd::Identity(2, 2);
+  const Eigen::MatrixXd X = SolveDiscreteAre(A, B, Q, R);
+  EXPECT_LE(DareResidual(A, B, Q, R, X), 1e-9 * X.norm());
+  Eigen::MatrixXd Y = Q;
+  for (int k = 0; k < 2000; ++k) {
+    const Eigen::MatrixXd BtYA = B.transpose() * Y * A;
+    const Eigen::MatrixXd next = A.transpose() * Y * A -
+                                 BtYA.transpose() * (R + B.transpose() * Y * B).ldlt().solve(BtYA) +
+                                 Q;
+    Y = 0.5 * (next + next.transpose());  // unsymmetrised, the recursion drifts and blows up
+  }
+  EXPECT_LE((X - Y).norm(), 1e-8 * X.norm());
+  const Eigen::MatrixXd K = DiscreteLqrGain(A, B, Q, R);
+  const Eigen::VectorXcd poles = (A - B * K).eigenvalues();
+  EXPECT_LT(poles.cwiseAbs().maxCoeff(), 1.0);
+  EXPECT_GT(A.eigenvalues().cwiseAbs().maxCoeff(), 1.0);  // the plant itself is unstable
+}
+
+TEST(DiscreteRiccatiTest, UnstabilisablePairIsRejected) {
+  // an unstable mode the input cannot reach
+  Eigen::MatrixXd A(2, 2), B(2, 1);
+  A << 1.5, 0, 0, 0.5;
+  B << 0, 1;
+  const Eigen::MatrixXd Q = Eigen::MatrixXd::Identity(2, 2), R = Eigen::MatrixXd::Ones(1, 1);
+  ExpectError([&] { SolveDiscreteAre(A, B, Q, R); }, ErrorCode::kInternal,
+              "no stabilising solution");
 }
 
 TEST(RiccatiTest, UnstabilisablePairIsRejected) {
