@@ -34,8 +34,13 @@
 // refuses a step the stiffest mode cannot take (N = 8 needs 0.2 ms). Reasons
 // and measurements: docs/decisions.md "FlexArm integrator".
 //
+// Task (option task): excite (default) or reach, a point-to-point move of
+// both hubs (docs/design.md §4.4, docs/decisions.md "FlexArm reach").
+//
 // State:       [q; qd] with q = [theta1, phi_1..N, theta2, psi_1..N] (rad,
-//              relative angles; theta2 from the last link-1 segment), 4N + 4 values.
+//              relative angles; theta2 from the last link-1 segment), 4N + 4 values;
+//              reach appends the targets [theta1*, theta2*] (rad, constant
+//              during the episode): 4N + 6 values.
 // Action:      [u1, u2] drive voltages in [-5, 5] V (clipped).
 // Observation: [theta1, theta1_dot, theta2, theta2_dot, a1, a2]: hub angles
 //              quantised to the encoder (encoder_cpr = 2000 counts/turn, the
@@ -45,21 +50,38 @@
 //              internal step's last solve), with Gaussian noise accel_noise_std = 0.02
 //              m/s^2 drawn from the episode's task stream; accel_units = volt
 //              reports 100 mV/g instead. observe_deflection appends the tip
-//              deflections [w1, w2] [m] from the line of each hub.
-// Start:       fixed: at rest, straight links, hubs at 0. Random: at rest,
-//              straight, theta1 ~ U(-pi, pi), theta2 ~ U(-20, 20) deg.
+//              deflections [w1, w2] [m] from the line of each hub. reach
+//              appends [theta1*, theta2*] last: the command, never noisy.
+// Start:       excite: fixed: at rest, straight links, hubs at 0. Random: at
+//              rest, straight, theta1 ~ U(-pi, pi), theta2 ~ U(-20, 20) deg.
 //              grid36: theta1 = k * 10 deg, k = 0..35, the rest 0 (theta1 is
 //              a symmetry of the horizontal arm; the grid follows
 //              docs/design.md §8's convention).
-// Reward:      -(stop penetration) [rad]: 0 unless joint 2 is past the stop.
+//              reach: always from rest, straight, hubs at 0. Fixed targets
+//              (20, 40) deg; random: theta1* ~ U(-R1, R1), theta2* ~ U(-R2,
+//              R2) with R1 = target1_range_deg = 25, R2 = target2_range_deg
+//              = 50 (below the stop); grid36: the 6 x 6 targets
+//              {-5, -3, -1, 1, 3, 5} / 5 x R1 by the same x R2
+//              ({-25, -15, -5, 5, 15, 25} x {-50, -30, -10, 10, 30, 50} deg).
+// Reward:      -(stop penetration) [rad]: 0 unless joint 2 is past the stop;
+//              reach adds -((theta1 - theta1*)^2 + (theta2 - theta2*)^2) [rad^2].
 // Termination: never.
-// Truncation:  after max_episode_steps = 900 (9 s, the seed's record).
+// Truncation:  after max_episode_steps = 900 (9 s, the seed's record);
+//              reach: 600 (6 s).
 // Success:     task `excite`: the arm was excited (a hub rate reached
 //              0.05 rad/s at some control step) and the joint-2 stop was
 //              never hit (|theta2| > stop angle at no internal step). The
 //              env layer has no per-episode outcome fields, so "stop hit"
 //              is reported as failure; "not excited" keeps doing nothing
 //              from counting as an excitation experiment.
+//              task `reach`: the stop never hit and, over the final 1 s
+//              (100 steps) of the true state, for each hub i with
+//              e_i = theta_i - theta_i*: |mean e_i| <= 1 deg, std e_i <=
+//              0.5 deg (population), RMS(theta_i_dot) <= 2 deg/s, and the
+//              RMS of the true (noise-free) tip acceleration a_i at the
+//              control steps <= 0.2 m/s^2 (the env keeps them beside the
+//              window: FinalTipAccelerationRms). Doing nothing fails: no
+//              grid target is within 1 deg of the start.
 #ifndef DEMOGYM_ENVS_FLEXARM_H_
 #define DEMOGYM_ENVS_FLEXARM_H_
 
@@ -81,6 +103,12 @@ class FlexArmEnv : public Env {
   const FlexArmParams& params() const { return model_->params(); }
   const FlexArmModel& model() const { return *model_; }
   Eigen::Vector2d torque_constants() const { return torque_constants_; }
+  // The encoder step [rad] (0 = exact angles), the accelerometer noise std
+  // [m/s^2] and the factor from m/s^2 to the reported unit.
+  double encoder_step() const { return encoder_step_; }
+  double accel_noise_std() const { return accel_noise_std_; }
+  double accel_scale() const { return accel_scale_; }
+  bool observe_deflection() const { return observe_deflection_; }
   // True once joint 2 went past the stop in this episode.
   bool stop_hit() const { return stop_hit_; }
   // True for task reach (option task).

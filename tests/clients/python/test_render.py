@@ -198,3 +198,24 @@ def test_gif_overlay_text_is_readable_at_300_px():
     assert ink[1].max() - ink[1].min() >= 120  # "episode 1/1: success" spans >= 120 px
     header = np.nonzero(np.any(frame[:20] < 200, axis=2))[0]
     assert header.max() - header.min() >= 7  # the plant's header still >= 8 px at half size
+
+
+def test_the_flexarm_reach_targets_are_drawn_where_they_say():
+    from demogym.render import flexarm
+    n = 6
+    state = np.zeros(4 * n + 4)
+    target_green = (60, 170, 60)
+    frames = {}
+    for t1 in (0.0, np.pi / 2):
+        targets = np.array([t1, np.radians(-40.0)])
+        frames[t1] = render.draw("FlexArm-v0", np.concatenate([state, targets]))
+        rows, cols = np.nonzero(np.all(frames[t1] == target_green, axis=2))
+        assert rows.size > 50  # the target line and its tip ring
+        tip = flexarm.target_points(targets)[-1]
+        tip_px = (flexarm.CENTRE[0] + flexarm.SCALE * tip[0], flexarm.CENTRE[1] - flexarm.SCALE * tip[1])
+        # the ring around the target tip is green within 7 px of it
+        near = np.hypot(cols - tip_px[0], rows - tip_px[1]) <= 7
+        assert near.sum() > 10
+    plain = render.draw("FlexArm-v0", state)
+    assert not np.any(np.all(plain == target_green, axis=2))  # task excite: no target
+    assert np.count_nonzero(np.any(frames[0.0] != frames[np.pi / 2], axis=2)) > 200
