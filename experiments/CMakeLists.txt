@@ -33,6 +33,7 @@ add_library(demogym_experiments STATIC
   dagger.cc
   cartpole_dagger.cc
   furuta_dagger.cc
+  flexarm_imitation.cc
   benchmark/suite.cc
   benchmark/cell.cc
   benchmark/benchmark.cc

@@ -28,6 +28,9 @@ Experiment SysidFlexArm();
 // experiments/cartpole_dagger.cc, furuta_dagger.cc: issue 14 (DAgger)
 Experiment CartPoleT2Dagger();
 Experiment FurutaDagger();
+// experiments/flexarm_imitation.cc: imitation of flex-lqg on FlexArm-v0's task reach
+Experiment FlexArmBc();
+Experiment FlexArmDagger();
 
 }  // namespace demogym
 

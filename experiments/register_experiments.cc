@@ -23,6 +23,8 @@ const ExperimentRegistry& BuiltinExperiments() {
     r->Add(SysidFlexArm());
     r->Add(CartPoleT2Dagger());
     r->Add(FurutaDagger());
+    r->Add(FlexArmBc());
+    r->Add(FlexArmDagger());
     return r;
   }();
   return *registry;

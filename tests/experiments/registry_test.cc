@@ -30,15 +30,15 @@ TEST(ExperimentRegistryTest, EveryExperimentHasANameKindSourceStepsAndPipeline) 
     EXPECT_EQ(&registry.Find(e.name), &e);
   }
   // seed 001's six and the two disturbance sensitivity rows, furuta-bc,
-  // muscle-bc; the three of issue 8
-  EXPECT_EQ(imitation, 10);
+  // muscle-bc, flexarm-bc; the three of issue 8
+  EXPECT_EQ(imitation, 11);
   EXPECT_EQ(identification, 3);
-  // issue 14's two
-  EXPECT_EQ(dagger, 2);
-  for (const char* name :
-       {"cartpole-t1-e1", "cartpole-t2-rand10", "cartpole-t2-rand10-ts0.1",
-        "cartpole-t2-rand10-ts0.02", "furuta-bc", "muscle-bc", "sysid-furuta-nnarmax",
-        "sysid-muscle", "sysid-flexarm", "cartpole-t2-dagger", "furuta-dagger"}) {
+  // issue 14's two and flexarm-dagger
+  EXPECT_EQ(dagger, 3);
+  for (const char* name : {"cartpole-t1-e1", "cartpole-t2-rand10", "cartpole-t2-rand10-ts0.1",
+                           "cartpole-t2-rand10-ts0.02", "furuta-bc", "muscle-bc",
+                           "sysid-furuta-nnarmax", "sysid-muscle", "sysid-flexarm",
+                           "cartpole-t2-dagger", "furuta-dagger", "flexarm-bc", "flexarm-dagger"}) {
     EXPECT_EQ(names.count(name), 1u) << name;
   }
 }
