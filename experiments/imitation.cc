@@ -13,6 +13,7 @@
 #include "learners/behavioural_cloning.h"
 #include "learners/dataset.h"
 #include "learners/policy_file.h"
+#include "proto/wire.h"
 
 namespace demogym {
 
@@ -115,6 +116,8 @@ json TeacherMap(Client* client, const ImitationSpec& spec, const EnvSpec& env,
     make.mutable_make()->set_num_envs(n);
     make.mutable_make()->set_seed(0);
     make.mutable_make()->set_label_with_teacher(spec.teacher);
+    // the env as the experiment makes it (a task chosen by option), without noise
+    OptionsToWire(spec.env_options, make.mutable_make()->mutable_options());
     const uint64_t handle = client->Call(make, kMapTimeoutS).make().handle();
     try {
       v1::Request reset;
