@@ -125,7 +125,9 @@ TEST(BenchmarkSuiteTest, TheBuiltinSuiteHasItsTasksBudgetsAndLearners) {
   EXPECT_EQ(s.learners[2].name, "dagger");
   // a task's override wins over the learner's parameter
   EXPECT_EQ(s.Parameters(s.Learner("dagger"), s.Task("cartpole-home"))["rounds"], 7);
-  EXPECT_EQ(s.Parameters(s.Learner("dagger"), s.Task("furuta"))["rounds"], 3);
+  EXPECT_EQ(s.Parameters(s.Learner("dagger"), s.Task("furuta"))["rounds"], 6);
+  // and a parameter no task overrides is the learner's
+  EXPECT_EQ(s.Parameters(s.Learner("dagger"), s.Task("muscle"))["rounds"], 3);
 }
 
 TEST(BenchmarkSuiteTest, BadSuitesNameTheField) {
