@@ -40,6 +40,9 @@ add_library(demogym_experiments STATIC
   benchmark/suite.cc
   benchmark/cell.cc
   benchmark/benchmark.cc
+  benchmark/benchmark_markdown.cc
+  benchmark/robustness_summary.cc
+  benchmark/summary_files.cc
   benchmark/archive.cc
   ${CMAKE_CURRENT_BINARY_DIR}/benchmark/builtin_suites.cc)
 demogym_target_defaults(demogym_experiments)
