@@ -14,6 +14,7 @@
 #include "experiments/benchmark/builtin_suites.h"
 #include "experiments/benchmark/cell.h"
 #include "experiments/benchmark/suite.h"
+#include "experiments/benchmark/summary_files.h"
 #include "experiments/results_file.h"
 
 namespace demogym {
@@ -26,16 +27,7 @@ constexpr char kManifest[] = "benchmark.json";
 constexpr char kUserSuffix[] = "-user";
 const char* const kReferenceRows[] = {"teacher", "zero", "random"};
 
-json ReadJsonFile(const fs::path& path, const std::string& what) {
-  std::ifstream in(path);
-  if (!in) {
-    throw InvalidArgument("the benchmark directory misses " + what + " " + path.string() +
-                          " (run its cell, or merge every shard)");
-  }
-  const json doc = json::parse(in, nullptr, /*allow_exceptions=*/false);
-  if (doc.is_discarded()) throw InvalidArgument(path.string() + " is not valid JSON");
-  return doc;
-}
+using benchmark_files::ReadJson;
 
 // benchmark.json of a whole (or merged) run; InvalidArgument otherwise.
 json RunManifest(const fs::path& dir) {
@@ -44,7 +36,7 @@ json RunManifest(const fs::path& dir) {
                           " is not a benchmark run: it has no benchmark.json (give the --out "
                           "directory of `demogym benchmark run` or of the Python benchmark)");
   }
-  const json m = ReadJsonFile(dir / kManifest, "its manifest");
+  const json m = ReadJson(dir / kManifest, "its manifest");
   if (!m.is_object() || m.value("format", "") != "demogym-benchmark" || !m.contains("suite") ||
       !m.contains("selection")) {
     throw InvalidArgument((dir / kManifest).string() + " is not a benchmark run's manifest");
@@ -155,7 +147,7 @@ json ExpandAxes(const json& axes) {
 
 json ArchiveReference(const fs::path& dir, const BenchmarkTask& task) {
   const fs::path path = dir / "reference" / (task.name + ".json");
-  const json ref = ReadJsonFile(path, "the reference rows");
+  const json ref = ReadJson(path, "the reference rows");
   json protocols = json::object();
   for (const std::string& p : task.protocols) {
     for (const char* who : kReferenceRows) {
@@ -166,7 +158,7 @@ json ArchiveReference(const fs::path& dir, const BenchmarkTask& task) {
   json entry = {{"task", task.name}, {"protocols", protocols}};
   const fs::path robust = dir / "reference" / (task.name + ".robustness.json");
   if (fs::exists(robust)) {
-    const json r = ReadJsonFile(robust, "the reference robustness rows");
+    const json r = ReadJson(robust, "the reference robustness rows");
     json rows = json::object();
     for (const auto& [who, row] : r.at("rows").items()) {
       rows[who] = {{"axes", CompactAxes(row.at("axes"), robust.string() + " " + who)}};
@@ -315,9 +307,9 @@ std::string PackBenchmarkArchive(const std::string& run_dir) {
   bool first = true;
   for (const BenchmarkCell& c : BenchmarkCells(suite, sel)) {
     const fs::path cell_dir = dir / "runs" / c.Path();
-    const json run = ReadJsonFile(cell_dir / "run.json", "the run");
+    const json run = ReadJson(cell_dir / "run.json", "the run");
     const json robustness = fs::exists(cell_dir / "robustness.json")
-                                ? ReadJsonFile(cell_dir / "robustness.json", "the robustness run")
+                                ? ReadJson(cell_dir / "robustness.json", "the robustness run")
                                 : json(nullptr);
     json cell = ArchiveCell(run, robustness);
     // the cell's place in the selection, whatever the run.json says
@@ -463,7 +455,7 @@ json CompareWithBaseline(const std::string& run_dir, const json& archive,
   }
   if (fs::exists(out) && !fs::is_empty(out, ec)) {
     const json previous =
-        fs::exists(out / kManifest) ? ReadJsonFile(out / kManifest, "") : json(nullptr);
+        fs::exists(out / kManifest) ? ReadJson(out / kManifest, "") : json(nullptr);
     if (!previous.is_object() || !previous.contains("compare")) {
       throw InvalidArgument(out_dir + " holds other files (not an earlier comparison); give a " +
                             "new --out");
