@@ -3,7 +3,7 @@
 // same run. Target: >= 1.8x. The servers are `demogym-server --threads 1`
 // processes (the binary next to this one) on free loopback ports, so both
 // sides have the same shape (servers as threads of this process gave less
-// under load, decisions.md "Issue 18: streaming"); without that binary they
+// under load, decisions.md "Streaming"); without that binary they
 // run in this process. The ratio needs two free cores.
 #include <fcntl.h>
 #include <signal.h>

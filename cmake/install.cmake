@@ -6,7 +6,7 @@
 #
 # The libraries stay static: each is installed with the static libraries it
 # links, exported as demogym::<name>; their outside dependencies are found
-# again by demogymConfig.cmake (docs/decisions.md "Issue 16: C++ package").
+# again by demogymConfig.cmake (docs/decisions.md "C++ package").
 # Two export sets: the client (client, wire, proto, core: Protobuf, ZeroMQ,
 # Eigen) and the jobs on top of it (jobs, policy_wire, teachers, envs,
 # learners: Bullet, HDF5, nlohmann-json), so that a program that only talks

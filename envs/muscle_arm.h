@@ -35,7 +35,7 @@
 // the supply/atmosphere ends at a rate set by |u|: the arm's final angle
 // does not follow u (seed 003 Fig. 13), only its speed does.
 // Arm: J = 0.1 kg m^2 and b_v = 10 N m s/rad, calibrated as docs/design.md §4.3 asks
-// (docs/decisions.md "Muscle arm (issue 7)"): a full-duty step from rest at
+// (docs/decisions.md "Muscle arm"): a full-duty step from rest at
 // 3 bar in both muscles reaches 30 deg after 0.43 s, monotonically, no
 // sustained oscillation (measured in tests/envs/muscle_arm_test.cc).
 //

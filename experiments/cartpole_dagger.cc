@@ -7,7 +7,7 @@
 // 0.05 N^2 actuator held 1 s), as cartpole-t2-fixed5; rounds 1..7: 5
 // random-start episodes of 10 s with the pupil in the loop, beta linear to 0
 // over 3 rounds; one tansig layer of 5 (the seed's); targets the teacher's
-// labels. Choices (docs/decisions.md "DAgger (issue 14)"): theta observed
+// labels. Choices (docs/decisions.md "DAgger"): theta observed
 // wrapped to (-pi, pi] (angle_wrap=pi: with [0, 2 pi) the upright sits at
 // both ends, a jump 5 units cannot draw; sin/cos theta measured worse),
 // each round's candidates are the warm start from the previous round's

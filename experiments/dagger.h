@@ -8,7 +8,7 @@
 // starts, the validation picking among them). Every round's pupil is scored
 // on a validation protocol disjoint from grid36 and random:100,7; the kept
 // policy is the round with the most validation successes (ties: the earlier
-// round, i.e. fewer teacher labels; docs/decisions.md "DAgger (issue 14)").
+// round, i.e. fewer teacher labels; docs/decisions.md "DAgger").
 //
 // Seeds (collection and training vary with `seed`; evaluation seeds do not):
 //   collection base B = 1,000,000 (1 + seed); initial episode k: B + k;

@@ -5,7 +5,7 @@
 // k-step and free-run errors, the correlation tests) and put the numbers
 // beside the seed's. Each experiment gives its plan (data, split, models)
 // and its table rows; data, split and model choices: docs/decisions.md
-// "Identification (issue 8)".
+// "Identification".
 #ifndef DEMOGYM_EXPERIMENTS_IDENTIFICATION_H_
 #define DEMOGYM_EXPERIMENTS_IDENTIFICATION_H_
 

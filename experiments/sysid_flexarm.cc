@@ -44,7 +44,7 @@ std::string Structure(const std::vector<int>& hidden, int delay) {
 // trainlm's default early stopping (MATLAB divides the data it is given 70 /
 // 15 / 15 at random): 15 % of the 675 - delay estimation regressors are held
 // out at random and LM stops after 6 epochs in a row above their best MSE,
-// keeping the best epoch's weights (docs/decisions.md "Issue 17: sysid-flexarm").
+// keeping the best epoch's weights (docs/decisions.md "Sysid-flexarm").
 constexpr double kEarlyStopFraction = 0.15;
 
 // 900 samples at 0.01 s, 675 estimate / 225 validate, mapminmax to [-1, 1];

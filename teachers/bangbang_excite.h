@@ -14,7 +14,7 @@
 //     and the validation part (675–899) replays the opening pair from about
 //     the same rest: the validation signals stay inside the range the
 //     estimation part covers (no extrapolation), and both parts are excited
-//     (docs/decisions.md "Issue 17: sysid-flexarm" has the timings measured).
+//     (docs/decisions.md "Sysid-flexarm" has the timings measured).
 //   pattern = single: each hub +A on [0.5, 1.5) s and −A on [1.5, 2.5) s.
 // The times are on the control grid: step k (t = k·dt, k from Reset) holds
 // the value at t; a switch at t_s takes effect at step round(t_s / dt).

@@ -17,7 +17,7 @@
 // the arm still with the valves closed at e = 0; the integral term trims the
 // final-window bias the sensor noise leaves (worst |mean e| at 1 deg noise
 // 0.75 deg with ki = 0.5, 1.03 deg and one miss in 108 with ki = 0). Gains tuned on the env
-// (grid36, 10 s, three noise seeds per level; docs/decisions.md "Muscle arm (issue 7)"):
+// (grid36, 10 s, three noise seeds per level; docs/decisions.md "Muscle arm"):
 //   kp = 1 1/rad, ki = 0.5 1/(rad s), kd = 0.5 s/rad:
 //   no noise 36/36 (worst |mean e| 0.05 deg), sensor_noise_deg 0.5 (the
 //   demonstration level) 108/108 (worst |mean e| 0.38 deg, std e 0.32 deg),
