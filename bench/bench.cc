@@ -1,6 +1,7 @@
 #include "bench/bench.h"
 
 #include <algorithm>
+#include <cmath>
 #include <iomanip>
 #include <sstream>
 
@@ -85,6 +86,14 @@ double Median(std::vector<double> values) {
   if (values.size() % 2 == 1) return upper;
   const double lower = *std::max_element(values.begin(), values.begin() + mid);
   return 0.5 * (lower + upper);
+}
+
+double Quantile(std::vector<double> values, double q) {
+  if (values.empty()) return 0.0;
+  const std::size_t k =
+      std::min(values.size() - 1, static_cast<std::size_t>(std::ceil(q * values.size())) - 1);
+  std::nth_element(values.begin(), values.begin() + k, values.end());
+  return values[k];
 }
 
 void Progress(const BenchContext& context, const std::string& line) {

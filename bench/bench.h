@@ -86,6 +86,8 @@ BenchResult RunFlexArmSpeed(const BenchContext& context);
 
 // ---- helpers shared by entries ----
 double Median(std::vector<double> values);
+// The q-quantile (0..1) of `values` (nearest rank).
+double Quantile(std::vector<double> values, double q);
 // Writes "bench: <line>" to the progress stream, if any.
 void Progress(const BenchContext& context, const std::string& line);
 // Fixed-point rendering with `digits` decimals.

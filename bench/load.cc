@@ -26,15 +26,6 @@ constexpr char kEnvId[] = "CartPoleSwingUp-v0";
 constexpr int kClients = 32;
 constexpr int kEnvsPerClient = 4;
 
-// The q-quantile (0..1) of `values` (nearest rank).
-double Quantile(std::vector<double> values, double q) {
-  if (values.empty()) return 0.0;
-  const std::size_t k =
-      std::min(values.size() - 1, static_cast<std::size_t>(std::ceil(q * values.size())) - 1);
-  std::nth_element(values.begin(), values.begin() + k, values.end());
-  return values[k];
-}
-
 struct ClientRun {
   std::vector<double> step_us;
   int errors = 0;

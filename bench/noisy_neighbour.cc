@@ -31,15 +31,6 @@ constexpr int kHeavyEpisodes = 256;
 constexpr double kHeavyDurationS = 10.0;
 constexpr double kTargetP99Ms = 20.0;
 
-// The q-quantile (0..1) of `values` (nearest rank).
-double Quantile(std::vector<double> values, double q) {
-  if (values.empty()) return 0.0;
-  const std::size_t k =
-      std::min(values.size() - 1, static_cast<std::size_t>(std::ceil(q * values.size())) - 1);
-  std::nth_element(values.begin(), values.begin() + k, values.end());
-  return values[k];
-}
-
 v1::Request MakeRequest(const std::string& env_id, int num_envs, uint64_t seed) {
   v1::Request request;
   v1::Make* make = request.mutable_make();
