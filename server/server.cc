@@ -224,6 +224,23 @@ void Server::Impl::FrontEndLoop() {
       std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(period_s));
   auto next_housekeeping = Clock::now() + period;
   std::vector<zmq::message_t> frames;
+  // reads and serves at most kMaxMessagesPerPoll requests; true when the
+  // ROUTER reached EAGAIN (which re-arms its fd)
+  const auto drain_router = [&] {
+    bool again = false;
+    for (int n = 0; n < kMaxMessagesPerPoll; ++n) {
+      frames.clear();
+      if (!zmq::recv_multipart(*router_, std::back_inserter(frames), zmq::recv_flags::dontwait)) {
+        again = true;
+        break;
+      }
+      OnMessage(&frames);
+      DrainCompleted();
+    }
+    socket_sink_->TakeSent();  // sent before the EAGAIN that re-armed the fd
+    return again;
+  };
+  Clock::time_point spin_deadline;  // of the spin on a short Reset/Step's shards
   bool drain_pairs = true;
   for (;;) {
     try {
@@ -233,11 +250,25 @@ void Server::Impl::FrontEndLoop() {
         drain_pairs = false;
       }
       // a short Reset/Step was dispatched: its shards end within
-      // microseconds, so spin rather than sleep
-      if (requests_.TakeAwaitingShards() && workers_.AwaitCompletion(kSpinOnShards)) {
-        DrainCompleted();
-        continue;
+      // microseconds, so spin rather than sleep. A request that comes
+      // meanwhile (another handle's Step, docs/design.md §2.5.1) is read and
+      // dispatched at once, and the spin goes on to its deadline.
+      if (requests_.TakeAwaitingShards()) spin_deadline = Clock::now() + kSpinOnShards;
+      if (spin_deadline != Clock::time_point() && workers_.Outstanding()) {
+        const Workers::SpinEnd end = workers_.AwaitCompletion(spin_deadline, router_fd);
+        if (end == Workers::SpinEnd::kDone) {
+          spin_deadline = Clock::time_point();
+          DrainCompleted();
+          continue;
+        }
+        if (end == Workers::SpinEnd::kRequest) {
+          // more than a drain's worth waits: back to the poll loop
+          check_router = !drain_router();
+          if (check_router) spin_deadline = Clock::time_point();
+          continue;
+        }
       }
+      spin_deadline = Clock::time_point();
       if (socket_sink_->TakeSent()) check_router = true;
       const bool router_ready =
           check_router && (router_->get(zmq::sockopt::events) & ZMQ_POLLIN) != 0;
@@ -258,18 +289,7 @@ void Server::Impl::FrontEndLoop() {
         socket_sink_->RetryAll();
       }
       if (router_ready || (items[0].revents & ZMQ_POLLIN) != 0) {
-        check_router = true;  // unless the drain below reaches EAGAIN
-        for (int n = 0; n < kMaxMessagesPerPoll; ++n) {
-          frames.clear();
-          if (!zmq::recv_multipart(*router_, std::back_inserter(frames),
-                                   zmq::recv_flags::dontwait)) {
-            check_router = false;
-            break;
-          }
-          OnMessage(&frames);
-          DrainCompleted();
-        }
-        socket_sink_->TakeSent();  // sent before the EAGAIN that re-armed the fd
+        check_router = !drain_router();  // unless it reached EAGAIN
       }
       const auto now = Clock::now();
       if (now >= next_housekeeping) {

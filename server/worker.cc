@@ -1,5 +1,6 @@
 #include "server/worker.h"
 
+#include <poll.h>
 #include <sys/eventfd.h>
 #include <unistd.h>
 
@@ -373,6 +374,7 @@ void Workers::Dispatch(Job* job) {
     completed_.push_back(job);
     return;
   }
+  ++dispatched_;
   threads_[job->worker]->Push(job);
 }
 
@@ -426,11 +428,20 @@ void Workers::Woke(bool fd_readable) {
   [[maybe_unused]] const ssize_t got = read(completion_fd_, &count, sizeof(count));
 }
 
-bool Workers::AwaitCompletion(std::chrono::microseconds limit) const {
-  const auto deadline = std::chrono::steady_clock::now() + limit;
+Workers::SpinEnd Workers::AwaitCompletion(std::chrono::steady_clock::time_point deadline,
+                                          int request_fd) const {
+  auto next_probe = std::chrono::steady_clock::now() + kRequestProbe;
   for (int spins = 0;; ++spins) {
-    if (returned_.load(std::memory_order_acquire) != taken_) return true;
-    if ((spins & 63) == 63 && std::chrono::steady_clock::now() >= deadline) return false;
+    if (returned_.load(std::memory_order_acquire) != taken_) return SpinEnd::kDone;
+    if ((spins & 63) == 63) {
+      const auto now = std::chrono::steady_clock::now();
+      if (now >= deadline) return SpinEnd::kTimeout;
+      if (request_fd >= 0 && now >= next_probe) {
+        pollfd probe = {request_fd, POLLIN, 0};
+        if (poll(&probe, 1, 0) > 0) return SpinEnd::kRequest;
+        next_probe = now + kRequestProbe;
+      }
+    }
 #if defined(__x86_64__) || defined(__i386__)
     __builtin_ia32_pause();
 #endif

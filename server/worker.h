@@ -207,10 +207,17 @@ class Workers {
   bool PrepareToSleep();
   void Woke(bool fd_readable);
   // Spins until a worker thread has finished a job the front end has not
-  // taken, or `limit` passes; true if one has. For the few microseconds a
-  // short Step takes (cheaper than sleeping and being woken on this
-  // machine, docs/design.md §2.9).
-  bool AwaitCompletion(std::chrono::microseconds limit) const;
+  // taken (kDone), `deadline` passes (kTimeout) or, looked at every
+  // kRequestProbe, `request_fd` (the ROUTER's ZMQ_FD) polls readable
+  // (kRequest: a request came, maybe another handle's Step, which is read
+  // and dispatched at once, docs/design.md §2.5.1). For the few
+  // microseconds a short Step takes (cheaper than sleeping and being woken
+  // on this machine, docs/design.md §2.9).
+  enum class SpinEnd { kDone, kTimeout, kRequest };
+  static constexpr std::chrono::microseconds kRequestProbe{10};
+  SpinEnd AwaitCompletion(std::chrono::steady_clock::time_point deadline, int request_fd) const;
+  // True while a job handed to a worker thread has not come back.
+  bool Outstanding() const { return returned_.load(std::memory_order_acquire) != dispatched_; }
 
   // Joins the threads (each frees its shards) and frees worker 0's shards
   // and what is left. Idempotent.
@@ -230,7 +237,8 @@ class Workers {
   std::vector<Job*> outbox_;
   std::vector<Job*> outbox_taken_;  // front end only: swapped out of outbox_
   std::atomic<uint64_t> returned_{0};
-  uint64_t taken_ = 0;  // front end only: returned_ when the outbox was last swapped
+  uint64_t taken_ = 0;       // front end only: returned_ when the outbox was last swapped
+  uint64_t dispatched_ = 0;  // front end only: jobs handed to the worker threads
   std::atomic<bool> sleeping_{false};
   int completion_fd_ = -1;
 };

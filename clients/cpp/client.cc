@@ -10,6 +10,7 @@
 #include <zmq.hpp>
 #include <zmq_addon.hpp>
 
+#include "clients/cpp/client_peer.h"
 #include "clients/cpp/step_wire.h"
 #include "core/endpoint.h"
 #include "proto/curve_keys.h"
@@ -28,52 +29,6 @@ std::string FormatSeconds(double seconds) {
 
 }  // namespace
 
-// The context and the DEALER socket, kept out of the header. The socket is
-// closed and made again by each Lazy Pirate retry, with the same routing id
-// so that the server still knows the client (and its handles).
-class Client::Socket {
- public:
-  Socket(const std::string& endpoint, std::string routing_id, const ClientConfig& config)
-      : context_(1), endpoint_(endpoint), routing_id_(std::move(routing_id)) {
-    if (!config.curve_server_key.empty()) {
-      curve_server_key_ = config.curve_server_key;
-      curve_secret_key_ = config.curve_secret_key;
-      curve_public_key_ = CurvePublicKey(curve_secret_key_);
-    }
-    Open();
-  }
-  void Open() {
-    socket_.reset();  // closes the old one first (linger 0: its queue is dropped)
-    socket_ = std::make_unique<zmq::socket_t>(context_, zmq::socket_type::dealer);
-    socket_->set(zmq::sockopt::linger, 0);
-    socket_->set(zmq::sockopt::routing_id, routing_id_);
-    if (!curve_server_key_.empty()) {
-      socket_->set(zmq::sockopt::curve_serverkey, curve_server_key_);
-      socket_->set(zmq::sockopt::curve_publickey, curve_public_key_);
-      socket_->set(zmq::sockopt::curve_secretkey, curve_secret_key_);
-    }
-    socket_->connect(endpoint_);
-    receive_timeout_ms_ = -1;  // ZeroMQ's default
-  }
-  zmq::socket_t& get() { return *socket_; }
-  // Sets ZMQ_RCVTIMEO unless it has that value already.
-  void SetReceiveTimeout(int ms) {
-    if (ms == receive_timeout_ms_) return;
-    socket_->set(zmq::sockopt::rcvtimeo, ms);
-    receive_timeout_ms_ = ms;
-  }
-
- private:
-  zmq::context_t context_;
-  std::string endpoint_;
-  std::string routing_id_;
-  std::string curve_server_key_;  // empty: no CURVE
-  std::string curve_public_key_;
-  std::string curve_secret_key_;
-  std::unique_ptr<zmq::socket_t> socket_;
-  int receive_timeout_ms_ = -1;
-};
-
 namespace {
 
 // A routing id unique to this Client: "dg" and 16 random hex digits.
@@ -89,15 +44,6 @@ std::string NewRoutingId() {
 }
 
 }  // namespace
-
-// One server of the client: its endpoint and socket; `dropped` once it gave
-// no reply within the tries (skipped while another server answers).
-struct Client::Peer {
-  std::string endpoint;
-  std::unique_ptr<Socket> socket;
-  bool dropped = false;
-  zmq::message_t frame;  // the last frame received, reused
-};
 
 namespace {
 
@@ -138,7 +84,7 @@ void SetHandle(v1::Request* request, uint64_t handle) {
 }  // namespace
 
 Client::Client(std::string endpoint, ClientConfig config)
-    : endpoint_(std::move(endpoint)), config_(config) {
+    : endpoint_(std::move(endpoint)), config_(config), scratch_(std::make_unique<AsyncScratch>()) {
   if (!(config_.timeout_s > 0.0)) {
     throw InvalidArgument("client timeout must be > 0 s, got " + FormatSeconds(config_.timeout_s));
   }
@@ -167,6 +113,7 @@ Client::Client(std::string endpoint, ClientConfig config)
     CheckEndpoint(one, EndpointUse::kConnect, "endpoint");
     auto peer = std::make_unique<Peer>();
     peer->endpoint = one;
+    peer->index = static_cast<int>(peers_.size());
     try {
       peer->socket = std::make_unique<Socket>(one, routing_id, config_);
     } catch (const zmq::error_t& e) {
@@ -210,7 +157,7 @@ bool Client::TryAll(Peer& peer, uint64_t request_id, v1::Reply* reply, double ti
       return true;
     }
     if (attempt >= tries) return false;
-    peer.socket->Open();
+    ReopenAndResend(peer.index);  // and the calls in flight on it (in_flight.cc)
   }
 }
 
@@ -317,7 +264,10 @@ bool Client::TryOnce(Peer& peer, const std::string& bytes, uint64_t request_id, 
     WireReply wire;
     if (decode != nullptr && ReadWireReply(data, payload.size(), &wire)) {
       // a Step or Reset reply read straight from its bytes (no error in it)
-      if (wire.request_id != request_id) continue;
+      if (wire.request_id != request_id) {
+        KeepEarlyReply(wire.request_id, data, payload.size());  // another call's
+        continue;
+      }
       if ((*decode)(wire)) {
         *decoded = true;
         return true;
@@ -327,7 +277,10 @@ bool Client::TryOnce(Peer& peer, const std::string& bytes, uint64_t request_id, 
       throw Internal("malformed reply from " + peer.endpoint +
                      "; is the endpoint a demogym-server?");
     }
-    if (reply->request_id() != request_id) continue;
+    if (reply->request_id() != request_id) {
+      KeepEarlyReply(reply->request_id(), data, payload.size());
+      continue;
+    }
     if (reply->has_error() && reply->error().code() != v1::Error::OK) {
       throw Error(ErrorCodeFromWire(reply->error().code()), reply->error().message());
     }

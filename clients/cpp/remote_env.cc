@@ -184,20 +184,10 @@ void RemoteEnv::Close() {
 
 // ------------------------------------------------------- RemoteVectorEnv
 
-RemoteVectorEnv::RemoteVectorEnv(Client* client, const std::string& env_id, int num_envs,
-                                 const Options& options, uint64_t seed)
-    : client_(client) {
-  MadeHandle made = client_->Make(env_id, options, num_envs, seed);
-  spec_ = std::move(made.spec);
-  handle_ = made.handle;
-  num_envs_ = made.num_envs;
-  open_ = true;
-}
-
-RemoteVectorEnv::~RemoteVectorEnv() { CloseAtExit(client_, handle_, &open_); }
-
 RemoteVectorEnv::ResetResult RemoteVectorEnv::Reset(
     const std::vector<uint64_t>& seeds, const std::vector<Eigen::VectorXd>& initial_states) {
+  if (!broken_.empty()) ThrowBroken();
+  if (slices_.size() > 1 || slices_in_flight_ > 0) return ResetSlices(seeds, initial_states);
   // one Reset message for all envs
   v1::Request request;
   v1::Reset* reset = request.mutable_reset();
@@ -220,6 +210,11 @@ RemoteVectorEnv::StepResult RemoteVectorEnv::Step(
     throw InvalidArgument("actions has " + std::to_string(actions.rows()) +
                           " rows, expected num_envs = " + std::to_string(num_envs_));
   }
+  if (!broken_.empty()) ThrowBroken();
+  if (slices_.size() > 1 || slices_in_flight_ > 0) {
+    StepAsync(actions);  // FailedPrecondition while a step is in flight
+    return StepWait();
+  }
   // pack row-major (env by env) into one Step message
   v1::Step* step = step_request_.mutable_step();
   step->set_handle(handle_);
@@ -235,12 +230,6 @@ RemoteVectorEnv::StepResult RemoteVectorEnv::Step(
   StepResult out;
   CallBatch(client_, &step_request_, &step_reply_, num_envs_, obs_dim(), false, &out, &spares_);
   return out;
-}
-
-void RemoteVectorEnv::Close() {
-  if (!open_) return;
-  open_ = false;
-  client_->CloseHandle(handle_);
 }
 
 }  // namespace demogym

@@ -12,3 +12,13 @@ demogym_target_defaults(furuta_remote_test)
 target_link_libraries(furuta_remote_test PRIVATE
   demogym_jobs demogym_server demogym_learners GTest::gtest_main)
 gtest_discover_tests(furuta_remote_test)
+
+# Asynchronous vector steps (docs/design.md §2.5.1): in-process servers and
+# demogym-server processes (stopped and killed) on tcp://127.0.0.1:*.
+add_executable(async_step_test async_step_test.cc)
+demogym_target_defaults(async_step_test)
+target_link_libraries(async_step_test PRIVATE demogym_client demogym_server GTest::gtest_main)
+add_dependencies(async_step_test demogym-server)
+target_compile_definitions(async_step_test PRIVATE
+  DEMOGYM_SERVER_PATH="$<TARGET_FILE:demogym-server>")
+gtest_discover_tests(async_step_test)
