@@ -6,6 +6,8 @@ add_library(demogym_bench STATIC
   bench.cc
   step_latency.cc
   batch_throughput.cc
+  in_process_envs.cc
+  async_steps.cc
   demonstration_speed.cc
   training.cc
   load.cc

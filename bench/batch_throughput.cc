@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "bench/bench.h"
+#include "bench/in_process_envs.h"
 #include "clients/cpp/client.h"
 #include "core/random.h"
 #include "envs/common/env.h"
@@ -29,19 +30,6 @@ using Clock = std::chrono::steady_clock;
 constexpr char kEnvId[] = "CartPoleSwingUp-v0";
 constexpr int kNumEnvs = 256;
 
-// Fixed pseudo-random actions inside the action box, one row per env.
-Eigen::MatrixXd MakeActions(const EnvSpec& spec, int num_envs) {
-  Rng rng(12345);
-  const BoxSpace& box = spec.action_space;
-  Eigen::MatrixXd actions(num_envs, box.dim());
-  for (int i = 0; i < num_envs; ++i) {
-    for (int j = 0; j < box.dim(); ++j) {
-      actions(i, j) = rng.Uniform(box.low[j], box.high[j]);
-    }
-  }
-  return actions;
-}
-
 // Steps the server's vector handle for about `seconds`; returns env-steps.
 double RunServer(RemoteVectorEnv* envs, const Eigen::MatrixXd& actions, double seconds,
                  double* elapsed_s) {
@@ -54,112 +42,6 @@ double RunServer(RemoteVectorEnv* envs, const Eigen::MatrixXd& actions, double s
   *elapsed_s = SecondsSince(start);
   return env_steps;
 }
-
-// The in-process baseline, stepped like a vector env: per step, `threads`
-// threads (the caller and threads - 1 helpers) each step a contiguous share
-// of the envs and the step ends when all shares are done.
-class InProcessEnvs {
- public:
-  InProcessEnvs(int num_envs, int threads) : threads_(threads) {
-    const EnvRegistry& registry = BuiltinEnvs();
-    for (int i = 0; i < num_envs; ++i) {
-      envs_.push_back(registry.Make(kEnvId, Options()));
-    }
-    const EnvSpec& spec = envs_.front()->spec();
-    obs_.resize(spec.observation_space.dim(), num_envs);  // a column per env
-    actions_ = MakeActions(spec, num_envs).transpose();
-    infos_.resize(num_envs);
-    for (int i = 0; i < num_envs; ++i) {
-      envs_[i]->Reset(static_cast<uint64_t>(i), nullptr, obs_.col(i), &infos_[i]);
-    }
-    for (int t = 1; t < threads_; ++t) {
-      helpers_.emplace_back([this, t] { HelperLoop(t); });
-    }
-  }
-
-  ~InProcessEnvs() {
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      quit_ = true;
-    }
-    start_cv_.notify_all();
-    for (std::thread& helper : helpers_) helper.join();
-  }
-
-  InProcessEnvs(const InProcessEnvs&) = delete;
-  InProcessEnvs& operator=(const InProcessEnvs&) = delete;
-
-  // Steps all envs, one synchronized step after another, for about
-  // `seconds`; returns env-steps.
-  double Run(double seconds, double* elapsed_s) {
-    const Clock::time_point start = Clock::now();
-    double env_steps = 0.0;
-    do {
-      // start the helpers, step our share, wait for theirs
-      {
-        std::lock_guard<std::mutex> lock(mutex_);
-        ++generation_;
-        pending_ = threads_ - 1;
-      }
-      start_cv_.notify_all();
-      StepShare(0);
-      std::unique_lock<std::mutex> lock(mutex_);
-      done_cv_.wait(lock, [this] { return pending_ == 0; });
-      env_steps += static_cast<double>(envs_.size());
-    } while (SecondsSince(start) < seconds);
-    *elapsed_s = SecondsSince(start);
-    return env_steps;
-  }
-
- private:
-  void HelperLoop(int t) {
-    uint64_t seen = 0;
-    while (true) {
-      {
-        std::unique_lock<std::mutex> lock(mutex_);
-        start_cv_.wait(lock, [&] { return quit_ || generation_ != seen; });
-        if (quit_) return;
-        seen = generation_;
-      }
-      StepShare(t);
-      std::lock_guard<std::mutex> lock(mutex_);
-      if (--pending_ == 0) done_cv_.notify_one();
-    }
-  }
-
-  // Steps share `t`; an ended episode is reset in place of its next step
-  // (NEXT_STEP autoreset), as the server does.
-  void StepShare(int t) {
-    const int num_envs = static_cast<int>(envs_.size());
-    const int begin = num_envs * t / threads_;
-    const int end = num_envs * (t + 1) / threads_;
-    double reward = 0.0;
-    bool terminated = false;
-    bool truncated = false;
-    for (int i = begin; i < end; ++i) {
-      Env& env = *envs_[i];
-      if (env.episode_over()) {
-        env.Reset(env.episode_seed() + 1, nullptr, obs_.col(i), &infos_[i]);
-      } else {
-        env.Step(actions_.col(i), obs_.col(i), &reward, &terminated, &truncated, &infos_[i]);
-      }
-    }
-  }
-
-  int threads_;
-  std::vector<std::unique_ptr<Env>> envs_;
-  Eigen::MatrixXd obs_;      // obs_dim x num_envs
-  Eigen::MatrixXd actions_;  // act_dim x num_envs
-  std::vector<StepInfo> infos_;
-
-  std::mutex mutex_;
-  std::condition_variable start_cv_;
-  std::condition_variable done_cv_;
-  uint64_t generation_ = 0;
-  int pending_ = 0;
-  bool quit_ = false;
-  std::vector<std::thread> helpers_;
-};
 
 }  // namespace
 
@@ -180,7 +62,7 @@ BenchResult RunBatchThroughput(const BenchContext& context) {
   RemoteVectorEnv remote(&client, kEnvId, kNumEnvs);
   remote.Reset({0});
   const Eigen::MatrixXd actions = MakeActions(remote.spec(), kNumEnvs);
-  InProcessEnvs local(kNumEnvs, threads);
+  InProcessEnvs local(kEnvId, kNumEnvs, threads);
 
   // warm up, then alternate short rounds so that drift and the load of
   // other processes hit both sides alike; report the medians

@@ -25,6 +25,12 @@ const std::vector<BenchEntry>& BenchEntries() {
        "env-steps/s of 256 envs through the server / the same envs "
        "in-process",
        RunBatchThroughput, ""},
+      {"async_throughput",
+       "env-steps/s of 256 envs as two asynchronous halves of 128 / the same envs in-process",
+       RunAsyncThroughput, ""},
+      {"async_policy",
+       "200 us of client compute per half-step: double-buffered halves / synchronous steps",
+       RunAsyncPolicy, ""},
       {"demonstration_speed",
        "simulated seconds of teacher demonstrations per wall second per core",
        RunDemonstrationSpeed, ""},

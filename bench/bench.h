@@ -54,6 +54,12 @@ BenchResult RunStepLatency(const BenchContext& context);
 // Env-steps/s with 256 envs in one vector handle ÷ the same envs stepped
 // in-process on as many threads as the server has workers.
 BenchResult RunBatchThroughput(const BenchContext& context);
+// Env-steps/s of 256 envs stepped as two asynchronous halves of 128
+// (RemoteEnvPool) ÷ the same envs in-process (docs/design.md §2.5.1).
+BenchResult RunAsyncThroughput(const BenchContext& context);
+// 200 µs of client compute per half-step: the double-buffered loop ÷ the
+// synchronous one, on 16 and 256 envs.
+BenchResult RunAsyncPolicy(const BenchContext& context);
 // Simulated seconds of demonstrations per wall second per core through the
 // server's Demonstrate call, beside the same episodes run in-process.
 BenchResult RunDemonstrationSpeed(const BenchContext& context);
