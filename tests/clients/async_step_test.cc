@@ -331,7 +331,7 @@ TEST_F(AsyncRetryTest, LostRepliesMidFlightAreRetriedAndAppliedOnce) {
   }
 }
 
-TEST_F(AsyncRetryTest, ASynchronousCallMeanwhileKeepsTheSlicesReplies) {
+TEST_F(AsyncRetryTest, SynchronousCallMeanwhileKeepsTheSlicesReplies) {
   // a Step of another env of the same Client while both slices are in
   // flight reads their replies first; they are kept, not retried (< 0.3 s)
   RemoteVectorEnv halves(client_.get(), kHome, kEnvs, Options(), 0, kHalf);
