@@ -22,3 +22,10 @@ add_dependencies(async_step_test demogym-server)
 target_compile_definitions(async_step_test PRIVATE
   DEMOGYM_SERVER_PATH="$<TARGET_FILE:demogym-server>")
 gtest_discover_tests(async_step_test)
+
+# The asynchronous hot path's allocations, counted by a malloc of its own
+# (a binary of its own so that no other test runs with it).
+add_executable(async_alloc_test async_alloc_test.cc)
+demogym_target_defaults(async_alloc_test)
+target_link_libraries(async_alloc_test PRIVATE demogym_client demogym_server GTest::gtest_main)
+gtest_discover_tests(async_alloc_test)
