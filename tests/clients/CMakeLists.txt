@@ -24,8 +24,11 @@ target_compile_definitions(async_step_test PRIVATE
 gtest_discover_tests(async_step_test)
 
 # The asynchronous hot path's allocations, counted by a malloc of its own
-# (a binary of its own so that no other test runs with it).
-add_executable(async_alloc_test async_alloc_test.cc)
-demogym_target_defaults(async_alloc_test)
-target_link_libraries(async_alloc_test PRIVATE demogym_client demogym_server GTest::gtest_main)
-gtest_discover_tests(async_alloc_test)
+# (a binary of its own so that no other test runs with it; not under the
+# sanitizers, whose malloc it would replace).
+if(NOT DEMOGYM_SANITIZE)
+  add_executable(async_alloc_test async_alloc_test.cc)
+  demogym_target_defaults(async_alloc_test)
+  target_link_libraries(async_alloc_test PRIVATE demogym_client demogym_server GTest::gtest_main)
+  gtest_discover_tests(async_alloc_test)
+endif()
