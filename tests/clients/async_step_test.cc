@@ -153,7 +153,7 @@ std::thread StopFor50ms(const ServerProcess& server) {
 
 // Two server processes; the async envs have one half on each ("A,B": Make
 // goes round-robin), the reference one handle of all envs on A.
-class TwoServersTest : public ::testing::Test {
+class AsyncTwoServersTest : public ::testing::Test {
  protected:
   void SetUp() override {
     ASSERT_FALSE(a_.endpoint().empty());
@@ -165,7 +165,7 @@ class TwoServersTest : public ::testing::Test {
   std::unique_ptr<Client> reference_client_, both_;
 };
 
-TEST_F(TwoServersTest, StepWaitIsByteIdenticalToOneHandleWhateverHalfIsSlow) {
+TEST_F(AsyncTwoServersTest, StepWaitIsByteIdenticalToOneHandleWhateverHalfIsSlow) {
   // 40 steps (about 0.3 s: six of them wait 50 ms for a stopped half)
   RemoteVectorEnv reference(reference_client_.get(), kHome, kEnvs, ShortEpisodes(), 11);
   RemoteVectorEnv halves(both_.get(), kHome, kEnvs, ShortEpisodes(), 11, kHalf);
@@ -193,7 +193,7 @@ TEST_F(TwoServersTest, StepWaitIsByteIdenticalToOneHandleWhateverHalfIsSlow) {
   EXPECT_GT(autoresets, 0) << "no episode ended within the steps: the test checks too little";
 }
 
-TEST_F(TwoServersTest, EnvPoolRecvReturnsTheHalfThatFinishedFirst) {
+TEST_F(AsyncTwoServersTest, EnvPoolRecvReturnsTheHalfThatFinishedFirst) {
   // the double-buffered loop, 30 half-steps each (about 0.2 s)
   RemoteVectorEnv reference(reference_client_.get(), kHome, kEnvs, ShortEpisodes(), 3);
   RemoteEnvPool pool(both_.get(), kHome, kEnvs, kHalf, ShortEpisodes(), 3);
