@@ -16,7 +16,7 @@
 #include "clients/cpp/client.h"
 #include "clients/cpp/demonstrations.h"
 #include "envs/common/registry.h"
-#include "teachers/common/evaluation.h"
+#include "teachers/common/parallel_episodes.h"
 
 namespace demogym {
 namespace bench {

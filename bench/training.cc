@@ -13,7 +13,7 @@
 #include "bench/bench.h"
 #include "envs/common/registry.h"
 #include "learners/behavioural_cloning.h"
-#include "teachers/common/evaluation.h"
+#include "teachers/common/parallel_episodes.h"
 
 namespace demogym {
 namespace bench {

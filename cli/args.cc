@@ -6,8 +6,8 @@
 #include <utility>
 
 #include "cli/cli.h"
+#include "core/curve_keys.h"
 #include "core/endpoint.h"
-#include "proto/curve_keys.h"
 
 namespace demogym {
 namespace cli {

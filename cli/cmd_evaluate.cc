@@ -9,7 +9,7 @@
 #include "core/statistics.h"
 #include "learners/dataset_merge.h"
 #include "learners/policy_file.h"
-#include "teachers/common/evaluation.h"
+#include "teachers/common/parallel_episodes.h"
 
 namespace demogym {
 namespace cli {

@@ -3,7 +3,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli/cli.h"
-#include "proto/curve_keys.h"
+#include "core/curve_keys.h"
 
 namespace demogym {
 namespace cli {

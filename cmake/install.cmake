@@ -7,8 +7,8 @@
 # The libraries stay static: each is installed with the static libraries it
 # links, exported as demogym::<name>; their outside dependencies are found
 # again by demogymConfig.cmake (docs/decisions.md "C++ package").
-# Two export sets: the client (client, wire, proto, core: Protobuf, ZeroMQ,
-# Eigen) and the jobs on top of it (jobs, policy_wire, teachers, envs,
+# Two export sets: the client (client, wire, proto, curve_keys, core: Protobuf, ZeroMQ,
+# Eigen) and the jobs on top of it (jobs, policy_conversion, teachers, envs,
 # learners: Bullet, HDF5, nlohmann-json), so that a program that only talks
 # to a server needs and links none of the latter (docs/decisions.md
 # "The client links only the wire").
@@ -22,9 +22,10 @@ install(TARGETS demogym-server demogym RUNTIME DESTINATION ${CMAKE_INSTALL_BINDI
 
 # The client and the static libraries it links, lowest floor last; then the
 # jobs and what they link beyond the client.
-set(demogym_client_closure demogym_client demogym_wire demogym_proto demogym_core)
+set(demogym_client_closure
+  demogym_client demogym_wire demogym_proto demogym_curve_keys demogym_core)
 set(demogym_jobs_closure
-  demogym_jobs demogym_policy_wire demogym_teachers demogym_envs demogym_learners)
+  demogym_jobs demogym_policy_conversion demogym_teachers demogym_envs demogym_learners)
 foreach(target IN LISTS demogym_client_closure demogym_jobs_closure)
   string(REGEX REPLACE "^demogym_" "" name ${target})
   set_target_properties(${target} PROPERTIES EXPORT_NAME ${name})

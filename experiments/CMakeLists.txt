@@ -47,4 +47,4 @@ add_library(demogym_experiments STATIC
   ${CMAKE_CURRENT_BINARY_DIR}/benchmark/builtin_suites.cc)
 demogym_target_defaults(demogym_experiments)
 target_link_libraries(demogym_experiments PUBLIC demogym_jobs
-  PRIVATE demogym_learners demogym_sysid demogym_envs)
+  PRIVATE demogym_learners demogym_policy_controller demogym_sysid demogym_envs)

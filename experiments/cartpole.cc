@@ -7,7 +7,7 @@
 // sensitivity rows at the end.
 #include <cmath>
 
-#include "experiments/catalog.h"
+#include "experiments/builtin_experiments.h"
 #include "experiments/imitation.h"
 
 namespace demogym {

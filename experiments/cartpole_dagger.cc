@@ -17,7 +17,7 @@
 // below rand10's 45,000 labels.
 #include <string>
 
-#include "experiments/catalog.h"
+#include "experiments/builtin_experiments.h"
 #include "experiments/dagger.h"
 
 namespace demogym {

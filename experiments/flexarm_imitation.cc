@@ -13,7 +13,7 @@
 // modes' response; the targets enter as inputs beside the angles.
 #include <cmath>
 
-#include "experiments/catalog.h"
+#include "experiments/builtin_experiments.h"
 #include "experiments/dagger.h"
 #include "experiments/imitation.h"
 

@@ -20,7 +20,7 @@
 //   sin/cos).
 #include <cmath>
 
-#include "experiments/catalog.h"
+#include "experiments/builtin_experiments.h"
 #include "experiments/imitation.h"
 
 namespace demogym {

@@ -6,7 +6,7 @@
 // of 15 s with the pupil in the loop, beta linear to 0 over 3 rounds; the
 // candidates of a round are the warm start (100 epochs) and 2 fresh starts
 // (300 epochs), the best on validation kept; the round kept by validation.
-#include "experiments/catalog.h"
+#include "experiments/builtin_experiments.h"
 #include "experiments/dagger.h"
 
 namespace demogym {

@@ -15,7 +15,7 @@
 // the power: 35, 34, 34; the other configurations tried are in docs/decisions.md).
 #include <cmath>
 
-#include "experiments/catalog.h"
+#include "experiments/builtin_experiments.h"
 #include "experiments/imitation.h"
 
 namespace demogym {

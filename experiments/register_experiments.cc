@@ -1,6 +1,6 @@
 // The built-in experiments: one registration line each, in the order of
 // `demogym experiment --list`.
-#include "experiments/catalog.h"
+#include "experiments/builtin_experiments.h"
 #include "experiments/registry.h"
 
 namespace demogym {

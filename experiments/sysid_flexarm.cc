@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "experiments/catalog.h"
+#include "experiments/builtin_experiments.h"
 #include "experiments/identification.h"
 
 namespace demogym {

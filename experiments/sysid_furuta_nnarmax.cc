@@ -6,7 +6,7 @@
 // correlation tests.
 #include <cmath>
 
-#include "experiments/catalog.h"
+#include "experiments/builtin_experiments.h"
 #include "experiments/identification.h"
 
 namespace demogym {

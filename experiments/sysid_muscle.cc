@@ -4,7 +4,7 @@
 // training and testing beside seed 003's Tables 2 and 3.
 #include <cmath>
 
-#include "experiments/catalog.h"
+#include "experiments/builtin_experiments.h"
 #include "experiments/identification.h"
 
 namespace demogym {

@@ -9,15 +9,15 @@ target_include_directories(demogym_proto SYSTEM PUBLIC $<BUILD_INTERFACE:${PROJE
 target_link_libraries(demogym_proto PUBLIC protobuf::libprotobuf)
 
 # Wire <-> C++ conversions a client needs (docs/design.md §1.1): options,
-# specs, infos, trajectories, error codes, CURVE key files. Core alone below
-# it (the env types it converts are plain structs of envs/common/env.h), so a
-# client links no Bullet, HDF5, env or teacher.
-add_library(demogym_wire STATIC wire.cc curve_keys.cc)
+# specs, infos, trajectories, error codes. Core alone below it (the env types
+# it converts are plain structs of envs/common/env.h), so a client links no
+# Bullet, HDF5, env or teacher.
+add_library(demogym_wire STATIC wire.cc)
 demogym_target_defaults(demogym_wire)
-target_link_libraries(demogym_wire PUBLIC demogym_proto demogym_core PRIVATE cppzmq)
+target_link_libraries(demogym_wire PUBLIC demogym_proto demogym_core)
 
-# Policies on the wire (Mlp <-> Policy) and a policy as an env's controller
-# (PolicyController): the server and the demonstration/evaluation jobs.
-add_library(demogym_policy_wire STATIC policy_wire.cc)
-demogym_target_defaults(demogym_policy_wire)
-target_link_libraries(demogym_policy_wire PUBLIC demogym_wire demogym_proto demogym_teachers demogym_learners)
+# Policies on the wire (Mlp message <-> the learners' Policy): the server and
+# the demonstration/evaluation jobs.
+add_library(demogym_policy_conversion STATIC policy_conversion.cc)
+demogym_target_defaults(demogym_policy_conversion)
+target_link_libraries(demogym_policy_conversion PUBLIC demogym_wire demogym_proto demogym_learners)

@@ -21,8 +21,11 @@ FLOORS: dict[str, set[str]] = {
     "core": {"core"},
     "envs": {"core", "envs"},
     "teachers": {"core", "envs", "teachers"},
-    "learners": {"core", "envs", "learners"},
-    "proto": {"core", "envs", "teachers", "learners", "proto"},
+    # learners/policy_controller.h runs a Policy as the teachers' Controller
+    "learners": {"core", "envs", "teachers", "learners"},
+    # the protocol alone: the schema, its code and message <-> type conversions
+    # (env types of envs/common/env.h, the learners' Policy)
+    "proto": {"core", "envs", "learners", "proto"},
     "server": {"core", "envs", "teachers", "learners", "proto", "server"},
     "clients/cpp": {"core", "envs", "teachers", "learners", "proto", "clients/cpp"},
     "experiments": {"core", "envs", "teachers", "learners", "proto", "clients/cpp", "experiments"},

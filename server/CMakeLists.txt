@@ -9,6 +9,7 @@ add_library(demogym_server STATIC
   reply_cache.cc
   replies.cc
   curve_auth.cc
+  allow_list.cc
   connections.cc
   log.cc
   worker.cc
@@ -19,7 +20,8 @@ add_library(demogym_server STATIC
   wire_scan.cc)
 demogym_target_defaults(demogym_server)
 target_link_libraries(demogym_server
-  PUBLIC demogym_wire demogym_policy_wire demogym_envs demogym_teachers
+  PUBLIC demogym_wire demogym_policy_conversion demogym_policy_controller demogym_curve_keys
+    demogym_envs demogym_teachers
   PRIVATE cppzmq Threads::Threads)
 
 add_executable(demogym-server main.cc)

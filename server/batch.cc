@@ -8,13 +8,14 @@
 #include <utility>
 #include <vector>
 
-#include "proto/policy_wire.h"
+#include "learners/policy_controller.h"
+#include "proto/policy_conversion.h"
 #include "proto/wire.h"
 #include "server/episode_wire.h"
 #include "server/log.h"
 #include "server/seeds.h"
-#include "teachers/common/evaluation.h"
 #include "teachers/common/mixing.h"
+#include "teachers/common/parallel_episodes.h"
 
 namespace demogym {
 namespace server_internal {
@@ -269,7 +270,7 @@ std::unique_ptr<DemonstrateRun> StartDemonstrate(const v1::Demonstrate& request,
     }
   }
   const double beta = request.has_beta() ? request.beta() : 1.0;
-  CheckMixing(beta, pupil != nullptr);
+  CheckMixing("Demonstrate.beta", beta, pupil != nullptr);
   const int n = plan.episodes;
   if (request.seeds_size() != 0 && request.seeds_size() != n) {
     throw InvalidArgument(

@@ -23,7 +23,7 @@ namespace server_internal {
 
 using Clock = std::chrono::steady_clock;
 
-// The clients' connections. A client (an OwnerKey, server/op.h) is on the
+// The clients' connections. A client (an OwnerKey, server/request_in_progress.h) is on the
 // connection (fd) its latest message came on; it is gone from the moment
 // that connection closes until its next message. A reconnect (Lazy Pirate
 // retry, ROUTER handover) brings a new fd, so the old fd's close does not

@@ -7,9 +7,10 @@
 #include <vector>
 #include <zmq_addon.hpp>
 
+#include "core/curve_keys.h"
 #include "core/endpoint.h"
 #include "core/status.h"
-#include "proto/curve_keys.h"
+#include "server/allow_list.h"
 
 namespace demogym {
 namespace server_internal {

@@ -14,8 +14,8 @@
 #include <thread>
 #include <zmq.hpp>
 
+#include "server/config.h"
 #include "server/log.h"
-#include "server/server.h"
 
 namespace demogym {
 namespace server_internal {

@@ -16,8 +16,8 @@
 
 #include "envs/common/env.h"
 #include "proto/demogym.pb.h"
-#include "server/op.h"
-#include "server/server.h"
+#include "server/config.h"
+#include "server/request_in_progress.h"
 #include "server/worker.h"
 
 namespace demogym {
@@ -33,7 +33,7 @@ enum class Expiry { kIdle, kDisconnected, kEvicted };
 // Which of the whole server's limits a Make would pass (HandleTable::Shortage).
 enum class Shortage { kNone, kClients, kEnvsTotal };
 
-// A client: an OwnerKey (server/op.h), its routing id and with CURVE its key.
+// A client: an OwnerKey (server/request_in_progress.h), its routing id and with CURVE its key.
 struct Client {
   std::set<uint64_t> handles;
   int64_t envs = 0;  // in its handles and in Makes in flight

@@ -8,7 +8,7 @@
 #include <ctime>
 #include <sstream>
 
-#include "server/op.h"
+#include "server/request_in_progress.h"
 
 namespace demogym {
 namespace server_internal {

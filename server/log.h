@@ -32,7 +32,7 @@ void InstallProtobufLogHandler(Logger log);
 
 // Lower-case hex of `bytes` (client identities in the log).
 std::string Hex(const std::string& bytes);
-// "client <routing id hex>" for an OwnerKey (server/op.h), with CURVE
+// "client <routing id hex>" for an OwnerKey (server/request_in_progress.h), with CURVE
 // followed by " key <public key>".
 std::string ClientName(bool curve, const std::string& key);
 // `x` as operator<< prints it ("0.2", "12.5").

@@ -16,11 +16,11 @@
 
 #include "core/status.h"
 #include "proto/demogym.pb.h"
+#include "server/config.h"
 #include "server/connections.h"
 #include "server/log.h"
-#include "server/op.h"
 #include "server/reply_cache.h"
-#include "server/server.h"
+#include "server/request_in_progress.h"
 
 namespace demogym {
 namespace server_internal {

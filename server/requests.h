@@ -14,12 +14,12 @@
 
 #include "envs/common/registry.h"
 #include "proto/demogym.pb.h"
+#include "server/config.h"
 #include "server/handle_table.h"
 #include "server/log.h"
-#include "server/op.h"
 #include "server/replies.h"
 #include "server/reply_cache.h"
-#include "server/server.h"
+#include "server/request_in_progress.h"
 #include "server/worker.h"
 #include "teachers/common/teacher.h"
 

@@ -29,9 +29,9 @@
 #include "server/curve_auth.h"
 #include "server/handle_table.h"
 #include "server/log.h"
-#include "server/op.h"
 #include "server/replies.h"
 #include "server/reply_cache.h"
+#include "server/request_in_progress.h"
 #include "server/requests.h"
 #include "server/server.h"
 #include "server/worker.h"
@@ -140,7 +140,7 @@ class Server::Impl : private Requests::Host {
   const EnvRegistry& registry_;
   const TeacherRegistry& teachers_;
   const Logger log_;
-  const bool curve_;  // owner keys name the client's public key (server/op.h)
+  const bool curve_;  // owner keys name the client's public key (server/request_in_progress.h)
   int threads_ = 1;
 
   mutable std::mutex mutex_;

@@ -48,7 +48,7 @@ struct Shard {
 
 enum class JobKind { kMake, kReset, kStep, kClose };
 
-// The fair-scheduling key of a client's owner key (server/op.h): jobs with
+// The fair-scheduling key of a client's owner key (server/request_in_progress.h): jobs with
 // the same tag share one lane of a worker's inbox. Never 0 (0: no client).
 uint64_t ClientTag(const std::string& client);
 

@@ -2,7 +2,7 @@ add_library(demogym_teachers STATIC
   common/lqr.cc
   common/teacher.cc
   common/rollout.cc
-  common/evaluation.cc
+  common/parallel_episodes.cc
   common/mixing.cc
   bangbang_pd.cc
   energy_lqr.cc

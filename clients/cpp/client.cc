@@ -11,8 +11,8 @@
 #include <zmq_addon.hpp>
 
 #include "clients/cpp/step_wire.h"
+#include "core/curve_keys.h"
 #include "core/endpoint.h"
-#include "proto/curve_keys.h"
 #include "proto/wire.h"
 
 namespace demogym {

@@ -15,9 +15,9 @@
 #include <sstream>
 
 #include "core/files.h"
-#include "proto/policy_wire.h"
+#include "proto/policy_conversion.h"
 #include "proto/wire.h"
-#include "teachers/common/evaluation.h"
+#include "teachers/common/parallel_episodes.h"
 
 namespace demogym {
 namespace {

@@ -18,8 +18,8 @@
 #include "learners/behavioural_cloning.h"
 #include "learners/dataset.h"
 #include "learners/mlp_ensemble.h"
+#include "learners/policy_controller.h"
 #include "learners/policy_file.h"
-#include "proto/policy_wire.h"
 
 namespace demogym {
 namespace {

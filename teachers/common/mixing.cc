@@ -12,15 +12,20 @@
 
 namespace demogym {
 
-void CheckMixing(double beta, bool has_pupil) {
+bool MixingIsValid(double beta, bool has_pupil) {
+  return std::isfinite(beta) && beta >= 0.0 && beta <= 1.0 && (beta == 1.0 || has_pupil);
+}
+
+void CheckMixing(const std::string& field, double beta, bool has_pupil) {
   if (!std::isfinite(beta) || beta < 0.0 || beta > 1.0) {
     throw InvalidArgument(
-        "beta must be a number in [0, 1] (the probability that the teacher's action is "
+        field +
+        " must be a number in [0, 1] (the probability that the teacher's action is "
         "executed at a step), got " +
         std::to_string(beta));
   }
-  if (beta < 1.0 && !has_pupil) {
-    throw InvalidArgument("beta = " + std::to_string(beta) +
+  if (!MixingIsValid(beta, has_pupil)) {
+    throw InvalidArgument(field + " = " + std::to_string(beta) +
                           " < 1 needs a pupil to execute the other steps: give a pupil "
                           "policy, or leave beta at 1 for plain teacher demonstrations");
   }

@@ -26,25 +26,30 @@
 #include <Eigen/Core>
 #include <atomic>
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "core/random.h"
 #include "core/trajectory.h"
 #include "envs/common/env.h"
-#include "teachers/common/evaluation.h"
+#include "teachers/common/parallel_episodes.h"
 #include "teachers/common/teacher.h"
 
 namespace demogym {
 
-// Throws InvalidArgument naming `beta` (with the fix) when beta is not a
-// finite number in [0, 1], or when beta < 1 and there is no pupil.
-void CheckMixing(double beta, bool has_pupil);
+// True when beta is a finite number in [0, 1] and, below 1, a pupil
+// executes the other steps.
+bool MixingIsValid(double beta, bool has_pupil);
+// The check where beta enters (the server's request decoding; the CLI and
+// Python check their own parse): InvalidArgument naming `field` (e.g.
+// "Demonstrate.beta"), its range and the fix when !MixingIsValid. The
+// library below takes beta as checked (RunEpisodesEach: Internal otherwise).
+void CheckMixing(const std::string& field, double beta, bool has_pupil);
 
 // The mixture as one controller: Act returns the executed action u_t and
 // keeps the teacher's label and who acted. Neither controller is owned.
 // Takes beta and the pupil as CheckMixing accepts them: they are checked
-// once where they enter (RunEpisodesEach, RunMixedEpisodes, the server's
-// request decoding), not again per episode.
+// once where they enter (the server's request decoding), not again here.
 class MixedController : public Controller {
  public:
   MixedController(Controller* teacher, Controller* pupil, double beta, int act_dim);
@@ -75,8 +80,8 @@ Trajectory RunMixedEpisode(Env* env, Controller* teacher, Controller* pupil, dou
 // Independent episodes on `threads` threads, each thread with its own env,
 // teacher and pupil; episode k does not depend on the thread count. An empty
 // `make_pupil` runs the teacher alone (beta must be 1): RunEpisode's
-// episodes, without acted_by. Checks beta first (CheckMixing); stops with
-// FailedPrecondition when `cancel` becomes true.
+// episodes, without acted_by. Takes beta as CheckMixing accepts it; stops
+// with FailedPrecondition when `cancel` becomes true.
 std::vector<Trajectory> RunMixedEpisodes(const EnvMaker& make_env,
                                          const ControllerMaker& make_teacher,
                                          const ControllerMaker& make_pupil, double beta,

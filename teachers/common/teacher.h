@@ -1,5 +1,5 @@
 // Controllers (the teachers here; learned policies run as PolicyController,
-// proto/policy_wire.h) and the teacher registry. A teacher sees what a
+// learners/policy_controller.h) and the teacher registry. A teacher sees what a
 // demonstrator sees: the (noisy) observation, never the true state.
 #ifndef DEMOGYM_TEACHERS_COMMON_TEACHER_H_
 #define DEMOGYM_TEACHERS_COMMON_TEACHER_H_

@@ -6,9 +6,9 @@
 
 #include "envs/common/registry.h"
 #include "learners/behavioural_cloning.h"
-#include "proto/policy_wire.h"
+#include "learners/policy_controller.h"
 #include "server/server.h"
-#include "teachers/common/evaluation.h"
+#include "teachers/common/parallel_episodes.h"
 #include "teachers/common/teacher.h"
 #include "tests/clients/loopback_server.h"
 

@@ -15,7 +15,7 @@
 #include "core/status.h"
 #include "envs/common/registry.h"
 #include "server/server.h"
-#include "teachers/common/evaluation.h"
+#include "teachers/common/parallel_episodes.h"
 #include "teachers/common/rollout.h"
 #include "teachers/common/teacher.h"
 #include "tests/clients/loopback_server.h"

@@ -13,9 +13,9 @@
 #include <string>
 
 #include "clients/cpp/client.h"
+#include "core/curve_keys.h"
 #include "core/status.h"
 #include "envs/common/registry.h"
-#include "proto/curve_keys.h"
 #include "server/server.h"
 
 namespace demogym {

@@ -5,7 +5,7 @@
 #include <exception>
 
 #include "envs/common/registry.h"
-#include "teachers/common/evaluation.h"
+#include "teachers/common/parallel_episodes.h"
 
 namespace demogym {
 namespace fuzz {

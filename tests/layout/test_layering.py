@@ -22,19 +22,24 @@ def test_every_source_folder_has_a_floor() -> None:
 
 
 def test_the_checker_sees_an_upward_include(tmp_path: Path) -> None:
-    # a small tree: envs reaching up into server and learners into teachers
-    # are refused; envs down into core and a test into anything are not
-    (tmp_path / "envs").mkdir()
-    (tmp_path / "learners" / "sysid").mkdir(parents=True)
-    (tmp_path / "tests").mkdir()
+    # a small tree: envs reaching up into server, learners into proto and
+    # proto into teachers (the protocol holds no controller) are refused;
+    # envs down into core, learners into teachers and a test into anything
+    # are not
+    for folder in ("envs", "learners/sysid", "proto", "tests"):
+        (tmp_path / folder).mkdir(parents=True)
     (tmp_path / "envs" / "plant.cc").write_text(
         '#include "core/status.h"\n#include "server/server.h"\n')
-    (tmp_path / "learners" / "sysid" / "m.h").write_text('#include "teachers/common/teacher.h"\n')
+    (tmp_path / "learners" / "sysid" / "m.h").write_text(
+        '#include "teachers/common/teacher.h"\n#include "proto/wire.h"\n')
+    (tmp_path / "proto" / "c.h").write_text(
+        '#include "learners/policy_file.h"\n#include "teachers/common/teacher.h"\n')
     (tmp_path / "tests" / "t.cc").write_text('#include "cli/cli.h"\n')
     found = check_layers.upward_includes(tmp_path)
-    assert len(found) == 2, found
+    assert len(found) == 3, found
     assert found[0].startswith("envs/plant.cc:2 includes server/server.h")
-    assert found[1].startswith("learners/sysid/m.h:1 includes teachers/common/teacher.h")
+    assert found[1].startswith("learners/sysid/m.h:2 includes proto/wire.h")
+    assert found[2].startswith("proto/c.h:2 includes teachers/common/teacher.h")
 
 
 def test_no_source_file_over_700_lines() -> None:

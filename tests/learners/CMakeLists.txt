@@ -7,7 +7,8 @@ add_executable(learners_test
   behavioural_cloning_test.cc)
 demogym_target_defaults(learners_test)
 # the damage tests edit files with the HDF5 C API
-target_link_libraries(learners_test PRIVATE demogym_learners demogym_policy_wire GTest::gtest_main
+target_link_libraries(learners_test PRIVATE demogym_learners demogym_policy_conversion
+  demogym_policy_controller GTest::gtest_main
   ${HDF5_C_LIBRARIES})
 gtest_discover_tests(learners_test)
 add_subdirectory(sysid)

@@ -6,8 +6,9 @@
 
 #include "core/status.h"
 #include "envs/common/registry.h"
-#include "proto/policy_wire.h"
-#include "teachers/common/evaluation.h"
+#include "learners/policy_controller.h"
+#include "proto/policy_conversion.h"
+#include "teachers/common/parallel_episodes.h"
 
 namespace demogym {
 namespace {

@@ -50,7 +50,7 @@ DEB_FILES = [
     "./usr/lib/systemd/system/demogym-server.service",
 ]
 # What a program using demogym::client alone must not link (docs/design.md §1.1).
-NOT_FOR_A_CLIENT = re.compile(r"bullet|hdf5|demogym_(envs|teachers|learners|jobs|policy_wire)",
+NOT_FOR_A_CLIENT = re.compile(r"bullet|hdf5|demogym_(envs|teachers|learners|jobs|policy_conversion)",
                               re.IGNORECASE)
 DEB_DEPENDS = ["libzmq5", "libprotobuf32", "libbullet3.24", "libhdf5-103-1", "libstdc++6",
                "libc6"]

@@ -22,7 +22,7 @@
 #include "envs/cartpole.h"
 #include "envs/common/registry.h"
 #include "learners/mlp.h"
-#include "proto/policy_wire.h"
+#include "proto/policy_conversion.h"
 #include "server/batch.h"
 #include "server/reply_cache.h"
 #include "server/server.h"

@@ -16,10 +16,10 @@
 #include <vector>
 #include <zmq.hpp>
 
-#include "proto/curve_keys.h"
+#include "core/curve_keys.h"
 #include "server/curve_auth.h"
 #include "server/log.h"
-#include "server/op.h"
+#include "server/request_in_progress.h"
 #include "tests/server/server_fixture.h"
 
 namespace demogym {

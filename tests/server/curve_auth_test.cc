@@ -13,8 +13,8 @@
 #include <vector>
 #include <zmq.hpp>
 
+#include "core/curve_keys.h"
 #include "core/status.h"
-#include "proto/curve_keys.h"
 #include "server/log.h"
 #include "server/server.h"
 

@@ -13,12 +13,14 @@
 #include <string>
 #include <vector>
 
+#include "clients/cpp/client.h"
 #include "clients/cpp/demonstrations.h"
 #include "core/random.h"
 #include "core/status.h"
 #include "envs/common/registry.h"
 #include "learners/dataset.h"
-#include "proto/policy_wire.h"
+#include "learners/policy_controller.h"
+#include "proto/policy_conversion.h"
 #include "proto/wire.h"
 #include "server/batch.h"
 #include "server/server.h"
@@ -316,6 +318,41 @@ TEST(DemonstratePupilTest, ActedByRoundTripsThroughTheWireAndDatasets) {
   bad.add_acted_by(true);
   EXPECT_THROW(TrajectoryFromWire(bad, 4, 1, 4), Error);
   fs::remove_all(dir);
+}
+
+TEST(DemonstratePupilTest, ABadBetaOverTheWireIsInvalidArgumentNamingTheFieldAndItsRange) {
+  // the C++ client sends beta as given: the server's request decoding is
+  // where it is checked (CheckMixing), once
+  ServerConfig config;
+  config.bind = "tcp://127.0.0.1:*";
+  config.threads = 1;
+  config.log = false;
+  Server server(config, BuiltinEnvs());
+  server.Start();
+  Client client(server.endpoint());
+  for (double bad : {1.5, -0.25, std::nan("")}) {
+    v1::Request request;
+    *request.mutable_demonstrate() = WithPupil(Demo(1, 0.1), CartPolePupil(), bad);
+    try {
+      client.Call(request);
+      ADD_FAILURE() << "beta " << bad << " was accepted";
+    } catch (const Error& e) {
+      EXPECT_EQ(e.code(), ErrorCode::kInvalidArgument) << e.what();
+      EXPECT_NE(std::string(e.what()).find("Demonstrate.beta must be a number in [0, 1]"),
+                std::string::npos)
+          << e.what();
+    }
+  }
+  v1::Request no_pupil;
+  *no_pupil.mutable_demonstrate() = Demo(1, 0.1);
+  no_pupil.mutable_demonstrate()->set_beta(0.5);
+  try {
+    client.Call(no_pupil);
+    ADD_FAILURE() << "beta 0.5 without a pupil was accepted";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::kInvalidArgument) << e.what();
+    EXPECT_EQ(std::string(e.what()).find("Demonstrate.beta = 0.5"), 0u) << e.what();
+  }
 }
 
 TEST(DemonstratePupilTest, TheCppClientSplitsPupilJobsLikeAnyOther) {

@@ -13,7 +13,7 @@
 #include "envs/common/registry.h"
 #include "proto/wire.h"
 #include "server/batch.h"
-#include "teachers/common/evaluation.h"
+#include "teachers/common/parallel_episodes.h"
 #include "teachers/common/teacher.h"
 
 namespace demogym {

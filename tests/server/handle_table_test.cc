@@ -15,7 +15,7 @@
 
 #include "core/status.h"
 #include "proto/demogym.pb.h"
-#include "server/op.h"
+#include "server/request_in_progress.h"
 #include "server/server.h"
 #include "tests/server/server_fixture.h"
 

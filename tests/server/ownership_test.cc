@@ -11,8 +11,8 @@
 #include <memory>
 #include <string>
 
+#include "core/curve_keys.h"
 #include "envs/common/registry.h"
-#include "proto/curve_keys.h"
 #include "server/server.h"
 #include "tests/server/server_fixture.h"
 

@@ -1,6 +1,6 @@
 add_executable(teachers_test
   common/lqr_test.cc
-  common/evaluation_test.cc
+  common/parallel_episodes_test.cc
   common/mixing_test.cc
   teacher_contract_test.cc
   bangbang_pd_test.cc

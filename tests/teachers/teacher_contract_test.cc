@@ -26,7 +26,7 @@
 #include "core/status.h"
 #include "core/trajectory.h"
 #include "envs/common/registry.h"
-#include "teachers/common/evaluation.h"
+#include "teachers/common/parallel_episodes.h"
 #include "teachers/common/rollout.h"
 #include "teachers/common/teacher.h"
 #include "tests/envs/env_testing.h"

@@ -193,36 +193,54 @@ TEST(MixingTest, DrawsFollowTheEpisodeSeedAndNotTheThreadCount) {
   }
 }
 
-std::string MessageOf(const std::function<void()>& call) {
+std::string MessageOf(const std::function<void()>& call, ErrorCode code) {
   try {
     call();
   } catch (const Error& e) {
-    EXPECT_EQ(e.code(), ErrorCode::kInvalidArgument);
+    EXPECT_EQ(e.code(), code) << e.what();
     return e.what();
   }
   ADD_FAILURE() << "no error";
   return "";
 }
 
-TEST(MixingTest, BadBetaAndAMissingPupilAreErrorsNamingBeta) {
+TEST(MixingTest, BadBetaAndAMissingPupilAreErrorsNamingTheField) {
   for (double bad : {-0.1, 1.5, std::nan(""), HUGE_VAL}) {
-    EXPECT_NE(MessageOf([&] { CheckMixing(bad, true); }).find("beta must be a number in [0, 1]"),
-              std::string::npos)
-        << bad;
+    EXPECT_FALSE(MixingIsValid(bad, true)) << bad;
+    const std::string m =
+        MessageOf([&] { CheckMixing("Demonstrate.beta", bad, true); }, ErrorCode::kInvalidArgument);
+    EXPECT_NE(m.find("Demonstrate.beta must be a number in [0, 1]"), std::string::npos) << m;
   }
-  const std::string no_pupil = MessageOf([] { CheckMixing(0.5, false); });
-  EXPECT_NE(no_pupil.find("beta"), std::string::npos);
+  const std::string no_pupil =
+      MessageOf([] { CheckMixing("--beta", 0.5, false); }, ErrorCode::kInvalidArgument);
+  EXPECT_EQ(no_pupil.rfind("--beta = 0.5", 0), 0u) << no_pupil;
   EXPECT_NE(no_pupil.find("needs a pupil"), std::string::npos);
-  EXPECT_NO_THROW(CheckMixing(1.0, false));
-  EXPECT_NO_THROW(CheckMixing(0.0, true));
+  EXPECT_FALSE(MixingIsValid(0.5, false));
+  EXPECT_TRUE(MixingIsValid(1.0, false));
+  EXPECT_TRUE(MixingIsValid(0.0, true));
+  EXPECT_NO_THROW(CheckMixing("beta", 1.0, false));
+  EXPECT_NO_THROW(CheckMixing("beta", 0.0, true));
+}
+
+TEST(MixingTest, TheLibraryTakesBetaAsCheckedAndCallsAnUncheckedOneABug) {
+  // beta is checked where it enters (CheckMixing); one that reaches the
+  // episode runner unchecked is the caller's bug: Internal, no episode run
   const auto make_env = [] { return CartPole(10); };
   const auto make_teacher = [](const Env& env) { return Teacher("bangbang-pd", env); };
-  MessageOf([&] { RunMixedEpisodes(make_env, make_teacher, nullptr, 0.9, {{1, false, {}}}, 1); });
-  // with a pupil the range is still checked where beta enters the library
   const auto make_pupil = [](const Env&) { return std::make_unique<CountingPupil>(); };
-  EXPECT_NE(MessageOf([&] {
-              RunMixedEpisodes(make_env, make_teacher, make_pupil, 1.5, {{1, false, {}}}, 1);
-            }).find("beta must be a number in [0, 1]"),
+  EXPECT_NE(MessageOf(
+                [&] {
+                  RunMixedEpisodes(make_env, make_teacher, nullptr, 0.9, {{1, false, {}}}, 1);
+                },
+                ErrorCode::kInternal)
+                .find("without a pupil"),
+            std::string::npos);
+  EXPECT_NE(MessageOf(
+                [&] {
+                  RunMixedEpisodes(make_env, make_teacher, make_pupil, 1.5, {{1, false, {}}}, 1);
+                },
+                ErrorCode::kInternal)
+                .find("CheckMixing"),
             std::string::npos);
 }
 

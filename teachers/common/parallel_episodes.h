@@ -1,12 +1,14 @@
-// The execution protocol (docs/design.md §8): run a controller from a set of start
-// states and score the task's success predicate.
+// Independent episodes on several threads: the demonstrations' runner
+// (RunEpisodes, RunEpisodesEach) and the execution protocol (docs/design.md
+// §8), which runs a controller from a set of start states and scores the
+// task's success predicate:
 //   grid36         36 episodes from the env's execution grid (cart-pole:
 //                  theta0 = k * 10 deg, other states 0), episode k seeded
 //                  seed + k (fresh sensor-noise seeds).
 //   random:N,SEED  N episodes from the task's start distribution, episode k
 //                  seeded SEED + k.
-#ifndef DEMOGYM_TEACHERS_COMMON_EVALUATION_H_
-#define DEMOGYM_TEACHERS_COMMON_EVALUATION_H_
+#ifndef DEMOGYM_TEACHERS_COMMON_PARALLEL_EPISODES_H_
+#define DEMOGYM_TEACHERS_COMMON_PARALLEL_EPISODES_H_
 
 #include <Eigen/Core>
 #include <atomic>
@@ -76,7 +78,8 @@ using EpisodeDone = std::function<void(int k, Trajectory&& episode)>;
 // ends, on the thread that ran it, instead of being returned: episodes end
 // in any order and `done` runs on several threads at once (for different k).
 // The thread's env and controllers then run its next episode while the
-// caller encodes or scores this one.
+// caller encodes or scores this one. Takes beta and the pupil as CheckMixing
+// accepts them, checked where they entered; Internal otherwise.
 void RunEpisodesEach(const EnvMaker& make_env, const ControllerMaker& make_teacher,
                      const ControllerMaker& make_pupil, double beta,
                      const std::vector<EpisodeStart>& starts, int threads,
@@ -112,4 +115,4 @@ EvaluationResult RunExecutionProtocol(
 
 }  // namespace demogym
 
-#endif  // DEMOGYM_TEACHERS_COMMON_EVALUATION_H_
+#endif  // DEMOGYM_TEACHERS_COMMON_PARALLEL_EPISODES_H_

@@ -1,4 +1,4 @@
-#include "proto/curve_keys.h"
+#include "core/curve_keys.h"
 
 #include <fcntl.h>
 #include <sys/stat.h>
@@ -77,52 +77,29 @@ std::string CurvePublicKey(const std::string& secret_key) {
   return public_key;
 }
 
+std::vector<KeyFileLine> KeyFileLines(std::istream& in) {
+  std::vector<KeyFileLine> lines;
+  std::string line;
+  for (int number = 1; std::getline(in, line); ++number) {
+    line = Trim(line);
+    if (!line.empty() && line[0] != '#') lines.push_back({number, line});
+  }
+  return lines;
+}
+
 std::string ReadCurveKeyFile(const std::string& path, const std::string& what) {
-  // '#' is a Z85 character too, but no keygen key starts with it
   std::ifstream in(path);
   if (!in) {
     throw InvalidArgument("cannot read the " + what + " file '" + path +
                           "': " + std::strerror(errno) + "; " + kKeygenHint);
   }
-  std::string line;
-  while (std::getline(in, line)) {
-    line = Trim(line);
-    if (line.empty() || line[0] == '#') continue;
-    if (!IsZ85Key(line)) {
-      throw InvalidArgument("'" + path + "' does not hold a 40-character Z85 " + what + "; " +
-                            kKeygenHint);
-    }
-    return line;
+  const std::vector<KeyFileLine> lines = KeyFileLines(in);
+  if (lines.empty()) throw InvalidArgument("'" + path + "' holds no " + what + "; " + kKeygenHint);
+  if (!IsZ85Key(lines.front().text)) {
+    throw InvalidArgument("'" + path + "' does not hold a 40-character Z85 " + what + "; " +
+                          kKeygenHint);
   }
-  throw InvalidArgument("'" + path + "' holds no " + what + "; " + kKeygenHint);
-}
-
-std::set<std::string> ReadAllowList(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) {
-    throw InvalidArgument("cannot read the --allow-keys file '" + path +
-                          "': " + std::strerror(errno) +
-                          "; it lists the clients' public keys (their .key.pub files), one "
-                          "per line");
-  }
-  std::set<std::string> keys;
-  std::string line;
-  for (int number = 1; std::getline(in, line); ++number) {
-    line = Trim(line);
-    if (line.empty() || line[0] == '#') continue;
-    const size_t space = line.find_first_of(" \t");
-    const std::string key = line.substr(0, space);  // text after the key is a comment
-    if (!IsZ85Key(key)) {
-      throw InvalidArgument("--allow-keys '" + path + "' line " + std::to_string(number) +
-                            " is not a 40-character Z85 public key");
-    }
-    keys.insert(key);
-  }
-  if (keys.empty()) {
-    throw InvalidArgument("--allow-keys '" + path +
-                          "' lists no public key; add the clients' .key.pub files to it");
-  }
-  return keys;
+  return lines.front().text;
 }
 
 void WriteCurveKeyPair(const std::string& prefix, const CurveKeyPair& keys) {

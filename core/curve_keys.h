@@ -1,14 +1,15 @@
-// CurveZMQ key files (docs/design.md §2 remote mode): `demogym keygen --out PREFIX`
+// CurveZMQ keys and key files (docs/design.md §2 remote mode, §11.1), shared
+// by the server, the C++ client and the CLI: `demogym keygen --out PREFIX`
 // writes PREFIX.key (the secret key, mode 0600) and PREFIX.key.pub (the
 // public key). Each holds one 40-character Z85 key on its first line that is
-// not a '#' comment. An allow-list file (demogym-server --allow-keys) holds
-// one Z85 public key per line; '#' starts a comment, blank lines are skipped,
-// so `cat alice.key.pub bob.key.pub > allowed_keys` makes one.
-#ifndef DEMOGYM_PROTO_CURVE_KEYS_H_
-#define DEMOGYM_PROTO_CURVE_KEYS_H_
+// not a '#' comment. (The server's allow-list of such keys:
+// server/allow_list.h.) Library demogym_curve_keys, which links libzmq.
+#ifndef DEMOGYM_CORE_CURVE_KEYS_H_
+#define DEMOGYM_CORE_CURVE_KEYS_H_
 
-#include <set>
+#include <istream>
 #include <string>
+#include <vector>
 
 namespace demogym {
 
@@ -29,12 +30,17 @@ bool IsZ85Key(const std::string& text);
 // The key of a key file; InvalidArgument naming the file and `what`
 // ("server public key", ...) when it cannot be read or holds no key.
 std::string ReadCurveKeyFile(const std::string& path, const std::string& what);
-// The keys of an allow-list file (at least one); InvalidArgument naming the
-// file and the line of a malformed entry.
-std::set<std::string> ReadAllowList(const std::string& path);
+// The entries of a key file read from `in`: each line trimmed of blanks,
+// without the empty lines and the '#' comments (no keygen key starts with
+// '#'), with its line number (from 1).
+struct KeyFileLine {
+  int number = 0;
+  std::string text;
+};
+std::vector<KeyFileLine> KeyFileLines(std::istream& in);
 // Writes PREFIX.key (mode 0600) and PREFIX.key.pub; refuses to overwrite.
 void WriteCurveKeyPair(const std::string& prefix, const CurveKeyPair& keys);
 
 }  // namespace demogym
 
-#endif  // DEMOGYM_PROTO_CURVE_KEYS_H_
+#endif  // DEMOGYM_CORE_CURVE_KEYS_H_

@@ -1,8 +1,8 @@
 // The built-in experiments, each defined in its own file (a family sharing
 // one recipe in one file); experiments/register_experiments.cc registers
 // them one line each.
-#ifndef DEMOGYM_EXPERIMENTS_CATALOG_H_
-#define DEMOGYM_EXPERIMENTS_CATALOG_H_
+#ifndef DEMOGYM_EXPERIMENTS_BUILTIN_EXPERIMENTS_H_
+#define DEMOGYM_EXPERIMENTS_BUILTIN_EXPERIMENTS_H_
 
 #include "experiments/experiment.h"
 
@@ -34,4 +34,4 @@ Experiment FlexArmDagger();
 
 }  // namespace demogym
 
-#endif  // DEMOGYM_EXPERIMENTS_CATALOG_H_
+#endif  // DEMOGYM_EXPERIMENTS_BUILTIN_EXPERIMENTS_H_

@@ -1,4 +1,4 @@
-#include "teachers/common/evaluation.h"
+#include "teachers/common/parallel_episodes.h"
 
 #include <gtest/gtest.h>
 

@@ -1,7 +1,8 @@
-#include "teachers/common/evaluation.h"
+#include "teachers/common/parallel_episodes.h"
 
 #include <algorithm>
 #include <exception>
+#include <string>
 #include <thread>
 
 #include "core/status.h"
@@ -52,7 +53,12 @@ void RunEpisodesEach(const EnvMaker& make_env, const ControllerMaker& make_teach
                      const ControllerMaker& make_pupil, double beta,
                      const std::vector<EpisodeStart>& starts, int threads,
                      const std::atomic<bool>* cancel, const EpisodeDone& done) {
-  CheckMixing(beta, static_cast<bool>(make_pupil));
+  // an invariant: beta was checked where it entered (CheckMixing)
+  if (!MixingIsValid(beta, static_cast<bool>(make_pupil))) {
+    throw Internal("RunEpisodesEach got beta " + std::to_string(beta) +
+                   (make_pupil ? "" : " without a pupil") +
+                   ", unchecked where it entered (CheckMixing)");
+  }
   const int n = static_cast<int>(starts.size());
   // episodes are independent: hand them out to the threads in order
   std::atomic<int> next{0};

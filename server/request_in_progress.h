@@ -1,7 +1,7 @@
 // One request being served by the front end: its envelope, the decoded
 // message and, for a Make, the work in progress.
-#ifndef DEMOGYM_SERVER_OP_H_
-#define DEMOGYM_SERVER_OP_H_
+#ifndef DEMOGYM_SERVER_REQUEST_IN_PROGRESS_H_
+#define DEMOGYM_SERVER_REQUEST_IN_PROGRESS_H_
 
 #include <cstddef>
 #include <cstdint>
@@ -81,4 +81,4 @@ struct Op {
 }  // namespace server_internal
 }  // namespace demogym
 
-#endif  // DEMOGYM_SERVER_OP_H_
+#endif  // DEMOGYM_SERVER_REQUEST_IN_PROGRESS_H_
