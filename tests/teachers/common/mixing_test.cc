@@ -227,21 +227,20 @@ TEST(MixingTest, TheLibraryTakesBetaAsCheckedAndCallsAnUncheckedOneABug) {
   // episode runner unchecked is the caller's bug: Internal, no episode run
   const auto make_env = [] { return CartPole(10); };
   const auto make_teacher = [](const Env& env) { return Teacher("bangbang-pd", env); };
-  const auto make_pupil = [](const Env&) { return std::make_unique<CountingPupil>(); };
-  EXPECT_NE(MessageOf(
-                [&] {
-                  RunMixedEpisodes(make_env, make_teacher, nullptr, 0.9, {{1, false, {}}}, 1);
-                },
-                ErrorCode::kInternal)
-                .find("without a pupil"),
-            std::string::npos);
-  EXPECT_NE(MessageOf(
-                [&] {
-                  RunMixedEpisodes(make_env, make_teacher, make_pupil, 1.5, {{1, false, {}}}, 1);
-                },
-                ErrorCode::kInternal)
-                .find("CheckMixing"),
-            std::string::npos);
+  const ControllerMaker pupil = [](const Env&) { return std::make_unique<CountingPupil>(); };
+  const struct {
+    ControllerMaker make_pupil;
+    double beta;
+    const char* says;
+  } unchecked[] = {{nullptr, 0.9, "without a pupil"}, {pupil, 1.5, "CheckMixing"}};
+  for (const auto& c : unchecked) {
+    const std::string m = MessageOf(
+        [&] {
+          RunMixedEpisodes(make_env, make_teacher, c.make_pupil, c.beta, {{1, false, {}}}, 1);
+        },
+        ErrorCode::kInternal);
+    EXPECT_NE(m.find(c.says), std::string::npos) << m;
+  }
 }
 
 }  // namespace
