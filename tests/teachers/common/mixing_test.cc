@@ -193,11 +193,11 @@ TEST(MixingTest, DrawsFollowTheEpisodeSeedAndNotTheThreadCount) {
   }
 }
 
-std::string MessageOf(const std::function<void()>& call, ErrorCode code) {
+std::string MessageOf(const std::function<void()>& call) {
   try {
     call();
   } catch (const Error& e) {
-    EXPECT_EQ(e.code(), code) << e.what();
+    EXPECT_EQ(e.code(), ErrorCode::kInvalidArgument);
     return e.what();
   }
   ADD_FAILURE() << "no error";
@@ -207,12 +207,10 @@ std::string MessageOf(const std::function<void()>& call, ErrorCode code) {
 TEST(MixingTest, BadBetaAndAMissingPupilAreErrorsNamingTheField) {
   for (double bad : {-0.1, 1.5, std::nan(""), HUGE_VAL}) {
     EXPECT_FALSE(MixingIsValid(bad, true)) << bad;
-    const std::string m =
-        MessageOf([&] { CheckMixing("Demonstrate.beta", bad, true); }, ErrorCode::kInvalidArgument);
+    const std::string m = MessageOf([&] { CheckMixing("Demonstrate.beta", bad, true); });
     EXPECT_NE(m.find("Demonstrate.beta must be a number in [0, 1]"), std::string::npos) << m;
   }
-  const std::string no_pupil =
-      MessageOf([] { CheckMixing("--beta", 0.5, false); }, ErrorCode::kInvalidArgument);
+  const std::string no_pupil = MessageOf([] { CheckMixing("--beta", 0.5, false); });
   EXPECT_EQ(no_pupil.rfind("--beta = 0.5", 0), 0u) << no_pupil;
   EXPECT_NE(no_pupil.find("needs a pupil"), std::string::npos);
   EXPECT_FALSE(MixingIsValid(0.5, false));
@@ -234,12 +232,13 @@ TEST(MixingTest, TheLibraryTakesBetaAsCheckedAndCallsAnUncheckedOneABug) {
     const char* says;
   } unchecked[] = {{nullptr, 0.9, "without a pupil"}, {pupil, 1.5, "CheckMixing"}};
   for (const auto& c : unchecked) {
-    const std::string m = MessageOf(
-        [&] {
-          RunMixedEpisodes(make_env, make_teacher, c.make_pupil, c.beta, {{1, false, {}}}, 1);
-        },
-        ErrorCode::kInternal);
-    EXPECT_NE(m.find(c.says), std::string::npos) << m;
+    try {
+      RunMixedEpisodes(make_env, make_teacher, c.make_pupil, c.beta, {{1, false, {}}}, 1);
+      ADD_FAILURE() << "beta " << c.beta << " ran";
+    } catch (const Error& e) {
+      EXPECT_EQ(e.code(), ErrorCode::kInternal) << e.what();
+      EXPECT_NE(std::string(e.what()).find(c.says), std::string::npos) << e.what();
+    }
   }
 }
 
