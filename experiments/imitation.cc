@@ -13,7 +13,7 @@
 #include "learners/behavioural_cloning.h"
 #include "learners/dataset.h"
 #include "learners/policy_file.h"
-#include "proto/wire.h"
+#include "proto/message_conversion.h"
 
 namespace demogym {
 

@@ -12,7 +12,7 @@ target_link_libraries(demogym_proto PUBLIC protobuf::libprotobuf)
 # specs, infos, trajectories, error codes, CURVE key files. Core alone below
 # it (the env types it converts are plain structs of envs/common/env.h), so a
 # client links no Bullet, HDF5, env or teacher.
-add_library(demogym_wire STATIC wire.cc curve_keys.cc)
+add_library(demogym_wire STATIC message_conversion.cc curve_keys.cc)
 demogym_target_defaults(demogym_wire)
 target_link_libraries(demogym_wire PUBLIC demogym_proto demogym_core PRIVATE cppzmq)
 

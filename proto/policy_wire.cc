@@ -4,7 +4,7 @@
 #include <string>
 
 #include "core/status.h"
-#include "proto/wire.h"
+#include "proto/message_conversion.h"
 
 namespace demogym {
 namespace {

@@ -12,9 +12,9 @@ add_library(demogym_server STATIC
   connections.cc
   log.cc
   worker.cc
-  step_wire.cc
+  step_reply_writer.cc
   batch.cc
-  episode_wire.cc
+  episode_writer.cc
   seeds.cc
   wire_scan.cc)
 demogym_target_defaults(demogym_server)

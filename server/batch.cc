@@ -9,8 +9,8 @@
 #include <vector>
 
 #include "proto/policy_wire.h"
-#include "proto/wire.h"
-#include "server/episode_wire.h"
+#include "proto/message_conversion.h"
+#include "server/episode_writer.h"
 #include "server/log.h"
 #include "server/seeds.h"
 #include "teachers/common/evaluation.h"

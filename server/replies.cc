@@ -9,7 +9,7 @@
 #include <cstring>
 #include <utility>
 
-#include "proto/wire.h"
+#include "proto/message_conversion.h"
 
 namespace demogym {
 namespace server_internal {

@@ -8,9 +8,9 @@
 #include <utility>
 
 #include "core/status.h"
-#include "proto/wire.h"
+#include "proto/message_conversion.h"
 #include "server/seeds.h"
-#include "server/step_wire.h"
+#include "server/step_reply_writer.h"
 
 namespace demogym {
 namespace server_internal {
@@ -343,7 +343,7 @@ void Requests::FinishHandleOp(Handle* h) {
 
 void Requests::SendStepReply(const Handle& h, const Op& op) {
   // the packed arrays and the shards' Info records, in env order, into one
-  // message (server/step_wire.h)
+  // message (server/step_reply_writer.h)
   const StepBuffers& out = h.step_out;
   info_parts_.clear();
   for (const Job& job : h.jobs) info_parts_.push_back(&job.info_records);

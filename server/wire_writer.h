@@ -1,28 +1,35 @@
 // Protobuf's wire format written by hand into a buffer sized beforehand
-// (docs/design.md §2, §10): what server/step_wire.h and server/episode_wire.h
-// build their replies with. Fields are written as protobuf writes them:
-// proto3 defaults (0, false, empty) left out, repeated scalars packed,
-// doubles little-endian.
+// (docs/design.md §2, §10): what server/step_reply_writer.h and
+// server/episode_writer.h build their replies with, field by field or a
+// whole message from its rows of proto/field_layout.h (MessageSize,
+// WriteMessage). Fields are written as protobuf writes them: proto3
+// defaults (0, false, empty) left out, repeated scalars packed, doubles
+// little-endian.
 #ifndef DEMOGYM_SERVER_WIRE_WRITER_H_
 #define DEMOGYM_SERVER_WIRE_WRITER_H_
 
 #include <google/protobuf/io/coded_stream.h>
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
+#include <type_traits>
+#include <vector>
+
+#include "proto/field_layout.h"
 
 namespace demogym {
 namespace server_internal {
 
 static_assert(sizeof(double) == 8, "doubles go on the wire as 8 bytes");
 
-// wire types of a field's tag: (field << 3) | type
-constexpr uint32_t kVarint = 0;
-constexpr uint32_t kLengthDelimited = 2;
-
-constexpr uint32_t Tag(uint32_t field, uint32_t type) { return (field << 3) | type; }
+constexpr uint32_t Tag(uint32_t field, layout::WireType type) {
+  return layout::Tag(static_cast<int>(field), type);
+}
+constexpr layout::WireType kVarint = layout::WireType::kVarint;
+constexpr layout::WireType kLengthDelimited = layout::WireType::kLengthDelimited;
 
 // bytes of a varint field (none when 0, as proto3)
 inline size_t VarintFieldSize(uint32_t field, uint64_t value) {
@@ -99,6 +106,59 @@ class WireWriter {
  private:
   uint8_t* at_;
 };
+
+// A varint row's value on the wire (proto/field_layout.h's kinds).
+template <typename S, typename M>
+uint64_t VarintOf(const S& s, const layout::Field<S, M>& f) {
+  if constexpr (std::is_same_v<M, bool>) {
+    return (s.*f.member) ? 1 : 0;
+  } else if constexpr (std::is_same_v<M, uint64_t>) {
+    return s.*f.member;
+  } else if constexpr (std::is_same_v<M, int>) {
+    return static_cast<uint32_t>(std::max(s.*f.member, 0));
+  } else {
+    return static_cast<uint32_t>(std::max((s.*f.member)(), 0));
+  }
+}
+
+// bytes of row `f` of `s` (none at its default)
+template <typename S, typename M>
+size_t FieldSize(const S& s, const layout::Field<S, M>& f) {
+  if constexpr (std::is_same_v<M, Eigen::VectorXd> || std::is_same_v<M, Eigen::MatrixXd>) {
+    return PackedSize(f.number, 8 * static_cast<size_t>((s.*f.member).size()));
+  } else if constexpr (std::is_same_v<M, std::vector<uint8_t>>) {
+    return PackedSize(f.number, (s.*f.member).size());
+  } else {
+    return VarintFieldSize(f.number, VarintOf(s, f));
+  }
+}
+
+template <typename S, typename M>
+void WriteField(const S& s, const layout::Field<S, M>& f, WireWriter* w) {
+  if constexpr (std::is_same_v<M, Eigen::VectorXd>) {
+    w->Doubles(f.number, s.*f.member);
+  } else if constexpr (std::is_same_v<M, Eigen::MatrixXd>) {
+    w->Rows(f.number, s.*f.member);
+  } else if constexpr (std::is_same_v<M, std::vector<uint8_t>>) {
+    w->Bools(f.number, (s.*f.member).data(), (s.*f.member).size());
+  } else {
+    w->VarintField(f.number, VarintOf(s, f));
+  }
+}
+
+// bytes of the message `s` with the rows `fields`
+template <typename S, typename Fields>
+size_t MessageSize(const S& s, const Fields& fields) {
+  size_t size = 0;
+  layout::ForEachField(fields, [&](const auto& f) { size += FieldSize(s, f); });
+  return size;
+}
+
+// writes the message `s` with the rows `fields`, in their (number) order
+template <typename S, typename Fields>
+void WriteMessage(const S& s, const Fields& fields, WireWriter* w) {
+  layout::ForEachField(fields, [&](const auto& f) { WriteField(s, f, w); });
+}
 
 }  // namespace server_internal
 }  // namespace demogym

@@ -14,8 +14,8 @@
 #include <utility>
 
 #include "core/status.h"
-#include "proto/wire.h"
-#include "server/step_wire.h"
+#include "proto/message_conversion.h"
+#include "server/step_reply_writer.h"
 
 namespace demogym {
 namespace server_internal {

@@ -79,7 +79,7 @@ struct Job {
 
   // Outputs, already offset to this shard's first env. Reset fills the
   // Info messages `infos`; Step appends each env's serialized Info record
-  // to `info_records` instead (server/step_wire.h), cleared first and reused.
+  // to `info_records` instead (server/step_reply_writer.h), cleared first and reused.
   double* obs = nullptr;
   double* rewards = nullptr;
   bool* terminated = nullptr;

@@ -1,7 +1,7 @@
 # The C++ client library (docs/design.md §2): calls over ZeroMQ with retries
 # and CURVE, RemoteEnv and RemoteVectorEnv. It links only the wire
 # (Protobuf), ZeroMQ and core (Eigen): no Bullet, HDF5, env or teacher.
-add_library(demogym_client STATIC client.cc remote_env.cc step_wire.cc)
+add_library(demogym_client STATIC client.cc remote_env.cc step_reply_reader.cc)
 demogym_target_defaults(demogym_client)
 target_link_libraries(demogym_client PUBLIC demogym_wire PRIVATE cppzmq)
 

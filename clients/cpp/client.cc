@@ -10,10 +10,10 @@
 #include <zmq.hpp>
 #include <zmq_addon.hpp>
 
-#include "clients/cpp/step_wire.h"
+#include "clients/cpp/step_reply_reader.h"
 #include "core/endpoint.h"
 #include "proto/curve_keys.h"
-#include "proto/wire.h"
+#include "proto/message_conversion.h"
 
 namespace demogym {
 namespace {

@@ -28,7 +28,7 @@
 
 namespace demogym {
 
-struct WireReply;  // clients/cpp/step_wire.h
+struct WireReply;  // clients/cpp/step_reply_reader.h
 // Reads a Step or Reset reply straight from its bytes; false leaves it to
 // the Protobuf parser. May throw (the call then throws it).
 using WireDecoder = std::function<bool(const WireReply&)>;
@@ -113,7 +113,7 @@ class Client {
   // `max_tries` <= 0 uses the configured number.
   void CallInto(v1::Request* request, v1::Reply* reply, double timeout_s, int max_tries = 0);
   // As CallInto, but a reply to this request that ReadWireReply
-  // (clients/cpp/step_wire.h) accepts goes to `decode` first: when that
+  // (clients/cpp/step_reply_reader.h) accepts goes to `decode` first: when that
   // returns true, the call is done and returns true, `*reply` untouched;
   // otherwise the reply is parsed into `*reply` (false). Used by RemoteEnv
   // and RemoteVectorEnv for their Reset and Step replies.

@@ -16,7 +16,7 @@
 
 #include "core/files.h"
 #include "proto/policy_wire.h"
-#include "proto/wire.h"
+#include "proto/message_conversion.h"
 #include "teachers/common/evaluation.h"
 
 namespace demogym {

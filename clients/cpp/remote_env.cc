@@ -1,5 +1,5 @@
 // RemoteEnv and RemoteVectorEnv (clients/cpp/client.h). Their Reset and
-// Step replies are read straight from the wire bytes (clients/cpp/step_wire.h)
+// Step replies are read straight from the wire bytes (clients/cpp/step_reply_reader.h)
 // and by the Protobuf parser when laid out otherwise, with the same result.
 #include <algorithm>
 #include <cstring>
@@ -7,8 +7,8 @@
 #include <utility>
 
 #include "clients/cpp/client.h"
-#include "clients/cpp/step_wire.h"
-#include "proto/wire.h"
+#include "clients/cpp/step_reply_reader.h"
+#include "proto/message_conversion.h"
 
 namespace demogym {
 namespace {

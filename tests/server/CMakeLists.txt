@@ -9,10 +9,10 @@ add_executable(server_test
   curve_auth_test.cc
   connections_test.cc
   ownership_test.cc
-  wire_test.cc
-  step_wire_test.cc
+  message_conversion_test.cc
+  step_reply_writer_test.cc
   batch_test.cc
-  episode_wire_test.cc
+  episode_writer_test.cc
   main_test.cc
   fairness_test.cc
   protobuf_log_test.cc)

@@ -14,7 +14,7 @@
 
 #include "core/status.h"
 #include "envs/common/registry.h"
-#include "proto/wire.h"
+#include "proto/message_conversion.h"
 #include "server/server.h"
 #include "teachers/common/teacher.h"
 

@@ -19,7 +19,7 @@
 #include "envs/common/registry.h"
 #include "learners/dataset.h"
 #include "proto/policy_wire.h"
-#include "proto/wire.h"
+#include "proto/message_conversion.h"
 #include "server/batch.h"
 #include "server/server.h"
 #include "teachers/common/teacher.h"

@@ -15,7 +15,7 @@ from typing import Any, Callable, Dict, List, Mapping, Optional, Sequence, Tuple
 import numpy as np
 import zmq
 
-from demogym import _wire
+from demogym import _reply_reader, _step_request
 from demogym import server as _server
 from demogym._proto import pb
 from demogym.errors import InternalError, InvalidArgumentError, ServerUnavailableError, \
@@ -281,7 +281,7 @@ class Client:
     Without `endpoint`, the process's embedded server is used (started if
     needed, released by close()). Not thread-safe: one Client per thread."""
 
-    reply_type: Any = pb.Reply  # what replies are parsed into (envs: demogym._wire.Reply)
+    reply_type: Any = pb.Reply  # what replies are parsed into (envs: demogym._reply_reader.Reply)
 
     def __init__(self, endpoint: Union[None, str, Sequence[str]] = None,
                  timeout_s: float = DEFAULT_TIMEOUT_S, tries: int = DEFAULT_TRIES,
@@ -390,15 +390,15 @@ class Client:
         pb.Request.SerializeToString writes (the template strips the
         handle's server bits, as _route does)."""
         self._check_usable()
-        data = np.ascontiguousarray(actions, dtype=_wire.WIRE_F8)
+        data = np.ascontiguousarray(actions, dtype=_step_request.WIRE_F8)
         key = (handle, data.nbytes)
         if key != self._step_key:
             server = self._handle_server(handle)
-            self._step_prefix = _wire.step_prefix(handle & ((1 << _SERVER_SHIFT) - 1),
+            self._step_prefix = _step_request.step_prefix(handle & ((1 << _SERVER_SHIFT) - 1),
                                                   data.nbytes)
             self._step_key, self._step_server = key, server
         request_id = next(self._ids)
-        payload = b"".join((_wire.request_id_bytes(request_id), self._step_prefix, data))
+        payload = b"".join((_step_request.request_id_bytes(request_id), self._step_prefix, data))
         return self._exchange("step", [self._step_server], payload, request_id, self.timeout_s,
                               self.tries)
 
@@ -423,7 +423,7 @@ class Client:
                 f"no reply from {where} within {timeout:g} s, {tries} "
                 f"{'try' if tries == 1 else 'tries'}; is demogym-server running there? "
                 "(raise timeout_s if requests are slow)")
-        if type(reply) is _wire.Reply:
+        if type(reply) is _reply_reader.Reply:
             batch = reply.batch(body)
             if batch is not None:
                 return batch

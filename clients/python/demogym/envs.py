@@ -7,7 +7,7 @@ from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
 import numpy as np
 
 from demogym._proto import pb
-from demogym._wire import Batch, Reply
+from demogym._reply_reader import Batch, Reply
 from demogym.client import DEFAULT_TIMEOUT_S, Client, EnvSpec, options_to_wire, spec_from_wire
 from demogym.errors import DemogymError
 from demogym.registration import gymnasium_spec
@@ -138,7 +138,7 @@ class _Remote:
               timeout_s: float, label_with_teacher: Optional[str],
               teacher_options: Optional[Mapping[str, Any]], options: Mapping[str, Any]) -> None:
         self.client = Client(endpoint, timeout_s)
-        self.client.reply_type = Reply  # Step/Reset replies decoded into numpy (_wire)
+        self.client.reply_type = Reply  # Step/Reset replies decoded into numpy (_reply_reader)
         self.handle = 0
         try:
             self.handle, self._spec = _make(self.client, env_id, num_envs, seed, options,

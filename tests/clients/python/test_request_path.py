@@ -15,7 +15,7 @@ import pytest
 import zmq
 
 import demogym
-from demogym import _wire
+from demogym import _reply_reader, _step_request
 from demogym._proto import pb
 from demogym.client import Client
 
@@ -83,8 +83,8 @@ def test_step_template_writes_protobufs_bytes(request_id, handle, count):
     actions = np.linspace(-1.0, 1.0, count)
     expected = pb.Request(request_id=request_id,
                           step=pb.Step(handle=handle, actions=actions.tolist()))
-    built = b"".join((_wire.request_id_bytes(request_id),
-                      _wire.step_prefix(handle, actions.nbytes), actions))
+    built = b"".join((_step_request.request_id_bytes(request_id),
+                      _step_request.step_prefix(handle, actions.nbytes), actions))
     assert built == expected.SerializeToString()
 
 
@@ -104,7 +104,7 @@ def test_step_goes_to_its_handles_server_with_the_bits_stripped(fake):
     first = fake(lambda request: [])  # never asked
     second = fake(lambda request: [[step_reply(request.request_id)]])
     with Client([first.endpoint, second.endpoint], timeout_s=2.0, tries=1) as client:
-        client.reply_type = _wire.Reply
+        client.reply_type = _reply_reader.Reply
         actions = np.array([0.25])
         for _ in range(2):  # the second Step reuses the template
             batch = client.step((1 << 48) | 5, actions)
@@ -140,7 +140,7 @@ def test_a_late_reply_then_the_retry_is_answered(fake):
         return [] if len(seen) == 1 else [[step_reply(request.request_id)]]
     server = fake(answer)
     with Client(server.endpoint, timeout_s=0.2, tries=3) as client:
-        client.reply_type = _wire.Reply
+        client.reply_type = _reply_reader.Reply
         batch = client.step(7, np.zeros(1))
         assert batch.rewards.tolist() == [0.5]
     assert seen[0] == seen[1] and len(server.requests) == 2

@@ -120,19 +120,19 @@ def _synthetic_reply(rng: np.random.Generator, n: int, kind: str) -> bytes:
     return reply.SerializeToString()
 
 
-def test_wire_decoding_matches_protobuf() -> None:
-    """demogym._wire reads Step/Reset replies (env by env and all at once) as
+def test_reply_reading_matches_protobuf() -> None:
+    """demogym._reply_reader reads Step/Reset replies (env by env and all at once) as
     the Protobuf runtime does, including the layouts it leaves to it."""
-    from demogym import _wire
+    from demogym import _reply_reader
     from demogym._proto import pb
     rng = np.random.default_rng(3)
     for n in [0, 1, 2, 5, 64, 65, 100, 300] * 4:
         kind = "step" if rng.random() < 0.7 else "reset"
         buf = _synthetic_reply(rng, n, kind)
-        fast = _wire.Reply()
+        fast = _reply_reader.Reply()
         fast.ParseFromString(buf)
         ours = getattr(fast, kind)
-        slow = _wire._slow_batch(getattr(pb.Reply.FromString(buf), kind), kind)
+        slow = _reply_reader._slow_batch(getattr(pb.Reply.FromString(buf), kind), kind)
         assert fast.request_id == pb.Reply.FromString(buf).request_id
         for name in ("obs", "rewards", "terminated", "truncated"):
             a, b = getattr(ours, name), getattr(slow, name)

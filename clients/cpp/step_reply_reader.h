@@ -6,8 +6,8 @@
 // fields, multi-byte lengths past the end) make the readers return false;
 // the caller then parses them with the Protobuf runtime, with the same
 // result. clients/python/demogym/_wire.py does the same for Python.
-#ifndef DEMOGYM_CLIENTS_CPP_STEP_WIRE_H_
-#define DEMOGYM_CLIENTS_CPP_STEP_WIRE_H_
+#ifndef DEMOGYM_CLIENTS_CPP_STEP_REPLY_READER_H_
+#define DEMOGYM_CLIENTS_CPP_STEP_REPLY_READER_H_
 
 #include <cstddef>
 #include <cstdint>
@@ -72,4 +72,4 @@ void ExpectBody(const v1::Reply& reply, v1::Reply::BodyCase body, const char* wh
 
 }  // namespace demogym
 
-#endif  // DEMOGYM_CLIENTS_CPP_STEP_WIRE_H_
+#endif  // DEMOGYM_CLIENTS_CPP_STEP_REPLY_READER_H_

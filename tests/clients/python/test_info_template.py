@@ -1,6 +1,7 @@
-"""The layout-template reader of many envs' Infos (demogym._wire._template_columns):
-the same columns as the Protobuf runtime's parser when every Info has env 0's
-layout, and the field-by-field reader (_vector_columns) when one does not."""
+"""The layout-template reader of many envs' Infos
+(demogym._info_template.template_columns): the same columns as the Protobuf
+runtime's parser when every Info has env 0's layout, and the field-by-field
+reader (demogym._info_readers.vector_columns) when one does not."""
 from __future__ import annotations
 
 from typing import Any, Callable, Dict, List, Optional, Tuple
@@ -44,12 +45,12 @@ def _plain(info: Any, i: int) -> None:
 
 
 def _check(buf: bytes, kind: str) -> None:
-    from demogym import _wire
+    from demogym import _reply_reader
     from demogym._proto import pb
-    fast = _wire.Reply()
+    fast = _reply_reader.Reply()
     fast.ParseFromString(buf)
     ours = getattr(fast, kind)
-    slow = _wire._slow_batch(getattr(pb.Reply.FromString(buf), kind), kind)
+    slow = _reply_reader._slow_batch(getattr(pb.Reply.FromString(buf), kind), kind)
     assert list(ours.columns) == list(slow.columns)
     for key, (values, mask) in ours.columns.items():
         assert values.dtype == slow.columns[key][0].dtype, key
@@ -80,11 +81,11 @@ MISMATCHES: Dict[str, Callable[[Any, int], None]] = {
 
 
 def _spy_template(monkeypatch: pytest.MonkeyPatch) -> List[bool]:
-    """Whether each call of _template_columns read the Infos (else fell back)."""
-    from demogym import _wire
+    """Whether each call of template_columns read the Infos (else fell back)."""
+    from demogym import _info_readers
     used: List[bool] = []
-    real = _wire._template_columns
-    monkeypatch.setattr(_wire, "_template_columns",
+    real = _info_readers.template_columns
+    monkeypatch.setattr(_info_readers, "template_columns",
                         lambda *a: used.append((r := real(*a)) is not None) or r)
     return used
 
@@ -111,16 +112,16 @@ def test_template_mismatch_falls_back(name: str, monkeypatch: pytest.MonkeyPatch
 
 def test_template_without_state_or_in_another_layout() -> None:
     """Env 0 without a state, or with its fields out of order: no template."""
-    from demogym import _wire
+    from demogym import _info_template
     from demogym._proto import pb
     info = pb.Info(episode_seed=5, elapsed_steps=2)
     buf = info.SerializeToString()
-    assert _wire._template(buf, 0, len(buf)) is None
+    assert _info_template.template(buf, 0, len(buf)) is None
     info.state.extend([1.0, 2.0])
     buf = info.SerializeToString()
-    assert _wire._template(buf, 0, len(buf)) is not None
+    assert _info_template.template(buf, 0, len(buf)) is not None
     swapped = buf[2:] + buf[:2]  # the seed after the state
-    assert _wire._template(swapped, 0, len(swapped)) is None
+    assert _info_template.template(swapped, 0, len(swapped)) is None
 
 
 def test_split_reused_only_where_the_records_are_the_same(
@@ -128,11 +129,11 @@ def test_split_reused_only_where_the_records_are_the_same(
     """Two replies of the same size whose records split differently (env 3's
     seed a byte longer, env 4's steps a byte shorter): each is read right,
     the last split is reused only for the same layout."""
-    from demogym import _wire
+    from demogym import _reply_reader
     found: List[int] = []
-    real = _wire._info_run
-    monkeypatch.setattr(_wire, "_info_run", lambda *a: found.append(1) or real(*a))
-    monkeypatch.setattr(_wire, "_LAST_SPLIT", [])
+    real = _reply_reader._info_run
+    monkeypatch.setattr(_reply_reader, "_info_run", lambda *a: found.append(1) or real(*a))
+    monkeypatch.setattr(_reply_reader, "_LAST_SPLIT", [])
 
     def make(seed3: int, steps4: int) -> bytes:
         def edit(info: Any, i: int) -> None:
@@ -153,12 +154,13 @@ def test_varints_layout_reused_only_where_it_is_the_same(
     """Replies of the same split: new varint values in the same bytes reuse
     the last layout; env 3's steps (2 bytes, no seed) turned into a seed of
     2 bytes (no steps) are read again."""
-    from demogym import _template, _wire
+    from demogym import _info_template, _reply_reader
     kept: List[int] = []
-    real = _template._remember_middle
-    monkeypatch.setattr(_template, "_remember_middle", lambda *a: kept.append(1) or real(*a))
-    monkeypatch.setattr(_template, "_LAST_MIDDLE", [])
-    monkeypatch.setattr(_wire, "_LAST_SPLIT", [])
+    real = _info_template._remember_middle
+    monkeypatch.setattr(_info_template, "_remember_middle",
+                        lambda *a: kept.append(1) or real(*a))
+    monkeypatch.setattr(_info_template, "_LAST_MIDDLE", [])
+    monkeypatch.setattr(_reply_reader, "_LAST_SPLIT", [])
 
     def make(offset: int, env3: Tuple[int, int]) -> bytes:
         def edit(info: Any, i: int) -> None:

@@ -1,7 +1,7 @@
 // Conversions between the wire messages (demogym.v1) and the C++ types the
 // envs use. Shared by the server and the clients.
-#ifndef DEMOGYM_PROTO_WIRE_H_
-#define DEMOGYM_PROTO_WIRE_H_
+#ifndef DEMOGYM_PROTO_MESSAGE_CONVERSION_H_
+#define DEMOGYM_PROTO_MESSAGE_CONVERSION_H_
 
 #include <google/protobuf/map.h>
 
@@ -42,4 +42,4 @@ ErrorCode ErrorCodeFromWire(v1::Error::Code code);
 
 }  // namespace demogym
 
-#endif  // DEMOGYM_PROTO_WIRE_H_
+#endif  // DEMOGYM_PROTO_MESSAGE_CONVERSION_H_

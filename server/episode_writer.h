@@ -5,8 +5,8 @@
 // serialization of the same v1::Reply byte for byte (fields in number order,
 // packed repeated scalars, proto3 defaults omitted), so that a reply built
 // here parses to the message TrajectoryToWire would have filled.
-#ifndef DEMOGYM_SERVER_EPISODE_WIRE_H_
-#define DEMOGYM_SERVER_EPISODE_WIRE_H_
+#ifndef DEMOGYM_SERVER_EPISODE_WRITER_H_
+#define DEMOGYM_SERVER_EPISODE_WRITER_H_
 
 #include <cstddef>
 #include <cstdint>
@@ -70,4 +70,4 @@ std::string EvaluateReplyBytes(uint64_t request_id, const v1::EvaluateReply& hea
 }  // namespace server_internal
 }  // namespace demogym
 
-#endif  // DEMOGYM_SERVER_EPISODE_WIRE_H_
+#endif  // DEMOGYM_SERVER_EPISODE_WRITER_H_

@@ -1,9 +1,9 @@
-// The wire readers of Step and Reset replies (clients/cpp/step_wire.h) give
+// The wire readers of Step and Reset replies (clients/cpp/step_reply_reader.h) give
 // what the Protobuf parser gives, for replies in the layout the server
 // writes and in others a valid encoder may write (which fall back to the
 // parser): directly, through RemoteVectorEnv/RemoteEnv against a fake
 // server answering with those bytes, and against a real server.
-#include "clients/cpp/step_wire.h"
+#include "clients/cpp/step_reply_reader.h"
 
 #include <gtest/gtest.h>
 
@@ -22,7 +22,7 @@
 
 #include "clients/cpp/client.h"
 #include "envs/common/registry.h"
-#include "proto/wire.h"
+#include "proto/message_conversion.h"
 #include "tests/clients/loopback_server.h"
 
 namespace demogym {
@@ -191,7 +191,7 @@ bool ReadAndCompare(const std::string& bytes) {
   return true;
 }
 
-TEST(StepWireTest, ReadsTheServersLayoutAndOtherFieldOrders) {
+TEST(StepReplyReaderTest, ReadsTheServersLayoutAndOtherFieldOrders) {
   for (bool step : {true, false}) {
     for (int n : {1, 3, 40}) {
       Layout layout;
@@ -221,7 +221,7 @@ TEST(StepWireTest, ReadsTheServersLayoutAndOtherFieldOrders) {
   EXPECT_FALSE(ReadWireReply("\x08\x01", 2, &wire));  // no body
 }
 
-TEST(StepWireTest, LeavesOtherEncodingsToProtobuf) {
+TEST(StepReplyReaderTest, LeavesOtherEncodingsToProtobuf) {
   const auto with = [](void (*set)(Layout*)) {
     Layout layout;
     set(&layout);
@@ -342,7 +342,7 @@ void ExpectSameStep(const RemoteVectorEnv::StepResult& a, const RemoteVectorEnv:
   for (std::size_t i = 0; i < a.infos.size(); ++i) ExpectSameInfo(a.infos[i], b.infos[i], i);
 }
 
-TEST(StepWireTest, ClientGivesTheParsersResultForEveryLayout) {
+TEST(StepReplyReaderTest, ClientGivesTheParsersResultForEveryLayout) {
   constexpr int kEnvs = 6;
   std::vector<Layout> layouts(8);
   layouts[1].reversed = true;
@@ -374,7 +374,7 @@ TEST(StepWireTest, ClientGivesTheParsersResultForEveryLayout) {
   }
 }
 
-TEST(StepWireTest, ClientErrorsAreTheSameOnBothPaths) {
+TEST(StepReplyReaderTest, ClientErrorsAreTheSameOnBothPaths) {
   // wrong counts from the wire reader and from the parser; an error reply
   std::string next;
   FakeServer server([&](const v1::Request& request) {
@@ -427,7 +427,7 @@ TEST(StepWireTest, ClientErrorsAreTheSameOnBothPaths) {
   }
 }
 
-TEST(StepWireTest, RealServerRepliesEqualTheParsersReading) {
+TEST(StepReplyReaderTest, RealServerRepliesEqualTheParsersReading) {
   // two handles of the same seeds: one stepped by RemoteVectorEnv (the
   // wire reader), the other by raw Calls read with Protobuf
   std::unique_ptr<Server> server = StartLoopbackServer();

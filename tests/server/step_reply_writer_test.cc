@@ -1,7 +1,7 @@
-// server/step_wire.h: the Step reply written by hand is protobuf's own
+// server/step_reply_writer.h: the Step reply written by hand is protobuf's own
 // serialization of the same Reply, byte for byte, for Infos that hit every
 // field's default and non-default encodings.
-#include "server/step_wire.h"
+#include "server/step_reply_writer.h"
 
 #include <gtest/gtest.h>
 
@@ -10,7 +10,7 @@
 
 #include "core/random.h"
 #include "proto/demogym.pb.h"
-#include "proto/wire.h"
+#include "proto/message_conversion.h"
 
 namespace demogym {
 namespace server_internal {

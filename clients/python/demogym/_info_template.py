@@ -1,5 +1,7 @@
-"""The layout-template reader of many envs' Infos (demogym._wire's fast
-path for more than _ROWS_MAX envs, docs/design.md §2).
+"""The layout-template reader of many envs' Infos (the reply reader's fast
+path for many envs, docs/design.md §2.9), over Info's rows
+(demogym._field_layout.INFO): it reads Infos whose fields run bools, then
+varints, then packed doubles in field-number order (else it gives way).
 
 Env 0's Info gives the template: its bools at fixed offsets from the start
 of every record, its packed doubles' tags and lengths at fixed offsets from
@@ -7,7 +9,7 @@ the end; every record is checked against it with one strided view each,
 and the optional varints between (episode_seed, elapsed_steps) are read
 with one cursor per env, or, when their tags and byte counts are where
 they were in the last reply, with one gather. A record that differs sends
-the reply to `_vector_columns` (field by field).
+the reply to demogym._info_readers' cursors (field by field).
 """
 from __future__ import annotations
 
@@ -15,36 +17,46 @@ from typing import Any, Dict, List, Optional, Tuple
 
 import numpy as np
 
-from demogym._wire import (_BOOL, _F8, _INFO_FIELDS, _INFO_TAG, _PAD, _VARINT, _Slow, _varint,
-                           _varints, _windows)
+from demogym._field_layout import BOOL, DOUBLES, INFO, VARINT_KINDS
+from demogym._gym_info import DROPPED_WHEN_FALSE, EVERY_ENV
+from demogym._wire_bytes import F8, PAD, Slow, varint, varints, windows
+
+_KIND_OF_TAG = {f.tag: f.kind for f in INFO}
+_STATE_TAG = next(f.tag for f in INFO if f.name == EVERY_ENV)
+_VARINT_TAGS = tuple(f.tag for f in INFO if f.kind in VARINT_KINDS and f.kind != BOOL)
+# the template's order: the bools, then the varints, then the packed doubles
+_GROUP = {BOOL: 0, DOUBLES: 2}
+_FITS = [_GROUP.get(f.kind, 1) for f in INFO] == sorted(_GROUP.get(f.kind, 1) for f in INFO)
+
 
 def _layout(buf: bytes, p: int, e: int) -> Tuple[Tuple[int, int, int, int], ...]:
     """The fields of the Info at buf[p:e] as (tag, offset of the tag and of
     the value from p, value bytes), in field-number order, each once, bools
-    of one byte and packed doubles of whole, nonzero doubles (else _Slow)."""
+    of one byte and packed doubles of whole, nonzero doubles (else Slow)."""
     out = []
     start, last = p, 0
     while p < e:
         tag = buf[p]
-        if tag <= last or not _INFO_TAG[tag]:
-            raise _Slow
+        kind = _KIND_OF_TAG.get(tag)
+        if tag <= last or kind is None:
+            raise Slow
         last = tag
-        if tag & 7 == 2:  # packed doubles: a length, then the bytes
-            size, q = _varint(buf, p + 1)
+        if kind == DOUBLES:  # packed doubles: a length, then the bytes
+            size, q = varint(buf, p + 1)
             if size % 8 or size == 0:
-                raise _Slow
+                raise Slow
             out.append((tag, p - start, q - start, size))
             p = q + size
         else:
             q = p + 1
             while q < e and buf[q] >= 0x80:
                 q += 1
-            if tag < 0x28 and q != p + 1:
-                raise _Slow  # a multi-byte bool
+            if kind == BOOL and q != p + 1:
+                raise Slow  # a multi-byte bool
             out.append((tag, p - start, p + 1 - start, q - p))
             p = q + 1
     if p != e:
-        raise _Slow
+        raise Slow
     return tuple(out)
 
 
@@ -55,24 +67,27 @@ _Template = Tuple[int, np.ndarray, np.ndarray, int, np.ndarray, np.ndarray, Tupl
 _TEMPLATES: Dict[Tuple[Any, ...], Optional[_Template]] = {}
 
 
-def _template(buf: bytes, p: int, e: int) -> Optional[_Template]:
+def template(buf: bytes, p: int, e: int) -> Optional[_Template]:
     """The layout template of Infos with the bools and packed doubles of
     the one at buf[p:e]: the head (the bools, at fixed offsets from the
     record's start: bytes & mask == values) and the tail (the packed
     doubles' tags and lengths, at fixed offsets from the record's end);
     the varints between them may differ. None without state or in
     another layout."""
+    if not _FITS:
+        return None
     try:
         fields = _layout(buf, p, e)
-    except _Slow:
+    except Slow:
         return None
-    key = tuple(f if f[0] & 7 == 2 else f[0] for f in fields if f[0] not in (0x28, 0x30))
+    key = tuple(f if _KIND_OF_TAG[f[0]] == DOUBLES else f[0] for f in fields
+                if f[0] not in _VARINT_TAGS)
     if key in _TEMPLATES:
         return _TEMPLATES[key]
-    template: Optional[_Template] = None
-    bools = [f for f in fields if f[0] < 0x28]
-    doubles = [f for f in fields if f[0] & 7 == 2]
-    if doubles and doubles[0][0] == 0x3A:
+    found: Optional[_Template] = None
+    bools = [f for f in fields if _KIND_OF_TAG[f[0]] == BOOL]
+    doubles = [f for f in fields if _KIND_OF_TAG[f[0]] == DOUBLES]
+    if doubles and doubles[0][0] == _STATE_TAG:
         head = 2 * len(bools)
         hmask, hvalue = np.full(head, 0xFF, np.uint8), np.zeros(head, np.uint8)
         for tag, at, _, _ in bools:  # a bool: its tag, a one-byte value
@@ -85,48 +100,50 @@ def _template(buf: bytes, p: int, e: int) -> Optional[_Template]:
             tvalue[at - tail0:value_at - tail0] = np.frombuffer(
                 buf, np.uint8, value_at - at, p + at)
         tcols = np.flatnonzero(tmask)  # the tags' and lengths' bytes
-        template = (head, hmask, hvalue, tail, tcols, tvalue[tcols], tuple(bools) + tuple(
+        found = (head, hmask, hvalue, tail, tcols, tvalue[tcols], tuple(bools) + tuple(
             (tag, at - tail0, value_at - tail0, size) for tag, at, value_at, size in doubles))
     if len(_TEMPLATES) < 64:
-        _TEMPLATES[key] = template
-    return template
+        _TEMPLATES[key] = found
+    return found
 
 
-def _template_columns(buf: bytes, B: np.ndarray, starts: np.ndarray,
+def template_columns(buf: bytes, B: np.ndarray, starts: np.ndarray,
                       ends: np.ndarray) -> Optional[Dict[str, Any]]:
     """The raw columns of Infos that all have env 0's bools and packed
     doubles, read with a few strided views: the bools at fixed offsets from
     each record's start, the packed doubles at fixed offsets from its end,
     the varints between them with one cursor per env. None if an Info
-    differs from the template (then _vector_columns walks them)."""
-    template = _template(buf, int(starts[0]), int(ends[0]))
-    if template is None:
+    differs from the template (then demogym._info_readers walks them)."""
+    found = template(buf, int(starts[0]), int(ends[0]))
+    if found is None:
         return None
-    head, hmask, hvalue, tail, tcols, tvalue, fields = template
+    head, hmask, hvalue, tail, tcols, tvalue, fields = found
     n = len(starts)
-    Tw = _windows(B, tail)[ends - tail]
+    Tw = windows(B, tail)[ends - tail]
     if np.count_nonzero(Tw[:, tcols] != tvalue):
         return None
-    Hw = _windows(B, head)[starts] if head else None
+    Hw = windows(B, head)[starts] if head else None
     if Hw is not None and np.count_nonzero((Hw & hmask) != hvalue):
         return None
-    varints = _middle_varints(B, starts, ends, head, tail, template)
-    if varints is None:
+    middle = _middle_varints(B, starts, ends, head, tail, found)
+    if middle is None:
         return None
     raw: Dict[str, Tuple[np.ndarray, Optional[np.ndarray]]] = {}
     by_tag = {f[0]: f for f in fields}
-    for tag, name, kind in _INFO_FIELDS:
-        field = by_tag.get(tag)
-        if kind == _VARINT:
-            raw[name] = (varints[tag == 0x30], None)
+    for row in INFO:
+        field = by_tag.get(row.tag)
+        if row.tag in middle:
+            raw[row.name] = (middle[row.tag], None)
         elif field is None:
-            # only action_clipped's array is returned (see _columns)
-            raw[name] = (np.zeros(n, dtype=bool) if tag == 0x08 else _absent(n), None)
-        elif kind == _BOOL:
-            raw[name] = (Hw[:, field[2]] != 0, None)
+            # a column demogym._gym_info does not give when false may be shared
+            raw[row.name] = (_absent(n) if row.name in DROPPED_WHEN_FALSE else
+                             np.zeros(n, dtype=bool), None)
+        elif row.kind == BOOL:
+            raw[row.name] = (Hw[:, field[2]] != 0, None)
         else:
-            rows = Tw[:, field[2]:field[2] + field[3]].copy().view(_F8)
-            raw[name] = (rows, _absent(n, True) if tag == 0x3A else np.ones(n, dtype=bool))
+            rows = Tw[:, field[2]:field[2] + field[3]].copy().view(F8)
+            raw[row.name] = (rows, _absent(n, True) if row.name == EVERY_ENV else
+                             np.ones(n, dtype=bool))
     return raw
 
 
@@ -151,8 +168,8 @@ _LAST_MIDDLE: List[Tuple[Any, ...]] = []
 
 
 def _middle_varints(B: np.ndarray, starts: np.ndarray, ends: np.ndarray, head: int,
-                    tail: int, template: Any) -> Optional[Tuple[np.ndarray, np.ndarray]]:
-    """(episode seeds, elapsed steps) of the optional varints between each
+                    tail: int, template: Any) -> Optional[Dict[int, np.ndarray]]:
+    """The values by tag of the optional varints (episode_seed, elapsed_steps) between each
     record's head and tail, read with one cursor per env; None unless
     they fill that space exactly. The last layout (each tag's place, each
     varint's bytes) is reused where the split, the template, the tags and
@@ -173,22 +190,25 @@ def _middle_varints(B: np.ndarray, starts: np.ndarray, ends: np.ndarray, head: i
                         values = np.zeros(n, dtype=np.uint64)
                         values[envs] = sums[slots]
                         out.append(values)
-                return out[0], out[1]
+                return dict(zip(_VARINT_TAGS, out))
     c = starts + head
     first = B[c]  # a varint's tag, or the tail (no varints): else give up before reading
-    if np.count_nonzero((first != 0x28) & (first != 0x30) & (c != ends - tail)):
+    fits = c == ends - tail
+    for tag in _VARINT_TAGS:
+        fits |= first == tag
+    if np.count_nonzero(~fits):
         return None
-    zero = len(B) - _PAD  # a zero byte in B's padding: the value of an absent varint
+    zero = len(B) - PAD  # a zero byte in B's padding: the value of an absent varint
     out, found = [], []
-    for tag in (0x28, 0x30):  # optional in every env: present where its tag is under the cursor
+    for tag in _VARINT_TAGS:  # optional in every env: present where its tag is under the cursor
         present = B[c] == tag
         count = np.count_nonzero(present)
         if count == n:
-            values, nbytes = _varints(B, c + 1)
+            values, nbytes = varints(B, c + 1)
             found.append((tag, None, c, nbytes))
             c = c + 1 + nbytes
         elif count:
-            values, nbytes = _varints(B, np.where(present, c + 1, zero))
+            values, nbytes = varints(B, np.where(present, c + 1, zero))
             envs = np.flatnonzero(present)
             found.append((tag, envs, c[envs], nbytes[envs]))
             c = c + (1 + nbytes) * present
@@ -199,7 +219,7 @@ def _middle_varints(B: np.ndarray, starts: np.ndarray, ends: np.ndarray, head: i
     if np.count_nonzero(c != ends - tail):
         return None
     _remember_middle(B, starts, template, found)
-    return out[0], out[1]
+    return dict(zip(_VARINT_TAGS, out))
 
 
 def _remember_middle(B: np.ndarray, starts: np.ndarray, template: Any,

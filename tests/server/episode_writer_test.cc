@@ -1,7 +1,7 @@
-// Replies built from episode bytes (server/episode_wire.h) equal protobuf's
+// Replies built from episode bytes (server/episode_writer.h) equal protobuf's
 // own serialization of the same messages byte for byte, and the batch jobs'
 // replies equal the messages the episodes and specs give.
-#include "server/episode_wire.h"
+#include "server/episode_writer.h"
 
 #include <gtest/gtest.h>
 
@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "envs/common/registry.h"
-#include "proto/wire.h"
+#include "proto/message_conversion.h"
 #include "server/batch.h"
 #include "teachers/common/evaluation.h"
 #include "teachers/common/teacher.h"
@@ -56,7 +56,7 @@ std::string ProtobufBytes(const Trajectory& t) {
   return e.SerializeAsString();
 }
 
-TEST(EpisodeWireTest, EpisodeBytesAreProtobufsSerialization) {
+TEST(EpisodeWriterTest, EpisodeBytesAreProtobufsSerialization) {
   std::vector<Trajectory> cases = {
       MakeTrajectory(50, 7, true, false), MakeTrajectory(3, 0, false, true),  // seed 0 omitted
       MakeTrajectory(0, ~uint64_t{0}, false, false),       // no steps; a 10-byte seed
@@ -72,7 +72,7 @@ TEST(EpisodeWireTest, EpisodeBytesAreProtobufsSerialization) {
   EXPECT_TRUE(EpisodeBytes(Trajectory()).empty());
 }
 
-TEST(EpisodeWireTest, ReplyBytesAreProtobufsSerialization) {
+TEST(EpisodeWriterTest, ReplyBytesAreProtobufsSerialization) {
   const std::vector<Trajectory> episodes = {MakeTrajectory(20, 3, true, false), Trajectory(),
                                             MakeTrajectory(200, 4, false, true)};
   std::vector<std::string> bytes;
@@ -118,7 +118,7 @@ TEST(EpisodeWireTest, ReplyBytesAreProtobufsSerialization) {
   }
 }
 
-TEST(EpisodeWireTest, RepliesWrittenInPlaceEqualTheReplyFromEpisodeBytes) {
+TEST(EpisodeWriterTest, RepliesWrittenInPlaceEqualTheReplyFromEpisodeBytes) {
   // rooms for 40 steps: all full (the bytes as written), some shorter or
   // failed (moved down), one longer than its room (set aside), in any order
   v1::DemonstrateReply header;
@@ -177,7 +177,7 @@ v1::Reply RunJob(const v1::Request& request) {
   return reply;
 }
 
-TEST(EpisodeWireTest, DemonstrateRepliesHoldTheEpisodesAndTheEpisodesEnvsSpec) {
+TEST(EpisodeWriterTest, DemonstrateRepliesHoldTheEpisodesAndTheEpisodesEnvsSpec) {
   // every env with a teacher: one short episode; the spec is the one an env
   // made with the episode length has
   int checked = 0;
@@ -221,7 +221,7 @@ TEST(EpisodeWireTest, DemonstrateRepliesHoldTheEpisodesAndTheEpisodesEnvsSpec) {
   EXPECT_GE(checked, 4);
 }
 
-TEST(EpisodeWireTest, EvaluateRepliesWithAndWithoutTrajectories) {
+TEST(EpisodeWriterTest, EvaluateRepliesWithAndWithoutTrajectories) {
   v1::Request request;
   request.set_request_id(3);
   v1::Evaluate* e = request.mutable_evaluate();

@@ -1,7 +1,11 @@
-#include "clients/cpp/step_wire.h"
+#include "clients/cpp/step_reply_reader.h"
 
 #include <climits>
 #include <cstring>
+#include <iterator>
+#include <type_traits>
+
+#include "proto/field_layout.h"
 
 namespace demogym {
 
@@ -11,12 +15,13 @@ static_assert(sizeof(bool) == 1, "RepeatedField<bool> is read as one byte per bo
 
 namespace {
 
-// Wire tags (field << 3 | wire type) of the fields read here.
-constexpr uint64_t kRequestIdTag = 0x08;   // Reply.request_id, varint
-constexpr uint64_t kResetTag = 0x6A;       // Reply.reset, length-delimited
-constexpr uint64_t kStepTag = 0x72;        // Reply.step
-constexpr uint64_t kStepInfosTag = 0x2A;   // StepReply.infos
-constexpr uint64_t kResetInfosTag = 0x12;  // ResetReply.infos
+using layout::Tag;
+using layout::WireType;
+
+// Reply's fields read here: request_id and the Reset or Step body.
+constexpr uint64_t kRequestIdTag = Tag(v1::Reply::kRequestIdFieldNumber, WireType::kVarint);
+constexpr uint64_t kResetTag = Tag(v1::Reply::kResetFieldNumber, WireType::kLengthDelimited);
+constexpr uint64_t kStepTag = Tag(v1::Reply::kStepFieldNumber, WireType::kLengthDelimited);
 
 // A cursor over wire bytes; every read checks the bounds and returns false
 // on bytes it does not read.
@@ -80,41 +85,64 @@ bool ReadDoubles(Reader* reader, Eigen::VectorXd* out, std::vector<Eigen::Vector
   return true;
 }
 
-// One Info message, fields in any order.
+// Info's row `f` of `info` from the reader (its tag read).
+template <typename M>
+bool ReadInfoField(const layout::Field<StepInfo, M>& f, Reader* reader, StepInfo* info,
+                   std::vector<Eigen::VectorXd>* spares) {
+  if constexpr (std::is_same_v<M, Eigen::VectorXd>) {
+    return ReadDoubles(reader, &(info->*f.member), spares);
+  } else {
+    uint64_t value = 0;
+    if (!reader->Varint(&value)) return false;
+    if constexpr (std::is_same_v<M, bool>) {
+      info->*f.member = value != 0;
+    } else if constexpr (std::is_same_v<M, int>) {  // a uint32: Protobuf keeps the low 32 bits
+      info->*f.member = static_cast<int>(static_cast<uint32_t>(value));
+    } else {
+      info->*f.member = value;
+    }
+    return true;
+  }
+}
+
+// One Info message, fields in any order (rows of proto/field_layout.h).
 bool ReadInfo(const char* begin, int size, StepInfo* info, std::vector<Eigen::VectorXd>* spares) {
   Reader reader(begin, begin + size);
-  uint64_t tag = 0, value = 0;
+  uint64_t tag = 0;
   while (!reader.done()) {
-    if (!reader.Varint(&tag)) return false;
-    switch (tag) {
-      case 0x08:  // action_clipped .. autoreset: bool varints
-      case 0x10:
-      case 0x18:
-      case 0x20:
-      case 0x28:  // episode_seed: uint64
-      case 0x30:  // elapsed_steps: uint32 (Protobuf keeps the low 32 bits)
-        if (!reader.Varint(&value)) return false;
-        if (tag == 0x08) info->action_clipped = value != 0;
-        if (tag == 0x10) info->has_success = value != 0;
-        if (tag == 0x18) info->success = value != 0;
-        if (tag == 0x20) info->autoreset = value != 0;
-        if (tag == 0x28) info->episode_seed = value;
-        if (tag == 0x30) info->elapsed_steps = static_cast<int>(static_cast<uint32_t>(value));
-        break;
-      case 0x3A:  // state, teacher_action, applied_action: packed doubles
-        if (!ReadDoubles(&reader, &info->state, spares)) return false;
-        break;
-      case 0x42:
-        if (!ReadDoubles(&reader, &info->teacher_action, spares)) return false;
-        break;
-      case 0x4A:
-        if (!ReadDoubles(&reader, &info->applied_action, spares)) return false;
-        break;
-      default:  // unknown fields, unpacked doubles: left to Protobuf
-        return false;
-    }
+    if (!reader.Varint(&tag) || tag > UINT32_MAX) return false;
+    bool ok = false;
+    const bool known =
+        layout::ForFieldOfTag(layout::kInfoFields, static_cast<uint32_t>(tag),
+                              [&](const auto& f) { ok = ReadInfoField(f, &reader, info, spares); });
+    if (!known || !ok) return false;  // unknown fields, unpacked doubles: left to Protobuf
   }
   return true;
+}
+
+// The pointer and count of BatchArrays' array `member`.
+template <typename Data>
+void SetArray(BatchArrays* arrays, layout::BatchArray member, Data* data, int count) {
+  switch (member) {
+    case layout::BatchArray::kObs:
+      arrays->obs = reinterpret_cast<const char*>(data);
+      arrays->num_obs = count;
+      break;
+    case layout::BatchArray::kRewards:
+      arrays->rewards = reinterpret_cast<const char*>(data);
+      arrays->num_rewards = count;
+      break;
+    case layout::BatchArray::kTerminated:
+      arrays->terminated = reinterpret_cast<const uint8_t*>(data);
+      arrays->num_terminated = count;
+      break;
+    case layout::BatchArray::kTruncated:
+      arrays->truncated = reinterpret_cast<const uint8_t*>(data);
+      arrays->num_truncated = count;
+      break;
+    case layout::BatchArray::kInfos:
+      break;
+  }
 }
 
 }  // namespace
@@ -141,44 +169,43 @@ bool ReadWireReply(const char* data, std::size_t size, WireReply* out) {
 
 bool ReadBatchBody(const WireReply& reply, BatchArrays* arrays, std::vector<StepInfo>* infos,
                    std::vector<Eigen::VectorXd>* spares) {
-  // StepReply: obs 1, rewards 2, terminated 3, truncated 4 (packed), infos 5;
-  // ResetReply: obs 1, infos 2
+  // the body's rows: packed arrays, each at most once, and the Info records
   const bool step = reply.body == v1::Reply::kStep;
   if (!step && reply.body != v1::Reply::kReset) return false;
-  const uint64_t infos_tag = step ? kStepInfosTag : kResetInfosTag;
-  const uint64_t last_field = step ? 4 : 1;
+  const layout::BatchField* fields = step ? layout::kStepReplyFields : layout::kResetReplyFields;
+  const int num_fields = static_cast<int>(step ? std::size(layout::kStepReplyFields)
+                                               : std::size(layout::kResetReplyFields));
   *arrays = BatchArrays();
   infos->clear();
-  bool seen[5] = {false, false, false, false, false};
+  bool seen[std::size(layout::kStepReplyFields)] = {};
   Reader reader(reply.begin, reply.end);
   uint64_t tag = 0;
   const char* begin = nullptr;
   int size = 0;
   while (!reader.done()) {
     if (!reader.Varint(&tag)) return false;
-    if (tag == infos_tag) {
-      if (!reader.Bytes(&begin, &size)) return false;
+    int i = 0;
+    while (i < num_fields && fields[i].tag() != tag) ++i;
+    if (i == num_fields || !reader.Bytes(&begin, &size)) return false;
+    const layout::BatchField& f = fields[i];
+    if (f.kind == layout::FieldKind::kMessages) {
       infos->emplace_back();
       if (!ReadInfo(begin, size, &infos->back(), spares)) return false;
       continue;
     }
-    const uint64_t field = tag >> 3;
-    if ((tag & 7) != 2 || field < 1 || field > last_field || seen[field]) return false;
-    seen[field] = true;
-    if (!reader.Bytes(&begin, &size)) return false;
-    if (field <= 2) {  // doubles
+    if (seen[i]) return false;  // a repeated packed field: concatenated by Protobuf
+    seen[i] = true;
+    if (f.kind == layout::FieldKind::kDoubles) {
       if (size % 8 != 0) return false;
-      (field == 1 ? arrays->obs : arrays->rewards) = begin;
-      (field == 1 ? arrays->num_obs : arrays->num_rewards) = size / 8;
+      SetArray(arrays, f.member, begin, size / 8);
       continue;
     }
     // bools: one-byte varints each
     const uint8_t* bytes = reinterpret_cast<const uint8_t*>(begin);
-    for (int i = 0; i < size; ++i) {
-      if (bytes[i] >= 0x80) return false;
+    for (int k = 0; k < size; ++k) {
+      if (bytes[k] >= 0x80) return false;
     }
-    (field == 3 ? arrays->terminated : arrays->truncated) = bytes;
-    (field == 3 ? arrays->num_terminated : arrays->num_truncated) = size;
+    SetArray(arrays, f.member, bytes, size);
   }
   return true;
 }

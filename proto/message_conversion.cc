@@ -1,4 +1,4 @@
-#include "proto/wire.h"
+#include "proto/message_conversion.h"
 
 #include <algorithm>
 #include <string>

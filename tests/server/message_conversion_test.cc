@@ -1,5 +1,5 @@
-// Round trips of the wire conversions (proto/wire.h).
-#include "proto/wire.h"
+// Round trips of the wire conversions (proto/message_conversion.h).
+#include "proto/message_conversion.h"
 
 #include <gtest/gtest.h>
 
@@ -8,7 +8,7 @@
 namespace demogym {
 namespace {
 
-TEST(WireTest, OptionValuesRoundTrip) {
+TEST(MessageConversionTest, OptionValuesRoundTrip) {
   const std::vector<OptionValue> values = {2.5, std::string("pi"), std::vector<double>{1, 2, 3},
                                            true, std::vector<double>{}};
   for (const OptionValue& value : values) {
@@ -22,7 +22,7 @@ TEST(WireTest, OptionValuesRoundTrip) {
   EXPECT_EQ(empty_list.kind_case(), v1::OptionValue::kList);
 }
 
-TEST(WireTest, UnsetOptionValueIsInvalidArgument) {
+TEST(MessageConversionTest, UnsetOptionValueIsInvalidArgument) {
   try {
     OptionValueFromWire(v1::OptionValue());
     FAIL() << "no exception";
@@ -40,14 +40,14 @@ TEST(WireTest, UnsetOptionValueIsInvalidArgument) {
   }
 }
 
-TEST(WireTest, OptionsRoundTrip) {
+TEST(MessageConversionTest, OptionsRoundTrip) {
   const Options options = {{"a", 1.0}, {"b", std::string("x")}, {"c", false}};
   google::protobuf::Map<std::string, v1::OptionValue> wire;
   OptionsToWire(options, &wire);
   EXPECT_EQ(OptionsFromWire(wire), options);
 }
 
-TEST(WireTest, EnvSpecRoundTrip) {
+TEST(MessageConversionTest, EnvSpecRoundTrip) {
   for (const EnvSpec& spec : BuiltinEnvs().specs()) {
     v1::EnvSpec wire;
     EnvSpecToWire(spec, &wire);
@@ -80,7 +80,7 @@ TEST(WireTest, EnvSpecRoundTrip) {
   }
 }
 
-TEST(WireTest, MismatchedSpaceIsInvalidArgument) {
+TEST(MessageConversionTest, MismatchedSpaceIsInvalidArgument) {
   v1::Space space;
   space.add_shape(2);
   space.add_low(0);
@@ -88,7 +88,7 @@ TEST(WireTest, MismatchedSpaceIsInvalidArgument) {
   EXPECT_THROW(SpaceFromWire(space), Error);
 }
 
-TEST(WireTest, InfoRoundTripReusesMessage) {
+TEST(MessageConversionTest, InfoRoundTripReusesMessage) {
   StepInfo info;
   info.action_clipped = true;
   info.has_success = true;
@@ -123,7 +123,7 @@ TEST(WireTest, InfoRoundTripReusesMessage) {
   EXPECT_EQ(back.applied_action, second.applied_action);
 }
 
-TEST(WireTest, ErrorCodesMapOneToOne) {
+TEST(MessageConversionTest, ErrorCodesMapOneToOne) {
   for (ErrorCode code :
        {ErrorCode::kOk, ErrorCode::kInvalidArgument, ErrorCode::kNotFound,
         ErrorCode::kResourceExhausted, ErrorCode::kFailedPrecondition, ErrorCode::kInternal}) {

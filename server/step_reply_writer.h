@@ -5,15 +5,11 @@
 // records and the packed arrays with a few copies, instead of filling 256
 // Info messages and serializing them on one thread. The bytes are exactly
 // protobuf's own serialization of the same message: fields in number order,
-// proto3 defaults (false, 0, empty) left out, repeated scalars packed.
-//
-//   Reply     { 1: request_id, 14: step }
-//   StepReply { 1: obs, 2: rewards, 3: terminated, 4: truncated, 5: infos }
-//   Info      { 1: action_clipped, 2: has_success, 3: success, 4: autoreset,
-//               5: episode_seed, 6: elapsed_steps, 7: state,
-//               8: teacher_action, 9: applied_action }
-#ifndef DEMOGYM_SERVER_STEP_WIRE_H_
-#define DEMOGYM_SERVER_STEP_WIRE_H_
+// proto3 defaults (false, 0, empty) left out, repeated scalars packed. The
+// StepReply and Info fields are those of their rows in proto/field_layout.h;
+// the Reply around them holds request_id and step.
+#ifndef DEMOGYM_SERVER_STEP_REPLY_WRITER_H_
+#define DEMOGYM_SERVER_STEP_REPLY_WRITER_H_
 
 #include <cstddef>
 #include <cstdint>
@@ -24,7 +20,7 @@
 namespace demogym {
 namespace server_internal {
 
-// Appends `info` as one element of StepReply.infos (field 5): its tag, its
+// Appends `info` as one element of StepReply.infos: its tag, its
 // length and the Info's bytes.
 void AppendInfoRecord(const StepInfo& info, std::string* out);
 
@@ -51,4 +47,4 @@ void WriteStepReply(const StepReplyParts& parts, uint8_t* out);
 }  // namespace server_internal
 }  // namespace demogym
 
-#endif  // DEMOGYM_SERVER_STEP_WIRE_H_
+#endif  // DEMOGYM_SERVER_STEP_REPLY_WRITER_H_
