@@ -8,8 +8,8 @@
 #include <utility>
 #include <vector>
 
-#include "proto/policy_wire.h"
 #include "proto/message_conversion.h"
+#include "proto/policy_wire.h"
 #include "server/episode_writer.h"
 #include "server/log.h"
 #include "server/seeds.h"

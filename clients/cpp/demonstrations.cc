@@ -15,8 +15,8 @@
 #include <sstream>
 
 #include "core/files.h"
-#include "proto/policy_wire.h"
 #include "proto/message_conversion.h"
+#include "proto/policy_wire.h"
 #include "teachers/common/evaluation.h"
 
 namespace demogym {

@@ -9,7 +9,7 @@ env's fields (a dict: varints as ints, packed doubles as (offset, byte
 count) spans or None)."""
 from __future__ import annotations
 
-from typing import Any, Callable, Dict, Optional, Tuple
+from typing import Any, Callable, Dict, List, Optional, Tuple
 
 import numpy as np
 
@@ -26,63 +26,93 @@ EVERY_ENV = "state"  # in every env's info (a reply without it takes the slow pa
 DROPPED_WHEN_FALSE = _FLAGS | frozenset(_FLAG_OF) | _ONLY_WHEN_TRUE
 
 
-def columns(raw: Columns, n: int) -> Columns:
-    """The public columns from the raw per-field ones, in Info's field order."""
-    values, present = raw[EVERY_ENV]
-    if present is None or np.count_nonzero(present) != n:
-        raise Slow  # envs without a state: the slow path's shapes
-    out: Columns = {}
-    for field in INFO:
-        name = field.name
-        values, present = raw[name]
-        if name in _FLAGS:
-            continue
-        if name == EVERY_ENV:
-            out[name] = (values, None)
-        elif name in _FLAG_OF:
-            flag = raw[_FLAG_OF[name]][0]
-            if np.count_nonzero(flag):
-                out[name] = (values & flag, flag)
-        elif name in _ONLY_WHEN_TRUE:
-            if np.count_nonzero(values):
-                out[name] = (values, values.copy())
-        elif field.kind == DOUBLES:
-            if present is not None and np.count_nonzero(present):
-                out[name] = (values, present)
-        elif field.kind == UINT32:  # in every env, as Python's ints do
-            out[name] = (values.astype(np.int64), None)
-        else:  # bools and uint64s: in every env
-            out[name] = (values, None)
-    return out
+# each row's rule: how its column and value go out
+_DROP, _EVERY, _FLAGGED, _WHEN_TRUE, _PRESENT, _INT, _AS_IS = range(7)
+_POS = {f.name: i for i, f in enumerate(INFO)}
+
+
+def _rule(name: str, kind: int) -> int:
+    if name in _FLAGS:
+        return _DROP
+    if name == EVERY_ENV:
+        return _EVERY
+    if name in _FLAG_OF:
+        return _FLAGGED
+    if name in _ONLY_WHEN_TRUE:
+        return _WHEN_TRUE
+    return _PRESENT if kind == DOUBLES else _INT if kind == UINT32 else _AS_IS
 
 
 def _scalar(kind: int) -> Callable[[int], Any]:
     return bool if kind == BOOL else np.uint64 if kind == UINT64 else int
 
 
-# (name, kind, how a value becomes Python's) of Info's rows
-_INFO_ROWS = tuple((f.name, f.kind, _scalar(f.kind)) for f in INFO)
+# (name, rule, position of its flag, how a value becomes Python's) of Info's rows
+_RULES = tuple((f.name, _rule(f.name, f.kind), _POS.get(_FLAG_OF.get(f.name, ""), -1),
+                _scalar(f.kind)) for f in INFO)
 
 
-def info_of(fields: Dict[str, Any], doubles_at: Callable[[Any], np.ndarray]) -> Dict[str, Any]:
-    """One env's info dict from its fields as a reader gives them (packed
-    doubles read by `doubles_at` from their spans)."""
+def _names(*rules: int) -> Tuple[str, ...]:
+    return tuple(name for name, rule, _, _ in _RULES if rule in rules)
+
+
+_COLUMNS_AS_IS, _COLUMNS_INT, _COLUMNS_PRESENT = _names(_AS_IS, _EVERY), _names(_INT), \
+    _names(_PRESENT)
+_COLUMNS_FLAGGED = tuple((name, INFO[flag_at].name) for name, rule, flag_at, _ in _RULES
+                         if rule == _FLAGGED)
+_COLUMNS_WHEN_TRUE = _names(_WHEN_TRUE)
+
+
+def columns(raw: Columns, n: int) -> Columns:
+    """The public columns from the raw per-field ones, by rule (every
+    reader's in the same order)."""
+    present = raw[EVERY_ENV][1]
+    if present is None or np.count_nonzero(present) != n:
+        raise Slow  # envs without a state: the slow path's shapes
+    out: Columns = {name: (raw[name][0], None) for name in _COLUMNS_AS_IS}
+    for name in _COLUMNS_INT:  # in every env, as Python's ints do
+        out[name] = (raw[name][0].astype(np.int64), None)
+    for name, flag_name in _COLUMNS_FLAGGED:
+        flag = raw[flag_name][0]
+        if np.count_nonzero(flag):
+            out[name] = (raw[name][0] & flag, flag)
+    for name in _COLUMNS_WHEN_TRUE:
+        values = raw[name][0]
+        if np.count_nonzero(values):
+            out[name] = (values, values.copy())
+    for name in _COLUMNS_PRESENT:
+        values, present = raw[name]
+        if present is not None and np.count_nonzero(present):
+            out[name] = (values, present)
+    return out
+
+
+# info_of's groups, in the order of columns' keys: (name, position, how a value goes out)
+_SCALAR_OF = {name: scalar for name, _, _, scalar in _RULES}
+_INFO_EVERY_ENV = tuple((name, _POS[name], name == EVERY_ENV, _SCALAR_OF[name])
+                        for name in _COLUMNS_AS_IS + _COLUMNS_INT)
+_INFO_FLAGGED = tuple((name, _POS[name], _POS[flag], _SCALAR_OF[name])
+                      for name, flag in _COLUMNS_FLAGGED)
+_INFO_WHEN_TRUE = tuple((name, _POS[name]) for name in _COLUMNS_WHEN_TRUE)
+_INFO_PRESENT = tuple((name, _POS[name]) for name in _COLUMNS_PRESENT)
+
+
+def info_of(fields: List[Any], doubles_at: Callable[[Any], np.ndarray]) -> Dict[str, Any]:
+    """One env's info dict from its fields as a reader gives them (a list
+    in Info's row order; packed doubles read by `doubles_at` from their
+    spans), with the keys in the order of columns'."""
     out: Dict[str, Any] = {}
-    for name, kind, scalar in _INFO_ROWS:
-        value = fields[name]
-        if name in _FLAGS:
-            continue
-        if name in _FLAG_OF:
-            if fields[_FLAG_OF[name]]:
-                out[name] = scalar(value)
-        elif name in _ONLY_WHEN_TRUE:
-            if value:
-                out[name] = True
-        elif kind == DOUBLES:
-            if value is not None or name == EVERY_ENV:
-                out[name] = doubles_at(value)
-        else:
-            out[name] = scalar(value)
+    for name, at, doubles, scalar in _INFO_EVERY_ENV:
+        out[name] = doubles_at(fields[at]) if doubles else scalar(fields[at])
+    for name, at, flag_at, scalar in _INFO_FLAGGED:
+        if fields[flag_at]:
+            out[name] = scalar(fields[at])
+    for name, at in _INFO_WHEN_TRUE:
+        if fields[at]:
+            out[name] = True
+    for name, at in _INFO_PRESENT:
+        if fields[at] is not None:
+            out[name] = doubles_at(fields[at])
     return out
 
 

@@ -1,6 +1,6 @@
 """Info messages read from a StepReply's or ResetReply's bytes (docs/design.md
 §2.9), field by field over Info's rows (demogym._field_layout.INFO): env by
-env (_read_info, for a few envs), for all envs at once with one cursor per
+env (read_info, for a few envs), for all envs at once with one cursor per
 env (vector_columns, after the layout template of demogym._info_template),
 and from parsed messages (slow_columns, any encoding). Each gives the raw
 columns demogym._gym_info maps to Gymnasium's infos: name -> (values over
@@ -8,7 +8,7 @@ envs, presence or None); bools as bool arrays, varints as uint64, packed
 doubles as rows of zeros where absent. Bytes in another layout raise Slow."""
 from __future__ import annotations
 
-from typing import Any, Dict, List, Optional, Tuple
+from typing import Any, Callable, Dict, List, Optional, Tuple
 
 import numpy as np
 
@@ -20,56 +20,72 @@ from demogym._wire_bytes import F8, PAD_BYTES, Slow, varint, varints, windows
 Raw = Dict[str, Tuple[np.ndarray, Optional[np.ndarray]]]
 
 _INFO_READ = tuple((f.tag, f.name, f.kind) for f in INFO)
-# one env's fields before any is read: varints 0, packed doubles absent
-_INFO_DEFAULTS = {f.name: None if f.kind == DOUBLES else 0 for f in INFO}
 INFO_TAG = np.zeros(256, dtype=bool)  # the bytes that can start an Info's field
 INFO_TAG[[f.tag for f in INFO]] = True
+_SCALARS = [i for i, f in enumerate(INFO) if f.kind != DOUBLES]  # bools and varints
 
 
-def read_info(buf: bytes, p: int, e: int) -> Dict[str, Any]:
-    """The fields of the Info at buf[p:e] by name: bools and varints as
-    ints, packed doubles as (offset, byte count) or None."""
-    out = dict(_INFO_DEFAULTS)
-    for tag, name, kind in _INFO_READ:  # in field-number order, as serializers write them
-        if p >= e or buf[p] != tag:
-            continue
-        if kind == BOOL:
-            out[name], p = buf[p + 1], p + 2
-        elif kind != DOUBLES:
-            out[name], p = varint(buf, p + 1)
+def _read_info_source() -> str:
+    """The source of read_info: one block per row of Info, in field-number
+    order (the order serializers write), straight-line for speed."""
+    lines = ["def read_info(buf, p, e):",
+             "    " + ", ".join(f"v{i}" for i in range(len(INFO))) + " = " +
+             ", ".join("None" if f.kind == DOUBLES else "0" for f in INFO)]
+    for i, f in enumerate(INFO):
+        lines.append(f"    if p < e and buf[p] == {f.tag}:  # {f.name}")
+        if f.kind == BOOL:
+            lines.append(f"        v{i}, p = buf[p + 1], p + 2")
+        elif f.kind in VARINT_KINDS:
+            lines.append(f"        v{i}, p = varint(buf, p + 1)")
         else:
-            size = buf[p + 1]
-            if size < 0x80:  # a one-byte length: no call
-                p += 2
-            else:
-                size, p = varint(buf, p + 1)
-            out[name], p = (p, size) if size else None, p + size
-    if p != e:
-        raise Slow  # unknown fields, another field order or multi-byte bools
-    return out
+            lines += ["        size = buf[p + 1]",
+                      "        if size < 0x80:  # a one-byte length: no call",
+                      "            p += 2",
+                      "        else:",
+                      "            size, p = varint(buf, p + 1)",
+                      f"        v{i}, p = (p, size) if size else None, p + size"]
+    lines += ["    if p != e:",
+              "        raise Slow  # unknown fields, another field order or multi-byte bools",
+              "    return [" + ", ".join(f"v{i}" for i in range(len(INFO))) + "]"]
+    return "\n".join(lines) + "\n"
 
 
-def row_columns(buf: bytes, rows: List[Dict[str, Any]]) -> Raw:
+def _compile_read_info() -> Callable[[bytes, int, int], List[Any]]:
+    scope: Dict[str, Any] = {"varint": varint, "Slow": Slow}
+    exec(compile(_read_info_source(), "<demogym._info_readers.read_info>", "exec"), scope)
+    return scope["read_info"]
+
+
+# read_info(buf, p, e): the fields of the Info at buf[p:e] as a list in
+# Info's row order: bools and varints as ints (0 when absent), packed
+# doubles as (offset, byte count), None when absent
+read_info = _compile_read_info()
+
+
+def row_columns(buf: bytes, rows: List[List[Any]]) -> Raw:
     """The raw columns of Infos read env by env (read_info)."""
     n = len(rows)
+    fields = list(zip(*rows)) if n else [()] * len(INFO)
+    scalars = np.array([fields[i] for i in _SCALARS], dtype=np.uint64).reshape(-1, n)
+    flags = scalars != 0
     raw: Raw = {}
-    for _, name, kind in _INFO_READ:
-        fields = [row[name] for row in rows]
+    for j, i in enumerate(_SCALARS):
+        _, name, kind = _INFO_READ[i]
+        raw[name] = (flags[j] if kind == BOOL else scalars[j], None)
+    for (_, name, kind), spans in zip(_INFO_READ, fields):
         if kind != DOUBLES:
-            values = np.array(fields, dtype=np.uint64)
-            raw[name] = (values != 0 if kind == BOOL else values, None)
             continue
-        missing = fields.count(None)
+        missing = spans.count(None)
         if missing == n:
             raw[name] = (np.zeros(n, dtype=bool), None)
             continue
-        sizes = {s[1] for s in fields if s is not None}
+        sizes = {s[1] for s in spans if s is not None}
         size = sizes.pop()
         if sizes or size % 8:
             raise Slow  # ragged: the slow path's zero rows
         zero = bytes(size)
-        data = bytearray().join([buf[s[0]:s[0] + size] if s else zero for s in fields])
-        present = np.array([s is not None for s in fields], dtype=bool) if missing else \
+        data = bytearray().join([buf[s[0]:s[0] + size] if s else zero for s in spans])
+        present = np.array([s is not None for s in spans], dtype=bool) if missing else \
             np.ones(n, dtype=bool)
         raw[name] = (np.frombuffer(data, dtype=F8).reshape(n, size // 8), present)
     return raw

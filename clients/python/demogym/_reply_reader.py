@@ -46,12 +46,14 @@ class _Body:
         self.info_tag = next(f.tag for f in rows if f.kind == MESSAGES)
         self.packed = {f.tag: f.name for f in rows if f.kind in (DOUBLES, BOOLS)}
         self.obs_tag = named["obs"].tag
-        # (rewards, terminated, truncated): a step's outcome arrays, kept as spans
-        self.outcome_tags = tuple(named[name].tag for name in ("rewards", "terminated",
-                                                               "truncated") if name in named)
+        # a step's outcome arrays, kept as spans (a reset has none: tag 0, never read)
+        self.rewards_tag, self.terminated_tag, self.truncated_tag = (
+            named[name].tag if name in named else 0
+            for name in ("rewards", "terminated", "truncated"))
 
 
 _BODIES = {"step": _Body(STEP_REPLY), "reset": _Body(RESET_REPLY)}
+_NO_SPAN = (0, 0)
 
 
 def _doubles_at(buf: bytes, span: Optional[Tuple[int, int]]) -> np.ndarray:
@@ -78,7 +80,7 @@ class Batch:
     def __init__(self, n: int, obs: np.ndarray, rewards: Optional[np.ndarray],
                  terminated: Optional[np.ndarray], truncated: Optional[np.ndarray],
                  columns: Optional[Dict[str, Any]], buf: bytes = b"",
-                 rows: Optional[List[Dict[str, Any]]] = None, kind: str = "step",
+                 rows: Optional[List[List[Any]]] = None, kind: str = "step",
                  spans: Optional[Tuple[Tuple[int, int], ...]] = None) -> None:
         self.n, self.obs, self._rewards = n, obs, rewards
         self._terminated, self._truncated, self._spans = terminated, truncated, spans
@@ -229,7 +231,7 @@ def _decode_body(buf: bytes, p: int, end: int, kind: str) -> Batch:
         raise Slow
     n = len(starts)
     if n <= _ROWS_MAX:
-        rows: Optional[List[Dict[str, Any]]] = [
+        rows: Optional[List[List[Any]]] = [
             read_info(buf, a, b) for a, b in zip(list(starts), list(ends))]
         columns = None if n else slow_columns([])
     else:
@@ -237,7 +239,8 @@ def _decode_body(buf: bytes, p: int, end: int, kind: str) -> Batch:
     obs = _doubles_at(buf, packed.get(layout.obs_tag))
     if kind == "reset":
         return Batch(n, obs, None, None, None, columns, buf, rows, kind)
-    spans = tuple(packed.get(tag, (0, 0)) for tag in layout.outcome_tags)
+    spans = (packed.get(layout.rewards_tag, _NO_SPAN), packed.get(layout.terminated_tag, _NO_SPAN),
+             packed.get(layout.truncated_tag, _NO_SPAN))
     (_, rewards), (t, terminated), (u, truncated) = spans
     # the checks of the arrays built on first use: whole doubles, bools of 0 or 1
     if rewards % 8 or buf[t:t + terminated].translate(None, b"\x00\x01") or \
