@@ -1,11 +1,12 @@
-// Step and Reset replies (docs/design.md §2) read straight from their wire
-// bytes, without the Protobuf runtime: the packed arrays (obs, rewards,
-// terminated, truncated) as pointers into the bytes, the Infos by a
-// straight-line reader into StepInfo. Bytes in any other valid encoding
+// Step and Reset replies (docs/design.md §2, §2.9) read straight from their
+// wire bytes, without the Protobuf runtime, over the rows of
+// proto/field_layout.h: the packed arrays (obs, rewards, terminated,
+// truncated) as pointers into the bytes, the Infos field by field into
+// StepInfo. Bytes in any other valid encoding
 // (an error, unpacked repeated fields, a repeated packed field, unknown
 // fields, multi-byte lengths past the end) make the readers return false;
 // the caller then parses them with the Protobuf runtime, with the same
-// result. clients/python/demogym/_wire.py does the same for Python.
+// result. clients/python/demogym/_reply_reader.py does the same for Python.
 #ifndef DEMOGYM_CLIENTS_CPP_STEP_REPLY_READER_H_
 #define DEMOGYM_CLIENTS_CPP_STEP_REPLY_READER_H_
 
