@@ -4,9 +4,11 @@ the field, or None for all)`) and one env's dict, for every field of
 Info's rows (demogym._field_layout.INFO). Most fields go as they are; the
 rules below are the exceptions: `success` only where `has_success` (which
 is folded into its mask), `autoreset` only where true, `state` in every
-env. The readers hand over raw columns (values, presence or None) or one
-env's fields (a dict: varints as ints, packed doubles as (offset, byte
-count) spans or None)."""
+env; bools and uint64s go as they are, uint32s as int64, packed doubles
+where present. The readers hand over raw columns (values, presence or
+None) or one env's fields (a list in Info's row order: varints as ints,
+packed doubles as (offset, byte count) spans or None). The keys come in
+the rules' groups, the same order on every path."""
 from __future__ import annotations
 
 from typing import Any, Callable, Dict, List, Optional, Tuple
@@ -47,20 +49,18 @@ def _scalar(kind: int) -> Callable[[int], Any]:
     return bool if kind == BOOL else np.uint64 if kind == UINT64 else int
 
 
-# (name, rule, position of its flag, how a value becomes Python's) of Info's rows
-_RULES = tuple((f.name, _rule(f.name, f.kind), _POS.get(_FLAG_OF.get(f.name, ""), -1),
-                _scalar(f.kind)) for f in INFO)
+# (name, rule, how a value becomes Python's) of Info's rows
+_RULES = tuple((f.name, _rule(f.name, f.kind), _scalar(f.kind)) for f in INFO)
 
 
 def _names(*rules: int) -> Tuple[str, ...]:
-    return tuple(name for name, rule, _, _ in _RULES if rule in rules)
+    return tuple(name for name, rule, _ in _RULES if rule in rules)
 
 
-_COLUMNS_AS_IS, _COLUMNS_INT, _COLUMNS_PRESENT = _names(_AS_IS, _EVERY), _names(_INT), \
-    _names(_PRESENT)
-_COLUMNS_FLAGGED = tuple((name, INFO[flag_at].name) for name, rule, flag_at, _ in _RULES
-                         if rule == _FLAGGED)
-_COLUMNS_WHEN_TRUE = _names(_WHEN_TRUE)
+# the rules' groups of names, in row order within each
+_COLUMNS_AS_IS, _COLUMNS_INT = _names(_AS_IS, _EVERY), _names(_INT)
+_COLUMNS_FLAGGED = tuple((name, _FLAG_OF[name]) for name in _names(_FLAGGED))
+_COLUMNS_WHEN_TRUE, _COLUMNS_PRESENT = _names(_WHEN_TRUE), _names(_PRESENT)
 
 
 def columns(raw: Columns, n: int) -> Columns:
@@ -88,7 +88,7 @@ def columns(raw: Columns, n: int) -> Columns:
 
 
 # info_of's groups, in the order of columns' keys: (name, position, how a value goes out)
-_SCALAR_OF = {name: scalar for name, _, _, scalar in _RULES}
+_SCALAR_OF = {name: scalar for name, _, scalar in _RULES}
 _INFO_EVERY_ENV = tuple((name, _POS[name], name == EVERY_ENV, _SCALAR_OF[name])
                         for name in _COLUMNS_AS_IS + _COLUMNS_INT)
 _INFO_FLAGGED = tuple((name, _POS[name], _POS[flag], _SCALAR_OF[name])

@@ -68,8 +68,8 @@ class Batch:
     row-major), `rewards`, `terminated`, `truncated` (None for a reset), and
     the Infos as `columns` (built on first use): `columns[name] = (values
     over envs, mask of the envs whose Info has the field, or None for all)`,
-    in Info's field order, without the fields no env has (has_success is
-    folded into success's mask). Every array is fresh and writable.
+    as demogym._gym_info gives them (without the fields no env has;
+    has_success folded into success's mask). Every array is fresh and writable.
     A StepReply read from its bytes keeps the spans of rewards, terminated
     and truncated (checked) and builds their arrays on first use; outcome(i)
     reads env i's without them."""
