@@ -3,8 +3,8 @@
 // (server/step_reply_writer.h, server/episode_writer.h) and reader
 // (clients/cpp/step_reply_reader.h) carry every field of the descriptor:
 // a message with every row away from its default comes out of the writers
-// with every field set, as protobuf serializes it, and back out of the
-// reader equal.
+// with every field set, as protobuf serializes it (InfoToWire,
+// TrajectoryToWire), and back out of the reader and InfoFromWire equal.
 #include "proto/field_layout.h"
 
 #include <google/protobuf/descriptor.h>
@@ -171,8 +171,10 @@ TEST(FieldLayoutTest, WritersAndReaderCarryEveryInfoField) {
   EXPECT_EQ(arrays.num_terminated, 1);
   EXPECT_EQ(arrays.num_truncated, 1);
   ASSERT_EQ(infos.size(), 1u);
+  const StepInfo parsed = InfoFromWire(reply.step().infos(0));  // the Protobuf fallback
   layout::ForEachField(layout::kInfoFields, [&](const auto& row) {
     EXPECT_TRUE(infos[0].*row.member == info.*row.member) << row.name << " read otherwise";
+    EXPECT_TRUE(parsed.*row.member == info.*row.member) << row.name << " converted otherwise";
   });
 }
 
