@@ -9,9 +9,9 @@
 #include <vector>
 
 #include "learners/policy_controller.h"
+#include "proto/message_conversion.h"
 #include "proto/policy_conversion.h"
-#include "proto/wire.h"
-#include "server/episode_wire.h"
+#include "server/episode_writer.h"
 #include "server/log.h"
 #include "server/seeds.h"
 #include "teachers/common/mixing.h"

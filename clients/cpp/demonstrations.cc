@@ -15,8 +15,8 @@
 #include <sstream>
 
 #include "core/files.h"
+#include "proto/message_conversion.h"
 #include "proto/policy_conversion.h"
-#include "proto/wire.h"
 #include "teachers/common/parallel_episodes.h"
 
 namespace demogym {
