@@ -48,7 +48,7 @@ struct Shard {
 
 enum class JobKind { kMake, kReset, kStep, kClose };
 
-// The fair-scheduling key of a client's owner key (server/op.h): jobs with
+// The fair-scheduling key of a client's owner key (server/request_in_progress.h): jobs with
 // the same tag share one lane of a worker's inbox. Never 0 (0: no client).
 uint64_t ClientTag(const std::string& client);
 
@@ -79,7 +79,7 @@ struct Job {
 
   // Outputs, already offset to this shard's first env. Reset fills the
   // Info messages `infos`; Step appends each env's serialized Info record
-  // to `info_records` instead (server/step_wire.h), cleared first and reused.
+  // to `info_records` instead (server/step_reply_writer.h), cleared first and reused.
   double* obs = nullptr;
   double* rewards = nullptr;
   bool* terminated = nullptr;

@@ -12,7 +12,7 @@
 #include <zmq.hpp>
 
 #include "clients/cpp/client.h"
-#include "proto/curve_keys.h"
+#include "core/curve_keys.h"
 
 namespace demogym {
 

@@ -11,7 +11,7 @@
 
 #include "clients/cpp/client.h"
 #include "clients/cpp/client_peer.h"
-#include "clients/cpp/step_wire.h"
+#include "clients/cpp/step_reply_reader.h"
 
 namespace demogym {
 namespace {

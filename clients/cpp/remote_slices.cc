@@ -17,8 +17,8 @@
 #include <utility>
 
 #include "clients/cpp/client.h"
-#include "clients/cpp/step_wire.h"
-#include "proto/wire.h"
+#include "clients/cpp/step_reply_reader.h"
+#include "proto/message_conversion.h"
 
 namespace demogym {
 namespace {
@@ -46,7 +46,7 @@ void CheckSeedRun(uint64_t seed, int count, const std::string& field) {
 
 // Gives the state and applied_action vectors of `infos` (the results of
 // the steps before) to `spares`, in the order ReadBatchBody takes them
-// (clients/cpp/step_wire.h): from the back, env 0's state, applied action,
+// (clients/cpp/step_reply_reader.h): from the back, env 0's state, applied action,
 // then env 1's, ...
 void RecycleInfos(std::vector<StepInfo>* infos, std::vector<Eigen::VectorXd>* spares) {
   spares->clear();

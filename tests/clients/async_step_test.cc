@@ -21,7 +21,7 @@
 #include <vector>
 
 #include "clients/cpp/client.h"
-#include "clients/cpp/step_wire.h"
+#include "clients/cpp/step_reply_reader.h"
 #include "core/status.h"
 #include "tests/clients/loopback_server.h"
 
