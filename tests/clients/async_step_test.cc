@@ -194,7 +194,7 @@ TEST_F(AsyncTwoServersTest, StepWaitIsByteIdenticalToOneHandleWhateverHalfIsSlow
 }
 
 TEST_F(AsyncTwoServersTest, EnvPoolRecvReturnsTheHalfThatFinishedFirst) {
-  // the double-buffered loop, 30 half-steps each (about 0.2 s)
+  // the double-buffered loop, 30 half-steps each (about 0.3 s)
   RemoteVectorEnv reference(reference_client_.get(), kHome, kEnvs, ShortEpisodes(), 3);
   RemoteEnvPool pool(both_.get(), kHome, kEnvs, kHalf, ShortEpisodes(), 3);
   reference.Reset({0});
@@ -207,7 +207,10 @@ TEST_F(AsyncTwoServersTest, EnvPoolRecvReturnsTheHalfThatFinishedFirst) {
   std::vector<int> all = {7, 6, 5, 4, 3, 2, 1, 0};  // any order, rows follow
   Eigen::MatrixXd first(kEnvs, 1);
   for (int j = 0; j < kEnvs; ++j) first(j, 0) = ActionOf(all[j], 0);
-  std::thread resume = StopFor50ms(a_);
+  // the first half's server is stopped until the second half has come and
+  // at least 50 ms have passed: only the second half can come first
+  a_.Signal(SIGSTOP);
+  Clock::time_point stopped = Clock::now();
   pool.Send(first, all);
   int expect_half = 1;  // the half that must come next (-1: either)
   int order_checked = 0;
@@ -218,7 +221,8 @@ TEST_F(AsyncTwoServersTest, EnvPoolRecvReturnsTheHalfThatFinishedFirst) {
     const int half = got.env_ids[0] / kHalf;
     if (expect_half >= 0) {
       EXPECT_EQ(half, expect_half) << "the half of the stopped server came first";
-      resume.join();
+      std::this_thread::sleep_until(stopped + milliseconds(50));
+      a_.Signal(SIGCONT);
       expect_half = -1;
       ++order_checked;
     }
@@ -232,7 +236,8 @@ TEST_F(AsyncTwoServersTest, EnvPoolRecvReturnsTheHalfThatFinishedFirst) {
     Eigen::MatrixXd next(kHalf, 1);
     for (int j = 0; j < kHalf; ++j) next(j, 0) = ActionOf(got.env_ids[j], t + 1);
     if (half == 0 && t == 10) {  // this half waits on a stopped server
-      resume = StopFor50ms(a_);
+      a_.Signal(SIGSTOP);
+      stopped = Clock::now();
       expect_half = 1;
     }
     pool.Send(next, got.env_ids);
@@ -333,9 +338,13 @@ TEST_F(AsyncRetryTest, LostRepliesMidFlightAreRetriedAndAppliedOnce) {
 
 TEST_F(AsyncRetryTest, SynchronousCallMeanwhileKeepsTheSlicesReplies) {
   // a Step of another env of the same Client while both slices are in
-  // flight reads their replies first; they are kept, not retried (< 0.3 s)
-  RemoteVectorEnv halves(client_.get(), kHome, kEnvs, Options(), 0, kHalf);
-  RemoteEnv single(client_.get(), kHome);
+  // flight reads their replies first; they are kept, not retried after the
+  // 2 s timeout (about 0.05 s)
+  ClientConfig config;
+  config.timeout_s = 2.0;
+  Client client(server_->endpoint(), config);
+  RemoteVectorEnv halves(&client, kHome, kEnvs, Options(), 0, kHalf);
+  RemoteEnv single(&client, kHome);
   halves.Reset({0});
   single.Reset(0);
   const Clock::time_point start = Clock::now();
@@ -343,7 +352,7 @@ TEST_F(AsyncRetryTest, SynchronousCallMeanwhileKeepsTheSlicesReplies) {
   std::this_thread::sleep_for(milliseconds(20));  // the slices' replies are in
   single.Step(Eigen::VectorXd::Constant(1, 1.0));
   const RemoteVectorEnv::StepResult& got = halves.StepWait();
-  EXPECT_LT(Seconds(start), 0.25) << "the slices' replies were dropped and retried";
+  EXPECT_LT(Seconds(start), 1.0) << "the slices' replies were dropped and retried";
   for (int i = 0; i < kEnvs; ++i) EXPECT_EQ(got.infos[i].elapsed_steps, 1);
 }
 
