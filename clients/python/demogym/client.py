@@ -248,6 +248,17 @@ def _wait_ms(seconds: float) -> int:
     return max(1, min(int(seconds * 1000) + 1, 1 << 30))
 
 
+@dataclasses.dataclass
+class _Pending:
+    """A request on a server's socket whose reply is not read yet (Client.send,
+    call_spread): re-sent with the same bytes and id on a retry."""
+    request_id: int
+    server: int
+    payload: bytes
+    timeout: float
+    body: str
+
+
 class _Peer:
     """One server of a Client: its endpoint, DEALER socket and send poller."""
 
@@ -278,6 +289,11 @@ class Client:
     calls than poll and a non-blocking receive); replies to older request
     ids are dropped.
 
+    Several requests may be in flight (docs/design.md §3.8): send() and
+    send_step() put a request on its server's socket and return its id,
+    wait(ids) returns the first of them answered, with the same deadline,
+    tries and errors as call(); call_spread runs on the same machinery.
+
     Without `endpoint`, the process's embedded server is used (started if
     needed, released by close()). Not thread-safe: one Client per thread."""
 
@@ -306,10 +322,16 @@ class Client:
         self._socket: Optional[zmq.Socket] = None
         self._peer = self._peers[0]
         self._forks = _FORKS[0]
-        # step()'s request template: (handle, action bytes) -> server, bytes after request_id
-        self._step_key: Tuple[int, int] = (-1, -1)
-        self._step_server = 0
-        self._step_prefix = b""
+        # step()'s request templates: (handle, action bytes) -> (bytes after request_id, server)
+        self._step_templates: Dict[Tuple[int, int], Tuple[bytes, int]] = {}
+        # requests in flight (send, call_spread): by id, in send order; replies read
+        # for them, by id; the endpoint of the server that gave none, by id
+        self._pending: Dict[int, _Pending] = {}
+        self._arrived: Dict[int, Tuple[Any, _Pending]] = {}
+        self._failed: Dict[int, str] = {}
+        # per server: when its oldest pending request's try began, and which try it is
+        self._since = [0.0] * len(self._peers)
+        self._tries = [0] * len(self._peers)
         for i, peer in enumerate(self._peers):
             try:
                 self._open(i)
@@ -389,18 +411,186 @@ class Client:
         action count) and the actions' float64 bytes, the bytes
         pb.Request.SerializeToString writes (the template strips the
         handle's server bits, as _route does)."""
+        payload, request_id, server = self._step_payload(handle, actions)
+        return self._exchange("step", [server], payload, request_id, self.timeout_s, self.tries)
+
+    def _step_payload(self, handle: int, actions: np.ndarray) -> Tuple[bytes, int, int]:
+        """A Step request's bytes, id and server (step(), send_step())."""
         self._check_usable()
         data = np.ascontiguousarray(actions, dtype=_wire.WIRE_F8)
         key = (handle, data.nbytes)
-        if key != self._step_key:
-            server = self._handle_server(handle)
-            self._step_prefix = _wire.step_prefix(handle & ((1 << _SERVER_SHIFT) - 1),
-                                                  data.nbytes)
-            self._step_key, self._step_server = key, server
+        template = self._step_templates.get(key)
+        if template is None:
+            if len(self._step_templates) >= 64:
+                self._step_templates.clear()
+            template = (_wire.step_prefix(handle & ((1 << _SERVER_SHIFT) - 1), data.nbytes),
+                        self._handle_server(handle))
+            self._step_templates[key] = template
         request_id = next(self._ids)
-        payload = b"".join((_wire.request_id_bytes(request_id), self._step_prefix, data))
-        return self._exchange("step", [self._step_server], payload, request_id, self.timeout_s,
-                              self.tries)
+        payload = b"".join((_wire.request_id_bytes(request_id), template[0], data))
+        return payload, request_id, template[1]
+
+    # ------------------------------------------------------------ in flight
+
+    def send(self, body: str, message: Any, timeout_s: Optional[float] = None) -> int:
+        """Puts Request{`body`: message} on its server's socket (routed as
+        call() routes it) without waiting for the reply; its request id, for
+        wait()."""
+        self._check_usable()
+        request = pb.Request(request_id=next(self._ids))
+        getattr(request, body).CopyFrom(message)
+        server = self._route(body, request)[0]
+        timeout = self.timeout_s if timeout_s is None else float(timeout_s)
+        self._post(_Pending(request.request_id, server, request.SerializeToString(), timeout,
+                            body))
+        return request.request_id
+
+    def send_step(self, handle: int, actions: np.ndarray) -> int:
+        """send("step", Step{handle, actions}) with step()'s bytes; the request id."""
+        payload, request_id, server = self._step_payload(handle, actions)
+        self._post(_Pending(request_id, server, payload, self.timeout_s, "step"))
+        return request_id
+
+    def in_flight(self, request_id: int) -> bool:
+        """Whether `request_id` was sent by send()/send_step() and not yet
+        returned by wait() nor forgotten."""
+        return request_id in self._pending or request_id in self._arrived or \
+            request_id in self._failed
+
+    def wait(self, request_ids: Sequence[int]) -> Tuple[int, Any]:
+        """(id, reply body) of the first of `request_ids` answered (in the
+        order given when several are): the body checked as call() checks it
+        (a server error raises its DemogymError). A request unanswered
+        within timeout_s is re-sent with the same id and bytes after
+        reopening its server's socket (every request pending there goes
+        again; the server's reply cache answers each once), `tries` times
+        in all; then ServerUnavailableError names the server, and every
+        request pending on it is forgotten."""
+        while True:
+            for request_id in request_ids:
+                if request_id in self._arrived:
+                    reply, entry = self._arrived.pop(request_id)
+                    return request_id, self._answer(entry.body, entry.server, reply)
+                if request_id in self._failed:
+                    endpoint = self._failed.pop(request_id)
+                    raise ServerUnavailableError(
+                        f"no reply from {endpoint} within {self.timeout_s:g} s, {self.tries} "
+                        f"{'try' if self.tries == 1 else 'tries'}; is demogym-server running "
+                        "there? (raise timeout_s if requests are slow)")
+            if not any(i in self._pending for i in request_ids):
+                raise InvalidArgumentError(
+                    f"wait: none of the requests {list(request_ids)} is in flight; wait for "
+                    "ids that send()/send_step() returned and wait() has not returned yet")
+            self._pump()
+
+    def forget(self, request_ids: Sequence[int]) -> None:
+        """Stops waiting for `request_ids`: a reply that comes later is discarded."""
+        for request_id in request_ids:
+            self._pending.pop(request_id, None)
+            self._arrived.pop(request_id, None)
+            self._failed.pop(request_id, None)
+
+    def _post(self, entry: _Pending) -> None:
+        """Sends `entry` without blocking (a full queue: its try times out)
+        and keeps it pending; its server's clock starts if it had none."""
+        server = entry.server
+        if not any(e.server == server for e in self._pending.values()):
+            self._since[server], self._tries[server] = time.monotonic(), 1
+        self._pending[entry.request_id] = entry
+        try:
+            _send(self._peers[server].socket, entry.payload, _NOBLOCK)
+        except zmq.Again:
+            pass
+
+    def _pump(self) -> List[int]:
+        """Reads the replies that arrive until the first pending server's
+        deadline (its oldest request's timeout from its last reply, as
+        docs/design.md §11.10): each pending one goes to _arrived. Then a
+        server past its deadline is retried (socket reopened, its requests
+        re-sent) or, after every try, marked dropped and its requests moved
+        to _failed. Returns the servers dropped."""
+        oldest: Dict[int, _Pending] = {}
+        for entry in self._pending.values():
+            oldest.setdefault(entry.server, entry)
+        now = time.monotonic()
+        first = min(self._since[s] + e.timeout for s, e in oldest.items())
+        if len(oldest) == 1:  # one socket: a blocking receive, as _try_once
+            server = next(iter(oldest))
+            peer = self._peers[server]
+            wait = _wait_ms(max(0.0, first - now))
+            if wait != peer.rcvtimeo:
+                _set(peer.socket, _RCVTIMEO, wait)
+                peer.rcvtimeo = wait
+            try:
+                self._take(server, _recv(peer.socket))
+            except zmq.Again:
+                pass
+            ready = [server]
+        else:
+            poller = zmq.Poller()
+            for s in oldest:
+                poller.register(self._peers[s].socket, zmq.POLLIN)
+            polled = dict(poller.poll(max(0.0, first - now) * 1000 + 1))
+            ready = [s for s in oldest if self._peers[s].socket in polled]
+        for s in ready:  # whatever else has arrived
+            while True:
+                try:
+                    self._take(s, _recv(self._peers[s].socket, _NOBLOCK))
+                except zmq.Again:
+                    break
+        return self._expire(time.monotonic())
+
+    def _take(self, server: int, frame: bytes) -> None:
+        """One frame read from `server`: the reply of a pending request is
+        kept in _arrived; anything else (a late reply, an empty delimiter) is
+        dropped."""
+        if not frame:
+            return
+        reply = self.reply_type()
+        try:
+            reply.ParseFromString(frame)
+        except Exception as e:  # google.protobuf.message.DecodeError
+            raise InternalError(
+                f"malformed reply from {self._peers[server].endpoint}; is it a "
+                "demogym-server?") from e
+        self._keep(server, reply)
+
+    def _keep(self, server: int, reply: Any) -> bool:
+        """Moves the pending request `reply` answers, if any, to _arrived."""
+        entry = self._pending.get(reply.request_id)
+        if entry is None or entry.server != server:
+            return False
+        del self._pending[reply.request_id]
+        self._arrived[reply.request_id] = (reply, entry)
+        self._since[server], self._tries[server] = time.monotonic(), 1
+        return True
+
+    def _expire(self, now: float) -> List[int]:
+        """Retries or drops the servers past their deadline (_pump)."""
+        oldest: Dict[int, _Pending] = {}
+        for entry in self._pending.values():
+            oldest.setdefault(entry.server, entry)
+        dropped = []
+        for s, entry in oldest.items():
+            if now < self._since[s] + entry.timeout:
+                continue
+            mine = [e for e in self._pending.values() if e.server == s]
+            if self._tries[s] < self.tries:
+                self._open(s)
+                self._use(s)
+                for e in mine:
+                    try:
+                        _send(self._peers[s].socket, e.payload, _NOBLOCK)
+                    except zmq.Again:
+                        pass
+                self._since[s], self._tries[s] = now, self._tries[s] + 1
+            else:
+                self._peers[s].dropped = True
+                dropped.append(s)
+                for e in mine:
+                    del self._pending[e.request_id]
+                    self._failed[e.request_id] = self._peers[s].endpoint
+        return dropped
 
     def _check_usable(self) -> None:
         if self._socket is None:
@@ -423,11 +613,18 @@ class Client:
                 f"no reply from {where} within {timeout:g} s, {tries} "
                 f"{'try' if tries == 1 else 'tries'}; is demogym-server running there? "
                 "(raise timeout_s if requests are slow)")
+        return self._answer(body, server, reply)
+
+    def _answer(self, body: str, server: int, reply: Any, rotate: bool = True) -> Any:
+        """The `body` field of `server`'s reply, checked: a server error
+        raises its DemogymError, another body InternalError. A Make's handle
+        gets the server's bits; `rotate`: a request not pinned to a handle
+        moves the round-robin on."""
         if type(reply) is _wire.Reply:
             batch = reply.batch(body)
             if batch is not None:
                 return batch
-        if body not in _HANDLE_BODIES:
+        if rotate and body not in _HANDLE_BODIES:
             self._next_peer = (server + 1) % len(self._peers)
         if body == "make" and server > 0:
             reply.make.handle |= server << _SERVER_SHIFT
@@ -466,81 +663,52 @@ class Client:
         if all(p.dropped for p in self._peers):
             for p in self._peers:
                 p.dropped = False
-        lanes: List[List[Tuple[int, int, bytes, float]]] = [[] for _ in range(n)]
-        since, tries = [0.0] * n, [0] * n
-        requeued: Dict[int, Tuple[int, int, bytes, float]] = {}
+        lanes: List[List[int]] = [[] for _ in range(n)]  # request ids in flight per server
+        sent: Dict[int, Tuple[int, bytes, float]] = {}  # request id -> (i, bytes, timeout)
+        requeued: Dict[int, Tuple[int, bytes, float]] = {}  # i -> (request id, bytes, timeout)
         answered: Dict[int, Tuple[Any, int]] = {}
         next_new = next_out = 0
         window = 2 * max(1, per_server) * n  # bounds `answered`
-
-        def send(s: int, entry: Tuple[int, int, bytes, float]) -> None:
-            try:
-                self._peers[s].socket.send(entry[2], zmq.NOBLOCK)
-            except zmq.Again:
-                pass  # a full queue: the try times out
-
-        while next_out < count:
-            for s in range(n):  # fill every live server
-                while not self._peers[s].dropped and len(lanes[s]) < max(1, per_server):
-                    if requeued:
-                        entry = requeued.pop(min(requeued))
-                    elif next_new < min(count, next_out + window):
-                        request = pb.Request(request_id=next(self._ids))
-                        getattr(request, body).CopyFrom(build(next_new))
-                        entry = (next_new, request.request_id, request.SerializeToString(),
-                                 float(timeout_s(next_new)))
-                        next_new += 1
-                    else:
-                        break
-                    if not lanes[s]:
-                        since[s], tries[s] = time.monotonic(), 1
-                    send(s, entry)
-                    lanes[s].append(entry)
-            busy = [s for s in range(n) if lanes[s]]
-            if not busy:
-                raise ServerUnavailableError(
-                    f"no reply from any of {self.endpoint} within {self.tries} tries; is "
-                    "demogym-server running there? (raise timeout_s if requests are slow)")
-            poller = zmq.Poller()
-            for s in busy:
-                poller.register(self._peers[s].socket, zmq.POLLIN)
-            first = min(since[s] + lanes[s][0][3] for s in busy)
-            ready = dict(poller.poll(max(0.0, first - time.monotonic()) * 1000 + 1))
-            for s in busy:  # take every reply that arrived
-                socket = self._peers[s].socket
-                while socket in ready:
-                    try:
-                        frames = socket.recv_multipart(zmq.NOBLOCK)
-                    except zmq.Again:
-                        break
-                    reply = pb.Reply()
-                    reply.ParseFromString(frames[-1])
-                    k = next((j for j, e in enumerate(lanes[s]) if e[1] == reply.request_id), -1)
-                    if k < 0:
-                        continue  # a late reply to an earlier try
-                    if reply.HasField("error") and reply.error.code != pb.Error.OK:
-                        raise error_from_server(_CODE_NAMES.get(reply.error.code, "INTERNAL"),
-                                                reply.error.message)
-                    answered[lanes[s].pop(k)[0]] = (getattr(reply, body), s)
-                    since[s], tries[s] = time.monotonic(), 1
-            while next_out in answered:  # hand over in order
-                value, s = answered.pop(next_out)
-                on_reply(next_out, value, s)
-                next_out += 1
-            now = time.monotonic()
-            for s in busy:  # past the deadline: try again, or drop the server
-                if not lanes[s] or now < since[s] + lanes[s][0][3]:
-                    continue
-                if tries[s] < self.tries:
-                    self._open(s)
-                    self._use(s)
-                    for entry in lanes[s]:
-                        send(s, entry)
-                    since[s], tries[s] = now, tries[s] + 1
-                else:
-                    self._peers[s].dropped = True
-                    requeued.update((e[0], e) for e in lanes[s])
-                    lanes[s] = []
+        try:
+            while next_out < count:
+                for s in range(n):  # fill every live server
+                    while not self._peers[s].dropped and len(lanes[s]) < max(1, per_server):
+                        if requeued:
+                            i = min(requeued)
+                            request_id, payload, timeout = requeued.pop(i)
+                        elif next_new < min(count, next_out + window):
+                            request = pb.Request(request_id=next(self._ids))
+                            getattr(request, body).CopyFrom(build(next_new))
+                            i, request_id = next_new, request.request_id
+                            payload, timeout = request.SerializeToString(), float(timeout_s(i))
+                            next_new += 1
+                        else:
+                            break
+                        self._post(_Pending(request_id, s, payload, timeout, body))
+                        lanes[s].append(request_id)
+                        sent[request_id] = (i, payload, timeout)
+                if not any(lanes):
+                    raise ServerUnavailableError(
+                        f"no reply from any of {self.endpoint} within {self.tries} tries; is "
+                        "demogym-server running there? (raise timeout_s if requests are slow)")
+                self._pump()
+                for s in range(n):  # take every reply that arrived; requeue a dropped server's
+                    for request_id in [r for r in lanes[s]
+                                       if r in self._arrived or r in self._failed]:
+                        lanes[s].remove(request_id)
+                        i, payload, timeout = sent.pop(request_id)
+                        if request_id in self._failed:
+                            del self._failed[request_id]
+                            requeued[i] = (request_id, payload, timeout)
+                        else:
+                            reply, _ = self._arrived.pop(request_id)
+                            answered[i] = (self._answer(body, s, reply, rotate=False), s)
+                while next_out in answered:  # hand over in order
+                    value, s = answered.pop(next_out)
+                    on_reply(next_out, value, s)
+                    next_out += 1
+        finally:
+            self.forget([r for lane in lanes for r in lane])
 
     def _route(self, body: str, request: Any) -> List[int]:
         """The servers to try for `request`, in order: a handle's own server
@@ -616,6 +784,8 @@ class Client:
                         f"malformed reply from {self.endpoint}; is it a demogym-server?") from e
                 if reply.request_id == request_id:
                     return reply
+                if self._pending:  # a request sent by send(): kept for its wait()
+                    self._keep(self._peers.index(peer), reply)
             # a late reply to an earlier, timed-out request: wait on for ours
             remaining = deadline - time.monotonic()
             if remaining <= 0:

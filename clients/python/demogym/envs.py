@@ -1,5 +1,8 @@
 """Gymnasium-shaped remote envs: `make` (one env) and `make_vec` (a vector
-env in NEXT_STEP autoreset mode, one Step message per call)."""
+env in NEXT_STEP autoreset mode, one Step message per call, or with
+batch_size=M one per slice of M envs, several in flight: step_async /
+step_wait as Gymnasium's AsyncVectorEnv, send / recv as EnvPool's;
+docs/design.md §3.8)."""
 from __future__ import annotations
 
 from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
@@ -9,7 +12,7 @@ import numpy as np
 from demogym._proto import pb
 from demogym._wire import Batch, Reply
 from demogym.client import DEFAULT_TIMEOUT_S, Client, EnvSpec, options_to_wire, spec_from_wire
-from demogym.errors import DemogymError
+from demogym.errors import DemogymError, ServerUnavailableError
 from demogym.registration import gymnasium_spec
 from demogym.spaces import HAVE_GYMNASIUM, batch_box, gymnasium
 
@@ -30,6 +33,24 @@ if HAVE_GYMNASIUM:  # pragma: no cover - depends on the system
 else:
     NEXT_STEP = "next_step"
 
+try:  # Gymnasium's own errors where it is importable, so that its callers' except clauses work
+    from gymnasium.error import AlreadyPendingCallError, NoAsyncCallError
+except ImportError:
+    class AlreadyPendingCallError(Exception):  # type: ignore[no-redef]
+        """An asynchronous call while another is pending (gymnasium.error's name)."""
+
+        def __init__(self, message: str, name: str) -> None:
+            super().__init__(message)
+            self.name = name
+
+    class NoAsyncCallError(Exception):  # type: ignore[no-redef]
+        """A wait without the asynchronous call before it (gymnasium.error's name)."""
+
+        def __init__(self, message: str, name: str) -> None:
+            super().__init__(message)
+            self.name = name
+
+if not HAVE_GYMNASIUM:
     class _EnvBase:  # the parts of gymnasium.Env that RemoteEnv relies on
         metadata: Dict[str, Any] = {"render_modes": []}
         render_mode: Optional[str] = None
@@ -166,11 +187,15 @@ class _Remote:
         if client is None or client.closed:
             return
         try:
-            if self.handle and client.server_alive():
-                client.call("close", pb.Close(handle=self.handle), timeout_s=_CLOSE_TIMEOUT_S,
-                            tries=1)
-        except DemogymError:
-            pass  # the server is gone or forgot the handle: nothing to free
+            for handle in getattr(self, "_handles", [self.handle]):
+                if handle and client.server_alive():
+                    try:
+                        client.call("close", pb.Close(handle=handle),
+                                    timeout_s=_CLOSE_TIMEOUT_S, tries=1)
+                    except ServerUnavailableError:
+                        break  # the server is gone: nothing to free, no wait per handle
+                    except DemogymError:
+                        pass  # it forgot the handle: nothing to free
         finally:
             client.close()
 
@@ -315,23 +340,115 @@ class RemoteEnv(_Remote, _EnvBase):
         return f"RemoteEnv<{self._spec.id}>"
 
 
+class _SliceStep:
+    """One slice's reply to a step (send/recv, step_wait, DoubleBuffer):
+    env_ids (global, int32), obs (batch_size, obs_dim); rewards, terminated,
+    truncated and the infos read from the reply only when asked (info(j) of
+    one env, infos() of all). A one-env slice whose episode had ended was
+    reset instead (`reset_reply`): reward 0, both flags false, autoreset."""
+
+    __slots__ = ("env_ids", "obs", "_batch", "reset_reply")
+
+    def __init__(self, env_ids: np.ndarray, batch: Batch, obs_dim: int, reset_reply: bool) -> None:
+        self.env_ids, self._batch, self.reset_reply = env_ids, batch, reset_reply
+        self.obs = batch.obs.reshape(len(env_ids), obs_dim)
+
+    @property
+    def rewards(self) -> np.ndarray:
+        return np.zeros(len(self.env_ids)) if self.reset_reply else self._batch.rewards
+
+    @property
+    def terminated(self) -> np.ndarray:
+        return np.zeros(len(self.env_ids), bool) if self.reset_reply else self._batch.terminated
+
+    @property
+    def truncated(self) -> np.ndarray:
+        return np.zeros(len(self.env_ids), bool) if self.reset_reply else self._batch.truncated
+
+    def info(self, j: int) -> Dict[str, Any]:
+        """The info of the slice's env j (global id env_ids[j])."""
+        out = self._batch.info(j)
+        if self.reset_reply:
+            out["autoreset"] = True
+        return out
+
+    def infos(self) -> Dict[str, Any]:
+        out = self._batch.infos()
+        if self.reset_reply:
+            out["autoreset"] = out["_autoreset"] = np.ones(len(self.env_ids), dtype=bool)
+        return out
+
+
+def _join_infos(parts: Sequence[Dict[str, Any]], sizes: Sequence[int]) -> Dict[str, Any]:
+    """Slices' vector infos as one (Gymnasium's layout, env order): a key
+    some slices lack gets zeros and a False mask there."""
+    keys = list(dict.fromkeys(k for part in parts for k in part if not k.startswith("_")))
+    out: Dict[str, Any] = {}
+    for key in keys:
+        like = next(part[key] for part in parts if key in part)
+        values, masks = [], []
+        for part, size in zip(parts, sizes):
+            if key in part:
+                values.append(part[key])
+                masks.append(part["_" + key])
+            else:
+                values.append(np.zeros((size,) + like.shape[1:], dtype=like.dtype))
+                masks.append(np.zeros(size, dtype=bool))
+        out[key], out["_" + key] = np.concatenate(values), np.concatenate(masks)
+    return out
+
+
 class RemoteVectorEnv(_Remote, _VectorEnvBase):
-    """num_envs envs of one handle, stepped by one Step message per call, in
-    Gymnasium's NEXT_STEP autoreset mode: the step after an env's episode
-    ended resets it (reward 0, terminated = truncated = False, info
-    'autoreset' True) and ignores its action."""
+    """num_envs envs in Gymnasium's NEXT_STEP autoreset mode: the step after
+    an env's episode ended resets it (reward 0, terminated = truncated =
+    False, info 'autoreset' True) and ignores its action.
+
+    batch_size=M (dividing num_envs; default num_envs) makes num_envs / M
+    server handles ("slices") of M envs, slice k made with seed + k·M, so env
+    i has the episode-seed stream of seed + i and steps to the same bytes as
+    in one handle (docs/design.md §3.8). Slices step concurrently:
+    step_async(actions) / step_wait() (Gymnasium's AsyncVectorEnv names and
+    errors) send every slice and return all envs in env order;
+    send(actions, env_ids) / recv() (EnvPool's) send whole slices and return
+    the first slice that finished, with info['env_id']. step() is
+    step_async + step_wait (one Step message with one slice)."""
 
     _is_single = False
 
     def __init__(self, env_id: str, num_envs: int, endpoint: Optional[str] = None,
                  seed: int = 0, timeout_s: float = DEFAULT_TIMEOUT_S,
                  label_with_teacher: Optional[str] = None,
-                 teacher_options: Optional[Mapping[str, Any]] = None, **options: Any) -> None:
+                 teacher_options: Optional[Mapping[str, Any]] = None,
+                 batch_size: Optional[int] = None, **options: Any) -> None:
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or \
                 num_envs < 1:
             raise ValueError(f"num_envs must be an int >= 1, got {num_envs!r}")
-        self._open(env_id, int(num_envs), endpoint, seed, timeout_s, label_with_teacher,
-                   teacher_options, options)
+        n = int(num_envs)
+        m = n if batch_size is None else batch_size
+        if isinstance(m, bool) or not isinstance(m, (int, np.integer)) or not 1 <= m <= n or \
+                n % m:
+            raise ValueError(f"batch_size must be an int from 1 to num_envs that divides "
+                             f"num_envs={n}, got {batch_size!r}; e.g. batch_size={n // 2 or 1} "
+                             "for two halves")
+        m = int(m)
+        self._open(env_id, m, endpoint, seed, timeout_s, label_with_teacher, teacher_options,
+                   options)
+        self._handles = [self.handle]
+        try:  # slice k: seed + k·M (docs/design.md §3.8)
+            for k in range(1, n // m):
+                self._handles.append(_make(self.client, env_id, m, (seed or 0) + k * m, options,
+                                           label_with_teacher, teacher_options)[0])
+        except BaseException:
+            self._close()
+            raise
+        self.num_envs, self.batch_size = n, m
+        if m != n:
+            self._kwargs["batch_size"] = m
+        self._in_flight: List[Optional[int]] = [None] * len(self._handles)  # request id
+        self._sent_reset = np.zeros(len(self._handles), dtype=bool)  # a one-env slice's reset
+        self._episode_over = np.zeros(len(self._handles), dtype=bool)  # one-env slices
+        self._stepping = False  # step_async sent every slice; step_wait returns them
+        self._broken: Optional[str] = None
         spec = self._spec
         self.spec = gymnasium_spec(env_id, spec.max_episode_steps,
                                    {"num_envs": self.num_envs, **self._kwargs}, vector=True)
@@ -345,12 +462,15 @@ class RemoteVectorEnv(_Remote, _VectorEnvBase):
         self.metadata = {"render_modes": [], "render_fps": 1.0 / spec.dt, "dt": spec.dt,
                          "env_id": spec.id, "autoreset_mode": NEXT_STEP}
         self.render_mode = None
-        # the server autoresets handles of num_envs > 1; with one env we do
-        self._episode_over = False
 
     @property
     def endpoint(self) -> str:
         return self.client.endpoint
+
+    @property
+    def num_slices(self) -> int:
+        """num_envs / batch_size: the server handles, each stepped by its own message."""
+        return len(self._handles)
 
     def _constructor_arguments(self) -> Tuple[Tuple[Any, ...], Dict[str, Any]]:
         return (self.env_id, self.num_envs), dict(self._kwargs)
@@ -363,11 +483,26 @@ class RemoteVectorEnv(_Remote, _VectorEnvBase):
     def closed(self, value: bool) -> None:  # gymnasium's VectorEnv assigns it
         pass
 
+    def _check_idle(self, call: str) -> None:
+        """`call` needs no slice in flight (Gymnasium: AlreadyPendingCallError)."""
+        self._check_usable()
+        if self._stepping or any(r is not None for r in self._in_flight):
+            busy = [k for k, r in enumerate(self._in_flight) if r is not None]
+            raise AlreadyPendingCallError(
+                f"calling `{call}` while slices {busy} are in flight: finish them first "
+                f"({'step_wait()' if self._stepping else 'recv()'} until none is)", "step")
+
+    def _check_usable(self) -> None:
+        if self._broken is not None:
+            raise ServerUnavailableError(f"this vector env is unusable: {self._broken}; make "
+                                         "a new one")
+
     def reset(self, *, seed: Union[int, Sequence[int], None] = None,
               options: Optional[Dict[str, Any]] = None) -> Tuple[np.ndarray, Dict[str, Any]]:
         """seed: None (each env continues its seed stream), an int s (env i
         gets s + i) or one seed per env. options: 'initial_state' (one state
         for every env) or 'initial_states' (num_envs x state_dim)."""
+        self._check_idle("reset")
         if seed is None:
             seeds: List[int] = []
         elif isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
@@ -379,32 +514,177 @@ class RemoteVectorEnv(_Remote, _VectorEnvBase):
                                  f"{len(seeds)}")
         if seeds:
             self._np_random = np.random.default_rng(seeds[0])
-        reply = self._reset_request(seeds, options)
-        self._episode_over = False
-        return reply.obs.reshape(self.num_envs, self._spec.obs_dim), reply.infos()
+        self._episode_over[:] = False
+        if self.num_slices == 1:
+            reply = self._reset_request(seeds, options)
+            return reply.obs.reshape(self.num_envs, self._spec.obs_dim), reply.infos()
+        states, rest = _initial_states(options, self.num_envs, self._spec.state_dim)
+        m, ids = self.batch_size, []
+        for k, handle in enumerate(self._handles):  # every slice's Reset in flight at once
+            part = slice(k * m, (k + 1) * m)
+            reset = pb.Reset(handle=handle,
+                             seeds=[seeds[0] + k * m] if len(seeds) == 1 else seeds[part],
+                             initial_states=states if len(states) <= 1 else states[part])
+            options_to_wire(rest, reset.options)
+            ids.append(self.client.send("reset", reset))
+        replies = [self._wait(k, r)[1] for k, r in enumerate(ids)]
+        obs = np.concatenate([b.obs for b in replies]).reshape(self.num_envs, -1)
+        return obs, _join_infos([b.infos() for b in replies], [m] * self.num_slices)
 
     def step(self, actions: Any) -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray,
                                           Dict[str, Any]]:
-        flat = self._actions(actions)
+        if self.num_slices > 1 or self.batch_size == 1:
+            self.step_async(actions)
+            return self.step_wait()
+        self._check_idle("step")
+        reply = self.client.step(self.handle, self._actions(actions))
         n, d = self.num_envs, self._spec.obs_dim
-        if n == 1 and self._episode_over:
-            # NEXT_STEP autoreset of a one-env handle: a seedless Reset draws
-            # the next episode seed from the env's stream, as the server does
-            reply = self.client.call("reset", pb.Reset(handle=self.handle))
-            self._episode_over = False
-            infos = reply.infos()
-            infos["autoreset"], infos["_autoreset"] = np.ones(n, dtype=bool), np.ones(n, dtype=bool)
-            return (reply.obs.reshape(n, d), np.zeros(n), np.zeros(n, dtype=bool),
-                    np.zeros(n, dtype=bool), infos)
-        reply = self.client.step(self.handle, flat)
-        if n == 1:
-            _, terminated, truncated = reply.outcome(0)
-            self._episode_over = terminated or truncated
         return (reply.obs.reshape(n, d), reply.rewards, reply.terminated, reply.truncated,
                 reply.infos())
 
+    # ------------------------------------------------------------ in flight
+
+    def _send_slice(self, k: int, actions: np.ndarray) -> None:
+        """Slice k's Step (a one-env slice whose episode ended: its Reset,
+        the server's NEXT_STEP autoreset done here) without waiting."""
+        handle = self._handles[k]
+        if self._episode_over[k]:  # a seedless Reset: the next seed of the env's stream
+            self._in_flight[k] = self.client.send("reset", pb.Reset(handle=handle))
+            self._sent_reset[k], self._episode_over[k] = True, False
+        else:
+            self._in_flight[k] = self.client.send_step(handle, actions)
+            self._sent_reset[k] = False
+
+    def _wait(self, k: int, request_id: int) -> Tuple[int, Batch]:
+        """Slice k's reply to `request_id`; on any error the env is unusable."""
+        try:
+            return self.client.wait([request_id])
+        except BaseException as e:
+            self._fail(e)
+            raise
+
+    def _fail(self, error: BaseException) -> None:
+        """Every slice's request forgotten: the slices' states are unknown now."""
+        self.client.forget([r for r in self._in_flight if r is not None])
+        self._in_flight = [None] * self.num_slices
+        self._stepping = False
+        self._broken = f"a request failed while slices were in flight ({error})"
+
+    def _slice_step(self, k: int, batch: Batch) -> _SliceStep:
+        m = self.batch_size
+        self._in_flight[k] = None
+        result = _SliceStep(np.arange(k * m, (k + 1) * m, dtype=np.int32), batch,
+                            self._spec.obs_dim, bool(self._sent_reset[k]))
+        if m == 1 and not result.reset_reply:
+            _, terminated, truncated = batch.outcome(0)
+            self._episode_over[k] = terminated or truncated
+        return result
+
+    def step_async(self, actions: Any) -> None:
+        """Sends every slice's Step (actions: num_envs x act_dim) without
+        waiting; step_wait() returns the result. AlreadyPendingCallError if
+        a step is already in flight."""
+        self._check_idle("step_async")
+        flat = self._actions(actions).reshape(self.num_slices, -1)
+        for k in range(self.num_slices):
+            self._send_slice(k, flat[k])
+        self._stepping = True
+
+    def step_wait(self, timeout: Optional[float] = None) -> Tuple[
+            np.ndarray, np.ndarray, np.ndarray, np.ndarray, Dict[str, Any]]:
+        """The step_async'ed step of every env, in env order: (obs, rewards,
+        terminated, truncated, infos), byte for byte those of one handle.
+        NoAsyncCallError without step_async before. `timeout` is accepted for
+        Gymnasium's signature; the client's timeout_s and tries govern (a
+        server that does not answer raises ServerUnavailableError)."""
+        self._check_usable()
+        if not self._stepping:
+            raise NoAsyncCallError("calling `step_wait` without any prior call to "
+                                   "`step_async`", "step")
+        parts = [self._slice_step(k, self._wait(k, r)[1])
+                 for k, r in enumerate(self._in_flight)]  # type: ignore[arg-type]
+        self._stepping = False
+        if len(parts) == 1:
+            p = parts[0]
+            return p.obs, p.rewards, p.terminated, p.truncated, p.infos()
+        return (np.concatenate([p.obs for p in parts]),
+                np.concatenate([p.rewards for p in parts]),
+                np.concatenate([p.terminated for p in parts]),
+                np.concatenate([p.truncated for p in parts]),
+                _join_infos([p.infos() for p in parts], [self.batch_size] * len(parts)))
+
+    def _slices_of(self, env_ids: Any) -> np.ndarray:
+        """The slices whose envs env_ids names, each whole and not in flight;
+        else ValueError naming the rule."""
+        n, m = self.num_envs, self.batch_size
+        ids = np.asarray(env_ids)
+        if ids.ndim != 1 or ids.size == 0 or not np.issubdtype(ids.dtype, np.integer):
+            raise ValueError(f"env_ids must be a non-empty 1-D array of env indices, got "
+                             f"{env_ids!r}")
+        if ids.min() < 0 or ids.max() >= n:
+            raise ValueError(f"env_ids must be in 0..{n - 1}, got {ids.min()}..{ids.max()}")
+        slices = np.unique(ids // m)
+        whole = (slices[:, None] * m + np.arange(m)).ravel()
+        if ids.size != whole.size or not np.array_equal(np.sort(ids), whole):
+            raise ValueError(f"env_ids must cover whole slices of batch_size={m} envs (slice k "
+                             f"is envs k*{m} .. k*{m}+{m - 1}), each once; got {ids.tolist()}")
+        busy = [int(k) for k in slices if self._in_flight[k] is not None]
+        if busy:
+            raise ValueError(f"slices {busy} (envs {busy[0] * m}..{busy[0] * m + m - 1}, ...) "
+                             "are in flight already: recv() them before sending them again")
+        return slices
+
+    def send(self, actions: Any, env_ids: Any = None) -> None:
+        """EnvPool's send: the Steps of the slices whose envs env_ids lists
+        (default: every env), actions[i] for env env_ids[i], without
+        waiting. env_ids must cover whole slices of batch_size envs, none of
+        them in flight (ValueError otherwise)."""
+        if self._stepping:
+            raise AlreadyPendingCallError("calling `send` while a step_async is in flight: "
+                                          "step_wait() first", "step")
+        self._check_usable()
+        ids = np.arange(self.num_envs) if env_ids is None else np.asarray(env_ids)
+        slices = self._slices_of(ids)
+        m, act_dim = self.batch_size, self._spec.act_dim
+        a = np.asarray(actions, dtype=np.float64)
+        if a.shape not in ((ids.size, act_dim),) + (((ids.size,),) if act_dim == 1 else ()):
+            raise ValueError(f"{self._spec.id}: actions of shape {a.shape} for {ids.size} "
+                             f"env_ids, expected ({ids.size}, {act_dim})")
+        rows = a.reshape(ids.size, act_dim)[np.argsort(ids, kind="stable")]
+        for j, k in enumerate(slices):
+            self._send_slice(int(k), rows[j * m:(j + 1) * m])
+
+    def recv(self) -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, Dict[str, Any]]:
+        """EnvPool's recv: the first slice that finished (batch_size envs):
+        (obs, rewards, terminated, truncated, infos) with infos['env_id']
+        the envs' global indices (int32)."""
+        part = self._recv_slice()
+        infos = part.infos()
+        infos["env_id"] = part.env_ids
+        return part.obs, part.rewards, part.terminated, part.truncated, infos
+
+    def _recv_slice(self) -> _SliceStep:
+        """recv() as a _SliceStep (its infos read only when asked)."""
+        self._check_usable()
+        if self._stepping:
+            raise AlreadyPendingCallError("calling `recv` while a step_async is in flight: "
+                                          "use step_wait()", "step")
+        ids = [r for r in self._in_flight if r is not None]
+        if not ids:
+            raise NoAsyncCallError("calling `recv` with no slice in flight: send() first",
+                                   "step")
+        try:
+            request_id, batch = self.client.wait(ids)
+        except BaseException as e:
+            self._fail(e)
+            raise
+        return self._slice_step(self._in_flight.index(request_id), batch)
+
     def close(self, **kwargs: Any) -> None:
-        """Frees the server-side envs; idempotent."""
+        """Frees the server-side envs; idempotent. Slices in flight are forgotten."""
+        client = getattr(self, "client", None)
+        if client is not None and not client.closed:
+            client.forget([r for r in getattr(self, "_in_flight", []) if r is not None])
         self._close()
 
     @property
@@ -443,8 +723,11 @@ def make(env_id: str, endpoint: Optional[str] = None, seed: int = 0,
 
 
 def make_vec(env_id: str, num_envs: int, endpoint: Optional[str] = None, seed: int = 0,
-             timeout_s: float = DEFAULT_TIMEOUT_S, **options: Any) -> RemoteVectorEnv:
-    """`num_envs` envs in one vector handle (env i's seed stream starts at
-    seed + i), NEXT_STEP autoreset."""
+             timeout_s: float = DEFAULT_TIMEOUT_S, batch_size: Optional[int] = None,
+             **options: Any) -> RemoteVectorEnv:
+    """`num_envs` envs (env i's seed stream starts at seed + i), NEXT_STEP
+    autoreset: one vector handle, or with batch_size=M num_envs / M handles
+    of M envs stepped concurrently (step_async/step_wait, send/recv with
+    info['env_id'], demogym.double_buffer)."""
     return RemoteVectorEnv(env_id, num_envs, endpoint=endpoint, seed=seed, timeout_s=timeout_s,
-                           **options)
+                           batch_size=batch_size, **options)
