@@ -14,6 +14,7 @@ from demogym._batching import BatchActor
 from demogym._proto import pb
 from demogym.client import DEFAULT_TIMEOUT_S, Client, EnvSpec, options_to_wire
 from demogym.datasets import episode_from_wire
+from demogym.double_buffer import DoubleBuffer, halves
 from demogym.envs import RemoteEnv, RemoteVectorEnv
 from demogym.features import compute_features, parse_features
 
@@ -527,7 +528,8 @@ def _run_chunk(env_id: str, starts: List[tuple], first_index: int,
                act: Callable[[np.ndarray], np.ndarray], window: int, endpoint: str,
                timeout_s: float, options: Mapping[str, Any]) -> List[Dict[str, Any]]:
     n = len(starts)
-    with RemoteVectorEnv(env_id, n, endpoint=endpoint, timeout_s=timeout_s, **options) as env:
+    with RemoteVectorEnv(env_id, n, endpoint=endpoint, timeout_s=timeout_s,
+                         batch_size=halves(n), **options) as env:
         reset_options = None
         if starts[0][1] is not None:
             reset_options = {"initial_states": np.stack([s for _, s in starts])}
@@ -538,17 +540,21 @@ def _run_chunk(env_id: str, starts: List[tuple], first_index: int,
         done = np.zeros(n, dtype=bool)
         terminated = np.zeros(n, dtype=bool)
         success = np.zeros(n, dtype=bool)
-        while not done.all():
-            actions = act(obs).reshape(n, -1)
-            obs, reward, term, trunc, info = env.step(actions)
-            for i in np.flatnonzero(~done):
-                rewards[i].append(float(reward[i]))
-                states[i].append(info["state"][i])
-                if term[i] or trunc[i]:
+        loop = DoubleBuffer(env, act)  # one half steps while `act` runs on the other
+        for half in loop.run(obs):
+            ids, info = half.env_ids, half.infos()
+            reward, term, trunc = half.rewards, half.terminated, half.truncated
+            for j in np.flatnonzero(~done[ids]):
+                i = ids[j]
+                rewards[i].append(float(reward[j]))
+                states[i].append(info["state"][j])
+                if term[j] or trunc[j]:
                     done[i] = True
-                    terminated[i] = bool(term[i])
-                    success[i] = bool(info.get("_success", np.zeros(n, bool))[i] and
-                                      info["success"][i])
+                    terminated[i] = bool(term[j])
+                    success[i] = bool(info.get("_success", np.zeros(len(ids), bool))[j] and
+                                      info["success"][j])
+            if done[ids].all():
+                loop.stop(ids)
     out = []
     for i, (episode_seed, _) in enumerate(starts):
         steps = len(rewards[i])

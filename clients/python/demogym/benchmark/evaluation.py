@@ -2,15 +2,16 @@
 (docs/design.md §8.8): all the protocol's episodes in ONE vector handle, one
 Reset with per-env seeds (and grid36's start states), then Steps until every
 env's episode is over, the callable called once per step on the whole
-(n, obs_dim) batch. The episodes, seeds and per-episode fields are those of
+(n, obs_dim) batch (two halves when n is even, one stepping while the
+callable runs on the other: demogym.double_buffer). The episodes, seeds and per-episode fields are those of
 the server's Evaluate (grid36: the env's execution grid, episode k seeded
 seed + k; random:N,S: episode k seeded S + k from the start distribution),
 so an MlpPolicy gets the same outcomes either way.
 
 The step loop touches only what the outcome needs: the observations and the
 terminated/truncated flags of every reply; the Info records (true state,
-success) are read only for an env whose episode just ended, from the last
-`window` replies kept (the success window of final_window_mean)."""
+success) are read only for an env whose episode just ended, from its half's
+last `window` replies kept (the success window of final_window_mean)."""
 from __future__ import annotations
 
 import collections
@@ -20,6 +21,7 @@ import numpy as np
 
 from demogym._batching import BatchActor
 from demogym.client import DEFAULT_TIMEOUT_S, Client
+from demogym.double_buffer import DoubleBuffer, halves
 from demogym.envs import RemoteVectorEnv
 from demogym.policies import MlpPolicy, _parse_protocol, with_observation_convention
 
@@ -57,7 +59,7 @@ def run_protocol(policy: Policy, env_id: str, options: Mapping[str, Any],
     with Client(endpoint, timeout_s) as client:
         n = 36 if parsed is None else parsed[0]
         env = RemoteVectorEnv(env_id, n, endpoint=client.endpoint, timeout_s=timeout_s,
-                              **env_options)
+                              batch_size=halves(n), **env_options)
         try:
             spec = env.demogym_spec  # made with the options: its grid is theirs
             if isinstance(policy, MlpPolicy):
@@ -85,33 +87,36 @@ def run_protocol(policy: Policy, env_id: str, options: Mapping[str, Any],
 def _episodes(env: RemoteVectorEnv, act: Callable[[np.ndarray], np.ndarray],
               seeds: List[int], starts: Optional[np.ndarray],
               window: int) -> List[Dict[str, Any]]:
-    n, obs_dim, act_dim = env.num_envs, env.demogym_spec.obs_dim, env.demogym_spec.act_dim
+    n, act_dim = env.num_envs, env.demogym_spec.act_dim
     obs, info = env.reset(seed=seeds,
                           options=None if starts is None else {"initial_states": starts})
     initial = np.array(info["state"], dtype=np.float64)
-    handle, client = env.handle, env.client  # the handle is its client's
-    recent: Deque[Any] = collections.deque(maxlen=window)  # the last replies (Batches)
+    m = env.batch_size
+    # each half's last replies (demogym.double_buffer: one half steps while `act` runs)
+    recent: List[Deque[Any]] = [collections.deque(maxlen=window) for _ in range(n // m)]
     live = np.ones(n, dtype=bool)
     steps = np.zeros(n, dtype=np.int64)
     terminated = np.zeros(n, dtype=bool)
     success = np.zeros(n, dtype=bool)
     window_mean = np.zeros((n, initial.shape[1]))
-    actions = np.zeros((n, act_dim))
-    while live.any():
-        actions[live] = act(obs)[live].reshape(-1, act_dim)  # finished envs' rows ignored
-        reply = client.step(handle, actions)
-        recent.append(reply)
-        steps += live
-        ended = live & (reply.terminated | reply.truncated)
-        for i in np.flatnonzero(ended):  # once per episode
-            last = reply.info(int(i))
-            terminated[i] = bool(reply.terminated[i])
+    loop = DoubleBuffer(env, lambda o: np.asarray(act(o)).reshape(-1, act_dim))
+    for half in loop.run(obs):  # finished envs' actions are ignored
+        ids = half.env_ids
+        k = int(ids[0]) // m
+        recent[k].append(half)
+        steps[ids] += live[ids]
+        ended = live[ids] & (half.terminated | half.truncated)
+        for j in np.flatnonzero(ended):  # once per episode
+            i = ids[j]
+            last = half.info(int(j))
+            terminated[i] = bool(half.terminated[j])
             success[i] = bool(last.get("success", False))
             w = max(1, min(window, int(steps[i])))
-            tail = [b.info(int(i))["state"] for b in list(recent)[-w:]]
+            tail = [b.info(int(j))["state"] for b in list(recent[k])[-w:]]
             window_mean[i] = np.stack(tail).mean(axis=0)
-        live &= ~ended
-        obs = reply.obs.reshape(n, obs_dim)
+        live[ids] &= ~ended
+        if not live[ids].any():
+            loop.stop(ids)
     return [{"index": k, "seed": int(seeds[k]), "initial_state": initial[k].tolist(),
              "success": bool(success[k]), "terminated": bool(terminated[k]),
              "steps": int(steps[k]), "final_window_mean": window_mean[k].tolist()}

@@ -1,0 +1,84 @@
+"""Double buffering (docs/design.md §3.8): the envs of a vector env split
+into two halves, one half stepping on the server while the caller's policy
+runs on the other, as Sample Factory's sampler does.
+
+    import demogym
+    from demogym.double_buffer import DoubleBuffer
+
+    envs = demogym.make_vec("CartPoleSwingUp-v0", 64, batch_size=32)  # two halves
+    obs, info = envs.reset(seed=0)
+    loop = DoubleBuffer(envs, policy)          # policy: (32, obs_dim) -> (32, act_dim)
+    for step in loop.run(obs):                 # each half's step, as it arrives
+        step.env_ids, step.obs, step.rewards, step.terminated, step.truncated
+        step.infos()                           # Gymnasium's vector info of the half
+        if enough(step):
+            loop.stop(step.env_ids)            # that half is sent no more steps
+
+run(obs) sends policy(obs of half A), then policy(obs of half B) (computed
+while A steps), then repeats: recv the half that finished, yield it, and send
+policy(its new obs), which is computed while the other half steps. It ends
+when no half is in flight. With envs of one slice (batch_size = num_envs) it
+is the synchronous loop; with more slices each is a "half".
+
+The per-env results are byte for byte those of the synchronous loop
+`obs = envs.step(policy(obs))[0]` for the same seeds and per-env actions,
+whatever order the halves' replies arrive in, as long as `policy` computes
+each env's action from that env's observation alone.
+"""
+from __future__ import annotations
+
+from typing import Any, Callable, Iterator, List
+
+import numpy as np
+
+from demogym.envs import RemoteVectorEnv, _SliceStep
+
+Policy = Callable[[np.ndarray], Any]
+
+
+class DoubleBuffer:
+    """Steps the slices of `envs` (make_vec(..., batch_size=num_envs // 2):
+    two halves) with `policy` computing each half's actions while the other
+    half steps; see the module's loop."""
+
+    def __init__(self, envs: RemoteVectorEnv, policy: Policy) -> None:
+        self.envs = envs
+        self.policy = policy
+        self._stopped = np.zeros(envs.num_slices, dtype=bool)
+
+    def stop(self, env_ids: np.ndarray) -> None:
+        """No further step is sent for the slice(s) of `env_ids` (their
+        steps already in flight are still yielded)."""
+        self._stopped[np.unique(np.asarray(env_ids) // self.envs.batch_size)] = True
+
+    def _send(self, env_ids: np.ndarray, obs: np.ndarray) -> None:
+        actions = np.asarray(self.policy(obs), dtype=np.float64)
+        self.envs.send(actions.reshape(len(env_ids), -1), env_ids)
+
+    def run(self, obs: np.ndarray) -> Iterator[_SliceStep]:
+        """Every half's step from `obs` (all envs, e.g. reset's), as it
+        arrives, until every half is stopped and received."""
+        envs, m = self.envs, self.envs.batch_size
+        self._stopped[:] = False
+        halves: List[np.ndarray] = [np.arange(k * m, (k + 1) * m) for k in range(envs.num_slices)]
+        for ids in halves:  # the second half's policy runs while the first steps
+            self._send(ids, obs[ids])
+        in_flight = envs.num_slices
+        try:
+            while in_flight:
+                step = envs._recv_slice()
+                in_flight -= 1
+                yield step
+                if not self._stopped[int(step.env_ids[0]) // m]:
+                    self._send(step.env_ids, step.obs)  # runs while the other half steps
+                    in_flight += 1
+        finally:  # the caller left the loop early: the halves still in flight are read
+            while in_flight and envs._broken is None and not envs.closed:
+                envs._recv_slice()
+                in_flight -= 1
+
+
+def halves(num_envs: int) -> int:
+    """The batch_size of two halves of `num_envs` envs: num_envs // 2 when
+    even, else num_envs (one slice: the synchronous loop)."""
+    return num_envs // 2 if num_envs % 2 == 0 and num_envs > 1 else num_envs
