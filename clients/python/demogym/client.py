@@ -494,7 +494,8 @@ class Client:
         """Sends `entry` without blocking (a full queue: its try times out)
         and keeps it pending; its server's clock starts if it had none."""
         server = entry.server
-        if not any(e.server == server for e in self._pending.values()):
+        if not self._pending or (len(self._peers) > 1 and
+                                 not any(e.server == server for e in self._pending.values())):
             self._since[server], self._tries[server] = time.monotonic(), 1
         self._pending[entry.request_id] = entry
         try:
@@ -509,12 +510,10 @@ class Client:
         server past its deadline is retried (socket reopened, its requests
         re-sent) or, after every try, marked dropped and its requests moved
         to _failed. Returns the servers dropped."""
-        oldest: Dict[int, _Pending] = {}
-        for entry in self._pending.values():
-            oldest.setdefault(entry.server, entry)
+        oldest = self._oldest()
         now = time.monotonic()
         first = min(self._since[s] + e.timeout for s, e in oldest.items())
-        if len(oldest) == 1:  # one socket: a blocking receive, as _try_once
+        if len(oldest) == 1:  # one socket: one blocking receive, as _try_once
             server = next(iter(oldest))
             peer = self._peers[server]
             wait = _wait_ms(max(0.0, first - now))
@@ -524,21 +523,28 @@ class Client:
             try:
                 self._take(server, _recv(peer.socket))
             except zmq.Again:
-                pass
-            ready = [server]
-        else:
-            poller = zmq.Poller()
-            for s in oldest:
-                poller.register(self._peers[s].socket, zmq.POLLIN)
-            polled = dict(poller.poll(max(0.0, first - now) * 1000 + 1))
-            ready = [s for s in oldest if self._peers[s].socket in polled]
-        for s in ready:  # whatever else has arrived
-            while True:
+                return self._expire(time.monotonic())
+            return [] if time.monotonic() < first else self._expire(time.monotonic())
+        poller = zmq.Poller()
+        for s in oldest:
+            poller.register(self._peers[s].socket, zmq.POLLIN)
+        polled = dict(poller.poll(max(0.0, first - now) * 1000 + 1))
+        for s in oldest:  # every reply that has arrived
+            while self._peers[s].socket in polled:
                 try:
                     self._take(s, _recv(self._peers[s].socket, _NOBLOCK))
                 except zmq.Again:
                     break
         return self._expire(time.monotonic())
+
+    def _oldest(self) -> Dict[int, _Pending]:
+        """Each server's oldest pending request."""
+        if len(self._peers) == 1:
+            return {0: next(iter(self._pending.values()))}
+        oldest: Dict[int, _Pending] = {}
+        for entry in self._pending.values():
+            oldest.setdefault(entry.server, entry)
+        return oldest
 
     def _take(self, server: int, frame: bytes) -> None:
         """One frame read from `server`: the reply of a pending request is
@@ -567,9 +573,7 @@ class Client:
 
     def _expire(self, now: float) -> List[int]:
         """Retries or drops the servers past their deadline (_pump)."""
-        oldest: Dict[int, _Pending] = {}
-        for entry in self._pending.values():
-            oldest.setdefault(entry.server, entry)
+        oldest = self._oldest() if self._pending else {}
         dropped = []
         for s, entry in oldest.items():
             if now < self._since[s] + entry.timeout:

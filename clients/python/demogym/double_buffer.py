@@ -52,13 +52,20 @@ class DoubleBuffer:
         self._stopped[np.unique(np.asarray(env_ids) // self.envs.batch_size)] = True
 
     def _send(self, env_ids: np.ndarray, obs: np.ndarray) -> None:
+        """envs.send(policy(obs), env_ids) of one whole slice, not in flight
+        (as run() keeps it), without send()'s checks of env_ids."""
         actions = np.asarray(self.policy(obs), dtype=np.float64)
-        self.envs.send(actions.reshape(len(env_ids), -1), env_ids)
+        if actions.size != len(env_ids) * self.envs.demogym_spec.act_dim:
+            raise ValueError(f"policy given {len(env_ids)} observations returned shape "
+                             f"{actions.shape}, expected ({len(env_ids)}, "
+                             f"{self.envs.demogym_spec.act_dim})")
+        self.envs._send_slice(int(env_ids[0]) // self.envs.batch_size, actions.ravel())
 
     def run(self, obs: np.ndarray) -> Iterator[_SliceStep]:
         """Every half's step from `obs` (all envs, e.g. reset's), as it
         arrives, until every half is stopped and received."""
         envs, m = self.envs, self.envs.batch_size
+        envs._check_idle("DoubleBuffer.run")
         self._stopped[:] = False
         halves: List[np.ndarray] = [np.arange(k * m, (k + 1) * m) for k in range(envs.num_slices)]
         for ids in halves:  # the second half's policy runs while the first steps

@@ -445,6 +445,8 @@ class RemoteVectorEnv(_Remote, _VectorEnvBase):
         if m != n:
             self._kwargs["batch_size"] = m
         self._in_flight: List[Optional[int]] = [None] * len(self._handles)  # request id
+        self._slice_ids = [np.arange(k * m, (k + 1) * m, dtype=np.int32)
+                           for k in range(len(self._handles))]  # each slice's env ids
         self._sent_reset = np.zeros(len(self._handles), dtype=bool)  # a one-env slice's reset
         self._episode_over = np.zeros(len(self._handles), dtype=bool)  # one-env slices
         self._stepping = False  # step_async sent every slice; step_wait returns them
@@ -573,8 +575,8 @@ class RemoteVectorEnv(_Remote, _VectorEnvBase):
     def _slice_step(self, k: int, batch: Batch) -> _SliceStep:
         m = self.batch_size
         self._in_flight[k] = None
-        result = _SliceStep(np.arange(k * m, (k + 1) * m, dtype=np.int32), batch,
-                            self._spec.obs_dim, bool(self._sent_reset[k]))
+        result = _SliceStep(self._slice_ids[k], batch, self._spec.obs_dim,
+                            bool(self._sent_reset[k]))
         if m == 1 and not result.reset_reply:
             _, terminated, truncated = batch.outcome(0)
             self._episode_over[k] = terminated or truncated

@@ -1,0 +1,270 @@
+"""Asynchronous vector steps (docs/design.md §3.8) with real server
+processes: a vector env of batch_size-env slices, each its own server handle
+with several Steps in flight, steps byte for byte as one handle of all envs,
+whatever order the replies come in (a deliberately slow half: two servers
+behind one client, one SIGSTOPped while both halves are in flight); a reply
+lost to a stopped server is retried mid-flight and applied once; a server
+killed with two slices in flight gives a clear error, no hang; bad env_ids
+and a slice in flight are refused; double-buffered evaluation has the
+outcomes of the synchronous loop. Every server started here is stopped in a
+finally."""
+import contextlib
+import json
+import os
+import signal
+import threading
+import time
+from typing import Any, Dict, Iterator, List, Tuple
+
+import numpy as np
+import pytest
+
+import demogym
+import demogym.benchmark.evaluation as evaluation
+import demogym.double_buffer as double_buffer
+import demogym.policies as policies
+from demogym.double_buffer import DoubleBuffer
+from demogym.envs import AlreadyPendingCallError, NoAsyncCallError
+from demogym.errors import ServerUnavailableError
+from demogym.server import EmbeddedServer
+
+ENV = "CartPoleSwingUp-v0"
+OPTIONS = {"max_episode_steps": 15}  # episodes end (truncated) every 15 steps: autoresets
+
+
+@contextlib.contextmanager
+def servers(bin_dir: Any, count: int) -> Iterator[List[EmbeddedServer]]:
+    started: List[EmbeddedServer] = []
+    try:
+        for _ in range(count):
+            started.append(EmbeddedServer(bin_dir / "demogym-server"))
+        yield started
+    finally:
+        for server in started:
+            with contextlib.suppress(OSError):
+                os.kill(server.process.pid, signal.SIGCONT)
+            server.stop()
+
+
+def actions(steps: int, n: int) -> np.ndarray:
+    return np.random.default_rng(3).uniform(-20.0, 20.0, size=(steps, n, 1))
+
+
+def same(a: Tuple[Any, ...], b: Tuple[Any, ...], where: str) -> None:
+    """Two step results byte for byte: arrays and every info key's values."""
+    for x, y, name in zip(a[:-1], b[:-1], ("obs", "rewards", "terminated", "truncated")):
+        assert np.asarray(x).tobytes() == np.asarray(y).tobytes(), f"{where}: {name}"
+    assert sorted(a[-1]) == sorted(b[-1]), where
+    for key in a[-1]:
+        assert np.asarray(a[-1][key]).tobytes() == np.asarray(b[-1][key]).tobytes(), \
+            f"{where}: info {key}"
+
+
+@pytest.mark.parametrize("batch_size", [4, 2, 1])
+def test_step_async_is_one_handle_byte_for_byte(endpoint: str, batch_size: int) -> None:
+    """8 envs as 8 / batch_size slices (seed + k·M each) against one handle
+    of 8: reset with one seed, per-env seeds and initial states, then 40
+    steps with NEXT_STEP autoresets, by step_async/step_wait and by step.
+    About 1 s."""
+    with demogym.make_vec(ENV, 8, endpoint=endpoint, seed=9, **OPTIONS) as one, \
+            demogym.make_vec(ENV, 8, endpoint=endpoint, seed=9, batch_size=batch_size,
+                             **OPTIONS) as sliced:
+        assert sliced.num_slices == 8 // batch_size and sliced.batch_size == batch_size
+        states = np.random.default_rng(1).uniform(-0.2, 0.2, (8, one.demogym_spec.state_dim))
+        for seed, options in ((5, None), (list(range(30, 38)), {"initial_states": states}),
+                              (None, None)):
+            same(one.reset(seed=seed, options=options),
+                 sliced.reset(seed=seed, options=options), f"reset {seed}")
+            for t, a in enumerate(actions(40, 8)):
+                if t % 2:
+                    sliced.step_async(a)
+                    got = sliced.step_wait()
+                else:
+                    got = sliced.step(a)
+                same(one.step(a), got, f"step {t}")
+
+
+def test_slow_half_two_servers(bin_dir) -> None:
+    """Slice 0 on server A, slice 1 on server B (one client, "A,B"); A is
+    SIGSTOPped before each send and resumed 50 ms after B's reply, so B's
+    half always arrives first: recv() gives slice 1 then 0, step_wait
+    reorders, and every value is that of one handle on one server.
+    About 2 s."""
+    with servers(bin_dir, 2) as (a, b):
+        ref = demogym.make_vec(ENV, 8, endpoint=a.endpoint, seed=4, **OPTIONS)
+        env = demogym.make_vec(ENV, 8, endpoint=f"{a.endpoint},{b.endpoint}", seed=4,
+                               batch_size=4, **OPTIONS)
+        try:
+            assert [h >> 48 for h in env._handles] == [0, 1]  # one half on each server
+            same(ref.reset(seed=2), env.reset(seed=2), "reset")
+            for t, act in enumerate(actions(20, 8)):
+                os.kill(a.process.pid, signal.SIGSTOP)
+                try:
+                    if t % 2:
+                        env.send(act[::-1], np.arange(8)[::-1])  # any order of env_ids
+                        first = env.recv()
+                        assert first[-1]["env_id"].tolist() == [4, 5, 6, 7], t
+                        time.sleep(0.05)
+                        os.kill(a.process.pid, signal.SIGCONT)
+                        second = env.recv()
+                        assert second[-1]["env_id"].tolist() == [0, 1, 2, 3], t
+                        expected = ref.step(act)
+                        for part in (first, second):
+                            ids = part[-1]["env_id"]
+                            for x, y in zip(part[:4], expected[:4]):
+                                assert x.tobytes() == y[ids].tobytes(), t
+                            assert part[-1]["state"].tobytes() == \
+                                expected[-1]["state"][ids].tobytes()
+                    else:
+                        env.step_async(act)
+                        threading.Timer(0.05, os.kill, (a.process.pid, signal.SIGCONT)).start()
+                        got = env.step_wait()
+                        same(got, ref.step(act), f"step {t}")
+                finally:
+                    os.kill(a.process.pid, signal.SIGCONT)
+        finally:
+            ref.close()
+            env.close()
+
+
+def test_retry_mid_flight_applies_once(bin_dir) -> None:
+    """Both halves in flight to a server SIGSTOPped for 0.45 s, longer than
+    the 0.25 s timeout: the client reopens its socket and re-sends both
+    requests with their ids; the server's reply cache answers each once, so
+    the steps after are still those of a reference env. About 1.5 s."""
+    with servers(bin_dir, 1) as (server,):
+        ref = demogym.make_vec(ENV, 8, endpoint=server.endpoint, seed=6, **OPTIONS)
+        env = demogym.make_vec(ENV, 8, endpoint=server.endpoint, seed=6, batch_size=4,
+                               timeout_s=0.25, **OPTIONS)
+        try:
+            same(ref.reset(seed=1), env.reset(seed=1), "reset")
+            steps = actions(6, 8)
+            same(ref.step(steps[0]), env.step(steps[0]), "step 0")
+            socket = env.client._peers[0].socket
+            os.kill(server.process.pid, signal.SIGSTOP)
+            env.step_async(steps[1])
+            threading.Timer(0.45, os.kill, (server.process.pid, signal.SIGCONT)).start()
+            got = env.step_wait()  # before ref.step, which the stopped server would delay
+            same(ref.step(steps[1]), got, "step 1 (retried)")
+            assert env.client._peers[0].socket is not socket, "no retry happened"
+            for t in range(2, 6):
+                same(ref.step(steps[t]), env.step(steps[t]), f"step {t}")
+        finally:
+            ref.close()
+            env.close()
+
+
+def test_server_killed_with_two_slices_in_flight(bin_dir) -> None:
+    """SIGKILL while both halves are in flight: step_wait raises
+    ServerUnavailableError naming the server within the tries (3 x 0.2 s),
+    the env refuses to go on and closes at once. About 1 s."""
+    with servers(bin_dir, 1) as (server,):
+        env = demogym.make_vec(ENV, 8, endpoint=server.endpoint, seed=6, batch_size=4,
+                               timeout_s=0.2)
+        try:
+            env.reset(seed=1)
+            os.kill(server.process.pid, signal.SIGSTOP)
+            env.step_async(np.zeros((8, 1)))
+            os.kill(server.process.pid, signal.SIGKILL)
+            start = time.monotonic()
+            with pytest.raises(ServerUnavailableError, match=server.endpoint.replace(".", r"\.")):
+                env.step_wait()
+            assert time.monotonic() - start < 2.0
+            with pytest.raises(ServerUnavailableError, match="unusable"):
+                env.step(np.zeros((8, 1)))
+        finally:
+            start = time.monotonic()
+            env.close()
+            assert time.monotonic() - start < 1.5
+
+
+def test_bad_env_ids_and_slices_in_flight(endpoint: str) -> None:
+    """send() takes whole slices not in flight; the Gymnasium errors for a
+    wait without a call and a call while one is pending. Under 1 s."""
+    with demogym.make_vec(ENV, 8, endpoint=endpoint, batch_size=4) as env:
+        env.reset(seed=0)
+        a = np.zeros((4, 1))
+        for ids, match in (([0, 1, 2], "whole slices"), ([0, 1, 2, 8], r"in 0\.\.7"),
+                           ([0, 0, 1, 2], "whole slices"), ([], "non-empty"),
+                           ([0.0, 1.0, 2.0, 3.0], "env indices")):
+            with pytest.raises(ValueError, match=match):
+                env.send(a[:max(1, len(ids))], ids)
+        with pytest.raises(ValueError, match="expected"):
+            env.send(np.zeros((3, 1)), [4, 5, 6, 7])
+        with pytest.raises(NoAsyncCallError, match="send"):
+            env.recv()
+        with pytest.raises(NoAsyncCallError, match="step_async"):
+            env.step_wait()
+        env.send(a, [4, 5, 6, 7])
+        with pytest.raises(ValueError, match=r"slices \[1\].*in flight"):
+            env.send(a, [7, 6, 5, 4])
+        for call in (lambda: env.step_async(np.zeros((8, 1))), lambda: env.reset(seed=1),
+                     lambda: env.step(np.zeros((8, 1)))):
+            with pytest.raises(AlreadyPendingCallError, match="in flight"):
+                call()
+        assert env.recv()[-1]["env_id"].tolist() == [4, 5, 6, 7]
+        env.step_async(np.zeros((8, 1)))
+        with pytest.raises(AlreadyPendingCallError):
+            env.step_async(np.zeros((8, 1)))
+        with pytest.raises(AlreadyPendingCallError, match="step_wait"):
+            env.recv()
+        assert env.step_wait()[0].shape == (8, 4)
+    for bad in (3, 0, 9, True):
+        with pytest.raises(ValueError, match="batch_size"):
+            demogym.make_vec(ENV, 8, endpoint=endpoint, batch_size=bad)
+
+
+def outcomes(endpoint: str, monkeypatch: Any, sync: bool) -> Dict[str, Any]:
+    """demogym.evaluate and the benchmark's client-side evaluation of two
+    callables (batched, per observation) with halves (sync=False) or the
+    synchronous one-handle loop (sync=True)."""
+    rng = np.random.default_rng(2)
+    w = rng.normal(size=(4, 1))
+
+    def batched(obs: np.ndarray) -> np.ndarray:
+        return np.tanh(obs @ w) * 10.0
+
+    split = (lambda n: n) if sync else double_buffer.halves
+    monkeypatch.setattr(policies, "halves", split)
+    monkeypatch.setattr(evaluation, "halves", split)
+    return {
+        "evaluate": demogym.evaluate(batched, ENV, protocol="random:6,3", duration_s=1.0,
+                                     endpoint=endpoint, sensor_noise_deg=1.0),
+        "evaluate_per_obs": demogym.evaluate(lambda o: batched(o[None])[0], ENV,
+                                             protocol="random:4,8", duration_s=0.5,
+                                             endpoint=endpoint),
+        "run_protocol": evaluation.run_protocol(batched, ENV, {"sensor_noise_deg": 1.0,
+                                                               "max_episode_steps": 60},
+                                                "random:6,3", endpoint)}
+
+
+def test_double_buffered_evaluation_has_the_synchronous_outcomes(endpoint: str,
+                                                                 monkeypatch) -> None:
+    """Every per-episode field of demogym.evaluate and run_protocol, as JSON
+    bytes, with two halves and with the synchronous loop. About 2 s."""
+    halves = outcomes(endpoint, monkeypatch, sync=False)
+    sync = outcomes(endpoint, monkeypatch, sync=True)
+    assert json.dumps(halves, sort_keys=True) == json.dumps(sync, sort_keys=True)
+    assert 0 < sum(e["steps"] for e in halves["run_protocol"]["per_episode"])
+
+
+def test_double_buffer_left_early_leaves_the_env_usable(endpoint: str) -> None:
+    """Breaking out of DoubleBuffer.run reads the half still in flight; the
+    halves' steps are one handle's. Under 1 s."""
+    with demogym.make_vec(ENV, 8, endpoint=endpoint, seed=3, batch_size=4, **OPTIONS) as env, \
+            demogym.make_vec(ENV, 8, endpoint=endpoint, seed=3, **OPTIONS) as ref:
+        obs, _ = env.reset(seed=0)
+        ref_obs, _ = ref.reset(seed=0)
+        policy = lambda o: np.clip(o[:, :1] * 30.0, -20, 20)  # noqa: E731
+        loop = DoubleBuffer(env, policy)
+        got: Dict[int, List[np.ndarray]] = {0: [], 1: []}
+        for half in loop.run(obs):
+            got[int(half.env_ids[0]) // 4].append(half.obs)
+            if len(got[0]) + len(got[1]) == 10:
+                break
+        assert env.reset(seed=1)[0].shape == (8, 4)
+        for t in range(max(len(got[0]), len(got[1]))):
+            ref_obs = ref.step(policy(ref_obs))[0]
+            for k in (0, 1):
+                if t < len(got[k]):
+                    assert got[k][t].tobytes() == ref_obs[4 * k:4 * k + 4].tobytes(), (t, k)
