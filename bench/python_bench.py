@@ -6,7 +6,15 @@
 - make_vec(256) ÷ Gymnasium's SyncVectorEnv(256) of CartPole-v1 (and 16 for
   reference), when Gymnasium is importable (else the peers' copy
   <root>/shared/peers/gymnasium-1.4.0 beside the checkout);
-- the single-env Step round trip, Python ÷ the C++ client.
+- the single-env Step round trip, Python ÷ the C++ client;
+- asynchronous halves (docs/design.md §3.8): the Python loop `actions =
+  policy(obs); step` with a fixed 200 µs of policy compute per half-step on
+  make_vec(256) as two halves of 128 double-buffered (demogym.double_buffer)
+  ÷ the same loop synchronous (the policy on all 256: 400 µs); the same
+  loop on make_vec(16) as two halves ÷ Gymnasium's AsyncVectorEnv(16) over
+  gymnasium.make("demogym/CartPoleSwingUp-v0") envs; make_vec(16) stepped
+  as two halves with fixed actions ÷ Gymnasium's SyncVectorEnv(16) of
+  CartPole-v1.
 
     /usr/bin/python3 bench/python_bench.py [--json] [--quick] [--endpoint E] [--demogym PATH]
 
@@ -31,7 +39,9 @@ REPO = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "clients" / "python"))
 ENV_ID = "CartPoleSwingUp-v0"
 TARGETS = {"vec256_vs_cpp": ">=0.85", "vec256_vs_gymnasium": ">=1.0", "vec16_vs_cpp": ">=0.6",
-           "single_vs_cpp": "<=1.25"}
+           "single_vs_cpp": "<=1.25", "loop256_async_vs_sync": ">=1.3",
+           "vec16_halves_vs_gymnasium": ">=0.8"}
+POLICY_S = 200e-6  # the fixed policy compute per half-step
 
 
 def progress(line: str) -> None:
@@ -106,6 +116,74 @@ def gymnasium_rate(gymnasium: Any, num_envs: int, seconds: float) -> float:
         envs.close()
 
 
+def spin(seconds: float) -> None:
+    """Holds the CPU for `seconds`, as a policy's forward pass would."""
+    end = time.perf_counter() + seconds
+    while time.perf_counter() < end:
+        pass
+
+
+def computing_policy(compute_s: float) -> Callable[[np.ndarray], np.ndarray]:
+    """Zero actions after `compute_s` of compute (0: none)."""
+    def policy(obs: np.ndarray) -> np.ndarray:
+        if compute_s:
+            spin(compute_s)
+        return np.zeros((obs.shape[0], 1))
+    return policy
+
+
+def halves_rate(endpoint: str, num_envs: int, compute_s: float, seconds: float) -> float:
+    """Env-steps/s of make_vec(num_envs) as two double-buffered halves, the
+    policy spending `compute_s` per half-step."""
+    import demogym
+    from demogym.double_buffer import DoubleBuffer
+    with demogym.make_vec(ENV_ID, num_envs, endpoint=endpoint, batch_size=num_envs // 2) as envs:
+        obs, _ = envs.reset(seed=0)
+        loop = DoubleBuffer(envs, computing_policy(compute_s))
+        count, start = -num_envs, 0.0  # from the second full step on
+        for half in loop.run(obs):
+            count += len(half.env_ids)
+            if count == 0:
+                start = time.perf_counter()
+            elif count > 0 and time.perf_counter() - start > seconds:
+                loop.stop(half.env_ids)
+        return count / (time.perf_counter() - start)
+
+
+def loop_rate(envs: Any, num_envs: int, compute_s: float, seconds: float) -> float:
+    """Env-steps/s of the synchronous loop obs = step(policy(obs)) (the
+    policy spending `compute_s` on all envs), by step or, for an
+    AsyncVectorEnv, step_async / step_wait."""
+    policy = computing_policy(compute_s)
+    obs, _ = envs.reset(seed=0)
+    box = [obs]
+
+    def step() -> None:
+        box[0] = envs.step(policy(box[0]))[0]
+    return timed_rate(step, num_envs, seconds)
+
+
+def gymnasium_async_rate(gymnasium: Any, endpoint: str, num_envs: int, compute_s: float,
+                         seconds: float) -> float:
+    """Gymnasium's AsyncVectorEnv over gymnasium.make's demogym envs, the loop
+    with the policy spending `compute_s` on all envs."""
+    import demogym
+    from gymnasium.vector import AsyncVectorEnv
+    demogym.register_envs()  # demogym/<EnvId>, also if demogym was imported before Gymnasium
+    envs = AsyncVectorEnv([lambda: gymnasium.make("demogym/" + ENV_ID, endpoint=endpoint)
+                           for _ in range(num_envs)])
+    try:
+        return loop_rate(envs, num_envs, compute_s, seconds)
+    finally:
+        envs.close()
+
+
+def demogym_loop_rate(endpoint: str, num_envs: int, compute_s: float, seconds: float) -> float:
+    import demogym
+    with demogym.make_vec(ENV_ID, num_envs, endpoint=endpoint) as envs:
+        return loop_rate(envs, num_envs, compute_s, seconds)
+
+
 def cpp_client(cli: str, endpoint: str, quick: bool) -> Dict[str, float]:
     """One `demogym bench --only client_step --json` against `endpoint`."""
     command = [cli, "bench", "--only", "client_step", "--json", "--endpoint", endpoint]
@@ -131,9 +209,16 @@ def run(endpoint: str, cli: str, quick: bool, rounds: int) -> Dict[str, Any]:
         add("python_vec16_steps_per_s", demogym_rate(endpoint, 16, seconds))
         add("python_vec256_steps_per_s", demogym_rate(endpoint, 256, seconds))
         add("python_single_step_us", demogym_single_us(endpoint, 500 if quick else 2000))
+        add("python_loop256_sync_steps_per_s",
+            demogym_loop_rate(endpoint, 256, 2 * POLICY_S, seconds))
+        add("python_loop256_async_steps_per_s", halves_rate(endpoint, 256, POLICY_S, seconds))
+        add("python_loop16_async_steps_per_s", halves_rate(endpoint, 16, POLICY_S, seconds))
+        add("python_vec16_halves_steps_per_s", halves_rate(endpoint, 16, 0.0, seconds))
         if gymnasium is not None:
             add("gymnasium_vec16_steps_per_s", gymnasium_rate(gymnasium, 16, seconds))
             add("gymnasium_vec256_steps_per_s", gymnasium_rate(gymnasium, 256, seconds))
+            add("gymnasium_async16_loop_steps_per_s",
+                gymnasium_async_rate(gymnasium, endpoint, 16, 2 * POLICY_S, seconds))
         cpp = cpp_client(cli, endpoint, quick)
         add("cpp_vec16_steps_per_s", cpp["vec16_steps_per_s"])
         add("cpp_vec256_steps_per_s", cpp["vec256_steps_per_s"])
@@ -141,15 +226,23 @@ def run(endpoint: str, cli: str, quick: bool, rounds: int) -> Dict[str, Any]:
     out: Dict[str, Any] = {k: statistics.median(v) for k, v in samples.items()}
     ratios = {"vec16_vs_cpp": out["python_vec16_steps_per_s"] / out["cpp_vec16_steps_per_s"],
               "vec256_vs_cpp": out["python_vec256_steps_per_s"] / out["cpp_vec256_steps_per_s"],
-              "single_vs_cpp": out["python_single_step_us"] / out["cpp_single_step_us"]}
+              "single_vs_cpp": out["python_single_step_us"] / out["cpp_single_step_us"],
+              "loop256_async_vs_sync": (out["python_loop256_async_steps_per_s"] /
+                                        out["python_loop256_sync_steps_per_s"])}
     if gymnasium is not None:
         for n in (16, 256):
             ratios[f"vec{n}_vs_gymnasium"] = (out[f"python_vec{n}_steps_per_s"] /
                                             out[f"gymnasium_vec{n}_steps_per_s"])
+        ratios["vec16_halves_vs_gymnasium"] = (out["python_vec16_halves_steps_per_s"] /
+                                               out["gymnasium_vec16_steps_per_s"])
+        ratios["loop16_async_vs_gymnasium_async"] = (out["python_loop16_async_steps_per_s"] /
+                                                     out["gymnasium_async16_loop_steps_per_s"])
     out.update({"ratios": ratios, "targets": TARGETS, "rounds": rounds, "env_id": ENV_ID,
+                "load_average": list(os.getloadavg()),
                 "gymnasium": getattr(gymnasium, "__version__", None),
                 "protobuf_implementation": api_implementation.Type()})
     summary = [
+        f"python: load average {out['load_average'][0]:.2f} at the end of the run",
         f"python: make_vec(16) {out['python_vec16_steps_per_s']:.0f} env-steps/s, C++ client "
         f"{out['cpp_vec16_steps_per_s']:.0f}, ratio {ratios['vec16_vs_cpp']:.2f} (target >= 0.6)",
         f"python: make_vec(256) {out['python_vec256_steps_per_s']:.0f} env-steps/s, C++ client "
@@ -157,13 +250,27 @@ def run(endpoint: str, cli: str, quick: bool, rounds: int) -> Dict[str, Any]:
         "(target >= 0.85)",
         f"python: single step {out['python_single_step_us']:.1f} us, C++ client "
         f"{out['cpp_single_step_us']:.1f} us, ratio {ratios['single_vs_cpp']:.2f} "
-        "(target <= 1.25)"]
+        "(target <= 1.25)",
+        f"python: the loop with {1e6 * POLICY_S:.0f} us of policy per half-step, make_vec(256) "
+        f"as 2 x 128 async halves {out['python_loop256_async_steps_per_s']:.0f} env-steps/s, "
+        f"synchronous {out['python_loop256_sync_steps_per_s']:.0f}: ratio "
+        f"{ratios['loop256_async_vs_sync']:.2f} (target >= 1.3)"]
     if gymnasium is not None:
         summary.append(
             f"python: make_vec(256) / Gymnasium SyncVectorEnv(256) of CartPole-v1 "
             f"{out['gymnasium_vec256_steps_per_s']:.0f} env-steps/s: ratio "
             f"{ratios['vec256_vs_gymnasium']:.2f} (target >= 1.0); 16 envs: "
             f"{ratios['vec16_vs_gymnasium']:.2f}")
+        summary.append(
+            f"python: make_vec(16) as two async halves {out['python_vec16_halves_steps_per_s']:.0f}"
+            f" env-steps/s / Gymnasium SyncVectorEnv(16) of CartPole-v1: ratio "
+            f"{ratios['vec16_halves_vs_gymnasium']:.2f} (target >= 0.8)")
+        summary.append(
+            f"python: the loop with {1e6 * POLICY_S:.0f} us of policy per half-step, make_vec(16) "
+            f"as two async halves {out['python_loop16_async_steps_per_s']:.0f} env-steps/s, "
+            f"Gymnasium AsyncVectorEnv(16) of gymnasium.make(demogym/{ENV_ID}) "
+            f"{out['gymnasium_async16_loop_steps_per_s']:.0f}: ratio "
+            f"{ratios['loop16_async_vs_gymnasium_async']:.2f}")
     else:
         summary.append("python: Gymnasium not importable; no SyncVectorEnv baseline")
     out["summary"] = summary
@@ -183,6 +290,7 @@ def main(argv: Optional[List[str]] = None) -> int:
     rounds = args.rounds or (1 if args.quick else 3)
     server = None
     endpoint = args.endpoint
+    import_gymnasium()  # before demogym's import, so that its envs are Gymnasium's
     if endpoint is None:
         os.environ.setdefault("DEMOGYM_SERVER", str(pathlib.Path(cli).parent / "demogym-server"))
         from demogym.server import EmbeddedServer, server_binary

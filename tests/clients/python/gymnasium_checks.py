@@ -196,6 +196,108 @@ def check_async_vector_env(endpoint: str) -> None:
         CARTPOLE, seed=7 + i, max_episode_steps=30), 100, other_cls=AsyncVectorEnv)
 
 
+def _roll_async(vec: Any, actions: np.ndarray) -> Dict[str, np.ndarray]:
+    """_roll by step_async / step_wait, as code written for AsyncVectorEnv does."""
+    obs, _ = vec.reset(seed=[21 + i for i in range(vec.num_envs)])
+    out: Dict[str, List[np.ndarray]] = {"obs": [obs], "reward": [], "terminated": [],
+                                        "truncated": []}
+    for a in actions:
+        vec.step_async(a)
+        obs, reward, terminated, truncated, _ = vec.step_wait()
+        for key, value in (("obs", obs), ("reward", reward), ("terminated", terminated),
+                           ("truncated", truncated)):
+            out[key].append(np.asarray(value))
+    return {k: np.stack(v) for k, v in out.items()}
+
+
+def check_step_async_matches_gymnasium(endpoint: str) -> None:
+    """make_vec(4, batch_size=2) (two slices in flight) by step_async /
+    step_wait against Gymnasium's AsyncVectorEnv and SyncVectorEnv of
+    demogym.make envs with the same seeds and actions: the same values step
+    for step through NEXT_STEP autoresets; Gymnasium's own errors for
+    step_wait without step_async and step_async twice."""
+    from gymnasium.error import AlreadyPendingCallError, NoAsyncCallError
+    ours = demogym.make_vec(CARTPOLE, 4, endpoint=endpoint, seed=100, batch_size=2,
+                            max_episode_steps=40)
+    try:
+        assert ours.num_slices == 2
+        ours.reset(seed=0)
+        try:
+            ours.step_wait()
+            raise AssertionError("step_wait without step_async did not raise")
+        except NoAsyncCallError:
+            pass
+        ours.step_async(np.zeros((4, 1)))
+        try:
+            ours.step_async(np.zeros((4, 1)))
+            raise AssertionError("step_async twice did not raise")
+        except AlreadyPendingCallError:
+            pass
+        ours.step_wait()
+        actions = _actions(4, 200)
+        a = _roll_async(ours, actions)
+    finally:
+        ours.close()
+    make_one = lambda i: lambda: demogym.make(  # noqa: E731
+        CARTPOLE, endpoint=endpoint, seed=100 + i, max_episode_steps=40)
+    for cls, roll in ((AsyncVectorEnv, _roll_async), (SyncVectorEnv, _roll)):
+        other = cls([make_one(i) for i in range(4)])
+        try:
+            b = roll(other, actions)
+        finally:
+            other.close()
+        assert int(b["truncated"].sum()) >= 8, "too few episodes ended"
+        for key in a:
+            np.testing.assert_array_equal(a[key], b[key], err_msg=f"{cls.__name__} {key}")
+
+
+def check_send_recv_matches_sync(endpoint: str) -> None:
+    """EnvPool's send / recv on make_vec(6, batch_size=2) (three slices),
+    double-buffered (each slice re-sent as soon as it is received, so the
+    slices run at different paces), each env's t-th action actions[t, i]:
+    every env's observations, rewards and flags are those of Gymnasium's
+    SyncVectorEnv of the same envs, NEXT_STEP autoresets included;
+    info['env_id'] names the slice's envs."""
+    n, steps = 6, 120
+    actions = _actions(n, steps + 1)
+    ours = demogym.make_vec(CARTPOLE, n, endpoint=endpoint, seed=100, batch_size=2,
+                            max_episode_steps=25)
+    got: Dict[int, List[tuple]] = {i: [] for i in range(n)}
+    try:
+        obs, _ = ours.reset(seed=[21 + i for i in range(n)])
+        count = np.zeros(n, dtype=int)
+        for k in range(3):
+            ids = np.array([2 * k + 1, 2 * k])  # env_ids in any order within the slice
+            ours.send(actions[0, ids], ids)
+        while count.min() < steps:
+            o, r, term, trunc, info = ours.recv()
+            ids = info["env_id"]
+            assert ids.dtype == np.int32 and ids.tolist() in ([0, 1], [2, 3], [4, 5])
+            for j, i in enumerate(ids):
+                got[int(i)].append((o[j].tobytes(), r[j], term[j], trunc[j]))
+            count[ids] += 1
+            if count[ids].max() < steps:
+                ours.send(actions[count[ids], ids], ids)
+        while any(r is not None for r in ours._in_flight):
+            ours.recv()
+    finally:
+        ours.close()
+    other = SyncVectorEnv([lambda i=i: demogym.make(CARTPOLE, endpoint=endpoint, seed=100 + i,
+                                                    max_episode_steps=25) for i in range(n)])
+    try:
+        other.reset(seed=[21 + i for i in range(n)])
+        want: Dict[int, List[tuple]] = {i: [] for i in range(n)}
+        for t in range(steps):
+            o, r, term, trunc, _ = other.step(actions[t])
+            for i in range(n):
+                want[i].append((o[i].tobytes(), r[i], term[i], trunc[i]))
+    finally:
+        other.close()
+    assert sum(w[3] for i in range(n) for w in want[i]) >= 2 * n, "too few episodes ended"
+    for i in range(n):
+        assert got[i][:steps] == want[i], f"env {i}"
+
+
 def _same_rollout(a: Any, b: Any, seed: int, steps: int) -> None:
     """a and b reset with `seed` and step the same actions to the same values."""
     first, second = a.reset(seed=seed), b.reset(seed=seed)

@@ -1,7 +1,8 @@
 """demogym against the real Gymnasium (gymnasium_checks.py): check_env on
 every env, gymnasium.make / make_vec by the registered demogym/<EnvId> ids,
 the common wrappers, AsyncVectorEnv over demogym.make and the vector env's
-autoreset against Gymnasium's SyncVectorEnv. Each check runs in a Python
+autoreset against Gymnasium's SyncVectorEnv, also stepped asynchronously
+(step_async / step_wait, send / recv). Each check runs in a Python
 subprocess that imports Gymnasium (installed, else the peers' copy:
 peers.py); without either, the tests skip."""
 import os
@@ -21,7 +22,7 @@ pytestmark = pytest.mark.skipif(
 
 CHECKS = ["check_registry_matches_server", "check_env_every_env", "check_make_and_make_vec",
           "check_wrappers", "check_autoreset_matches_sync", "check_async_vector_env",
-          "check_pickle"]
+          "check_pickle", "check_step_async_matches_gymnasium", "check_send_recv_matches_sync"]
 
 
 def test_every_check_is_run():
