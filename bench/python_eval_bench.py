@@ -3,8 +3,9 @@
 
 - server-side: the Evaluate message (demogym.evaluate_remote) with the MLP
   sent as a demogym.v1.Mlp;
-- client-side: demogym.benchmark's evaluation (all 36 episodes in one vector
-  handle, one call per step) of the same MLP as a plain numpy callable
+- client-side: demogym.benchmark's evaluation (all 36 episodes as two
+  double-buffered halves of 18, one stepping while the callable runs on the
+  other) of the same MLP as a plain numpy callable
   (the weights read out of the MlpPolicy: no demogym code in the forward
   pass), and of the MlpPolicy itself;
 
@@ -99,24 +100,25 @@ def main() -> int:
                 t, results[key] = timed(f, cpu[key])
                 times[key].append(t)
         srv, cli = results["server"], results["client_mlp"]
-        # one more client-side round with Client.step timed: the Step round trips
-        # (send, the server's Step, the reply's decoding) against the rest (the callable,
-        # the loop, Reset, Make and Close)
+        # one more client-side round with Client.wait timed: the time blocked on a half's
+        # Step reply (the server's Step and the round trip not hidden behind the other
+        # half's policy, and the reply's decoding) against the rest (the callable, the
+        # loop, sending, Reset, Make and Close)
         from demogym.client import Client
-        original, in_step = Client.step, [0.0, 0]
+        original, in_step = Client.wait, [0.0, 0]
 
-        def timed_step(self: Any, handle: int, actions: np.ndarray) -> Any:
+        def timed_wait(self: Any, request_ids: Any) -> Any:
             start = time.perf_counter()
             try:
-                return original(self, handle, actions)
+                return original(self, request_ids)
             finally:
                 in_step[0] += time.perf_counter() - start
                 in_step[1] += 1
-        Client.step = timed_step  # type: ignore[method-assign]
+        Client.wait = timed_wait  # type: ignore[method-assign]
         try:
             wall, _ = timed(runs["client_callable"], [])
         finally:
-            Client.step = original  # type: ignore[method-assign]
+            Client.wait = original  # type: ignore[method-assign]
         split = {"wall": wall, "in_step": in_step[0], "steps": in_step[1],
                  "rest": wall - in_step[0]}
         for a, b in zip(cli["per_episode"], srv["per_episode"]):
@@ -153,8 +155,8 @@ def main() -> int:
               "  this process's CPU s: " + ", ".join(
                   f"{k} {v:.3f}" for k, v in result["client_cpu_seconds"].items()) +
               f"\n  client-side callable, timed once more: {split['wall']:.3f} s, of which "
-              f"{split['in_step']:.3f} s in {split['steps']} Step round trips "
-              f"({1e6 * split['in_step'] / max(1, split['steps']):.0f} us each), "
+              f"{split['in_step']:.3f} s waiting for {split['steps']} replies (half-steps, "
+              f"{1e6 * split['in_step'] / max(1, split['steps']):.0f} us each), "
               f"{split['rest']:.3f} s the rest")
     return 0
 
