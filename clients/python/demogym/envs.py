@@ -535,10 +535,11 @@ class RemoteVectorEnv(_Remote, _VectorEnvBase):
 
     def step(self, actions: Any) -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray,
                                           Dict[str, Any]]:
-        if self.num_slices > 1 or self.batch_size == 1:
+        if self.batch_size != self.num_envs or self.batch_size == 1:
             self.step_async(actions)
             return self.step_wait()
-        self._check_idle("step")
+        if self._stepping or self._in_flight[0] is not None or self._broken is not None:
+            self._check_idle("step")
         reply = self.client.step(self.handle, self._actions(actions))
         n, d = self.num_envs, self._spec.obs_dim
         return (reply.obs.reshape(n, d), reply.rewards, reply.terminated, reply.truncated,

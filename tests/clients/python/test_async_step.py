@@ -268,3 +268,18 @@ def test_double_buffer_left_early_leaves_the_env_usable(endpoint: str) -> None:
             for k in (0, 1):
                 if t < len(got[k]):
                     assert got[k][t].tobytes() == ref_obs[4 * k:4 * k + 4].tobytes(), (t, k)
+
+
+def test_pickled_copy_keeps_its_slices(endpoint: str) -> None:
+    """pickle re-makes the env with its batch_size; reset alike, it steps
+    alike. Under 1 s."""
+    import pickle
+    with demogym.make_vec(ENV, 6, endpoint=endpoint, seed=3, batch_size=3) as env:
+        copy = pickle.loads(pickle.dumps(env))
+        try:
+            assert (copy.batch_size, copy.num_slices) == (3, 2)
+            same(env.reset(seed=1), copy.reset(seed=1), "reset")
+            for t, a in enumerate(actions(5, 6)):
+                same(env.step(a), copy.step(a), f"step {t}")
+        finally:
+            copy.close()
