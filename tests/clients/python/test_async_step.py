@@ -63,7 +63,7 @@ def same(a: Tuple[Any, ...], b: Tuple[Any, ...], where: str) -> None:
 @pytest.mark.parametrize("batch_size", [4, 2, 1])
 def test_step_async_is_one_handle_byte_for_byte(endpoint: str, batch_size: int) -> None:
     """8 envs as 8 / batch_size slices (seed + k·M each) against one handle
-    of 8: reset with one seed, per-env seeds and initial states, then 40
+    of 8: reset without a seed, with one, per-env seeds and initial states, then 40
     steps with NEXT_STEP autoresets, by step_async/step_wait and by step.
     About 1 s."""
     with demogym.make_vec(ENV, 8, endpoint=endpoint, seed=9, **OPTIONS) as one, \
@@ -71,8 +71,9 @@ def test_step_async_is_one_handle_byte_for_byte(endpoint: str, batch_size: int) 
                              **OPTIONS) as sliced:
         assert sliced.num_slices == 8 // batch_size and sliced.batch_size == batch_size
         states = np.random.default_rng(1).uniform(-0.2, 0.2, (8, one.demogym_spec.state_dim))
-        for seed, options in ((5, None), (list(range(30, 38)), {"initial_states": states}),
-                              (None, None)):
+        # first seedless: the Make seeds' streams (slice k: seed + k·M)
+        for seed, options in ((None, None), (5, None),
+                              (list(range(30, 38)), {"initial_states": states}), (None, None)):
             same(one.reset(seed=seed, options=options),
                  sliced.reset(seed=seed, options=options), f"reset {seed}")
             for t, a in enumerate(actions(40, 8)):
