@@ -451,12 +451,6 @@ class Client:
         self._post(_Pending(request_id, server, payload, self.timeout_s, "step"))
         return request_id
 
-    def in_flight(self, request_id: int) -> bool:
-        """Whether `request_id` was sent by send()/send_step() and not yet
-        returned by wait() nor forgotten."""
-        return request_id in self._pending or request_id in self._arrived or \
-            request_id in self._failed
-
     def wait(self, request_ids: Sequence[int]) -> Tuple[int, Any]:
         """(id, reply body) of the first of `request_ids` answered (in the
         order given when several are): the body checked as call() checks it
@@ -503,13 +497,13 @@ class Client:
         except zmq.Again:
             pass
 
-    def _pump(self) -> List[int]:
+    def _pump(self) -> None:
         """Reads the replies that arrive until the first pending server's
         deadline (its oldest request's timeout from its last reply, as
         docs/design.md §11.10): each pending one goes to _arrived. Then a
         server past its deadline is retried (socket reopened, its requests
         re-sent) or, after every try, marked dropped and its requests moved
-        to _failed. Returns the servers dropped."""
+        to _failed."""
         oldest = self._oldest()
         now = time.monotonic()
         first = min(self._since[s] + e.timeout for s, e in oldest.items())
@@ -523,8 +517,10 @@ class Client:
             try:
                 self._take(server, _recv(peer.socket))
             except zmq.Again:
-                return self._expire(time.monotonic())
-            return [] if time.monotonic() < first else self._expire(time.monotonic())
+                pass
+            if time.monotonic() >= first:
+                self._expire(time.monotonic())
+            return
         poller = zmq.Poller()
         for s in oldest:
             poller.register(self._peers[s].socket, zmq.POLLIN)
@@ -535,7 +531,7 @@ class Client:
                     self._take(s, _recv(self._peers[s].socket, _NOBLOCK))
                 except zmq.Again:
                     break
-        return self._expire(time.monotonic())
+        self._expire(time.monotonic())
 
     def _oldest(self) -> Dict[int, _Pending]:
         """Each server's oldest pending request."""
@@ -571,10 +567,9 @@ class Client:
         self._since[server], self._tries[server] = time.monotonic(), 1
         return True
 
-    def _expire(self, now: float) -> List[int]:
+    def _expire(self, now: float) -> None:
         """Retries or drops the servers past their deadline (_pump)."""
         oldest = self._oldest() if self._pending else {}
-        dropped = []
         for s, entry in oldest.items():
             if now < self._since[s] + entry.timeout:
                 continue
@@ -590,11 +585,9 @@ class Client:
                 self._since[s], self._tries[s] = now, self._tries[s] + 1
             else:
                 self._peers[s].dropped = True
-                dropped.append(s)
                 for e in mine:
                     del self._pending[e.request_id]
                     self._failed[e.request_id] = self._peers[s].endpoint
-        return dropped
 
     def _check_usable(self) -> None:
         if self._socket is None:
