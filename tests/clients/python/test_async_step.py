@@ -129,10 +129,10 @@ def test_slow_half_two_servers(bin_dir) -> None:
 
 
 def test_retry_mid_flight_applies_once(bin_dir) -> None:
-    """Both halves in flight to a server SIGSTOPped for 0.45 s, longer than
-    the 0.25 s timeout: the client reopens its socket and re-sends both
-    requests with their ids; the server's reply cache answers each once, so
-    the steps after are still those of a reference env. About 1.5 s."""
+    """Both halves in flight to a SIGSTOPped server until the 0.25 s
+    timeout has passed: the client reopens its socket and re-sends both
+    requests with their ids; resumed, the server's reply cache answers each
+    once, so the steps after are still those of a reference env. About 1 s."""
     with servers(bin_dir, 1) as (server,):
         ref = demogym.make_vec(ENV, 8, endpoint=server.endpoint, seed=6, **OPTIONS)
         env = demogym.make_vec(ENV, 8, endpoint=server.endpoint, seed=6, batch_size=4,
@@ -144,10 +144,13 @@ def test_retry_mid_flight_applies_once(bin_dir) -> None:
             socket = env.client._peers[0].socket
             os.kill(server.process.pid, signal.SIGSTOP)
             env.step_async(steps[1])
-            threading.Timer(0.45, os.kill, (server.process.pid, signal.SIGCONT)).start()
+            while env.client._tries[0] < 2:  # wait (as step_wait does) until the first retry
+                env.client._pump()
+            assert env.client._peers[0].socket is not socket, "the socket was not reopened"
+            assert len(env.client._pending) == 2, "both halves re-sent, in flight"
+            os.kill(server.process.pid, signal.SIGCONT)
             got = env.step_wait()  # before ref.step, which the stopped server would delay
             same(ref.step(steps[1]), got, "step 1 (retried)")
-            assert env.client._peers[0].socket is not socket, "no retry happened"
             for t in range(2, 6):
                 same(ref.step(steps[t]), env.step(steps[t]), f"step {t}")
         finally:
