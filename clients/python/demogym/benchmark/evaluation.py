@@ -1,12 +1,14 @@
 """A benchmark protocol run client-side for any callable policy
-(docs/design.md §8.8): all the protocol's episodes in ONE vector handle, one
-Reset with per-env seeds (and grid36's start states), then Steps until every
-env's episode is over, the callable called once per step on the whole
-(n, obs_dim) batch (two halves when n is even, one stepping while the
-callable runs on the other: demogym.double_buffer). The episodes, seeds and per-episode fields are those of
-the server's Evaluate (grid36: the env's execution grid, episode k seeded
-seed + k; random:N,S: episode k seeded S + k from the start distribution),
-so an MlpPolicy gets the same outcomes either way.
+(docs/design.md §8.8): all the protocol's episodes in one vector env, two
+double-buffered halves when their count is even (one half stepping while
+the callable runs on the other: demogym.double_buffer, §3.8), else one
+handle; one Reset with per-env seeds (and grid36's start states), then
+Steps until every env's episode is over, the callable called once per
+half-step on the half's (n / 2, obs_dim) batch. The episodes, seeds and
+per-episode fields are those of the server's Evaluate (grid36: the env's
+execution grid, episode k seeded seed + k; random:N,S: episode k seeded
+S + k from the start distribution), so an MlpPolicy gets the same outcomes
+either way.
 
 The step loop touches only what the outcome needs: the observations and the
 terminated/truncated flags of every reply; the Info records (true state,
