@@ -463,8 +463,10 @@ def evaluate(policy: Union[MlpPolicy, Callable[[np.ndarray], Any]], env_id: str,
     """The execution protocol client-side: the episodes the server's Evaluate
     runs (grid36: the env's grid, episode k seeded seed + k; random:N,SEED:
     reset(seed=SEED + k) from the start distribution), stepped through remote
-    envs (`batch` episodes at a time in one vector handle) with `policy`
-    computing the actions here. Returns {"episodes", "successes",
+    envs (`batch` episodes at a time in one vector env, as two
+    double-buffered halves when their count is even: demogym.double_buffer)
+    with `policy` computing the actions here, on one half while the server
+    steps the other. Returns {"episodes", "successes",
     "success_rate", "per_episode": [{"index", "seed", "initial_state",
     "success", "terminated", "steps", "total_reward",
     "final_window_mean"}]}, success from each episode's final info.
