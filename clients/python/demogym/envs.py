@@ -449,7 +449,7 @@ class RemoteVectorEnv(_Remote, _VectorEnvBase):
                            for k in range(len(self._handles))]  # each slice's env ids
         self._sent_reset = np.zeros(len(self._handles), dtype=bool)  # a one-env slice's reset
         self._episode_over = np.zeros(len(self._handles), dtype=bool)  # one-env slices
-        self._stepping = False  # step_async sent every slice; step_wait returns them
+        self._waiting: Optional[str] = None  # "step" after step_async, "reset" after reset_async
         self._broken: Optional[str] = None
         spec = self._spec
         self.spec = gymnasium_spec(env_id, spec.max_episode_steps,
@@ -488,11 +488,12 @@ class RemoteVectorEnv(_Remote, _VectorEnvBase):
     def _check_idle(self, call: str) -> None:
         """`call` needs no slice in flight (Gymnasium: AlreadyPendingCallError)."""
         self._check_usable()
-        if self._stepping or any(r is not None for r in self._in_flight):
+        if self._waiting or any(r is not None for r in self._in_flight):
             busy = [k for k, r in enumerate(self._in_flight) if r is not None]
             raise AlreadyPendingCallError(
                 f"calling `{call}` while slices {busy} are in flight: finish them first "
-                f"({'step_wait()' if self._stepping else 'recv()'} until none is)", "step")
+                f"({self._waiting + '_wait()' if self._waiting else 'recv() until none is'})",
+                self._waiting or "step")
 
     def _check_usable(self) -> None:
         if self._broken is not None:
@@ -504,7 +505,17 @@ class RemoteVectorEnv(_Remote, _VectorEnvBase):
         """seed: None (each env continues its seed stream), an int s (env i
         gets s + i) or one seed per env. options: 'initial_state' (one state
         for every env) or 'initial_states' (num_envs x state_dim)."""
+        if self.num_slices > 1:
+            self.reset_async(seed=seed, options=options)
+            return self.reset_wait()
         self._check_idle("reset")
+        seeds = self._seeds(seed)
+        self._episode_over[:] = False
+        reply = self._reset_request(seeds, options)
+        return reply.obs.reshape(self.num_envs, self._spec.obs_dim), reply.infos()
+
+    def _seeds(self, seed: Union[int, Sequence[int], None]) -> List[int]:
+        """reset's seeds as the Reset message takes them; np_random seeded."""
         if seed is None:
             seeds: List[int] = []
         elif isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
@@ -516,29 +527,49 @@ class RemoteVectorEnv(_Remote, _VectorEnvBase):
                                  f"{len(seeds)}")
         if seeds:
             self._np_random = np.random.default_rng(seeds[0])
-        self._episode_over[:] = False
-        if self.num_slices == 1:
-            reply = self._reset_request(seeds, options)
-            return reply.obs.reshape(self.num_envs, self._spec.obs_dim), reply.infos()
+        return seeds
+
+    def reset_async(self, seed: Union[int, Sequence[int], None] = None,
+                    options: Optional[Dict[str, Any]] = None) -> None:
+        """Sends every slice's Reset (slice k: seed + k·M, its rows of
+        per-env seeds and initial_states) without waiting; reset_wait()
+        returns reset's result. AlreadyPendingCallError while anything is in
+        flight."""
+        self._check_idle("reset_async")
+        seeds = self._seeds(seed)
         states, rest = _initial_states(options, self.num_envs, self._spec.state_dim)
-        m, ids = self.batch_size, []
+        self._episode_over[:] = False
+        m = self.batch_size
         for k, handle in enumerate(self._handles):  # every slice's Reset in flight at once
             part = slice(k * m, (k + 1) * m)
             reset = pb.Reset(handle=handle,
                              seeds=[seeds[0] + k * m] if len(seeds) == 1 else seeds[part],
                              initial_states=states if len(states) <= 1 else states[part])
             options_to_wire(rest, reset.options)
-            ids.append(self.client.send("reset", reset))
-        replies = [self._wait(k, r)[1] for k, r in enumerate(ids)]
+            self._in_flight[k] = self.client.send("reset", reset)
+        self._waiting = "reset"
+
+    def reset_wait(self, timeout: Optional[float] = None) -> Tuple[np.ndarray, Dict[str, Any]]:
+        """reset_async's (obs, infos) of every env in env order;
+        NoAsyncCallError without reset_async before (`timeout` as step_wait's)."""
+        self._check_usable()
+        if self._waiting != "reset":
+            raise NoAsyncCallError("calling `reset_wait` without any prior call to "
+                                   "`reset_async`", "reset")
+        replies = [self._wait(k, r)[1] for k, r in enumerate(self._in_flight)]  # type: ignore
+        self._in_flight = [None] * self.num_slices
+        self._waiting = None
         obs = np.concatenate([b.obs for b in replies]).reshape(self.num_envs, -1)
-        return obs, _join_infos([b.infos() for b in replies], [m] * self.num_slices)
+        if len(replies) == 1:
+            return obs, replies[0].infos()
+        return obs, _join_infos([b.infos() for b in replies], [self.batch_size] * len(replies))
 
     def step(self, actions: Any) -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray,
                                           Dict[str, Any]]:
         if self.batch_size != self.num_envs or self.batch_size == 1:
             self.step_async(actions)
             return self.step_wait()
-        if self._stepping or self._in_flight[0] is not None or self._broken is not None:
+        if self._waiting or self._in_flight[0] is not None or self._broken is not None:
             self._check_idle("step")
         reply = self.client.step(self.handle, self._actions(actions))
         n, d = self.num_envs, self._spec.obs_dim
@@ -570,7 +601,7 @@ class RemoteVectorEnv(_Remote, _VectorEnvBase):
         """Every slice's request forgotten: the slices' states are unknown now."""
         self.client.forget([r for r in self._in_flight if r is not None])
         self._in_flight = [None] * self.num_slices
-        self._stepping = False
+        self._waiting = None
         self._broken = f"a request failed while slices were in flight ({error})"
 
     def _slice_step(self, k: int, batch: Batch) -> _SliceStep:
@@ -591,7 +622,7 @@ class RemoteVectorEnv(_Remote, _VectorEnvBase):
         flat = self._actions(actions).reshape(self.num_slices, -1)
         for k in range(self.num_slices):
             self._send_slice(k, flat[k])
-        self._stepping = True
+        self._waiting = "step"
 
     def step_wait(self, timeout: Optional[float] = None) -> Tuple[
             np.ndarray, np.ndarray, np.ndarray, np.ndarray, Dict[str, Any]]:
@@ -601,12 +632,12 @@ class RemoteVectorEnv(_Remote, _VectorEnvBase):
         Gymnasium's signature; the client's timeout_s and tries govern (a
         server that does not answer raises ServerUnavailableError)."""
         self._check_usable()
-        if not self._stepping:
+        if self._waiting != "step":
             raise NoAsyncCallError("calling `step_wait` without any prior call to "
                                    "`step_async`", "step")
         parts = [self._slice_step(k, self._wait(k, r)[1])
                  for k, r in enumerate(self._in_flight)]  # type: ignore[arg-type]
-        self._stepping = False
+        self._waiting = None
         if len(parts) == 1:
             p = parts[0]
             return p.obs, p.rewards, p.terminated, p.truncated, p.infos()
@@ -642,9 +673,9 @@ class RemoteVectorEnv(_Remote, _VectorEnvBase):
         (default: every env), actions[i] for env env_ids[i], without
         waiting. env_ids must cover whole slices of batch_size envs, none of
         them in flight (ValueError otherwise)."""
-        if self._stepping:
-            raise AlreadyPendingCallError("calling `send` while a step_async is in flight: "
-                                          "step_wait() first", "step")
+        if self._waiting:
+            raise AlreadyPendingCallError(f"calling `send` while a {self._waiting}_async is in "
+                                          f"flight: {self._waiting}_wait() first", self._waiting)
         self._check_usable()
         ids = np.arange(self.num_envs) if env_ids is None else np.asarray(env_ids)
         slices = self._slices_of(ids)
@@ -669,9 +700,9 @@ class RemoteVectorEnv(_Remote, _VectorEnvBase):
     def _recv_slice(self) -> _SliceStep:
         """recv() as a _SliceStep (its infos read only when asked)."""
         self._check_usable()
-        if self._stepping:
-            raise AlreadyPendingCallError("calling `recv` while a step_async is in flight: "
-                                          "use step_wait()", "step")
+        if self._waiting:
+            raise AlreadyPendingCallError(f"calling `recv` while a {self._waiting}_async is in "
+                                          f"flight: use {self._waiting}_wait()", self._waiting)
         ids = [r for r in self._in_flight if r is not None]
         if not ids:
             raise NoAsyncCallError("calling `recv` with no slice in flight: send() first",

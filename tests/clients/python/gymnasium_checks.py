@@ -197,8 +197,10 @@ def check_async_vector_env(endpoint: str) -> None:
 
 
 def _roll_async(vec: Any, actions: np.ndarray) -> Dict[str, np.ndarray]:
-    """_roll by step_async / step_wait, as code written for AsyncVectorEnv does."""
-    obs, _ = vec.reset(seed=[21 + i for i in range(vec.num_envs)])
+    """_roll by reset_async / reset_wait and step_async / step_wait, as code
+    written for AsyncVectorEnv does."""
+    vec.reset_async(seed=[21 + i for i in range(vec.num_envs)])
+    obs, _ = vec.reset_wait()
     out: Dict[str, List[np.ndarray]] = {"obs": [obs], "reward": [], "terminated": [],
                                         "truncated": []}
     for a in actions:
@@ -211,8 +213,8 @@ def _roll_async(vec: Any, actions: np.ndarray) -> Dict[str, np.ndarray]:
 
 
 def check_step_async_matches_gymnasium(endpoint: str) -> None:
-    """make_vec(4, batch_size=2) (two slices in flight) by step_async /
-    step_wait against Gymnasium's AsyncVectorEnv and SyncVectorEnv of
+    """make_vec(4, batch_size=2) (two slices in flight) by reset_async /
+    reset_wait and step_async / step_wait against Gymnasium's AsyncVectorEnv and SyncVectorEnv of
     demogym.make envs with the same seeds and actions: the same values step
     for step through NEXT_STEP autoresets; Gymnasium's own errors for
     step_wait without step_async and step_async twice."""

@@ -74,8 +74,12 @@ def test_step_async_is_one_handle_byte_for_byte(endpoint: str, batch_size: int) 
         # first seedless: the Make seeds' streams (slice k: seed + k·M)
         for seed, options in ((None, None), (5, None),
                               (list(range(30, 38)), {"initial_states": states}), (None, None)):
-            same(one.reset(seed=seed, options=options),
-                 sliced.reset(seed=seed, options=options), f"reset {seed}")
+            if seed == 5:  # Gymnasium's asynchronous reset
+                sliced.reset_async(seed=seed, options=options)
+                got = sliced.reset_wait()
+            else:
+                got = sliced.reset(seed=seed, options=options)
+            same(one.reset(seed=seed, options=options), got, f"reset {seed}")
             for t, a in enumerate(actions(40, 8)):
                 if t % 2:
                     sliced.step_async(a)
@@ -199,6 +203,15 @@ def test_bad_env_ids_and_slices_in_flight(endpoint: str) -> None:
             env.recv()
         with pytest.raises(NoAsyncCallError, match="step_async"):
             env.step_wait()
+        with pytest.raises(NoAsyncCallError, match="reset_async"):
+            env.reset_wait()
+        env.reset_async(seed=0)
+        for call in (lambda: env.send(a, [0, 1, 2, 3]), env.recv):
+            with pytest.raises(AlreadyPendingCallError, match="reset_wait"):
+                call()
+        with pytest.raises(NoAsyncCallError, match="step_async"):  # as AsyncVectorEnv
+            env.step_wait()
+        assert env.reset_wait()[0].shape == (8, 4)
         env.send(a, [4, 5, 6, 7])
         with pytest.raises(ValueError, match=r"slices \[1\].*in flight"):
             env.send(a, [7, 6, 5, 4])
