@@ -46,6 +46,24 @@ def servers(bin_dir: Any, count: int) -> Iterator[List[EmbeddedServer]]:
             server.stop()
 
 
+def stop(pid: int) -> None:
+    """SIGSTOP, returning once every thread of `pid` is stopped (the signal
+    takes effect asynchronously: a server may still answer a request sent
+    just after kill())."""
+    os.kill(pid, signal.SIGSTOP)
+    deadline = time.monotonic() + 5.0
+    while time.monotonic() < deadline:
+        states = []
+        for task in os.listdir(f"/proc/{pid}/task"):
+            with contextlib.suppress(OSError):
+                with open(f"/proc/{pid}/task/{task}/stat") as f:
+                    states.append(f.read().rpartition(")")[2].split()[0])
+        if states and all(state in "tT" for state in states):
+            return
+        time.sleep(0.001)
+    raise AssertionError(f"process {pid} did not stop")
+
+
 def actions(steps: int, n: int) -> np.ndarray:
     return np.random.default_rng(3).uniform(-20.0, 20.0, size=(steps, n, 1))
 
@@ -103,7 +121,7 @@ def test_slow_half_two_servers(bin_dir) -> None:
             assert [h >> 48 for h in env._handles] == [0, 1]  # one half on each server
             same(ref.reset(seed=2), env.reset(seed=2), "reset")
             for t, act in enumerate(actions(20, 8)):
-                os.kill(a.process.pid, signal.SIGSTOP)
+                stop(a.process.pid)
                 try:
                     if t % 2:
                         env.send(act[::-1], np.arange(8)[::-1])  # any order of env_ids
@@ -146,7 +164,7 @@ def test_retry_mid_flight_applies_once(bin_dir) -> None:
             steps = actions(6, 8)
             same(ref.step(steps[0]), env.step(steps[0]), "step 0")
             socket = env.client._peers[0].socket
-            os.kill(server.process.pid, signal.SIGSTOP)
+            stop(server.process.pid)
             env.step_async(steps[1])
             while env.client._tries[0] < 2:  # wait (as step_wait does) until the first retry
                 env.client._pump()
@@ -171,7 +189,7 @@ def test_server_killed_with_two_slices_in_flight(bin_dir) -> None:
                                timeout_s=0.2)
         try:
             env.reset(seed=1)
-            os.kill(server.process.pid, signal.SIGSTOP)
+            stop(server.process.pid)
             env.step_async(np.zeros((8, 1)))
             os.kill(server.process.pid, signal.SIGKILL)
             start = time.monotonic()
