@@ -342,15 +342,17 @@ class RemoteEnv(_Remote, _EnvBase):
 
 class _SliceStep:
     """One slice's reply to a step (send/recv, step_wait, DoubleBuffer):
-    env_ids (global, int32), obs (batch_size, obs_dim); rewards, terminated,
+    env_ids (global, int32) and `rows`, the same envs as a slice (for views
+    of per-env arrays), obs (batch_size, obs_dim); rewards, terminated,
     truncated and the infos read from the reply only when asked (info(j) of
     one env, infos() of all). A one-env slice whose episode had ended was
     reset instead (`reset_reply`): reward 0, both flags false, autoreset."""
 
-    __slots__ = ("env_ids", "obs", "_batch", "reset_reply")
+    __slots__ = ("env_ids", "rows", "obs", "_batch", "reset_reply")
 
     def __init__(self, env_ids: np.ndarray, batch: Batch, obs_dim: int, reset_reply: bool) -> None:
         self.env_ids, self._batch, self.reset_reply = env_ids, batch, reset_reply
+        self.rows = slice(int(env_ids[0]), int(env_ids[0]) + len(env_ids))
         self.obs = batch.obs.reshape(len(env_ids), obs_dim)
 
     @property

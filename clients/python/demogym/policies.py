@@ -544,19 +544,19 @@ def _run_chunk(env_id: str, starts: List[tuple], first_index: int,
         success = np.zeros(n, dtype=bool)
         loop = DoubleBuffer(env, act)  # one half steps while `act` runs on the other
         for half in loop.run(obs):
-            ids, info = half.env_ids, half.infos()
+            rows, info = half.rows, half.infos()  # the half's envs: views of per-env arrays
             reward, term, trunc = half.rewards, half.terminated, half.truncated
-            for j in np.flatnonzero(~done[ids]):
-                i = ids[j]
+            for j in np.flatnonzero(~done[rows]):
+                i = rows.start + j
                 rewards[i].append(float(reward[j]))
                 states[i].append(info["state"][j])
                 if term[j] or trunc[j]:
                     done[i] = True
                     terminated[i] = bool(term[j])
-                    success[i] = bool(info.get("_success", np.zeros(len(ids), bool))[j] and
+                    success[i] = bool(info.get("_success", np.zeros(len(trunc), bool))[j] and
                                       info["success"][j])
-            if done[ids].all():
-                loop.stop(ids)
+            if done[rows].all():
+                loop.stop(half.env_ids)
     out = []
     for i, (episode_seed, _) in enumerate(starts):
         steps = len(rewards[i])

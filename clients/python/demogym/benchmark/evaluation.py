@@ -103,22 +103,22 @@ def _episodes(env: RemoteVectorEnv, act: Callable[[np.ndarray], np.ndarray],
     window_mean = np.zeros((n, initial.shape[1]))
     loop = DoubleBuffer(env, lambda o: np.asarray(act(o)).reshape(-1, act_dim))
     for half in loop.run(obs):  # finished envs' actions are ignored
-        ids = half.env_ids
-        k = int(ids[0]) // m
+        rows = half.rows  # the half's envs: views of the per-env arrays
+        k = rows.start // m
         recent[k].append(half)
-        steps[ids] += live[ids]
-        ended = live[ids] & (half.terminated | half.truncated)
+        steps[rows] += live[rows]
+        ended = live[rows] & (half.terminated | half.truncated)
         for j in np.flatnonzero(ended):  # once per episode
-            i = ids[j]
+            i = rows.start + j
             last = half.info(int(j))
             terminated[i] = bool(half.terminated[j])
             success[i] = bool(last.get("success", False))
             w = max(1, min(window, int(steps[i])))
             tail = [b.info(int(j))["state"] for b in list(recent[k])[-w:]]
             window_mean[i] = np.stack(tail).mean(axis=0)
-        live[ids] &= ~ended
-        if not live[ids].any():
-            loop.stop(ids)
+        live[rows] &= ~ended
+        if not live[rows].any():
+            loop.stop(half.env_ids)
     return [{"index": k, "seed": int(seeds[k]), "initial_state": initial[k].tolist(),
              "success": bool(success[k]), "terminated": bool(terminated[k]),
              "steps": int(steps[k]), "final_window_mean": window_mean[k].tolist()}
