@@ -5,7 +5,7 @@
   sent as a demogym.v1.Mlp;
 - client-side: demogym.benchmark's evaluation (all 36 episodes as two
   double-buffered halves of 18, one stepping while the callable runs on the
-  other) of the same MLP as a plain numpy callable
+  other; and, for comparison, in one handle stepped synchronously) of the same MLP as a plain numpy callable
   (the weights read out of the MlpPolicy: no demogym code in the forward
   pass), and of the MlpPolicy itself;
 
@@ -33,6 +33,7 @@ sys.path.insert(0, str(REPO / "clients" / "python"))
 os.environ.setdefault("DEMOGYM_SERVER", str(REPO / "build" / "bin" / "demogym-server"))
 
 import demogym  # noqa: E402
+from demogym.benchmark import evaluation  # noqa: E402
 from demogym.benchmark.evaluation import run_protocol  # noqa: E402
 from demogym.policies import Scaling  # noqa: E402
 
@@ -62,6 +63,18 @@ def numpy_callable(policy: demogym.MlpPolicy) -> Callable[[np.ndarray], np.ndarr
     return act
 
 
+def one_handle(f: Callable[[], Any]) -> Callable[[], Any]:
+    """f with the client-side evaluation in one handle, stepped synchronously
+    (the loop before double buffering), for comparison in the same run."""
+    def run() -> Any:
+        split, evaluation.halves = evaluation.halves, lambda n: n
+        try:
+            return f()
+        finally:
+            evaluation.halves = split
+    return run
+
+
 def timed(f: Callable[[], Any], cpu: List[float]) -> tuple:
     """(wall seconds, result); this process's CPU seconds appended to `cpu`."""
     start, start_cpu = time.perf_counter(), time.process_time()
@@ -88,6 +101,8 @@ def main() -> int:
             "server": lambda: demogym.evaluate_remote(policy, ENV_ID, endpoint=endpoint,
                                                       **OPTIONS),
             "client_callable": lambda: run_protocol(plain, ENV_ID, OPTIONS, "grid36", endpoint),
+            "client_callable_one_handle": one_handle(
+                lambda: run_protocol(plain, ENV_ID, OPTIONS, "grid36", endpoint)),
             "client_mlp": lambda: run_protocol(policy, ENV_ID, OPTIONS, "grid36", endpoint),
             # demogym.evaluate, the general client-side protocol, for comparison
             "evaluate_callable": lambda: demogym.evaluate(plain, ENV_ID, endpoint=endpoint,
@@ -134,6 +149,8 @@ def main() -> int:
                   "client_callable_split": split,
                   "ratio_callable": median["client_callable"] / median["server"],
                   "ratio_mlp": median["client_mlp"] / median["server"],
+                  "ratio_callable_one_handle": (median["client_callable_one_handle"] /
+                                                median["server"]),
                   "target": f"<={TARGET}", "load_average": list(os.getloadavg()),
                   "successes": srv["successes"]}
     finally:
@@ -150,6 +167,9 @@ def main() -> int:
               f"({result['ratio_callable']:.2f}x, target <= {TARGET})\n"
               f"  client-side MlpPolicy       {s['client_mlp']:.3f} s  "
               f"({result['ratio_mlp']:.2f}x)\n"
+              f"  client-side callable, one handle synchronous (as before the halves) "
+              f"{s['client_callable_one_handle']:.3f} s  "
+              f"({result['ratio_callable_one_handle']:.2f}x)\n"
               f"  demogym.evaluate (callable) {s['evaluate_callable']:.3f} s  "
               f"({s['evaluate_callable'] / s['server']:.2f}x)\n"
               "  this process's CPU s: " + ", ".join(
