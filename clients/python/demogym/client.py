@@ -15,7 +15,7 @@ from typing import Any, Callable, Dict, List, Mapping, Optional, Sequence, Tuple
 import numpy as np
 import zmq
 
-from demogym import _wire
+from demogym import _reply_reader, _step_request
 from demogym import server as _server
 from demogym._proto import pb
 from demogym.errors import InternalError, InvalidArgumentError, ServerUnavailableError, \
@@ -297,7 +297,7 @@ class Client:
     Without `endpoint`, the process's embedded server is used (started if
     needed, released by close()). Not thread-safe: one Client per thread."""
 
-    reply_type: Any = pb.Reply  # what replies are parsed into (envs: demogym._wire.Reply)
+    reply_type: Any = pb.Reply  # what replies are parsed into (envs: demogym._reply_reader.Reply)
 
     def __init__(self, endpoint: Union[None, str, Sequence[str]] = None,
                  timeout_s: float = DEFAULT_TIMEOUT_S, tries: int = DEFAULT_TRIES,
@@ -417,17 +417,17 @@ class Client:
     def _step_payload(self, handle: int, actions: np.ndarray) -> Tuple[bytes, int, int]:
         """A Step request's bytes, id and server (step(), send_step())."""
         self._check_usable()
-        data = np.ascontiguousarray(actions, dtype=_wire.WIRE_F8)
+        data = np.ascontiguousarray(actions, dtype=_step_request.WIRE_F8)
         key = (handle, data.nbytes)
         template = self._step_templates.get(key)
         if template is None:
             if len(self._step_templates) >= 64:
                 self._step_templates.clear()
-            template = (_wire.step_prefix(handle & ((1 << _SERVER_SHIFT) - 1), data.nbytes),
+            template = (_step_request.step_prefix(handle & ((1 << _SERVER_SHIFT) - 1), data.nbytes),
                         self._handle_server(handle))
             self._step_templates[key] = template
         request_id = next(self._ids)
-        payload = b"".join((_wire.request_id_bytes(request_id), template[0], data))
+        payload = b"".join((_step_request.request_id_bytes(request_id), template[0], data))
         return payload, request_id, template[1]
 
     # ------------------------------------------------------------ in flight
@@ -617,7 +617,7 @@ class Client:
         raises its DemogymError, another body InternalError. A Make's handle
         gets the server's bits; `rotate`: a request not pinned to a handle
         moves the round-robin on."""
-        if type(reply) is _wire.Reply:
+        if type(reply) is _reply_reader.Reply:
             batch = reply.batch(body)
             if batch is not None:
                 return batch
