@@ -8,9 +8,10 @@ runs on the other, as Sample Factory's sampler does.
     envs = demogym.make_vec("CartPoleSwingUp-v0", 64, batch_size=32)  # two halves
     obs, info = envs.reset(seed=0)
     loop = DoubleBuffer(envs, policy)          # policy: (32, obs_dim) -> (32, act_dim)
-    for step in loop.run(obs):                 # each half's step, as it arrives
+    for step in loop.run(obs):                 # each half's step (a SliceStep), as it arrives
         step.env_ids, step.obs, step.rewards, step.terminated, step.truncated
-        step.infos()                           # Gymnasium's vector info of the half
+        step.rows                              # the half's envs as a slice: views of arrays
+        step.infos(), step.info(j)             # Gymnasium's vector info of the half; env j's
         if enough(step):
             loop.stop(step.env_ids)            # that half is sent no more steps
 
@@ -31,7 +32,7 @@ from typing import Any, Callable, Iterator, List
 
 import numpy as np
 
-from demogym.envs import RemoteVectorEnv, _SliceStep
+from demogym.envs import RemoteVectorEnv, SliceStep
 
 Policy = Callable[[np.ndarray], Any]
 
@@ -61,7 +62,7 @@ class DoubleBuffer:
                              f"{self.envs.demogym_spec.act_dim})")
         self.envs._send_slice(int(env_ids[0]) // self.envs.batch_size, actions.ravel())
 
-    def run(self, obs: np.ndarray) -> Iterator[_SliceStep]:
+    def run(self, obs: np.ndarray) -> Iterator[SliceStep]:
         """Every half's step from `obs` (all envs, e.g. reset's), as it
         arrives, until every half is stopped and received."""
         envs, m = self.envs, self.envs.batch_size

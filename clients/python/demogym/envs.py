@@ -340,7 +340,7 @@ class RemoteEnv(_Remote, _EnvBase):
         return f"RemoteEnv<{self._spec.id}>"
 
 
-class _SliceStep:
+class SliceStep:
     """One slice's reply to a step (send/recv, step_wait, DoubleBuffer):
     env_ids (global, int32) and `rows`, the same envs as a slice (for views
     of per-env arrays), obs (batch_size, obs_dim); rewards, terminated,
@@ -606,10 +606,10 @@ class RemoteVectorEnv(_Remote, _VectorEnvBase):
         self._waiting = None
         self._broken = f"a request failed while slices were in flight ({error})"
 
-    def _slice_step(self, k: int, batch: Batch) -> _SliceStep:
+    def _slice_step(self, k: int, batch: Batch) -> SliceStep:
         m = self.batch_size
         self._in_flight[k] = None
-        result = _SliceStep(self._slice_ids[k], batch, self._spec.obs_dim,
+        result = SliceStep(self._slice_ids[k], batch, self._spec.obs_dim,
                             bool(self._sent_reset[k]))
         if m == 1 and not result.reset_reply:
             _, terminated, truncated = batch.outcome(0)
@@ -699,8 +699,8 @@ class RemoteVectorEnv(_Remote, _VectorEnvBase):
         infos["env_id"] = part.env_ids
         return part.obs, part.rewards, part.terminated, part.truncated, infos
 
-    def _recv_slice(self) -> _SliceStep:
-        """recv() as a _SliceStep (its infos read only when asked)."""
+    def _recv_slice(self) -> SliceStep:
+        """recv() as a SliceStep (its infos read only when asked)."""
         self._check_usable()
         if self._waiting:
             raise AlreadyPendingCallError(f"calling `recv` while a {self._waiting}_async is in "
