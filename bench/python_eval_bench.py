@@ -3,8 +3,9 @@
 
 - server-side: the Evaluate message (demogym.evaluate_remote) with the MLP
   sent as a demogym.v1.Mlp;
-- client-side: demogym.benchmark's evaluation (all 36 episodes in one vector
-  handle, one call per step) of the same MLP as a plain numpy callable
+- client-side: demogym.benchmark's evaluation (all 36 episodes as two
+  double-buffered halves of 18, one stepping while the callable runs on the
+  other; and, for comparison, in one handle stepped synchronously) of the same MLP as a plain numpy callable
   (the weights read out of the MlpPolicy: no demogym code in the forward
   pass), and of the MlpPolicy itself;
 
@@ -32,6 +33,7 @@ sys.path.insert(0, str(REPO / "clients" / "python"))
 os.environ.setdefault("DEMOGYM_SERVER", str(REPO / "build" / "bin" / "demogym-server"))
 
 import demogym  # noqa: E402
+from demogym.benchmark import evaluation  # noqa: E402
 from demogym.benchmark.evaluation import run_protocol  # noqa: E402
 from demogym.policies import Scaling  # noqa: E402
 
@@ -61,6 +63,18 @@ def numpy_callable(policy: demogym.MlpPolicy) -> Callable[[np.ndarray], np.ndarr
     return act
 
 
+def one_handle(f: Callable[[], Any]) -> Callable[[], Any]:
+    """f with the client-side evaluation in one handle, stepped synchronously
+    (the loop before double buffering), for comparison in the same run."""
+    def run() -> Any:
+        split, evaluation.halves = evaluation.halves, lambda n: n
+        try:
+            return f()
+        finally:
+            evaluation.halves = split
+    return run
+
+
 def timed(f: Callable[[], Any], cpu: List[float]) -> tuple:
     """(wall seconds, result); this process's CPU seconds appended to `cpu`."""
     start, start_cpu = time.perf_counter(), time.process_time()
@@ -87,6 +101,8 @@ def main() -> int:
             "server": lambda: demogym.evaluate_remote(policy, ENV_ID, endpoint=endpoint,
                                                       **OPTIONS),
             "client_callable": lambda: run_protocol(plain, ENV_ID, OPTIONS, "grid36", endpoint),
+            "client_callable_one_handle": one_handle(
+                lambda: run_protocol(plain, ENV_ID, OPTIONS, "grid36", endpoint)),
             "client_mlp": lambda: run_protocol(policy, ENV_ID, OPTIONS, "grid36", endpoint),
             # demogym.evaluate, the general client-side protocol, for comparison
             "evaluate_callable": lambda: demogym.evaluate(plain, ENV_ID, endpoint=endpoint,
@@ -99,24 +115,25 @@ def main() -> int:
                 t, results[key] = timed(f, cpu[key])
                 times[key].append(t)
         srv, cli = results["server"], results["client_mlp"]
-        # one more client-side round with Client.step timed: the Step round trips
-        # (send, the server's Step, the reply's decoding) against the rest (the callable,
-        # the loop, Reset, Make and Close)
+        # one more client-side round with Client.wait timed: the time blocked on a half's
+        # Step reply (the server's Step and the round trip not hidden behind the other
+        # half's policy, and the reply's decoding) against the rest (the callable, the
+        # loop, sending, Reset, Make and Close)
         from demogym.client import Client
-        original, in_step = Client.step, [0.0, 0]
+        original, in_step = Client.wait, [0.0, 0]
 
-        def timed_step(self: Any, handle: int, actions: np.ndarray) -> Any:
+        def timed_wait(self: Any, request_ids: Any) -> Any:
             start = time.perf_counter()
             try:
-                return original(self, handle, actions)
+                return original(self, request_ids)
             finally:
                 in_step[0] += time.perf_counter() - start
                 in_step[1] += 1
-        Client.step = timed_step  # type: ignore[method-assign]
+        Client.wait = timed_wait  # type: ignore[method-assign]
         try:
             wall, _ = timed(runs["client_callable"], [])
         finally:
-            Client.step = original  # type: ignore[method-assign]
+            Client.wait = original  # type: ignore[method-assign]
         split = {"wall": wall, "in_step": in_step[0], "steps": in_step[1],
                  "rest": wall - in_step[0]}
         for a, b in zip(cli["per_episode"], srv["per_episode"]):
@@ -132,6 +149,8 @@ def main() -> int:
                   "client_callable_split": split,
                   "ratio_callable": median["client_callable"] / median["server"],
                   "ratio_mlp": median["client_mlp"] / median["server"],
+                  "ratio_callable_one_handle": (median["client_callable_one_handle"] /
+                                                median["server"]),
                   "target": f"<={TARGET}", "load_average": list(os.getloadavg()),
                   "successes": srv["successes"]}
     finally:
@@ -148,13 +167,16 @@ def main() -> int:
               f"({result['ratio_callable']:.2f}x, target <= {TARGET})\n"
               f"  client-side MlpPolicy       {s['client_mlp']:.3f} s  "
               f"({result['ratio_mlp']:.2f}x)\n"
+              f"  client-side callable, one handle synchronous (as before the halves) "
+              f"{s['client_callable_one_handle']:.3f} s  "
+              f"({result['ratio_callable_one_handle']:.2f}x)\n"
               f"  demogym.evaluate (callable) {s['evaluate_callable']:.3f} s  "
               f"({s['evaluate_callable'] / s['server']:.2f}x)\n"
               "  this process's CPU s: " + ", ".join(
                   f"{k} {v:.3f}" for k, v in result["client_cpu_seconds"].items()) +
               f"\n  client-side callable, timed once more: {split['wall']:.3f} s, of which "
-              f"{split['in_step']:.3f} s in {split['steps']} Step round trips "
-              f"({1e6 * split['in_step'] / max(1, split['steps']):.0f} us each), "
+              f"{split['in_step']:.3f} s waiting for {split['steps']} replies (half-steps, "
+              f"{1e6 * split['in_step'] / max(1, split['steps']):.0f} us each), "
               f"{split['rest']:.3f} s the rest")
     return 0
 

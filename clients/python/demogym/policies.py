@@ -14,6 +14,7 @@ from demogym._batching import BatchActor
 from demogym._proto import pb
 from demogym.client import DEFAULT_TIMEOUT_S, Client, EnvSpec, options_to_wire
 from demogym.datasets import episode_from_wire
+from demogym.double_buffer import DoubleBuffer, halves
 from demogym.envs import RemoteEnv, RemoteVectorEnv
 from demogym.features import compute_features, parse_features
 
@@ -462,8 +463,10 @@ def evaluate(policy: Union[MlpPolicy, Callable[[np.ndarray], Any]], env_id: str,
     """The execution protocol client-side: the episodes the server's Evaluate
     runs (grid36: the env's grid, episode k seeded seed + k; random:N,SEED:
     reset(seed=SEED + k) from the start distribution), stepped through remote
-    envs (`batch` episodes at a time in one vector handle) with `policy`
-    computing the actions here. Returns {"episodes", "successes",
+    envs (`batch` episodes at a time in one vector env, as two
+    double-buffered halves when their count is even: demogym.double_buffer)
+    with `policy` computing the actions here, on one half while the server
+    steps the other. Returns {"episodes", "successes",
     "success_rate", "per_episode": [{"index", "seed", "initial_state",
     "success", "terminated", "steps", "total_reward",
     "final_window_mean"}]}, success from each episode's final info.
@@ -527,7 +530,8 @@ def _run_chunk(env_id: str, starts: List[tuple], first_index: int,
                act: Callable[[np.ndarray], np.ndarray], window: int, endpoint: str,
                timeout_s: float, options: Mapping[str, Any]) -> List[Dict[str, Any]]:
     n = len(starts)
-    with RemoteVectorEnv(env_id, n, endpoint=endpoint, timeout_s=timeout_s, **options) as env:
+    with RemoteVectorEnv(env_id, n, endpoint=endpoint, timeout_s=timeout_s,
+                         batch_size=halves(n), **options) as env:
         reset_options = None
         if starts[0][1] is not None:
             reset_options = {"initial_states": np.stack([s for _, s in starts])}
@@ -538,17 +542,21 @@ def _run_chunk(env_id: str, starts: List[tuple], first_index: int,
         done = np.zeros(n, dtype=bool)
         terminated = np.zeros(n, dtype=bool)
         success = np.zeros(n, dtype=bool)
-        while not done.all():
-            actions = act(obs).reshape(n, -1)
-            obs, reward, term, trunc, info = env.step(actions)
-            for i in np.flatnonzero(~done):
-                rewards[i].append(float(reward[i]))
-                states[i].append(info["state"][i])
-                if term[i] or trunc[i]:
+        loop = DoubleBuffer(env, act)  # one half steps while `act` runs on the other
+        for half in loop.run(obs):
+            rows, info = half.rows, half.infos()  # the half's envs: views of per-env arrays
+            reward, term, trunc = half.rewards, half.terminated, half.truncated
+            for j in np.flatnonzero(~done[rows]):
+                i = rows.start + j
+                rewards[i].append(float(reward[j]))
+                states[i].append(info["state"][j])
+                if term[j] or trunc[j]:
                     done[i] = True
-                    terminated[i] = bool(term[i])
-                    success[i] = bool(info.get("_success", np.zeros(n, bool))[i] and
-                                      info["success"][i])
+                    terminated[i] = bool(term[j])
+                    success[i] = bool(info.get("_success", np.zeros(len(trunc), bool))[j] and
+                                      info["success"][j])
+            if done[rows].all():
+                loop.stop(half.env_ids)
     out = []
     for i, (episode_seed, _) in enumerate(starts):
         steps = len(rewards[i])
