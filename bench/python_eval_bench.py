@@ -33,7 +33,7 @@ os.environ.setdefault("DEMOGYM_SERVER", str(REPO / "build" / "bin" / "demogym-se
 
 import demogym  # noqa: E402
 from demogym.benchmark.evaluation import run_protocol  # noqa: E402
-from demogym.policies import Scaling  # noqa: E402
+from demogym.learning.policies import Scaling  # noqa: E402
 
 ENV_ID = "CartPoleSwingUp-v0"
 NAMES = ["x", "x_dot", "theta", "theta_dot"]

@@ -21,19 +21,19 @@ is started on a free loopback port.
 gap, probability of improvement, performance profiles) and a seeded stratified
 bootstrap with the same bytes as core/statistics.h.
 DAgger: `demogym.collect(..., policy=net, beta=b)` with a pupil in the loop
-(an MlpPolicy server-side, any callable client-side: demogym.mixing) and
-`demogym.dagger(...)`, the CLI's whole loop (demogym.loop).
+(an MlpPolicy server-side, any callable client-side: demogym.data.mixing) and
+`demogym.dagger(...)`, the CLI's whole loop (demogym.learning.dagger).
 """
 from demogym.client import Client, EnvSpec, Limits, list_envs
-from demogym.datasets import Dataset, Episode, collect, load_dataset, write_dataset
+from demogym.data.datasets import Dataset, Episode, collect, load_dataset, write_dataset
 from demogym.envs import RemoteEnv, RemoteVectorEnv, make, make_vec
 from demogym.errors import (DemogymError, FailedPreconditionError, InternalError,
                             InvalidArgumentError, NotFoundError, ResourceExhaustedError,
                             ServerUnavailableError)
-from demogym.loop import DaggerResult, dagger
-from demogym.policies import MlpPolicy, evaluate, evaluate_remote
+from demogym.learning.dagger import DaggerResult, dagger
+from demogym.learning.policies import MlpPolicy, evaluate, evaluate_remote
 from demogym.spaces import HAVE_GYMNASIUM, Box
-from demogym import statistics, sysid
+from demogym.learning import statistics, sysid
 from demogym.registration import register_envs
 
 register_envs()  # demogym/<EnvId> for gymnasium.make, when Gymnasium is importable

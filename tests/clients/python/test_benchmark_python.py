@@ -235,7 +235,7 @@ README_LEARNER = '''
 from sklearn.neural_network import MLPRegressor
 
 import demogym.benchmark as bench
-from demogym.features import compute_features, parse_features
+from demogym.data.features import compute_features, parse_features
 
 INPUTS = ["sin(theta)", "cos(theta)", "theta_dot"]
 

@@ -7,7 +7,7 @@ import subprocess
 import pytest
 
 import demogym
-from demogym import loop
+from demogym.learning import dagger as dagger_module
 from demogym.errors import InvalidArgumentError
 
 ENV = "CartPoleSwingUp-v0"
@@ -36,7 +36,7 @@ def test_a_short_run_returns_the_rounds_table(has_dagger, tmp_path):
     assert run.document["teacher"] == "bangbang-pd"
     assert [r["round"] for r in run.rounds] == [0, 1, 2]
     for r in run.rounds:
-        assert set(r) == set(loop.ROUND_KEYS)
+        assert set(r) == set(dagger_module.ROUND_KEYS)
         assert set(r["validation"]) == {"protocol", "successes", "episodes"}
         assert set(r["grid36"]) == {"successes", "episodes"}
         assert 0 <= r["grid36"]["successes"] <= r["grid36"]["episodes"] == 36
@@ -71,7 +71,7 @@ def test_arguments_are_checked_before_the_cli_runs(tmp_path):
         demogym.dagger(ENV, teacher="bangbang-pd", out=tmp_path, rounds=-1)
     with pytest.raises(InvalidArgumentError, match="--duration"):
         demogym.dagger(ENV, teacher="bangbang-pd", out=tmp_path, duration=5)
-    args = loop.dagger_args(ENV, "bangbang-pd", "OUT", init_episodes=2, init="random",
+    args = dagger_module.dagger_args(ENV, "bangbang-pd", "OUT", init_episodes=2, init="random",
                             rounds=3, episodes_per_round=5, duration_s=20, beta=0.5,
                             hidden=(5, 3), epochs=10, inputs=["x", "sin(theta)"],
                             target="teacher", restarts=2, seed=7, sensor_noise_deg=1,

@@ -1,10 +1,10 @@
-"""demogym.features: named observation features as learners/features.cc."""
+"""demogym.data.features: named observation features as learners/features.cc."""
 import math
 
 import numpy as np
 import pytest
 
-from demogym.features import compute_features, parse_features
+from demogym.data.features import compute_features, parse_features
 
 NAMES = ["x", "x_dot", "theta", "theta_dot"]
 

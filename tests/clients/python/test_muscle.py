@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import demogym
-from demogym.policies import MlpPolicy, evaluate, evaluate_remote
+from demogym.learning.policies import MlpPolicy, evaluate, evaluate_remote
 
 ENV = "MuscleArmReach-v0"
 NOISE_DEG = 0.5  # the demonstration level (docs/decisions.md)

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import demogym
-from demogym.policies import Scaling
+from demogym.learning.policies import Scaling
 from outcomes import assert_same_outcomes
 
 ENV = "CartPoleSwingUp-v0"

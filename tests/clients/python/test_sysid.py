@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 import demogym
-from demogym import datasets, sysid
+from demogym.data import datasets
+from demogym.learning import sysid
 from demogym.spaces import Box
 
 # y(t) = 1.5 y(t−1) − 0.7 y(t−2) + 0.5 u(t−1) + 0.3 u(t−2): poles |z| = √0.7

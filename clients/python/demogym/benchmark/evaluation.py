@@ -21,7 +21,7 @@ import numpy as np
 from demogym._batching import BatchActor
 from demogym.client import DEFAULT_TIMEOUT_S, Client
 from demogym.envs import RemoteVectorEnv
-from demogym.policies import MlpPolicy, _parse_protocol, with_observation_convention
+from demogym.learning.policies import MlpPolicy, _parse_protocol, with_observation_convention
 
 EVALUATION_SEED = 1000000  # the server's Evaluate default (fresh sensor-noise seeds)
 

@@ -133,7 +133,7 @@ class Labeler:
             raise ValueError(f"episodes must be a whole number >= 1, got {episodes!r}")
         steps = max_steps(duration_s or self.task.episode_duration_s, self._dt)
         self._check(episodes * steps, f"{episodes} episodes of {steps} steps")
-        from demogym.datasets import collect
+        from demogym.data.datasets import collect
         data = collect(self.task.env_id, self.task.teacher, episodes,
                        seed=self.seed + self.episodes, init=init, duration_s=steps * self._dt,
                        teacher_options=self.task.teacher_options or None,
@@ -182,7 +182,7 @@ def _entry(evaluation: Mapping[str, Any]) -> Dict[str, Any]:
 
 
 def _zero_policy(env: EnvSpec) -> Any:
-    from demogym.policies import MlpPolicy, Scaling
+    from demogym.learning.policies import MlpPolicy, Scaling
     sizes = [1, env.act_dim]
     return MlpPolicy(sizes, ["purelin"], np.zeros(2 * env.act_dim), Scaling.identity(1),
                      Scaling.identity(env.act_dim), env.id, [env.observation_names[0]],
@@ -192,7 +192,7 @@ def _zero_policy(env: EnvSpec) -> Any:
 def _reference_rows(task: Task, env: EnvSpec, endpoint: str,
                     options: Mapping[str, Any], protocols: Sequence[str]) -> Dict[str, Any]:
     """The teacher, zero-action and uniform-random rows server-side (RunReferenceRows)."""
-    from demogym.policies import evaluate_remote
+    from demogym.learning.policies import evaluate_remote
     out: Dict[str, Any] = {}
     for p in protocols:
         rows = {

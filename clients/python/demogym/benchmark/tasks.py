@@ -173,7 +173,7 @@ class Task:
         (`options` on top), split as the C++ cell does; episode k seeded
         seed + k. With `policy` and beta < 1 the pupil acts in the loop
         (demogym.collect's DAgger form) and the teacher still labels."""
-        from demogym.datasets import collect
+        from demogym.data.datasets import collect
         s = self.split(labels, duration_s, endpoint)
         env_options = dict(self.env_options)
         env_options.update(options or {})

@@ -19,7 +19,7 @@ import numpy as np
 from demogym._proto import pb
 from demogym.client import DEFAULT_TIMEOUT_S, Client, EnvSpec, options_to_wire, spec_from_wire
 from demogym.errors import InvalidArgumentError, NotFoundError
-from demogym.features import compute_features, parse_features
+from demogym.data.features import compute_features, parse_features
 from demogym.registration import BUILTIN_ENVS, env_spec_json
 from demogym.spaces import box_from_minari, box_to_minari
 
@@ -225,7 +225,7 @@ def collect(env_id: str, teacher: str, episodes: int, out: Optional[PathLike] = 
     pupil (the draws come from the episode seed's own stream); any other
     callable (observation ndarray -> action ndarray: numpy, torch, ...) is run
     client-side over an env labelled by the teacher, with draws from
-    numpy.random.default_rng(seed + k) (demogym.mixing). Without a policy beta
+    numpy.random.default_rng(seed + k) (demogym.data.mixing). Without a policy beta
     must be 1. A callable pupil steps all the job's episodes together in one
     vector env and is given the batch of observations (n, obs_dim) once per
     step if it returns an (n, act_dim) array, else one observation at a time
@@ -256,7 +256,7 @@ def collect(env_id: str, teacher: str, episodes: int, out: Optional[PathLike] = 
     env_options = _env_options(sensor_noise_deg, actuator_noise_power, actuator_noise_hold_s,
                                options)
     if getattr(policy, "observation_options", None):  # the pupil's convention (design.md §7.4)
-        from demogym.policies import with_observation_convention
+        from demogym.learning.policies import with_observation_convention
         env_options = with_observation_convention(policy.observation_options, env_options,
                                                   getattr(policy, "source", "the pupil"))
     if policy is not None and not _is_mlp_policy(policy):
@@ -264,7 +264,7 @@ def collect(env_id: str, teacher: str, episodes: int, out: Optional[PathLike] = 
             raise TypeError("policy= takes an MlpPolicy (demogym.MlpPolicy, run server-side as "
                             "the pupil) or a callable observation -> action (run client-side); "
                             f"got {type(policy).__name__}")
-        from demogym import mixing  # a client-side pupil: over Make, not Demonstrate
+        from demogym.data import mixing  # a client-side pupil: over Make, not Demonstrate
         beta = mixing.check_beta(beta)
         result, spec = mixing.collect_client_side(
             env_id, teacher, policy, beta, episodes, seed, init, duration_s, env_options,

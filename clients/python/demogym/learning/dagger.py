@@ -15,7 +15,7 @@ dataset, ServerUnavailableError without a binary or on a timeout. The
 CLI's progress goes to stderr as it runs (progress=False keeps it quiet).
 
 For a pupil of your own (numpy, torch, ...), run the rounds in Python with
-demogym.collect(policy=callable, beta=...) instead (demogym.mixing).
+demogym.collect(policy=callable, beta=...) instead (demogym.data.mixing).
 """
 from __future__ import annotations
 
@@ -28,7 +28,7 @@ from typing import Any, Dict, List, Mapping, Optional, Sequence, Union
 
 from demogym._cli import run_cli
 from demogym.errors import InvalidArgumentError
-from demogym.sysid import _hidden, _names
+from demogym.learning.sysid import _hidden, _names
 
 PathLike = Union[str, os.PathLike]
 ROUND_KEYS = ("round", "beta", "episodes", "samples", "teacher_labelled_samples", "train_mse",

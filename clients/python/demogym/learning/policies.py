@@ -13,9 +13,9 @@ import numpy as np
 from demogym._batching import BatchActor
 from demogym._proto import pb
 from demogym.client import DEFAULT_TIMEOUT_S, Client, EnvSpec, options_to_wire
-from demogym.datasets import episode_from_wire
+from demogym.data.datasets import episode_from_wire
 from demogym.envs import RemoteEnv, RemoteVectorEnv
-from demogym.features import compute_features, parse_features
+from demogym.data.features import compute_features, parse_features
 
 POLICY_FORMAT = "demogym-mlp-policy"
 POLICY_VERSION = 1

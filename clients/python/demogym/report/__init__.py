@@ -41,7 +41,7 @@ import pathlib
 import sys
 from typing import List, Optional, Sequence
 
-from demogym.datasets import load_dataset
+from demogym.data.datasets import load_dataset
 from demogym.report import benchmark, dagger, imitation, muscle, sweep, sysid
 from demogym.report.common import (DPI, ReportError, load_imitation_run, plot_training,
                                    read_results)

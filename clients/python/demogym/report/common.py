@@ -14,8 +14,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from demogym.datasets import Dataset, load_dataset  # noqa: E402
-from demogym.policies import MlpPolicy  # noqa: E402
+from demogym.data.datasets import Dataset, load_dataset  # noqa: E402
+from demogym.learning.policies import MlpPolicy  # noqa: E402
 
 DPI = 100
 

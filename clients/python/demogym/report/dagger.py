@@ -23,7 +23,7 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple
 import matplotlib.pyplot as plt
 import numpy as np
 
-from demogym import statistics
+from demogym.learning import statistics
 from demogym.report import video
 from demogym.report.common import DPI, ReportError, grid36_executions, save, write_index
 

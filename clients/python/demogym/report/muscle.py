@@ -25,7 +25,7 @@ from typing import Dict, List, Sequence
 import matplotlib.pyplot as plt
 import numpy as np
 
-from demogym.datasets import load_dataset
+from demogym.data.datasets import load_dataset
 from demogym.report import video
 from demogym.report.common import (DPI, Execution, ImitationRun, ReportError, TeacherMap, column,
                                    plot_training, results_table, save, write_index)
