@@ -36,7 +36,7 @@ import numpy as np
 from demogym._batching import BatchActor
 from demogym._proto import pb
 from demogym.client import Client, EnvSpec, options_to_wire
-from demogym.data.datasets import Episode
+from demogym.data.episode import Episode
 from demogym.envs import RemoteVectorEnv
 from demogym.errors import InvalidArgumentError, NotFoundError
 

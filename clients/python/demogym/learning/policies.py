@@ -13,7 +13,7 @@ import numpy as np
 from demogym._batching import BatchActor
 from demogym._proto import pb
 from demogym.client import DEFAULT_TIMEOUT_S, Client, EnvSpec, options_to_wire
-from demogym.data.datasets import episode_from_wire
+from demogym.data.episode import episode_from_wire
 from demogym.envs import RemoteEnv, RemoteVectorEnv
 from demogym.data.features import compute_features, parse_features
 
