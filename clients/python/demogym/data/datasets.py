@@ -13,7 +13,6 @@ import sys
 import time
 from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
 
-import h5py
 import numpy as np
 
 from demogym._proto import pb
@@ -343,6 +342,7 @@ def _json_value(v: Any) -> Any:
 
 
 def _write_hdf5(file: pathlib.Path, d: Dataset) -> None:
+    import h5py  # here, not at import: `import demogym` stays light (docs/design.md §3.8)
     with h5py.File(file, "w") as f:
         for i, e in enumerate(d.episodes):
             g = f.create_group(f"episode_{i}")
@@ -467,6 +467,7 @@ def load_dataset(path: PathLike) -> Dataset:
                                    f"{e}") from e
     obs_dim, act_dim = int(observation_space.shape[0]), int(action_space.shape[0])
     episodes: List[Episode] = []
+    import h5py  # here, not at import: `import demogym` stays light (docs/design.md §3.8)
     with h5py.File(data / "main_data.hdf5", "r") as f:
         count = int(metadata.get("total_episodes", len(f.keys())))
         for i in range(count):
