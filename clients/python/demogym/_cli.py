@@ -1,6 +1,6 @@
 """Running the C++ CLI `demogym COMMAND ... --json` from Python (used by
-demogym.sysid and demogym.dagger): the binary lookup and the mapping of its
-failures onto demogym's error classes."""
+demogym.learning.sysid and .dagger): the binary lookup and the mapping of its
+failures onto demogym's error classes, and the flag texts both pass."""
 from __future__ import annotations
 
 import json
@@ -9,7 +9,7 @@ import pathlib
 import subprocess
 import sys
 import threading
-from typing import Any, Dict, List, Optional, Sequence, Tuple
+from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
 
 from demogym.errors import (DemogymError, InvalidArgumentError, ServerUnavailableError,
                             error_from_server)
@@ -99,3 +99,28 @@ def run_cli(command: str, args: Sequence[str], timeout_s: Optional[float] = None
         raise error_from_server(code, message)
     said = stderr.strip().splitlines()[-1:] or ["(no message)"]
     raise DemogymError(f"demogym {what} exited with status {process.returncode}: {said[0]}")
+
+
+def hidden_flag(hidden: Union[int, Sequence[int]]) -> str:
+    """--hidden's text: (5,) -> '5', (2, 2) -> '2,2', 0 or () -> '0' (a linear network)."""
+    sizes = [hidden] if isinstance(hidden, int) else list(hidden)
+    if sizes in ([], [0]):
+        return "0"
+    for h in sizes:
+        if isinstance(h, bool) or not isinstance(h, int) or h < 1:
+            raise InvalidArgumentError(f"hidden takes layer sizes >= 1 such as (5,) or (2, 2), "
+                                       f"or 0 for a linear network; got {hidden!r}")
+    return ",".join(map(str, sizes))
+
+
+def names_flag(name: str, names: Optional[Sequence[str]]) -> Optional[str]:
+    """A comma list of column or feature names (--inputs, --outputs); None
+    leaves the flag out."""
+    if names is None:
+        return None
+    if isinstance(names, str):
+        names = [names]
+    if not names or any(not isinstance(n, str) or not n or "," in n for n in names):
+        raise InvalidArgumentError(f"{name} must be a non-empty list of column names, "
+                                   f"got {names!r}")
+    return ",".join(names)

@@ -26,9 +26,8 @@ import pathlib
 import re
 from typing import Any, Dict, List, Mapping, Optional, Sequence, Union
 
-from demogym._cli import run_cli
+from demogym._cli import hidden_flag, names_flag, run_cli
 from demogym.errors import InvalidArgumentError
-from demogym.learning.sysid import _hidden, _names
 
 PathLike = Union[str, os.PathLike]
 ROUND_KEYS = ("round", "beta", "episodes", "samples", "teacher_labelled_samples", "train_mse",
@@ -149,8 +148,8 @@ def dagger_args(env_id: str, teacher: str, out: PathLike, *,
         "episodes-per-round": _int("episodes_per_round", episodes_per_round, 1),
         "duration": _number("duration_s", duration_s, positive=True),
         "beta": None if beta is None else beta_flag(beta),
-        "hidden": None if hidden is None else _hidden(hidden),
-        "epochs": _int("epochs", epochs, 1), "inputs": _names("inputs", inputs),
+        "hidden": None if hidden is None else hidden_flag(hidden),
+        "epochs": _int("epochs", epochs, 1), "inputs": names_flag("inputs", inputs),
         "target": target, "restarts": _int("restarts", restarts, 1),
         "seed": None if seed is None else str(seed),
         "sensor-noise-deg": _number("sensor_noise_deg", sensor_noise_deg),

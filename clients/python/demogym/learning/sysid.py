@@ -22,7 +22,7 @@ import os
 import pathlib
 from typing import Any, Dict, Optional, Sequence, Union
 
-from demogym._cli import cli_binary, run_cli
+from demogym._cli import cli_binary, hidden_flag, names_flag, run_cli
 from demogym.errors import InvalidArgumentError, NotFoundError
 
 PathLike = Union[str, os.PathLike]
@@ -48,29 +48,6 @@ def _fraction(name: str, value: float) -> str:
     if not (isinstance(value, (int, float)) and 0.0 < float(value) <= 1.0):
         raise InvalidArgumentError(f"{name} must be in (0, 1], got {value!r}")
     return repr(float(value))
-
-
-def _hidden(hidden: Union[int, Sequence[int]]) -> str:
-    """(5,) -> '5', (2, 2) -> '2,2', 0 or () -> '0' (a linear network)."""
-    sizes = [hidden] if isinstance(hidden, int) else list(hidden)
-    if sizes in ([], [0]):
-        return "0"
-    for h in sizes:
-        if isinstance(h, bool) or not isinstance(h, int) or h < 1:
-            raise InvalidArgumentError(f"hidden takes layer sizes >= 1 such as (5,) or (2, 2), "
-                                       f"or 0 for a linear network; got {hidden!r}")
-    return ",".join(map(str, sizes))
-
-
-def _names(name: str, names: Optional[Sequence[str]]) -> Optional[str]:
-    if names is None:
-        return None
-    if isinstance(names, str):
-        names = [names]
-    if not names or any(not isinstance(n, str) or not n or "," in n for n in names):
-        raise InvalidArgumentError(f"{name} must be a non-empty list of column names, "
-                                   f"got {names!r}")
-    return ",".join(names)
 
 
 def fit(dataset_dir: PathLike, *, model: str = "nnarx", na: int, nb: int,
@@ -101,10 +78,10 @@ def fit(dataset_dir: PathLike, *, model: str = "nnarx", na: int, nb: int,
         raise InvalidArgumentError(f"seed must be a non-negative int, got {seed!r}")
     flags = {
         "model": model, "na": _count("na", na), "nb": _count("nb", nb), "nc": _count("nc", nc),
-        "nk": _count("nk", nk), "hidden": _hidden(hidden), "epochs": _count("epochs", epochs),
+        "nk": _count("nk", nk), "hidden": hidden_flag(hidden), "epochs": _count("epochs", epochs),
         "weight-decay": repr(float(weight_decay)), "skip": _count("skip", skip),
-        "split": _fraction("split", split), "inputs": _names("inputs", inputs),
-        "outputs": _names("outputs", outputs), "seed": str(seed), "out": os.fspath(out)}
+        "split": _fraction("split", split), "inputs": names_flag("inputs", inputs),
+        "outputs": names_flag("outputs", outputs), "seed": str(seed), "out": os.fspath(out)}
     args = ["fit", os.fspath(dataset_dir)]
     for name, value in flags.items():
         if value is not None:
