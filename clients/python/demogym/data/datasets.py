@@ -18,8 +18,11 @@ import numpy as np
 from demogym._proto import pb
 from demogym.client import DEFAULT_TIMEOUT_S, Client, EnvSpec, options_to_wire, spec_from_wire
 from demogym.errors import InvalidArgumentError, NotFoundError
+from demogym.job_options import env_options as job_env_options
+from demogym.job_options import with_observation_convention
 from demogym.data.episode import Episode, episode_from_wire
 from demogym.data.features import compute_features, parse_features
+from demogym.data.mixing import check_beta, collect_client_side
 from demogym.registration import BUILTIN_ENVS, env_spec_json
 from demogym.spaces import box_from_minari, box_to_minari
 
@@ -121,21 +124,6 @@ def _default_dataset_id(env_id: str, teacher: str) -> str:
     return f"demogym/{name.lower()}-{teacher}-v0"
 
 
-def _env_options(sensor_noise_deg: float, actuator_noise_power: float,
-                 actuator_noise_hold_s: float, options: Mapping[str, Any]) -> Dict[str, Any]:
-    """The env options of a job, as the CLI's flags give them (unset noise
-    flags are left out)."""
-    out = dict(options)
-    for name, value, default in (("sensor_noise_deg", sensor_noise_deg, 0.0),
-                                 ("actuator_noise_power", actuator_noise_power, 0.0),
-                                 ("actuator_noise_hold_s", actuator_noise_hold_s, 1.0)):
-        if value != default:
-            if name in out:
-                raise ValueError(f"{name} given both as an argument and as an option")
-            out[name] = float(value)
-    return out
-
-
 def collect(env_id: str, teacher: str, episodes: int, out: Optional[PathLike] = None,
             seed: int = 0, init: str = "fixed", duration_s: float = 50.0,
             sensor_noise_deg: float = 0.0, actuator_noise_power: float = 0.0,
@@ -190,10 +178,11 @@ def collect(env_id: str, teacher: str, episodes: int, out: Optional[PathLike] = 
             raise ValueError("init 'explicit' needs one initial state or one per episode")
     elif initial_states is not None:
         raise ValueError("initial_states are only read with init='explicit'")
-    env_options = _env_options(sensor_noise_deg, actuator_noise_power, actuator_noise_hold_s,
-                               options)
+    beta = check_beta(beta)  # here only; the server checks its Demonstrate again
+    env_options = job_env_options(options, sensor_noise_deg=sensor_noise_deg,
+                                  actuator_noise_power=actuator_noise_power,
+                                  actuator_noise_hold_s=actuator_noise_hold_s)
     if getattr(policy, "observation_options", None):  # the pupil's convention (design.md §7.4)
-        from demogym.learning.policies import with_observation_convention
         env_options = with_observation_convention(policy.observation_options, env_options,
                                                   getattr(policy, "source", "the pupil"))
     if policy is not None and not _is_mlp_policy(policy):
@@ -201,13 +190,11 @@ def collect(env_id: str, teacher: str, episodes: int, out: Optional[PathLike] = 
             raise TypeError("policy= takes an MlpPolicy (demogym.MlpPolicy, run server-side as "
                             "the pupil) or a callable observation -> action (run client-side); "
                             f"got {type(policy).__name__}")
-        from demogym.data import mixing  # a client-side pupil: over Make, not Demonstrate
-        beta = mixing.check_beta(beta)
-        result, spec = mixing.collect_client_side(
+        # a client-side pupil: over Make, not Demonstrate
+        result, spec = collect_client_side(
             env_id, teacher, policy, beta, episodes, seed, init, duration_s, env_options,
             teacher_options, states, endpoint, timeout_s, progress, vectorized)
     else:
-        beta = float(beta)
         result, spec = _collect_on_server(env_id, teacher, episodes, seed, modes[init],
                                           duration_s, env_options, teacher_options, states,
                                           _pupil_to_wire(policy), beta, endpoint, timeout_s,

@@ -170,7 +170,6 @@ def collect_client_side(env_id: str, teacher: str, policy: Pupil, beta: float, e
     """The episodes of a DAgger collect with a Python pupil (arguments checked
     by demogym.collect) and the env's spec. The episodes run together in
     vector envs of up to the server's max_batch (and MAX_VECTOR) envs."""
-    beta = check_beta(beta)
     for name in ("max_episode_steps", "initial_states"):
         if name in env_options:
             raise InvalidArgumentError(f"collect sets '{name}' itself (from duration_s and init): "

@@ -15,6 +15,8 @@ from demogym._proto import pb
 from demogym.client import DEFAULT_TIMEOUT_S, Client, EnvSpec, options_to_wire
 from demogym.data.episode import episode_from_wire
 from demogym.envs import RemoteEnv, RemoteVectorEnv
+from demogym.job_options import env_options as job_env_options
+from demogym.job_options import with_observation_convention
 from demogym.data.features import compute_features, parse_features
 
 POLICY_FORMAT = "demogym-mlp-policy"
@@ -135,39 +137,6 @@ def _activate(name: str, z: np.ndarray) -> np.ndarray:
         if name == "logsig":
             return 1.0 / (1.0 + _exp_as_eigen(-z))
     return z
-
-
-def _same_option_value(a: Any, b: Any) -> bool:
-    """Equal as the C++ OptionValue variants are: a flag only equals a flag."""
-    if isinstance(a, bool) or isinstance(b, bool):
-        return isinstance(a, bool) and isinstance(b, bool) and a == b
-    if isinstance(a, str) or isinstance(b, str):
-        return a == b
-    if isinstance(a, (int, float)) and isinstance(b, (int, float)):
-        return float(a) == float(b)
-    try:
-        return np.array_equal(np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64))
-    except (TypeError, ValueError):
-        return False
-
-
-def with_observation_convention(recorded: Mapping[str, Any], options: Mapping[str, Any],
-                                source: str) -> Dict[str, Any]:
-    """`options` with a policy's recorded observation convention applied
-    (docs/design.md §7.4, as learners/policy_file.h's WithObservationConvention):
-    a recorded option not given is added, the same value given is kept, another
-    value raises ValueError naming the option, both values and `source`."""
-    out = dict(options)
-    for name, value in recorded.items():
-        if name not in options:
-            out[name] = value
-        elif not _same_option_value(options[name], value):
-            given = json.dumps(options[name], default=list)
-            raise ValueError(
-                f"{source} was made under {name} = {json.dumps(value)} (an option that changes "
-                f"what the observation means) but {name} = {given} is given; drop that option "
-                f"(the recorded value applies) or use one made under {name} = {given}")
-    return out
 
 
 class MlpPolicy:
@@ -439,13 +408,6 @@ def _parse_protocol(protocol: str) -> Optional[tuple]:
                      "(e.g. random:100,7)")
 
 
-def _env_options(sensor_noise_deg: float, options: Mapping[str, Any]) -> Dict[str, Any]:
-    out = dict(options)
-    if sensor_noise_deg:
-        out["sensor_noise_deg"] = float(sensor_noise_deg)
-    return out
-
-
 def _result(protocol: str, env_id: str, per_episode: List[Dict[str, Any]]) -> Dict[str, Any]:
     successes = sum(1 for e in per_episode if e["success"])
     return {"env_id": env_id, "protocol": protocol, "episodes": len(per_episode),
@@ -484,7 +446,7 @@ def evaluate(policy: Union[MlpPolicy, Callable[[np.ndarray], Any]], env_id: str,
     sensor-noise seeds seed + k; random:N,SEED: N starts drawn from the
     task's start distribution with seeds SEED + k."""
     parsed = _parse_protocol(protocol)
-    env_options = _env_options(sensor_noise_deg, options)
+    env_options = job_env_options(options, sensor_noise_deg=sensor_noise_deg)
     if isinstance(policy, MlpPolicy):  # its observation convention applies
         env_options = with_observation_convention(policy.observation_options, env_options,
                                                   policy.source)
@@ -582,7 +544,7 @@ def evaluate_remote(policy: Union[str, os.PathLike, MlpPolicy, None], env_id: st
     evaluate_msg = pb.Evaluate(env_id=env_id, protocol=protocol, seed=seed,
                                duration_s=float(duration_s or 0.0),
                                return_trajectories=return_trajectories)
-    env_options = _env_options(sensor_noise_deg, options)
+    env_options = job_env_options(options, sensor_noise_deg=sensor_noise_deg)
     options_to_wire(teacher_options, evaluate_msg.teacher_options)
     if teacher is not None:
         evaluate_msg.teacher_id = teacher

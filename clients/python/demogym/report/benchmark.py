@@ -322,7 +322,8 @@ def rollout(run: Mapping[str, Any], execution_options: Mapping[str, Any],
     (embedded) server, all at once in one vector handle, for GIF_SECONDS:
     (env_id, states (n, T + 1, state_dim), dt)."""
     from demogym.envs import RemoteVectorEnv
-    from demogym.learning.policies import MlpPolicy, with_observation_convention
+    from demogym.job_options import with_observation_convention
+    from demogym.learning.policies import MlpPolicy
 
     policy = MlpPolicy.from_dict(run["policy"], source=f"{run['task']}/{run['learner']}")
     options = with_observation_convention(policy.observation_options, execution_options,
