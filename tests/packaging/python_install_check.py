@@ -6,7 +6,7 @@
 In a temporary directory: `cmake --install BUILD_DIR --prefix P`, a fresh venv
 `/usr/bin/python3 -m venv --system-site-packages V` (Debian's numpy, pyzmq,
 protobuf, h5py, Pillow; no PyPI), `V/bin/pip install --no-build-isolation
---no-deps` of a copy of clients/python (the copy is then deleted: the
+--no-deps` of a copy of clients/python[report] (the copy is then deleted: the
 installed package stands alone). Then, from a folder outside the repository
 with nothing in the environment but PATH=P/bin:V/bin:/usr/bin:/bin and HOME
 (no DEMOGYM_* variable, no PYTHONPATH), the Quickstart: its Python (Gymnasium
@@ -14,7 +14,9 @@ from the peers' copy, put on sys.path by this script, when it is not
 installed) and its CLI commands (with smaller sizes). Checks that the
 installed package imports its shipped Protobuf module (no protoc at run
 time, no cache written), starts P/bin/demogym-server by itself, finds the
-CLI there, and that without P/bin on PATH the error says how to get a server.
+CLI there, that the report extra's metadata names matplotlib (and only
+demogym.report loads it), and that without P/bin on PATH the error says how
+to get a server.
 Exits 0 when all holds, 1 with the failing step otherwise.
 """
 
@@ -84,6 +86,32 @@ def quickstart_python(venv: Path, prefix: Path, gymnasium: Optional[str]) -> str
         """)
 
 
+def check_report_extra(venv: Path) -> None:
+    """The installed metadata names matplotlib under the report extra (no PyPI:
+    --no-deps, Debian's python3-matplotlib is what the venv sees), a plain
+    import of demogym does not load it, and demogym.report does."""
+    code = textwrap.dedent("""
+        import re, sys
+        from importlib.metadata import metadata, requires
+        print(sorted(metadata("demogym").get_all("Provides-Extra") or []))
+        extras = [(re.search(r"extra *== *.(\\w+)", r), re.match(r"[\\w.-]+", r).group(0))
+                  for r in requires("demogym")]
+        print(sorted((e.group(1), name) for e, name in extras if e))
+        import demogym
+        print("matplotlib" in sys.modules)
+        import demogym.report
+        print("matplotlib" in sys.modules)
+        """)
+    out = run([str(venv / "bin" / "python"), "-c", code], cwd=str(venv),
+              env={"PATH": "/usr/bin:/bin", "HOME": str(venv)}).splitlines()
+    expected = ["['gymnasium', 'report']",
+                "[('gymnasium', 'gymnasium'), ('report', 'matplotlib')]",
+                "False", "True"]
+    if out != expected:
+        sys.exit(f"FAILED: the installed report extra: expected {expected}, got {out}")
+    print("report extra ok:", out[1])
+
+
 def main(build: Path, source: Path) -> None:
     gymnasium = gymnasium_dir(source)
     with tempfile.TemporaryDirectory(prefix="demogym-pyinstall-") as temp_name:
@@ -101,8 +129,9 @@ def main(build: Path, source: Path) -> None:
         shutil.copytree(source / "proto", copy / "proto", ignore=ignore)
         run([str(venv / "bin" / "pip"), "install", "--no-build-isolation", "--no-deps",
              "--no-index", "--disable-pip-version-check", "--quiet",
-             str(copy / "clients" / "python")], cwd=str(temp))
+             f"{copy / 'clients' / 'python'}[report]"], cwd=str(temp))
         shutil.rmtree(copy)
+        check_report_extra(venv)
 
         path = f"{prefix}/bin:{venv}/bin:/usr/bin:/bin"
         environment = {"PATH": path, "HOME": str(home)}
