@@ -137,6 +137,27 @@ def test_the_package_has_no_import_cycle():
                        "CYCLES_FIXED_BY_PENDING_MERGE")
 
 
+# The package's floors (docs/design.md §1.1): a module imports only from its
+# own floor and the ones below; demogym/__init__.py, the facade, is above all.
+# The core is every top-level module and render/ (an env's frames).
+FLOORS = ("core", "demogym.data", "demogym.learning", ("demogym.benchmark", "demogym.report"))
+
+
+def floor_of(module: str) -> int:
+    for level, names in enumerate(FLOORS):
+        for prefix in (names if isinstance(names, tuple) else (names,)):
+            if module == prefix or module.startswith(prefix + "."):
+                return level
+    return 0  # the core
+
+
+def test_no_import_runs_up_a_floor():
+    graph = package_graph(PACKAGE)
+    upward = sorted(f"{m} -> {t}" for m, targets in graph.items() if m != "demogym"
+                    for t in targets if floor_of(t) > floor_of(m))
+    assert not upward, f"imports that run up a floor: {upward}"
+
+
 def test_data_and_learning_take_no_private_name_from_another_module():
     """`from demogym.x import _name` in demogym/data and demogym/learning: a
     helper two modules share has one public home."""
