@@ -1,5 +1,5 @@
 // Small-sample statistics for success rates and scores across seeds and
-// tasks. clients/python/demogym/statistics.py is the twin: the same
+// tasks. clients/python/demogym/learning/statistics.py is the twin: the same
 // definitions, generator, resampling order and order of floating-point
 // operations, so its bootstrap intervals have the same bytes
 // (tests/core/statistics_golden.json checks both; docs/design.md §8.4).

@@ -1,5 +1,5 @@
 """Writes tests/core/statistics_golden.json: score arrays and what the Python
-statistics (clients/python/demogym/statistics.py) make of them, every float
+statistics (clients/python/demogym/learning/statistics.py) make of them, every float
 as C99 hex (float.hex) so the C++ test (tests/core/statistics_test.cc) can
 check its own results bit for bit, and the Python test
 (tests/clients/python/test_statistics.py) that this script still writes the

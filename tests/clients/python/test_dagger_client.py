@@ -1,6 +1,6 @@
 """DAgger with any Python pupil: collect(policy=callable, beta=...) runs the
 mixture client-side over an env made with label_with_teacher
-(demogym.mixing) and returns the server-side episodes' fields."""
+(demogym.data.mixing) and returns the server-side episodes' fields."""
 import json
 import math
 
