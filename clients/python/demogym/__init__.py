@@ -24,21 +24,59 @@ DAgger: `demogym.collect(..., policy=net, beta=b)` with a pupil in the loop
 (an MlpPolicy server-side, any callable client-side: demogym.data.mixing) and
 `demogym.dagger(...)`, the CLI's whole loop (demogym.learning.dagger).
 """
+from typing import TYPE_CHECKING, Any, List
+
 from demogym.client import Client, EnvSpec, Limits, list_envs
-from demogym.data.datasets import Dataset, Episode, collect, load_dataset, write_dataset
 from demogym.envs import RemoteEnv, RemoteVectorEnv, make, make_vec
 from demogym.errors import (DemogymError, FailedPreconditionError, InternalError,
                             InvalidArgumentError, NotFoundError, ResourceExhaustedError,
                             ServerUnavailableError)
-from demogym.learning.dagger import DaggerResult, dagger
-from demogym.learning.policies import MlpPolicy, evaluate, evaluate_remote
 from demogym.spaces import HAVE_GYMNASIUM, Box
-from demogym.learning import statistics, sysid
 from demogym.registration import register_envs
 
 register_envs()  # demogym/<EnvId> for gymnasium.make, when Gymnasium is importable
 
 __version__ = "0.1.0"
+
+# The data and learning names load on first use (PEP 562), so that `import demogym` is the
+# envs and the client alone (docs/design.md §3.8): name -> (module, attribute; None: the module).
+_ON_FIRST_USE = {
+    "Dataset": ("demogym.data.datasets", "Dataset"),
+    "collect": ("demogym.data.datasets", "collect"),
+    "load_dataset": ("demogym.data.datasets", "load_dataset"),
+    "write_dataset": ("demogym.data.datasets", "write_dataset"),
+    "Episode": ("demogym.data.episode", "Episode"),
+    "DaggerResult": ("demogym.learning.dagger", "DaggerResult"),
+    "dagger": ("demogym.learning.dagger", "dagger"),
+    "MlpPolicy": ("demogym.learning.policies", "MlpPolicy"),
+    "evaluate": ("demogym.learning.policies", "evaluate"),
+    "evaluate_remote": ("demogym.learning.policies", "evaluate_remote"),
+    "statistics": ("demogym.learning.statistics", None),
+    "sysid": ("demogym.learning.sysid", None),
+}
+
+if TYPE_CHECKING:  # what static tools see: the same names, imported eagerly
+    from demogym.data.datasets import Dataset, collect, load_dataset, write_dataset
+    from demogym.data.episode import Episode
+    from demogym.learning import statistics, sysid
+    from demogym.learning.dagger import DaggerResult, dagger
+    from demogym.learning.policies import MlpPolicy, evaluate, evaluate_remote
+
+
+def __getattr__(name: str) -> Any:
+    if name not in _ON_FIRST_USE:
+        raise AttributeError(f"module 'demogym' has no attribute '{name}'")
+    import importlib
+    module_name, attribute = _ON_FIRST_USE[name]
+    module = importlib.import_module(module_name)
+    value = module if attribute is None else getattr(module, attribute)
+    globals()[name] = value  # once: the next lookup is a plain attribute
+    return value
+
+
+def __dir__() -> List[str]:
+    return sorted(set(globals()) | set(_ON_FIRST_USE))
+
 
 __all__ = [
     "Box", "Client", "DaggerResult", "Dataset", "DemogymError", "EnvSpec", "Episode",

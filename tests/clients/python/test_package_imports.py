@@ -1,6 +1,7 @@
 """The Python package's import graph (docs/design.md §1.1, §3.8): no import
-cycle between its modules, and `import demogym` loads neither h5py nor
-matplotlib.
+cycle between its modules, no import up a floor, and `import demogym` loads
+neither h5py nor matplotlib (nor data/ and learning/, whose names load on first
+use).
 
 The graph is read from the source with ast, every import statement of every
 module (also the ones inside functions: a lazy import is still a
@@ -189,3 +190,16 @@ def test_import_demogym_loads_neither_h5py_nor_matplotlib():
     assert _modules_after("import sys, demogym\n" + heavy) == ""
     # the check sees them where they are meant to be loaded
     assert _modules_after("import sys, demogym.report\n" + heavy) == "matplotlib"
+
+
+def test_data_and_learning_load_on_first_use_and_every_export_resolves():
+    code = ("import sys, demogym\n"
+            "print(sorted(m for m in sys.modules if m.startswith(('demogym.data', "
+            "'demogym.learning'))))\n"
+            "from demogym import *\n"
+            "missing = [n for n in demogym.__all__ if n not in globals()]\n"
+            "print(missing, demogym.dagger.__module__, demogym.sysid.__name__, "
+            "demogym.Episode is demogym.data.datasets.Episode)")
+    first, second = _modules_after(code).splitlines()
+    assert first == "[]"
+    assert second == "[] demogym.learning.dagger demogym.learning.sysid True"
