@@ -5,9 +5,12 @@ every one demogym.report imports is a dependency or in the `report` extra
 names a module the package imports. Read from the source with ast; the
 installed metadata is checked by tests/packaging/python_install_check.py."""
 import ast
+import os
 import pathlib
 import re
+import subprocess
 import sys
+import textwrap
 import tomllib
 from typing import Dict, Set
 
@@ -94,3 +97,22 @@ def test_the_walker_sees_imports_at_load_and_inside_functions():
     assert third_party(tree, at_load_only=True) == {"numpy", "pyzmq"}
     assert third_party(tree, at_load_only=False) == {"numpy", "pyzmq", "matplotlib",
                                                      "gymnasium"}
+
+
+def test_without_matplotlib_the_report_names_the_extra():
+    """A Python where matplotlib cannot be imported: `import demogym` works, and
+    demogym.report's error says how to get it."""
+    code = textwrap.dedent("""
+        import sys
+        sys.modules["matplotlib"] = None  # as if it were not installed
+        import demogym
+        try:
+            import demogym.report
+        except ImportError as e:
+            print(e)
+        """)
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=60, env=dict(os.environ, PYTHONPATH=str(ROOT)))
+    assert done.returncode == 0, done.stderr
+    assert "demogym.report draws with matplotlib" in done.stdout
+    assert "pip install './clients/python[report]'" in done.stdout

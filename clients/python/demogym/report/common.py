@@ -8,7 +8,12 @@ import json
 import pathlib
 from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple
 
-import matplotlib
+try:
+    import matplotlib
+except ImportError as e:  # the report extra (clients/python/pyproject.toml) is not installed
+    raise ImportError("demogym.report draws with matplotlib, which is not installed: pip install "
+                      "'./clients/python[report]' (Debian: apt-get install python3-matplotlib)"
+                      ) from e
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
