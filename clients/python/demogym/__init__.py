@@ -23,6 +23,11 @@ bootstrap with the same bytes as core/statistics.h.
 DAgger: `demogym.collect(..., policy=net, beta=b)` with a pupil in the loop
 (an MlpPolicy server-side, any callable client-side: demogym.data.mixing) and
 `demogym.dagger(...)`, the CLI's whole loop (demogym.learning.dagger).
+
+The package by concern (docs/design.md §1.1): the envs and the client at the
+top, demogym.data (datasets, episodes, mixing, features), demogym.learning
+(policies, dagger, sysid, statistics), demogym.benchmark, and demogym.report
+(`pip install './clients/python[report]'` brings its matplotlib).
 """
 from typing import TYPE_CHECKING, Any, List
 
