@@ -22,7 +22,7 @@ beta = 1 gives exactly the teacher-only episode, and beta = 0 the
 pupil-only one when f computes what the server-side pupil computes; for
 0 < beta < 1 the draws differ from the server's (its mixing stream is core
 Rng, not numpy), so who acts when differs. The episodes have the fields of
-the server-side ones (demogym.data.datasets.Episode, acted_by included).
+the server-side ones (demogym.data.episode.Episode, acted_by included).
 """
 from __future__ import annotations
 
