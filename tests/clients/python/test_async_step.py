@@ -22,7 +22,7 @@ import pytest
 import demogym
 import demogym.benchmark.evaluation as evaluation
 import demogym.double_buffer as double_buffer
-import demogym.policies as policies
+import demogym.learning.policies as policies
 from demogym.double_buffer import DoubleBuffer
 from demogym.envs import AlreadyPendingCallError, NoAsyncCallError
 from demogym.errors import ServerUnavailableError

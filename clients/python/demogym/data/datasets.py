@@ -13,81 +13,21 @@ import sys
 import time
 from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
 
-import h5py
 import numpy as np
 
 from demogym._proto import pb
 from demogym.client import DEFAULT_TIMEOUT_S, Client, EnvSpec, options_to_wire, spec_from_wire
 from demogym.errors import InvalidArgumentError, NotFoundError
-from demogym.features import compute_features, parse_features
+from demogym.job_options import env_options as job_env_options
+from demogym.job_options import with_observation_convention
+from demogym.data.episode import Episode, episode_from_wire
+from demogym.data.features import compute_features, parse_features
+from demogym.data.mixing import check_beta, collect_client_side
 from demogym.registration import BUILTIN_ENVS, env_spec_json
 from demogym.spaces import box_from_minari, box_to_minari
 
 MINARI_VERSION = "0.5.1"  # the layout version learners/dataset.cc writes
 PathLike = Union[str, os.PathLike]
-
-
-@dataclasses.dataclass
-class Episode:
-    """One demonstration. T steps: observations (T+1, obs_dim) noisy,
-    actions (T, act_dim) applied (teacher + disturbance, clipped),
-    teacher_actions (T+1, act_dim) the clean teacher output at every
-    observation, rewards/terminations/truncations (T,). `states` (T+1,
-    state_dim) are the true states; only a collected (not a loaded) dataset
-    has them. `acted_by` (T,) uint8, only when a pupil was in the loop
-    (collect(policy=...), infos/acted_by on disk): 1 = the teacher's action
-    was executed at that step, 0 = the pupil's; teacher_actions stay the
-    teacher's labels either way."""
-    observations: np.ndarray
-    actions: np.ndarray
-    rewards: np.ndarray
-    terminations: np.ndarray
-    truncations: np.ndarray
-    teacher_actions: np.ndarray
-    seed: int
-    initial_state: np.ndarray
-    success: Optional[bool] = None
-    states: Optional[np.ndarray] = None
-    id: int = 0
-    acted_by: Optional[np.ndarray] = None
-
-    @property
-    def steps(self) -> int:
-        return int(self.actions.shape[0])
-
-    def __repr__(self) -> str:
-        """A one-line summary (never the arrays)."""
-        parts = [f"id={self.id}", f"seed={self.seed}", f"steps={self.steps}",
-                 f"observations {_shape(self.observations)}", f"actions {_shape(self.actions)}"]
-        if self.success is not None:
-            parts.append(f"success={self.success}")
-        if self.acted_by is not None and self.acted_by.size:
-            parts.append(f"teacher acted at {float(np.mean(self.acted_by)):.0%} of steps")
-        if self.states is not None:
-            parts.append(f"states {_shape(self.states)}")
-        return f"Episode({', '.join(parts)})"
-
-    __str__ = __repr__
-
-
-def _shape(a: Any) -> str:
-    return "x".join(str(n) for n in np.shape(a))
-
-
-def episode_from_wire(e: Any, obs_dim: int, act_dim: int, state_dim: int, index: int) -> Episode:
-    t = int(e.steps)
-    states = np.array(e.states, dtype=np.float64)
-    return Episode(
-        observations=np.array(e.observations, dtype=np.float64).reshape(t + 1, obs_dim),
-        actions=np.array(e.actions, dtype=np.float64).reshape(t, act_dim),
-        rewards=np.array(e.rewards, dtype=np.float64),
-        terminations=np.array(e.terminations, dtype=bool),
-        truncations=np.array(e.truncations, dtype=bool),
-        teacher_actions=np.array(e.teacher_actions, dtype=np.float64).reshape(t + 1, act_dim),
-        seed=int(e.seed), initial_state=np.array(e.initial_state, dtype=np.float64),
-        success=bool(e.success),
-        states=states.reshape(t + 1, state_dim) if states.size else None, id=index,
-        acted_by=np.array(e.acted_by, dtype=np.uint8) if len(e.acted_by) else None)
 
 
 @dataclasses.dataclass
@@ -184,21 +124,6 @@ def _default_dataset_id(env_id: str, teacher: str) -> str:
     return f"demogym/{name.lower()}-{teacher}-v0"
 
 
-def _env_options(sensor_noise_deg: float, actuator_noise_power: float,
-                 actuator_noise_hold_s: float, options: Mapping[str, Any]) -> Dict[str, Any]:
-    """The env options of a job, as the CLI's flags give them (unset noise
-    flags are left out)."""
-    out = dict(options)
-    for name, value, default in (("sensor_noise_deg", sensor_noise_deg, 0.0),
-                                 ("actuator_noise_power", actuator_noise_power, 0.0),
-                                 ("actuator_noise_hold_s", actuator_noise_hold_s, 1.0)):
-        if value != default:
-            if name in out:
-                raise ValueError(f"{name} given both as an argument and as an option")
-            out[name] = float(value)
-    return out
-
-
 def collect(env_id: str, teacher: str, episodes: int, out: Optional[PathLike] = None,
             seed: int = 0, init: str = "fixed", duration_s: float = 50.0,
             sensor_noise_deg: float = 0.0, actuator_noise_power: float = 0.0,
@@ -225,7 +150,7 @@ def collect(env_id: str, teacher: str, episodes: int, out: Optional[PathLike] = 
     pupil (the draws come from the episode seed's own stream); any other
     callable (observation ndarray -> action ndarray: numpy, torch, ...) is run
     client-side over an env labelled by the teacher, with draws from
-    numpy.random.default_rng(seed + k) (demogym.mixing). Without a policy beta
+    numpy.random.default_rng(seed + k) (demogym.data.mixing). Without a policy beta
     must be 1. A callable pupil steps all the job's episodes together in one
     vector env and is given the batch of observations (n, obs_dim) once per
     step if it returns an (n, act_dim) array, else one observation at a time
@@ -253,10 +178,11 @@ def collect(env_id: str, teacher: str, episodes: int, out: Optional[PathLike] = 
             raise ValueError("init 'explicit' needs one initial state or one per episode")
     elif initial_states is not None:
         raise ValueError("initial_states are only read with init='explicit'")
-    env_options = _env_options(sensor_noise_deg, actuator_noise_power, actuator_noise_hold_s,
-                               options)
+    beta = check_beta(beta)  # here only; the server checks its Demonstrate again
+    env_options = job_env_options(options, sensor_noise_deg=sensor_noise_deg,
+                                  actuator_noise_power=actuator_noise_power,
+                                  actuator_noise_hold_s=actuator_noise_hold_s)
     if getattr(policy, "observation_options", None):  # the pupil's convention (design.md §7.4)
-        from demogym.policies import with_observation_convention
         env_options = with_observation_convention(policy.observation_options, env_options,
                                                   getattr(policy, "source", "the pupil"))
     if policy is not None and not _is_mlp_policy(policy):
@@ -264,13 +190,11 @@ def collect(env_id: str, teacher: str, episodes: int, out: Optional[PathLike] = 
             raise TypeError("policy= takes an MlpPolicy (demogym.MlpPolicy, run server-side as "
                             "the pupil) or a callable observation -> action (run client-side); "
                             f"got {type(policy).__name__}")
-        from demogym import mixing  # a client-side pupil: over Make, not Demonstrate
-        beta = mixing.check_beta(beta)
-        result, spec = mixing.collect_client_side(
+        # a client-side pupil: over Make, not Demonstrate
+        result, spec = collect_client_side(
             env_id, teacher, policy, beta, episodes, seed, init, duration_s, env_options,
             teacher_options, states, endpoint, timeout_s, progress, vectorized)
     else:
-        beta = float(beta)
         result, spec = _collect_on_server(env_id, teacher, episodes, seed, modes[init],
                                           duration_s, env_options, teacher_options, states,
                                           _pupil_to_wire(policy), beta, endpoint, timeout_s,
@@ -405,6 +329,7 @@ def _json_value(v: Any) -> Any:
 
 
 def _write_hdf5(file: pathlib.Path, d: Dataset) -> None:
+    import h5py  # here, not at import: `import demogym` stays light (docs/design.md §3.8)
     with h5py.File(file, "w") as f:
         for i, e in enumerate(d.episodes):
             g = f.create_group(f"episode_{i}")
@@ -529,6 +454,7 @@ def load_dataset(path: PathLike) -> Dataset:
                                    f"{e}") from e
     obs_dim, act_dim = int(observation_space.shape[0]), int(action_space.shape[0])
     episodes: List[Episode] = []
+    import h5py  # here, not at import: `import demogym` stays light (docs/design.md §3.8)
     with h5py.File(data / "main_data.hdf5", "r") as f:
         count = int(metadata.get("total_episodes", len(f.keys())))
         for i in range(count):
