@@ -22,7 +22,7 @@ beta = 1 gives exactly the teacher-only episode, and beta = 0 the
 pupil-only one when f computes what the server-side pupil computes; for
 0 < beta < 1 the draws differ from the server's (its mixing stream is core
 Rng, not numpy), so who acts when differs. The episodes have the fields of
-the server-side ones (demogym.datasets.Episode, acted_by included).
+the server-side ones (demogym.data.episode.Episode, acted_by included).
 """
 from __future__ import annotations
 
@@ -36,7 +36,7 @@ import numpy as np
 from demogym._batching import BatchActor
 from demogym._proto import pb
 from demogym.client import Client, EnvSpec, options_to_wire
-from demogym.datasets import Episode
+from demogym.data.episode import Episode
 from demogym.envs import RemoteVectorEnv
 from demogym.errors import InvalidArgumentError, NotFoundError
 
@@ -170,7 +170,6 @@ def collect_client_side(env_id: str, teacher: str, policy: Pupil, beta: float, e
     """The episodes of a DAgger collect with a Python pupil (arguments checked
     by demogym.collect) and the env's spec. The episodes run together in
     vector envs of up to the server's max_batch (and MAX_VECTOR) envs."""
-    beta = check_beta(beta)
     for name in ("max_episode_steps", "initial_states"):
         if name in env_options:
             raise InvalidArgumentError(f"collect sets '{name}' itself (from duration_s and init): "
