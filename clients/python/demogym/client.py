@@ -1,26 +1,31 @@
-"""A ZeroMQ DEALER client of demogym-server (docs/design.md §2) and the conversions
-between Python values and the wire messages."""
+"""A ZeroMQ DEALER client of demogym-server (docs/design.md §2, §3.8): the
+transport alone, with its requests in flight and call_spread. The option
+codecs are demogym._options, EnvSpec and Limits demogym.specs, the CURVE key
+files demogym._curve and the endpoint check demogym._endpoint; their public
+names stay importable from here."""
 from __future__ import annotations
 
 import dataclasses
-import ipaddress
 import itertools
-import math
 import os
-import re
-import socket as _socket
 import time
-from typing import Any, Callable, Dict, List, Mapping, Optional, Sequence, Tuple, Union
+from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 import zmq
 
 from demogym import _reply_reader, _step_request
 from demogym import server as _server
+from demogym._curve import _load_curve
+from demogym._endpoint import check_endpoint
+from demogym._options import option_from_wire, option_to_wire, options_to_wire
 from demogym._proto import pb
 from demogym.errors import InternalError, InvalidArgumentError, ServerUnavailableError, \
     error_from_server
-from demogym.spaces import box
+from demogym.specs import EnvSpec, Limits, spec_from_wire
+
+__all__ = ["DEFAULT_TIMEOUT_S", "DEFAULT_TRIES", "Client", "EnvSpec", "Limits", "check_endpoint",
+           "list_envs", "option_from_wire", "option_to_wire", "options_to_wire", "spec_from_wire"]
 
 DEFAULT_TIMEOUT_S = 2.5  # per try
 DEFAULT_TRIES = 3
@@ -35,208 +40,6 @@ _NOBLOCK, _RCVTIMEO = int(zmq.NOBLOCK), int(zmq.RCVTIMEO)
 # work in the child (checked without a getpid system call per request)
 _FORKS = [0]
 os.register_at_fork(after_in_child=lambda: _FORKS.__setitem__(0, _FORKS[0] + 1))
-
-
-# ---------------------------------------------------------------- endpoints
-
-_PORT = re.compile(r"[0-9]{1,5}")
-
-
-def check_endpoint(endpoint: str) -> str:
-    """Checks one endpoint a client connects to, "tcp://HOST:PORT",
-    "ipc://PATH" or "inproc://NAME", before ZeroMQ sees it (ZeroMQ accepts a
-    host that does not resolve and retries it silently until the timeout).
-    Raises InvalidArgumentError naming the endpoint and the fix for a missing
-    or other transport, a missing or bad port, "*" and a host name that does
-    not resolve (an IP address is not looked up). The C++ client's check is
-    core/endpoint.h. Returns `endpoint`."""
-    quoted = f"endpoint '{endpoint}'"
-    transport, sep, rest = endpoint.partition("://")
-    if not sep:
-        fixed = ("tcp://HOST:5555" if not endpoint else
-                 f"tcp://{endpoint}" if ":" in endpoint else f"tcp://{endpoint}:5555")
-        raise InvalidArgumentError(f"{quoted} has no transport: use {fixed}")
-    if transport in ("ipc", "inproc"):
-        if not rest:
-            raise InvalidArgumentError(f"{quoted} names no path: use e.g. {transport}://NAME")
-        return endpoint
-    if transport != "tcp":
-        raise InvalidArgumentError(
-            f"{quoted}: '{transport}' is not a transport demogym uses: use tcp://HOST:PORT, "
-            "or ipc://PATH on this machine")
-    address = rest.rpartition(";")[2]  # ZeroMQ's "SOURCE;HOST:PORT"
-    host, colon, port = address.rpartition(":")
-    if not colon or address.endswith("]"):
-        raise InvalidArgumentError(f"{quoted} has no port: use e.g. tcp://{address or 'HOST'}:5555")
-    if host.startswith("[") and host.endswith("]"):
-        host = host[1:-1]
-    if not host:
-        raise InvalidArgumentError(f"{quoted} has no host: use e.g. tcp://HOST:{port or 5555}")
-    if not _PORT.fullmatch(port) or not 0 < int(port) <= 65535:
-        raise InvalidArgumentError(f"{quoted}: the port '{port}' is not a number from 1 to 65535")
-    if host == "*":
-        raise InvalidArgumentError(
-            f"{quoted}: '*' (every interface) is for binding; connect to the server's host, "
-            f"e.g. tcp://127.0.0.1:{port}")
-    try:
-        ipaddress.ip_address(host)
-    except ValueError:
-        try:
-            _socket.getaddrinfo(host, None, type=_socket.SOCK_STREAM)
-        except _socket.gaierror as e:
-            raise InvalidArgumentError(
-                f"{quoted}: the host '{host}' does not resolve ({e.strerror}): check its "
-                "spelling, or use the server's IP address instead") from None
-    return endpoint
-
-
-# ---------------------------------------------------------------- options
-
-def option_to_wire(name: str, value: Any) -> Any:
-    """One Python option value as an OptionValue: bool -> flag, number ->
-    number, str -> text, sequences/arrays (nested ones flattened) -> list."""
-    out = pb.OptionValue()
-    if isinstance(value, (bool, np.bool_)):
-        out.flag = bool(value)
-    elif isinstance(value, (int, float, np.integer, np.floating)):
-        out.number = float(value)
-    elif isinstance(value, str):
-        out.text = value
-    else:
-        try:
-            values = np.asarray(value, dtype=np.float64).ravel()
-        except (TypeError, ValueError) as e:
-            raise InvalidArgumentError(
-                f"option '{name}' must be a number, bool, string or list of numbers, "
-                f"got {type(value).__name__}") from e
-        out.list.values.extend(values.tolist())
-        out.list.SetInParent()
-    return out
-
-
-def options_to_wire(options: Optional[Mapping[str, Any]], target: Any) -> None:
-    """Fills a map<string, OptionValue> field."""
-    for name, value in (options or {}).items():
-        target[name].CopyFrom(option_to_wire(name, value))
-
-
-def option_from_wire(value: Any) -> Any:
-    kind = value.WhichOneof("kind")
-    if kind == "number":
-        return value.number
-    if kind == "text":
-        return value.text
-    if kind == "flag":
-        return value.flag
-    if kind == "list":
-        return list(value.list.values)
-    return None
-
-
-# ---------------------------------------------------------------- specs
-
-@dataclasses.dataclass
-class EnvSpec:
-    """What the server reports about an env (EnvSpec message). `id` and
-    `max_episode_steps` are named as in gymnasium's EnvSpec."""
-    id: str
-    description: str
-    observation_space: Any
-    action_space: Any
-    observation_names: List[str]
-    observation_units: List[str]
-    action_names: List[str]
-    action_units: List[str]
-    dt: float
-    max_episode_steps: int
-    teachers: List[str]
-    tasks: List[str]
-    options: Dict[str, Any]  # name -> default
-    option_descriptions: Dict[str, str]
-    state_dim: int
-    state_names: List[str]
-    source: str
-    # grid36's start states (docs/design.md §8) for the options the env was made with
-    execution_grid: List[np.ndarray] = dataclasses.field(default_factory=list)
-    # the options that change what the observation means (a unit, a wrap, extra
-    # components): a trained policy records their values (docs/design.md §7.4)
-    observation_convention: List[str] = dataclasses.field(default_factory=list)
-
-    @property
-    def obs_dim(self) -> int:
-        return int(self.observation_space.shape[0])
-
-    @property
-    def act_dim(self) -> int:
-        return int(self.action_space.shape[0])
-
-
-def _space_from_wire(space: Any) -> Any:
-    shape = tuple(space.shape) or (len(space.low),)
-    if len(space.low) != math.prod(shape) or len(space.high) != math.prod(shape):
-        raise InternalError("the server sent a Space whose bounds do not match its shape")
-    return box(list(space.low), list(space.high))
-
-
-def spec_from_wire(spec: Any) -> EnvSpec:
-    return EnvSpec(
-        id=spec.id, description=spec.description,
-        observation_space=_space_from_wire(spec.observation_space),
-        action_space=_space_from_wire(spec.action_space),
-        observation_names=list(spec.observation_space.names),
-        observation_units=list(spec.observation_space.units),
-        action_names=list(spec.action_space.names),
-        action_units=list(spec.action_space.units),
-        dt=spec.dt, max_episode_steps=int(spec.max_episode_steps),
-        teachers=list(spec.teachers), tasks=list(spec.tasks),
-        options={o.name: option_from_wire(o.default_value) for o in spec.options},
-        option_descriptions={o.name: o.description for o in spec.options},
-        state_dim=int(spec.state_dim), state_names=list(spec.state_names), source=spec.source,
-        execution_grid=[np.array(s.values, dtype=np.float64) for s in spec.execution_grid],
-        observation_convention=[o.name for o in spec.options if o.observation_convention])
-
-
-@dataclasses.dataclass
-class Limits:
-    max_message_bytes: int
-    max_envs_per_client: int
-    max_batch: int
-    max_clients: int
-    threads: int
-    idle_expiry_s: float
-    max_episodes: int
-
-
-# ---------------------------------------------------------------- client
-
-def _read_key_file(path: str, what: str) -> bytes:
-    """The Z85 key of a `demogym keygen` file: the first non-comment line."""
-    try:
-        with open(path, "r", encoding="ascii") as f:
-            lines = [ln.strip() for ln in f if ln.strip() and not ln.lstrip().startswith("#")]
-    except OSError as e:
-        raise InvalidArgumentError(f"cannot read the {what} file '{path}': {e}") from e
-    if not lines or len(lines[0]) != 40:
-        raise InvalidArgumentError(
-            f"'{path}' holds no 40-character Z85 {what}; write one with "
-            "`demogym keygen --out PREFIX`")
-    return lines[0].encode("ascii")
-
-
-def _load_curve(server_key: Optional[str], secret_key: Optional[str]) -> Any:
-    """(server public, client public, client secret) or None without CURVE."""
-    if server_key is None and secret_key is None:
-        return None
-    if server_key is None or secret_key is None:
-        raise InvalidArgumentError(
-            "CURVE needs both curve_server_key (the server's .key.pub file) and "
-            "curve_secret_key (this client's .key file)")
-    if not zmq.has("curve"):
-        raise InvalidArgumentError("this pyzmq/libzmq has no CURVE support")
-    server_public = _read_key_file(server_key, "server public key")
-    secret = _read_key_file(secret_key, "client secret key")
-    public = zmq.curve_public(secret)
-    return server_public, public, secret
 
 
 _CODE_NAMES = {v: k for k, v in pb.Error.Code.items()}
