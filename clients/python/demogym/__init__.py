@@ -31,13 +31,14 @@ top, demogym.data (datasets, episodes, mixing, features), demogym.learning
 """
 from typing import TYPE_CHECKING, Any, List
 
-from demogym.client import Client, EnvSpec, Limits, list_envs
+from demogym.client import Client, list_envs
 from demogym.envs import RemoteEnv, RemoteVectorEnv, make, make_vec
 from demogym.errors import (DemogymError, FailedPreconditionError, InternalError,
                             InvalidArgumentError, NotFoundError, ResourceExhaustedError,
                             ServerUnavailableError)
 from demogym.spaces import HAVE_GYMNASIUM, Box
 from demogym.registration import register_envs
+from demogym.specs import EnvSpec, Limits
 
 register_envs()  # demogym/<EnvId> for gymnasium.make, when Gymnasium is importable
 

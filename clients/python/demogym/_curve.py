@@ -3,8 +3,6 @@ from __future__ import annotations
 
 from typing import Any, Optional
 
-import zmq
-
 from demogym.errors import InvalidArgumentError
 
 
@@ -22,7 +20,7 @@ def _read_key_file(path: str, what: str) -> bytes:
     return lines[0].encode("ascii")
 
 
-def _load_curve(server_key: Optional[str], secret_key: Optional[str]) -> Any:
+def load_curve(server_key: Optional[str], secret_key: Optional[str]) -> Any:
     """(server public, client public, client secret) or None without CURVE."""
     if server_key is None and secret_key is None:
         return None
@@ -30,6 +28,7 @@ def _load_curve(server_key: Optional[str], secret_key: Optional[str]) -> Any:
         raise InvalidArgumentError(
             "CURVE needs both curve_server_key (the server's .key.pub file) and "
             "curve_secret_key (this client's .key file)")
+    import zmq  # pyzmq: a Client has imported it already (demogym.client)
     if not zmq.has("curve"):
         raise InvalidArgumentError("this pyzmq/libzmq has no CURVE support")
     server_public = _read_key_file(server_key, "server public key")

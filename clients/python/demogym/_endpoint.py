@@ -1,9 +1,7 @@
 """Endpoint checks before ZeroMQ sees an endpoint (docs/design.md §3.8)."""
 from __future__ import annotations
 
-import ipaddress
 import re
-import socket as _socket
 
 from demogym.errors import InvalidArgumentError
 
@@ -46,6 +44,9 @@ def check_endpoint(endpoint: str) -> str:
         raise InvalidArgumentError(
             f"{quoted}: '*' (every interface) is for binding; connect to the server's host, "
             f"e.g. tcp://127.0.0.1:{port}")
+    import ipaddress  # here, not at `import demogym` (docs/design.md §3.8)
+    import socket as _socket
+
     try:
         ipaddress.ip_address(host)
     except ValueError:

@@ -12,17 +12,16 @@ import time
 from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
-import zmq
 
 from demogym import _reply_reader, _step_request
 from demogym import server as _server
-from demogym._curve import _load_curve
+from demogym._curve import load_curve
 from demogym._endpoint import check_endpoint
 from demogym._options import option_from_wire, option_to_wire, options_to_wire
 from demogym._proto import pb
 from demogym.errors import InternalError, InvalidArgumentError, ServerUnavailableError, \
     error_from_server
-from demogym.specs import EnvSpec, Limits, spec_from_wire
+from demogym.specs import EnvSpec, Limits, limits_from_wire, spec_from_wire
 
 __all__ = ["DEFAULT_TIMEOUT_S", "DEFAULT_TRIES", "Client", "EnvSpec", "Limits", "check_endpoint",
            "list_envs", "option_from_wire", "option_to_wire", "options_to_wire", "spec_from_wire"]
@@ -31,11 +30,26 @@ DEFAULT_TIMEOUT_S = 2.5  # per try
 DEFAULT_TRIES = 3
 _SERVER_SHIFT = 48  # Make's handles carry the server in bits 48..63 (docs/design.md §11.10)
 _HANDLE_BODIES = ("reset", "step", "close")  # pinned to the server that made the handle
-# pyzmq's Cython socket calls, without the Python layer of zmq.Socket's send
-_send = zmq.backend.Socket.send
-_recv = zmq.backend.Socket.recv
-_set = zmq.backend.Socket.set
-_NOBLOCK, _RCVTIMEO = int(zmq.NOBLOCK), int(zmq.RCVTIMEO)
+# pyzmq, imported by the first Client (_import_zmq), so that `import demogym`
+# does without it (docs/design.md §3.8); and its Cython socket calls, without
+# the Python layer of zmq.Socket's send
+zmq: Any = None
+_send: Any = None
+_recv: Any = None
+_set: Any = None
+_NOBLOCK = _RCVTIMEO = 0
+
+
+def _import_zmq() -> None:
+    """Imports pyzmq into this module's names, once."""
+    global zmq, _send, _recv, _set, _NOBLOCK, _RCVTIMEO
+    if zmq is not None:
+        return
+    import zmq as module
+    _send, _recv, _set = module.backend.Socket.send, module.backend.Socket.recv, \
+        module.backend.Socket.set
+    _NOBLOCK, _RCVTIMEO = int(module.NOBLOCK), int(module.RCVTIMEO)
+    zmq = module
 # os.fork()s into this process so far: a Client made before a fork refuses to
 # work in the child (checked without a getpid system call per request)
 _FORKS = [0]
@@ -110,9 +124,10 @@ class Client:
             raise InvalidArgumentError(f"timeout_s must be > 0, got {timeout_s}")
         if int(tries) < 1:
             raise InvalidArgumentError(f"tries must be >= 1, got {tries}")
+        _import_zmq()
         self.timeout_s = float(timeout_s)
         self.tries = int(tries)
-        self._curve = _load_curve(curve_server_key, curve_secret_key)
+        self._curve = load_curve(curve_server_key, curve_secret_key)
         self._embedded = endpoint is None
         if endpoint is None:
             endpoint = _server.acquire(max(timeout_s, 30.0))
@@ -600,11 +615,7 @@ class Client:
     def list_envs(self) -> Tuple[Dict[str, EnvSpec], Limits]:
         reply = self.call("list_envs", pb.ListEnvs())
         specs = {s.id: spec_from_wire(s) for s in reply.envs}
-        lim = reply.limits
-        limits = Limits(int(lim.max_message_bytes), int(lim.max_envs_per_client),
-                        int(lim.max_batch), int(lim.max_clients), int(lim.threads),
-                        float(lim.idle_expiry_s), int(lim.max_episodes))
-        return specs, limits
+        return specs, limits_from_wire(reply.limits)
 
     def env_spec(self, env_id: str) -> EnvSpec:
         """The spec of `env_id` from ListEnvs; NotFoundError names the known ids."""

@@ -11,7 +11,9 @@ import numpy as np
 
 from demogym._proto import pb
 from demogym._reply_reader import Batch, Reply
-from demogym.client import DEFAULT_TIMEOUT_S, Client, EnvSpec, options_to_wire, spec_from_wire
+from demogym._options import options_to_wire
+from demogym.client import DEFAULT_TIMEOUT_S, Client
+from demogym.specs import EnvSpec, spec_from_wire
 from demogym.errors import DemogymError, ServerUnavailableError
 from demogym.registration import gymnasium_spec
 from demogym.spaces import HAVE_GYMNASIUM, batch_box, gymnasium

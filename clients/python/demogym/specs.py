@@ -84,3 +84,9 @@ class Limits:
     idle_expiry_s: float
     max_episodes: int
 
+
+def limits_from_wire(limits: Any) -> Limits:
+    """The Limits message of a ListEnvs reply."""
+    return Limits(int(limits.max_message_bytes), int(limits.max_envs_per_client),
+                  int(limits.max_batch), int(limits.max_clients), int(limits.threads),
+                  float(limits.idle_expiry_s), int(limits.max_episodes))

@@ -36,7 +36,7 @@ import numpy as np
 from demogym.benchmark.evaluation import PER_EPISODE_FIELDS, run_protocol
 from demogym.benchmark.tasks import DEFAULT_SUITE, Suite, Task, max_steps, split_labels
 from demogym.benchmark.tasks import suite as load_suite
-from demogym.client import EnvSpec
+from demogym.specs import EnvSpec
 
 PathLike = Union[str, pathlib.Path]
 

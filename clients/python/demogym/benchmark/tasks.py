@@ -21,7 +21,8 @@ import numbers
 import pathlib
 from typing import Any, Dict, List, Mapping, Optional, Tuple, Union
 
-from demogym.client import DEFAULT_TIMEOUT_S, Client, EnvSpec
+from demogym.client import DEFAULT_TIMEOUT_S, Client
+from demogym.specs import EnvSpec
 
 PathLike = Union[str, pathlib.Path]
 

@@ -16,7 +16,9 @@ from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
 import numpy as np
 
 from demogym._proto import pb
-from demogym.client import DEFAULT_TIMEOUT_S, Client, EnvSpec, options_to_wire, spec_from_wire
+from demogym._options import options_to_wire
+from demogym.client import DEFAULT_TIMEOUT_S, Client
+from demogym.specs import EnvSpec, spec_from_wire
 from demogym.errors import InvalidArgumentError, NotFoundError
 from demogym.job_options import env_options as job_env_options
 from demogym.job_options import with_observation_convention

@@ -35,7 +35,9 @@ import numpy as np
 
 from demogym._batching import BatchActor
 from demogym._proto import pb
-from demogym.client import Client, EnvSpec, options_to_wire
+from demogym._options import options_to_wire
+from demogym.client import Client
+from demogym.specs import EnvSpec
 from demogym.data.episode import Episode
 from demogym.envs import RemoteVectorEnv
 from demogym.errors import InvalidArgumentError, NotFoundError

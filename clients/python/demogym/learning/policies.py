@@ -12,7 +12,9 @@ import numpy as np
 
 from demogym._batching import BatchActor
 from demogym._proto import pb
-from demogym.client import DEFAULT_TIMEOUT_S, Client, EnvSpec, options_to_wire
+from demogym._options import options_to_wire
+from demogym.client import DEFAULT_TIMEOUT_S, Client
+from demogym.specs import EnvSpec
 from demogym.data.episode import episode_from_wire
 from demogym.double_buffer import DoubleBuffer, halves
 from demogym.envs import RemoteEnv, RemoteVectorEnv
