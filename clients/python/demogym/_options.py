@@ -5,14 +5,14 @@ from typing import Any, Mapping, Optional
 
 import numpy as np
 
-from demogym._proto import pb
+from demogym import _proto
 from demogym.errors import InvalidArgumentError
 
 
 def option_to_wire(name: str, value: Any) -> Any:
     """One Python option value as an OptionValue: bool -> flag, number ->
     number, str -> text, sequences/arrays (nested ones flattened) -> list."""
-    out = pb.OptionValue()
+    out = _proto.pb.OptionValue()
     if isinstance(value, (bool, np.bool_)):
         out.flag = bool(value)
     elif isinstance(value, (int, float, np.integer, np.floating)):

@@ -22,7 +22,7 @@ import subprocess
 import sys
 import tempfile
 from types import ModuleType
-from typing import Optional
+from typing import Any, Optional
 
 PACKAGE_DIR = pathlib.Path(__file__).resolve().parent
 # <repo>/clients/python/demogym -> <repo>; meaningful only when IN_CHECKOUT
@@ -146,4 +146,11 @@ def _load() -> ModuleType:
     return _import(shipped)
 
 
-pb = _load()
+def __getattr__(name: str) -> Any:
+    """`pb`, the generated module, loaded on first use (PEP 562): `import
+    demogym` does without Protobuf until the first Client (docs/design.md §3.8)."""
+    if name != "pb":
+        raise AttributeError(f"module 'demogym._proto' has no attribute '{name}'")
+    global pb
+    pb = _load()
+    return pb

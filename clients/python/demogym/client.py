@@ -13,12 +13,10 @@ from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
-from demogym import _reply_reader, _step_request
 from demogym import server as _server
 from demogym._curve import load_curve
 from demogym._endpoint import check_endpoint
 from demogym._options import option_from_wire, option_to_wire, options_to_wire
-from demogym._proto import pb
 from demogym.errors import InternalError, InvalidArgumentError, ServerUnavailableError, \
     error_from_server
 from demogym.specs import EnvSpec, Limits, limits_from_wire, spec_from_wire
@@ -30,33 +28,41 @@ DEFAULT_TIMEOUT_S = 2.5  # per try
 DEFAULT_TRIES = 3
 _SERVER_SHIFT = 48  # Make's handles carry the server in bits 48..63 (docs/design.md §11.10)
 _HANDLE_BODIES = ("reset", "step", "close")  # pinned to the server that made the handle
-# pyzmq, imported by the first Client (_import_zmq), so that `import demogym`
-# does without it (docs/design.md §3.8); and its Cython socket calls, without
-# the Python layer of zmq.Socket's send
+# pyzmq and the wire modules (Protobuf's generated module, the reply readers
+# and the Step encoder), imported by the first Client (_import_transport), so
+# that `import demogym` does without them (docs/design.md §3.8); and pyzmq's
+# Cython socket calls, without the Python layer of zmq.Socket's send
 zmq: Any = None
+pb: Any = None
+_reply_reader: Any = None
+_step_request: Any = None
 _send: Any = None
 _recv: Any = None
 _set: Any = None
 _NOBLOCK = _RCVTIMEO = 0
+_CODE_NAMES: Dict[int, str] = {}
 
 
-def _import_zmq() -> None:
-    """Imports pyzmq into this module's names, once."""
-    global zmq, _send, _recv, _set, _NOBLOCK, _RCVTIMEO
+def _import_transport() -> None:
+    """Imports pyzmq and the wire modules into this module's names, once."""
+    global zmq, pb, _reply_reader, _step_request, _send, _recv, _set, _NOBLOCK, _RCVTIMEO
     if zmq is not None:
         return
-    import zmq as module
-    _send, _recv, _set = module.backend.Socket.send, module.backend.Socket.recv, \
-        module.backend.Socket.set
-    _NOBLOCK, _RCVTIMEO = int(module.NOBLOCK), int(module.RCVTIMEO)
-    zmq = module
+    import zmq as zmq_module
+
+    from demogym import _proto
+    from demogym import _reply_reader as reader, _step_request as encoder
+    pb, _reply_reader, _step_request = _proto.pb, reader, encoder
+    _CODE_NAMES.update({v: k for k, v in pb.Error.Code.items()})
+    _send, _recv, _set = zmq_module.backend.Socket.send, zmq_module.backend.Socket.recv, \
+        zmq_module.backend.Socket.set
+    _NOBLOCK, _RCVTIMEO = int(zmq_module.NOBLOCK), int(zmq_module.RCVTIMEO)
+    zmq = zmq_module
 # os.fork()s into this process so far: a Client made before a fork refuses to
 # work in the child (checked without a getpid system call per request)
 _FORKS = [0]
 os.register_at_fork(after_in_child=lambda: _FORKS.__setitem__(0, _FORKS[0] + 1))
 
-
-_CODE_NAMES = {v: k for k, v in pb.Error.Code.items()}
 
 
 def _wait_ms(seconds: float) -> int:
@@ -114,7 +120,8 @@ class Client:
     Without `endpoint`, the process's embedded server is used (started if
     needed, released by close()). Not thread-safe: one Client per thread."""
 
-    reply_type: Any = pb.Reply  # what replies are parsed into (envs: demogym._reply_reader.Reply)
+    # what replies are parsed into: pb.Reply unless set (envs: demogym._reply_reader.Reply)
+    reply_type: Any = None
 
     def __init__(self, endpoint: Union[None, str, Sequence[str]] = None,
                  timeout_s: float = DEFAULT_TIMEOUT_S, tries: int = DEFAULT_TRIES,
@@ -124,7 +131,9 @@ class Client:
             raise InvalidArgumentError(f"timeout_s must be > 0, got {timeout_s}")
         if int(tries) < 1:
             raise InvalidArgumentError(f"tries must be >= 1, got {tries}")
-        _import_zmq()
+        _import_transport()
+        if self.reply_type is None:
+            self.reply_type = pb.Reply
         self.timeout_s = float(timeout_s)
         self.tries = int(tries)
         self._curve = load_curve(curve_server_key, curve_secret_key)

@@ -5,18 +5,20 @@ step_wait as Gymnasium's AsyncVectorEnv, send / recv as EnvPool's;
 docs/design.md §3.8)."""
 from __future__ import annotations
 
-from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
+from typing import TYPE_CHECKING, Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
-from demogym._proto import pb
-from demogym._reply_reader import Batch, Reply
+from demogym import _proto
 from demogym._options import options_to_wire
 from demogym.client import DEFAULT_TIMEOUT_S, Client
 from demogym.specs import EnvSpec, spec_from_wire
 from demogym.errors import DemogymError, ServerUnavailableError
 from demogym.registration import gymnasium_spec
 from demogym.spaces import HAVE_GYMNASIUM, batch_box, gymnasium
+
+if TYPE_CHECKING:  # the reply readers load with the first Client (demogym.client)
+    from demogym._reply_reader import Batch
 
 # Close on a vanished server delays by at most this much.
 _CLOSE_TIMEOUT_S = 1.0
@@ -118,7 +120,7 @@ def _check_seed(seed: Any) -> Optional[int]:
 def _make(client: Client, env_id: str, num_envs: int, seed: int,
           options: Mapping[str, Any], label_with_teacher: Optional[str],
           teacher_options: Optional[Mapping[str, Any]]) -> Tuple[int, EnvSpec]:
-    make = pb.Make(env_id=env_id, num_envs=num_envs, seed=_check_seed(seed) or 0,
+    make = _proto.pb.Make(env_id=env_id, num_envs=num_envs, seed=_check_seed(seed) or 0,
                    label_with_teacher=label_with_teacher or "")
     options_to_wire(options, make.options)
     options_to_wire(teacher_options, make.teacher_options)
@@ -139,13 +141,13 @@ def _initial_states(options: Optional[Mapping[str, Any]], num_envs: int,
         if s.shape != (state_dim,):
             raise ValueError(f"reset option 'initial_state' needs {state_dim} values, got shape "
                              f"{s.shape}")
-        states = [pb.State(values=s.tolist())]
+        states = [_proto.pb.State(values=s.tolist())]
     elif "initial_states" in rest:
         s = np.asarray(rest.pop("initial_states"), dtype=np.float64)
         if s.shape != (num_envs, state_dim):
             raise ValueError(f"reset option 'initial_states' needs shape ({num_envs}, "
                              f"{state_dim}), got {s.shape}")
-        states = [pb.State(values=row.tolist()) for row in s]
+        states = [_proto.pb.State(values=row.tolist()) for row in s]
     return states, rest
 
 
@@ -161,6 +163,7 @@ class _Remote:
               timeout_s: float, label_with_teacher: Optional[str],
               teacher_options: Optional[Mapping[str, Any]], options: Mapping[str, Any]) -> None:
         self.client = Client(endpoint, timeout_s)
+        from demogym._reply_reader import Reply  # the wire modules: loaded by the Client
         self.client.reply_type = Reply  # Step/Reset replies decoded into numpy (_reply_reader)
         self.handle = 0
         try:
@@ -192,7 +195,7 @@ class _Remote:
             for handle in getattr(self, "_handles", [self.handle]):
                 if handle and client.server_alive():
                     try:
-                        client.call("close", pb.Close(handle=handle),
+                        client.call("close", _proto.pb.Close(handle=handle),
                                     timeout_s=_CLOSE_TIMEOUT_S, tries=1)
                     except ServerUnavailableError:
                         break  # the server is gone: nothing to free, no wait per handle
@@ -208,7 +211,7 @@ class _Remote:
 
     def _reset_request(self, seeds: List[int], options: Optional[Mapping[str, Any]]) -> Batch:
         states, rest = _initial_states(options, self.num_envs, self._spec.state_dim)
-        reset = pb.Reset(handle=self.handle, seeds=seeds, initial_states=states)
+        reset = _proto.pb.Reset(handle=self.handle, seeds=seeds, initial_states=states)
         options_to_wire(rest, reset.options)
         return self.client.call("reset", reset)
 
@@ -546,7 +549,7 @@ class RemoteVectorEnv(_Remote, _VectorEnvBase):
         m = self.batch_size
         for k, handle in enumerate(self._handles):  # every slice's Reset in flight at once
             part = slice(k * m, (k + 1) * m)
-            reset = pb.Reset(handle=handle,
+            reset = _proto.pb.Reset(handle=handle,
                              seeds=[seeds[0] + k * m] if len(seeds) == 1 else seeds[part],
                              initial_states=states if len(states) <= 1 else states[part])
             options_to_wire(rest, reset.options)
@@ -587,7 +590,7 @@ class RemoteVectorEnv(_Remote, _VectorEnvBase):
         the server's NEXT_STEP autoreset done here) without waiting."""
         handle = self._handles[k]
         if self._episode_over[k]:  # a seedless Reset: the next seed of the env's stream
-            self._in_flight[k] = self.client.send("reset", pb.Reset(handle=handle))
+            self._in_flight[k] = self.client.send("reset", _proto.pb.Reset(handle=handle))
             self._sent_reset[k], self._episode_over[k] = True, False
         else:
             self._in_flight[k] = self.client.send_step(handle, actions)

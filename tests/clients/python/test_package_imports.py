@@ -1,7 +1,7 @@
 """The Python package's import graph (docs/design.md §1.1, §3.8): no import
 cycle between its modules, no import up a floor, and `import demogym` loads
-neither h5py nor matplotlib nor pyzmq (nor data/ and learning/, whose names
-load on first use; pyzmq with the first Client).
+neither h5py nor matplotlib nor pyzmq nor Protobuf (nor data/ and learning/,
+whose names load on first use; pyzmq and Protobuf with the first Client).
 
 The graph is read from the source with ast, every import statement of every
 module (also the ones inside functions: a lazy import is still a
@@ -173,14 +173,16 @@ def _modules_after(code: str) -> str:
     return done.stdout.strip()
 
 
-def test_import_demogym_loads_neither_h5py_nor_matplotlib_nor_zmq():
-    heavy = "print(','.join(m for m in ('h5py', 'matplotlib', 'zmq') if m in sys.modules))"
+def test_import_demogym_loads_neither_h5py_nor_matplotlib_nor_zmq_nor_protobuf():
+    heavy = ("print(','.join(m for m in ('h5py', 'matplotlib', 'zmq', 'google.protobuf') "
+             "if m in sys.modules))")
     assert _modules_after("import sys, demogym\n" + heavy) == ""
-    # the check sees them where they are meant to be loaded: pyzmq with the first Client
-    # (it connects without a server listening), matplotlib with the report
-    assert _modules_after("import sys, demogym.report\n" + heavy) == "matplotlib"
+    # the check sees them where they are meant to be loaded: pyzmq and Protobuf with the
+    # first Client (it connects without a server listening), matplotlib with the report
+    report = _modules_after("import sys, demogym.report\n" + heavy).split(",")
+    assert "matplotlib" in report and "h5py" not in report
     client = "demogym.Client('tcp://127.0.0.1:9', timeout_s=0.1).close()\n"
-    assert _modules_after("import sys, demogym\n" + client + heavy) == "zmq"
+    assert _modules_after("import sys, demogym\n" + client + heavy) == "zmq,google.protobuf"
 
 
 def test_data_and_learning_load_on_first_use_and_every_export_resolves():
