@@ -27,6 +27,7 @@ import zmq
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / "clients" / "python"))
 from demogym._proto import pb  # noqa: E402
+from demogym._wire_bytes import encode_varint  # noqa: E402
 
 
 def status_mib(pid: int, field: str) -> float:
@@ -56,15 +57,9 @@ def call(s: zmq.Socket, request: "pb.Request", timeout_ms: int = 60000) -> "pb.R
 
 
 def padded(request: "pb.Request", padding: int) -> bytes:
-    def varint(v: int) -> bytes:
-        out = bytearray()
-        while v >= 0x80:
-            out.append((v & 0x7F) | 0x80)
-            v >>= 7
-        out.append(v)
-        return bytes(out)
-
-    return request.SerializeToString() + varint((1000 << 3) | 2) + varint(padding) + b"x" * padding
+    """The request with an unknown length-delimited field 1000 of `padding` bytes."""
+    return (request.SerializeToString() + encode_varint((1000 << 3) | 2) + encode_varint(padding) +
+            b"x" * padding)
 
 
 def make_reset(s: zmq.Socket, env: str, n: int, options: Dict[str, float], ids: List[int]) -> int:
