@@ -253,7 +253,9 @@ void Server::Impl::FrontEndLoop() {
       // microseconds, so spin rather than sleep. A request that comes
       // meanwhile (another handle's Step, docs/design.md §2.5.1) is read and
       // dispatched at once, and the spin goes on to its deadline.
-      if (requests_.TakeAwaitingShards()) spin_deadline = Clock::now() + kSpinOnShards;
+      if (requests_.TakeAwaitingShards() && workers_.CoreToSpinOn()) {
+        spin_deadline = Clock::now() + kSpinOnShards;
+      }
       if (spin_deadline != Clock::time_point() && workers_.Outstanding()) {
         const Workers::SpinEnd end = workers_.AwaitCompletion(spin_deadline, router_fd);
         if (end == Workers::SpinEnd::kDone) {

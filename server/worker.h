@@ -14,6 +14,7 @@
 #ifndef DEMOGYM_SERVER_WORKER_H_
 #define DEMOGYM_SERVER_WORKER_H_
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
@@ -218,6 +219,14 @@ class Workers {
   SpinEnd AwaitCompletion(std::chrono::steady_clock::time_point deadline, int request_fd) const;
   // True while a job handed to a worker thread has not come back.
   bool Outstanding() const { return returned_.load(std::memory_order_acquire) != dispatched_; }
+  // Jobs handed to the worker threads that have not come back.
+  uint64_t OutstandingJobs() const {
+    return dispatched_ - returned_.load(std::memory_order_acquire);
+  }
+  // True when the front end may spin on its jobs without taking a core from
+  // them: each outstanding job (a busy worker) and the spinning front end
+  // have a hardware thread of their own (docs/design.md §2.9).
+  bool CoreToSpinOn() const { return OutstandingJobs() + 1 <= hardware_threads_; }
 
   // Joins the threads (each frees its shards) and frees worker 0's shards
   // and what is left. Idempotent.
@@ -239,6 +248,7 @@ class Workers {
   std::atomic<uint64_t> returned_{0};
   uint64_t taken_ = 0;       // front end only: returned_ when the outbox was last swapped
   uint64_t dispatched_ = 0;  // front end only: jobs handed to the worker threads
+  const uint64_t hardware_threads_ = std::max(1u, std::thread::hardware_concurrency());
   std::atomic<bool> sleeping_{false};
   int completion_fd_ = -1;
 };
