@@ -38,7 +38,7 @@ BcResult TrainBehaviouralCloning(const Dataset& dataset, const BcOptions& option
   int col = 0;
   for (const Trajectory& t : dataset.episodes) {
     for (int s = 0; s < t.steps(); ++s, ++col) {
-      features.Compute(t.observations.row(s).transpose(), x.col(col));
+      features.ComputeAt(t.observations, s, x.col(col));  // lags read the episode's past rows
       y.col(col) =
           teacher_targets ? t.controller_actions.row(s).transpose() : t.actions.row(s).transpose();
     }

@@ -9,6 +9,7 @@
 
 #include "core/files.h"
 #include "core/status.h"
+#include "learners/features.h"
 #include "learners/json_file.h"
 
 namespace demogym {
@@ -18,6 +19,9 @@ using nlohmann::json;
 
 constexpr const char* kFormat = "demogym-mlp-policy";
 constexpr int kVersion = 1;
+// a policy whose inputs read past observations (docs/design.md §7.4): older
+// builds read version 1 only, so they refuse it instead of misreading it
+constexpr int kHistoryVersion = 2;
 
 void CheckLayouts(const Policy& policy, const std::string& source) {
   if (policy.observation_layout.size() != static_cast<size_t>(policy.net.num_inputs())) {
@@ -117,6 +121,33 @@ class Reader {
   std::string source_;
 };
 
+// A version-2 file names its history ("history_steps" = 1 + the largest lag
+// of its inputs); a version-1 file reads none.
+void CheckHistory(const Reader& r, const json& j, int version,
+                  const std::vector<std::string>& layout) {
+  int steps = 1;
+  try {
+    steps = FeatureHistorySteps(layout);
+  } catch (const Error& e) {
+    r.Fail("observation_layout", std::string("is invalid: ") + e.what());
+  }
+  if (version == kVersion) {
+    if (steps > 1 || j.contains("history_steps")) {
+      r.Fail("observation_layout",
+             "reads past observations (inputs NAME[-k]), which only a version " +
+                 std::to_string(kHistoryVersion) + " file with 'history_steps' may carry");
+    }
+    return;
+  }
+  const json& recorded = r.Field(j, "history_steps", "history_steps");
+  if (!recorded.is_number_integer() || recorded.get<int64_t>() != steps || steps < 2) {
+    r.Fail("history_steps", "is " + recorded.dump() + " but the inputs read " +
+                                std::to_string(steps) +
+                                " observations (1 + their largest lag, at least 2 in a version " +
+                                std::to_string(kHistoryVersion) + " file)");
+  }
+}
+
 }  // namespace
 
 json OptionsToJson(const Options& options) {
@@ -176,11 +207,13 @@ json PolicyToJson(const Policy& policy) {
   CheckLayouts(policy, "policy");
   std::vector<std::string> activations;
   for (Activation a : policy.net.activations()) activations.push_back(ActivationName(a));
+  const int history_steps = FeatureHistorySteps(policy.observation_layout);
   json j;
   j["format"] = kFormat;
-  j["version"] = kVersion;
+  j["version"] = history_steps > 1 ? kHistoryVersion : kVersion;
   j["env_id"] = policy.env_id;
   j["observation_layout"] = policy.observation_layout;
+  if (history_steps > 1) j["history_steps"] = history_steps;
   j["action_layout"] = policy.action_layout;
   j["layer_sizes"] = policy.net.layer_sizes();
   j["activations"] = activations;
@@ -206,9 +239,10 @@ Policy PolicyFromJson(const json& j, const std::string& source) {
     r.Fail("format", "is '" + format + "', expected '" + kFormat + "'");
   }
   const json& version = r.Field(j, "version", "version");
-  if (!version.is_number_integer() || version.get<int64_t>() != kVersion) {
-    r.Fail("version",
-           "is " + version.dump() + "; this build reads version " + std::to_string(kVersion));
+  if (!version.is_number_integer() ||
+      (version.get<int64_t>() != kVersion && version.get<int64_t>() != kHistoryVersion)) {
+    r.Fail("version", "is " + version.dump() + "; this build reads versions " +
+                          std::to_string(kVersion) + " and " + std::to_string(kHistoryVersion));
   }
   const std::vector<int> sizes = r.Ints(r.Field(j, "layer_sizes", "layer_sizes"), "layer_sizes");
   std::vector<Activation> activations;
@@ -240,6 +274,7 @@ Policy PolicyFromJson(const json& j, const std::string& source) {
       r.Strings(r.Field(j, "observation_layout", "observation_layout"), "observation_layout");
   policy.action_layout = r.Strings(r.Field(j, "action_layout", "action_layout"), "action_layout");
   CheckLayouts(policy, source);
+  CheckHistory(r, j, version.get<int>(), policy.observation_layout);
   if (j.contains("observation_options")) {
     policy.observation_options =
         OptionsFromJson(j["observation_options"], source + ": field 'observation_options'");

@@ -9,11 +9,16 @@
 //    "input_scaling":  {"kind": "mapminmax", "offset": [...], "scale": [...]},
 //    "output_scaling": {"kind": "mapminmax", "offset": [...], "scale": [...]},
 //    "observation_options": {"angle_wrap": "pi"},  // optional, see below
+//    "history_steps": 3,     // version 2 only, see below
 //    "training": {...}}      // free-form provenance object
 // observation_options is the observation convention of the training data:
 // the env options that change what the observation means (those the env's
 // spec marks observation_convention) with their values; absent in files of
 // older builds (no record).
+// An input k steps back ("theta1[-2]", learners/features.h) makes the policy
+// read its episode's past observations: such a file is version 2 and names
+// history_steps = 1 + the largest lag (older builds, reading version 1 only,
+// refuse it); every other file stays version 1.
 // Scalings are y = (x − offset) ⊙ scale (see Scaling). Doubles are written in
 // nlohmann's shortest round-trip form, so a saved policy loads bit-exactly.
 #ifndef DEMOGYM_LEARNERS_POLICY_FILE_H_

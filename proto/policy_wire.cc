@@ -94,7 +94,8 @@ Policy PolicyFromWire(const v1::Mlp& mlp) {
 
 PolicyController::PolicyController(Policy policy, const EnvSpec& env)
     : policy_(std::move(policy)),
-      features_(policy_.observation_layout, env.observation_space.names) {
+      features_(policy_.observation_layout, env.observation_space.names),
+      history_(features_.history_steps(), env.observation_space.dim()) {
   if (!policy_.env_id.empty() && policy_.env_id != env.id) {
     throw InvalidArgument("the policy was trained on " + policy_.env_id + ", not " + env.id +
                           "; evaluate it on " + policy_.env_id);
@@ -114,8 +115,18 @@ PolicyController::PolicyController(Policy policy, const EnvSpec& env)
 
 void PolicyController::Act(const Eigen::Ref<const Eigen::VectorXd>& obs,
                            Eigen::Ref<Eigen::VectorXd> action) {
-  features_.Compute(obs, x_);
+  if (features_.history_steps() == 1) {
+    features_.Compute(obs, x_);
+  } else {
+    history_.Push(obs);
+    features_.ComputeAt(history_.rows(), history_.current(), x_);
+  }
   action = policy_.net.Predict(x_);
+}
+
+void PolicyController::Reset(uint64_t episode_seed) {
+  (void)episode_seed;
+  history_.Clear();
 }
 
 }  // namespace demogym

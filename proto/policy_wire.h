@@ -27,20 +27,24 @@ int64_t DeclaredPolicyWeights(const v1::Mlp& mlp, int64_t cap);
 Policy PolicyFromWire(const v1::Mlp& mlp);
 
 // Runs a policy on an env's observations: computes the features named in
-// observation_layout (components, or sin/cos of one), applies the net with
-// its scalings.
+// observation_layout (components, or sin/cos of one, optionally k steps
+// back), applies the net with its scalings. A policy with lagged inputs keeps
+// the episode's last history_steps observations; Reset forgets them, and the
+// first observation fills the history (learners/features.h).
 class PolicyController : public Controller {
  public:
   // Throws InvalidArgument when the policy was trained for another env, an
   // input name is not in the env's observation, or the output size differs
   // from the env's action size.
   PolicyController(Policy policy, const EnvSpec& env);
+  void Reset(uint64_t episode_seed) override;
   void Act(const Eigen::Ref<const Eigen::VectorXd>& obs,
            Eigen::Ref<Eigen::VectorXd> action) override;
 
  private:
   Policy policy_;
   ObservationFeatures features_;
+  ObservationHistory history_;
   Eigen::VectorXd x_;
 };
 

@@ -243,6 +243,7 @@ double PupilError(const Policy& pupil, const EnvSpec& env, const Dataset& data) 
   double sum = 0;
   long count = 0;
   for (const Trajectory& t : data.episodes) {
+    controller.Reset(t.seed);  // a policy with history starts each episode afresh
     for (int s = 0; s < t.steps(); ++s) {
       controller.Act(t.observations.row(s).transpose(), action);
       sum += (action - t.controller_actions.row(s).transpose()).squaredNorm();

@@ -4,6 +4,7 @@ add_executable(learners_test
   levenberg_marquardt_test.cc
   mlp_test.cc
   policy_file_test.cc
+  features_test.cc
   behavioural_cloning_test.cc)
 demogym_target_defaults(learners_test)
 # the damage tests edit files with the HDF5 C API

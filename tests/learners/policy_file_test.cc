@@ -160,7 +160,7 @@ TEST_F(PolicyFileTest, BadFilesAreInvalidArgument) {
   j["format"] = "something-else";
   ExpectBadField(j, "format");
   j = good;
-  j["version"] = 2;
+  j["version"] = 3;  // 1 and 2 (history, learners/features.h) are read
   ExpectBadField(j, "version");
   j = good;
   j["weights"].erase(0);

@@ -15,10 +15,12 @@ from demogym._proto import pb
 from demogym.client import DEFAULT_TIMEOUT_S, Client, EnvSpec, options_to_wire
 from demogym.datasets import episode_from_wire
 from demogym.envs import RemoteEnv, RemoteVectorEnv
-from demogym.features import compute_features, parse_features
+from demogym.features import (FeatureHistory, compute_features, history_steps,
+                               parse_features, parse_history_features)
 
 POLICY_FORMAT = "demogym-mlp-policy"
 POLICY_VERSION = 1
+POLICY_HISTORY_VERSION = 2  # inputs k steps back; the file names history_steps
 _ACTIVATIONS = ("tansig", "logsig", "purelin")
 _SCALINGS = ("none", "mapminmax", "zscore")
 
@@ -184,7 +186,10 @@ class MlpPolicy:
     exp, libm's sin/cos) on the default (SSE2, no FMA) build.
     `observation_options` is the observation convention it was trained under
     (e.g. {"angle_wrap": "pi"}; empty for files of older builds): evaluate()
-    and evaluate_remote() run the env under it and refuse another value."""
+    and evaluate_remote() run the env under it and refuse another value.
+    Inputs k steps back ("theta1[-2]", a version-2 file with history_steps)
+    make act() remember the observations it was given: one call per step,
+    reset() at every episode start (evaluate() does)."""
 
     def __init__(self, layer_sizes: Sequence[int], activations: Sequence[str],
                  weights: Sequence[float], input_scaling: Optional[Scaling] = None,
@@ -236,7 +241,7 @@ class MlpPolicy:
             self._layers.append((np.ascontiguousarray(W), b.copy(), self.activations[l - 1]))
             offset += n * (m + 1)
         self.observation_names: Optional[List[str]] = None
-        self._features: Optional[List[Any]] = None
+        self._features: Any = None  # parsed features, or a FeatureHistory
         if observation_names is not None:
             self.bind(observation_names)
 
@@ -248,9 +253,19 @@ class MlpPolicy:
                   source: str = "the policy") -> "MlpPolicy":
         if j.get("format") != POLICY_FORMAT:
             raise ValueError(f"field 'format' is {j.get('format')!r}, expected '{POLICY_FORMAT}'")
-        if j.get("version") != POLICY_VERSION:
+        if j.get("version") not in (POLICY_VERSION, POLICY_HISTORY_VERSION):
             raise ValueError(f"field 'version' is {j.get('version')!r}; this client reads "
-                             f"version {POLICY_VERSION}")
+                             f"versions {POLICY_VERSION} and {POLICY_HISTORY_VERSION}")
+        steps = history_steps(list(j["observation_layout"]))
+        if j["version"] == POLICY_VERSION and (steps > 1 or "history_steps" in j):
+            raise ValueError("field 'observation_layout' reads past observations (inputs "
+                             f"NAME[-k]), which only a version {POLICY_HISTORY_VERSION} file "
+                             "with 'history_steps' may carry")
+        if j["version"] == POLICY_HISTORY_VERSION and (j.get("history_steps") != steps or
+                                                       steps < 2):
+            raise ValueError(f"field 'history_steps' is {j.get('history_steps')!r} but the "
+                             f"inputs read {steps} observations (1 + their largest lag, at "
+                             f"least 2 in a version {POLICY_HISTORY_VERSION} file)")
         sizes = list(j["layer_sizes"])
         recorded = j.get("observation_options", {})
         if not isinstance(recorded, Mapping):
@@ -325,8 +340,11 @@ class MlpPolicy:
             raise ValueError(f"policy file '{path}': {e}") from e
 
     def to_dict(self) -> Dict[str, Any]:
-        return {"format": POLICY_FORMAT, "version": POLICY_VERSION, "env_id": self.env_id,
-                "observation_layout": self.observation_layout,
+        steps = history_steps(self.observation_layout)
+        return {"format": POLICY_FORMAT,
+                "version": POLICY_HISTORY_VERSION if steps > 1 else POLICY_VERSION,
+                "env_id": self.env_id, "observation_layout": self.observation_layout,
+                **({"history_steps": steps} if steps > 1 else {}),
                 "action_layout": self.action_layout, "layer_sizes": self.layer_sizes,
                 "activations": self.activations, "weights": self.weights.tolist(),
                 "input_scaling": self.input_scaling.to_dict(),
@@ -375,9 +393,25 @@ class MlpPolicy:
             names = getattr(spec, "observation_names", None)
         if names is None:
             names = observation_names
-        self._features = parse_features(self.observation_layout, list(names))
+        if history_steps(self.observation_layout) > 1:
+            self._features = FeatureHistory(parse_history_features(self.observation_layout,
+                                                                   list(names)))
+        else:
+            self._features = parse_features(self.observation_layout, list(names))
         self.observation_names = list(names)
         return self
+
+    @property
+    def history_steps(self) -> int:
+        """How many observations an action reads: 1 + the largest input lag."""
+        return history_steps(self.observation_layout)
+
+    def reset(self) -> None:
+        """Starts new episodes: a policy with inputs k steps back forgets its
+        history, and the next act() fills it with its observations (no-op
+        for a policy without history). Call it after every env reset."""
+        if isinstance(self._features, FeatureHistory):
+            self._features.reset()
 
     def forward(self, x: Any) -> np.ndarray:
         """The network on features x (n_in,) or (N, n_in), with the stored
@@ -402,6 +436,8 @@ class MlpPolicy:
             raise ValueError(
                 "the policy does not know the env's observation names; pass "
                 "observation_names= to MlpPolicy.load or call policy.bind(env)")
+        if isinstance(self._features, FeatureHistory):  # remembers obs: one call per step
+            return self._features(obs)
         return compute_features(obs, self._features)
 
     def act(self, obs: Any) -> np.ndarray:
@@ -518,6 +554,8 @@ def evaluate(policy: Union[MlpPolicy, Callable[[np.ndarray], Any]], env_id: str,
         per_episode: List[Dict[str, Any]] = []
         for first in range(0, len(starts), batch):
             chunk = starts[first:first + batch]
+            if isinstance(policy, MlpPolicy):
+                policy.reset()  # new episodes: a policy with history starts afresh
             per_episode.extend(_run_chunk(env_id, chunk, first, act, window, endpoint,
                                           timeout_s, env_options))
     return _result(protocol, env_id, per_episode)
