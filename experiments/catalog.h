@@ -4,6 +4,9 @@
 #ifndef DEMOGYM_EXPERIMENTS_CATALOG_H_
 #define DEMOGYM_EXPERIMENTS_CATALOG_H_
 
+#include <string>
+#include <vector>
+
 #include "experiments/experiment.h"
 
 namespace demogym {
@@ -31,6 +34,8 @@ Experiment FurutaDagger();
 // experiments/flexarm_imitation.cc: imitation of flex-lqg on FlexArm-v0's task reach
 Experiment FlexArmBc();
 Experiment FlexArmDagger();
+// their inputs: the observation and the measurements over the steps before
+std::vector<std::string> FlexArmHistoryInputs();
 
 }  // namespace demogym
 

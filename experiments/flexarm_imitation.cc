@@ -6,12 +6,14 @@
 // std 0.05 V held 0.1 s (power 2.5e-4 V^2 s) for varied states, the
 // teacher's own output as the label (goal 0).
 // Features: the whole observation [theta1, theta1_dot, theta2, theta2_dot,
-// a1, a2, theta1*, theta2*], static. The teacher's observer estimates the
-// flexible state from the encoder and accelerometer history; the net has no
-// history, but the observation carries the hub rates exactly, which the
-// teacher does not use, and the tip accelerations, which are the flex
-// modes' response; the targets enter as inputs beside the angles.
+// a1, a2, theta1*, theta2*] and the measurements the teacher's observer
+// filters, theta1, theta2, a1, a2, at each of the kHistory - 1 steps before
+// (inputs NAME[-k], learners/features.h): the teacher's Kalman estimate is a
+// function of that history, which a net of the current observation alone
+// cannot copy (docs/decisions.md "FlexArm imitation").
 #include <cmath>
+#include <string>
+#include <vector>
 
 #include "experiments/catalog.h"
 #include "experiments/dagger.h"
@@ -23,8 +25,22 @@ namespace {
 constexpr double kDeg = M_PI / 180.0;
 constexpr double kActuatorPower = 2.5e-4;  // (0.05 V)^2 x 0.1 s
 constexpr double kActuatorHold = 0.1;
+// observations an action reads: the current one and the 23 before (0.23 s)
+constexpr int kHistory = 24;
+constexpr int kHidden = 5;
 
 }  // namespace
+
+std::vector<std::string> FlexArmHistoryInputs() {
+  std::vector<std::string> inputs = {"theta1", "theta1_dot", "theta2",        "theta2_dot",
+                                     "a1",     "a2",         "theta1_target", "theta2_target"};
+  for (int k = 1; k < kHistory; ++k) {
+    for (const char* name : {"theta1", "theta2", "a1", "a2"}) {
+      inputs.push_back(std::string(name) + "[-" + std::to_string(k) + "]");
+    }
+  }
+  return inputs;
+}
 
 Experiment FlexArmBc() {
   ImitationSpec s;
@@ -36,11 +52,12 @@ Experiment FlexArmBc() {
   s.init = "random";
   s.actuator_noise_power = kActuatorPower;
   s.actuator_noise_hold_s = kActuatorHold;
-  s.hidden = {10};
+  s.hidden = {kHidden};
+  s.inputs = FlexArmHistoryInputs();
   s.target = "teacher";
   s.goal = 0;
-  s.epochs = 300;
-  s.restarts = 3;
+  s.epochs = 100;  // 517 weights on 12,000 samples: about 1 s an epoch
+  s.restarts = 1;
   // the pictures' map: u over the hub-1 angle and rate, targets 0
   s.teacher_map = {{"theta1", -25 * kDeg, 25 * kDeg, 101},
                    {"theta1_dot", -1.0, 1.0, 81},
@@ -60,13 +77,15 @@ Experiment FlexArmDagger() {
   s.init = "random";
   s.init_episodes = 10;
   s.init_duration_s = 6;
-  s.rounds = 3;
+  s.rounds = 4;
   s.episodes_per_round = 10;
   s.duration_s = 6;
-  s.hidden = {10};
-  s.epochs = 300;
-  s.round_epochs = 100;
-  s.round_restarts = 2;
+  s.hidden = {kHidden};
+  s.inputs = FlexArmHistoryInputs();
+  s.epochs = 100;
+  s.restarts = 1;
+  s.round_epochs = 40;  // warm started from the previous round
+  s.round_restarts = 1;
   s.validation_episodes = 30;
   return DaggerExperiment("flexarm-dagger", "DAgger in flexarm-bc's setting", "", ">= 30/36", s);
 }

@@ -12,6 +12,7 @@
 #include <string>
 
 #include "envs/common/registry.h"
+#include "experiments/catalog.h"
 #include "experiments/registry.h"
 #include "tests/experiments/experiment_fixture.h"
 
@@ -102,6 +103,46 @@ TEST_F(ImitationTest, MuscleMapsAtTheDemonstrationsStartPressures) {
   for (const json& row : map["values"]) {
     for (const json& u : row) EXPECT_LE(std::abs(u.get<double>()), 1.0);
   }
+}
+
+// flexarm-bc's features (the measurement history) through the whole pipeline,
+// in a short version (2 demonstrations and 36 evaluations of 30 steps, 2
+// epochs): the policy file names its history and the server runs it.
+TEST_F(ImitationTest, FlexArmHistoryInputsRunThroughThePipeline) {
+  ImitationSpec s;
+  s.env_id = "FlexArm-v0";
+  s.teacher = "flex-lqg";
+  s.env_options = {{"task", std::string("reach")}, {"max_episode_steps", 30.0}};
+  s.demos = 2;
+  s.demo_duration_s = 0.3;
+  s.init = "random";
+  s.hidden = {2};
+  s.inputs = FlexArmHistoryInputs();
+  s.target = "teacher";
+  s.goal = 0;
+  s.restarts = 1;
+  s.teacher_map = {{"theta1", -0.4, 0.4, 3}, {"theta1_dot", -1.0, 1.0, 3}, {}, {}};
+  const Experiment e = ImitationExperiment("flexarm-history-short", "test", "", "", s);
+  const std::string out =
+      (fs::temp_directory_path() / ("demogym_flexhist_test_" + std::to_string(getpid()))).string();
+  fs::remove_all(out);
+  fs::create_directories(out);
+  ExperimentRun run;
+  run.epochs = 2;
+  run.protocols = {"grid36"};
+  run.progress = false;
+  const json results = RunExperiment(client_.get(), e, run, out);
+  std::ifstream file(fs::path(out) / "policy.json");
+  const json policy = json::parse(file);
+  fs::remove_all(out);
+  EXPECT_EQ(policy["version"], 2);
+  EXPECT_EQ(policy["history_steps"], 24);
+  EXPECT_EQ(policy["observation_layout"].size(), 8u + 23u * 4u);
+  EXPECT_EQ(policy["observation_layout"].back(), "a2[-23]");
+  EXPECT_EQ(policy["layer_sizes"], json({100, 2, 2}));
+  const json& grid = results["evaluations"]["grid36"]["per_episode"];
+  ASSERT_EQ(grid.size(), 36u);
+  for (const json& episode : grid) EXPECT_EQ(episode["steps"], 30);
 }
 
 }  // namespace

@@ -19,7 +19,8 @@ import numpy as np
 from demogym._proto import pb
 from demogym.client import DEFAULT_TIMEOUT_S, Client, EnvSpec, options_to_wire, spec_from_wire
 from demogym.errors import InvalidArgumentError, NotFoundError
-from demogym.features import compute_features, parse_features
+from demogym.features import (compute_features, episode_features, history_steps,
+                               parse_features, parse_history_features)
 from demogym.registration import BUILTIN_ENVS, env_spec_json
 from demogym.spaces import box_from_minari, box_to_minari
 
@@ -155,7 +156,9 @@ class Dataset:
         0..T-1 of every episode's observations with the actions taken there
         (target 'applied', as seed 001 trains) or the teacher's clean actions
         ('teacher'). `inputs` picks named features (components or
-        'sin(c)'/'cos(c)'); None keeps the whole observation."""
+        'sin(c)'/'cos(c)', optionally k steps back: 'c[-k]', read within each
+        episode with its first observation repeated before it); None keeps
+        the whole observation."""
         if target not in ("applied", "teacher"):
             raise ValueError(f"target must be 'applied' or 'teacher', got {target!r}")
         obs_dim = int(self.observation_space.shape[0])
@@ -166,7 +169,11 @@ class Dataset:
         obs = np.concatenate([e.observations[:e.steps] for e in self.episodes])
         acts = np.concatenate([(e.actions if target == "applied" else
                                 e.teacher_actions[:e.steps]) for e in self.episodes])
-        if inputs is not None:
+        if inputs is not None and history_steps(inputs) > 1:
+            parsed = parse_history_features(inputs, self.observation_names)
+            obs = np.concatenate([episode_features(e.observations[:e.steps], parsed)
+                                  for e in self.episodes])
+        elif inputs is not None:
             obs = compute_features(obs, parse_features(inputs, self.observation_names))
         return obs, acts
 

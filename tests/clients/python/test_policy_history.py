@@ -105,3 +105,23 @@ def test_policy_file_round_trip_and_refusals(tmp_path):
         bad.write_text(json.dumps(content))
         with pytest.raises(ValueError, match=message):
             demogym.MlpPolicy.load(bad)
+
+
+def test_python_training_inputs_equal_the_cpp_trainings(cli, endpoint, tmp_path):
+    """`demogym train` with lagged inputs against Dataset.to_transitions of
+    the same dataset: the same input columns (the scaling the C++ side fitted
+    on them, min and max of each) and the same training MSE of the net."""
+    inputs = ["theta", "theta[-1]", "sin(x)[-2]", "theta_dot[-5]"]
+    cli("collect", CART, "--teacher", "bangbang-pd", "--episodes", 3, "--duration", 2,
+        "--init", "random", "--sensor-noise-deg", 1, "--out", tmp_path / "data",
+        "--endpoint", endpoint)
+    cli("train", tmp_path / "data", "--hidden", 3, "--epochs", 2, "--inputs", ",".join(inputs),
+        "--out", tmp_path / "p.json", "--quiet")
+    policy = demogym.MlpPolicy.load(tmp_path / "p.json")
+    assert policy.history_steps == 6
+    x, y = demogym.load_dataset(tmp_path / "data").to_transitions(inputs=inputs)
+    lo, hi = x.min(axis=0), x.max(axis=0)
+    assert np.array_equal(policy.input_scaling.offset, 0.5 * lo + 0.5 * hi)
+    assert np.array_equal(policy.input_scaling.scale, 2.0 / (hi - lo))
+    mse = float(np.mean((policy.forward(x) - y) ** 2))
+    assert mse == pytest.approx(policy.training["mse_final"], rel=1e-12)
