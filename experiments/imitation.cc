@@ -249,6 +249,7 @@ json RunImitation(Client* client, const Experiment& experiment, const ImitationS
     eval.policy = policy;
     eval.protocol = protocol;
     eval.return_trajectories = protocol == "grid36";
+    eval.duration_s = spec.eval_duration_s;
     const v1::EvaluateReply r = EvaluateOnServer(client, eval);
     evaluations[protocol] = {
         {"episodes", r.episodes()},

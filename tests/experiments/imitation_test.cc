@@ -112,7 +112,8 @@ TEST_F(ImitationTest, FlexArmHistoryInputsRunThroughThePipeline) {
   ImitationSpec s;
   s.env_id = "FlexArm-v0";
   s.teacher = "flex-lqg";
-  s.env_options = {{"task", std::string("reach")}, {"max_episode_steps", 30.0}};
+  s.env_options = {{"task", std::string("reach")}};
+  s.eval_duration_s = 0.3;
   s.demos = 2;
   s.demo_duration_s = 0.3;
   s.init = "random";
