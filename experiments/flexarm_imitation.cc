@@ -77,14 +77,14 @@ Experiment FlexArmDagger() {
   s.init = "random";
   s.init_episodes = 10;
   s.init_duration_s = 6;
-  s.rounds = 4;
+  s.rounds = 3;
   s.episodes_per_round = 10;
   s.duration_s = 6;
   s.hidden = {kHidden};
   s.inputs = FlexArmHistoryInputs();
   s.epochs = 100;
   s.restarts = 1;
-  s.round_epochs = 40;  // warm started from the previous round
+  s.round_epochs = 100;  // warm started from the previous round (40 underfit the aggregate)
   s.round_restarts = 1;
   s.validation_episodes = 30;
   return DaggerExperiment("flexarm-dagger", "DAgger in flexarm-bc's setting", "", ">= 30/36", s);

@@ -17,6 +17,7 @@
 #include "experiments/results_file.h"
 #include "learners/behavioural_cloning.h"
 #include "learners/dataset.h"
+#include "learners/features.h"
 #include "learners/mlp_ensemble.h"
 #include "learners/policy_file.h"
 #include "proto/policy_wire.h"
@@ -282,6 +283,11 @@ Learnt LearnEnsemble(Client* client, const BenchmarkTask& task, const BenchmarkC
   const int members = static_cast<int>(NumberParameter(p, "members", 5));
   const int restarts = static_cast<int>(NumberParameter(p, "member_restarts", 1));
   if (members < 1 || members > 9) throw InvalidArgument("bc-ensemble: members must be in [1, 9]");
+  if (FeatureHistorySteps(task.train.inputs) > 1) {  // docs/design.md §8.8
+    throw InvalidArgument("bc-ensemble resamples single steps, so inputs k steps back (" +
+                          task.train.inputs.back() +
+                          ", ...) would read random neighbours; use bc or dagger for this task");
+  }
   const Split split =
       SplitLabels(cell.budget, MaxSteps(task.episode_duration_s, env.dt), "demonstrations");
   Collection c = Collect(client, task, task.env_options, task.init, cell.seed, 0, split, env.dt,
