@@ -12,7 +12,7 @@
 #include <string>
 
 #include "envs/common/registry.h"
-#include "experiments/catalog.h"
+#include "experiments/builtin_experiments.h"
 #include "experiments/registry.h"
 #include "tests/experiments/experiment_fixture.h"
 
