@@ -67,7 +67,7 @@ def one_handle(f: Callable[[], Any]) -> Callable[[], Any]:
     """f with the client-side evaluation in one handle, stepped synchronously
     (the loop before double buffering), for comparison in the same run."""
     def run() -> Any:
-        split, evaluation.halves = evaluation.halves, lambda n: n
+        split, evaluation.halves = evaluation.halves, lambda n, stateful=False: n
         try:
             return f()
         finally:

@@ -32,7 +32,8 @@ from typing import Any, Callable, Iterator, List
 
 import numpy as np
 
-from demogym.envs import RemoteVectorEnv, SliceStep
+from demogym._slices import SliceStep
+from demogym.envs import RemoteVectorEnv
 
 Policy = Callable[[np.ndarray], Any]
 
@@ -86,7 +87,17 @@ class DoubleBuffer:
                 in_flight -= 1
 
 
-def halves(num_envs: int) -> int:
+def halves(num_envs: int, stateful: bool = False) -> int:
     """The batch_size of two halves of `num_envs` envs: num_envs // 2 when
-    even, else num_envs (one slice: the synchronous loop)."""
+    even, else num_envs (one slice: the synchronous loop). A stateful policy
+    (its action depends on its earlier calls, as an MlpPolicy with a
+    measurement history: `history_steps` > 1) keeps one history over the
+    rows it is called on, so it gets one slice: every env at every call."""
+    if stateful:
+        return num_envs
     return num_envs // 2 if num_envs % 2 == 0 and num_envs > 1 else num_envs
+
+
+def is_stateful(policy: Any) -> bool:
+    """True for a policy that remembers its earlier calls (history_steps > 1)."""
+    return int(getattr(policy, "history_steps", 1)) > 1

@@ -13,6 +13,7 @@ from demogym import _proto
 from demogym._options import options_to_wire
 from demogym.client import DEFAULT_TIMEOUT_S, Client
 from demogym.specs import EnvSpec, spec_from_wire
+from demogym._slices import AlreadyPendingCallError, NoAsyncCallError, SliceStep, join_infos
 from demogym.errors import DemogymError, ServerUnavailableError
 from demogym.registration import gymnasium_spec
 from demogym.spaces import HAVE_GYMNASIUM, batch_box, gymnasium
@@ -36,23 +37,6 @@ if HAVE_GYMNASIUM:  # pragma: no cover - depends on the system
         NEXT_STEP = "next_step"
 else:
     NEXT_STEP = "next_step"
-
-try:  # Gymnasium's own errors where it is importable, so that its callers' except clauses work
-    from gymnasium.error import AlreadyPendingCallError, NoAsyncCallError
-except ImportError:
-    class AlreadyPendingCallError(Exception):  # type: ignore[no-redef]
-        """An asynchronous call while another is pending (gymnasium.error's name)."""
-
-        def __init__(self, message: str, name: str) -> None:
-            super().__init__(message)
-            self.name = name
-
-    class NoAsyncCallError(Exception):  # type: ignore[no-redef]
-        """A wait without the asynchronous call before it (gymnasium.error's name)."""
-
-        def __init__(self, message: str, name: str) -> None:
-            super().__init__(message)
-            self.name = name
 
 if not HAVE_GYMNASIUM:
     class _EnvBase:  # the parts of gymnasium.Env that RemoteEnv relies on
@@ -345,66 +329,6 @@ class RemoteEnv(_Remote, _EnvBase):
         return f"RemoteEnv<{self._spec.id}>"
 
 
-class SliceStep:
-    """One slice's reply to a step (send/recv, step_wait, DoubleBuffer):
-    env_ids (global, int32) and `rows`, the same envs as a slice (for views
-    of per-env arrays), obs (batch_size, obs_dim); rewards, terminated,
-    truncated and the infos read from the reply only when asked (info(j) of
-    one env, infos() of all). A one-env slice whose episode had ended was
-    reset instead (`reset_reply`): reward 0, both flags false, autoreset."""
-
-    __slots__ = ("env_ids", "rows", "obs", "_batch", "reset_reply")
-
-    def __init__(self, env_ids: np.ndarray, batch: Batch, obs_dim: int, reset_reply: bool) -> None:
-        self.env_ids, self._batch, self.reset_reply = env_ids, batch, reset_reply
-        self.rows = slice(int(env_ids[0]), int(env_ids[0]) + len(env_ids))
-        self.obs = batch.obs.reshape(len(env_ids), obs_dim)
-
-    @property
-    def rewards(self) -> np.ndarray:
-        return np.zeros(len(self.env_ids)) if self.reset_reply else self._batch.rewards
-
-    @property
-    def terminated(self) -> np.ndarray:
-        return np.zeros(len(self.env_ids), bool) if self.reset_reply else self._batch.terminated
-
-    @property
-    def truncated(self) -> np.ndarray:
-        return np.zeros(len(self.env_ids), bool) if self.reset_reply else self._batch.truncated
-
-    def info(self, j: int) -> Dict[str, Any]:
-        """The info of the slice's env j (global id env_ids[j])."""
-        out = self._batch.info(j)
-        if self.reset_reply:
-            out["autoreset"] = True
-        return out
-
-    def infos(self) -> Dict[str, Any]:
-        out = self._batch.infos()
-        if self.reset_reply:
-            out["autoreset"] = out["_autoreset"] = np.ones(len(self.env_ids), dtype=bool)
-        return out
-
-
-def _join_infos(parts: Sequence[Dict[str, Any]], sizes: Sequence[int]) -> Dict[str, Any]:
-    """Slices' vector infos as one (Gymnasium's layout, env order): a key
-    some slices lack gets zeros and a False mask there."""
-    keys = list(dict.fromkeys(k for part in parts for k in part if not k.startswith("_")))
-    out: Dict[str, Any] = {}
-    for key in keys:
-        like = next(part[key] for part in parts if key in part)
-        values, masks = [], []
-        for part, size in zip(parts, sizes):
-            if key in part:
-                values.append(part[key])
-                masks.append(part["_" + key])
-            else:
-                values.append(np.zeros((size,) + like.shape[1:], dtype=like.dtype))
-                masks.append(np.zeros(size, dtype=bool))
-        out[key], out["_" + key] = np.concatenate(values), np.concatenate(masks)
-    return out
-
-
 class RemoteVectorEnv(_Remote, _VectorEnvBase):
     """num_envs envs in Gymnasium's NEXT_STEP autoreset mode: the step after
     an env's episode ended resets it (reward 0, terminated = truncated =
@@ -569,7 +493,7 @@ class RemoteVectorEnv(_Remote, _VectorEnvBase):
         obs = np.concatenate([b.obs for b in replies]).reshape(self.num_envs, -1)
         if len(replies) == 1:
             return obs, replies[0].infos()
-        return obs, _join_infos([b.infos() for b in replies], [self.batch_size] * len(replies))
+        return obs, join_infos([b.infos() for b in replies], [self.batch_size] * len(replies))
 
     def step(self, actions: Any) -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray,
                                           Dict[str, Any]]:
@@ -652,7 +576,7 @@ class RemoteVectorEnv(_Remote, _VectorEnvBase):
                 np.concatenate([p.rewards for p in parts]),
                 np.concatenate([p.terminated for p in parts]),
                 np.concatenate([p.truncated for p in parts]),
-                _join_infos([p.infos() for p in parts], [self.batch_size] * len(parts)))
+                join_infos([p.infos() for p in parts], [self.batch_size] * len(parts)))
 
     def _slices_of(self, env_ids: Any) -> np.ndarray:
         """The slices whose envs env_ids names, each whole and not in flight;

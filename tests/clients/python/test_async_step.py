@@ -259,7 +259,7 @@ def outcomes(endpoint: str, monkeypatch: Any, sync: bool) -> Dict[str, Any]:
     def batched(obs: np.ndarray) -> np.ndarray:
         return np.tanh(obs @ w) * 10.0
 
-    split = (lambda n: n) if sync else double_buffer.halves
+    split = (lambda n, stateful=False: n) if sync else double_buffer.halves
     monkeypatch.setattr(policies, "halves", split)
     monkeypatch.setattr(evaluation, "halves", split)
     return {

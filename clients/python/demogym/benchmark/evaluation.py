@@ -23,7 +23,7 @@ import numpy as np
 
 from demogym._batching import BatchActor
 from demogym.client import DEFAULT_TIMEOUT_S, Client
-from demogym.double_buffer import DoubleBuffer, halves
+from demogym.double_buffer import DoubleBuffer, halves, is_stateful
 from demogym.envs import RemoteVectorEnv
 from demogym.learning.policies import MlpPolicy, _parse_protocol, with_observation_convention
 
@@ -61,7 +61,7 @@ def run_protocol(policy: Policy, env_id: str, options: Mapping[str, Any],
     with Client(endpoint, timeout_s) as client:
         n = 36 if parsed is None else parsed[0]
         env = RemoteVectorEnv(env_id, n, endpoint=client.endpoint, timeout_s=timeout_s,
-                              batch_size=halves(n), **env_options)
+                              batch_size=halves(n, is_stateful(policy)), **env_options)
         try:
             spec = env.demogym_spec  # made with the options: its grid is theirs
             if isinstance(policy, MlpPolicy):

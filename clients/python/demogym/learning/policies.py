@@ -16,7 +16,7 @@ from demogym._options import options_to_wire
 from demogym.client import DEFAULT_TIMEOUT_S, Client
 from demogym.specs import EnvSpec
 from demogym.data.episode import episode_from_wire
-from demogym.double_buffer import DoubleBuffer, halves
+from demogym.double_buffer import DoubleBuffer, halves, is_stateful
 from demogym.envs import RemoteEnv, RemoteVectorEnv
 from demogym.job_options import env_options as job_env_options
 from demogym.job_options import with_observation_convention
@@ -524,16 +524,17 @@ def evaluate(policy: Union[MlpPolicy, Callable[[np.ndarray], Any]], env_id: str,
             if isinstance(policy, MlpPolicy):
                 policy.reset()  # new episodes: a policy with history starts afresh
             per_episode.extend(_run_chunk(env_id, chunk, first, act, window, endpoint,
-                                          timeout_s, env_options))
+                                          timeout_s, env_options, is_stateful(policy)))
     return _result(protocol, env_id, per_episode)
 
 
 def _run_chunk(env_id: str, starts: List[tuple], first_index: int,
                act: Callable[[np.ndarray], np.ndarray], window: int, endpoint: str,
-               timeout_s: float, options: Mapping[str, Any]) -> List[Dict[str, Any]]:
+               timeout_s: float, options: Mapping[str, Any],
+               stateful: bool = False) -> List[Dict[str, Any]]:
     n = len(starts)
     with RemoteVectorEnv(env_id, n, endpoint=endpoint, timeout_s=timeout_s,
-                         batch_size=halves(n), **options) as env:
+                         batch_size=halves(n, stateful), **options) as env:
         reset_options = None
         if starts[0][1] is not None:
             reset_options = {"initial_states": np.stack([s for _, s in starts])}
