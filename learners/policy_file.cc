@@ -38,92 +38,9 @@ void CheckLayouts(const Policy& policy, const std::string& source) {
   }
 }
 
-// Readers that name the field in every error.
-class Reader {
- public:
-  explicit Reader(std::string source) : source_(std::move(source)) {}
-
-  [[noreturn]] void Fail(const std::string& field, const std::string& what) const {
-    throw InvalidArgument(source_ + ": field '" + field + "' " + what);
-  }
-
-  const json& Field(const json& obj, const std::string& name, const std::string& path) const {
-    const auto it = obj.find(name);
-    if (it == obj.end()) Fail(path, "is missing");
-    return *it;
-  }
-
-  std::string String(const json& v, const std::string& field) const {
-    if (!v.is_string()) Fail(field, "must be a string, got " + std::string(v.type_name()));
-    return v.get<std::string>();
-  }
-
-  std::vector<std::string> Strings(const json& v, const std::string& field) const {
-    if (!v.is_array()) Fail(field, "must be an array of strings");
-    std::vector<std::string> out;
-    for (size_t i = 0; i < v.size(); ++i) {
-      if (!v[i].is_string()) Fail(field, "entry " + std::to_string(i) + " is not a string");
-      out.push_back(v[i].get<std::string>());
-    }
-    return out;
-  }
-
-  std::vector<int> Ints(const json& v, const std::string& field) const {
-    if (!v.is_array()) Fail(field, "must be an array of integers");
-    std::vector<int> out;
-    for (size_t i = 0; i < v.size(); ++i) {
-      if (!v[i].is_number_integer() || v[i].get<int64_t>() < std::numeric_limits<int>::min() ||
-          v[i].get<int64_t>() > std::numeric_limits<int>::max()) {
-        Fail(field, "entry " + std::to_string(i) + " is not an integer");
-      }
-      out.push_back(static_cast<int>(v[i].get<int64_t>()));
-    }
-    return out;
-  }
-
-  Eigen::VectorXd Doubles(const json& v, const std::string& field, int expected) const {
-    if (!v.is_array()) Fail(field, "must be an array of numbers");
-    if (static_cast<int>(v.size()) != expected) {
-      Fail(field,
-           "has " + std::to_string(v.size()) + " entries, expected " + std::to_string(expected));
-    }
-    Eigen::VectorXd out(expected);
-    for (int i = 0; i < expected; ++i) {
-      if (!v[i].is_number()) Fail(field, "entry " + std::to_string(i) + " is not a number");
-      out[i] = v[i].get<double>();
-      if (!std::isfinite(out[i])) Fail(field, "entry " + std::to_string(i) + " is not finite");
-    }
-    return out;
-  }
-
-  Scaling ScalingField(const json& obj, const std::string& name, int dim) const {
-    const json& v = Field(obj, name, name);
-    if (!v.is_object()) Fail(name, "must be an object with kind, offset and scale");
-    Scaling s = Scaling::Identity(dim);
-    const std::string kind = String(Field(v, "kind", name + ".kind"), name + ".kind");
-    try {
-      s.kind = ParseScalingKind(kind);
-    } catch (const Error& e) {
-      Fail(name + ".kind", std::string("is invalid: ") + e.what());
-    }
-    // identity scalings may omit offset and scale
-    if (s.kind != ScalingKind::kNone || v.contains("offset") || v.contains("scale")) {
-      s.offset = Doubles(Field(v, "offset", name + ".offset"), name + ".offset", dim);
-      s.scale = Doubles(Field(v, "scale", name + ".scale"), name + ".scale", dim);
-    }
-    for (int i = 0; i < dim; ++i) {
-      if (s.scale[i] == 0.0) Fail(name + ".scale", "entry " + std::to_string(i) + " is 0");
-    }
-    return s;
-  }
-
- private:
-  std::string source_;
-};
-
 // A version-2 file names its history ("history_steps" = 1 + the largest lag
 // of its inputs); a version-1 file reads none.
-void CheckHistory(const Reader& r, const json& j, int version,
+void CheckHistory(const JsonFieldReader& r, const json& j, int version,
                   const std::vector<std::string>& layout) {
   int steps = 1;
   try {
@@ -232,7 +149,7 @@ json PolicyToJson(const Policy& policy) {
 }
 
 Policy PolicyFromJson(const json& j, const std::string& source) {
-  const Reader r(source);
+  const JsonFieldReader r(source);
   if (!j.is_object()) throw InvalidArgument(source + ": a policy file must hold a JSON object");
   const std::string format = r.String(r.Field(j, "format", "format"), "format");
   if (format != kFormat) {

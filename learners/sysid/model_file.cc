@@ -15,57 +15,6 @@ using nlohmann::json;
 constexpr const char* kFormat = "demogym-sysid-model";
 constexpr int kVersion = 1;
 
-class Reader {
- public:
-  explicit Reader(std::string source) : source_(std::move(source)) {}
-  [[noreturn]] void Fail(const std::string& field, const std::string& what) const {
-    throw InvalidArgument(source_ + ": field '" + field + "' " + what);
-  }
-  const json& Field(const json& obj, const std::string& name, const std::string& path) const {
-    if (!obj.is_object() || !obj.contains(name)) Fail(path, "is missing");
-    return obj[name];
-  }
-  int Int(const json& v, const std::string& path) const {
-    if (!v.is_number_integer()) Fail(path, "must be an integer");
-    return v.get<int>();
-  }
-  std::string String(const json& v, const std::string& path) const {
-    if (!v.is_string()) Fail(path, "must be a string");
-    return v.get<std::string>();
-  }
-  Eigen::VectorXd Vector(const json& v, const std::string& path) const {
-    if (!v.is_array()) Fail(path, "must be an array of numbers");
-    Eigen::VectorXd out(v.size());
-    for (size_t i = 0; i < v.size(); ++i) {
-      if (!v[i].is_number()) Fail(path, "must be an array of numbers");
-      out(i) = v[i].get<double>();
-    }
-    if (!out.allFinite()) Fail(path, "must hold finite numbers");
-    return out;
-  }
-  std::vector<std::string> Strings(const json& v, const std::string& path) const {
-    if (!v.is_array()) Fail(path, "must be an array of strings");
-    std::vector<std::string> out;
-    for (const json& s : v) out.push_back(String(s, path));
-    return out;
-  }
-  Scaling ScalingField(const json& obj, const std::string& name) const {
-    const json& s = Field(obj, name, name);
-    Scaling out;
-    try {
-      out.kind = ParseScalingKind(String(Field(s, "kind", name + ".kind"), name + ".kind"));
-    } catch (const Error& e) {
-      Fail(name + ".kind", e.what());
-    }
-    out.offset = Vector(Field(s, "offset", name + ".offset"), name + ".offset");
-    out.scale = Vector(Field(s, "scale", name + ".scale"), name + ".scale");
-    return out;
-  }
-
- private:
-  std::string source_;
-};
-
 }  // namespace
 
 json ModelToJson(const SysidModel& model, const json& training) {
@@ -106,7 +55,7 @@ json ModelToJson(const SysidModel& model, const json& training) {
 }
 
 SysidModel ModelFromJson(const json& j, const std::string& source, json* training) {
-  const Reader r(source);
+  const JsonFieldReader r(source);
   if (!j.is_object()) throw InvalidArgument(source + " is not a JSON object");
   if (r.String(r.Field(j, "format", "format"), "format") != kFormat) {
     r.Fail("format", std::string("must be \"") + kFormat + "\" (is this a policy file?)");
@@ -145,7 +94,7 @@ SysidModel ModelFromJson(const json& j, const std::string& source, json* trainin
     }
     for (int i = 0; i < p; ++i) {
       const std::string path = "networks[" + std::to_string(i) + "].weights";
-      const Eigen::VectorXd w = r.Vector(r.Field(nets[i], "weights", path), path);
+      const Eigen::VectorXd w = r.Doubles(r.Field(nets[i], "weights", path), path);
       if (type.unit == UnitKind::kElman) {
         (*model.mutable_elman())[i].set_weights(w);
       } else {
