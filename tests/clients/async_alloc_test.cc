@@ -59,19 +59,7 @@ long CountAllocations(Body body) {
   return allocations;
 }
 
-class AsyncAllocTest : public ::testing::Test {
- protected:
-  void SetUp() override {
-    server_ = StartLoopbackServer();
-    client_ = std::make_unique<Client>(server_->endpoint());
-  }
-  void TearDown() override {
-    client_.reset();
-    server_->Stop();
-  }
-  std::unique_ptr<Server> server_;
-  std::unique_ptr<Client> client_;
-};
+using AsyncAllocTest = LoopbackClientTest;
 
 TEST_F(AsyncAllocTest, StepAsyncAndStepWaitAllocateOnlyZeroMQsMessages) {
   // about 0.1 s

@@ -15,6 +15,8 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <filesystem>
+#include <fstream>
 #include <memory>
 #include <string>
 #include <thread>
@@ -126,7 +128,30 @@ class ServerProcess {
     Kill();
     close(stderr_fd_);
   }
-  void Signal(int signal) const { kill(pid_, signal); }
+  // kill(2) returns before a SIGSTOP has stopped the process, so for SIGSTOP
+  // this waits until every thread of it is stopped (state 'T' in
+  // /proc/PID/task/TID/stat): only then can no reply of it come.
+  void Signal(int signal) const {
+    kill(pid_, signal);
+    if (signal != SIGSTOP) return;
+    const std::string tasks = "/proc/" + std::to_string(pid_) + "/task";
+    for (int tries = 0; tries < 2000; ++tries) {
+      bool all_stopped = true;
+      for (const auto& task : std::filesystem::directory_iterator(tasks)) {
+        std::ifstream stat(task.path() / "stat");
+        std::string line;
+        std::getline(stat, line);
+        const size_t paren = line.rfind(')');
+        if (paren == std::string::npos || paren + 2 >= line.size() || line[paren + 2] != 'T') {
+          all_stopped = false;
+          break;
+        }
+      }
+      if (all_stopped) return;
+      std::this_thread::sleep_for(std::chrono::microseconds(100));
+    }
+    ADD_FAILURE() << "server " << pid_ << " did not stop within 0.2 s of SIGSTOP";
+  }
   void Kill() {
     if (pid_ <= 0) return;
     kill(pid_, SIGKILL);
@@ -356,19 +381,7 @@ TEST_F(AsyncRetryTest, SynchronousCallMeanwhileKeepsTheSlicesReplies) {
   for (int i = 0; i < kEnvs; ++i) EXPECT_EQ(got.infos[i].elapsed_steps, 1);
 }
 
-class AsyncErrorsTest : public ::testing::Test {
- protected:
-  void SetUp() override {
-    server_ = StartLoopbackServer();
-    client_ = std::make_unique<Client>(server_->endpoint());
-  }
-  void TearDown() override {
-    client_.reset();
-    server_->Stop();
-  }
-  std::unique_ptr<Server> server_;
-  std::unique_ptr<Client> client_;
-};
+using AsyncErrorsTest = LoopbackClientTest;
 
 TEST_F(AsyncErrorsTest, ClearErrors) {
   // about 0.1 s
