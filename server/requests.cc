@@ -80,6 +80,9 @@ void Requests::ListEnvs(const Op& op) {
   limits->set_max_request_steps(static_cast<uint64_t>(config_.max_request_steps));
   limits->set_max_reply_bytes_in_flight(config_.max_reply_bytes_in_flight);
   limits->set_max_step_substeps(static_cast<uint64_t>(config_.max_step_substeps));
+  limits->set_max_unread_reply_bytes(config_.max_unread_reply_bytes);
+  limits->set_max_unread_reply_bytes_total(config_.max_unread_reply_bytes_total);
+  limits->set_max_queued_request_bytes(config_.max_queued_request_bytes);
   replier_->Send(op, reply);
 }
 

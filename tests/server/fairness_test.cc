@@ -265,6 +265,18 @@ TEST_F(StepBudgetTest, MakeBeyondMaxStepSubstepsIsRefusedNamingTheFlag) {
   ExpectServing(client.get());
 }
 
+TEST_F(StepBudgetTest, ListEnvsReportsTheMemoryBoundsOfTheSharedServer) {
+  ServerConfig config;
+  config.max_unread_reply_bytes = 3u << 20;
+  config.max_unread_reply_bytes_total = 5u << 20;
+  config.max_queued_request_bytes = 7u << 20;
+  auto client = StartAndConnect(config);
+  const v1::Limits limits = client->Call(ListEnvs()).list_envs().limits();
+  EXPECT_EQ(limits.max_unread_reply_bytes(), 3u << 20);
+  EXPECT_EQ(limits.max_unread_reply_bytes_total(), 5u << 20);
+  EXPECT_EQ(limits.max_queued_request_bytes(), 7u << 20);
+}
+
 TEST_F(StepBudgetTest, DefaultBoundsTheCostliestStepAndIsChecked) {
   EXPECT_EQ(ServerConfig().max_step_substeps, 524288);
   ServerConfig bad;

@@ -76,6 +76,9 @@ def spec_from_wire(spec: Any) -> EnvSpec:
 
 @dataclasses.dataclass
 class Limits:
+    """The server's limits as ListEnvs reports them, each a `demogym-server`
+    flag of the same name (docs/design.md §2.8, §11.9); 0 from an older
+    server that does not report it."""
     max_message_bytes: int
     max_envs_per_client: int
     max_batch: int
@@ -83,10 +86,18 @@ class Limits:
     threads: int
     idle_expiry_s: float
     max_episodes: int
+    max_envs_total: int = 0
+    max_policy_weights: int = 0
+    max_request_steps: int = 0
+    max_reply_bytes_in_flight: int = 0
+    max_step_substeps: int = 0
+    max_unread_reply_bytes: int = 0
+    max_unread_reply_bytes_total: int = 0
+    max_queued_request_bytes: int = 0
 
 
 def limits_from_wire(limits: Any) -> Limits:
-    """The Limits message of a ListEnvs reply."""
-    return Limits(int(limits.max_message_bytes), int(limits.max_envs_per_client),
-                  int(limits.max_batch), int(limits.max_clients), int(limits.threads),
-                  float(limits.idle_expiry_s), int(limits.max_episodes))
+    """The Limits message of a ListEnvs reply, every field of it."""
+    values = {f.name: getattr(limits, f.name) for f in dataclasses.fields(Limits)}
+    return Limits(**{name: float(v) if name == "idle_expiry_s" else int(v)
+                     for name, v in values.items()})

@@ -29,7 +29,25 @@ def test_ping_and_list_envs(endpoint):
     assert spec.observation_units == ["m", "m/s", "rad", "rad/s"]
     assert spec.options["angle_wrap"] == "two_pi" and spec.options["sensor_noise_std"] == []
     assert limits.max_episodes >= 1 and limits.max_batch >= 1 and limits.threads >= 1
+    # the server's defaults of the shared-server bounds (docs/design.md §11.9)
+    assert limits.max_step_substeps == 524288 and limits.max_unread_reply_bytes == 64 << 20
+    assert limits.max_unread_reply_bytes_total == 1 << 30
+    assert limits.max_queued_request_bytes == 8 << 20
     assert demogym.list_envs(endpoint)[ENV].max_episode_steps == 3000
+
+
+def test_limits_read_every_field_of_the_message():
+    """demogym.client.Limits has one attribute per field of pb.Limits (so a
+    limit the server reports is never dropped), read with its type."""
+    import dataclasses
+    from demogym.specs import Limits, limits_from_wire
+    fields = [f.name for f in pb.Limits.DESCRIPTOR.fields]
+    assert [f.name for f in dataclasses.fields(Limits)] == fields
+    message = pb.Limits(**{name: 7 for name in fields})
+    message.idle_expiry_s = 2.5
+    limits = limits_from_wire(message)
+    assert limits.idle_expiry_s == 2.5 and isinstance(limits.max_batch, int)
+    assert all(getattr(limits, name) == 7 for name in fields if name != "idle_expiry_s")
 
 
 @pytest.mark.parametrize("make", [
