@@ -20,15 +20,16 @@ Experiment CartPoleT2Rand5();
 Experiment CartPoleT2Rand10();
 Experiment CartPoleT2Rand10Ts01();   // the disturbance's sample time 0.1 s
 Experiment CartPoleT2Rand10Ts002();  // and 0.02 s (docs/design.md §8)
-// experiments/furuta_bc.cc: issue 6
+// experiments/furuta_bc.cc: imitation on the Furuta pendulum
 Experiment FurutaBc();
-// experiments/muscle_bc.cc: issue 7
+// experiments/muscle_bc.cc: imitation on the muscle arm
 Experiment MuscleBc();
-// experiments/sysid_furuta_nnarmax.cc, sysid_muscle.cc: issue 8; sysid_flexarm.cc: issue 17
+// experiments/sysid_furuta_nnarmax.cc, sysid_muscle.cc: identification; sysid_flexarm.cc: the
+// flexible arm's models
 Experiment SysidFurutaNnarmax();
 Experiment SysidMuscle();
 Experiment SysidFlexArm();
-// experiments/cartpole_dagger.cc, furuta_dagger.cc: issue 14 (DAgger)
+// experiments/cartpole_dagger.cc, furuta_dagger.cc: DAgger
 Experiment CartPoleT2Dagger();
 Experiment FurutaDagger();
 // experiments/flexarm_imitation.cc: imitation of flex-lqg on FlexArm-v0's task reach

@@ -1,4 +1,4 @@
-// Issue 14: DAgger on seed 001's teacher 2 (energy-lqr on
+// DAgger on seed 001's teacher 2 (energy-lqr on
 // CartPoleSwingUpHome-v0), where behavioural cloning fails (cartpole-t2-*:
 // the demonstrations never leave the neighbourhood the teacher holds the
 // pole in, so the nets learn almost no balancing gain;

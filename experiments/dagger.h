@@ -1,4 +1,4 @@
-// DAgger with the server's teachers (issue 14; Ross, Gordon & Bagnell 2011,
+// DAgger with the server's teachers (Ross, Gordon & Bagnell 2011,
 // Algorithm 3.1): round 0 is behavioural cloning of the initial data (a
 // dataset directory, or N teacher demonstrations); round r >= 1 runs the
 // round r-1 pupil in the loop at beta_r (Demonstrate's mixture, teachers/

@@ -1,4 +1,4 @@
-// Issue 6: imitation of furuta-energy-lqr. Seed 000 identifies the Furuta
+// Imitation of furuta-energy-lqr. Seed 000 identifies the Furuta
 // pendulum but has no imitation experiment, so the recipe follows seed 001:
 // 10 demonstrations from random starts (beta0 ~ U(-pi, pi), rates ~ N(0,
 // 0.1^2)), 15 s each, 1 deg sensor noise, an actuator disturbance of std

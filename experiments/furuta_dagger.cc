@@ -1,4 +1,4 @@
-// Issue 14: DAgger on furuta-energy-lqr from furuta-bc's setting
+// DAgger on furuta-energy-lqr from furuta-bc's setting
 // (experiments/furuta_bc.cc: 1 deg sensor noise, an actuator disturbance of
 // power 4e-4 N^2 m^2 held 1 s, inputs alpha, alpha_dot, sin/cos beta,
 // beta_dot, one tansig layer of 10, the teacher's labels). Round 0: 2

@@ -1,4 +1,4 @@
-// The identification pipeline (issue 8; docs/design.md §7, §8): collect
+// The identification pipeline (docs/design.md §7, §8): collect
 // identification data from an env with an excitation teacher, cut it into
 // records and into an estimation and a validation part, fit the seed's
 // models (learners/sysid), validate them on the held-out part (1-step,

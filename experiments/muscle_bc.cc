@@ -1,4 +1,4 @@
-// Issue 7: imitation of muscle-pid on MuscleArmReach-v0. Seed 003 identifies
+// Imitation of muscle-pid on MuscleArmReach-v0. Seed 003 identifies
 // the PWM-driven muscle arm but has no imitation experiment, so the recipe
 // follows seed 001: 10 demonstrations from random targets (theta_ref ~
 // U(-50, 50) deg, start at rest), 20 s each, the demonstration sensor noise

@@ -1,4 +1,4 @@
-// sysid-flexarm (issue 17, seed 002's Table 1): four SISO NNARX models of
+// sysid-flexarm (seed 002's Table 1): four SISO NNARX models of
 // FlexArm-v0 (u1 -> theta1, u2 -> theta2, u1 -> a1, u2 -> a2), an MLP against
 // an Elman network each, on one 900-sample bang-bang `excite` episode split
 // 675 / 225 and scaled to [-1, 1]; test-set one-step MSE, the five

@@ -1,4 +1,4 @@
-// sysid-furuta-nnarmax (issue 8, seed 000): FurutaSwingUp-v0 driven by
+// sysid-furuta-nnarmax (seed 000): FurutaSwingUp-v0 driven by
 // furuta-energy-lqr in mode = mixed (MLPrS excitation, swing-up + catch,
 // sinusoidal tracking) at 50 Hz; two MISO NNARMAX networks for alpha and
 // beta (na = nb = 4, nc = 1, 4 tansig units, LM, weight decay 1e-3, skip 10)

@@ -1,4 +1,4 @@
-// sysid-muscle (issue 8, seed 003): MuscleArmReach-v0 driven by
+// sysid-muscle (seed 003): MuscleArmReach-v0 driven by
 // muscle-mlprs, 1,000 samples at 0.1 s split 500/500; static (series-
 // parallel) and dynamic (recurrent) LNU, QNU and MLP; SSE and R^2 of
 // training and testing beside seed 003's Tables 2 and 3.

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""demogym.report renders the pictures of an identification run (issue 8)."""
+"""demogym.report renders the pictures of an identification run."""
 import contextlib
 import io
 import json

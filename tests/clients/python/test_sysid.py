@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""demogym.sysid: fit / validate through the C++ CLI, load_model (issue 8)."""
+"""demogym.sysid: fit / validate through the C++ CLI, load_model."""
 import json
 import pathlib
 from typing import Tuple
