@@ -1,4 +1,4 @@
-// `demogym experiment sysid-...` (issue 8) as real processes, in their
+// `demogym experiment sysid-...` as real processes, in their
 // --quick versions (shorter data, fewer epochs): the files they write and
 // properties of the identified models that a broken pipeline would miss.
 #include <gtest/gtest.h>

@@ -30,10 +30,10 @@ TEST(ExperimentRegistryTest, EveryExperimentHasANameKindSourceStepsAndPipeline) 
     EXPECT_EQ(&registry.Find(e.name), &e);
   }
   // seed 001's six and the two disturbance sensitivity rows, furuta-bc,
-  // muscle-bc, flexarm-bc; the three of issue 8
+  // muscle-bc, flexarm-bc; the three identification ones
   EXPECT_EQ(imitation, 11);
   EXPECT_EQ(identification, 3);
-  // issue 14's two and flexarm-dagger
+  // the two DAgger ones and flexarm-dagger
   EXPECT_EQ(dagger, 3);
   for (const char* name : {"cartpole-t1-e1", "cartpole-t2-rand10", "cartpole-t2-rand10-ts0.1",
                            "cartpole-t2-rand10-ts0.02", "furuta-bc", "muscle-bc",

@@ -19,7 +19,7 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-// furuta-bc's grid36 over seeds 0-4 (issue 14) and some random:100,7 counts
+// furuta-bc's grid36 over seeds 0-4 and some random:100,7 counts
 std::vector<json> FiveRows() {
   const char* grid[] = {"35/36", "34/36", "33/36", "31/36", "33/36"};
   const char* random[] = {"90/100", "97/100", "88/100", "95/100", "91/100"};

@@ -1,5 +1,5 @@
 """demogym.dagger runs the C++ CLI's `demogym dagger ... --json` and returns
-rounds.json's table (issue 14). Skipped only while the CLI has no dagger
+rounds.json's table. Skipped only while the CLI has no dagger
 command at all."""
 import json
 import subprocess

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""MuscleArmReach-v0 from Python (issue 7): make, collect, the client-side
+"""MuscleArmReach-v0 from Python: make, collect, the client-side
 execution protocol against the server's, and a short muscle-bc run that must
 beat an untrained network."""
 import json

@@ -99,7 +99,7 @@ def test_missing_run_is_a_usage_error(tmp_path, capsys):
     assert "no results.json" in capsys.readouterr().err
 
 
-# ---------------------------------------------------------------- Muscle arm (issue 7)
+# ---------------------------------------------------------------- Muscle arm
 
 def test_muscle_run_gets_its_own_pictures(muscle_bc_run):
     paths = report.render(muscle_bc_run)

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""demogym.report draws a DAgger run (issue 14): success against
+"""demogym.report draws a DAgger run: success against
 teacher-labelled samples round by round, the BC runs beside it."""
 import copy
 import json

@@ -1,5 +1,5 @@
 """Trajectories through the server are byte-identical to the ones recorded on
-main before the Python client's decoding was rewritten (issue 19, item 5):
+main before the Python client's decoding was rewritten:
 for every registered env, a fixed seed and action sequence through
 demogym.make, a 3-env make_vec (read env by env) and a 70-env make_vec (read
 all envs at once, with teacher labels), with short episodes so that
@@ -25,7 +25,7 @@ GOLDEN: Dict[str, str] = {
     "CartPoleSwingUpHome-v0": "8bb31d71f3772a23c4c9cd6a5009c2d9d6aa840473e541f1c0cfa44c380c2517",
     "FurutaSwingUp-v0": "a468881317f1a68b44d503a6a141803ace2b2f256d39560145153538e61176b4",
     "MuscleArmReach-v0": "966328ef519c689ad495b375cab1352f278e74aef5c411673feb26e78c602177",
-    # recorded when FlexArm-v0 landed (issue 17), with the new decoding, whose
+    # recorded when FlexArm-v0 landed, with the new decoding, whose
     # digests of the four envs above equal main's; re-recorded when FlexArm-v0
     # moved from Bullet's semi-implicit Euler at 0.2 ms to velocity Verlet at 0.4 ms
     "FlexArm-v0": "25d457a4d12ca365a8759e312fa85bd2831b175cacc35d27f4004df9c4b53d8c",
