@@ -380,10 +380,17 @@ void Client::CallSpread(const SpreadJob& job) {
           throw Internal("malformed reply from " + peers_[s]->endpoint +
                          "; is the endpoint a demogym-server?");
         }
-        frames.clear();
         const auto it = std::find_if(lane.sent.begin(), lane.sent.end(),
                                      [&](const Sent& x) { return x.id == reply.request_id(); });
-        if (it == lane.sent.end()) continue;  // a late reply to an earlier try
+        if (it == lane.sent.end()) {
+          // a call in flight (Client::Send) keeps its reply; else a late
+          // reply to an earlier try
+          KeepEarlyReply(reply.request_id(), static_cast<const char*>(payload.data()),
+                         payload.size());
+          frames.clear();
+          continue;
+        }
+        frames.clear();
         if (reply.has_error() && reply.error().code() != v1::Error::OK) {
           throw Error(ErrorCodeFromWire(reply.error().code()), reply.error().message());
         }

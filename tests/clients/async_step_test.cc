@@ -381,6 +381,35 @@ TEST_F(AsyncRetryTest, SynchronousCallMeanwhileKeepsTheSlicesReplies) {
   for (int i = 0; i < kEnvs; ++i) EXPECT_EQ(got.infos[i].elapsed_steps, 1);
 }
 
+TEST_F(AsyncRetryTest, SpreadRequestsMeanwhileKeepTheSlicesReplies) {
+  // requests spread over the Client's servers (CallSpread, as a collection
+  // or an evaluation sends them) while both slices are in flight read the
+  // slices' replies first; they are kept, and with one try a dropped one
+  // would be a timeout error after 2 s (about 0.05 s)
+  ClientConfig config;
+  config.timeout_s = 2.0;
+  config.max_tries = 1;
+  Client client(server_->endpoint(), config);
+  RemoteVectorEnv halves(&client, kHome, kEnvs, Options(), 0, kHalf);
+  halves.Reset({0});
+  halves.StepAsync(ActionsAt(0));
+  std::this_thread::sleep_for(milliseconds(20));  // the slices' replies are in
+  int answered = 0;
+  SpreadJob job;
+  job.count = 2;
+  job.request = [](int) {
+    v1::Request request;
+    request.mutable_list_envs();
+    return request;
+  };
+  job.timeout_s = [](int) { return 2.0; };
+  job.on_reply = [&](int, const v1::Reply& reply, int) { answered += reply.has_list_envs(); };
+  client.CallSpread(job);
+  EXPECT_EQ(answered, 2);
+  const RemoteVectorEnv::StepResult& got = halves.StepWait();
+  for (int i = 0; i < kEnvs; ++i) EXPECT_EQ(got.infos[i].elapsed_steps, 1);
+}
+
 using AsyncErrorsTest = LoopbackClientTest;
 
 TEST_F(AsyncErrorsTest, ClearErrors) {
