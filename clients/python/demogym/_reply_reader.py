@@ -3,9 +3,10 @@
 
 A StepReply of n envs holds packed `obs`, `rewards`, `terminated`,
 `truncated` (read with one numpy.frombuffer each) and n `Info` messages.
-The Infos of a few envs (up to _ROWS_MAX) are read env by env and batched
-with one array per field. Those of more envs are split at once (_info_run)
-and read for all envs together (demogym._info_readers.vector_columns).
+The Infos are found at receipt (those of many envs split at once:
+_info_run) and read only when asked: one env's info alone, or the columns
+of all, env by env for a few envs (up to _ROWS_MAX), for all envs together
+for more (demogym._info_readers.vector_columns).
 Anything else a valid encoder may write (unpacked repeated fields, other
 field orders, unknown fields, ragged arrays, an error) takes the slow path,
 the Protobuf runtime's own parser, with the same result. The infos go out
@@ -23,8 +24,8 @@ from typing import Any, Dict, List, Optional, Tuple
 import numpy as np
 
 from demogym import _gym_info
-from demogym._field_layout import (BOOLS, DOUBLES, MESSAGES, RESET_REPLY, STEP_REPLY, by_name,
-                                   field_tag)
+from demogym._field_layout import (BOOLS, DOUBLES, INFO, MESSAGES, RESET_REPLY, STEP_REPLY,
+                                   by_name, field_tag)
 from demogym._info_readers import INFO_TAG, read_info, row_columns, slow_columns, vector_columns
 from demogym._proto import pb
 from demogym._wire_bytes import F8, Slow, varint
@@ -33,6 +34,7 @@ _unpack_f8 = struct.Struct("<d").unpack_from
 _ROWS_MAX = 64  # Infos of at most this many envs are read env by env
 _RUN_BYTES = 2048  # Infos taking more bytes are split at once (_info_run)
 # Reply's fields read here: request_id and the bodies decoded into Batches
+_STATE_AT = next(i for i, f in enumerate(INFO) if f.name == _gym_info.EVERY_ENV)
 _REQUEST_ID_TAG = field_tag(pb.Reply.DESCRIPTOR, "request_id")
 _BODY_TAGS = {field_tag(pb.Reply.DESCRIPTOR, kind): kind for kind in ("reset", "step")}
 
@@ -72,19 +74,23 @@ class Batch:
     has_success folded into success's mask). Every array is fresh and writable.
     A StepReply read from its bytes keeps the spans of rewards, terminated
     and truncated (checked) and builds their arrays on first use; outcome(i)
-    reads env i's without them."""
+    reads env i's without them. The Infos are kept as their (start, end) in
+    buf and read when asked: info(i) reads env i's alone, states(envs) the
+    true states of a few, columns all of them."""
 
     __slots__ = ("n", "obs", "_rewards", "_terminated", "_truncated", "_spans", "_columns",
-                 "_buf", "_rows", "_kind")
+                 "_buf", "_rows", "_kind", "_info_spans")
 
     def __init__(self, n: int, obs: np.ndarray, rewards: Optional[np.ndarray],
                  terminated: Optional[np.ndarray], truncated: Optional[np.ndarray],
-                 columns: Optional[Dict[str, Any]], buf: bytes = b"",
-                 rows: Optional[List[List[Any]]] = None, kind: str = "step",
-                 spans: Optional[Tuple[Tuple[int, int], ...]] = None) -> None:
+                 columns: Optional[Dict[str, Any]], buf: bytes = b"", kind: str = "step",
+                 spans: Optional[Tuple[Tuple[int, int], ...]] = None,
+                 info_spans: Optional[Tuple[Any, Any]] = None) -> None:
         self.n, self.obs, self._rewards = n, obs, rewards
         self._terminated, self._truncated, self._spans = terminated, truncated, spans
-        self._columns, self._buf, self._rows, self._kind = columns, buf, rows, kind
+        self._columns, self._buf, self._kind = columns, buf, kind
+        self._info_spans = info_spans  # the Infos' (starts, ends), read when asked
+        self._rows: Optional[List[List[Any]]] = None  # every Info's fields, once read
 
     @property
     def rewards(self) -> Optional[np.ndarray]:
@@ -119,24 +125,63 @@ class Batch:
 
     @property
     def columns(self) -> Dict[str, Tuple[np.ndarray, Optional[np.ndarray]]]:
-        if self._columns is None:  # from the rows read env by env (the whole reply in buf)
+        if self._columns is None:  # from the Infos' bytes (the whole reply in buf)
             try:
-                self._columns = _gym_info.columns(row_columns(self._buf, self._rows or []),
-                                                  self.n)
-            except Slow:
+                if self.n <= _ROWS_MAX or self._info_spans is None:  # env by env
+                    raw = row_columns(self._buf, self._all_rows())
+                else:  # all envs at once
+                    raw = vector_columns(self._buf, *self._info_spans)
+                self._columns = _gym_info.columns(raw, self.n)
+            except (Slow, IndexError):
                 body = getattr(pb.Reply.FromString(self._buf), self._kind)
                 self._columns = slow_columns(body.infos)
         return self._columns
+
+    def _all_rows(self) -> List[List[Any]]:
+        """Every env's Info fields (read_info), read on first use."""
+        if self._rows is None:
+            starts, ends = self._info_spans or ([], [])
+            self._rows = [read_info(self._buf, a, b) for a, b in zip(starts, ends)]
+        return self._rows
+
+    def _row(self, i: int) -> Optional[List[Any]]:
+        """Env i's Info fields read from the bytes, or None where the
+        columns must answer (no spans kept, or a layout read_info leaves to
+        the Protobuf runtime); IndexError for an env the reply lacks."""
+        if self._rows is not None:
+            return self._rows[i]
+        if self._info_spans is None:
+            return None
+        starts, ends = self._info_spans
+        a, b = int(starts[i]), int(ends[i])
+        try:
+            return read_info(self._buf, a, b)
+        except (Slow, IndexError):
+            return None
 
     def info(self, i: int = 0) -> Dict[str, Any]:
         """Env i's info as a dict: action_clipped, episode_seed (numpy
         uint64: seeds use all 64 bits), elapsed_steps, state (true,
         noise-free); success only on an episode's final step, autoreset,
         teacher_action and applied_action only when the server sent them."""
-        if self._rows is not None:
+        row = self._row(i)
+        if row is not None:
             buf = self._buf
-            return _gym_info.info_of(self._rows[i], lambda span: _doubles_at(buf, span))
+            return _gym_info.info_of(row, lambda span: _doubles_at(buf, span))
         return _gym_info.info_at(self.columns, i)
+
+    def states(self, envs: np.ndarray) -> np.ndarray:
+        """info(i)["state"] of the envs i in `envs` as the rows of one
+        array (len(envs), state_dim), without the dicts."""
+        if self._info_spans is not None and self._columns is None:
+            rows = [self._row(int(i)) for i in envs]
+            spans = [None if r is None else r[_STATE_AT] for r in rows]
+            if spans and None not in spans and len({s[1] for s in spans}) == 1 and \
+                    spans[0][1] % 8 == 0:
+                buf = self._buf
+                data = b"".join([buf[a:a + size] for a, size in spans])
+                return np.frombuffer(data, dtype=F8).reshape(len(spans), -1)
+        return np.stack([self.info(int(i))[_gym_info.EVERY_ENV] for i in envs])
 
     def infos(self) -> Dict[str, Any]:
         """Gymnasium's vector info layout: key -> array over envs, '_key' ->
@@ -230,15 +275,11 @@ def _decode_body(buf: bytes, p: int, end: int, kind: str) -> Batch:
     if p != end:
         raise Slow
     n = len(starts)
-    if n <= _ROWS_MAX:
-        rows: Optional[List[List[Any]]] = [
-            read_info(buf, a, b) for a, b in zip(list(starts), list(ends))]
-        columns = None if n else slow_columns([])
-    else:
-        rows, columns = None, _gym_info.columns(vector_columns(buf, starts, ends), n)
+    info_spans = (starts, ends)  # the Infos, read when asked (Batch.columns, Batch.info)
+    columns = None if n else slow_columns([])
     obs = _doubles_at(buf, packed.get(layout.obs_tag))
     if kind == "reset":
-        return Batch(n, obs, None, None, None, columns, buf, rows, kind)
+        return Batch(n, obs, None, None, None, columns, buf, kind, None, info_spans)
     spans = (packed.get(layout.rewards_tag, _NO_SPAN), packed.get(layout.terminated_tag, _NO_SPAN),
              packed.get(layout.truncated_tag, _NO_SPAN))
     (_, rewards), (t, terminated), (u, truncated) = spans
@@ -246,7 +287,7 @@ def _decode_body(buf: bytes, p: int, end: int, kind: str) -> Batch:
     if rewards % 8 or buf[t:t + terminated].translate(None, b"\x00\x01") or \
             buf[u:u + truncated].translate(None, b"\x00\x01"):
         raise Slow
-    return Batch(n, obs, None, None, None, columns, buf, rows, kind, spans)
+    return Batch(n, obs, None, None, None, columns, buf, kind, spans, info_spans)
 
 
 def _bools_at(buf: bytes, span: Tuple[int, int]) -> np.ndarray:

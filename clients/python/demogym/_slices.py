@@ -65,6 +65,10 @@ class SliceStep:
             out["autoreset"] = True
         return out
 
+    def states(self, envs: np.ndarray) -> np.ndarray:
+        """info(j)["state"] of the slice's envs j in `envs`, as rows."""
+        return self._batch.states(envs)
+
     def infos(self) -> Dict[str, Any]:
         out = self._batch.infos()
         if self.reset_reply:

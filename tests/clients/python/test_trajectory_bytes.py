@@ -146,6 +146,20 @@ def test_reply_reading_matches_protobuf() -> None:
             a, b = ours.info(0), slow.info(0)
             assert list(a) == list(b) and all(type(a[k]) is type(b[k]) and
                                               np.array_equal(a[k], b[k]) for k in a)
+        # a reply read afresh: one env's info and the envs' states before any column
+        fresh = _reply_reader.Reply()
+        fresh.ParseFromString(buf)
+        lazy = getattr(fresh, kind)
+        states = slow.columns["state"][0]
+        widths = {len(i.state) for i in getattr(pb.Reply.FromString(buf), kind).infos}
+        if n and len(widths) == 1:  # not ragged: every env's info as protobuf's
+            for i in rng.permutation(n)[:5]:
+                a, b = lazy.info(int(i)), slow.info(int(i))
+                assert list(a) == list(b) and all(type(a[k]) is type(b[k]) and
+                                                  np.array_equal(a[k], b[k]) for k in a)
+            envs = rng.permutation(n)[:3]
+            assert lazy.states(envs).dtype == np.float64
+            assert np.array_equal(lazy.states(envs), states[envs])
 
 
 if __name__ == "__main__":

@@ -107,16 +107,14 @@ def _episodes(env: RemoteVectorEnv, act: Callable[[np.ndarray], np.ndarray],
         k = rows.start // m
         recent[k].append(half)
         steps[rows] += live[rows]
-        ended = live[rows] & (half.terminated | half.truncated)
-        for j in np.flatnonzero(ended):  # once per episode
-            i = rows.start + j
-            last = half.info(int(j))
-            terminated[i] = bool(half.terminated[j])
-            success[i] = bool(last.get("success", False))
-            w = max(1, min(window, int(steps[i])))
-            tail = [b.info(int(j))["state"] for b in list(recent[k])[-w:]]
-            window_mean[i] = np.stack(tail).mean(axis=0)
-        live[rows] &= ~ended
+        ended = np.flatnonzero(live[rows] & (half.terminated | half.truncated))
+        if ended.size:  # once per episode; a half's live envs have stepped alike
+            i = rows.start + ended
+            terminated[i] = half.terminated[ended]
+            success[i] = [bool(half.info(int(j)).get("success", False)) for j in ended]
+            w = max(1, min(window, int(steps[i[0]])))
+            window_mean[i] = np.mean([b.states(ended) for b in list(recent[k])[-w:]], axis=0)
+            live[i] = False
         if not live[rows].any():
             loop.stop(half.env_ids)
     return [{"index": k, "seed": int(seeds[k]), "initial_state": initial[k].tolist(),
