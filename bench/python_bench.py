@@ -40,7 +40,7 @@ sys.path.insert(0, str(REPO / "clients" / "python"))
 ENV_ID = "CartPoleSwingUp-v0"
 TARGETS = {"vec256_vs_cpp": ">=0.85", "vec256_vs_gymnasium": ">=1.0", "vec16_vs_cpp": ">=0.6",
            "single_vs_cpp": "<=1.25", "loop256_async_vs_sync": ">=1.3",
-           "vec16_halves_vs_gymnasium": ">=0.8"}
+           "loop16_async_vs_sync": ">=1.3", "vec16_halves_vs_gymnasium": ">=0.8"}
 POLICY_S = 200e-6  # the fixed policy compute per half-step
 
 
@@ -212,6 +212,8 @@ def run(endpoint: str, cli: str, quick: bool, rounds: int) -> Dict[str, Any]:
         add("python_loop256_sync_steps_per_s",
             demogym_loop_rate(endpoint, 256, 2 * POLICY_S, seconds))
         add("python_loop256_async_steps_per_s", halves_rate(endpoint, 256, POLICY_S, seconds))
+        add("python_loop16_sync_steps_per_s",
+            demogym_loop_rate(endpoint, 16, 2 * POLICY_S, seconds))
         add("python_loop16_async_steps_per_s", halves_rate(endpoint, 16, POLICY_S, seconds))
         add("python_vec16_halves_steps_per_s", halves_rate(endpoint, 16, 0.0, seconds))
         if gymnasium is not None:
@@ -228,7 +230,9 @@ def run(endpoint: str, cli: str, quick: bool, rounds: int) -> Dict[str, Any]:
               "vec256_vs_cpp": out["python_vec256_steps_per_s"] / out["cpp_vec256_steps_per_s"],
               "single_vs_cpp": out["python_single_step_us"] / out["cpp_single_step_us"],
               "loop256_async_vs_sync": (out["python_loop256_async_steps_per_s"] /
-                                        out["python_loop256_sync_steps_per_s"])}
+                                        out["python_loop256_sync_steps_per_s"]),
+              "loop16_async_vs_sync": (out["python_loop16_async_steps_per_s"] /
+                                       out["python_loop16_sync_steps_per_s"])}
     if gymnasium is not None:
         for n in (16, 256):
             ratios[f"vec{n}_vs_gymnasium"] = (out[f"python_vec{n}_steps_per_s"] /
@@ -254,7 +258,10 @@ def run(endpoint: str, cli: str, quick: bool, rounds: int) -> Dict[str, Any]:
         f"python: the loop with {1e6 * POLICY_S:.0f} us of policy per half-step, make_vec(256) "
         f"as 2 x 128 async halves {out['python_loop256_async_steps_per_s']:.0f} env-steps/s, "
         f"synchronous {out['python_loop256_sync_steps_per_s']:.0f}: ratio "
-        f"{ratios['loop256_async_vs_sync']:.2f} (target >= 1.3)"]
+        f"{ratios['loop256_async_vs_sync']:.2f} (target >= 1.3); make_vec(16) as two halves "
+        f"{out['python_loop16_async_steps_per_s']:.0f}, synchronous "
+        f"{out['python_loop16_sync_steps_per_s']:.0f}: ratio {ratios['loop16_async_vs_sync']:.2f}"
+        " (target >= 1.3, as the C++ client's 16 envs)"]
     if gymnasium is not None:
         summary.append(
             f"python: make_vec(256) / Gymnasium SyncVectorEnv(256) of CartPole-v1 "

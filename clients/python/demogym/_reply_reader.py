@@ -32,7 +32,7 @@ from demogym._wire_bytes import F8, Slow, varint
 
 _unpack_f8 = struct.Struct("<d").unpack_from
 _ROWS_MAX = 64  # Infos of at most this many envs are read env by env
-_RUN_BYTES = 2048  # Infos taking more bytes are split at once (_info_run)
+_RUN_BYTES = 512  # Infos taking more bytes are split at once (_info_run)
 # Reply's fields read here: request_id and the bodies decoded into Batches
 _STATE_AT = next(i for i, f in enumerate(INFO) if f.name == _gym_info.EVERY_ENV)
 _REQUEST_ID_TAG = field_tag(pb.Reply.DESCRIPTOR, "request_id")
