@@ -112,15 +112,31 @@ Design MakeFlexDesign(const FlexArmEnv& env, double theta2, const Weights& w, do
   return d;
 }
 
+// When the settled designs act: the estimated hub errors within error_tol and
+// the estimated hub rates within rate_tol enter the settled phase; a hub error
+// beyond exit_factor x error_tol leaves it (hysteresis).
+struct SettleRule {
+  double error_tol = 0;  // [rad]; 0 = never settle
+  double rate_tol = 0;   // [rad/s]
+  double exit_factor = 3;
+};
+
 class FlexLqg : public Controller {
  public:
-  FlexLqg(std::vector<Design> designs, int dofs, int theta2_index, double accel_scale)
-      : designs_(std::move(designs)), n_(dofs), i2_(theta2_index), accel_scale_(accel_scale) {
+  FlexLqg(std::vector<Design> designs, std::vector<Design> settled_designs, SettleRule rule,
+          int dofs, int theta2_index, double accel_scale)
+      : designs_(std::move(designs)),
+        settled_designs_(std::move(settled_designs)),
+        rule_(rule),
+        n_(dofs),
+        i2_(theta2_index),
+        accel_scale_(accel_scale) {
     x_hat_ = x_ref_ = Eigen::VectorXd::Zero(2 * n_);
   }
 
   void Reset(uint64_t /*episode_seed*/) override {
     started_ = false;
+    settled_ = false;
     u_prev_.setZero();
   }
 
@@ -131,7 +147,9 @@ class FlexLqg : public Controller {
     x_ref_.setZero();
     x_ref_[0] = obs[m - 2];
     x_ref_[i2_] = obs[m - 1];
-    const Design* d = &Nearest(started_ ? x_hat_[i2_] : y[1]);
+    if (started_ && !settled_designs_.empty()) UpdatePhase();
+    const Design* d =
+        &Nearest(settled_ ? settled_designs_ : designs_, started_ ? x_hat_[i2_] : y[1]);
     if (!started_) {
       // the start: at rest, straight, at the encoder angles
       x_hat_.setZero();
@@ -149,20 +167,32 @@ class FlexLqg : public Controller {
   }
 
  private:
-  const Design& Nearest(double theta2) const {
+  // The settled phase from the predicted estimate x_k|k-1 (SettleRule).
+  void UpdatePhase() {
+    const double e1 = std::abs(x_hat_[0] - x_ref_[0]), e2 = std::abs(x_hat_[i2_] - x_ref_[i2_]);
+    const double r1 = std::abs(x_hat_[n_]), r2 = std::abs(x_hat_[n_ + i2_]);
+    if (settled_) {
+      settled_ = std::max(e1, e2) <= rule_.exit_factor * rule_.error_tol;
+    } else {
+      settled_ = std::max(e1, e2) <= rule_.error_tol && std::max(r1, r2) <= rule_.rate_tol;
+    }
+  }
+
+  static const Design& Nearest(const std::vector<Design>& designs, double theta2) {
     size_t best = 0;
-    for (size_t k = 1; k < designs_.size(); ++k) {
-      if (std::abs(designs_[k].theta2 - theta2) < std::abs(designs_[best].theta2 - theta2)) {
+    for (size_t k = 1; k < designs.size(); ++k) {
+      if (std::abs(designs[k].theta2 - theta2) < std::abs(designs[best].theta2 - theta2)) {
         best = k;
       }
     }
-    return designs_[best];
+    return designs[best];
   }
 
-  std::vector<Design> designs_;
+  std::vector<Design> designs_, settled_designs_;  // settled: empty = no settled phase
+  SettleRule rule_;
   int n_, i2_;
   double accel_scale_;
-  bool started_ = false;
+  bool started_ = false, settled_ = false;
   Eigen::VectorXd x_hat_, x_ref_;
   Eigen::Vector2d u_prev_ = Eigen::Vector2d::Zero();
 };
@@ -187,7 +217,14 @@ TeacherSpec FlexLqgSpec() {
        {"tip_tol_m", 0.005, "LQR: tip displacement scale normal to the links [m]"},
        {"tip_rate_tol", 0.05, "LQR: tip velocity scale normal to the links [m/s]"},
        {"voltage_scale", 5.0, "LQR: drive voltage scale [V]"},
-       {"input_noise_v", 0.003, "Kalman filter: process noise, std of a drive disturbance [V]"}}};
+       {"input_noise_v", 0.003, "Kalman filter: process noise, std of a drive disturbance [V]"},
+       {"settle_error_deg", 0.15,
+        "settled phase: enter it once both estimated hub errors are within this [deg] (and "
+        "the rates within settle_rate_deg_s), leave it beyond 3x; 0 = no settled phase "
+        "(feedback=hub: none unless given)"},
+       {"settle_rate_deg_s", 2.0, "settled phase: estimated hub rates within this [deg/s]"},
+       {"settled_input_noise_v", 3e-4,
+        "settled phase: the filter's process noise [V] (lower: less noise gain, slower hold)"}}};
 }
 
 std::unique_ptr<Controller> MakeFlexLqg(const Env& env, const Options& options) {
@@ -201,6 +238,13 @@ std::unique_ptr<Controller> MakeFlexLqg(const Env& env, const Options& options) 
   w.tip_rate_tol = reader.GetNumberIn("tip_rate_tol", 1e-9, 1e3);
   w.voltage_scale = reader.GetNumberIn("voltage_scale", 1e-6, 1e6);
   w.input_noise = reader.GetNumberIn("input_noise_v", 1e-9, 1e3);
+  SettleRule rule;
+  // the comparison feedback=hub keeps one phase unless the rule is given
+  const bool settle = !hub || options.count("settle_error_deg") > 0;
+  rule.error_tol = settle ? reader.GetNumberIn("settle_error_deg", 0, 90) * kDeg : 0.0;
+  rule.rate_tol = reader.GetNumberIn("settle_rate_deg_s", 0, 1e4) * kDeg;
+  Weights settled = w;
+  settled.input_noise = reader.GetNumberIn("settled_input_noise_v", 1e-9, 1e3);
   const auto* arm = dynamic_cast<const FlexArmEnv*>(&env);
   if (arm == nullptr) throw Internal("flex-lqg needs a FlexArm-v0 env");
   if (!arm->reach()) {
@@ -218,10 +262,14 @@ std::unique_ptr<Controller> MakeFlexLqg(const Env& env, const Options& options) 
     }
   }
   const double dt = env.spec().dt;
-  std::vector<Design> designs;
+  std::vector<Design> designs, settled_designs;
   for (double t : grid) designs.push_back(MakeFlexDesign(*arm, t, w, dt, hub));
-  return std::make_unique<FlexLqg>(std::move(designs), arm->model().dofs(),
-                                   arm->params().theta2_index(), arm->accel_scale());
+  if (rule.error_tol > 0) {
+    for (double t : grid) settled_designs.push_back(MakeFlexDesign(*arm, t, settled, dt, hub));
+  }
+  return std::make_unique<FlexLqg>(std::move(designs), std::move(settled_designs), rule,
+                                   arm->model().dofs(), arm->params().theta2_index(),
+                                   arm->accel_scale());
 }
 
 }  // namespace demogym

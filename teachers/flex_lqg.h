@@ -26,9 +26,18 @@
 // Gain scheduling: one design per schedule_step_deg of theta2 across the
 // stop range; the design nearest the estimated theta2 acts (0: one design,
 // at theta2 = 0).
+// Settled phase: once both estimated hub errors are within settle_error_deg
+// and the estimated hub rates within settle_rate_deg_s, a second set of
+// designs acts whose filter assumes a smaller drive disturbance
+// (settled_input_noise_v): less gain from the encoder's quantisation steps and
+// the accelerometer noise to the drives, so a quieter hold; a hub error beyond
+// 3 x settle_error_deg returns to the move designs. The final second of a
+// reach is otherwise set by that noise fed back (docs/decisions.md "FlexArm
+// reach: vibration in the settled phase").
 // feedback = hub: the comparison "LQR on the hub angles alone": the same
 // model, cost on the hub errors and hub rates only (rate scale tip_rate_tol
-// at 1 m), filter on [theta1, theta2] only (no accelerometers). A PD
+// at 1 m), filter on [theta1, theta2] only (no accelerometers), one phase
+// unless settle_error_deg is given. A PD
 // designed on the rigid two-link model instead is unstable at dt = 0.01 s:
 // the direct-drive hub (J_h1 = 1.2e-4 kg m^2) behind the stiff root spring
 // cannot take the rate gain a 5 s reach needs (docs/decisions.md "FlexArm

@@ -13,3 +13,9 @@ add_executable(teachers_test
 demogym_target_defaults(teachers_test)
 target_link_libraries(teachers_test PRIVATE demogym_teachers GTest::gtest_main)
 gtest_discover_tests(teachers_test)
+
+# A measurement tool, not a test (docs/decisions.md "FlexArm reach: vibration in
+# the settled phase"): build with `--target flex_tip_floor`.
+add_executable(flex_tip_floor EXCLUDE_FROM_ALL flex_tip_floor.cc)
+demogym_target_defaults(flex_tip_floor)
+target_link_libraries(flex_tip_floor PRIVATE demogym_teachers)

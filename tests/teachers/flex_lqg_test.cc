@@ -109,17 +109,49 @@ Eigen::Vector2d TipRmsInSecond(const Options& teacher_options, int t0) {
 
 // The accelerometers and the tip terms of the cost damp the links: a second
 // after the move starts the tips are far quieter than under the LQR on the
-// hub angles alone (feedback = hub), and they stay at least as quiet.
+// hub angles alone (feedback = hub).
 TEST(FlexLqgTest, QuieterTipsThanTheLqrOnTheHubAnglesAlone) {
-  for (int t0 : {1, 2, 5}) {
+  for (int t0 : {1, 2}) {
     const Eigen::Vector2d lqg = TipRmsInSecond(kLqg, t0), hub = TipRmsInSecond(kHub, t0);
     std::printf("tip RMS over [%d, %d] s: flex-lqg %.4f %.4f, hub %.4f %.4f m/s^2\n", t0, t0 + 1,
                 lqg[0], lqg[1], hub[0], hub[1]);
-    if (t0 < 5) {
-      EXPECT_LT(lqg.maxCoeff(), 0.3 * hub.maxCoeff()) << t0;
-    } else {
-      EXPECT_LT(lqg.maxCoeff(), 1.1 * hub.maxCoeff()) << t0;
+    EXPECT_LT(lqg.maxCoeff(), 0.3 * hub.maxCoeff()) << t0;
+  }
+}
+
+// The final second (the success window) is set by the sensor noise fed back,
+// mostly the encoder's quantisation (docs/decisions.md "FlexArm reach:
+// vibration in the settled phase"); flex-lqg's settled phase, a filter of
+// lower bandwidth once the hubs are near their targets, makes it at least 3x
+// quieter than the one-phase LQR on the hub angles alone, summed over a few
+// grid36 targets, and quieter on each. Without the settled phase
+// (settle_error_deg = 0) it is not (0.8-2.5x on these targets).
+TEST(FlexLqgTest, SettledPhaseQuietsTheFinalSecondThreeFoldBelowTheHubLqr) {
+  const std::vector<std::pair<double, double>> targets = {
+      {25, 50}, {-25, -10}, {5, -10}, {-15, 30}};
+  const Options one_phase = {{"settle_error_deg", 0.0}};
+  Eigen::Vector2d lqg_sum = Eigen::Vector2d::Zero(), hub_sum = lqg_sum, one_sum = lqg_sum;
+  for (const auto& [t1, t2] : targets) {
+    SCOPED_TRACE(std::to_string(t1) + ", " + std::to_string(t2));
+    const ReachMetrics lqg = Reach(t1, t2, kLqg), hub = Reach(t1, t2, kHub),
+                       one = Reach(t1, t2, one_phase);
+    std::printf(
+        "(%g, %g) deg: final-second tip RMS flex-lqg %.4f %.4f, one phase %.4f %.4f, "
+        "hub %.4f %.4f m/s^2\n",
+        t1, t2, lqg.accel_rms[0], lqg.accel_rms[1], one.accel_rms[0], one.accel_rms[1],
+        hub.accel_rms[0], hub.accel_rms[1]);
+    EXPECT_TRUE(lqg.success);
+    for (int k = 0; k < 2; ++k) {
+      EXPECT_LT(lqg.accel_rms[k], 0.5 * hub.accel_rms[k]) << "a" << k + 1;
+      lqg_sum[k] += lqg.accel_rms[k];
+      hub_sum[k] += hub.accel_rms[k];
+      one_sum[k] += one.accel_rms[k];
     }
+  }
+  for (int k = 0; k < 2; ++k) {
+    EXPECT_LT(3 * lqg_sum[k], hub_sum[k]) << "a" << k + 1;
+    // the settled phase is what does it: one phase is not 3x below the hub LQR
+    EXPECT_GT(3 * one_sum[k], hub_sum[k]) << "a" << k + 1;
   }
 }
 
