@@ -197,6 +197,123 @@ class FlexLqg : public Controller {
   Eigen::Vector2d u_prev_ = Eigen::Vector2d::Zero();
 };
 
+// feedback = zv: input shaping and a PD on the hubs. The move from the start
+// to the targets follows a minimum-jerk profile s(t) over move_s seconds,
+// shaped by a zero-vibration (ZV) shaper on each of the first two free-hub
+// modes of the linearised model at theta2 = 0, convolved (four impulses at 0,
+// T1/2, T2/2, (T1 + T2)/2 with T the damped periods): r(t) = theta0 +
+// sum_j A_j s(t - t_j) (theta* - theta0). The drives get the rigid-arm
+// feedforward (M_r rdd + D_r rd on the hub rows and columns of the linear
+// model, per volt) and a PD on the tracking error, u_i += kp_i (r_i -
+// theta_i) + kd_i (rd_i - w_i), with kp_i = J_i wc^2 / Kt_i and kd_i = 2 zeta
+// J_i wc / Kt_i on the rigid hub inertias J_i (the diagonal of M_r), and w_i
+// the observation's hub rate through two first-order low-passes at
+// rate_filter_hz (the hub-1 rotor behind the root spring cannot take an
+// unfiltered rate gain at 10 ms).
+struct ZvPdDesign {
+  std::vector<double> times, amplitudes;         // shaper impulses [s], sum 1
+  Eigen::Matrix2d feedforward_m, feedforward_d;  // [V s^2/rad], [V s/rad]
+  Eigen::Vector2d kp, kd;                        // [V/rad], [V s/rad]
+  double filter_pole = 0;                        // per-step pole of each low-pass
+  double move_s = 1.5;                           // [s]
+  double dt = 0.01;
+};
+
+// The ZV shaper of one mode (f [Hz], zeta) convolved into (times, amplitudes):
+// amplitudes 1 / (1 + K), K / (1 + K) at 0 and half the damped period,
+// K = exp(-zeta pi / sqrt(1 - zeta^2)).
+void AppendZvShaper(double f, double zeta, std::vector<double>* times,
+                    std::vector<double>* amplitudes) {
+  const double wd = 2 * M_PI * f * std::sqrt(1 - zeta * zeta);
+  const double k = std::exp(-zeta * M_PI / std::sqrt(1 - zeta * zeta));
+  const std::vector<double> t0 = *times, a0 = *amplitudes;
+  times->clear();
+  amplitudes->clear();
+  for (size_t i = 0; i < t0.size(); ++i) {
+    times->push_back(t0[i]);
+    amplitudes->push_back(a0[i] / (1 + k));
+    times->push_back(t0[i] + M_PI / wd);
+    amplitudes->push_back(a0[i] * k / (1 + k));
+  }
+}
+
+class FlexZvPd : public Controller {
+ public:
+  explicit FlexZvPd(ZvPdDesign d) : d_(std::move(d)) {}
+
+  void Reset(uint64_t /*episode_seed*/) override {
+    step_ = 0;
+    w1_.setZero();
+    w2_.setZero();
+  }
+
+  void Act(const Eigen::Ref<const Eigen::VectorXd>& obs,
+           Eigen::Ref<Eigen::VectorXd> action) override {
+    const Eigen::Index m = obs.size();
+    const Eigen::Vector2d theta(obs[0], obs[2]), rate(obs[1], obs[3]);
+    const Eigen::Vector2d target(obs[m - 2], obs[m - 1]);
+    if (step_ == 0) start_ = theta;
+    // the shaped minimum-jerk profile and its first two derivatives
+    const double t = step_ * d_.dt, tm = d_.move_s;
+    double s = 0, sd = 0, sdd = 0;
+    for (size_t i = 0; i < d_.times.size(); ++i) {
+      const double x = std::clamp((t - d_.times[i]) / tm, 0.0, 1.0);
+      const double a = d_.amplitudes[i];
+      s += a * x * x * x * (10 - 15 * x + 6 * x * x);
+      sd += a * 30 * x * x * (1 - x) * (1 - x) / tm;
+      sdd += a * 60 * x * (1 - x) * (1 - 2 * x) / (tm * tm);
+    }
+    const Eigen::Vector2d delta = target - start_;
+    const Eigen::Vector2d r = start_ + s * delta, rd = sd * delta, rdd = sdd * delta;
+    w1_ = d_.filter_pole * w1_ + (1 - d_.filter_pole) * rate;
+    w2_ = d_.filter_pole * w2_ + (1 - d_.filter_pole) * w1_;
+    const Eigen::Vector2d u = d_.feedforward_m * rdd + d_.feedforward_d * rd +
+                              d_.kp.cwiseProduct(r - theta) + d_.kd.cwiseProduct(rd - w2_);
+    action = u.cwiseMax(-kVoltageLimit).cwiseMin(kVoltageLimit);
+    ++step_;
+  }
+
+ private:
+  ZvPdDesign d_;
+  int step_ = 0;
+  Eigen::Vector2d start_ = Eigen::Vector2d::Zero(), w1_ = start_, w2_ = start_;
+};
+
+ZvPdDesign MakeZvPdDesign(const FlexArmEnv& env, double bandwidth, double zeta,
+                          double rate_filter_hz, double move_s, double dt) {
+  const FlexArmModel& model = env.model();
+  const int i2 = model.params().theta2_index();
+  ZvPdDesign d;
+  d.dt = dt;
+  const Eigen::VectorXd hz = model.ModalFrequencies(0.0, false);
+  d.times = {0.0};
+  d.amplitudes = {1.0};
+  for (int k = 0; k < 2 && k < hz.size(); ++k) {
+    // stiffness-proportional damping: zeta_k = beta omega_k / 2
+    const double mode_zeta = 0.5 * model.params().damping_beta * 2 * M_PI * hz[k];
+    AppendZvShaper(hz[k], std::min(mode_zeta, 0.5), &d.times, &d.amplitudes);
+  }
+  const FlexArmLinearModel lin = model.Linearise(0.0);
+  const int hubs[2] = {0, i2};
+  Eigen::Matrix2d m_rigid, d_rigid;
+  for (int a = 0; a < 2; ++a) {
+    for (int b = 0; b < 2; ++b) {
+      m_rigid(a, b) = lin.M(hubs[a], hubs[b]);
+      d_rigid(a, b) = lin.D(hubs[a], hubs[b]);
+    }
+  }
+  const Eigen::Vector2d kt = env.torque_constants(), J = m_rigid.diagonal();
+  d.feedforward_m = kt.cwiseInverse().asDiagonal() * m_rigid;
+  d.feedforward_d = kt.cwiseInverse().asDiagonal() * d_rigid;
+  d.move_s = move_s;
+  for (int i = 0; i < 2; ++i) {
+    d.kp[i] = J[i] * bandwidth * bandwidth / kt[i];
+    d.kd[i] = 2 * zeta * J[i] * bandwidth / kt[i];
+  }
+  d.filter_pole = std::exp(-2 * M_PI * rate_filter_hz * dt);
+  return d;
+}
+
 }  // namespace
 
 TeacherSpec FlexLqgSpec() {
@@ -204,12 +321,19 @@ TeacherSpec FlexLqgSpec() {
       "flex-lqg",
       "point-to-point reach with vibration suppression: discrete LQR on the linearised "
       "flexible model and a steady-state Kalman filter on the encoder angles and tip "
-      "accelerometers, scheduled on theta2 (FlexArm-v0 with option task=reach)",
+      "accelerometers, scheduled on theta2, with a quieter design once settled; or "
+      "(feedback=zv) a ZV-shaped move and a PD on the hubs (FlexArm-v0 with option task=reach)",
       "source 002 rig (hub encoders, tip accelerometers); docs/design.md §4.4, §5",
       {"FlexArm-v0"},
       {{"feedback", std::string("lqg"),
-        "lqg (LQR + Kalman filter on [theta1, theta2, a1, a2]) or hub (LQR on the rigid "
-        "model from the hub angles and rates alone: the comparison)"},
+        "lqg (LQR + Kalman filter on [theta1, theta2, a1, a2]), hub (the same LQR with cost "
+        "and filter on the hub angles alone: the comparison) or zv (a ZV-shaped target and "
+        "a PD on the hubs: the second comparison)"},
+       {"zv_move_s", 1.5, "zv: duration of the minimum-jerk move before shaping [s]"},
+       {"zv_bandwidth", 1.5, "zv: PD bandwidth on the rigid hub inertias [rad/s]"},
+       {"zv_damping", 0.7, "zv: PD damping ratio"},
+       {"zv_rate_filter_hz", 3.0,
+        "zv: cut-off of each of the two low-passes on the hub rates [Hz]"},
        {"schedule_step_deg", 10.0,
         "one design per this many degrees of theta2 across the stop range; 0 = one design "
         "at theta2 = 0"},
@@ -230,7 +354,12 @@ TeacherSpec FlexLqgSpec() {
 std::unique_ptr<Controller> MakeFlexLqg(const Env& env, const Options& options) {
   static const TeacherSpec spec = FlexLqgSpec();
   OptionReader reader("teacher flex-lqg", spec.options, options);
-  const bool hub = reader.GetChoice("feedback", {"lqg", "hub"}) == "hub";
+  const std::string feedback = reader.GetChoice("feedback", {"lqg", "hub", "zv"});
+  const bool hub = feedback == "hub";
+  const double zv_bandwidth = reader.GetNumberIn("zv_bandwidth", 1e-3, 1e3);
+  const double zv_damping = reader.GetNumberIn("zv_damping", 0, 10);
+  const double zv_rate_filter_hz = reader.GetNumberIn("zv_rate_filter_hz", 1e-3, 1e3);
+  const double zv_move_s = reader.GetNumberIn("zv_move_s", 0.05, 5);
   const double step_deg = reader.GetNumberIn("schedule_step_deg", 0, 180);
   Weights w;
   w.angle_tol = reader.GetNumberIn("angle_tol_deg", 1e-6, 1e3) * kDeg;
@@ -251,6 +380,10 @@ std::unique_ptr<Controller> MakeFlexLqg(const Env& env, const Options& options) 
     throw InvalidArgument(
         "teacher flex-lqg drives FlexArm-v0's task reach: make the env with option "
         "task=reach (the excite task has no targets; its teacher is bangbang-excite)");
+  }
+  if (feedback == "zv") {
+    return std::make_unique<FlexZvPd>(MakeZvPdDesign(*arm, zv_bandwidth, zv_damping,
+                                                     zv_rate_filter_hz, zv_move_s, env.spec().dt));
   }
   // the scheduling grid: 0, +-step, ... within the stop
   std::vector<double> grid = {0.0};

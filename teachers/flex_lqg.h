@@ -42,6 +42,10 @@
 // the direct-drive hub (J_h1 = 1.2e-4 kg m^2) behind the stiff root spring
 // cannot take the rate gain a 5 s reach needs (docs/decisions.md "FlexArm
 // reach").
+// feedback = zv: the second comparison, input shaping and a PD on the hubs
+// (no filter, no accelerometers): a minimum-jerk move shaped by ZV shapers on
+// the first two free-hub modes, rigid-arm feedforward and a low-gain PD on
+// low-passed hub rates (FlexZvPd in flex_lqg.cc).
 #ifndef DEMOGYM_TEACHERS_FLEX_LQG_H_
 #define DEMOGYM_TEACHERS_FLEX_LQG_H_
 

@@ -155,6 +155,30 @@ TEST(FlexLqgTest, SettledPhaseQuietsTheFinalSecondThreeFoldBelowTheHubLqr) {
   }
 }
 
+// feedback = zv, the input-shaped PD: the ZV-shaped minimum-jerk move, the
+// rigid-arm feedforward and a low-gain PD on filtered hub rates reach and hold
+// with quiet tips; with the rate low-passes at 10 Hz instead of 3 the sampled
+// hub-1 rotor mode is no longer attenuated and the loop goes unstable
+// (docs/decisions.md "FlexArm reach: vibration in the settled phase").
+TEST(FlexLqgTest, InputShapedPdReachesQuietlyAndNeedsItsRateFilter) {
+  const Options zv = {{"feedback", std::string("zv")}};
+  for (const auto& [t1, t2] : std::vector<std::pair<double, double>>{{25, 50}, {-5, 10}}) {
+    SCOPED_TRACE(std::to_string(t1) + ", " + std::to_string(t2));
+    const ReachMetrics m = Reach(t1, t2, zv);
+    Print("flex-lqg feedback=zv", m);
+    EXPECT_TRUE(m.success);
+    EXPECT_LE(std::abs(m.mean_err[0]), 0.5);
+    EXPECT_LE(std::abs(m.mean_err[1]), 0.5);
+    EXPECT_LT(m.accel_rms[0], 0.02);
+    EXPECT_LT(m.accel_rms[1], 0.02);
+  }
+  const ReachMetrics fast =
+      Reach(25, 50, {{"feedback", std::string("zv")}, {"zv_rate_filter_hz", 10.0}});
+  Print("zv, rate filter 10 Hz", fast);
+  EXPECT_FALSE(fast.success);
+  EXPECT_GT(fast.rate_rms[0], 10.0);
+}
+
 TEST(FlexLqgTest, RefusesTheExciteTaskAndBadOptions) {
   std::unique_ptr<Env> excite = BuiltinEnvs().Make("FlexArm-v0", {});
   ExpectError([&] { BuiltinTeachers().Make("flex-lqg", *excite, {}); }, ErrorCode::kInvalidArgument,

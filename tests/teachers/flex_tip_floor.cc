@@ -6,10 +6,12 @@
 // and prints the RMS of the true tip accelerations a1, a2 over the final 1 s
 // (FinalTipAccelerationRms) per target, then the median over the grid.
 //
-//   flex_tip_floor [--env-only] [LABEL=teacher-option,...]...
+//   flex_tip_floor [--env-only] [--end-s S] [LABEL=teacher-option,...]...
 // each argument one teacher configuration, e.g. `hub=feedback=hub`
 // `lqg=` (defaults) `soft=voltage_scale=0.5`; numbers or text values.
-// --env-only: the env's noise alone (a quarter of the episodes).
+// --env-only: the env's noise alone (a quarter of the episodes); --end-s S:
+// cut the episodes at S s (default 6), so the RMS is over [S - 1, S] s (the
+// success flags then judge that second).
 // A measurement tool, not a test: it runs 36 x 4 episodes per configuration.
 #include <Eigen/Core>
 #include <algorithm>
@@ -69,9 +71,12 @@ double Median(std::vector<double> v) {
 int Main(int argc, char** argv) {
   std::vector<Config> configs;
   bool env_only = false;
+  int end_s = 6;  // the episode is cut at end_s: the RMS is over [end_s - 1, end_s]
   for (int i = 1; i < argc; ++i) {
     if (std::string(argv[i]) == "--env-only") {
       env_only = true;
+    } else if (std::string(argv[i]) == "--end-s" && i + 1 < argc) {
+      end_s = std::atoi(argv[++i]);
     } else {
       configs.push_back(ParseConfig(argv[i]));
     }
@@ -104,6 +109,7 @@ int Main(int argc, char** argv) {
       for (size_t p = 0; p < plants.size(); ++p) {
         Options env_options = plants[p].second;
         env_options["task"] = std::string("reach");
+        env_options["max_episode_steps"] = 100.0 * end_s;
         std::unique_ptr<Env> env = BuiltinEnvs().Make("FlexArm-v0", env_options);
         const Trajectory t = RunEpisode(env.get(), c.get(), g, &start);
         const Eigen::Vector2d rms =
