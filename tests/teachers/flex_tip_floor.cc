@@ -15,6 +15,7 @@
 // A measurement tool, not a test: it runs 36 x 4 episodes per configuration.
 #include <Eigen/Core>
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <memory>
@@ -22,6 +23,7 @@
 #include <utility>
 #include <vector>
 
+#include "core/status.h"
 #include "core/trajectory.h"
 #include "envs/common/registry.h"
 #include "envs/flexarm.h"
@@ -150,4 +152,11 @@ int Main(int argc, char** argv) {
 }  // namespace
 }  // namespace demogym
 
-int main(int argc, char** argv) { return demogym::Main(argc, argv); }
+int main(int argc, char** argv) {
+  try {
+    return demogym::Main(argc, argv);
+  } catch (const demogym::Error& e) {
+    std::fprintf(stderr, "flex_tip_floor: %s\n", e.what());
+    return 2;
+  }
+}
