@@ -4,28 +4,24 @@ double-buffered halves when their count is even (one half stepping while
 the callable runs on the other: demogym.double_buffer, §3.8), else one
 handle; one Reset with per-env seeds (and grid36's start states), then
 Steps until every env's episode is over, the callable called once per
-half-step on the half's (n / 2, obs_dim) batch. The episodes, seeds and
-per-episode fields are those of the server's Evaluate (grid36: the env's
+half-step on the half's (n / 2, obs_dim) batch (the loop of
+demogym.learning.protocol_episodes, as in demogym.evaluate). The episodes,
+seeds and per-episode fields are those of the server's Evaluate (grid36: the env's
 execution grid, episode k seeded seed + k; random:N,S: episode k seeded
 S + k from the start distribution), so an MlpPolicy gets the same outcomes
-either way.
-
-The step loop touches only what the outcome needs: the observations and the
-terminated/truncated flags of every reply; the Info records (true state,
-success) are read only for an env whose episode just ended, from its half's
-last `window` replies kept (the success window of final_window_mean)."""
+either way."""
 from __future__ import annotations
 
-import collections
-from typing import Any, Callable, Deque, Dict, List, Mapping, Optional, Union
+from typing import Any, Callable, Dict, Mapping, Optional, Union
 
 import numpy as np
 
 from demogym._batching import BatchActor
 from demogym.client import DEFAULT_TIMEOUT_S, Client
-from demogym.double_buffer import DoubleBuffer, halves, is_stateful
+from demogym.double_buffer import halves, is_stateful
 from demogym.envs import RemoteVectorEnv
 from demogym.learning.policies import MlpPolicy, _parse_protocol, with_observation_convention
+from demogym.learning.protocol_episodes import run_protocol_episodes
 
 EVALUATION_SEED = 1000000  # the server's Evaluate default (fresh sensor-noise seeds)
 
@@ -78,47 +74,11 @@ def run_protocol(policy: Policy, env_id: str, options: Mapping[str, Any],
             window_s = env_options.get("success_window_s", spec.options.get("success_window_s"))
             window = max(1, int(round(float(window_s) / spec.dt))) if window_s else 1
             act = BatchActor(policy, spec.act_dim, vectorized)
-            per_episode = _episodes(env, act, seeds, starts, window)
+            per_episode = [{key: e[key] for key in PER_EPISODE_FIELDS}
+                           for e in run_protocol_episodes(env, act, seeds, starts, window)]
         finally:
             env.close()
     successes = sum(1 for e in per_episode if e["success"])
     return {"episodes": n, "successes": successes, "success_rate": successes / n,
             "per_episode": per_episode}
-
-
-def _episodes(env: RemoteVectorEnv, act: Callable[[np.ndarray], np.ndarray],
-              seeds: List[int], starts: Optional[np.ndarray],
-              window: int) -> List[Dict[str, Any]]:
-    n, act_dim = env.num_envs, env.demogym_spec.act_dim
-    obs, info = env.reset(seed=seeds,
-                          options=None if starts is None else {"initial_states": starts})
-    initial = np.array(info["state"], dtype=np.float64)
-    m = env.batch_size
-    # each half's last replies (demogym.double_buffer: one half steps while `act` runs)
-    recent: List[Deque[Any]] = [collections.deque(maxlen=window) for _ in range(n // m)]
-    live = np.ones(n, dtype=bool)
-    steps = np.zeros(n, dtype=np.int64)
-    terminated = np.zeros(n, dtype=bool)
-    success = np.zeros(n, dtype=bool)
-    window_mean = np.zeros((n, initial.shape[1]))
-    loop = DoubleBuffer(env, lambda o: np.asarray(act(o)).reshape(-1, act_dim))
-    for half in loop.run(obs):  # finished envs' actions are ignored
-        rows = half.rows  # the half's envs: views of the per-env arrays
-        k = rows.start // m
-        recent[k].append(half)
-        steps[rows] += live[rows]
-        ended = np.flatnonzero(live[rows] & (half.terminated | half.truncated))
-        if ended.size:  # once per episode; a half's live envs have stepped alike
-            i = rows.start + ended
-            terminated[i] = half.terminated[ended]
-            success[i] = [bool(half.info(int(j)).get("success", False)) for j in ended]
-            w = max(1, min(window, int(steps[i[0]])))
-            window_mean[i] = np.mean([b.states(ended) for b in list(recent[k])[-w:]], axis=0)
-            live[i] = False
-        if not live[rows].any():
-            loop.stop(half.env_ids)
-    return [{"index": k, "seed": int(seeds[k]), "initial_state": initial[k].tolist(),
-             "success": bool(success[k]), "terminated": bool(terminated[k]),
-             "steps": int(steps[k]), "final_window_mean": window_mean[k].tolist()}
-            for k in range(n)]
 

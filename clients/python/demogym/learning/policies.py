@@ -16,10 +16,11 @@ from demogym._options import options_to_wire
 from demogym.client import DEFAULT_TIMEOUT_S, Client
 from demogym.specs import EnvSpec
 from demogym.data.episode import episode_from_wire
-from demogym.double_buffer import DoubleBuffer, halves, is_stateful
+from demogym.double_buffer import halves, is_stateful
 from demogym.envs import RemoteEnv, RemoteVectorEnv
 from demogym.job_options import env_options as job_env_options
 from demogym.job_options import with_observation_convention
+from demogym.learning.protocol_episodes import run_protocol_episodes
 from demogym.data.features import (FeatureHistory, compute_features, history_steps,
                                    parse_features, parse_history_features)
 
@@ -535,42 +536,9 @@ def _run_chunk(env_id: str, starts: List[tuple], first_index: int,
     n = len(starts)
     with RemoteVectorEnv(env_id, n, endpoint=endpoint, timeout_s=timeout_s,
                          batch_size=halves(n, stateful), **options) as env:
-        reset_options = None
-        if starts[0][1] is not None:
-            reset_options = {"initial_states": np.stack([s for _, s in starts])}
-        obs, info = env.reset(seed=[s for s, _ in starts], options=reset_options)
-        states: List[List[np.ndarray]] = [[info["state"][i]] for i in range(n)]
-        initial = [info["state"][i].copy() for i in range(n)]
-        rewards: List[List[float]] = [[] for _ in range(n)]
-        done = np.zeros(n, dtype=bool)
-        terminated = np.zeros(n, dtype=bool)
-        success = np.zeros(n, dtype=bool)
-        loop = DoubleBuffer(env, act)  # one half steps while `act` runs on the other
-        for half in loop.run(obs):
-            rows, info = half.rows, half.infos()  # the half's envs: views of per-env arrays
-            reward, term, trunc = half.rewards, half.terminated, half.truncated
-            for j in np.flatnonzero(~done[rows]):
-                i = rows.start + j
-                rewards[i].append(float(reward[j]))
-                states[i].append(info["state"][j])
-                if term[j] or trunc[j]:
-                    done[i] = True
-                    terminated[i] = bool(term[j])
-                    success[i] = bool(info.get("_success", np.zeros(len(trunc), bool))[j] and
-                                      info["success"][j])
-            if done[rows].all():
-                loop.stop(half.env_ids)
-    out = []
-    for i, (episode_seed, _) in enumerate(starts):
-        steps = len(rewards[i])
-        w = max(1, min(window, steps))
-        tail = np.stack(states[i][-w:])
-        out.append({"index": first_index + i, "seed": int(episode_seed),
-                    "initial_state": initial[i].tolist(), "success": bool(success[i]),
-                    "terminated": bool(terminated[i]), "steps": steps,
-                    "total_reward": float(np.sum(rewards[i])),
-                    "final_window_mean": tail.mean(axis=0).tolist()})
-    return out
+        initial = None if starts[0][1] is None else np.stack([s for _, s in starts])
+        return run_protocol_episodes(env, act, [s for s, _ in starts], initial, window,
+                                     first_index)
 
 
 def evaluate_remote(policy: Union[str, os.PathLike, MlpPolicy, None], env_id: str,
