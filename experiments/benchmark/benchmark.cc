@@ -366,7 +366,7 @@ json RunBenchmark(Client* client, const BenchmarkSuite& suite, const BenchmarkSe
   }
   if (fs::exists(out / kManifest)) {
     const json existing = ReadJson(out / kManifest, "its manifest");
-    const bool other_run = WithoutRobustness(existing) != WithoutRobustness(manifest);
+    const bool other_run = WithoutLearnerParameters(existing) != WithoutLearnerParameters(manifest);
     if (other_run && !options.replace_other_run) {
       throw InvalidArgument(out_dir +
                             " holds another benchmark run (its benchmark.json differs: "
@@ -377,6 +377,11 @@ json RunBenchmark(Client* client, const BenchmarkSuite& suite, const BenchmarkSe
       for (const char* old : {"runs", "reference", "work", "summary.json", "summary.md"}) {
         fs::remove_all(out / old, ec);
       }
+    } else if (WithoutRobustness(existing) != WithoutRobustness(manifest) && options.progress) {
+      std::fprintf(stderr,
+                   "benchmark: %s: the learners' parameters differ from its last run; the cells "
+                   "whose run.json records other parameters run again, the others are kept\n",
+                   out_dir.c_str());
     } else if (existing != manifest && options.progress) {
       std::fprintf(stderr,
                    "benchmark: %s: the robustness axes differ from its last run; the cells are "
@@ -422,12 +427,22 @@ json RunBenchmark(Client* client, const BenchmarkSuite& suite, const BenchmarkSe
     const BenchmarkCell& cell = cells[j - sel.tasks.size()];
     const fs::path path = RunPath(out, cell);
     const fs::path timing_path = path.parent_path() / "timing.json";
+    const fs::path robust_path = RobustnessPath(out, cell);
     json run;
-    if (fs::exists(path)) {
+    if (fs::exists(path)) run = ReadJson(path, "the run");
+    if (!run.is_null() && StaleCell(suite, cell, run)) {
+      if (options.progress) {
+        std::fprintf(stderr, "benchmark: %s was made with other learner parameters, run again\n",
+                     cell.Path().c_str());
+      }
+      run = nullptr;
+    }
+    if (!run.is_null()) {
       if (options.progress)
         std::fprintf(stderr, "benchmark: %s complete, kept\n", cell.Path().c_str());
-      run = ReadJson(path, "the run");
     } else {
+      // the axes of an earlier policy of this cell are not this one's
+      fs::remove(robust_path, ec);
       fs::create_directories(path.parent_path(), ec);
       CellRunOptions cell_options;
       cell_options.epochs = sel.epochs;
@@ -444,7 +459,6 @@ json RunBenchmark(Client* client, const BenchmarkSuite& suite, const BenchmarkSe
       }
     }
     const BenchmarkTask& task = suite.Task(cell.task);
-    const fs::path robust_path = RobustnessPath(out, cell);
     if (CellRunsRobustness(suite, sel, cell) && !KeptRobustness(robust_path, task)) {
       const auto start = std::chrono::steady_clock::now();
       const json robustness = RunCellRobustness(client, task, run);

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <utility>
 
 #include "core/status.h"
 
@@ -53,6 +54,27 @@ json WithoutRobustness(json manifest) {
   }
   if (manifest.contains("selection")) manifest["selection"].erase("robustness");
   return manifest;
+}
+
+json WithoutLearnerParameters(json manifest) {
+  manifest = WithoutRobustness(std::move(manifest));
+  if (!manifest.contains("suite")) return manifest;
+  json& suite = manifest["suite"];
+  if (suite.contains("learners") && suite["learners"].is_array()) {
+    for (json& l : suite["learners"]) {
+      if (l.is_object()) l = {{"name", l.value("name", "")}, {"kind", l.value("kind", "")}};
+    }
+  }
+  if (suite.contains("tasks") && suite["tasks"].is_array()) {
+    for (json& t : suite["tasks"]) t.erase("learners");
+  }
+  return manifest;
+}
+
+bool StaleCell(const BenchmarkSuite& suite, const BenchmarkCell& cell, const json& run) {
+  const BenchmarkLearner& learner = suite.Learner(cell.learner);
+  return run.value("learner_kind", "") != learner.kind ||
+         run.value("parameters", json()) != suite.Parameters(learner, suite.Task(cell.task));
 }
 
 json IntervalJson(const Interval& i) { return json::array({i.low, i.high}); }

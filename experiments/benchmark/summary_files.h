@@ -35,6 +35,17 @@ bool CellRunsRobustness(const BenchmarkSuite& suite, const BenchmarkSelection& s
 // same cells, so axes may be added to (or changed in) an existing OUT.
 nlohmann::json WithoutRobustness(nlohmann::json manifest);
 
+// WithoutRobustness without the learners' recipes as well: each learner's
+// parameters (its name and kind stay) and the tasks' learner overrides. Two
+// runs equal in this score the same cells on the same tasks, budgets,
+// protocols and seeds; a kept cell is checked against its recorded
+// "parameters" (StaleCell).
+nlohmann::json WithoutLearnerParameters(nlohmann::json manifest);
+
+// Whether the cell's run.json `run` was made with other parameters (or
+// another kind) of its learner than `suite` now gives it, so it must run again.
+bool StaleCell(const BenchmarkSuite& suite, const BenchmarkCell& cell, const nlohmann::json& run);
+
 // benchmark.json's document.
 nlohmann::json Manifest(const BenchmarkSuite& suite, const BenchmarkSelection& selection);
 

@@ -7,7 +7,8 @@
 // unsharded run, every cell's run.json byte-identical across the two runs;
 // the robustness axes: suite errors, robustness.json against a direct
 // Evaluate with the step's option, axes added to a finished run without
-// training, shards, and the robustness score against a hand computation.
+// training, shards, and the robustness score against a hand computation; a
+// changed learner recipe runs that learner's cells again and keeps the rest.
 #include "experiments/benchmark/benchmark.h"
 
 #include <gtest/gtest.h>
@@ -593,6 +594,60 @@ TEST_F(BenchmarkTest, AxesAreAddedToAFinishedRunWithoutTraining) {
   BenchmarkSelection two = selection;
   two.seeds = 2;
   EXPECT_THROW(RunBenchmark(client_.get(), robust, two, options, out.string()), Error);
+}
+
+TEST_F(BenchmarkTest, ALearnerRecipeChangeRunsOnlyThatLearnersCellsAgain) {
+  BenchmarkSelection selection;
+  selection.learners = {"bc", "bc-ensemble"};
+  selection.seeds = 1;
+  BenchmarkRunOptions options;
+  options.progress = false;
+  const fs::path out = dir_ / "run";
+  const fs::path bc = out / "runs" / "cartpole-swingup" / "bc" / "b250" / "seed_0";
+  const fs::path ensemble = out / "runs" / "cartpole-swingup" / "bc-ensemble" / "b250" / "seed_0";
+  RunBenchmark(client_.get(), ParseSuite(TinyRobustSuite(), "tiny"), selection, options,
+               out.string());
+  const std::string bc_bytes = ReadText(bc / "run.json");
+  const auto bc_time = fs::last_write_time(bc / "run.json");
+  const std::string bc_robust = ReadText(bc / "robustness.json");
+  EXPECT_EQ(ReadJsonFile(ensemble / "run.json")["parameters"]["members"], 3);
+
+  // the ensemble's recipe changes (a task override): its cell runs again,
+  // its axes with it; bc's cell and axes are kept
+  json doc = TinyRobustSuite();
+  doc["tasks"][0]["learners"] = {{"bc-ensemble", {{"members", 2}}}};
+  const BenchmarkSuite changed = ParseSuite(doc, "tiny");
+  const json summary = RunBenchmark(client_.get(), changed, selection, options, out.string());
+  EXPECT_EQ(ReadText(bc / "run.json"), bc_bytes);
+  EXPECT_TRUE(fs::last_write_time(bc / "run.json") == bc_time);
+  EXPECT_EQ(ReadText(bc / "robustness.json"), bc_robust);
+  const json run = ReadJsonFile(ensemble / "run.json");
+  EXPECT_EQ(run["parameters"]["members"], 2);
+  EXPECT_EQ(run["learner_record"]["members"], 2);
+  const BenchmarkTask& task = changed.tasks.front();
+  const auto policy = std::make_shared<const Policy>(PolicyFromJson(run["policy"]));
+  const json direct = DirectStep(client_.get(), task, task.robustness.axes[0], 0.5, policy);
+  EXPECT_TRUE(ReadJsonFile(ensemble / "robustness.json")["axes"][0]["steps"][0]["per_episode"] ==
+              direct["per_episode"]);
+  EXPECT_EQ(ReadJsonFile(out / "benchmark.json")["suite"], doc);
+  ASSERT_EQ(summary["cells"].size(), 2u);
+
+  // a run.json removed by hand runs again with its own axes, not the ones
+  // left beside it (here the ensemble's: the same axes, another policy)
+  const std::string ensemble_robust = ReadText(ensemble / "robustness.json");
+  ASSERT_NE(ensemble_robust, bc_robust);
+  fs::remove(bc / "run.json");
+  std::ofstream(bc / "robustness.json", std::ios::binary | std::ios::trunc) << ensemble_robust;
+  RunBenchmark(client_.get(), changed, selection, options, out.string());
+  EXPECT_EQ(ReadText(bc / "run.json"), bc_bytes);  // deterministic
+  EXPECT_EQ(ReadText(bc / "robustness.json"), bc_robust);
+
+  // a change of a task (not a learner's recipe) is still another run
+  json budgets = doc;
+  budgets["tasks"][0]["budgets"] = {300};
+  EXPECT_THROW(
+      RunBenchmark(client_.get(), ParseSuite(budgets, "tiny"), selection, options, out.string()),
+      Error);
 }
 
 }  // namespace
