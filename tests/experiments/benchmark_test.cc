@@ -14,6 +14,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -127,8 +128,17 @@ TEST(BenchmarkSuiteTest, TheBuiltinSuiteHasItsTasksBudgetsAndLearners) {
   // a task's override wins over the learner's parameter
   EXPECT_EQ(s.Parameters(s.Learner("dagger"), s.Task("cartpole-home"))["rounds"], 7);
   EXPECT_EQ(s.Parameters(s.Learner("dagger"), s.Task("furuta"))["rounds"], 6);
+  EXPECT_EQ(s.Parameters(s.Learner("dagger"), s.Task("muscle"))["rounds"], 2);
   // and a parameter no task overrides is the learner's
-  EXPECT_EQ(s.Parameters(s.Learner("dagger"), s.Task("muscle"))["rounds"], 3);
+  EXPECT_EQ(s.Parameters(s.Learner("dagger"), s.Task("cartpole-swingup"))["rounds"], 3);
+  EXPECT_EQ(s.Parameters(s.Learner("dagger"), s.Task("muscle"))["round_epochs"], 100);
+  // cartpole-home at 45,000 labels is cartpole-t2-dagger's split: 10,000
+  // demonstration labels (2 x 5,000 steps), then 7 rounds of 5,000
+  const json home = s.Parameters(s.Learner("dagger"), s.Task("cartpole-home"));
+  const int demonstrations =
+      static_cast<int>(std::floor(home["init_fraction"].get<double>() * 45000));
+  EXPECT_EQ(demonstrations, 10000);
+  EXPECT_EQ((45000 - demonstrations) / home["rounds"].get<int>(), 5000);
 }
 
 TEST(BenchmarkSuiteTest, BadSuitesNameTheField) {
