@@ -430,7 +430,7 @@ json RunBenchmark(Client* client, const BenchmarkSuite& suite, const BenchmarkSe
     const fs::path robust_path = RobustnessPath(out, cell);
     json run;
     if (fs::exists(path)) run = ReadJson(path, "the run");
-    if (!run.is_null() && StaleCell(suite, cell, run)) {
+    if (!run.is_null() && StaleCell(suite, cell, run, sel.quick)) {
       if (options.progress) {
         std::fprintf(stderr, "benchmark: %s was made with other learner parameters, run again\n",
                      cell.Path().c_str());
@@ -446,6 +446,7 @@ json RunBenchmark(Client* client, const BenchmarkSuite& suite, const BenchmarkSe
       fs::create_directories(path.parent_path(), ec);
       CellRunOptions cell_options;
       cell_options.epochs = sel.epochs;
+      cell_options.quick = sel.quick;
       cell_options.progress = options.progress;
       cell_options.work_dir = (out / "work" / cell.Path()).string();
       CellResult r = RunBenchmarkCell(client, suite, cell, cell_options);

@@ -437,7 +437,7 @@ CellResult RunBenchmarkCell(Client* client, const BenchmarkSuite& suite, const B
   const auto start = std::chrono::steady_clock::now();
   const BenchmarkTask& task = suite.Task(cell.task);
   const BenchmarkLearner& learner = suite.Learner(cell.learner);
-  const json p = suite.Parameters(learner, task);
+  const json p = suite.CellParameters(learner, task, options.quick);
   const EnvSpec env = ListedEnv(client, task.env_id);
   Learnt l;
   if (learner.kind == "bc") {

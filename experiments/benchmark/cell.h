@@ -52,6 +52,7 @@ struct BenchmarkCell {
 
 struct CellRunOptions {
   int epochs = 0;         // > 0: every training's epochs (a quick run)
+  bool quick = false;     // a quick run: the suite's quick.learner_caps apply
   std::string work_dir;   // scratch (DAgger's rounds); removed afterwards
   bool progress = false;  // lines on stderr
 };

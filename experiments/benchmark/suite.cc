@@ -210,6 +210,18 @@ json BenchmarkSuite::Parameters(const BenchmarkLearner& learner, const Benchmark
   return p;
 }
 
+json BenchmarkSuite::CellParameters(const BenchmarkLearner& learner, const BenchmarkTask& task,
+                                    bool quick_run) const {
+  json p = Parameters(learner, task);
+  if (!quick_run) return p;
+  for (const auto& [key, cap] : quick.learner_caps.items()) {
+    if (p.contains(key) && p[key].is_number() && p[key].get<double>() > cap.get<double>()) {
+      p[key] = cap;
+    }
+  }
+  return p;
+}
+
 BenchmarkSuite ParseSuite(const json& document, const std::string& source) {
   const Reader r(source);
   if (!document.is_object()) r.Fail("(top level)", "a suite file is one JSON object");
@@ -232,6 +244,15 @@ BenchmarkSuite ParseSuite(const json& document, const std::string& source) {
   s.quick.budget_index = r.Int(quick, "budget_index", "quick.budget_index", 0, 0);
   s.quick.seeds = r.Int(quick, "seeds", "quick.seeds", 2, 1);
   s.quick.epochs = r.Int(quick, "epochs", "quick.epochs", 0, 0);
+  s.quick.learner_caps = quick.value("learner_caps", json::object());
+  if (!s.quick.learner_caps.is_object()) {
+    r.Fail("quick.learner_caps", "an object of learner parameter names and numbers");
+  }
+  for (const auto& [key, cap] : s.quick.learner_caps.items()) {
+    if (!cap.is_number() || cap.get<double>() <= 0) {
+      r.Fail("quick.learner_caps." + key, "a positive number");
+    }
+  }
 
   std::set<std::string> names;
   for (const json& l : r.Get(document, "learners", "learners")) {

@@ -10,7 +10,8 @@
 //    "seeds": 5, "seed_stride": 1000,        // run i's seed s = i * stride
 //    "primary_protocol": "grid36",           // the aggregates' score
 //    "bootstrap": {"reps": 50000, "profile_reps": 2000, "seed": 0},
-//    "quick": {"budget_index": 0, "seeds": 2, "epochs": 0},  // epochs 0: the task's
+//    "quick": {"budget_index": 0, "seeds": 2, "epochs": 0,   // epochs 0: the task's
+//              "learner_caps": {"validation_episodes": 20}},  // upper bounds, quick only
 //    "learners": [{"name": "bc", "kind": "bc", ...parameters}, ...],
 //    "tasks": [{"name", "env_id", "teacher", "teacher_options", "env_options"
 //               (collection: noise and all; execution drops actuator_noise_*),
@@ -95,6 +96,9 @@ struct BenchmarkQuick {
   int budget_index = 0;
   int seeds = 2;
   int epochs = 0;  // > 0: every training's epochs in a quick run
+  // upper bounds on learner parameters in a quick run (each applies where a
+  // learner's parameters, with the task's overrides, set that name higher)
+  nlohmann::json learner_caps = nlohmann::json::object();
 };
 
 struct BenchmarkSuite {
@@ -116,6 +120,10 @@ struct BenchmarkSuite {
   const BenchmarkLearner& Learner(const std::string& name) const;  // InvalidArgument if unknown
   // The learner's parameters with the task's overrides applied.
   nlohmann::json Parameters(const BenchmarkLearner& learner, const BenchmarkTask& task) const;
+  // The parameters a cell runs with: Parameters, and in a quick run each
+  // quick.learner_caps bound applied (what run.json records).
+  nlohmann::json CellParameters(const BenchmarkLearner& learner, const BenchmarkTask& task,
+                                bool quick) const;
 };
 
 // Parses a suite document; InvalidArgument naming the field (and `source`).

@@ -71,10 +71,12 @@ json WithoutLearnerParameters(json manifest) {
   return manifest;
 }
 
-bool StaleCell(const BenchmarkSuite& suite, const BenchmarkCell& cell, const json& run) {
+bool StaleCell(const BenchmarkSuite& suite, const BenchmarkCell& cell, const json& run,
+               bool quick) {
   const BenchmarkLearner& learner = suite.Learner(cell.learner);
   return run.value("learner_kind", "") != learner.kind ||
-         run.value("parameters", json()) != suite.Parameters(learner, suite.Task(cell.task));
+         run.value("parameters", json()) !=
+             suite.CellParameters(learner, suite.Task(cell.task), quick);
 }
 
 json IntervalJson(const Interval& i) { return json::array({i.low, i.high}); }

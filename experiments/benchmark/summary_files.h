@@ -43,8 +43,10 @@ nlohmann::json WithoutRobustness(nlohmann::json manifest);
 nlohmann::json WithoutLearnerParameters(nlohmann::json manifest);
 
 // Whether the cell's run.json `run` was made with other parameters (or
-// another kind) of its learner than `suite` now gives it, so it must run again.
-bool StaleCell(const BenchmarkSuite& suite, const BenchmarkCell& cell, const nlohmann::json& run);
+// another kind) of its learner than `suite` now gives it (in a quick run:
+// with its caps), so it must run again.
+bool StaleCell(const BenchmarkSuite& suite, const BenchmarkCell& cell, const nlohmann::json& run,
+               bool quick);
 
 // benchmark.json's document.
 nlohmann::json Manifest(const BenchmarkSuite& suite, const BenchmarkSelection& selection);

@@ -139,6 +139,14 @@ TEST(BenchmarkSuiteTest, TheBuiltinSuiteHasItsTasksBudgetsAndLearners) {
       static_cast<int>(std::floor(home["init_fraction"].get<double>() * 45000));
   EXPECT_EQ(demonstrations, 10000);
   EXPECT_EQ((45000 - demonstrations) / home["rounds"].get<int>(), 5000);
+  // a quick run caps DAgger's validation and candidates, not its split
+  const json quick = s.CellParameters(s.Learner("dagger"), s.Task("cartpole-home"), true);
+  EXPECT_EQ(quick["validation_episodes"], 20);
+  EXPECT_EQ(quick["round_restarts"], 1);
+  EXPECT_EQ(quick["rounds"], 7);
+  EXPECT_EQ(s.CellParameters(s.Learner("dagger"), s.Task("cartpole-home"), false), home);
+  EXPECT_EQ(s.CellParameters(s.Learner("dagger"), s.Task("cartpole-swingup"), true),
+            s.Parameters(s.Learner("dagger"), s.Task("cartpole-swingup")));
 }
 
 TEST(BenchmarkSuiteTest, BadSuitesNameTheField) {
@@ -159,6 +167,9 @@ TEST(BenchmarkSuiteTest, BadSuitesNameTheField) {
   doc = TinySuite();
   doc["tasks"][0]["protocols"] = {"random:10,1"};
   expect(doc, "primary protocol grid36");
+  doc = TinySuite();
+  doc["quick"]["learner_caps"] = {{"validation_episodes", "few"}};
+  expect(doc, "quick.learner_caps.validation_episodes");
   try {
     BuiltinSuite("imitation-v9");
     ADD_FAILURE();
