@@ -1,5 +1,6 @@
 # The ground floor (docs/design.md §1): status and errors, options, seeded
-# random streams, spaces, atomic files, trajectories, angles, statistics.
+# random streams, spaces, atomic files, trajectories, angles, statistics, the
+# discrete Riccati solver.
 # Depends on Eigen alone.
 add_library(demogym_core STATIC
   status.cc
@@ -8,7 +9,8 @@ add_library(demogym_core STATIC
   spaces.cc
   random.cc
   files.cc
-  statistics.cc)
+  statistics.cc
+  riccati.cc)
 demogym_target_defaults(demogym_core)
 target_link_libraries(demogym_core PUBLIC Eigen3::Eigen)
 # the bootstrap's intervals are the same bytes as the Python twin's: no fused

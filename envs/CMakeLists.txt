@@ -10,6 +10,7 @@ add_library(demogym_envs STATIC
   furuta.cc
   flexarm_kinematics.cc
   flexarm_reference.cc
+  flexarm_observer.cc
   flexarm.cc
   muscle_pneumatics.cc
   muscle_arm.cc

@@ -7,6 +7,7 @@
 #include <limits>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <variant>
 
 #include "core/status.h"
@@ -30,6 +31,8 @@ constexpr double kReachRateDegS = 2.0;     // RMS(theta_i_dot) [deg/s]
 constexpr double kReachAccelRms = 0.2;     // RMS(a_i) of the true tip accelerations [m/s^2]
 constexpr double kFixedTarget1Deg = 20.0;  // the fixed start's targets
 constexpr double kFixedTarget2Deg = 40.0;
+// observe_estimate: the filter's process noise, a drive disturbance [V] (flex-lqg's default)
+constexpr double kObserverInputNoise = 0.003;
 
 std::vector<OptionSpec> PlantOptions() {
   return {
@@ -67,6 +70,14 @@ std::vector<OptionSpec> PlantOptions() {
       {"accel_units", std::string("mps2"), "accelerometer unit: mps2 (m/s^2) or volt (100 mV/g)",
        /*observation_convention=*/true},
       {"observe_deflection", false, "append the tip deflections [w1, w2] [m] to the observation",
+       /*observation_convention=*/true},
+      {"observe_estimate", false,
+       "append a steady-state Kalman filter's estimate of the 4N + 4 states (names NAME_est; "
+       "task reach: the hub angles relative to the targets, theta1_error_est, "
+       "theta2_error_est), "
+       "computed in the env from the noisy theta1, theta2, a1, a2 and the applied voltages, "
+       "designed on the linearised model at theta2 = 0 (the sensor package includes the "
+       "observer)",
        /*observation_convention=*/true},
       {"task", std::string("excite"),
        "excite (9 s; success: the arm moved and never hit the stop) or reach (6 s point-to-point "
@@ -118,6 +129,7 @@ EnvSpec MakeSpec(const Options& options) {
   }
   const int n = static_cast<int>(segments);
   const bool deflection = reader.GetFlag("observe_deflection");
+  const bool estimate = reader.GetFlag("observe_estimate");
   const bool volt = reader.GetChoice("accel_units", {"mps2", "volt"}) == "volt";
 
   // state [q; qd]
@@ -136,6 +148,15 @@ EnvSpec MakeSpec(const Options& options) {
   if (deflection) {
     spec.observation_space.names.insert(spec.observation_space.names.end(), {"w1", "w2"});
     spec.observation_space.units.insert(spec.observation_space.units.end(), {"m", "m"});
+  }
+  if (estimate) {
+    // task reach: the hub angles relative to the targets (the goal's error)
+    for (int i = 0; i < 2 * (2 * n + 2); ++i) {
+      const bool hub_angle = i == 0 || i == n + 1;
+      spec.observation_space.names.push_back(spec.state_names[i] +
+                                             (reach && hub_angle ? "_error_est" : "_est"));
+      spec.observation_space.units.push_back(i < 2 * n + 2 ? "rad" : "rad/s");
+    }
   }
   if (reach) {
     spec.observation_space.names.insert(spec.observation_space.names.end(),
@@ -229,6 +250,16 @@ FlexArmEnv::FlexArmEnv(const Options& options) : Env(MakeSpec(options), options)
   stepper_ = std::make_unique<MultibodyStepper>(
       world_.get(), n_, verlet ? MultibodyScheme::kVerlet : MultibodyScheme::kSemiImplicitEuler);
   q_ = qd_ = qdd_ = Eigen::VectorXd::Zero(n_);
+
+  if (o.GetFlag("observe_estimate")) {
+    // the filter flex-lqg runs, at its theta2 = 0 design (docs/decisions.md
+    // "FlexArm imitation: the observer in the observation")
+    FlexArmSampledModel sampled = SampleFlexArm(*model_, torque_constants_, 0.0, spec().dt);
+    Eigen::MatrixXd gain = FlexArmKalmanGain(
+        sampled.Ad, sampled.Bd, sampled.C,
+        FlexArmMeasurementCovariance(encoder_step_, accel_noise_std_), kObserverInputNoise);
+    observer_ = std::make_unique<FlexArmObserver>(std::move(sampled), std::move(gain));
+  }
 }
 
 void FlexArmEnv::SetPlantState(const Eigen::Ref<const Eigen::VectorXd>& state) {
@@ -240,10 +271,12 @@ void FlexArmEnv::SetPlantState(const Eigen::Ref<const Eigen::VectorXd>& state) {
   qdd_ = model_->Acceleration(q_, qd_, Eigen::Vector2d::Zero());
   stop_hit_ = std::abs(q_[params().theta2_index()]) > params().stop_angle;
   tip_count_ = tip_next_ = 0;
+  observer_started_ = false;
 }
 
 void FlexArmEnv::AdvancePlant(const Eigen::Ref<const Eigen::VectorXd>& action) {
   const double h = physics_dt();
+  applied_action_ = action.head<2>();
   const Eigen::Vector2d tau = torque_constants_.cwiseProduct(action.head<2>());
   const int i2 = params().theta2_index();
   // springs, dampers, friction, stop and drives as joint torques at every
@@ -307,6 +340,24 @@ void FlexArmEnv::Observe(const Eigen::Ref<const Eigen::VectorXd>& state,
 
 void FlexArmEnv::PostprocessObservation(Eigen::Ref<Eigen::VectorXd> obs) const {
   if (reach_) obs.tail<2>() = targets_;  // the command is known exactly
+}
+
+void FlexArmEnv::FinishObservation(Eigen::Ref<Eigen::VectorXd> obs) {
+  if (observer_ == nullptr) return;
+  // the measurements as the noise left them, the accelerations in m/s^2
+  const Eigen::Vector4d y(obs[0], obs[2], obs[4] / accel_scale_, obs[5] / accel_scale_);
+  if (observer_started_) {
+    observer_->Update(y, applied_action_);
+  } else {
+    observer_->Start(y);
+    observer_started_ = true;
+  }
+  auto estimate = obs.segment(observe_deflection_ ? 8 : 6, 2 * n_);
+  estimate = observer_->estimate();
+  if (reach_) {
+    estimate[params().theta1_index()] -= targets_[0];
+    estimate[params().theta2_index()] -= targets_[1];
+  }
 }
 
 double FlexArmEnv::Reward(const Eigen::Ref<const Eigen::VectorXd>& state,

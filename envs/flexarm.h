@@ -50,8 +50,16 @@
 //              internal step's last solve), with Gaussian noise accel_noise_std = 0.02
 //              m/s^2 drawn from the episode's task stream; accel_units = volt
 //              reports 100 mV/g instead. observe_deflection appends the tip
-//              deflections [w1, w2] [m] from the line of each hub. reach
-//              appends [theta1*, theta2*] last: the command, never noisy.
+//              deflections [w1, w2] [m] from the line of each hub.
+//              observe_estimate appends a steady-state Kalman filter's
+//              estimate of [q; qd] (4N + 4 values, names NAME_est; the
+//              filter of flex-lqg at theta2 = 0, envs/flexarm_observer.h);
+//              task reach gives the hub angles relative to the targets
+//              (theta1_error_est, theta2_error_est: the goal's error),
+//              run in the env on the noisy theta1, theta2, a1, a2 and the
+//              voltages applied (disturbance included); Reset starts it at
+//              rest, straight, at the encoder angles. reach appends
+//              [theta1*, theta2*] last: the command, never noisy.
 // Start:       excite: fixed: at rest, straight links, hubs at 0. Random: at
 //              rest, straight, theta1 ~ U(-pi, pi), theta2 ~ U(-20, 20) deg.
 //              grid36: theta1 = k * 10 deg, k = 0..35, the rest 0 (theta1 is
@@ -92,6 +100,7 @@
 #include "envs/common/env.h"
 #include "envs/common/multibody_stepper.h"
 #include "envs/flexarm_kinematics.h"
+#include "envs/flexarm_observer.h"
 #include "envs/flexarm_reference.h"
 
 namespace demogym {
@@ -109,6 +118,8 @@ class FlexArmEnv : public Env {
   double accel_noise_std() const { return accel_noise_std_; }
   double accel_scale() const { return accel_scale_; }
   bool observe_deflection() const { return observe_deflection_; }
+  // True when the observation carries the built-in filter's state estimate.
+  bool observe_estimate() const { return observer_ != nullptr; }
   // True once joint 2 went past the stop in this episode.
   bool stop_hit() const { return stop_hit_; }
   // True for task reach (option task).
@@ -130,6 +141,7 @@ class FlexArmEnv : public Env {
   void Observe(const Eigen::Ref<const Eigen::VectorXd>& state,
                Eigen::Ref<Eigen::VectorXd> obs) const override;
   void PostprocessObservation(Eigen::Ref<Eigen::VectorXd> obs) const override;
+  void FinishObservation(Eigen::Ref<Eigen::VectorXd> obs) override;
   double Reward(const Eigen::Ref<const Eigen::VectorXd>& state,
                 const Eigen::Ref<const Eigen::VectorXd>& action) const override;
   bool IsSuccess(const Eigen::Ref<const Eigen::MatrixXd>& window) const override;
@@ -157,6 +169,11 @@ class FlexArmEnv : public Env {
   int n_ = 0;
   Eigen::VectorXd q_, qd_, qdd_;
   mutable Rng accel_rng_;
+  // observe_estimate: the filter, whether it has its first measurement, and
+  // the voltages the plant received in the last step
+  std::unique_ptr<FlexArmObserver> observer_;
+  bool observer_started_ = false;
+  Eigen::Vector2d applied_action_ = Eigen::Vector2d::Zero();
 };
 
 // The Bullet multibody of `model`'s chain: one revolute-z link per body,

@@ -35,8 +35,8 @@ Experiment FurutaDagger();
 // experiments/flexarm_imitation.cc: imitation of flex-lqg on FlexArm-v0's task reach
 Experiment FlexArmBc();
 Experiment FlexArmDagger();
-// their inputs: the observation and the measurements over the steps before
-std::vector<std::string> FlexArmHistoryInputs();
+// their inputs: the env's filter estimate (option observe_estimate) and the targets
+std::vector<std::string> FlexArmEstimateInputs();
 
 }  // namespace demogym
 

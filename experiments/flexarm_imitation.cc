@@ -5,12 +5,14 @@
 // the env's own encoder and accelerometer noise, an actuator disturbance of
 // std 0.05 V held 0.1 s (power 2.5e-4 V^2 s) for varied states, the
 // teacher's own output as the label (goal 0).
-// Features: the whole observation [theta1, theta1_dot, theta2, theta2_dot,
-// a1, a2, theta1*, theta2*] and the measurements the teacher's observer
-// filters, theta1, theta2, a1, a2, at each of the kHistory - 1 steps before
-// (inputs NAME[-k], learners/features.h): the teacher's Kalman estimate is a
-// function of that history, which a net of the current observation alone
-// cannot copy (docs/decisions.md "FlexArm imitation").
+// Features: the env's own filter estimate (option observe_estimate,
+// envs/flexarm_observer.h: flex-lqg's steady-state Kalman filter at theta2 =
+// 0, run in the env on the noisy measurements and the applied voltages) of
+// the 28 states, the hub angles relative to the targets, and the targets:
+// flex-lqg's action is -K(theta2) (x_hat - x*), nearly a linear map of these
+// inputs, where a net on the measurement history limit-cycled
+// (docs/decisions.md "FlexArm imitation: the observer in the observation").
+// Net: one tansig layer of 10; DAgger: 4 rounds at beta linear:4.
 #include <cmath>
 #include <string>
 #include <vector>
@@ -25,20 +27,22 @@ namespace {
 constexpr double kDeg = M_PI / 180.0;
 constexpr double kActuatorPower = 2.5e-4;  // (0.05 V)^2 x 0.1 s
 constexpr double kActuatorHold = 0.1;
-// observations an action reads: the current one and the 23 before (0.23 s)
-constexpr int kHistory = 24;
-constexpr int kHidden = 5;
+constexpr int kSegments = 6;  // FlexArm-v0's default: 4N + 4 = 28 states
+constexpr int kHidden = 10;
 
 }  // namespace
 
-std::vector<std::string> FlexArmHistoryInputs() {
-  std::vector<std::string> inputs = {"theta1", "theta1_dot", "theta2",        "theta2_dot",
-                                     "a1",     "a2",         "theta1_target", "theta2_target"};
-  for (int k = 1; k < kHistory; ++k) {
-    for (const char* name : {"theta1", "theta2", "a1", "a2"}) {
-      inputs.push_back(std::string(name) + "[-" + std::to_string(k) + "]");
-    }
+std::vector<std::string> FlexArmEstimateInputs() {
+  std::vector<std::string> q = {"theta1"};
+  for (int j = 1; j <= kSegments; ++j) q.push_back("phi" + std::to_string(j));
+  q.push_back("theta2");
+  for (int j = 1; j <= kSegments; ++j) q.push_back("psi" + std::to_string(j));
+  std::vector<std::string> inputs;
+  for (const std::string& name : q) {
+    inputs.push_back(name + (name == "theta1" || name == "theta2" ? "_error_est" : "_est"));
   }
+  for (const std::string& name : q) inputs.push_back(name + "_dot_est");
+  inputs.insert(inputs.end(), {"theta1_target", "theta2_target"});
   return inputs;
 }
 
@@ -46,17 +50,17 @@ Experiment FlexArmBc() {
   ImitationSpec s;
   s.env_id = "FlexArm-v0";
   s.teacher = "flex-lqg";
-  s.env_options = {{"task", std::string("reach")}};
+  s.env_options = {{"task", std::string("reach")}, {"observe_estimate", true}};
   s.demos = 20;
   s.demo_duration_s = 6;
   s.init = "random";
   s.actuator_noise_power = kActuatorPower;
   s.actuator_noise_hold_s = kActuatorHold;
   s.hidden = {kHidden};
-  s.inputs = FlexArmHistoryInputs();
+  s.inputs = FlexArmEstimateInputs();
   s.target = "teacher";
   s.goal = 0;
-  s.epochs = 100;  // 517 weights on 12,000 samples: about 1 s an epoch
+  s.epochs = 100;  // 332 weights on 12,000 samples: 0.2-0.6 s an epoch
   s.restarts = 1;
   // the pictures' map: u over the hub-1 angle and rate, targets 0
   s.teacher_map = {{"theta1", -25 * kDeg, 25 * kDeg, 101},
@@ -72,16 +76,18 @@ Experiment FlexArmDagger() {
   s.env_id = "FlexArm-v0";
   s.teacher = "flex-lqg";
   s.env_options = {{"task", std::string("reach")},
+                   {"observe_estimate", true},
                    {"actuator_noise_power", kActuatorPower},
                    {"actuator_noise_hold_s", kActuatorHold}};
   s.init = "random";
   s.init_episodes = 10;
   s.init_duration_s = 6;
-  s.rounds = 3;
+  s.rounds = 4;
+  s.beta_schedule = "linear:4";
   s.episodes_per_round = 10;
   s.duration_s = 6;
   s.hidden = {kHidden};
-  s.inputs = FlexArmHistoryInputs();
+  s.inputs = FlexArmEstimateInputs();
   s.epochs = 100;
   s.restarts = 1;
   s.round_epochs = 100;  // warm started from the previous round (40 underfit the aggregate)

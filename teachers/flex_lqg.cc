@@ -9,6 +9,7 @@
 
 #include "core/status.h"
 #include "envs/flexarm.h"
+#include "envs/flexarm_observer.h"
 #include "teachers/common/lqr.h"
 
 namespace demogym {
@@ -34,21 +35,6 @@ struct Design {
   Eigen::MatrixXd L;       // x_k|k = x_k|k-1 + L (y - C x_k|k-1 - D u_{k-1})
 };
 
-// The tip-normal Jacobians Ja (2 x n) at the straight arm with hub 2 at theta2:
-// a = Ja qdd at rest (FlexArmTipAccelerations is linear in qdd there).
-Eigen::MatrixXd TipJacobian(const FlexArmModel& model, double theta2) {
-  const int n = model.dofs();
-  Eigen::VectorXd q = Eigen::VectorXd::Zero(n), zero = Eigen::VectorXd::Zero(n);
-  q[model.params().theta2_index()] = theta2;
-  Eigen::MatrixXd Ja(2, n);
-  for (int j = 0; j < n; ++j) {
-    Eigen::VectorXd e = Eigen::VectorXd::Zero(n);
-    e[j] = 1;
-    Ja.col(j) = FlexArmTipAccelerations(model.params(), model.chain(), q, zero, e);
-  }
-  return Ja;
-}
-
 // hub_only: the comparison design, cost on the hub errors and hub rates,
 // filter on the encoder angles alone.
 Design MakeFlexDesign(const FlexArmEnv& env, double theta2, const Weights& w, double dt,
@@ -56,25 +42,14 @@ Design MakeFlexDesign(const FlexArmEnv& env, double theta2, const Weights& w, do
   const FlexArmModel& model = env.model();
   const int n = model.dofs(), i1 = model.params().theta1_index(),
             i2 = model.params().theta2_index();
-  const FlexArmLinearModel lin = model.Linearise(theta2);
-  const Eigen::MatrixXd Minv = lin.M.inverse();
-  const Eigen::MatrixXd Bt = lin.B * env.torque_constants().asDiagonal();  // n x 2, per volt
-  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(2 * n, 2 * n), Bu = Eigen::MatrixXd::Zero(2 * n, 2);
-  A.topRightCorner(n, n).setIdentity();
-  A.bottomLeftCorner(n, n) = -Minv * lin.K;
-  A.bottomRightCorner(n, n) = -Minv * lin.D;
-  Bu.bottomRows(n) = Minv * Bt;
+  const FlexArmSampledModel s = SampleFlexArm(model, env.torque_constants(), theta2, dt);
   Design d;
   d.theta2 = theta2;
-  ZeroOrderHold(A, Bu, dt, &d.Ad, &d.Bd);
-
-  const Eigen::MatrixXd Ja = TipJacobian(model, theta2);
-  d.C = Eigen::MatrixXd::Zero(4, 2 * n);
-  d.D = Eigen::MatrixXd::Zero(4, 2);
-  d.C(0, i1) = 1;
-  d.C(1, i2) = 1;
-  d.C.bottomRows(2) = Ja * A.bottomRows(n);
-  d.D.bottomRows(2) = Ja * Bu.bottomRows(n);
+  d.Ad = s.Ad;
+  d.Bd = s.Bd;
+  d.C = s.C;
+  d.D = s.D;
+  const Eigen::MatrixXd& Ja = s.Ja;
 
   // regulator cost: hub errors, tip displacements and tip velocities (hub_only:
   // hub errors and hub rates, tip_rate_tol at 1 m)
@@ -93,22 +68,14 @@ Design MakeFlexDesign(const FlexArmEnv& env, double theta2, const Weights& w, do
   d.K = DiscreteLqrGain(d.Ad, d.Bd, Q, R);
 
   // steady-state Kalman filter: the dual Riccati equation
-  const double step = env.encoder_step();
-  const double angle_var = std::max(step * step / 12, 1e-12);
-  const double accel_var = std::pow(std::max(env.accel_noise_std(), 1e-3), 2);
-  Eigen::MatrixXd Rv = Eigen::MatrixXd::Zero(4, 4);
-  Rv.diagonal() << angle_var, angle_var, accel_var, accel_var;
+  Eigen::MatrixXd Rv = FlexArmMeasurementCovariance(env.encoder_step(), env.accel_noise_std());
   if (hub_only) {
     // without accelerometers: the filter sees the angles only (C's rows 2, 3 unused)
     d.C.bottomRows(2).setZero();
     d.D.bottomRows(2).setZero();
     Rv(2, 2) = Rv(3, 3) = 1e12;
   }
-  const Eigen::MatrixXd Qw = d.Bd * d.Bd.transpose() * (w.input_noise * w.input_noise) +
-                             1e-12 * Eigen::MatrixXd::Identity(2 * n, 2 * n);
-  const Eigen::MatrixXd P = SolveDiscreteAre(d.Ad.transpose(), d.C.transpose(), Qw, Rv);
-  const Eigen::MatrixXd S = d.C * P * d.C.transpose() + Rv;
-  d.L = P * d.C.transpose() * S.inverse();
+  d.L = FlexArmKalmanGain(d.Ad, d.Bd, d.C, Rv, w.input_noise);
   return d;
 }
 

@@ -22,7 +22,9 @@
 // measurement noise the env's own: encoder step^2 / 12 on the angles
 // (uniform quantisation), accel_noise_std^2 on a1, a2; process noise an
 // input disturbance of std input_noise_v on each drive.
-// Both gains come from our discrete Riccati solver (teachers/common/lqr.h).
+// Both gains come from our discrete Riccati solver (core/riccati.h); the
+// sampled model and the filter gain are envs/flexarm_observer.h's, which
+// FlexArm-v0's observe_estimate runs at theta2 = 0.
 // Gain scheduling: one design per schedule_step_deg of theta2 across the
 // stop range; the design nearest the estimated theta2 acts (0: one design,
 // at theta2 = 0).

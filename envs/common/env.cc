@@ -260,6 +260,7 @@ void Env::WriteObservation(Eigen::Ref<Eigen::VectorXd> obs) {
     sensor_noise_.Apply(obs);
     PostprocessObservation(obs);
   }
+  FinishObservation(obs);
 }
 
 bool Env::EvaluateSuccess() const {

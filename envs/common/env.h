@@ -147,6 +147,10 @@ class Env {
                        Eigen::Ref<Eigen::VectorXd> obs) const = 0;
   // Called after noise has been added to `obs` (e.g. to re-wrap angles).
   virtual void PostprocessObservation(Eigen::Ref<Eigen::VectorXd> obs) const { (void)obs; }
+  // Called last on every observation, noise included, once per Reset and
+  // Step: an env's built-in filter reads the measurements here and writes
+  // its output into `obs` (FlexArm-v0's observe_estimate).
+  virtual void FinishObservation(Eigen::Ref<Eigen::VectorXd> obs) { (void)obs; }
   virtual double Reward(const Eigen::Ref<const Eigen::VectorXd>& state,
                         const Eigen::Ref<const Eigen::VectorXd>& action) const = 0;
   virtual bool IsTerminal(const Eigen::Ref<const Eigen::VectorXd>& state) const {

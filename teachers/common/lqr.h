@@ -1,6 +1,7 @@
 // Linear-quadratic regulator design on Eigen: linearisation of a model by
 // central differences, a continuous algebraic Riccati equation solver, and
-// the LQR gain.
+// the LQR gain. The discrete Riccati solver and the zero-order hold are in
+// core/riccati.h (the envs' observers use them too).
 //
 // CARE:  A^T P + P A - P B R^-1 B^T P + Q = 0,  K = R^-1 B^T P,  u = -K x.
 // Solved by the matrix sign function of the Hamiltonian
@@ -13,6 +14,8 @@
 
 #include <Eigen/Core>
 #include <functional>
+
+#include "core/riccati.h"  // the discrete Riccati solver and the zero-order hold
 
 namespace demogym {
 
@@ -35,40 +38,6 @@ Eigen::MatrixXd LqrGain(const Eigen::Ref<const Eigen::MatrixXd>& A,
                         const Eigen::Ref<const Eigen::MatrixXd>& B,
                         const Eigen::Ref<const Eigen::MatrixXd>& Q,
                         const Eigen::Ref<const Eigen::MatrixXd>& R);
-
-// DARE:  X = A^T X A - A^T X B (R + B^T X B)^-1 B^T X A + Q,
-//        K = (R + B^T X B)^-1 B^T X A,  u_k = -K x_k.
-// Solved by the structure-preserving doubling algorithm (Chu, Fan, Lin,
-// Linear Algebra Appl. 396, 2005) on X = A^T X (I + G X)^-1 A + Q with
-// G = B R^-1 B^T: A_{k+1} = A_k W^-1 A_k, G_{k+1} = G_k + A_k W^-1 G_k A_k^T,
-// H_{k+1} = H_k + A_k^T H_k W^-1 A_k, W = I + G_k H_k; H_k -> X
-// quadratically. The steady-state Kalman filter is the dual problem
-// (A^T, C^T, process noise, measurement noise). Throws Internal when the
-// iteration does not converge (not stabilisable / detectable).
-Eigen::MatrixXd SolveDiscreteAre(const Eigen::Ref<const Eigen::MatrixXd>& A,
-                                 const Eigen::Ref<const Eigen::MatrixXd>& B,
-                                 const Eigen::Ref<const Eigen::MatrixXd>& Q,
-                                 const Eigen::Ref<const Eigen::MatrixXd>& R);
-
-// ||A^T X A - A^T X B (R + B^T X B)^-1 B^T X A + Q - X|| (Frobenius).
-double DareResidual(const Eigen::Ref<const Eigen::MatrixXd>& A,
-                    const Eigen::Ref<const Eigen::MatrixXd>& B,
-                    const Eigen::Ref<const Eigen::MatrixXd>& Q,
-                    const Eigen::Ref<const Eigen::MatrixXd>& R,
-                    const Eigen::Ref<const Eigen::MatrixXd>& X);
-
-// K = (R + B^T X B)^-1 B^T X A for the solution X of the DARE.
-Eigen::MatrixXd DiscreteLqrGain(const Eigen::Ref<const Eigen::MatrixXd>& A,
-                                const Eigen::Ref<const Eigen::MatrixXd>& B,
-                                const Eigen::Ref<const Eigen::MatrixXd>& Q,
-                                const Eigen::Ref<const Eigen::MatrixXd>& R);
-
-// Zero-order-hold discretisation of dx/dt = A x + B u over dt:
-// Ad = e^{A dt}, Bd = int_0^dt e^{A s} ds B (one matrix exponential of
-// [A, B; 0, 0] dt, Pade with scaling and squaring).
-void ZeroOrderHold(const Eigen::Ref<const Eigen::MatrixXd>& A,
-                   const Eigen::Ref<const Eigen::MatrixXd>& B, double dt, Eigen::MatrixXd* Ad,
-                   Eigen::MatrixXd* Bd);
 
 // True if every eigenvalue of M has a negative real part.
 bool IsHurwitz(const Eigen::Ref<const Eigen::MatrixXd>& M);

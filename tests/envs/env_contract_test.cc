@@ -66,6 +66,7 @@ const PlantFacts* FindPlantFacts(const std::string& id) {
     on_targets[0] = on_targets[28] = 30 * M_PI / 180;
     on_targets[7] = on_targets[29] = -20 * M_PI / 180;
     m["FlexArm-v0 task=reach"] = {on_targets, 0.0, {}};
+    m["FlexArm-v0 task=reach observe_estimate"] = {on_targets, 0.0, {}};
     return m;
   }();
   auto it = facts.find(id);
@@ -91,6 +92,10 @@ std::vector<EnvVariant> EnvVariants() {
   std::vector<EnvVariant> variants;
   for (const std::string& id : RegisteredEnvIds()) variants.push_back({id, {}, id});
   variants.push_back({"FlexArm-v0", {{"task", std::string("reach")}}, "FlexArm-v0 task=reach"});
+  // the observer in the observation: its state must follow Reset and the seed as the plant's does
+  variants.push_back({"FlexArm-v0",
+                      {{"task", std::string("reach")}, {"observe_estimate", true}},
+                      "FlexArm-v0 task=reach observe_estimate"});
   return variants;
 }
 

@@ -9,9 +9,11 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <string>
 #include <vector>
 
 #include "envs/common/multibody_stepper.h"
@@ -474,6 +476,57 @@ TEST(FlexArmTest, SensorsFollowTheirOptions) {
   n2.Reset(6, &start, o2, &info);
   EXPECT_NE(o1[4], o2[4]);
   EXPECT_NEAR(o1[4], oa[4], 0.1);
+}
+
+TEST(FlexArmTest, ObserveEstimateTracksTheTrueStateFromTheNoisySensors) {
+  // the filter of observe_estimate (envs/flexarm_observer.h) over 3 s of the
+  // bang-bang excitation from rest, with the env's encoder and accelerometer
+  // noise: its estimate of [q; qd] follows the true state
+  FlexArmEnv env({{"task", std::string("reach")}, {"observe_estimate", true}});
+  const int n = env.model().dofs(), i1 = env.params().theta1_index(),
+            i2 = env.params().theta2_index();
+  ASSERT_EQ(env.obs_dim(), 6 + 2 * n + 2);
+  const std::vector<std::string>& names = env.spec().observation_space.names;
+  EXPECT_EQ(names[6], "theta1_error_est");
+  EXPECT_EQ(names[6 + i2], "theta2_error_est");
+  EXPECT_EQ(names[7], "phi1_est");
+  EXPECT_EQ(names[6 + n], "theta1_dot_est");
+  EXPECT_EQ(names[6 + 2 * n - 1], "psi6_dot_est");
+  EXPECT_EQ(names.back(), "theta2_target");
+  Eigen::VectorXd obs(env.obs_dim());
+  StepInfo info;
+  env.Reset(3, nullptr, obs, &info);
+  // the start: at rest, straight, at the encoder angles; hub angles less the targets
+  const Eigen::Vector2d targets = obs.tail<2>();
+  EXPECT_NE(targets[0], 0.0);
+  EXPECT_EQ(obs[6 + i1], obs[0] - targets[0]);
+  EXPECT_EQ(obs[6 + i2], obs[2] - targets[1]);
+  EXPECT_EQ(obs.segment(6 + n, n).norm(), 0.0);
+  double reward = 0;
+  bool terminated = false, truncated = false;
+  double hub_error = 0, rate_error = 0, deflection_error = 0, deflection = 0;
+  for (int k = 0; k < 300; ++k) {
+    env.Step(Excitation(k * 0.01), obs, &reward, &terminated, &truncated, &info);
+    Eigen::VectorXd x_hat = obs.segment(6, 2 * n);
+    const Eigen::VectorXd x = info.state.head(2 * n);
+    x_hat[i1] += targets[0];
+    x_hat[i2] += targets[1];
+    hub_error = std::max({hub_error, std::abs(x_hat[i1] - x[i1]), std::abs(x_hat[i2] - x[i2])});
+    rate_error = std::max(
+        {rate_error, std::abs(x_hat[n + i1] - x[n + i1]), std::abs(x_hat[n + i2] - x[n + i2])});
+    const Eigen::Vector2d w_hat = FlexArmTipDeflections(env.params(), env.model().chain(),
+                                                        x_hat.head(n)),
+                          w = FlexArmTipDeflections(env.params(), env.model().chain(), x.head(n));
+    deflection_error = std::max(deflection_error, (w_hat - w).cwiseAbs().maxCoeff());
+    deflection = std::max(deflection, w.cwiseAbs().maxCoeff());
+  }
+  std::printf(
+      "observe_estimate over 3 s of excitation: max |hub error| %.3g deg, |hub rate "
+      "error| %.3g deg/s, |tip deflection error| %.3g mm (deflection up to %.3g mm)\n",
+      hub_error * 180 / M_PI, rate_error * 180 / M_PI, deflection_error * 1e3, deflection * 1e3);
+  EXPECT_LT(hub_error, 0.3 * M_PI / 180);
+  EXPECT_LT(rate_error, 3.0 * M_PI / 180);
+  EXPECT_LT(deflection_error, 0.2 * deflection);
 }
 
 TEST(FlexArmTest, MakeRefusesAStepTheStiffestModeCannotTake) {

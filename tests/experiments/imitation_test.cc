@@ -105,27 +105,28 @@ TEST_F(ImitationTest, MuscleMapsAtTheDemonstrationsStartPressures) {
   }
 }
 
-// flexarm-bc's features (the measurement history) through the whole pipeline,
-// in a short version (2 demonstrations and 36 evaluations of 30 steps, 2
-// epochs): the policy file names its history and the server runs it.
-TEST_F(ImitationTest, FlexArmHistoryInputsRunThroughThePipeline) {
+// flexarm-bc's features (the env's filter estimate and the targets) through
+// the whole pipeline, in a short version (2 demonstrations and 36
+// evaluations of 30 steps, 2 epochs): the policy file records the
+// observe_estimate convention and the server runs it.
+TEST_F(ImitationTest, FlexArmEstimateInputsRunThroughThePipeline) {
   ImitationSpec s;
   s.env_id = "FlexArm-v0";
   s.teacher = "flex-lqg";
-  s.env_options = {{"task", std::string("reach")}};
+  s.env_options = {{"task", std::string("reach")}, {"observe_estimate", true}};
   s.eval_duration_s = 0.3;
   s.demos = 2;
   s.demo_duration_s = 0.3;
   s.init = "random";
   s.hidden = {2};
-  s.inputs = FlexArmHistoryInputs();
+  s.inputs = FlexArmEstimateInputs();
   s.target = "teacher";
   s.goal = 0;
   s.restarts = 1;
   s.teacher_map = {{"theta1", -0.4, 0.4, 3}, {"theta1_dot", -1.0, 1.0, 3}, {}, {}};
-  const Experiment e = ImitationExperiment("flexarm-history-short", "test", "", "", s);
+  const Experiment e = ImitationExperiment("flexarm-estimate-short", "test", "", "", s);
   const std::string out =
-      (fs::temp_directory_path() / ("demogym_flexhist_test_" + std::to_string(getpid()))).string();
+      (fs::temp_directory_path() / ("demogym_flexest_test_" + std::to_string(getpid()))).string();
   fs::remove_all(out);
   fs::create_directories(out);
   ExperimentRun run;
@@ -136,11 +137,12 @@ TEST_F(ImitationTest, FlexArmHistoryInputsRunThroughThePipeline) {
   std::ifstream file(fs::path(out) / "policy.json");
   const json policy = json::parse(file);
   fs::remove_all(out);
-  EXPECT_EQ(policy["version"], 2);
-  EXPECT_EQ(policy["history_steps"], 24);
-  EXPECT_EQ(policy["observation_layout"].size(), 8u + 23u * 4u);
-  EXPECT_EQ(policy["observation_layout"].back(), "a2[-23]");
-  EXPECT_EQ(policy["layer_sizes"], json({100, 2, 2}));
+  EXPECT_EQ(policy["version"], 1);
+  EXPECT_EQ(policy["observation_layout"].size(), 30u);
+  EXPECT_EQ(policy["observation_layout"].front(), "theta1_error_est");
+  EXPECT_EQ(policy["observation_layout"].back(), "theta2_target");
+  EXPECT_EQ(policy["layer_sizes"], json({30, 2, 2}));
+  EXPECT_EQ(policy["observation_options"]["observe_estimate"], true);
   const json& grid = results["evaluations"]["grid36"]["per_episode"];
   ASSERT_EQ(grid.size(), 36u);
   for (const json& episode : grid) EXPECT_EQ(episode["steps"], 30);
