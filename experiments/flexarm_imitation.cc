@@ -63,8 +63,10 @@ Experiment FlexArmBc() {
   s.epochs = 100;  // 332 weights on 12,000 samples: 0.2-0.6 s an epoch
   s.restarts = 1;
   // the pictures' map: u over the hub-1 angle and rate, targets 0
-  s.teacher_map = {{"theta1", -25 * kDeg, 25 * kDeg, 101},
-                   {"theta1_dot", -1.0, 1.0, 81},
+  // (21 x 17: each point is an env with its teacher, 19 Riccati designs; 101 x 81 took
+  // about 2.5 min)
+  s.teacher_map = {{"theta1", -25 * kDeg, 25 * kDeg, 21},
+                   {"theta1_dot", -1.0, 1.0, 17},
                    {{"theta1_target", 0.0}, {"theta2_target", 0.0}},
                    {}};
   return ImitationExperiment("flexarm-bc", "source 002 rig, the other experiments' recipe", "",

@@ -130,15 +130,16 @@ TEST(CliEnvsConventionTest, EnvsListsTheObservationConvention) {
   }
   EXPECT_EQ(marked["CartPoleSwingUp-v0"], std::vector<std::string>({"angle_wrap"}));
   EXPECT_EQ(marked["CartPoleSwingUpHome-v0"], std::vector<std::string>({"angle_wrap"}));
-  EXPECT_EQ(marked["FlexArm-v0"],
-            std::vector<std::string>({"accel_units", "observe_deflection", "task"}));
+  EXPECT_EQ(marked["FlexArm-v0"], std::vector<std::string>({"accel_units", "observe_deflection",
+                                                            "observe_estimate", "task"}));
   EXPECT_TRUE(marked["FurutaSwingUp-v0"].empty());
   EXPECT_TRUE(marked["MuscleArmReach-v0"].empty());
   const CliResult text = RunCli("envs");
   ASSERT_EQ(text.exit_code, 0) << text.err;
-  EXPECT_NE(text.out.find("observation convention (a trained policy records these options and "
-                          "runs under them): accel_units, observe_deflection, task"),
-            std::string::npos)
+  EXPECT_NE(
+      text.out.find("observation convention (a trained policy records these options and "
+                    "runs under them): accel_units, observe_deflection, observe_estimate, task"),
+      std::string::npos)
       << text.out;
 }
 

@@ -104,7 +104,7 @@ def test_the_spec_names_the_convention_options(endpoint):
         specs, _ = client.list_envs()
     assert specs[ENV].observation_convention == ["angle_wrap"]
     assert specs["FlexArm-v0"].observation_convention == ["accel_units", "observe_deflection",
-                                                          "task"]
+                                                          "observe_estimate", "task"]
     assert specs["FurutaSwingUp-v0"].observation_convention == []
 
 
