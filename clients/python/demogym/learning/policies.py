@@ -493,8 +493,9 @@ def evaluate(policy: Union[MlpPolicy, Callable[[np.ndarray], Any]], env_id: str,
                                                   policy.source)
     with Client(endpoint, timeout_s) as client:
         spec = client.env_spec(env_id)
-        if parsed is None and env_options:
-            # the grid may depend on the options: take it from an env made with them
+        if env_options:
+            # the grid and the observation's components (task=reach, observe_estimate, ...)
+            # may depend on the options: take the spec from an env made with them
             with RemoteEnv(env_id, endpoint=client.endpoint, timeout_s=timeout_s,
                            **env_options) as probe:
                 spec = probe.demogym_spec
