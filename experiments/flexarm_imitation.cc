@@ -13,6 +13,9 @@
 // inputs, where a net on the measurement history limit-cycled
 // (docs/decisions.md "FlexArm imitation: the observer in the observation").
 // Net: one tansig layer of 10; DAgger: 4 rounds at beta linear:4.
+// Teacher: flex-lqg with one filter throughout (settle_error_deg 0): its
+// settled phase acts on a lower-bandwidth filter the pupil's observer is not
+// (docs/decisions.md "FlexArm imitation: the observer in the observation").
 #include <cmath>
 #include <string>
 #include <vector>
@@ -29,6 +32,9 @@ constexpr double kActuatorPower = 2.5e-4;  // (0.05 V)^2 x 0.1 s
 constexpr double kActuatorHold = 0.1;
 constexpr int kSegments = 6;  // FlexArm-v0's default: 4N + 4 = 28 states
 constexpr int kHidden = 10;
+
+// flex-lqg whose filter is the env's observer throughout (no settled phase)
+Options OneFilterTeacher() { return {{"settle_error_deg", 0.0}}; }
 
 }  // namespace
 
@@ -50,6 +56,7 @@ Experiment FlexArmBc() {
   ImitationSpec s;
   s.env_id = "FlexArm-v0";
   s.teacher = "flex-lqg";
+  s.teacher_options = OneFilterTeacher();
   s.env_options = {{"task", std::string("reach")}, {"observe_estimate", true}};
   s.demos = 20;
   s.demo_duration_s = 6;
@@ -77,6 +84,7 @@ Experiment FlexArmDagger() {
   DaggerSpec s;
   s.env_id = "FlexArm-v0";
   s.teacher = "flex-lqg";
+  s.teacher_options = OneFilterTeacher();
   s.env_options = {{"task", std::string("reach")},
                    {"observe_estimate", true},
                    {"actuator_noise_power", kActuatorPower},

@@ -116,6 +116,7 @@ json TeacherMap(Client* client, const ImitationSpec& spec, const EnvSpec& env,
     make.mutable_make()->set_num_envs(n);
     make.mutable_make()->set_seed(0);
     make.mutable_make()->set_label_with_teacher(spec.teacher);
+    OptionsToWire(spec.teacher_options, make.mutable_make()->mutable_teacher_options());
     // the env as the experiment makes it (a task chosen by option), without noise
     OptionsToWire(spec.env_options, make.mutable_make()->mutable_options());
     const uint64_t handle = client->Call(make, kMapTimeoutS).make().handle();
@@ -181,6 +182,7 @@ json RunImitation(Client* client, const Experiment& experiment, const ImitationS
   job.env_id = spec.env_id;
   job.options = noise;
   job.teacher_id = spec.teacher;
+  job.teacher_options = spec.teacher_options;
   job.episodes = spec.demos;
   job.seed = run.seed;
   job.init = spec.init;

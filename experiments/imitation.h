@@ -44,6 +44,7 @@ struct TeacherMapSpec {
 struct ImitationSpec {
   std::string env_id;
   std::string teacher;
+  Options teacher_options;  // the teacher's (demonstrations and the teacher map)
   int demos = 5;
   double demo_duration_s = 50;
   std::string init = "fixed";  // fixed | random
