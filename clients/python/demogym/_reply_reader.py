@@ -179,7 +179,7 @@ class Batch:
             if spans and None not in spans and len({s[1] for s in spans}) == 1 and \
                     spans[0][1] % 8 == 0:
                 buf = self._buf
-                data = b"".join([buf[a:a + size] for a, size in spans])
+                data = bytearray().join([buf[a:a + size] for a, size in spans])  # writable
                 return np.frombuffer(data, dtype=F8).reshape(len(spans), -1)
         return np.stack([self.info(int(i))[_gym_info.EVERY_ENV] for i in envs])
 

@@ -158,7 +158,7 @@ def test_reply_reading_matches_protobuf() -> None:
                 assert list(a) == list(b) and all(type(a[k]) is type(b[k]) and
                                                   np.array_equal(a[k], b[k]) for k in a)
             envs = rng.permutation(n)[:3]
-            assert lazy.states(envs).dtype == np.float64
+            assert lazy.states(envs).dtype == np.float64 and lazy.states(envs).flags.writeable
             assert np.array_equal(lazy.states(envs), states[envs])
 
 
