@@ -209,6 +209,7 @@ RoundOutcome RunRound(Client* client, const DaggerSpec& spec, const BetaSchedule
     const bool warm = r > 0 && c == 0;
     bc.epochs = warm && spec.round_epochs > 0 ? spec.round_epochs : spec.epochs;
     bc.restarts = r == 0 ? spec.restarts : 1;
+    bc.net_init = spec.net_init;
     if (warm) bc.warm_start = &pupil->net;
     BcResult candidate = TrainBehaviouralCloning(all, bc);
     train_seconds += candidate.train_seconds;

@@ -88,7 +88,8 @@ struct DaggerSpec {
   // validated; the round's policy is the candidate best on validation (ties:
   // the earlier, the warm start first)
   int round_restarts = 1;
-  double goal = 0;  // training MSE goal (teacher labels are noise-free)
+  std::string net_init = "nguyen-widrow";  // fresh starts' (BcOptions::net_init)
+  double goal = 0;                         // training MSE goal (teacher labels are noise-free)
   uint64_t seed = 0;
   int validation_episodes = 100;  // random:V,500000 (docs/decisions.md: 20 saturates)
   bool grid36 = true;             // score every round on grid36 too (the picture)

@@ -204,6 +204,7 @@ json RunImitation(Client* client, const Experiment& experiment, const ImitationS
   bc.goal = spec.goal >= 0 ? spec.goal : spec.actuator_noise_power;
   bc.seed = run.seed;
   bc.restarts = spec.restarts;
+  bc.net_init = spec.net_init;
   if (run.progress) {
     bc.on_epoch = [](int epoch, double mse, double, double mu, double) {
       if (epoch % 50 == 0)

@@ -59,6 +59,7 @@ struct ImitationSpec {
   double goal = -1;               // training MSE goal; < 0: the actuator noise power (seed 001)
   double seed_train_seconds = 0;  // seed 001's MATLAB training time, 0 = not given
   int restarts = 5;               // best of 5 trainings by training MSE (docs/decisions.md)
+  std::string net_init = "nguyen-widrow";  // BcOptions::net_init
   double eval_duration_s = 0;  // evaluation episodes' length; 0: the env's (the tests' short runs)
   TeacherMapSpec teacher_map;
 };

@@ -8,7 +8,8 @@ add_library(demogym_learners STATIC
   policy_file.cc
   behavioural_cloning.cc
   features.cc
-  mlp_ensemble.cc)
+  mlp_ensemble.cc
+  linear_start.cc)
 demogym_target_defaults(demogym_learners)
 target_include_directories(demogym_learners SYSTEM PUBLIC ${HDF5_C_INCLUDE_DIRS})
 target_link_libraries(demogym_learners PUBLIC demogym_core nlohmann_json::nlohmann_json Eigen3::Eigen

@@ -6,6 +6,7 @@
 
 #include "core/status.h"
 #include "learners/features.h"
+#include "learners/linear_start.h"
 
 namespace demogym {
 
@@ -54,6 +55,10 @@ BcResult TrainBehaviouralCloning(const Dataset& dataset, const BcOptions& option
   sizes.push_back(n_out);
   activations.push_back(Activation::kPurelin);
   if (options.restarts < 1) throw InvalidArgument("restarts must be >= 1");
+  if (options.net_init != "nguyen-widrow" && options.net_init != "linear") {
+    throw InvalidArgument("net_init must be nguyen-widrow or linear, got '" + options.net_init +
+                          "'");
+  }
   Mlp prototype(sizes, activations);
   prototype.set_input_scaling(FitScaling(ScalingKind::kMapMinMax, x));
   prototype.set_output_scaling(FitScaling(ScalingKind::kMapMinMax, y));
@@ -83,6 +88,9 @@ BcResult TrainBehaviouralCloning(const Dataset& dataset, const BcOptions& option
       net = *options.warm_start;
     } else {
       net.InitializeNguyenWidrow(options.seed + static_cast<uint64_t>(r));
+      if (options.net_init == "linear") {
+        StartAtLinearFit(net.input_scaling().Apply(x), net.output_scaling().Apply(y), &net);
+      }
     }
     LmResult result = TrainLevenbergMarquardt(&net, x, y, lm);
     restart_mse.push_back(result.mse_final);
@@ -113,6 +121,7 @@ BcResult TrainBehaviouralCloning(const Dataset& dataset, const BcOptions& option
                      {"target", options.target},
                      {"seed", options.seed},
                      {"restarts", options.restarts},
+                     {"net_init", options.net_init},
                      {"warm_start", options.warm_start != nullptr},
                      {"best_restart", best_restart},
                      {"restart_mse", restart_mse},

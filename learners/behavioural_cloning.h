@@ -29,6 +29,10 @@ struct BcOptions {
   // (LM ends in different local minima from different starts, as MATLAB
   // users who retrain a net know).
   int restarts = 1;
+  // Where a fresh start begins: "nguyen-widrow" (MATLAB's initnw, seed + r) or
+  // "linear" (that draw, then the least-squares linear map of the data in its
+  // first n_out hidden units: learners/linear_start.h; one hidden layer only).
+  std::string net_init = "nguyen-widrow";
   // Warm start (DAgger's retraining): restart 0 starts
   // from this net's weights AND its input/output scalings (kept, not refit,
   // so the weights keep their meaning); restarts 1.. from Nguyen-Widrow
@@ -50,8 +54,8 @@ struct BcResult {
   std::vector<double> restart_mse;  // final training MSE of each restart
 };
 
-// Throws InvalidArgument for an empty dataset, an unknown input name or a
-// hidden size of 0 (the message names it).
+// Throws InvalidArgument for an empty dataset, an unknown input name, a
+// hidden size of 0 or an unknown net_init (the message names it).
 BcResult TrainBehaviouralCloning(const Dataset& dataset, const BcOptions& options);
 
 }  // namespace demogym

@@ -5,7 +5,8 @@ add_executable(learners_test
   mlp_test.cc
   policy_file_test.cc
   features_test.cc
-  behavioural_cloning_test.cc)
+  behavioural_cloning_test.cc
+  linear_start_test.cc)
 demogym_target_defaults(learners_test)
 # the damage tests edit files with the HDF5 C API
 target_link_libraries(learners_test PRIVATE demogym_learners demogym_policy_conversion

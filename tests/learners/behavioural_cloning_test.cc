@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/QR>
 #include <cmath>
 
 #include "core/status.h"
@@ -103,6 +104,51 @@ TEST(BehaviouralCloningTest, BadInputIsRejected) {
   empty.episodes.clear();
   bc.hidden = {5};
   EXPECT_THROW(TrainBehaviouralCloning(empty, bc), Error);
+  bc.net_init = "zeros";
+  try {
+    TrainBehaviouralCloning(d, bc);
+    ADD_FAILURE();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("net_init must be nguyen-widrow or linear"),
+              std::string::npos);
+  }
+}
+
+// The linear start on a nearly linear law: training begins at the linear fit
+// (its first epoch's MSE is the fit's, far below a Nguyen-Widrow start's) and
+// the training record names the start.
+TEST(BehaviouralCloningTest, LinearStartBeginsAtTheLinearFit) {
+  const Dataset d = TeacherDataset(4);
+  BcOptions bc;
+  bc.inputs = {"theta", "theta_dot"};
+  bc.hidden = {1};
+  bc.epochs = 1;
+  std::vector<double> first;
+  bc.on_epoch = [&first](int, double mse, double, double, double) { first.push_back(mse); };
+  bc.net_init = "linear";
+  const BcResult linear = TrainBehaviouralCloning(d, bc);
+  EXPECT_EQ(linear.policy.training.at("net_init"), "linear");
+  const double linear_start = first.front();
+  first.clear();
+  bc.net_init = "nguyen-widrow";
+  TrainBehaviouralCloning(d, bc);
+  const double nw_start = first.front();
+  // the least-squares line through the labels, scaled as the net scales them
+  int n = 0;
+  for (const Trajectory& t : d.episodes) n += t.steps();
+  Eigen::MatrixXd xt(n, 3);
+  Eigen::VectorXd y(n);
+  int row = 0;
+  for (const Trajectory& t : d.episodes) {
+    for (int s = 0; s < t.steps(); ++s, ++row) {
+      xt.row(row) << t.observations(s, 2), t.observations(s, 3), 1.0;
+      y(row) = t.actions(s, 0);
+    }
+  }
+  const Eigen::VectorXd theta = xt.colPivHouseholderQr().solve(y);
+  const double fit_mse = (xt * theta - y).squaredNorm() / n;
+  EXPECT_LT(linear_start, 1.01 * fit_mse);
+  EXPECT_LT(linear_start, 0.5 * nw_start);
 }
 
 TEST(PolicyControllerTest, PicksTheNamedInputsAndChecksTheEnv) {
