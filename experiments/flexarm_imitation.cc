@@ -12,7 +12,12 @@
 // flex-lqg's action is -K(theta2) (x_hat - x*), nearly a linear map of these
 // inputs, where a net on the measurement history limit-cycled
 // (docs/decisions.md "FlexArm imitation: the observer in the observation").
-// Net: one tansig layer of 10; DAgger: 4 rounds at beta linear:4.
+// Net: one tansig layer of 2 (one unit per motor) started at the data's
+// least-squares linear map (net_init linear, learners/linear_start.h): a
+// softly saturated linear law, as the teacher is an LQG clipped at the motors'
+// limits; a 10-unit net from Nguyen-Widrow fitted the transients and left
+// offsets at the goal (docs/decisions.md "FlexArm imitation: a linear
+// start"). DAgger: 4 rounds at beta linear:4.
 // Teacher: flex-lqg with one filter throughout (settle_error_deg 0): its
 // settled phase acts on a lower-bandwidth filter the pupil's observer is not
 // (docs/decisions.md "FlexArm imitation: the observer in the observation").
@@ -31,7 +36,7 @@ constexpr double kDeg = M_PI / 180.0;
 constexpr double kActuatorPower = 2.5e-4;  // (0.05 V)^2 x 0.1 s
 constexpr double kActuatorHold = 0.1;
 constexpr int kSegments = 6;  // FlexArm-v0's default: 4N + 4 = 28 states
-constexpr int kHidden = 10;
+constexpr int kHidden = 2;    // = the motors
 
 // flex-lqg whose filter is the env's observer throughout (no settled phase)
 Options OneFilterTeacher() { return {{"settle_error_deg", 0.0}}; }
@@ -67,8 +72,9 @@ Experiment FlexArmBc() {
   s.inputs = FlexArmEstimateInputs();
   s.target = "teacher";
   s.goal = 0;
-  s.epochs = 100;  // 332 weights on 12,000 samples: 0.2-0.6 s an epoch
+  s.epochs = 100;  // 68 weights on 12,000 samples: about 9 ms an epoch
   s.restarts = 1;
+  s.net_init = "linear";
   // the pictures' map: u over the hub-1 angle and rate, targets 0
   // (21 x 17: each point is an env with its teacher, 19 Riccati designs; 101 x 81 took
   // about 2.5 min)
@@ -102,6 +108,7 @@ Experiment FlexArmDagger() {
   s.restarts = 1;
   s.round_epochs = 100;  // warm started from the previous round (40 underfit the aggregate)
   s.round_restarts = 1;
+  s.net_init = "linear";
   s.validation_episodes = 30;
   return DaggerExperiment("flexarm-dagger", "DAgger in flexarm-bc's setting", "", ">= 30/36", s);
 }

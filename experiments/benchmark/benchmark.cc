@@ -366,7 +366,9 @@ json RunBenchmark(Client* client, const BenchmarkSuite& suite, const BenchmarkSe
   }
   if (fs::exists(out / kManifest)) {
     const json existing = ReadJson(out / kManifest, "its manifest");
-    const bool other_run = WithoutLearnerParameters(existing) != WithoutLearnerParameters(manifest);
+    const bool adds_tasks = AddsTasks(existing, manifest);
+    const bool other_run =
+        !adds_tasks && WithoutLearnerParameters(existing) != WithoutLearnerParameters(manifest);
     if (other_run && !options.replace_other_run) {
       throw InvalidArgument(out_dir +
                             " holds another benchmark run (its benchmark.json differs: "
@@ -377,6 +379,11 @@ json RunBenchmark(Client* client, const BenchmarkSuite& suite, const BenchmarkSe
       for (const char* old : {"runs", "reference", "work", "summary.json", "summary.md"}) {
         fs::remove_all(out / old, ec);
       }
+    } else if (adds_tasks && options.progress) {
+      std::fprintf(stderr,
+                   "benchmark: %s: the suite adds tasks to its last run; their cells run, the "
+                   "others are kept\n",
+                   out_dir.c_str());
     } else if (WithoutRobustness(existing) != WithoutRobustness(manifest) && options.progress) {
       std::fprintf(stderr,
                    "benchmark: %s: the learners' parameters differ from its last run; the cells "

@@ -125,6 +125,7 @@ BcOptions TaskBc(const BenchmarkTask& task, const CellRunOptions& options, uint6
   bc.goal = task.train.goal;
   bc.epochs = options.epochs > 0 ? options.epochs : task.train.epochs;
   bc.restarts = task.train.restarts;
+  bc.net_init = task.train.net_init;
   bc.seed = seed;
   return bc;
 }
@@ -394,6 +395,7 @@ Learnt LearnDagger(Client* client, const BenchmarkTask& task, const BenchmarkCel
   s.round_epochs =
       options.epochs > 0 ? options.epochs : static_cast<int>(NumberParameter(p, "round_epochs", 0));
   s.restarts = task.train.restarts;
+  s.net_init = task.train.net_init;
   s.round_restarts = static_cast<int>(NumberParameter(p, "round_restarts", 1));
   s.goal = 0;
   s.seed = cell.seed;

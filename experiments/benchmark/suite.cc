@@ -300,6 +300,10 @@ BenchmarkSuite ParseSuite(const json& document, const std::string& source) {
     task.train.goal = r.Number(train, "goal", f + ".train.goal", 0);
     task.train.epochs = r.Int(train, "epochs", f + ".train.epochs", 500, 1);
     task.train.restarts = r.Int(train, "restarts", f + ".train.restarts", 5, 1);
+    task.train.net_init = train.value("net_init", "nguyen-widrow");
+    if (task.train.net_init != "nguyen-widrow" && task.train.net_init != "linear") {
+      r.Fail(f + ".train.net_init", "must be nguyen-widrow or linear");
+    }
     for (const json& b : r.Get(t, "budgets", f + ".budgets")) {
       if (!b.is_number_integer() || b.get<int>() < 1) {
         r.Fail(f + ".budgets", "must be a list of label counts >= 1");

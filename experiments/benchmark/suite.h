@@ -50,6 +50,7 @@ struct BenchmarkTrain {
   double goal = 0;
   int epochs = 500;
   int restarts = 5;
+  std::string net_init = "nguyen-widrow";  // BcOptions::net_init
 };
 
 struct BenchmarkAxis {

@@ -3,6 +3,8 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <set>
+#include <string>
 #include <utility>
 
 #include "core/status.h"
@@ -68,7 +70,36 @@ json WithoutLearnerParameters(json manifest) {
   if (suite.contains("tasks") && suite["tasks"].is_array()) {
     for (json& t : suite["tasks"]) t.erase("learners");
   }
+  // caps on the recipes in quick runs, checked per cell as the recipes are
+  if (suite.contains("quick") && suite["quick"].is_object()) suite["quick"].erase("learner_caps");
   return manifest;
+}
+
+bool AddsTasks(const json& existing, const json& manifest) {
+  json before = WithoutLearnerParameters(existing), after = WithoutLearnerParameters(manifest);
+  if (!before.contains("suite") || !after.contains("suite") || !before.contains("selection") ||
+      !after.contains("selection") || !before["suite"]["tasks"].is_array() ||
+      !after["suite"]["tasks"].is_array()) {
+    return false;
+  }
+  std::set<std::string> earlier;
+  for (const json& t : before["suite"]["tasks"]) earlier.insert(t.value("name", ""));
+  json kept_tasks = json::array();
+  for (const json& t : after["suite"]["tasks"]) {
+    if (earlier.count(t.value("name", "")) > 0) kept_tasks.push_back(t);
+  }
+  if (kept_tasks.size() == after["suite"]["tasks"].size()) return false;  // nothing added
+  after["suite"]["tasks"] = kept_tasks;
+  json kept_selection = json::array();
+  for (const json& name : after["selection"].value("tasks", json::array())) {
+    if (earlier.count(name.get<std::string>()) > 0) kept_selection.push_back(name);
+  }
+  after["selection"]["tasks"] = kept_selection;
+  for (json* m : {&before, &after}) {
+    (*m)["suite"].erase("version");
+    (*m)["suite"].erase("description");
+  }
+  return before == after;
 }
 
 bool StaleCell(const BenchmarkSuite& suite, const BenchmarkCell& cell, const json& run,

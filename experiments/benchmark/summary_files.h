@@ -36,11 +36,19 @@ bool CellRunsRobustness(const BenchmarkSuite& suite, const BenchmarkSelection& s
 nlohmann::json WithoutRobustness(nlohmann::json manifest);
 
 // WithoutRobustness without the learners' recipes as well: each learner's
-// parameters (its name and kind stay) and the tasks' learner overrides. Two
+// parameters (its name and kind stay), the tasks' learner overrides and the
+// quick block's learner caps. Two
 // runs equal in this score the same cells on the same tasks, budgets,
 // protocols and seeds; a kept cell is checked against its recorded
 // "parameters" (StaleCell).
 nlohmann::json WithoutLearnerParameters(nlohmann::json manifest);
+
+// Whether `manifest` is the run of `existing` with tasks added to its suite
+// (and to the selection, which names the earlier tasks as before): equal in
+// WithoutLearnerParameters once the added tasks are left out, the suite's
+// version and description aside (labels: a new task is a new minor version).
+// The earlier tasks' cells are then the same cells.
+bool AddsTasks(const nlohmann::json& existing, const nlohmann::json& manifest);
 
 // Whether the cell's run.json `run` was made with other parameters (or
 // another kind) of its learner than `suite` now gives it (in a quick run:

@@ -671,5 +671,45 @@ TEST_F(BenchmarkTest, ALearnerRecipeChangeRunsOnlyThatLearnersCellsAgain) {
       Error);
 }
 
+TEST_F(BenchmarkTest, ASuiteThatAddsATaskRunsOnlyTheNewTasksCells) {
+  BenchmarkSelection selection;
+  selection.learners = {"bc"};
+  selection.seeds = 1;
+  BenchmarkRunOptions options;
+  options.progress = false;
+  const fs::path out = dir_ / "run";
+  const fs::path first = out / "runs" / "cartpole-swingup" / "bc" / "b250" / "seed_0";
+  RunBenchmark(client_.get(), ParseSuite(TinySuite(), "tiny"), selection, options, out.string());
+  const std::string first_bytes = ReadText(first / "run.json");
+  const auto first_time = fs::last_write_time(first / "run.json");
+
+  // a second task (the first with other noise) in a new minor version: the
+  // first task's cell is kept, the new one's runs, the summary has both
+  json doc = TinySuite();
+  json added = doc["tasks"][0];
+  added["name"] = "cartpole-quiet";
+  added["env_options"]["sensor_noise_deg"] = 0.0;
+  doc["tasks"].push_back(added);
+  doc["version"] = "0.2";
+  const json summary =
+      RunBenchmark(client_.get(), ParseSuite(doc, "tiny"), selection, options, out.string());
+  EXPECT_EQ(ReadText(first / "run.json"), first_bytes);
+  EXPECT_TRUE(fs::last_write_time(first / "run.json") == first_time);
+  EXPECT_TRUE(fs::exists(out / "runs" / "cartpole-quiet" / "bc" / "b250" / "seed_0" / "run.json"));
+  EXPECT_TRUE(fs::exists(out / "reference" / "cartpole-quiet.json"));
+  EXPECT_EQ(summary["cells"].size(), 2u);
+  EXPECT_EQ(summary["suite_version"], "0.2");
+  EXPECT_EQ(ReadJsonFile(out / "benchmark.json")["suite"], doc);
+
+  // adding a task while changing an earlier one is another run
+  json changed = doc;
+  changed["tasks"].push_back(added);
+  changed["tasks"][2]["name"] = "cartpole-third";
+  changed["tasks"][0]["budgets"] = {300};
+  EXPECT_THROW(
+      RunBenchmark(client_.get(), ParseSuite(changed, "tiny"), selection, options, out.string()),
+      Error);
+}
+
 }  // namespace
 }  // namespace demogym
