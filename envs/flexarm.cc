@@ -104,8 +104,8 @@ EnvSpec MakeSpec(const Options& options) {
   spec.id = "FlexArm-v0";
   spec.description =
       "Planar double-link flexible manipulator, horizontal, two current-driven hubs, tip "
-      "accelerometers; excite it with bang-bang inputs without hitting the joint-2 stop (seed "
-      "002)";
+      "accelerometers (source 002); task excite: excite it with bang-bang inputs without hitting "
+      "the joint-2 stop; task reach: move both hubs to targets and leave the links quiet";
   spec.source =
       "source 002 rig (L37, L52); lumped rigid-finite-element chain M(q)qdd + C qd + K q + D qd = "
       "B tau - F - tau_stop (docs/design.md §4.4)";

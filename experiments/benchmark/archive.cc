@@ -169,8 +169,12 @@ json ArchiveReference(const fs::path& dir, const BenchmarkTask& task) {
 }
 
 // The run.json (and robustness.json) of an archive cell under `learner`.
-void WriteCell(const fs::path& out, const json& cell, const json& suite,
-               const std::string& learner) {
+// `parsed` is `suite` parsed and `quick` the archived selection's: every cell
+// of an archive ran with its suite's recipe, so run.json records it as a run
+// does (learner_kind, parameters) and a resumed run keeps the cell.
+void WriteCell(const fs::path& out, const json& cell, const json& suite, const std::string& learner,
+               const BenchmarkSuite& parsed, bool quick) {
+  const BenchmarkLearner& recipe = parsed.Learner(learner);
   const fs::path dir = CellDir(out, cell.at("task"), learner, cell.at("budget"), cell.at("seed"));
   fs::create_directories(dir);
   json evaluations = json::object();
@@ -182,6 +186,9 @@ void WriteCell(const fs::path& out, const json& cell, const json& suite,
                 {"suite_version", suite.at("version")},
                 {"task", cell.at("task")},
                 {"learner", learner},
+                {"learner_kind", recipe.kind},
+                {"parameters", parsed.CellParameters(
+                                   recipe, parsed.Task(cell.at("task").get<std::string>()), quick)},
                 {"budget_index", cell.at("budget_index")},
                 {"budget", cell.at("budget")},
                 {"seed_index", cell.at("seed_index")},
@@ -354,8 +361,10 @@ void UnpackBenchmarkArchive(const json& archive, const std::string& out_dir) {
                                             {"suite", archive.at("suite")},
                                             {"selection", archive.at("selection")}});
   for (const json& r : archive.at("reference")) WriteReference(out, r);
+  const BenchmarkSuite parsed = ParseSuite(archive.at("suite"), "the archive's suite");
+  const bool quick = archive.at("selection").value("quick", false);
   for (const json& c : archive.at("cells")) {
-    WriteCell(out, c, archive.at("suite"), c.at("learner"));
+    WriteCell(out, c, archive.at("suite"), c.at("learner"), parsed, quick);
   }
 }
 
@@ -476,7 +485,7 @@ json CompareWithBaseline(const std::string& run_dir, const json& archive,
                                   " budget index " + std::to_string(b) + " seed index " +
                                   std::to_string(i));
           }
-          WriteCell(out, *it->second, base_suite, l);
+          WriteCell(out, *it->second, base_suite, l, suite, base.quick);
         }
       }
     }

@@ -144,6 +144,20 @@ TEST_F(BenchmarkArchiveTest, AnUnpackedArchiveHasTheRunsSummaryBytes) {
   }
   // and packed again: the same bytes
   EXPECT_EQ(PackBenchmarkArchive(unpacked.string()), bytes);
+  // each cell records the recipe it ran with, as a run does, so a run of the
+  // same suite into the unpacked DIR keeps every cell
+  const fs::path unpacked_cell = unpacked / "runs/cartpole-swingup/dart/b250/seed_0/run.json";
+  const json ran = ReadJsonFile(run / "runs/cartpole-swingup/dart/b250/seed_0/run.json");
+  const json back_run = ReadJsonFile(unpacked_cell);
+  EXPECT_EQ(back_run["learner_kind"], ran["learner_kind"]);
+  EXPECT_EQ(back_run["parameters"], ran["parameters"]);
+  const std::string unpacked_bytes = ReadText(unpacked_cell);
+  BenchmarkSelection same;
+  same.budget_indices = {0};
+  BenchmarkRunOptions resume;
+  resume.progress = false;
+  RunBenchmark(client_.get(), ParseSuite(TinySuite(), "tiny"), same, resume, unpacked.string());
+  EXPECT_EQ(ReadText(unpacked_cell), unpacked_bytes);
 
   // a run.json whose count disagrees with its episodes is refused, naming it
   json bad = ReadJsonFile(run / "runs/cartpole-swingup/dart/b250/seed_0/run.json");

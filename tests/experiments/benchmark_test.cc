@@ -114,8 +114,9 @@ TEST(BenchmarkSuiteTest, TheBuiltinSuiteHasItsTasksBudgetsAndLearners) {
   const BenchmarkSuite s = BuiltinSuite("imitation-v1");
   EXPECT_EQ(s.name, "imitation-v1");
   EXPECT_FALSE(s.version.empty());
-  ASSERT_EQ(s.tasks.size(), 4u);
-  const std::vector<std::string> tasks = {"cartpole-swingup", "cartpole-home", "furuta", "muscle"};
+  ASSERT_EQ(s.tasks.size(), 5u);
+  const std::vector<std::string> tasks = {"cartpole-swingup", "cartpole-home", "furuta", "muscle",
+                                          "flexarm"};
   for (size_t i = 0; i < tasks.size(); ++i) {
     EXPECT_EQ(s.tasks[i].name, tasks[i]);
     EXPECT_EQ(s.tasks[i].budgets.size(), 3u);
@@ -123,6 +124,12 @@ TEST(BenchmarkSuiteTest, TheBuiltinSuiteHasItsTasksBudgetsAndLearners) {
   }
   EXPECT_EQ(s.Task("cartpole-home").env_options.at("angle_wrap"), OptionValue(std::string("pi")));
   EXPECT_EQ(s.Task("cartpole-home").ExecutionOptions().count("actuator_noise_power"), 0u);
+  // flexarm: reach with the env's observer, one filter, the linear start
+  const BenchmarkTask& flex = s.Task("flexarm");
+  EXPECT_EQ(flex.env_options.at("task"), OptionValue(std::string("reach")));
+  EXPECT_EQ(flex.teacher_options.at("settle_error_deg"), OptionValue(0.0));
+  EXPECT_EQ(flex.train.net_init, "linear");
+  EXPECT_EQ(flex.train.inputs.size(), 30u);
   ASSERT_EQ(s.learners.size(), 4u);
   EXPECT_EQ(s.learners[2].name, "dagger");
   // a task's override wins over the learner's parameter
