@@ -23,6 +23,14 @@ constexpr uint32_t kProtocolVersion = 1;
 // front end is woken on this machine; a longer one is not (meanwhile the
 // front end serves other clients; docs/design.md §2.9).
 constexpr std::chrono::microseconds kSpinWorthyRun{100};
+// A Step whose handle's previous Step took less than this over all its
+// shards together runs on the front end when nothing else waits: handing
+// it to the workers and gathering it back costs more than running it
+// (measured: docs/decisions.md "Short Steps on the front end"). The bound
+// is a worker's slice, what a job of another client may wait behind one
+// (docs/design.md §2.9); the front end cuts a Step that turns out longer
+// after that much and hands its rest to the workers.
+constexpr Clock::duration kFrontEndStep = WorkerThread::kSlice;
 
 }  // namespace
 
@@ -317,6 +325,21 @@ void Requests::BeginStep(Handle* h, std::unique_ptr<Op>* op) {
   }
   h->current = std::move(*op);
   h->pending = static_cast<int>(h->jobs.size());
+  if (h->last_step_total > Clock::duration::zero() && h->last_step_total < kFrontEndStep &&
+      host_->FrontEndIdle()) {
+    // every shard here in turn, within kFrontEndStep together; what is
+    // left of it goes to the workers
+    const Clock::time_point start = Clock::now();
+    for (Job& job : h->jobs) {
+      const Clock::duration left = kFrontEndStep - (Clock::now() - start);
+      if (left > Clock::duration::zero()) {
+        host_->RunHere(&job, left);
+      } else {
+        host_->Dispatch(&job);
+      }
+    }
+    return;
+  }
   awaiting_shards_ = h->last_run_time < kSpinWorthyRun;
   DispatchAll(&h->jobs);
 }
@@ -331,7 +354,11 @@ void Requests::FinishHandleOp(Handle* h) {
   }
   h->episode_over = h->jobs.front().episode_over;
   h->last_run_time = Clock::duration::zero();
-  for (const Job& job : h->jobs) h->last_run_time = std::max(h->last_run_time, job.run_time);
+  h->last_step_total = Clock::duration::zero();
+  for (const Job& job : h->jobs) {
+    h->last_run_time = std::max(h->last_run_time, job.run_time);
+    if (!is_reset) h->last_step_total += job.run_time;
+  }
   if (failed != nullptr) {
     replier_->SendError(*op, failed->code, failed->message);
   } else if (is_reset) {

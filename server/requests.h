@@ -38,6 +38,13 @@ class Requests {
     virtual ~Host() = default;
     // Runs `job` on its worker; the job comes back through OnJobDone.
     virtual void Dispatch(Job* job) = 0;
+    // Runs a Step job on the front end's thread for at most about `budget`,
+    // the rest on its worker (Workers::RunHere); it comes back through
+    // OnJobDone.
+    virtual void RunHere(Job* job, Clock::duration budget) = 0;
+    // True when no job is out with a worker and no request waits to be
+    // read: a Step run on the front end now delays nobody else's.
+    virtual bool FrontEndIdle() = 0;
     // Routes `op` as if it had just arrived (the requests that waited on a
     // handle).
     virtual void ProcessOp(std::unique_ptr<Op> op) = 0;

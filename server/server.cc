@@ -319,6 +319,11 @@ void Server::Impl::FrontEndLoop() {
   stopped_cv_.notify_all();
 }
 
+bool Server::Impl::FrontEndIdle() {
+  if (workers_.Outstanding()) return false;
+  return router_ == nullptr || (router_->get(zmq::sockopt::events) & ZMQ_POLLIN) == 0;
+}
+
 void Server::Impl::OnMessage(std::vector<zmq::message_t>* frames) {
   // envelope: [routing id, (empty delimiter from REQ), payload]
   if (frames->empty()) return;

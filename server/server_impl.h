@@ -125,6 +125,8 @@ class Server::Impl : private Requests::Host {
   void ProcessOp(std::unique_ptr<Op> op) override;
   void RouteHandleOp(std::unique_ptr<Op>* op);
   void Dispatch(Job* job) override { workers_.Dispatch(job); }
+  void RunHere(Job* job, Clock::duration budget) override { workers_.RunHere(job, budget); }
+  bool FrontEndIdle() override;
   void MakeRoom(const std::string& client, int64_t n) override;
   void DrainCompleted();
   void DrainBatchDone();

@@ -221,11 +221,11 @@ WorkerThread::WorkerThread(Workers* workers, bool spin) : workers_(workers), spi
 
 WorkerThread::~WorkerThread() { Stop(); }
 
-void WorkerThread::Push(Job* job) {
+void WorkerThread::Push(Job* job, bool from_start) {
   // into its client's lane (a new lane goes last in the turn order); wake
   // the worker only if it sleeps (a spinning one sees queued_)
   job->next_in_lane = nullptr;
-  job->next_env = 0;
+  if (from_start) job->next_env = 0;
   bool wake = false;
   {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -376,6 +376,22 @@ void Workers::Dispatch(Job* job) {
   }
   ++dispatched_;
   threads_[job->worker]->Push(job);
+}
+
+void Workers::RunHere(Job* job, std::chrono::steady_clock::duration budget) {
+  // a slice as a worker runs it with another job waiting: cut after `budget`
+  static const std::atomic<int> always_waiting{1};
+  if (inline_) {
+    Dispatch(job);
+    return;
+  }
+  job->next_env = 0;
+  if (RunJobSlice(job, &inline_state_, budget, &always_waiting)) {
+    completed_.push_back(job);
+    return;
+  }
+  ++dispatched_;
+  threads_[job->worker]->Push(job, false);
 }
 
 void Workers::Return(Job* job) {

@@ -145,7 +145,9 @@ class WorkerThread {
   WorkerThread(const WorkerThread&) = delete;
   WorkerThread& operator=(const WorkerThread&) = delete;
 
-  void Push(Job* job);
+  // Queues `job` from its first env, or (from_start false) from
+  // job->next_env on, as a job cut short goes on.
+  void Push(Job* job, bool from_start = true);
   void Stop();
 
  private:
@@ -196,6 +198,12 @@ class Workers {
   int size() const { return size_; }
   // Hands the job to its worker's thread (direct mode: runs it now).
   void Dispatch(Job* job);
+  // Runs a Reset/Step job on the calling thread (the front end) for at most
+  // about `budget` (it stops after the env that takes it past `budget`),
+  // then hands what is left to the job's worker, which goes on from that env
+  // (direct mode: runs it all now). Safe because the job's shard is idle:
+  // its handle's previous request has come back (docs/design.md §2.9).
+  void RunHere(Job* job, std::chrono::steady_clock::duration budget);
   // The oldest finished job nobody has taken yet; nullptr if none.
   Job* TakeCompleted();
 

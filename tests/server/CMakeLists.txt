@@ -15,6 +15,7 @@ add_executable(server_test
   episode_writer_test.cc
   main_test.cc
   fairness_test.cc
+  front_end_step_test.cc
   protobuf_log_test.cc)
 demogym_target_defaults(server_test)
 target_link_libraries(server_test PRIVATE demogym_server cppzmq GTest::gtest_main)
