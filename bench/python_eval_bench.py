@@ -3,9 +3,11 @@
 
 - server-side: the Evaluate message (demogym.evaluate_remote) with the MLP
   sent as a demogym.v1.Mlp;
-- client-side: demogym.benchmark's evaluation (all 36 episodes as two
-  double-buffered halves of 18, one stepping while the callable runs on the
-  other; and, for comparison, in one handle stepped synchronously) of the same MLP as a plain numpy callable
+- client-side: demogym.benchmark's evaluation (its default: all 36
+  episodes in one handle stepped synchronously where the server is on this
+  machine of <= 2 cores, else as two double-buffered halves of 18, one
+  stepping while the callable runs on the other: double_buffer_pays; and,
+  for comparison, each of the two forced) of the same MLP as a plain numpy callable
   (the weights read out of the MlpPolicy: no demogym code in the forward
   pass), and of the MlpPolicy itself;
 
@@ -75,6 +77,18 @@ def one_handle(f: Callable[[], Any]) -> Callable[[], Any]:
     return run
 
 
+def two_halves(f: Callable[[], Any]) -> Callable[[], Any]:
+    """f with the client-side evaluation as two double-buffered halves
+    wherever it runs, for comparison in the same run."""
+    def run() -> Any:
+        pays, evaluation.double_buffer_pays = evaluation.double_buffer_pays, lambda e: True
+        try:
+            return f()
+        finally:
+            evaluation.double_buffer_pays = pays
+    return run
+
+
 def timed(f: Callable[[], Any], cpu: List[float]) -> tuple:
     """(wall seconds, result); this process's CPU seconds appended to `cpu`."""
     start, start_cpu = time.perf_counter(), time.process_time()
@@ -102,6 +116,8 @@ def main() -> int:
                                                       **OPTIONS),
             "client_callable": lambda: run_protocol(plain, ENV_ID, OPTIONS, "grid36", endpoint),
             "client_callable_one_handle": one_handle(
+                lambda: run_protocol(plain, ENV_ID, OPTIONS, "grid36", endpoint)),
+            "client_callable_halves": two_halves(
                 lambda: run_protocol(plain, ENV_ID, OPTIONS, "grid36", endpoint)),
             "client_mlp": lambda: run_protocol(policy, ENV_ID, OPTIONS, "grid36", endpoint),
             # demogym.evaluate, the general client-side protocol, for comparison
@@ -151,6 +167,10 @@ def main() -> int:
                   "ratio_mlp": median["client_mlp"] / median["server"],
                   "ratio_callable_one_handle": (median["client_callable_one_handle"] /
                                                 median["server"]),
+                  "ratio_callable_halves": (median["client_callable_halves"] /
+                                            median["server"]),
+                  "default_split": "halves" if evaluation.double_buffer_pays(endpoint)
+                  else "one handle",
                   "target": f"<={TARGET}", "load_average": list(os.getloadavg()),
                   "successes": srv["successes"]}
     finally:
@@ -164,18 +184,22 @@ def main() -> int:
               f"{result['load_average'][0]:.2f}):\n"
               f"  server-side Evaluate        {s['server']:.3f} s\n"
               f"  client-side numpy callable  {s['client_callable']:.3f} s  "
-              f"({result['ratio_callable']:.2f}x, target <= {TARGET})\n"
+              f"({result['ratio_callable']:.2f}x, target <= {TARGET}; "
+              f"{result['default_split']})\n"
               f"  client-side MlpPolicy       {s['client_mlp']:.3f} s  "
               f"({result['ratio_mlp']:.2f}x)\n"
-              f"  client-side callable, one handle synchronous (as before the halves) "
+              f"  client-side callable, one handle synchronous "
               f"{s['client_callable_one_handle']:.3f} s  "
               f"({result['ratio_callable_one_handle']:.2f}x)\n"
+              f"  client-side callable, two double-buffered halves "
+              f"{s['client_callable_halves']:.3f} s  "
+              f"({result['ratio_callable_halves']:.2f}x)\n"
               f"  demogym.evaluate (callable) {s['evaluate_callable']:.3f} s  "
               f"({s['evaluate_callable'] / s['server']:.2f}x)\n"
               "  this process's CPU s: " + ", ".join(
                   f"{k} {v:.3f}" for k, v in result["client_cpu_seconds"].items()) +
               f"\n  client-side callable, timed once more: {split['wall']:.3f} s, of which "
-              f"{split['in_step']:.3f} s waiting for {split['steps']} replies (half-steps, "
+              f"{split['in_step']:.3f} s waiting for {split['steps']} replies ("
               f"{1e6 * split['in_step'] / max(1, split['steps']):.0f} us each), "
               f"{split['rest']:.3f} s the rest")
     return 0

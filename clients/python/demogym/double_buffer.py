@@ -28,7 +28,9 @@ each env's action from that env's observation alone.
 """
 from __future__ import annotations
 
-from typing import Any, Callable, Iterator, List
+import os
+import re
+from typing import Any, Callable, Iterator, List, Optional
 
 import numpy as np
 
@@ -96,6 +98,29 @@ def halves(num_envs: int, stateful: bool = False) -> int:
     if stateful:
         return num_envs
     return num_envs // 2 if num_envs % 2 == 0 and num_envs > 1 else num_envs
+
+
+# endpoints that are this machine: loopback TCP, IPC and in-process
+_LOCAL = re.compile(r"^(ipc|inproc)://|^tcp://(127\.[0-9.]+|localhost|\[::1\]|::1)(:|$)")
+
+
+def double_buffer_pays(endpoint: str, cores: Optional[int] = None) -> bool:
+    """Whether two double-buffered halves beat one handle stepped
+    synchronously for a protocol's evaluation (docs/decisions.md
+    "Short Steps on the front end"): False when the server runs on this
+    machine (a loopback, ipc:// or inproc:// endpoint) and the machine has
+    at most 2 cores (`cores`; default: the cores this process may use).
+    There the halves have no core to overlap on: the server's thread that
+    steps a half and the client's that runs the policy on the other share
+    the two cores with both ZeroMQ I/O threads, and the halves send twice
+    the messages, so one handle is faster (measured: 3.58x against 2.93x
+    the server-side Evaluate)."""
+    if not _LOCAL.match(endpoint):
+        return True
+    if cores is None:
+        cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") \
+            else (os.cpu_count() or 1)
+    return cores > 2
 
 
 def is_stateful(policy: Any) -> bool:

@@ -262,6 +262,8 @@ def outcomes(endpoint: str, monkeypatch: Any, sync: bool) -> Dict[str, Any]:
     split = (lambda n, stateful=False: n) if sync else double_buffer.halves
     monkeypatch.setattr(policies, "halves", split)
     monkeypatch.setattr(evaluation, "halves", split)
+    for module in (policies, evaluation):  # halves even where one handle is faster
+        monkeypatch.setattr(module, "double_buffer_pays", lambda endpoint: True)
     return {
         "evaluate": demogym.evaluate(batched, ENV, protocol="random:6,3", duration_s=1.0,
                                      endpoint=endpoint, sensor_noise_deg=1.0),
@@ -281,6 +283,41 @@ def test_double_buffered_evaluation_has_the_synchronous_outcomes(endpoint: str,
     sync = outcomes(endpoint, monkeypatch, sync=True)
     assert json.dumps(halves, sort_keys=True) == json.dumps(sync, sort_keys=True)
     assert 0 < sum(e["steps"] for e in halves["run_protocol"]["per_episode"])
+
+
+def test_double_buffer_pays_only_with_a_core_to_overlap_on() -> None:
+    """Halves unless the server is on this machine and it has <= 2 cores."""
+    for local in ("tcp://127.0.0.1:5555", "tcp://localhost:7", "tcp://[::1]:9",
+                  "ipc:///tmp/demogym.sock", "inproc://server"):
+        assert not double_buffer.double_buffer_pays(local, cores=2), local
+        assert not double_buffer.double_buffer_pays(local, cores=1), local
+        assert double_buffer.double_buffer_pays(local, cores=3), local
+    for remote in ("tcp://10.0.0.5:5555", "tcp://gpu-node-3:5555", "tcp://127host:1"):
+        assert double_buffer.double_buffer_pays(remote, cores=2), remote
+
+
+def test_protocol_evaluation_steps_one_handle_where_halves_do_not_pay(
+        endpoint: str, monkeypatch) -> None:
+    """run_protocol and demogym.evaluate make one handle of all the
+    protocol's envs on a local server of a 2-core machine, two halves with
+    4 cores: the batch_size each vector env was made with. About 1 s."""
+    made: List[Tuple[int, int]] = []
+
+    class Recording(demogym.envs.RemoteVectorEnv):
+        def __init__(self, env_id: str, num_envs: int, **kwargs: Any) -> None:
+            made.append((num_envs, kwargs["batch_size"]))
+            super().__init__(env_id, num_envs, **kwargs)
+
+    monkeypatch.setattr(evaluation, "RemoteVectorEnv", Recording)
+    monkeypatch.setattr(policies, "RemoteVectorEnv", Recording)
+    for cores, expected in ((2, [(6, 6), (6, 6)]), (4, [(6, 3), (6, 3)])):
+        monkeypatch.setattr(double_buffer.os, "sched_getaffinity", lambda pid: set(range(cores)))
+        made.clear()
+        evaluation.run_protocol(lambda o: np.zeros((len(o), 1)), ENV, {"max_episode_steps": 5},
+                                "random:6,3", endpoint)
+        demogym.evaluate(lambda o: np.zeros((len(o), 1)), ENV, protocol="random:6,3",
+                         duration_s=0.05, endpoint=endpoint)
+        assert made == expected, (cores, made)
 
 
 def test_double_buffer_left_early_leaves_the_env_usable(endpoint: str) -> None:
