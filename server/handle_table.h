@@ -65,9 +65,9 @@ struct Handle {
   bool episode_over = false;  // single-env handles: the env's episode ended
   // the longest shard of its last Reset/Step (whether the front end spins on the next)
   Clock::duration last_run_time{};
-  // its last request's shards' run times summed if it was a Step, else
-  // zero (whether the next Step may run on the front end)
-  Clock::duration last_step_total{};
+  // its last request was a Step (whether the next one may run its first
+  // shard on the front end)
+  bool last_was_step = false;
   Clock::time_point last_used;  // the last request on it (idle expiry)
   // the request being served (jobs in flight) and those waiting behind it
   std::unique_ptr<Op> current;

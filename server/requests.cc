@@ -23,13 +23,14 @@ constexpr uint32_t kProtocolVersion = 1;
 // front end is woken on this machine; a longer one is not (meanwhile the
 // front end serves other clients; docs/design.md §2.9).
 constexpr std::chrono::microseconds kSpinWorthyRun{100};
-// A Step whose handle's previous Step took less than this over all its
-// shards together runs on the front end when nothing else waits: handing
-// it to the workers and gathering it back costs more than running it
-// (measured: docs/decisions.md "Short Steps on the front end"). The bound
-// is a worker's slice, what a job of another client may wait behind one
-// (docs/design.md §2.9); the front end cuts a Step that turns out longer
-// after that much and hands its rest to the workers.
+// A Step whose handle's previous Step took less than this on every shard
+// runs its first shard on the front end (the others on their workers
+// meanwhile) when nothing else waits: handing a short shard to a worker and
+// being woken by its return costs more than running it (measured:
+// docs/decisions.md "Short Steps on the front end"). The bound is a
+// worker's slice, what a job of another client may wait behind one
+// (docs/design.md §2.9); the front end cuts a shard that turns out longer
+// after that much and hands its rest to its worker.
 constexpr Clock::duration kFrontEndStep = WorkerThread::kSlice;
 
 }  // namespace
@@ -325,19 +326,12 @@ void Requests::BeginStep(Handle* h, std::unique_ptr<Op>* op) {
   }
   h->current = std::move(*op);
   h->pending = static_cast<int>(h->jobs.size());
-  if (h->last_step_total > Clock::duration::zero() && h->last_step_total < kFrontEndStep &&
-      host_->FrontEndIdle()) {
-    // every shard here in turn, within kFrontEndStep together; what is
-    // left of it goes to the workers
-    const Clock::time_point start = Clock::now();
-    for (Job& job : h->jobs) {
-      const Clock::duration left = kFrontEndStep - (Clock::now() - start);
-      if (left > Clock::duration::zero()) {
-        host_->RunHere(&job, left);
-      } else {
-        host_->Dispatch(&job);
-      }
-    }
+  if (h->last_was_step && h->last_run_time < kFrontEndStep && host_->FrontEndIdle()) {
+    // the other shards to their workers, the first one here meanwhile (cut
+    // after kFrontEndStep, its rest to its worker), then a spin on the others
+    for (size_t s = 1; s < h->jobs.size(); ++s) host_->Dispatch(&h->jobs[s]);
+    host_->RunHere(&h->jobs.front(), kFrontEndStep);
+    awaiting_shards_ = h->jobs.size() > 1;
     return;
   }
   awaiting_shards_ = h->last_run_time < kSpinWorthyRun;
@@ -354,11 +348,8 @@ void Requests::FinishHandleOp(Handle* h) {
   }
   h->episode_over = h->jobs.front().episode_over;
   h->last_run_time = Clock::duration::zero();
-  h->last_step_total = Clock::duration::zero();
-  for (const Job& job : h->jobs) {
-    h->last_run_time = std::max(h->last_run_time, job.run_time);
-    if (!is_reset) h->last_step_total += job.run_time;
-  }
+  for (const Job& job : h->jobs) h->last_run_time = std::max(h->last_run_time, job.run_time);
+  h->last_was_step = !is_reset;
   if (failed != nullptr) {
     replier_->SendError(*op, failed->code, failed->message);
   } else if (is_reset) {

@@ -157,7 +157,8 @@ class Server::Impl : private Requests::Host {
   std::unique_ptr<zmq::socket_t> router_;
   std::unique_ptr<CurveAuth> curve_auth_;  // with CURVE only
   std::unique_ptr<ConnectionMonitor> monitor_;
-  // the worker threads (docs/design.md §2.9); the front end steps no env
+  // the worker threads (docs/design.md §2.9); the front end steps envs only
+  // for a short Step (Workers::RunHere)
   Workers workers_;
   // Demonstrate/Evaluate run on the batch thread (none in direct mode: there
   // they run at once); finished jobs come back on batch_socket_

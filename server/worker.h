@@ -1,7 +1,9 @@
 // Work items the server's front end hands to the threads that own the envs.
 //
 // A handle's envs are split into contiguous shards; each shard lives on one
-// worker and is only ever touched by that worker's thread. The front end
+// worker and is touched by that worker's thread while it has a job, and by
+// the front end only for a short Step between two of its handle's requests
+// (RunHere; docs/design.md §2.9). The front end
 // pushes a `Job*` into the worker's inbox (a mutex, and a condition variable
 // the worker sleeps on after a short spin) and gets the same pointer back in
 // the shared outbox when the job is done (the mutexes order the two threads'
@@ -177,11 +179,10 @@ class WorkerThread {
 };
 
 // The workers of one front end: WorkerThreads 0 .. threads - 1, so the
-// front end (which reads and writes the sockets) never steps an env
-// (docs/design.md §2.9); in direct mode (StartInline) worker 0 is the
-// caller's thread and its jobs run at once inside Dispatch. Every finished
-// job comes back from TakeCompleted. Front end thread only, except Return
-// (the worker threads).
+// front end (which reads and writes the sockets) steps no env but for a
+// short Step (RunHere, cut after a slice; docs/design.md §2.9); in direct mode (StartInline) worker
+// 0 is the caller's thread and its jobs run at once inside Dispatch. Every finished job comes back
+// from TakeCompleted. Front end thread only, except Return (the worker threads).
 class Workers {
  public:
   Workers() = default;

@@ -1,5 +1,5 @@
 // A shared server no single client can stall or lock out (docs/design.md
-// §2.9, §11.8, §11.9): the front end steps no env, one Step's compute is
+// §2.9, §11.8, §11.9): the front end steps no heavy Step, one Step's compute is
 // bounded (--max-step-substeps), disconnected clients within their grace
 // are evicted before a live client is refused, undefined enum values and
 // seed ranges that wrap past 2^64 - 1 are refused. demogym-server runs as a
@@ -109,7 +109,7 @@ size_t Count(const std::string& text, const std::string& what) {
 // ---------------------------------------------------------------- item: the front end
 
 // With --threads 1 and 2, another client's Ping is answered while a heavy
-// Step runs: the thread that reads the sockets steps no env.
+// Step runs: the thread that reads the sockets does not step it.
 TEST(FrontEndTest, PingIsAnsweredWhileAHeavyStepRuns) {
   for (const char* threads : {"1", "2"}) {
     ServerProcess server({"--threads", threads, "--quiet"});
