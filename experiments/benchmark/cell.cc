@@ -240,7 +240,11 @@ Dataset Resample(const Dataset& data, uint64_t draw_seed) {
 
 // The mean over samples and action components of (pupil - teacher label)^2.
 double PupilError(const Policy& pupil, const EnvSpec& env, const Dataset& data) {
-  PolicyController controller(pupil, env);
+  // the observation the data was recorded with (the task's options may add
+  // components, e.g. FlexArm-v0's observe_estimate), not the default env's
+  EnvSpec recorded = env;
+  recorded.observation_space = data.observation_space;
+  PolicyController controller(pupil, recorded);
   Eigen::VectorXd action(env.action_space.dim());
   double sum = 0;
   long count = 0;

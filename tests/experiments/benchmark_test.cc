@@ -346,6 +346,30 @@ TEST_F(BenchmarkTest, EveryLearnerSpendsAtMostItsBudgetCountedFromTheEpisodes) {
   EXPECT_THROW(RunBenchmarkCell(client_.get(), suite, tiny, {}), Error);
 }
 
+// A task whose options add observation components (FlexArm-v0's
+// observe_deflection: w1, w2): DART's probe pupil reads the components the
+// data was recorded with, not the default env's.
+TEST_F(BenchmarkTest, DartReadsTheObservationItsTaskOptionsMake) {
+  json doc = TinySuite();
+  doc["tasks"] = json::parse(R"([
+    {"name": "flex-excite", "env_id": "FlexArm-v0", "teacher": "bangbang-excite",
+     "env_options": {"observe_deflection": true, "actuator_noise_power": 0.001,
+                     "actuator_noise_hold_s": 0.1},
+     "init": "fixed", "episode_duration_s": 1,
+     "train": {"inputs": ["theta1", "w1", "w2"], "hidden": [2], "target": "teacher",
+               "goal": 0, "epochs": 3, "restarts": 1},
+     "budgets": [200], "protocols": ["random:2,1"]}])");
+  doc["primary_protocol"] = "random:2,1";
+  const BenchmarkSuite suite = ParseSuite(doc, "tiny-flex");
+  BenchmarkCell cell{"flex-excite", "dart", 0, 200, 0, 0};
+  CellRunOptions options;
+  options.work_dir = (dir_ / "work").string();
+  const json run = RunBenchmarkCell(client_.get(), suite, cell, options).run;
+  EXPECT_GT(run["learner_record"]["pupil_mse"].get<double>(), 0);
+  EXPECT_EQ(run["labels"]["used"], 200);
+  EXPECT_EQ(run["evaluations"]["random:2,1"]["per_episode"].size(), 2u);
+}
+
 TEST_F(BenchmarkTest, ReferenceRowsZeroActionScoresTheUprightStartOnly) {
   const BenchmarkSuite suite = ParseSuite(TinySuite(), "tiny");
   const json ref = RunReferenceRows(client_.get(), suite.tasks.front());
