@@ -72,3 +72,18 @@ def test_the_dagger_target_says_where_it_holds_misses_or_was_not_run():
                       benchmark.target_table(summary, suite))
     assert rows == [("a", "35/36", "holds"), ("b", "34/36", "MISSES"),
                     ("c", "–", "not in this run")]
+
+
+def test_outcome_maps_take_the_starts_from_a_run_that_records_them():
+    # a cell unpacked from an archive has outcomes and steps, not starts
+    starts = np.zeros((36, 4))
+    starts[:, 2] = np.arange(36) * np.pi / 18
+    unpacked = {"task": "t", "learner": "bc", "budget": 10, "evaluations": {"grid36": {
+        "per_episode": [{"success": i % 2 == 0, "steps": 5} for i in range(36)]}}}
+    ran = {"task": "t", "learner": "dagger", "budget": 10, "evaluations": {"grid36": {
+        "per_episode": [{"success": True, "steps": 5, "initial_state": list(s)}
+                        for s in starts]}}}
+    assert benchmark.grid36_starts([unpacked]) is None
+    np.testing.assert_array_equal(benchmark.grid36_starts([unpacked, ran]), starts)
+    image = decoded(benchmark.outcome_figure("t", [unpacked, ran], ["bc", "dagger"]))
+    assert image.width > 300

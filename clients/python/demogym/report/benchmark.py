@@ -28,7 +28,7 @@ import io
 import itertools
 import json
 import pathlib
-from typing import Any, Callable, Dict, List, Mapping, Sequence, Tuple
+from typing import Any, Callable, Dict, List, Mapping, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -232,10 +232,22 @@ def start_angles(starts: np.ndarray) -> Tuple[np.ndarray, str]:
     return starts[:, k], f"state component {k}"
 
 
+def grid36_starts(runs: Sequence[Mapping[str, Any]]) -> Optional[np.ndarray]:
+    """grid36's start states, from the first run that records them (a run
+    unpacked from an archive keeps outcomes, not starts; grid36's starts
+    are the same for every cell of a task); None if none does."""
+    for r in runs:
+        episodes = r["evaluations"].get("grid36", {}).get("per_episode", [])
+        if episodes and all("initial_state" in e for e in episodes):
+            return np.array([e["initial_state"] for e in episodes])
+    return None
+
+
 def outcome_figure(task: str, runs: Sequence[Mapping[str, Any]], learners: Sequence[str]) -> str:
     """grid36 outcomes as polar maps: one panel per learner (rows: budgets),
     one ring per seed, a wedge per start at its angle (start_angles)."""
     budgets = sorted({r["budget"] for r in runs})
+    starts = grid36_starts(runs)
     fig, axes = plt.subplots(len(budgets), len(learners), dpi=DPI, squeeze=False,
                              figsize=(2.4 * len(learners), 2.6 * len(budgets)),
                              subplot_kw={"projection": "polar"})
@@ -250,9 +262,9 @@ def outcome_figure(task: str, runs: Sequence[Mapping[str, Any]], learners: Seque
         mine = [r["evaluations"]["grid36"]["per_episode"] for r in runs
                 if r["budget"] == budget and r["learner"] == learner
                 and "grid36" in r["evaluations"]]
-        if not mine:
+        if not mine or starts is None:
             continue
-        angle, label = start_angles(np.array([e["initial_state"] for e in mine[0]]))
+        angle, label = start_angles(starts)
         success = np.array([[e["success"] for e in seed] for seed in mine])  # (seeds, starts)
         width = np.min(np.diff(np.sort(angle))) if angle.size > 1 else 0.2
         ax.bar(np.tile(angle, len(mine)), 0.9, width=0.9 * width,
@@ -395,7 +407,8 @@ def gif_section(run_dir: pathlib.Path, summary: Mapping[str, Any],
         for learner in learners_of(summary):
             run = next((r for r in mine if r["learner"] == learner and r["budget"] == budget),
                        None)
-            if run is None or not video.supported(run["env_id"]) or \
+            # a cell unpacked from an archive has outcomes only: no policy to replay
+            if run is None or "policy" not in run or not video.supported(run["env_id"]) or \
                     "grid36" not in run["evaluations"]:
                 continue
             caption = f"{learner}, {budget} labels, seed {run['seed']}"
@@ -436,7 +449,7 @@ def page(run_dir: pathlib.Path, do_rollout: RolloutFn = rollout) -> str:
     esc = html.escape
     maps = "".join(_img(outcome_figure(t, [r for r in runs if r["task"] == t], sel["learners"]),
                         f"{t} outcome map") for t in sel["tasks"]
-                   if any(r["task"] == t and "grid36" in r["evaluations"] for r in runs))
+                   if grid36_starts([r for r in runs if r["task"] == t]) is not None)
     body = [
         f"<h1>{esc(title)}</h1>",
         f"<p>{esc(suite.get('description', ''))}</p>",
