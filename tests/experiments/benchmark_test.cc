@@ -107,6 +107,18 @@ class BenchmarkTest : public ExperimentFixture {
     fs::remove_all(dir_);
     ExperimentFixture::TearDown();
   }
+  // One seed of `learners`, and run options without progress lines.
+  static BenchmarkSelection OneSeed(std::vector<std::string> learners) {
+    BenchmarkSelection selection;
+    selection.learners = std::move(learners);
+    selection.seeds = 1;
+    return selection;
+  }
+  static BenchmarkRunOptions Silent() {
+    BenchmarkRunOptions options;
+    options.progress = false;
+    return options;
+  }
   fs::path dir_;
 };
 
@@ -572,11 +584,8 @@ TEST_F(BenchmarkTest, SummaryStatisticsShardsAndReruns) {
 }
 
 TEST_F(BenchmarkTest, AxesAreAddedToAFinishedRunWithoutTraining) {
-  BenchmarkSelection selection;
-  selection.learners = {"bc"};
-  selection.seeds = 1;
-  BenchmarkRunOptions options;
-  options.progress = false;
+  const BenchmarkSelection selection = OneSeed({"bc"});
+  const BenchmarkRunOptions options = Silent();
   const fs::path out = dir_ / "run";
   const fs::path cell = out / "runs" / "cartpole-swingup" / "bc" / "b250" / "seed_0";
   // a run of the suite before it had axes
@@ -649,11 +658,8 @@ TEST_F(BenchmarkTest, AxesAreAddedToAFinishedRunWithoutTraining) {
 }
 
 TEST_F(BenchmarkTest, ALearnerRecipeChangeRunsOnlyThatLearnersCellsAgain) {
-  BenchmarkSelection selection;
-  selection.learners = {"bc", "bc-ensemble"};
-  selection.seeds = 1;
-  BenchmarkRunOptions options;
-  options.progress = false;
+  const BenchmarkSelection selection = OneSeed({"bc", "bc-ensemble"});
+  const BenchmarkRunOptions options = Silent();
   const fs::path out = dir_ / "run";
   const fs::path bc = out / "runs" / "cartpole-swingup" / "bc" / "b250" / "seed_0";
   const fs::path ensemble = out / "runs" / "cartpole-swingup" / "bc-ensemble" / "b250" / "seed_0";
@@ -703,11 +709,8 @@ TEST_F(BenchmarkTest, ALearnerRecipeChangeRunsOnlyThatLearnersCellsAgain) {
 }
 
 TEST_F(BenchmarkTest, ASuiteThatAddsATaskRunsOnlyTheNewTasksCells) {
-  BenchmarkSelection selection;
-  selection.learners = {"bc"};
-  selection.seeds = 1;
-  BenchmarkRunOptions options;
-  options.progress = false;
+  const BenchmarkSelection selection = OneSeed({"bc"});
+  const BenchmarkRunOptions options = Silent();
   const fs::path out = dir_ / "run";
   const fs::path first = out / "runs" / "cartpole-swingup" / "bc" / "b250" / "seed_0";
   RunBenchmark(client_.get(), ParseSuite(TinySuite(), "tiny"), selection, options, out.string());
