@@ -10,7 +10,7 @@ target_link_libraries(experiments_test PRIVATE
 gtest_discover_tests(experiments_test)
 
 # The benchmark: suite file, averaged ensemble, cells, reference rows, summary, shards.
-add_executable(benchmark_test benchmark_test.cc)
+add_executable(benchmark_test benchmark_test.cc benchmark_suite_test.cc)
 demogym_target_defaults(benchmark_test)
 target_link_libraries(benchmark_test PRIVATE
   demogym_experiments demogym_server demogym_learners nlohmann_json::nlohmann_json
