@@ -22,6 +22,7 @@
 #include "experiments/benchmark/suite.h"
 #include "experiments/results_file.h"
 #include "tests/experiments/experiment_fixture.h"
+#include "tests/experiments/tiny_suite.h"
 
 namespace demogym {
 namespace {
@@ -29,25 +30,13 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-// One cart-pole task with two budgets (runs use the first), bc and dart.
-json TinySuite() {
-  return json::parse(R"({
-   "format": "demogym-benchmark-suite", "name": "tiny", "version": "0.1",
-   "seeds": 2, "seed_stride": 1000, "primary_protocol": "grid36",
-   "bootstrap": {"reps": 200, "profile_reps": 50, "seed": 3},
-   "quick": {"budget_index": 0, "seeds": 1, "epochs": 3},
-   "learners": [
-    {"name": "bc", "kind": "bc"},
-    {"name": "dart", "kind": "dart", "probe_fraction": 0.5}],
-   "tasks": [
-    {"name": "cartpole-swingup", "env_id": "CartPoleSwingUp-v0", "teacher": "bangbang-pd",
-     "env_options": {"sensor_noise_deg": 1.0, "actuator_noise_power": 0.1,
-                     "actuator_noise_hold_s": 1.0},
-     "init": "fixed", "episode_duration_s": 3,
-     "train": {"inputs": ["theta", "theta_dot"], "hidden": [3], "target": "applied",
-               "goal": 0, "epochs": 5, "restarts": 1},
-     "budgets": [250, 400],
-     "protocols": ["grid36"]}]})");
+// The tiny suite (tests/experiments/tiny_suite.h) with bc and dart only and
+// a second budget (runs use the first).
+json ArchiveSuite() {
+  json doc = TinySuite();
+  doc["learners"] = {doc["learners"][0], doc["learners"][1]};
+  doc["tasks"][0]["budgets"] = {250, 400};
+  return doc;
 }
 
 std::string ReadText(const fs::path& path) {
@@ -82,7 +71,7 @@ class BenchmarkArchiveTest : public ExperimentFixture {
   }
   // The tiny suite's bc and dart, budget index 0, 2 seeds, into dir_/run.
   fs::path RunTiny() {
-    const BenchmarkSuite suite = ParseSuite(TinySuite(), "tiny");
+    const BenchmarkSuite suite = ParseSuite(ArchiveSuite(), "tiny");
     BenchmarkSelection selection;
     selection.budget_indices = {0};
     BenchmarkRunOptions options;
@@ -156,7 +145,7 @@ TEST_F(BenchmarkArchiveTest, AnUnpackedArchiveHasTheRunsSummaryBytes) {
   same.budget_indices = {0};
   BenchmarkRunOptions resume;
   resume.progress = false;
-  RunBenchmark(client_.get(), ParseSuite(TinySuite(), "tiny"), same, resume, unpacked.string());
+  RunBenchmark(client_.get(), ParseSuite(ArchiveSuite(), "tiny"), same, resume, unpacked.string());
   EXPECT_EQ(ReadText(unpacked_cell), unpacked_bytes);
 
   // a run.json whose count disagrees with its episodes is refused, naming it
