@@ -77,6 +77,12 @@ BcResult TrainBehaviouralCloning(const Dataset& dataset, const BcOptions& option
   lm.split_seed = options.seed;
   lm.weight_decay = options.weight_decay;
   lm.on_epoch = options.on_epoch;
+  // the linear start's samples, scaled as every fresh start scales them
+  Eigen::MatrixXd x_scaled, y_scaled;
+  if (options.net_init == "linear") {
+    x_scaled = prototype.input_scaling().Apply(x);
+    y_scaled = prototype.output_scaling().Apply(y);
+  }
   const auto start = std::chrono::steady_clock::now();
   std::optional<Mlp> best;
   LmResult training;
@@ -88,9 +94,7 @@ BcResult TrainBehaviouralCloning(const Dataset& dataset, const BcOptions& option
       net = *options.warm_start;
     } else {
       net.InitializeNguyenWidrow(options.seed + static_cast<uint64_t>(r));
-      if (options.net_init == "linear") {
-        StartAtLinearFit(net.input_scaling().Apply(x), net.output_scaling().Apply(y), &net);
-      }
+      if (options.net_init == "linear") StartAtLinearFit(x_scaled, y_scaled, &net);
     }
     LmResult result = TrainLevenbergMarquardt(&net, x, y, lm);
     restart_mse.push_back(result.mse_final);

@@ -123,6 +123,13 @@ def double_buffer_pays(endpoint: str, cores: Optional[int] = None) -> bool:
     return cores > 2
 
 
+def protocol_batch_size(num_envs: int, stateful: bool, endpoint: str) -> int:
+    """The batch size of a protocol's vector env for client-side evaluation:
+    two halves (halves) where double buffering pays (double_buffer_pays),
+    else one handle of all `num_envs`."""
+    return halves(num_envs, stateful) if double_buffer_pays(endpoint) else num_envs
+
+
 def is_stateful(policy: Any) -> bool:
     """True for a policy that remembers its earlier calls (history_steps > 1)."""
     return int(getattr(policy, "history_steps", 1)) > 1

@@ -260,10 +260,9 @@ def outcomes(endpoint: str, monkeypatch: Any, sync: bool) -> Dict[str, Any]:
         return np.tanh(obs @ w) * 10.0
 
     split = (lambda n, stateful=False: n) if sync else double_buffer.halves
-    monkeypatch.setattr(policies, "halves", split)
-    monkeypatch.setattr(evaluation, "halves", split)
-    for module in (policies, evaluation):  # halves even where one handle is faster
-        monkeypatch.setattr(module, "double_buffer_pays", lambda endpoint: True)
+    monkeypatch.setattr(double_buffer, "halves", split)
+    # halves even where one handle is faster
+    monkeypatch.setattr(double_buffer, "double_buffer_pays", lambda endpoint: True)
     return {
         "evaluate": demogym.evaluate(batched, ENV, protocol="random:6,3", duration_s=1.0,
                                      endpoint=endpoint, sensor_noise_deg=1.0),

@@ -2,8 +2,8 @@
 (docs/design.md §8.8): all the protocol's episodes in one vector env, two
 double-buffered halves when their count is even (one half stepping while
 the callable runs on the other: demogym.double_buffer, §3.8) and that
-pays (double_buffer_pays: not with the server on this machine of <= 2
-cores), else one handle; one Reset with per-env seeds (and grid36's start states), then
+pays (double_buffer.protocol_batch_size: not with the server on this
+machine of <= 2 cores), else one handle; one Reset with per-env seeds (and grid36's start states), then
 Steps until every env's episode is over, the callable called once per
 half-step on the half's (n / 2, obs_dim) batch (the loop of
 demogym.learning.protocol_episodes, as in demogym.evaluate). The episodes,
@@ -19,7 +19,7 @@ import numpy as np
 
 from demogym._batching import BatchActor
 from demogym.client import DEFAULT_TIMEOUT_S, Client
-from demogym.double_buffer import double_buffer_pays, halves, is_stateful
+from demogym.double_buffer import is_stateful, protocol_batch_size
 from demogym.envs import RemoteVectorEnv
 from demogym.learning.policies import MlpPolicy, _parse_protocol, with_observation_convention
 from demogym.learning.protocol_episodes import run_protocol_episodes
@@ -57,9 +57,9 @@ def run_protocol(policy: Policy, env_id: str, options: Mapping[str, Any],
                              f"evaluate it on {policy.env_id}")
     with Client(endpoint, timeout_s) as client:
         n = 36 if parsed is None else parsed[0]
-        split = double_buffer_pays(client.endpoint)
         env = RemoteVectorEnv(env_id, n, endpoint=client.endpoint, timeout_s=timeout_s,
-                              batch_size=halves(n, is_stateful(policy)) if split else n,
+                              batch_size=protocol_batch_size(n, is_stateful(policy),
+                                                             client.endpoint),
                               **env_options)
         try:
             spec = env.demogym_spec  # made with the options: its grid is theirs

@@ -16,7 +16,7 @@ from demogym._options import options_to_wire
 from demogym.client import DEFAULT_TIMEOUT_S, Client
 from demogym.specs import EnvSpec
 from demogym.data.episode import episode_from_wire
-from demogym.double_buffer import double_buffer_pays, halves, is_stateful
+from demogym.double_buffer import is_stateful, protocol_batch_size
 from demogym.envs import RemoteEnv, RemoteVectorEnv
 from demogym.job_options import env_options as job_env_options
 from demogym.job_options import with_observation_convention
@@ -536,7 +536,7 @@ def _run_chunk(env_id: str, starts: List[tuple], first_index: int,
                stateful: bool = False) -> List[Dict[str, Any]]:
     n = len(starts)
     with RemoteVectorEnv(env_id, n, endpoint=endpoint, timeout_s=timeout_s,
-                         batch_size=halves(n, stateful) if double_buffer_pays(endpoint) else n,
+                         batch_size=protocol_batch_size(n, stateful, endpoint),
                          **options) as env:
         initial = None if starts[0][1] is None else np.stack([s for _, s in starts])
         return run_protocol_episodes(env, act, [s for s, _ in starts], initial, window,
