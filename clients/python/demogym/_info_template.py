@@ -147,6 +147,25 @@ def template_columns(buf: bytes, B: np.ndarray, starts: np.ndarray,
     return raw
 
 
+def template_states(buf: bytes, starts: np.ndarray, ends: np.ndarray) -> Optional[np.ndarray]:
+    """The true states of the Infos at buf[starts[i]:ends[i]] as the rows of
+    one fresh array, read with one strided view where every record's packed
+    doubles have the tags and lengths of the first one's template (the state
+    at a fixed offset from each record's end); None where one differs (or
+    the first is in another layout)."""
+    found = template(buf, int(starts[0]), int(ends[0]))
+    if found is None:
+        return None
+    tail, tcols, tvalue, fields = found[3], found[4], found[5], found[6]
+    if np.count_nonzero(ends - starts < tail):
+        return None
+    Tw = windows(np.frombuffer(buf, dtype=np.uint8), tail)[ends - tail]
+    if np.count_nonzero(Tw[:, tcols] != tvalue):
+        return None
+    _, _, at, size = next(f for f in fields if f[0] == _STATE_TAG)
+    return Tw[:, at:at + size].copy().view(F8)
+
+
 _ABSENT: Dict[Tuple[int, bool], np.ndarray] = {}
 
 

@@ -27,6 +27,7 @@ from demogym import _gym_info
 from demogym._field_layout import (BOOLS, DOUBLES, INFO, MESSAGES, RESET_REPLY, STEP_REPLY,
                                    by_name, field_tag)
 from demogym._info_readers import INFO_TAG, read_info, row_columns, slow_columns, vector_columns
+from demogym._info_template import template_states
 from demogym._proto import pb
 from demogym._wire_bytes import F8, Slow, varint
 
@@ -173,7 +174,11 @@ class Batch:
     def states(self, envs: np.ndarray) -> np.ndarray:
         """info(i)["state"] of the envs i in `envs` as the rows of one
         array (len(envs), state_dim), without the dicts."""
-        if self._info_spans is not None and self._columns is None:
+        if self._info_spans is not None and self._columns is None and len(envs):
+            starts, ends = (np.asarray(a, dtype=np.int64)[envs] for a in self._info_spans)
+            fast = template_states(self._buf, starts, ends)  # one strided view
+            if fast is not None:
+                return fast
             rows = [self._row(int(i)) for i in envs]
             spans = [None if r is None else r[_STATE_AT] for r in rows]
             if spans and None not in spans and len({s[1] for s in spans}) == 1 and \

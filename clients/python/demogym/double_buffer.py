@@ -65,9 +65,17 @@ class DoubleBuffer:
                              f"{self.envs.demogym_spec.act_dim})")
         self.envs._send_slice(int(env_ids[0]) // self.envs.batch_size, actions.ravel())
 
-    def run(self, obs: np.ndarray) -> Iterator[SliceStep]:
+    def run(self, obs: np.ndarray,
+            stop_after: Optional[Callable[[SliceStep], bool]] = None) -> Iterator[SliceStep]:
         """Every half's step from `obs` (all envs, e.g. reset's), as it
-        arrives, until every half is stopped and received."""
+        arrives, until every half is stopped and received.
+
+        With `stop_after`, a half's next Step is sent before its step is
+        yielded, so the caller's work on a step runs while the half steps
+        again on the server (the synchronous loop of one slice overlaps too);
+        stop_after(step), called first, True stops the half there (its next
+        Step is not sent). A stop() in the loop's body then applies from the
+        half's step after the one in flight."""
         envs, m = self.envs, self.envs.batch_size
         envs._check_idle("DoubleBuffer.run")
         self._stopped[:] = False
@@ -79,8 +87,16 @@ class DoubleBuffer:
             while in_flight:
                 step = envs._recv_slice()
                 in_flight -= 1
+                k = int(step.env_ids[0]) // m
+                if stop_after is not None:
+                    self._stopped[k] |= stop_after(step)
+                    if not self._stopped[k]:
+                        self._send(step.env_ids, step.obs)  # runs while the caller works
+                        in_flight += 1
+                    yield step
+                    continue
                 yield step
-                if not self._stopped[int(step.env_ids[0]) // m]:
+                if not self._stopped[k]:
                     self._send(step.env_ids, step.obs)  # runs while the other half steps
                     in_flight += 1
         finally:  # the caller left the loop early: the halves still in flight are read

@@ -341,6 +341,36 @@ def test_double_buffer_left_early_leaves_the_env_usable(endpoint: str) -> None:
                     assert got[k][t].tobytes() == ref_obs[4 * k:4 * k + 4].tobytes(), (t, k)
 
 
+def test_double_buffer_stop_after_sends_before_yielding(endpoint: str) -> None:
+    """With stop_after, a half's next Step is in flight when its step is
+    yielded (the caller's work overlaps it), a half whose stop_after is True
+    gets no Step after that one, and the steps are one handle's. Under 1 s."""
+    with demogym.make_vec(ENV, 8, endpoint=endpoint, seed=3, batch_size=4, **OPTIONS) as env, \
+            demogym.make_vec(ENV, 8, endpoint=endpoint, seed=3, **OPTIONS) as ref:
+        obs, _ = env.reset(seed=0)
+        ref_obs, _ = ref.reset(seed=0)
+        policy = lambda o: np.clip(o[:, :1] * 30.0, -20, 20)  # noqa: E731
+        got: Dict[int, List[np.ndarray]] = {0: [], 1: []}
+        in_flight: Dict[int, List[bool]] = {0: [], 1: []}
+        last = {0: 5, 1: 8}  # each half's last step
+
+        def stop_after(step: Any) -> bool:
+            k = int(step.env_ids[0]) // 4
+            return len(got[k]) + 1 == last[k]
+
+        for half in DoubleBuffer(env, policy).run(obs, stop_after=stop_after):
+            k = int(half.env_ids[0]) // 4
+            got[k].append(half.obs)
+            in_flight[k].append(env._in_flight[k] is not None)
+        assert {k: len(v) for k, v in got.items()} == last
+        assert in_flight == {k: [True] * (n - 1) + [False] for k, n in last.items()}
+        for t in range(8):
+            ref_obs = ref.step(policy(ref_obs))[0]
+            for k in (0, 1):
+                if t < len(got[k]):
+                    assert got[k][t].tobytes() == ref_obs[4 * k:4 * k + 4].tobytes(), (t, k)
+
+
 def test_pickled_copy_keeps_its_slices(endpoint: str) -> None:
     """pickle re-makes the env with its batch_size; reset alike, it steps
     alike. Under 1 s."""

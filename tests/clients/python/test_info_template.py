@@ -173,3 +173,41 @@ def test_varints_layout_reused_only_where_it_is_the_same(
     for buf in (a, a2, b, a, a2):
         _check(buf, "step")
     assert len(kept) == 3  # a; b; a again: a2 after a reused the layout
+
+
+def _states_both_ways(buf: bytes, kind: str, envs: np.ndarray) -> Tuple[Any, List[List[float]]]:
+    """(template_states of `envs`, their states as the Protobuf runtime reads them)."""
+    from demogym import _info_template, _reply_reader
+    from demogym._proto import pb
+    fast = _reply_reader.Reply()
+    fast.ParseFromString(buf)
+    starts, ends = (np.asarray(a, dtype=np.int64)[envs]
+                    for a in getattr(fast, kind)._info_spans)
+    infos = getattr(pb.Reply.FromString(buf), kind).infos
+    return (_info_template.template_states(buf, starts, ends),
+            [list(infos[int(i)].state) for i in envs])
+
+
+@pytest.mark.parametrize("name", list(EDITS))
+def test_template_states_of_a_few_envs(name: str) -> None:
+    """The states of some envs (the protocol loop's final window) read with
+    one strided view, fresh and writable, equal to the runtime's."""
+    rng = np.random.default_rng(5)
+    for n, kind, width in [(65, "step", 4), (256, "step", 20), (300, "reset", 4)]:
+        envs = rng.permutation(n)[:7]
+        got, expected = _states_both_ways(_reply(rng, n, kind, width, EDITS[name]), kind, envs)
+        assert got is not None and got.flags.writeable and got.dtype == np.float64
+        assert np.array_equal(got, expected)
+
+
+@pytest.mark.parametrize("name", ["longer state", "missing teacher"])
+def test_template_states_refused_where_an_env_differs(name: str) -> None:
+    """Env 7's packed doubles differ from the first env's: None (states()
+    then reads env by env), whichever env comes first."""
+    rng = np.random.default_rng(13)
+    buf = _reply(rng, 100, "step", 4, MISMATCHES[name])
+    for envs in (np.array([3, 7, 9]), np.array([7, 3])):
+        got, _ = _states_both_ways(buf, "step", envs)
+        assert got is None, envs
+    got, expected = _states_both_ways(buf, "step", np.array([3, 9]))
+    assert got is not None and np.array_equal(got, expected)

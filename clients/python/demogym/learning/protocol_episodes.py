@@ -45,7 +45,12 @@ def run_protocol_episodes(env: RemoteVectorEnv, act: Callable[[np.ndarray], Any]
     success = np.zeros(n, dtype=bool)
     window_mean = np.zeros((n, initial.shape[1]))
     loop = DoubleBuffer(env, lambda o: np.asarray(act(o)).reshape(-1, act_dim))
-    for half in loop.run(obs):  # finished envs' actions are ignored
+
+    def over(half: Any) -> bool:  # every live env of the half has ended at this step
+        return not (live[half.rows] & ~(half.terminated | half.truncated)).any()
+
+    # each half's next Step is on its way while its step is counted here
+    for half in loop.run(obs, stop_after=over):  # finished envs' actions are ignored
         rows = half.rows  # the half's envs: views of the per-env arrays
         k = rows.start // m
         recent[k].append(half)
@@ -60,8 +65,6 @@ def run_protocol_episodes(env: RemoteVectorEnv, act: Callable[[np.ndarray], Any]
             w = max(1, min(window, int(steps[i[0]])))
             window_mean[i] = np.mean([b.states(ended) for b in list(recent[k])[-w:]], axis=0)
             live[i] = False
-        if not live[rows].any():
-            loop.stop(half.env_ids)
     return [{"index": first_index + k, "seed": int(seeds[k]),
              "initial_state": initial[k].tolist(), "success": bool(success[k]),
              "terminated": bool(terminated[k]), "steps": int(steps[k]),
