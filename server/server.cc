@@ -348,7 +348,8 @@ void Server::Impl::OnMessage(std::vector<zmq::message_t>* frames) {
   // the connection it came on, after the closes that came before it
   const auto now = Clock::now();
   if (monitor_ != nullptr) {
-    op->fd = last.get(ZMQ_SRCFD);
+    // -1 for a message of an inproc:// connection (no fd; cppzmq's get() would throw)
+    op->fd = zmq_msg_get(last.handle(), ZMQ_SRCFD);
     if (monitor_->MaySignal()) monitor_->Drain(&connections_, now);
     if (op->fd >= 0) connections_.OnMessage(op->client, op->route, op->fd, now);
   }
@@ -637,5 +638,6 @@ void Server::Stop() { impl_->Stop(); }
 void Server::Wait() { impl_->Wait(); }
 const ServerConfig& Server::config() const { return impl_->config(); }
 std::string Server::curve_public_key() const { return impl_->curve_public_key(); }
+void* Server::zmq_context() { return impl_->zmq_context(); }
 
 }  // namespace demogym

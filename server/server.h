@@ -50,6 +50,9 @@ class Server {
   // With CURVE: the server's public key (Z85) that clients pass as
   // --curve-server-key; empty otherwise.
   std::string curve_public_key() const;
+  // The ZeroMQ context its sockets are made in (libzmq's void*): a client in
+  // this process reaches an inproc:// bind through it (server/embedded.h).
+  void* zmq_context();
 
  private:
   class Impl;

@@ -111,6 +111,7 @@ class Server::Impl : private Requests::Host {
     return endpoint_;
   }
   const ServerConfig& config() const { return config_; }
+  void* zmq_context() { return context_.handle(); }
   std::string curve_public_key() const {
     std::lock_guard<std::mutex> lock(mutex_);
     return curve_public_key_;

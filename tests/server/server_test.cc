@@ -1,10 +1,11 @@
 // The server's front end over real sockets (docs/design.md §2, §11): a Server
 // on tcp://127.0.0.1:* and raw DEALER/REQ sockets speaking demogym.v1;
-// lifecycle, the poll loop, decoding and routing. Direct mode (no sockets)
-// at the end.
+// lifecycle, the poll loop, decoding and routing; a Server on inproc:// and a
+// socket in its context; direct mode (no sockets) at the end.
 #include "server/server.h"
 
 #include <gtest/gtest.h>
+#include <zmq.h>
 
 #include <optional>
 #include <string>
@@ -174,6 +175,53 @@ TEST_F(ServerTest, OversizedMessageIsResourceExhausted) {
   const v1::Reply good = client->Call(Step(h, {0.0}));
   ExpectOk(good);
   EXPECT_EQ(good.step().infos(0).elapsed_steps(), 1u);
+}
+
+// ---------------------------------------------------------------- inproc
+
+TEST(ServerInprocTest, ServesASocketMadeInItsContext) {
+  // the in-process embedded server's way in (server/embedded.h): a message
+  // of an inproc:// connection has no fd, and the front end serves it
+  ServerConfig config;
+  config.bind = "inproc://demogym-test";
+  config.threads = 2;
+  config.log = false;
+  Server server(config, BuiltinEnvs());
+  server.Start();
+  EXPECT_EQ(server.endpoint(), "inproc://demogym-test");
+  void* socket = zmq_socket(server.zmq_context(), ZMQ_DEALER);
+  ASSERT_NE(socket, nullptr);
+  const int linger = 0;
+  zmq_setsockopt(socket, ZMQ_LINGER, &linger, sizeof(linger));
+  ASSERT_EQ(zmq_connect(socket, "inproc://demogym-test"), 0);
+  const auto call = [&](v1::Request request, uint64_t id) {
+    request.set_request_id(id);
+    const std::string bytes = request.SerializeAsString();
+    EXPECT_EQ(zmq_send(socket, bytes.data(), bytes.size(), 0), static_cast<int>(bytes.size()));
+    zmq_pollitem_t item = {socket, 0, ZMQ_POLLIN, 0};
+    v1::Reply reply;
+    if (zmq_poll(&item, 1, 10000) != 1) {
+      ADD_FAILURE() << "no reply over inproc within 10 s";
+      return reply;
+    }
+    zmq_msg_t message;
+    zmq_msg_init(&message);
+    EXPECT_GE(zmq_msg_recv(&message, socket, 0), 0);
+    EXPECT_TRUE(
+        reply.ParseFromArray(zmq_msg_data(&message), static_cast<int>(zmq_msg_size(&message))));
+    zmq_msg_close(&message);
+    EXPECT_EQ(reply.request_id(), id);
+    return reply;
+  };
+  EXPECT_EQ(call(Ping(), 1).pong().protocol_version(), 1u);
+  const v1::Reply made = call(Make(kEnv, 3, 7), 2);
+  ASSERT_EQ(made.error().code(), v1::Error::OK) << made.error().message();
+  EXPECT_EQ(call(Reset(made.make().handle()), 3).reset().obs_size(), 12);
+  const v1::Reply stepped = call(Step(made.make().handle(), {1.0, 0.0, -1.0}), 4);
+  ASSERT_EQ(stepped.error().code(), v1::Error::OK) << stepped.error().message();
+  EXPECT_EQ(stepped.step().infos(2).elapsed_steps(), 1u);
+  zmq_close(socket);  // before Stop: the context's end waits for its sockets
+  server.Stop();
 }
 
 // ---------------------------------------------------------------- direct mode
