@@ -9,6 +9,8 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+# the static libraries also go into libdemogym_embedded.so (server/embedded.h)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 
 option(DEMOGYM_BUILD_TESTS "Build the test suite" ON)
 # A separate build dir each (scripts/sanitize.sh): build-asan, build-fuzz.

@@ -19,6 +19,11 @@ set(demogym_include_dir ${CMAKE_INSTALL_INCLUDEDIR}/demogym)
 set(demogym_cmake_dir ${CMAKE_INSTALL_LIBDIR}/cmake/demogym)
 
 install(TARGETS demogym-server demogym RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+# the server's library that the Python package runs in its own process
+# (server/embedded.h; found beside the binary: PREFIX/bin -> PREFIX/<libdir>)
+if(TARGET demogym_embedded)
+  install(TARGETS demogym_embedded LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+endif()
 
 # The client and the static libraries it links, lowest floor last; then the
 # jobs and what they link beyond the client.

@@ -29,3 +29,18 @@ demogym_target_defaults(demogym-server)
 target_link_libraries(demogym-server PRIVATE demogym_server)
 # --version: the project version of CMakeLists.txt's project()
 target_compile_definitions(demogym-server PRIVATE DEMOGYM_VERSION="${PROJECT_VERSION}")
+
+# The server inside another program (server/embedded.h): the Python package
+# loads it into its own process (docs/design.md §2.1.1). Not in a sanitized
+# build: a sanitizer's runtime must come first in the program, which Python is
+# not (the Python package then runs the demogym-server process instead).
+if(NOT DEMOGYM_SANITIZE AND NOT DEMOGYM_FUZZ)
+  add_library(demogym_embedded SHARED embedded.cc)
+  demogym_target_defaults(demogym_embedded)
+  target_link_libraries(demogym_embedded PRIVATE demogym_server)
+  set_target_properties(demogym_embedded PROPERTIES
+    LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/lib
+    # only the C interface is exported; the rest stays inside
+    CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
+  target_link_options(demogym_embedded PRIVATE -Wl,--exclude-libs,ALL -Wl,--no-undefined)
+endif()

@@ -42,6 +42,7 @@ DEB_FILES = [
     "./usr/include/demogym/envs/common/env.h",
     "./usr/lib/libdemogym_client.a",
     "./usr/lib/libdemogym_jobs.a",
+    "./usr/lib/libdemogym_embedded.so",
     "./usr/lib/cmake/demogym/demogymConfig.cmake",
     "./usr/lib/cmake/demogym/demogymClientTargets.cmake",
     "./usr/lib/cmake/demogym/demogymJobsTargets.cmake",

@@ -72,8 +72,11 @@ def quickstart_python(venv: Path, prefix: Path, gymnasium: Optional[str]) -> str
 
         # without Gymnasium's make, the same env
         env = demogym.make("CartPoleSwingUp-v0", sensor_noise_deg=1)
-        assert server._server.binary == server.pathlib.Path({str(prefix / "bin")!r}) / \\
-            "demogym-server", server._server.binary
+        # the installed server's library, run in this process (docs/design.md §2.1.1)
+        assert server.server_binary() == server.pathlib.Path({str(prefix / "bin")!r}) / \\
+            "demogym-server", server.server_binary()
+        assert server._server.library == server.pathlib.Path({str(prefix / "lib")!r}) / \\
+            server.LIBRARY, server._server.library
         first, _ = env.reset(seed=0)
         again = demogym.make("CartPoleSwingUp-v0", sensor_noise_deg=1)
         second, _ = again.reset(seed=0)

@@ -77,6 +77,13 @@ def run_cli(command: str, args: Sequence[str], timeout_s: Optional[float] = None
     CLI's own (CLIENT) failures, the server's error class for a server
     error, ServerUnavailableError on a timeout or without a binary."""
     what = " ".join([command, *args[:1]])
+    for arg in args:
+        if str(arg).startswith("inproc://"):
+            raise InvalidArgumentError(
+                f"demogym {command} runs in a process of its own, which cannot reach {arg} "
+                "(an endpoint inside this Python process, such as the in-process embedded "
+                "server's): pass no endpoint (the CLI starts its own server) or a "
+                "demogym-server's tcp:// endpoint")
     process = subprocess.Popen([str(cli_binary()), command, *args, "--json"],
                                stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
                                stderr=subprocess.PIPE, text=True)

@@ -180,7 +180,8 @@ class Client:
         if peer.socket is not None:
             peer.socket.close(linger=0)
             peer.socket = None
-        socket = zmq.Context.instance().socket(zmq.DEALER)
+        # the in-process embedded server's inproc:// endpoint: in its context
+        socket = (_server.context_for(peer.endpoint) or zmq.Context.instance()).socket(zmq.DEALER)
         socket.setsockopt(zmq.LINGER, 0)
         socket.setsockopt(zmq.ROUTING_ID, self._routing_id)
         if self._curve is not None:

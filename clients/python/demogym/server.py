@@ -1,6 +1,13 @@
-"""The embedded demogym-server: one process per Python process, started on a
-free loopback port when an env or job is made without an endpoint, shared by
-all of them, and stopped when the last one is closed or at interpreter exit."""
+"""The embedded demogym-server: one per Python process, started when an env or
+job is made without an endpoint, shared by all of them, and stopped when the
+last one is closed or at interpreter exit (docs/design.md §2.1.1).
+
+It runs in this process where the server's library is found beside the
+server binary (InProcessServer: libdemogym_embedded.so, bound to inproc://,
+a Step's request and reply cross no ZeroMQ I/O thread), else as a child
+process on a free loopback port (EmbeddedServer). DEMOGYM_EMBEDDED=process
+asks for the child process (a crash of the server's code then cannot take
+Python down), DEMOGYM_EMBEDDED=in-process for the library or an error."""
 from __future__ import annotations
 
 import atexit
@@ -16,7 +23,7 @@ import sys
 import sysconfig
 import threading
 import time
-from typing import Deque, List, Optional, Sequence, Tuple
+from typing import Any, Deque, List, Optional, Sequence, Tuple
 
 from demogym._proto import IN_CHECKOUT, REPO_ROOT
 from demogym.errors import ServerUnavailableError
@@ -192,8 +199,111 @@ class EmbeddedServer:
                 pass
 
 
+LIBRARY = "libdemogym_embedded.so"
+EMBEDDED_MODES = ("in-process", "process")
+
+
+def library_dirs(binary: pathlib.Path) -> List[pathlib.Path]:
+    """Where the server library of `binary` is: its build's lib/ (a
+    checkout's build/bin/ -> build/lib/) or its prefix's libdir
+    (PREFIX/bin/ -> PREFIX/lib/ or PREFIX/lib/<multiarch>/, as CMake's
+    GNUInstallDirs puts it)."""
+    prefix = binary.resolve().parent.parent
+    dirs = [prefix / "lib"]
+    multiarch = sysconfig.get_config_var("MULTIARCH")
+    if multiarch:
+        dirs.append(prefix / "lib" / str(multiarch))
+    return dirs
+
+
+def server_library(binary: pathlib.Path) -> Optional[pathlib.Path]:
+    """The libdemogym_embedded.so beside `binary`, or None."""
+    return next((d / LIBRARY for d in library_dirs(binary) if (d / LIBRARY).is_file()), None)
+
+
+class InProcessServer:
+    """The server's library (server/embedded.h) run in this process, bound to
+    inproc://demogym-embedded-<n> in a ZeroMQ context of its own that the
+    clients' sockets are made in (`context`: pyzmq's shadow of it)."""
+
+    def __init__(self, library: pathlib.Path) -> None:
+        import zmq
+        self.library = library
+        self._lib = ctypes.CDLL(str(library))
+        self._lib.demogym_embedded_start.restype = ctypes.c_void_p
+        self._lib.demogym_embedded_start.argtypes = [ctypes.c_int, ctypes.c_char_p,
+                                                     ctypes.c_size_t]
+        self._lib.demogym_embedded_endpoint.restype = ctypes.c_char_p
+        self._lib.demogym_embedded_endpoint.argtypes = [ctypes.c_void_p]
+        self._lib.demogym_embedded_context.restype = ctypes.c_void_p
+        self._lib.demogym_embedded_context.argtypes = [ctypes.c_void_p]
+        self._lib.demogym_embedded_stop.argtypes = [ctypes.c_void_p]
+        error = ctypes.create_string_buffer(1024)
+        handle = self._lib.demogym_embedded_start(0, error, len(error))
+        if not handle:
+            raise ServerUnavailableError(
+                f"the in-process server of {library} did not start: "
+                f"{error.value.decode(errors='replace')}")
+        self._handle: Optional[int] = handle
+        self.endpoint: str = self._lib.demogym_embedded_endpoint(handle).decode()
+        self.context = zmq.Context.shadow(self._lib.demogym_embedded_context(handle))
+
+    def alive(self) -> bool:
+        return self._handle is not None
+
+    def stop(self, timeout_s: float = 5.0) -> None:
+        """Closes the sockets still open in its context (a client not closed
+        before exit), then stops and joins the server."""
+        if self._handle is None:
+            return
+        for socket in list(self.context._sockets):
+            if not socket.closed:
+                socket.close(linger=0)
+        handle, self._handle = self._handle, None
+        self._lib.demogym_embedded_stop(handle)
+
+
+def embedded_mode() -> str:
+    """DEMOGYM_EMBEDDED's choice: "in-process", "process" or "" (unset: the
+    library where it is found, else the process)."""
+    mode = os.environ.get("DEMOGYM_EMBEDDED", "").strip()
+    if mode and mode not in EMBEDDED_MODES:
+        raise ServerUnavailableError(
+            f"DEMOGYM_EMBEDDED={mode} is not a mode of the embedded server: use in-process "
+            "(the server's library inside this process) or process (a demogym-server child "
+            "process), or unset it (the library where it is found)")
+    return mode
+
+
+def start_embedded(timeout_s: float = 30.0) -> Any:
+    """A new embedded server, in this process or as a child (embedded_mode)."""
+    mode = embedded_mode()
+    binary = server_binary()
+    if mode != "process":
+        library = server_library(binary)
+        if library is not None:
+            return InProcessServer(library)
+        if mode == "in-process":
+            raise ServerUnavailableError(
+                f"DEMOGYM_EMBEDDED=in-process, but there is no {LIBRARY} beside {binary} (looked "
+                "in " + ", ".join(str(d) for d in library_dirs(binary)) + "); build it "
+                "(`cmake --build build` makes build/lib/" + LIBRARY + "; a sanitized build "
+                "has none) or unset DEMOGYM_EMBEDDED")
+    return EmbeddedServer(binary, timeout_s)
+
+
+def context_for(endpoint: str) -> Optional[Any]:
+    """The ZeroMQ context a socket to `endpoint` is made in: the in-process
+    server's for its endpoint, else None (the process's own)."""
+    server = _server
+    if isinstance(server, InProcessServer) and server.alive() and server.endpoint == endpoint \
+            and _owner_pid == os.getpid():
+        return server.context
+    return None
+
+
 _lock = threading.Lock()
-_server: Optional[EmbeddedServer] = None
+_server: Any = None  # an InProcessServer or an EmbeddedServer
 _users = 0
 _owner_pid = os.getpid()
 
@@ -217,7 +327,7 @@ def acquire(timeout_s: float = 30.0) -> str:
             _server.stop()
             _server = None
         if _server is None:
-            _server = EmbeddedServer(server_binary(), timeout_s)
+            _server = start_embedded(timeout_s)
         _users += 1
         return _server.endpoint
 
