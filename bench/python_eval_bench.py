@@ -15,7 +15,13 @@ each the median of --rounds alternating rounds, and the ratio client ÷
 server (target ≤ 2.5). The outcomes of the MlpPolicy both ways are checked
 equal. The machine's load average is printed beside the times.
 
+Without --endpoint it runs on the embedded server (docs/design.md §2.1.1):
+--embedded in-process (its library in this process, inproc://), process (a
+demogym-server child on a loopback port) or both, one after the other, each
+ratio against the Evaluate of its own server; default: DEMOGYM_EMBEDDED's.
+
     /usr/bin/python3 bench/python_eval_bench.py [--rounds 3] [--json] [--endpoint E]
+        [--embedded in-process|process|both]
 """
 from __future__ import annotations
 
@@ -35,7 +41,7 @@ sys.path.insert(0, str(REPO / "clients" / "python"))
 os.environ.setdefault("DEMOGYM_SERVER", str(REPO / "build" / "bin" / "demogym-server"))
 
 import demogym  # noqa: E402
-from demogym.benchmark import evaluation  # noqa: E402
+from demogym import double_buffer  # noqa: E402
 from demogym.benchmark.evaluation import run_protocol  # noqa: E402
 from demogym.learning.policies import Scaling  # noqa: E402
 
@@ -69,11 +75,11 @@ def one_handle(f: Callable[[], Any]) -> Callable[[], Any]:
     """f with the client-side evaluation in one handle, stepped synchronously
     (the loop before double buffering), for comparison in the same run."""
     def run() -> Any:
-        split, evaluation.halves = evaluation.halves, lambda n, stateful=False: n
+        pays, double_buffer.double_buffer_pays = double_buffer.double_buffer_pays, lambda e: False
         try:
             return f()
         finally:
-            evaluation.halves = split
+            double_buffer.double_buffer_pays = pays
     return run
 
 
@@ -81,11 +87,11 @@ def two_halves(f: Callable[[], Any]) -> Callable[[], Any]:
     """f with the client-side evaluation as two double-buffered halves
     wherever it runs, for comparison in the same run."""
     def run() -> Any:
-        pays, evaluation.double_buffer_pays = evaluation.double_buffer_pays, lambda e: True
+        pays, double_buffer.double_buffer_pays = double_buffer.double_buffer_pays, lambda e: True
         try:
             return f()
         finally:
-            evaluation.double_buffer_pays = pays
+            double_buffer.double_buffer_pays = pays
     return run
 
 
@@ -102,85 +108,104 @@ def main() -> int:
     parser.add_argument("--rounds", type=int, default=3)
     parser.add_argument("--endpoint", default=None)
     parser.add_argument("--json", action="store_true")
+    parser.add_argument("--embedded", choices=["in-process", "process", "both"], default=None)
     args = parser.parse_args()
     from demogym import server
-    endpoint = args.endpoint or server.acquire()
-    try:
-        policy = mlp().bind(NAMES)
-        plain = numpy_callable(policy)
-        probe = np.random.default_rng(0).normal(size=(36, 4))
-        if not np.allclose(plain(probe), policy(probe), rtol=1e-9, atol=1e-9):
-            raise AssertionError("the numpy callable is not the MLP")
-        runs: Dict[str, Callable[[], Any]] = {
-            "server": lambda: demogym.evaluate_remote(policy, ENV_ID, endpoint=endpoint,
-                                                      **OPTIONS),
-            "client_callable": lambda: run_protocol(plain, ENV_ID, OPTIONS, "grid36", endpoint),
-            "client_callable_one_handle": one_handle(
-                lambda: run_protocol(plain, ENV_ID, OPTIONS, "grid36", endpoint)),
-            "client_callable_halves": two_halves(
-                lambda: run_protocol(plain, ENV_ID, OPTIONS, "grid36", endpoint)),
-            "client_mlp": lambda: run_protocol(policy, ENV_ID, OPTIONS, "grid36", endpoint),
-            # demogym.evaluate, the general client-side protocol, for comparison
-            "evaluate_callable": lambda: demogym.evaluate(plain, ENV_ID, endpoint=endpoint,
-                                                          vectorized=True, **OPTIONS)}
-        times: Dict[str, List[float]] = {k: [] for k in runs}
-        cpu: Dict[str, List[float]] = {k: [] for k in runs}
-        results: Dict[str, Any] = {}
-        for _ in range(args.rounds):
-            for key, f in runs.items():
-                t, results[key] = timed(f, cpu[key])
-                times[key].append(t)
-        srv, cli = results["server"], results["client_mlp"]
-        # one more client-side round with Client.wait timed: the time blocked on a half's
-        # Step reply (the server's Step and the round trip not hidden behind the other
-        # half's policy, and the reply's decoding) against the rest (the callable, the
-        # loop, sending, Reset, Make and Close)
-        from demogym.client import Client
-        original, in_step = Client.wait, [0.0, 0]
-
-        def timed_wait(self: Any, request_ids: Any) -> Any:
-            start = time.perf_counter()
-            try:
-                return original(self, request_ids)
-            finally:
-                in_step[0] += time.perf_counter() - start
-                in_step[1] += 1
-        Client.wait = timed_wait  # type: ignore[method-assign]
+    if args.endpoint is not None:
+        report(measure(args.endpoint, args.rounds), args.json)
+        return 0
+    modes = ["in-process", "process"] if args.embedded == "both" else [args.embedded]
+    for mode in modes:
+        if mode is not None:
+            os.environ["DEMOGYM_EMBEDDED"] = mode
+        endpoint = server.acquire()
         try:
-            wall, _ = timed(runs["client_callable"], [])
+            result = measure(endpoint, args.rounds)
+            result["server"] = type(server._server).__name__
         finally:
-            Client.wait = original  # type: ignore[method-assign]
-        split = {"wall": wall, "in_step": in_step[0], "steps": in_step[1],
-                 "rest": wall - in_step[0]}
-        for a, b in zip(cli["per_episode"], srv["per_episode"]):
-            for key in ("index", "seed", "initial_state", "success", "terminated", "steps"):
-                if a[key] != b[key]:
-                    print(f"python_eval_bench: episode {a['index']}: {key} differs client-side",
-                          file=sys.stderr)
-                    return 1
-        median = {k: statistics.median(v) for k, v in times.items()}
-        result = {"env_id": ENV_ID, "protocol": "grid36", "rounds": args.rounds,
-                  "seconds": median, "rounds_seconds": times,
-                  "client_cpu_seconds": {k: statistics.median(v) for k, v in cpu.items()},
-                  "client_callable_split": split,
-                  "ratio_callable": median["client_callable"] / median["server"],
-                  "ratio_mlp": median["client_mlp"] / median["server"],
-                  "ratio_callable_one_handle": (median["client_callable_one_handle"] /
-                                                median["server"]),
-                  "ratio_callable_halves": (median["client_callable_halves"] /
-                                            median["server"]),
-                  "default_split": "halves" if evaluation.double_buffer_pays(endpoint)
-                  else "one handle",
-                  "target": f"<={TARGET}", "load_average": list(os.getloadavg()),
-                  "successes": srv["successes"]}
-    finally:
-        if args.endpoint is None:
             server.release()
-    if args.json:
+        report(result, args.json)
+    return 0
+
+
+def measure(endpoint: str, rounds: int) -> Dict[str, Any]:
+    """The runs of the module's docstring on `endpoint`, --rounds times."""
+    policy = mlp().bind(NAMES)
+    plain = numpy_callable(policy)
+    probe = np.random.default_rng(0).normal(size=(36, 4))
+    if not np.allclose(plain(probe), policy(probe), rtol=1e-9, atol=1e-9):
+        raise AssertionError("the numpy callable is not the MLP")
+    runs: Dict[str, Callable[[], Any]] = {
+        "server": lambda: demogym.evaluate_remote(policy, ENV_ID, endpoint=endpoint,
+                                                  **OPTIONS),
+        "client_callable": lambda: run_protocol(plain, ENV_ID, OPTIONS, "grid36", endpoint),
+        "client_callable_one_handle": one_handle(
+            lambda: run_protocol(plain, ENV_ID, OPTIONS, "grid36", endpoint)),
+        "client_callable_halves": two_halves(
+            lambda: run_protocol(plain, ENV_ID, OPTIONS, "grid36", endpoint)),
+        "client_mlp": lambda: run_protocol(policy, ENV_ID, OPTIONS, "grid36", endpoint),
+        # demogym.evaluate, the general client-side protocol, for comparison
+        "evaluate_callable": lambda: demogym.evaluate(plain, ENV_ID, endpoint=endpoint,
+                                                      vectorized=True, **OPTIONS)}
+    times: Dict[str, List[float]] = {k: [] for k in runs}
+    cpu: Dict[str, List[float]] = {k: [] for k in runs}
+    results: Dict[str, Any] = {}
+    for _ in range(rounds):
+        for key, f in runs.items():
+            t, results[key] = timed(f, cpu[key])
+            times[key].append(t)
+    srv, cli = results["server"], results["client_mlp"]
+    # one more client-side round with Client.wait timed: the time blocked on a half's
+    # Step reply (the server's Step and the round trip not hidden behind the other
+    # half's policy, and the reply's decoding) against the rest (the callable, the
+    # loop, sending, Reset, Make and Close)
+    from demogym.client import Client
+    original, in_step = Client.wait, [0.0, 0]
+
+    def timed_wait(self: Any, request_ids: Any) -> Any:
+        start = time.perf_counter()
+        try:
+            return original(self, request_ids)
+        finally:
+            in_step[0] += time.perf_counter() - start
+            in_step[1] += 1
+    Client.wait = timed_wait  # type: ignore[method-assign]
+    try:
+        wall, _ = timed(runs["client_callable"], [])
+    finally:
+        Client.wait = original  # type: ignore[method-assign]
+    split = {"wall": wall, "in_step": in_step[0], "steps": in_step[1],
+             "rest": wall - in_step[0]}
+    for a, b in zip(cli["per_episode"], srv["per_episode"]):
+        for key in ("index", "seed", "initial_state", "success", "terminated", "steps"):
+            if a[key] != b[key]:
+                raise AssertionError(f"episode {a['index']}: {key} differs client-side")
+    median = {k: statistics.median(v) for k, v in times.items()}
+    result = {"env_id": ENV_ID, "protocol": "grid36", "rounds": rounds, "endpoint": endpoint,
+              "seconds": median, "rounds_seconds": times,
+              "client_cpu_seconds": {k: statistics.median(v) for k, v in cpu.items()},
+              "client_callable_split": split,
+              "ratio_callable": median["client_callable"] / median["server"],
+              "ratio_mlp": median["client_mlp"] / median["server"],
+              "ratio_callable_one_handle": (median["client_callable_one_handle"] /
+                                            median["server"]),
+              "ratio_callable_halves": (median["client_callable_halves"] /
+                                        median["server"]),
+              "default_split": "halves" if double_buffer.double_buffer_pays(endpoint)
+              else "one handle",
+              "target": f"<={TARGET}", "load_average": list(os.getloadavg()),
+              "successes": srv["successes"]}
+    return result
+
+
+def report(result: Dict[str, Any], as_json: bool) -> None:
+    """Prints `result`, as JSON or as text."""
+    if as_json:
         print(json.dumps(result, indent=2))
     else:
-        s = result["seconds"]
-        print(f"grid36 on {ENV_ID} (median of {args.rounds} rounds, load average "
+        s, split = result["seconds"], result["client_callable_split"]
+        print(f"grid36 on {ENV_ID} at {result['endpoint']} ({result.get('server', 'a server')}; "
+              f"median of {result['rounds']} rounds, load average "
               f"{result['load_average'][0]:.2f}):\n"
               f"  server-side Evaluate        {s['server']:.3f} s\n"
               f"  client-side numpy callable  {s['client_callable']:.3f} s  "
@@ -196,13 +221,12 @@ def main() -> int:
               f"({result['ratio_callable_halves']:.2f}x)\n"
               f"  demogym.evaluate (callable) {s['evaluate_callable']:.3f} s  "
               f"({s['evaluate_callable'] / s['server']:.2f}x)\n"
-              "  this process's CPU s: " + ", ".join(
+              "  this process's CPU s (with an in-process server's): " + ", ".join(
                   f"{k} {v:.3f}" for k, v in result["client_cpu_seconds"].items()) +
               f"\n  client-side callable, timed once more: {split['wall']:.3f} s, of which "
               f"{split['in_step']:.3f} s waiting for {split['steps']} replies ("
               f"{1e6 * split['in_step'] / max(1, split['steps']):.0f} us each), "
               f"{split['rest']:.3f} s the rest")
-    return 0
 
 
 if __name__ == "__main__":
