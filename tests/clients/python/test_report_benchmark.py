@@ -25,11 +25,18 @@ def test_the_grids_sweep_is_the_angle_around_the_circle():
     pendulum[:, 2] = np.arange(36) * np.pi / 18
     angle, name = benchmark.start_angles(pendulum)
     np.testing.assert_array_equal(angle, pendulum[:, 2])
-    assert name == "state component 2"
+    assert name == "state component 2 of the start"
     muscle = np.tile([0.1, 0.0, 3.0, 3.0, 0.0], (36, 1))
     muscle[:, 4] = np.deg2rad(np.linspace(-50, 50, 36))
     angle, name = benchmark.start_angles(muscle)
-    assert name == "state component 4" and np.isclose(angle.max(), np.deg2rad(50))
+    assert name == "state component 4 of the start" and np.isclose(angle.max(), np.deg2rad(50))
+    # FlexArm's 6 x 6 targets (the last two components): each start a place of its own
+    flex = np.zeros((36, 8))
+    flex[:, 6] = np.repeat(np.linspace(-1.0, 1.0, 6), 6)
+    flex[:, 7] = np.tile(np.linspace(-0.5, 0.5, 6), 6)
+    angle, name = benchmark.start_angles(flex)
+    np.testing.assert_allclose(angle, np.arange(36) * np.pi / 18)
+    assert name == "the start's place in the grid, 10° each"
 
 
 def robustness(learners):

@@ -227,9 +227,14 @@ def efficiency_figure(summary: Mapping[str, Any]) -> str:
 def start_angles(starts: np.ndarray) -> Tuple[np.ndarray, str]:
     """The grid's sweep as angles in radians and its name: the state component
     that varies over the starts (the pole angle k · 10°, the muscle arm's
-    reach target from -50° to 50°: envs' ExecutionGrid)."""
+    reach target from -50° to 50°: envs' ExecutionGrid). A grid over two
+    components (FlexArm's 6 x 6 targets), where that component repeats, is
+    drawn in its own order instead: start k at k · 360° / n."""
     k = int(np.argmax(np.ptp(starts, axis=0)))
-    return starts[:, k], f"state component {k}"
+    if np.unique(starts[:, k]).size == len(starts):
+        return starts[:, k], f"state component {k} of the start"
+    return (np.arange(len(starts)) * 2 * np.pi / len(starts),
+            f"the start's place in the grid, {360 / len(starts):g}° each")
 
 
 def grid36_starts(runs: Sequence[Mapping[str, Any]]) -> Optional[np.ndarray]:
@@ -251,7 +256,7 @@ def outcome_figure(task: str, runs: Sequence[Mapping[str, Any]], learners: Seque
     fig, axes = plt.subplots(len(budgets), len(learners), dpi=DPI, squeeze=False,
                              figsize=(2.4 * len(learners), 2.6 * len(budgets)),
                              subplot_kw={"projection": "polar"})
-    label = "the start"
+    label = "the start's angle"
     for (i, budget), (j, learner) in itertools.product(enumerate(budgets), enumerate(learners)):
         ax = axes[i][j]
         ax.set_title(f"{learner}, {budget} labels", fontsize=8)
@@ -274,7 +279,7 @@ def outcome_figure(task: str, runs: Sequence[Mapping[str, Any]], learners: Seque
         if np.ptp(angle) < 1.5 * np.pi:  # a sector (the reach targets): show only it
             ax.set_thetalim(angle.min() - width, angle.max() + width)
             ax.set_xticks(np.deg2rad([-45, 0, 45]))
-    fig.suptitle(f"{task} ({label} of the start, 0 at the top)", fontsize=9)
+    fig.suptitle(f"{task} ({label}, 0 at the top)", fontsize=9)
     fig.tight_layout()
     return _png(fig)
 
