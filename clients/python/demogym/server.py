@@ -253,9 +253,12 @@ class InProcessServer:
 
     def stop(self, timeout_s: float = 5.0) -> None:
         """Closes the sockets still open in its context (a client not closed
-        before exit), then stops and joins the server."""
+        before exit), then stops and joins the server (`timeout_s`, for
+        EmbeddedServer.stop's signature: the join has no timeout, the
+        server's threads end when its context does)."""
         if self._handle is None:
             return
+        # pyzmq's Context keeps a weak set of the sockets made through it
         for socket in list(self.context._sockets):
             if not socket.closed:
                 socket.close(linger=0)
