@@ -118,6 +118,30 @@ def test_the_library_is_the_default_and_found_beside_the_binary(bin_dir, monkeyp
 
 
 @needs_library
+def test_a_forked_child_starts_its_own_in_process_server(run_python):
+    """fork() while the parent's in-process server runs (multiprocessing's
+    default here, Gymnasium's AsyncVectorEnv): the child forgets it and
+    starts one of its own, stepping as the parent's does; both exit."""
+    code = (
+        "import os, demogym, demogym.server as s\n"
+        f"env = demogym.make('{ENV}'); first, _ = env.reset(seed=4)\n"
+        "parent = s._server\n"
+        "pid = os.fork()\n"
+        "if pid == 0:\n"
+        f"    with demogym.make('{ENV}') as child:\n"
+        "        obs, _ = child.reset(seed=4)\n"
+        "        ok = (obs == first).all() and s._server is not parent and \\\n"
+        "            type(s._server).__name__ == 'InProcessServer'\n"
+        "    os._exit(0 if ok else 3)\n"
+        "_, status = os.waitpid(pid, 0)\n"
+        "print(os.waitstatus_to_exitcode(status), env.step([0.0])[0].shape, flush=True)\n"
+    )
+    result = run_python(code, env={"DEMOGYM_EMBEDDED": "in-process"}, timeout=60)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.split() == ["0", "(4,)"], result.stdout
+
+
+@needs_library
 def test_the_library_says_why_a_server_did_not_start(bin_dir):
     """The C interface's error path: a null server and the reason."""
     import ctypes
