@@ -25,6 +25,23 @@ struct Embedded {
 // endpoint of a stopped server from naming a later one
 std::atomic<unsigned> g_started{0};
 
+// Every signal blocked on this thread while it lives (the threads made
+// meanwhile inherit the mask), the mask before restored after.
+class SignalsBlocked {
+ public:
+  SignalsBlocked() {
+    sigset_t all;
+    sigfillset(&all);
+    pthread_sigmask(SIG_BLOCK, &all, &before_);
+  }
+  ~SignalsBlocked() { pthread_sigmask(SIG_SETMASK, &before_, nullptr); }
+  SignalsBlocked(const SignalsBlocked&) = delete;
+  SignalsBlocked& operator=(const SignalsBlocked&) = delete;
+
+ private:
+  sigset_t before_;
+};
+
 void SetError(char* error, size_t error_size, const std::string& what) {
   if (error != nullptr && error_size > 0) std::snprintf(error, error_size, "%s", what.c_str());
 }
@@ -37,18 +54,14 @@ extern "C" void* demogym_embedded_start(int threads, char* error, size_t error_s
   config.threads = threads;
   config.log = false;
   // the threads Start() makes inherit this thread's mask: none takes a signal
-  sigset_t all, before;
-  sigfillset(&all);
-  pthread_sigmask(SIG_BLOCK, &all, &before);
+  const SignalsBlocked blocked;
   try {
     auto embedded = std::make_unique<Embedded>();
     embedded->server = std::make_unique<demogym::Server>(config, demogym::BuiltinEnvs());
     embedded->server->Start();
     embedded->endpoint = embedded->server->endpoint();
-    pthread_sigmask(SIG_SETMASK, &before, nullptr);
     return embedded.release();
   } catch (const std::exception& e) {
-    pthread_sigmask(SIG_SETMASK, &before, nullptr);
     SetError(error, error_size, e.what());
     return nullptr;
   }
