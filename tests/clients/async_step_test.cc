@@ -240,6 +240,12 @@ TEST_F(AsyncTwoServersTest, EnvPoolRecvReturnsTheHalfThatFinishedFirst) {
   int expect_half = 1;  // the half that must come next (-1: either)
   int order_checked = 0;
   std::vector<int> steps_of_half = {0, 0};
+  // The second half's last Send waits until the second stop: else, on a
+  // loaded machine, it could finish all its steps while the first half is
+  // still before its stop, and nothing but the stopped server's reply would
+  // be left to come.
+  Eigen::MatrixXd held_back;
+  std::vector<int> held_back_ids;
   for (int received = 0; received < 60; ++received) {
     const RemoteEnvPool::Batch& got = pool.Recv();
     ASSERT_EQ(got.env_ids.size(), static_cast<size_t>(kHalf));
@@ -260,10 +266,20 @@ TEST_F(AsyncTwoServersTest, EnvPoolRecvReturnsTheHalfThatFinishedFirst) {
     if (t + 1 == 30) continue;
     Eigen::MatrixXd next(kHalf, 1);
     for (int j = 0; j < kHalf; ++j) next(j, 0) = ActionOf(got.env_ids[j], t + 1);
-    if (half == 0 && t == 10) {  // this half waits on a stopped server
+    if (half == 1 && t + 2 == 30 && order_checked < 2) {
+      held_back = next;
+      held_back_ids = got.env_ids;
+      continue;
+    }
+    if (half == 0 && order_checked == 1 && expect_half < 0 &&
+        (t >= 10 || !held_back_ids.empty())) {  // this half waits on a stopped server
       a_.Signal(SIGSTOP);
       stopped = Clock::now();
-      expect_half = 1;
+      expect_half = 1;  // the second half is in flight, or goes now
+      pool.Send(next, got.env_ids);
+      if (!held_back_ids.empty()) pool.Send(held_back, held_back_ids);
+      held_back_ids.clear();
+      continue;
     }
     pool.Send(next, got.env_ids);
   }
