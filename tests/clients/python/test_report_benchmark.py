@@ -1,7 +1,9 @@
 """demogym.report.benchmark's parts that need no run (the whole page of a
 real run is the ctest benchmark_page, tests/report/page_check.py): the
-outcome map's angles from the envs' grids, the robustness section with and
-without the "robustness" key, and a missing summary's message."""
+outcome map's angles from the envs' grids, the maps of runs unpacked from an
+archive (their starts asked of the env, through the embedded server), the
+robustness section with and without the "robustness" key, and a missing
+summary's message."""
 import base64
 import io
 import pathlib
@@ -94,3 +96,26 @@ def test_outcome_maps_take_the_starts_from_a_run_that_records_them():
     np.testing.assert_array_equal(benchmark.grid36_starts([unpacked, ran]), starts)
     image = decoded(benchmark.outcome_figure("t", [unpacked, ran], ["bc", "dagger"]))
     assert image.width > 300
+
+
+def test_a_run_unpacked_from_an_archive_gets_its_maps_starts_from_the_env():
+    # no cell records starts: the page asks the task's env for its grid, the
+    # protocol's starts (those a client-side evaluation runs from). About 2 s.
+    from demogym.benchmark import tasks
+
+    suite = tasks.suite("imitation-v1")
+    task = suite.task("cartpole-home")
+    zero = task.evaluate(lambda obs: np.zeros((len(obs), 1)))
+    want = np.array([e["initial_state"] for e in zero["per_episode"]])
+    got = benchmark.task_grid36_starts(suite.document, "cartpole-home")
+    np.testing.assert_array_equal(got, want)
+    unpacked = {"task": "cartpole-home", "learner": "bc", "budget": 10, "evaluations": {
+        "grid36": {"per_episode": [{"success": e["success"], "steps": e["steps"]}
+                                   for e in zero["per_episode"]]}}}
+    selection = {"tasks": ["cartpole-home"], "learners": ["bc"]}
+    maps = benchmark.outcome_maps(suite.document, selection, [unpacked])
+    assert maps.count("<img") == 1 and "cartpole-home outcome map" in maps
+    broken = dict(suite.document, tasks=[dict(t, env_id="NoSuchEnv-v0") for t in
+                                         suite.document["tasks"]])
+    note = benchmark.outcome_maps(broken, selection, [unpacked])
+    assert "<img" not in note and "record no start states" in note

@@ -248,11 +248,25 @@ def grid36_starts(runs: Sequence[Mapping[str, Any]]) -> Optional[np.ndarray]:
     return None
 
 
-def outcome_figure(task: str, runs: Sequence[Mapping[str, Any]], learners: Sequence[str]) -> str:
+def task_grid36_starts(suite: Mapping[str, Any], task: str) -> Optional[np.ndarray]:
+    """grid36's starts of `task` from its env as the suite makes it (the
+    execution options give the grid), through the (embedded) server: for a
+    run unpacked from an archive, whose cells keep outcomes, not starts.
+    None where the env has no 36-start grid."""
+    from demogym.benchmark.tasks import parse_suite
+
+    with parse_suite(suite).task(task).make_vec(1) as env:
+        grid = env.demogym_spec.execution_grid
+    return np.stack(grid) if len(grid) == 36 else None
+
+
+def outcome_figure(task: str, runs: Sequence[Mapping[str, Any]], learners: Sequence[str],
+                   starts: Optional[np.ndarray] = None) -> str:
     """grid36 outcomes as polar maps: one panel per learner (rows: budgets),
-    one ring per seed, a wedge per start at its angle (start_angles)."""
+    one ring per seed, a wedge per start at its angle (start_angles); the
+    starts from the runs where `starts` is None."""
     budgets = sorted({r["budget"] for r in runs})
-    starts = grid36_starts(runs)
+    starts = grid36_starts(runs) if starts is None else starts
     fig, axes = plt.subplots(len(budgets), len(learners), dpi=DPI, squeeze=False,
                              figsize=(2.4 * len(learners), 2.6 * len(budgets)),
                              subplot_kw={"projection": "polar"})
@@ -440,6 +454,30 @@ figcaption{font-size:12px;text-align:center}.row{display:flex;flex-wrap:wrap}
 code{background:#f4f4f4;padding:1px 4px}.note{color:#a00}"""
 
 
+def outcome_maps(suite: Mapping[str, Any], selection: Mapping[str, Any],
+                 runs: Sequence[Mapping[str, Any]]) -> str:
+    """The tasks' outcome maps; a task whose runs record no starts (all
+    unpacked from an archive) takes them from its env, or says why not."""
+    parts = []
+    for task in selection["tasks"]:
+        mine = [r for r in runs if r["task"] == task and "grid36" in r["evaluations"]]
+        if not mine:
+            continue
+        starts = grid36_starts(mine)
+        if starts is None:
+            try:
+                starts = task_grid36_starts(suite, task)
+            except Exception as e:  # the page stands without this map (no server, ...)
+                parts.append(f"<p class='note'>No outcome map of {html.escape(task)}: its runs "
+                             "record no start states and its env could not be asked for them ("
+                             f"{html.escape(str(e)[:300])}).</p>")
+                continue
+        if starts is not None:
+            parts.append(_img(outcome_figure(task, mine, selection["learners"], starts),
+                              f"{task} outcome map"))
+    return "".join(parts)
+
+
 def page(run_dir: pathlib.Path, do_rollout: RolloutFn = rollout) -> str:
     """The whole page's HTML."""
     summary = _read(run_dir / "summary.json", "the summary")
@@ -452,9 +490,7 @@ def page(run_dir: pathlib.Path, do_rollout: RolloutFn = rollout) -> str:
     boot = summary["bootstrap"]
     title = f"Benchmark {summary['suite']} (version {summary['suite_version']})"
     esc = html.escape
-    maps = "".join(_img(outcome_figure(t, [r for r in runs if r["task"] == t], sel["learners"]),
-                        f"{t} outcome map") for t in sel["tasks"]
-                   if grid36_starts([r for r in runs if r["task"] == t]) is not None)
+    maps = outcome_maps(suite, sel, runs)
     body = [
         f"<h1>{esc(title)}</h1>",
         f"<p>{esc(suite.get('description', ''))}</p>",
