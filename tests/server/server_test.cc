@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 #include <zmq.h>
 
+#include <memory>
 #include <optional>
 #include <string>
 #include <thread>
@@ -189,7 +190,12 @@ TEST(ServerInprocTest, ServesASocketMadeInItsContext) {
   Server server(config, BuiltinEnvs());
   server.Start();
   EXPECT_EQ(server.endpoint(), "inproc://demogym-test");
-  void* socket = zmq_socket(server.zmq_context(), ZMQ_DEALER);
+  // libzmq's own API: cppzmq makes sockets only in a context_t of its own.
+  // Closed before the server goes, also when an assertion returns early
+  // (the context's end waits for its sockets).
+  const std::unique_ptr<void, int (*)(void*)> owned(zmq_socket(server.zmq_context(), ZMQ_DEALER),
+                                                    zmq_close);
+  void* socket = owned.get();
   ASSERT_NE(socket, nullptr);
   const int linger = 0;
   zmq_setsockopt(socket, ZMQ_LINGER, &linger, sizeof(linger));
@@ -220,8 +226,6 @@ TEST(ServerInprocTest, ServesASocketMadeInItsContext) {
   const v1::Reply stepped = call(Step(made.make().handle(), {1.0, 0.0, -1.0}), 4);
   ASSERT_EQ(stepped.error().code(), v1::Error::OK) << stepped.error().message();
   EXPECT_EQ(stepped.step().infos(2).elapsed_steps(), 1u);
-  zmq_close(socket);  // before Stop: the context's end waits for its sockets
-  server.Stop();
 }
 
 // ---------------------------------------------------------------- direct mode

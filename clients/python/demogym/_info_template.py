@@ -107,6 +107,18 @@ def template(buf: bytes, p: int, e: int) -> Optional[_Template]:
     return found
 
 
+def _tails(B: np.ndarray, starts: np.ndarray, ends: np.ndarray,
+           found: _Template) -> Optional[np.ndarray]:
+    """Each record's tail (its last `tail` bytes, one strided view), or None
+    where a record is shorter or its packed doubles' tags and lengths differ
+    from the template's."""
+    tail, tcols, tvalue = found[3], found[4], found[5]
+    if np.count_nonzero(ends - starts < tail):
+        return None
+    Tw = windows(B, tail)[ends - tail]
+    return None if np.count_nonzero(Tw[:, tcols] != tvalue) else Tw
+
+
 def template_columns(buf: bytes, B: np.ndarray, starts: np.ndarray,
                       ends: np.ndarray) -> Optional[Dict[str, Any]]:
     """The raw columns of Infos that all have env 0's bools and packed
@@ -117,10 +129,10 @@ def template_columns(buf: bytes, B: np.ndarray, starts: np.ndarray,
     found = template(buf, int(starts[0]), int(ends[0]))
     if found is None:
         return None
-    head, hmask, hvalue, tail, tcols, tvalue, fields = found
+    head, hmask, hvalue, tail, fields = found[0], found[1], found[2], found[3], found[6]
     n = len(starts)
-    Tw = windows(B, tail)[ends - tail]
-    if np.count_nonzero(Tw[:, tcols] != tvalue):
+    Tw = _tails(B, starts, ends, found)
+    if Tw is None:
         return None
     Hw = windows(B, head)[starts] if head else None
     if Hw is not None and np.count_nonzero((Hw & hmask) != hvalue):
@@ -156,13 +168,10 @@ def template_states(buf: bytes, starts: np.ndarray, ends: np.ndarray) -> Optiona
     found = template(buf, int(starts[0]), int(ends[0]))
     if found is None:
         return None
-    tail, tcols, tvalue, fields = found[3], found[4], found[5], found[6]
-    if np.count_nonzero(ends - starts < tail):
+    Tw = _tails(np.frombuffer(buf, dtype=np.uint8), starts, ends, found)
+    if Tw is None:
         return None
-    Tw = windows(np.frombuffer(buf, dtype=np.uint8), tail)[ends - tail]
-    if np.count_nonzero(Tw[:, tcols] != tvalue):
-        return None
-    _, _, at, size = next(f for f in fields if f[0] == _STATE_TAG)
+    _, _, at, size = next(f for f in found[6] if f[0] == _STATE_TAG)
     return Tw[:, at:at + size].copy().view(F8)
 
 
